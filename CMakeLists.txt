@@ -1,0 +1,72 @@
+cmake_minimum_required(VERSION 3.25)
+project(orientrack VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the estimator and the stitcher are measured in benches.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(ORIENTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ORIENTRACK_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
+option(ORIENTRACK_BUILD_TESTS "Build the GoogleTest suite in tests/" ON)
+option(ORIENTRACK_BUILD_BENCH "Build the benchmarks in bench/" ON)
+
+if(ORIENTRACK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres 2.0 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs stitching)
+find_package(gflags REQUIRED)
+find_package(glog REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+
+# Warnings for project code only (third-party headers are included as SYSTEM by their targets).
+set(ORIENTRACK_WARNINGS -Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor)
+
+# Where the shared real recordings live (tests and benches read them in place).
+set(ORIENTRACK_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder holding the real recordings (ece276a/, ese650/, broad/, panorama/)")
+
+function(orientrack_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  if(NOT ARG_SOURCES)  # a module whose sources are not written yet still configures
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${name}_empty.cc "")
+    set(ARG_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/${name}_empty.cc)
+  endif()
+  add_library(${name} STATIC ${ARG_SOURCES})
+  target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR})
+  target_compile_options(${name} PRIVATE ${ORIENTRACK_WARNINGS})
+  target_link_libraries(${name} PUBLIC ${ARG_DEPS})
+endfunction()
+
+function(orientrack_tool name)
+  add_executable(${name} ${ARGN})
+  target_compile_options(${name} PRIVATE ${ORIENTRACK_WARNINGS})
+endfunction()
+
+add_subdirectory(manifold)
+add_subdirectory(io)
+add_subdirectory(residuals)
+add_subdirectory(estimator)
+add_subdirectory(stitch)
+add_subdirectory(tools)
+if(ORIENTRACK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(ORIENTRACK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ORIENTRACK_FUZZ)
+  add_subdirectory(fuzz)
+endif()

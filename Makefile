@@ -1,0 +1,52 @@
+# The README's two commands: `make demo` and `make test`. Both install what is missing first.
+BUILD_DIR ?= build
+JOBS ?= 2
+OUT ?= out/demo
+PACKAGES := cmake g++ make pkg-config libceres-dev libeigen3-dev libgoogle-glog-dev libgflags-dev \
+            libopencv-dev libgtest-dev libgmock-dev libmatio-dev gnuplot-nox
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+.PHONY: deps build test demo bench fuzz sanitize clean
+
+# Idempotent and quiet: apt-get runs only when a package is missing.
+deps:
+	@missing=""; for p in $(PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get update -qq && \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing >/dev/null; \
+	fi
+
+$(BUILD_DIR)/CMakeCache.txt: | deps
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release
+
+build: deps $(BUILD_DIR)/CMakeCache.txt
+	cmake --build $(BUILD_DIR) -j$(JOBS)
+
+test: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS)
+
+demo: build
+	bash tools/demo.sh $(BUILD_DIR)/bin $(OUT)
+
+bench: build
+	bash bench/run_all.sh $(BUILD_DIR)/bin
+
+# AddressSanitizer + UndefinedBehaviorSanitizer build and test run (CI runs it too).
+sanitize: deps
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORIENTRACK_SANITIZE=ON -DORIENTRACK_BUILD_BENCH=OFF
+	cmake --build build-asan -j$(JOBS)
+	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j$(JOBS)
+
+# libFuzzer targets (clang), each run for FUZZ_SECONDS from its committed seed corpus.
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORIENTRACK_FUZZ=ON \
+	  -DORIENTRACK_BUILD_TESTS=OFF -DORIENTRACK_BUILD_BENCH=OFF
+	cmake --build build-fuzz -j$(JOBS) --target pickle_fuzzer csv_fuzzer
+	bash fuzz/run.sh build-fuzz/bin $(FUZZ_SECONDS)
+
+clean:
+	rm -rf $(BUILD_DIR) build-asan build-fuzz out

@@ -1,0 +1,3 @@
+file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+orientrack_library(orientrack_estimator SOURCES ${sources}
+                   DEPS orientrack_io orientrack_manifold orientrack_residuals Ceres::ceres)

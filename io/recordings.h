@@ -1,0 +1,67 @@
+// Recordings as plain types, independent of the file they came from.
+#ifndef ORIENTRACK_IO_RECORDINGS_H_
+#define ORIENTRACK_IO_RECORDINGS_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/StdVector>
+
+#include "io/nd_array.h"
+
+namespace orientrack {
+
+using QuaternionVector = std::vector<Eigen::Quaterniond, Eigen::aligned_allocator<Eigen::Quaterniond>>;
+using Vector3Vector = std::vector<Eigen::Vector3d>;
+
+// Raw ADC counts as a logger wrote them, before calibration. counts[k] holds the six channels of
+// sample k in the file's row order (for ece276a: [Ax, Ay, Az, Wz, Wx, Wy]).
+struct RawImuRecording {
+  std::vector<double> timestamp_s;
+  std::vector<Eigen::Matrix<double, 6, 1>> counts;
+  std::string source;  // file path, for messages
+};
+
+// A calibrated IMU recording in the body frame (x forward, y left, z up).
+struct ImuRecording {
+  std::vector<double> timestamp_s;  // strictly increasing
+  Vector3Vector gyro_rad_s;         // angular rate, body frame [rad/s]
+  Vector3Vector accel_g;            // specific force, body frame [g]; +1 g on z when level at rest
+  std::string source;
+  size_t size() const { return timestamp_s.size(); }
+};
+
+// Orientation ground truth (VICON or optical motion capture).
+struct GroundTruth {
+  std::vector<double> timestamp_s;
+  QuaternionVector q_world_body;  // unit; meaningless where !valid
+  std::vector<uint8_t> valid;     // 0 where the sample is NaN, zero, or not a rotation
+  std::vector<uint8_t> scored;    // 1 where the sample counts for error figures (BROAD's movement mask; else = valid)
+  std::string source;
+  size_t size() const { return timestamp_s.size(); }
+  size_t NumValid() const;
+};
+
+// An orientation trajectory (the estimators' output).
+struct Trajectory {
+  std::vector<double> timestamp_s;  // strictly increasing
+  QuaternionVector q_world_body;
+  size_t size() const { return timestamp_s.size(); }
+  // Slerp at time t; false when t is outside [front, back].
+  bool Interpolate(double t_s, Eigen::Quaterniond* q_world_body_at_t) const;
+};
+
+// Camera frames as the course stores them: uint8 (rows, cols, 3, K), RGB.
+struct CameraRecording {
+  NdArray frames;                   // dtype u1, shape (rows, cols, 3, K)
+  std::vector<double> timestamp_s;  // K entries
+  std::string source;
+  int64_t NumFrames() const { return frames.Rank() == 4 ? frames.shape[3] : 0; }
+};
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_IO_RECORDINGS_H_
