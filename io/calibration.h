@@ -1,10 +1,28 @@
 // Raw ADC counts -> SI, with biases estimated from the recording's own static period.
+//
+// Conversion: value = (raw - bias) * vref_mv / (2^adc_bits - 1) / sensitivity, times the axis
+// sign; gyro deg/s -> rad/s. The arithmetic is done in double (the course's `vals` are uint16:
+// negating them in 16 bits would wrap).
+//
+// Policy for bad samples and timestamps (applied by CalibrateRawImu and CalibrateSiImu):
+// - a non-finite sample (NaN/inf in any channel) or timestamp is an error naming the sample index:
+//   dropping it would open a silent gap in the gyro integration, and a logger that writes NaN is
+//   broken rather than noisy;
+// - samples with a timestamp equal to the previous one are dropped and counted
+//   (CalibrationReport::duplicates_dropped);
+// - time going backwards is an error, e.g.
+//   "imuRaw1.p: key 'ts': time goes backwards at sample 120 (1.234 s after 1.240 s)"
+//   (sample index in the file, times relative to the first sample);
+// - intervals longer than kGapFactor x the median interval are counted as gaps
+//   (CalibrationReport::gaps); the recording is kept whole;
+// - fewer samples than the static detector's window needs is an error.
+// Static period: the detector (DetectStaticPeriod) runs on bias-free data, so raw counts are first
+// scaled with the nominal sensitivities (a standard deviation does not depend on the bias).
 #ifndef ORIENTRACK_IO_CALIBRATION_H_
 #define ORIENTRACK_IO_CALIBRATION_H_
 
-#include <string>
-
 #include <Eigen/Core>
+#include <string>
 
 #include "io/recordings.h"
 
@@ -12,17 +30,34 @@ namespace orientrack {
 
 // How a 6-axis logger's channels map to the body frame and to physical units.
 struct SensorDescription {
-  std::string name;  // "ece276a", "si"
+  std::string name;  // "ece276a", "si", "broad" (si with the BROAD IMU's latency)
   // File row of each body axis: accel x, y, z, then gyro x, y, z. ece276a: {0, 1, 2, 4, 5, 3}.
   int accel_row[3] = {0, 1, 2};
   int gyro_row[3] = {3, 4, 5};
   double accel_sign[3] = {1, 1, 1};  // ece276a: Ax, Ay read with the opposite sign: {-1, -1, 1}
   double gyro_sign[3] = {1, 1, 1};
-  double vref_mv = 3300.0;           // ADC reference voltage [mV]
+  double vref_mv = 3300.0;  // ADC reference voltage [mV]
   int adc_bits = 10;
   double accel_sensitivity_mv_per_g = 300.0;
   double gyro_sensitivity_mv_per_deg_s = 3.33;
+  // True for "si": the accel rows are already m/s^2 and the gyro rows rad/s; no ADC scaling and
+  // no count biases (only the static-mean gyro is removed).
+  bool si_units = false;
+  // How long the samples lag their timestamps (the sensor's internal filter delay) [s]. Loading
+  // subtracts it from every timestamp. "broad": 2.5 ms, chosen on four BROAD trials (02, 07, 16, 25)
+  // against their optical truth and kept for all; 0 for the others.
+  double latency_s = 0.0;
+
+  double AccelScaleGPerCount() const;    // vref / (2^bits - 1) / accel sensitivity
+  double GyroScaleRadSPerCount() const;  // vref / (2^bits - 1) / gyro sensitivity, in rad/s
+  // Rows are a permutation of 0..5, signs +-1, positive scales. E.g.
+  // "SensorDescription::adc_bits = 0: must be in [1, 31]".
+  bool IsValid(std::string* error) const;
 };
+
+// Intervals longer than this many median intervals count as gaps.
+constexpr double kGapFactor = 5.0;
+constexpr double kStandardGravityMS2 = 9.80665;
 
 // Built-in presets: "ece276a" (the course's board) and "si" (already rad/s and m/s^2).
 // Returns false for an unknown name.
@@ -32,16 +67,23 @@ struct StaticDetectorOptions {
   // Window length for the rolling statistics. Default 0.25 s.
   double window_s = 0.25;
   // A window is static when every gyro channel's standard deviation stays below this.
-  // Default 0.01 rad/s (raw: converted with the sensor's scale).
-  double max_gyro_std_rad_s = 0.01;
-  // And every accelerometer channel's standard deviation stays below this. Default 0.01 g.
-  double max_accel_std_g = 0.01;
+  // Default 0.02 rad/s (raw: converted with the sensor's scale). One ece276a gyro count is
+  // 0.0169 rad/s, so a threshold under one count (0.01) rejects the course's static periods for
+  // quantisation noise alone; 0.02 finds 2.9-8.2 s at the start of all 12 recordings.
+  double max_gyro_std_rad_s = 0.02;
+  // And every accelerometer channel's standard deviation stays below this. Default 0.015 g
+  // (ece276a: one count is 0.0108 g).
+  double max_accel_std_g = 0.015;
   // Shortest acceptable static period. Default 0.5 s.
   double min_static_s = 0.5;
+  // The static period must begin within this many seconds of the first sample. Default 2 s.
+  double max_start_s = 2.0;
   bool IsValid(std::string* error) const;
 };
 
 // The static period found at the start of a recording: samples [begin, end).
+// Indices refer to the samples of the ImuRecording (after duplicates were dropped).
+// duration_s = t[end - 1] - t[begin] + median interval.
 struct StaticPeriod {
   size_t begin = 0;
   size_t end = 0;
@@ -49,19 +91,28 @@ struct StaticPeriod {
 };
 
 struct CalibrationReport {
-  std::string sensor;                      // preset used
+  std::string sensor;  // preset used
   StaticPeriod static_period;
-  Eigen::Matrix<double, 6, 1> bias_counts; // file row order; for "si": zeros
-  Eigen::Vector3d gyro_bias_rad_s = Eigen::Vector3d::Zero();  // mean gyro over the static period
-  Eigen::Vector3d gravity_imu_g = Eigen::Vector3d::UnitZ();   // mean accel over the static period
+  size_t samples_in = 0;  // samples in the file
+  // Biases in counts, file row order (ece276a: Ax Ay Az Wz Wx Wy); for "si": zeros.
+  Eigen::Matrix<double, 6, 1> bias_counts = Eigen::Matrix<double, 6, 1>::Zero();
+  // The gyro offset removed, body frame: for "si" the static mean; for raw sensors the bias
+  // counts times the nominal scale (the zero-rate level).
+  Eigen::Vector3d gyro_bias_rad_s = Eigen::Vector3d::Zero();
+  // Mean calibrated accel over the static period (raw sensors: (0, 0, 1) up to the x/y residual).
+  Eigen::Vector3d gravity_imu_g = Eigen::Vector3d::UnitZ();
   size_t duplicates_dropped = 0;
-  size_t gaps = 0;                         // intervals > 5x the median interval
-  double max_gap_s = 0.0;
+  size_t gaps = 0;         // intervals > 5x the median interval
+  double max_gap_s = 0.0;  // longest interval between kept samples
   double median_dt_s = 0.0;
 };
 
 // Finds the longest low-motion window starting within the first seconds of the recording.
-// Works on calibrated data (rad/s, g). False with *error when there is none.
+// Works on calibrated data (rad/s, g; biases do not matter). A window of window_s is static when
+// every gyro and accel channel's standard deviation is below the thresholds; the static period is
+// the union of a run of consecutive static windows that starts within max_start_s, the longest
+// such run. False with *error when there is none of at least min_static_s, or when the recording
+// is shorter than one window.
 [[nodiscard]] bool DetectStaticPeriod(const ImuRecording& imu, const StaticDetectorOptions& options,
                                       StaticPeriod* period, std::string* error);
 
@@ -72,6 +123,13 @@ struct CalibrationReport {
 [[nodiscard]] bool CalibrateRawImu(const RawImuRecording& raw, const SensorDescription& sensor,
                                    const StaticDetectorOptions& options, ImuRecording* imu,
                                    CalibrationReport* report, std::string* error);
+
+// The same for an IMU already in SI units (BROAD, CSV; accel in g): timestamp policy, static
+// period, static-mean gyro removed. `timestamp_field` names the timestamps in messages
+// ("column 't'", "key 'ts'").
+[[nodiscard]] bool CalibrateSiImu(const ImuRecording& input, const StaticDetectorOptions& options,
+                                  const std::string& timestamp_field, ImuRecording* imu,
+                                  CalibrationReport* report, std::string* error);
 
 }  // namespace orientrack
 

@@ -9,8 +9,13 @@
 namespace orientrack {
 
 // IMU CSV with header `t,gx,gy,gz,ax,ay,az`: seconds, rad/s, m/s^2 (accel_g = accel / 9.80665).
-// Rejects text in numeric fields, NaN, inf, wrong column counts ("imu.csv: line 7: expected 7
-// columns, got 5"). Timestamps are not checked here (calibration applies the timestamp policy).
+// Rejects text in numeric fields, NaN, inf, wrong column counts. Messages give file:line (and
+// :column, 1-based characters, for a bad field), e.g.
+//   "imu.csv:7: expected 7 columns (t,gx,gy,gz,ax,ay,az), got 5"
+//   "imu.csv:9:14: column 'gy': expected a finite number, got 'nan' (NaN and infinity are ...)"
+// Blank lines and lines starting with '#' are skipped; CRLF line ends and a UTF-8 BOM are accepted;
+// fields may carry spaces around them. An empty file or a header with no rows is an error
+// ("no samples"). Timestamps are not checked here (calibration applies the timestamp policy).
 [[nodiscard]] bool ReadImuCsv(const std::string& path, ImuRecording* imu, std::string* error);
 [[nodiscard]] bool ParseImuCsv(const std::string& text, const std::string& name, ImuRecording* imu,
                                std::string* error);
@@ -24,6 +29,11 @@ namespace orientrack {
 // Written atomically (temporary file + rename), %.9f time, %.9f components.
 [[nodiscard]] bool WriteTrajectoryCsv(const std::string& path, const Trajectory& trajectory,
                                       std::string* error);
+
+// IMU CSV in the layout ReadImuCsv takes (accel written back in m/s^2), atomically. For tests and
+// for converting recordings.
+[[nodiscard]] bool WriteImuCsv(const std::string& path, const ImuRecording& imu,
+                               std::string* error);
 
 }  // namespace orientrack
 

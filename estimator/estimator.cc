@@ -1,0 +1,398 @@
+#include "estimator/estimator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <sstream>
+
+#include <ceres/ceres.h>
+
+#include "estimator/preintegration.h"
+#include "io/interrupt.h"
+#include "manifold/quaternion.h"
+#include "manifold/so3_manifold.h"
+#include "residuals/bias_prior_residual.h"
+#include "residuals/bias_random_walk_residual.h"
+#include "residuals/gravity_direction_residual.h"
+#include "residuals/gyro_integration_residual.h"
+#include "residuals/heading_gauge_residual.h"
+#include "residuals/velocity_prior_residual.h"
+#include "residuals/velocity_residual.h"
+
+namespace orientrack {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Weight of the heading gauge: stiff compared with every other term.
+constexpr double kGaugeSqrtInfo = 1e4;
+// Time constant of the forward complementary filter that initialises the solvers [s].
+constexpr double kInitTiltTimeConstantS = 1.0;
+
+bool CheckImu(const ImuRecording& imu, std::string* error) {
+  const std::string& name = imu.source.empty() ? std::string("IMU recording") : imu.source;
+  if (imu.size() < 2) {
+    *error = name + ": needs at least 2 samples, got " + std::to_string(imu.size());
+    return false;
+  }
+  if (imu.gyro_rad_s.size() != imu.size() || imu.accel_g.size() != imu.size()) {
+    *error = name + ": gyro, accel and timestamp counts differ";
+    return false;
+  }
+  for (size_t i = 0; i < imu.size(); ++i) {
+    if (!std::isfinite(imu.timestamp_s[i]) || !imu.gyro_rad_s[i].allFinite() ||
+        !imu.accel_g[i].allFinite()) {
+      *error = name + ": sample " + std::to_string(i) + " is not finite";
+      return false;
+    }
+    if (i > 0 && !(imu.timestamp_s[i] > imu.timestamp_s[i - 1])) {
+      *error = name + ": timestamps not strictly increasing at sample " + std::to_string(i);
+      return false;
+    }
+  }
+  return true;
+}
+
+// Forward complementary filter over the nodes: gyro prediction, then a small tilt correction
+// towards the accelerometer direction. Cheap, and close enough that Levenberg-Marquardt needs
+// few iterations.
+std::vector<Eigen::Quaterniond> InitialNodes(const std::vector<NodeSegment>& nodes,
+                                             bool use_accelerometer) {
+  std::vector<Eigen::Quaterniond> q(nodes.size());
+  q[0] = TiltFromAccelerometer(nodes[0].accel_direction_imu);
+  for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+    Eigen::Quaterniond next = q[k] * nodes[k].delta_q;
+    if (use_accelerometer && nodes[k + 1].accel_weight_s > 0) {
+      const Eigen::Vector3d up_predicted_imu = next.conjugate() * Eigen::Vector3d::UnitZ();
+      const double gain = std::min(1.0, nodes[k].duration_s / kInitTiltTimeConstantS);
+      const Eigen::Vector3d correction =
+          gain * nodes[k + 1].accel_direction_imu.normalized().cross(up_predicted_imu);
+      next = next * Exp<double>(correction);
+    }
+    q[k + 1] = next.normalized();
+  }
+  return q;
+}
+
+// The Ceres problem for one set of options. Owns the parameter blocks.
+class TrajectoryProblem {
+ public:
+  TrajectoryProblem(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
+                    const std::vector<RestPeriod>& rests, const ImuRecording& imu,
+                    int num_knots, const std::vector<Eigen::Quaterniond>& q_init,
+                    bool use_manifold)
+      : problem_(ProblemOptions()) {
+    const bool seed = options.cost_model == CostModel::kSeed;
+    q_.resize(nodes.size());
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      Eigen::Map<Eigen::Quaterniond>(q_[k].data()) = q_init[k];
+      problem_.AddParameterBlock(q_[k].data(), 4, use_manifold ? &manifold_ : nullptr);
+    }
+    bias_.assign(num_knots, Eigen::Vector3d::Zero());
+    for (auto& b : bias_) problem_.AddParameterBlock(b.data(), 3);
+    problem_.AddParameterBlock(scale_.data(), 3);
+    if (seed || !(options.gyro_scale_prior > 0)) {
+      problem_.SetParameterBlockConstant(scale_.data());
+    } else {
+      problem_.AddResidualBlock(
+          BiasPriorResidual::Create(Eigen::Vector3d::Zero(),
+                                    Eigen::Vector3d::Constant(1.0 / options.gyro_scale_prior)),
+          nullptr, scale_.data());
+    }
+    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+      const NodeSegment& node = nodes[k];
+      double sqrt_info = 1.0;
+      if (!seed) {
+        double variance = options.gyro_noise_rad_s_sqrt_hz * options.gyro_noise_rad_s_sqrt_hz *
+                          node.duration_s;
+        if (node.longest_interval_s > options.max_gap_s) {
+          const double gap_sigma = options.gap_rate_sigma_rad_s * node.longest_interval_s;
+          variance += gap_sigma * gap_sigma;
+        }
+        sqrt_info = 1.0 / std::sqrt(std::max(variance, 1e-18));
+      }
+      problem_.AddResidualBlock(
+          GyroIntegrationResidual::Create(node.delta_q, node.j_bias, node.j_scale, zero, sqrt_info),
+          nullptr, q_[k].data(), q_[k + 1].data(), bias_[node.bias_knot].data(), scale_.data());
+    }
+    if (!seed && options.accel_model == AccelModel::kVelocity) {
+      AddVelocityTerms(options, nodes);
+    } else {
+      AddDirectionTerms(options, nodes, seed);
+    }
+    AddBiasTerms(options, nodes, rests, imu, num_knots, seed);
+    if (!seed) {
+      problem_.AddResidualBlock(HeadingGaugeResidual::Create(q_init[0], kGaugeSqrtInfo), nullptr,
+                                q_[0].data());
+    }
+  }
+
+  void AddDirectionTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
+                         bool seed) {
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      if (nodes[k].accel_weight_s <= 0) continue;
+      const double sqrt_info =
+          seed ? 1.0 : std::sqrt(nodes[k].accel_weight_s) / options.accel_noise_rad_sqrt_s;
+      problem_.AddResidualBlock(
+          GravityDirectionResidual::Create(nodes[k].accel_direction_imu, sqrt_info), nullptr,
+          q_[k].data());
+    }
+  }
+
+  void AddVelocityTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes) {
+    v_.assign(nodes.size(), Eigen::Vector3d::Zero());
+    for (auto& v : v_) problem_.AddParameterBlock(v.data(), 3);
+    const double noise = options.accel_noise_m_s2_sqrt_hz;
+    for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+      const NodeSegment& node = nodes[k];
+      const double sqrt_info = 1.0 / (noise * std::sqrt(std::max(node.duration_s, 1e-6)));
+      problem_.AddResidualBlock(
+          VelocityResidual::Create(node.delta_v_imu_m_s, node.duration_s, kStandardGravityMS2,
+                                   sqrt_info),
+          nullptr, q_[k].data(), v_[k].data(), v_[k + 1].data());
+    }
+    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      const double duration_s = k + 1 < nodes.size() ? nodes[k].duration_s : nodes[k - 1].duration_s;
+      const double sqrt_info =
+          nodes[k].at_rest ? 1.0 / options.rest_velocity_sigma_m_s
+                           : std::sqrt(duration_s / options.velocity_correlation_s) /
+                                 options.velocity_sigma_m_s;
+      problem_.AddResidualBlock(VelocityPriorResidual::Create(zero, sqrt_info), nullptr,
+                                v_[k].data());
+    }
+  }
+
+  void AddBiasTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
+                    const std::vector<RestPeriod>& rests, const ImuRecording& imu, int num_knots,
+                    bool seed) {
+    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+    (void)nodes;
+    if (seed || !options.estimate_gyro_bias) {
+      for (auto& b : bias_) problem_.SetParameterBlockConstant(b.data());
+    } else {
+      problem_.AddResidualBlock(
+          BiasPriorResidual::Create(zero, Eigen::Vector3d::Constant(1.0 / options.bias_prior_rad_s)),
+          nullptr, bias_[0].data());
+      const double knot_s = options.bias_knot_spacing_s;
+      for (int j = 0; j + 1 < num_knots; ++j) {
+        const double sqrt_info = 1.0 / (options.bias_random_walk_rad_s_sqrt_s * std::sqrt(knot_s));
+        problem_.AddResidualBlock(BiasRandomWalkResidual::Create(sqrt_info), nullptr,
+                                  bias_[j].data(), bias_[j + 1].data());
+      }
+      if (options.use_rest_periods) {
+        for (const RestPeriod& rest : rests) {
+          const size_t middle = (rest.begin + rest.end) / 2;
+          const double t0 = imu.timestamp_s.front();
+          const int knot = knot_s > 0 ? std::min(num_knots - 1, static_cast<int>(
+                                                     (imu.timestamp_s[middle] - t0) / knot_s))
+                                      : 0;
+          problem_.AddResidualBlock(
+              BiasPriorResidual::Create(
+                  rest.mean_gyro_rad_s,
+                  Eigen::Vector3d::Constant(1.0 / options.rest_bias_sigma_rad_s)),
+              nullptr, bias_[knot].data());
+        }
+      }
+    }
+  }
+
+  ceres::Problem& problem() { return problem_; }
+  std::vector<Eigen::Quaterniond> Nodes() const {
+    std::vector<Eigen::Quaterniond> out(q_.size());
+    for (size_t k = 0; k < q_.size(); ++k) out[k] = Eigen::Map<const Eigen::Quaterniond>(q_[k].data()).normalized();
+    return out;
+  }
+  std::vector<double*> NodeBlocks() {
+    std::vector<double*> blocks;
+    for (auto& q : q_) blocks.push_back(q.data());
+    return blocks;
+  }
+  const std::vector<Eigen::Vector3d>& bias() const { return bias_; }
+  const Eigen::Vector3d& scale() const { return scale_; }
+
+  double Cost() {
+    double cost = 0.0;
+    problem_.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+    return cost;
+  }
+
+ private:
+  static ceres::Problem::Options ProblemOptions() {
+    ceres::Problem::Options options;
+    options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    options.disable_all_safety_checks = true;  // blocks are built here, not from user input
+    return options;
+  }
+
+  RightQuaternionManifold manifold_;
+  std::vector<std::array<double, 4>> q_;  // xyzw
+  std::vector<Eigen::Vector3d> bias_;
+  Eigen::Vector3d scale_ = Eigen::Vector3d::Zero();  // gyro scale-factor error per axis
+  std::vector<Eigen::Vector3d> v_;  // world-frame velocity per node [m/s] (kVelocity only)
+  ceres::Problem problem_;  // declared last: destroyed first, before the blocks it points to
+};
+
+class RecordingCallback final : public ceres::IterationCallback {
+ public:
+  RecordingCallback(EstimatorResult* result, const ProgressCallback& on_iteration)
+      : result_(result), on_iteration_(on_iteration) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    if (summary.iteration > 0) {
+      result_->iteration_costs.push_back(summary.cost);
+      result_->iteration_time_s.push_back(summary.cumulative_time_in_seconds);
+      if (on_iteration_) on_iteration_(summary.iteration, summary.cost);
+    }
+    return InterruptRequested() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  EstimatorResult* result_;
+  const ProgressCallback& on_iteration_;
+};
+
+bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
+                    EstimatorResult* result, std::string* error,
+                    const ProgressCallback& on_iteration) {
+  ceres::Solver::Options solver_options;
+  solver_options.minimizer_type = ceres::TRUST_REGION;
+  solver_options.trust_region_strategy_type = options.backend == Backend::kCeresDogleg
+                                                  ? ceres::DOGLEG
+                                                  : ceres::LEVENBERG_MARQUARDT;
+  solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  solver_options.max_num_iterations = options.max_num_iterations;
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.gradient_tolerance = 1e-12;
+  solver_options.parameter_tolerance = 1e-10;
+  solver_options.num_threads = options.num_threads;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+  RecordingCallback callback(result, on_iteration);
+  solver_options.callbacks.push_back(&callback);
+  std::string options_error;
+  if (!solver_options.IsValid(&options_error)) {
+    *error = "ceres: " + options_error;
+    return false;
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem->problem(), &summary);
+  result->initial_cost = summary.initial_cost;
+  result->final_cost = summary.final_cost;
+  result->iterations = static_cast<int>(summary.iterations.size()) - 1;
+  result->termination = ceres::TerminationTypeToString(summary.termination_type);
+  if (summary.termination_type == ceres::USER_FAILURE) {
+    *error = "interrupted";
+    return false;
+  }
+  if (summary.termination_type == ceres::FAILURE) {
+    *error = "solver failed: " + summary.message;
+    return false;
+  }
+  return true;
+}
+
+// The seed's projected gradient descent: q <- normalise(q - step * dcost/dq), Euclidean
+// gradient on the four quaternion components, both terms, fixed step.
+bool SolveWithPgd(const EstimatorOptions& options, TrajectoryProblem* problem,
+                  EstimatorResult* result, std::string* error,
+                  const ProgressCallback& on_iteration) {
+  std::vector<double*> blocks = problem->NodeBlocks();
+  ceres::Problem::EvaluateOptions evaluate;
+  evaluate.parameter_blocks = blocks;
+  std::vector<double> gradient;
+  double cost = 0.0;
+  const auto start = Clock::now();
+  problem->problem().Evaluate(evaluate, &cost, nullptr, &gradient, nullptr);
+  result->initial_cost = cost;
+  for (int iteration = 1; iteration <= options.pgd_iterations; ++iteration) {
+    if (InterruptRequested()) {
+      *error = "interrupted";
+      return false;
+    }
+    for (size_t k = 0; k < blocks.size(); ++k) {
+      Eigen::Map<Eigen::Vector4d> q(blocks[k]);
+      q -= options.pgd_step * Eigen::Map<const Eigen::Vector4d>(&gradient[4 * k]);
+      const double norm = q.norm();
+      if (!(norm > 0) || !std::isfinite(norm)) {
+        *error = "pgd diverged at iteration " + std::to_string(iteration) + " (step too large?)";
+        return false;
+      }
+      q /= norm;
+    }
+    problem->problem().Evaluate(evaluate, &cost, nullptr, &gradient, nullptr);
+    result->iteration_costs.push_back(cost);
+    result->iteration_time_s.push_back(std::chrono::duration<double>(Clock::now() - start).count());
+    if (on_iteration) on_iteration(iteration, cost);
+  }
+  result->final_cost = cost;
+  result->iterations = options.pgd_iterations;
+  result->termination = "fixed iteration count";
+  return true;
+}
+
+}  // namespace
+
+bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options_in,
+                        EstimatorResult* result, std::string* error,
+                        const ProgressCallback& on_iteration) {
+  if (!options_in.IsValid(error)) return false;
+  if (!CheckImu(imu, error)) return false;
+  EstimatorOptions options = options_in;
+  if (options.cost_model == CostModel::kSeed) options.node_spacing_s = 0.0;
+  const auto start = Clock::now();
+  *result = EstimatorResult();
+  result->backend = BackendName(options.backend);
+  result->cost_model = CostModelName(options.cost_model);
+
+  std::vector<NodeSegment> nodes = MakeNodeSegments(imu, options);
+  int num_knots = 1;
+  for (const NodeSegment& node : nodes) num_knots = std::max(num_knots, node.bias_knot + 1);
+  std::vector<Eigen::Vector3d> bias(num_knots, Eigen::Vector3d::Zero());
+  Preintegrate(imu, options, bias, &nodes);
+  const std::vector<RestPeriod> rests = options.use_rest_periods && options.cost_model == CostModel::kWeighted
+                                            ? DetectRestPeriods(imu, options)
+                                            : std::vector<RestPeriod>();
+  for (const RestPeriod& rest : rests) {
+    for (NodeSegment& node : nodes) {
+      if (node.begin >= rest.begin && node.begin < rest.end) node.at_rest = true;
+    }
+  }
+  result->nodes = nodes.size();
+  result->rest_periods = rests.size();
+  result->bias_knot_spacing_s = options.bias_knot_spacing_s;
+
+  const bool gyro_only = options.backend == Backend::kGyro;
+  // The seed started from gyro integration; the other back-ends from a complementary filter.
+  const bool init_with_accel = !gyro_only && options.cost_model == CostModel::kWeighted;
+  const std::vector<Eigen::Quaterniond> q_init = InitialNodes(nodes, init_with_accel);
+  TrajectoryProblem problem(options, nodes, rests, imu, num_knots, q_init,
+                            /*use_manifold=*/options.backend != Backend::kPgd);
+  result->iteration_costs.push_back(problem.Cost());
+  result->iteration_time_s.push_back(0.0);
+  result->initial_cost = result->final_cost = result->iteration_costs.front();
+
+  bool ok = true;
+  switch (options.backend) {
+    case Backend::kCeresLm:
+    case Backend::kCeresDogleg:
+      ok = SolveWithCeres(options, &problem, result, error, on_iteration);
+      break;
+    case Backend::kPgd:
+      ok = SolveWithPgd(options, &problem, result, error, on_iteration);
+      break;
+    case Backend::kGyro:
+      result->termination = "no solve (gyro integration)";
+      break;
+  }
+  if (!ok) return false;
+  result->gyro_bias_knots_rad_s = problem.bias();
+  result->gyro_scale_error = problem.scale();
+  result->trajectory =
+      InterpolateSamples(imu, nodes, problem.Nodes(), problem.bias(), problem.scale());
+  result->solve_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+  return true;
+}
+
+}  // namespace orientrack

@@ -1,0 +1,55 @@
+// The batch orientation estimator: one facade over every back-end.
+//
+// Problem: node orientations q_world_imu_k (RightQuaternionManifold) and gyro bias knots b_j
+// minimise
+//   sum_k |GyroIntegrationResidual(q_k, q_k+1, b_j(k))|^2       motion (preintegrated gyro)
+// + sum_k |GravityDirectionResidual(q_k)|^2                     accelerometer directions
+// + |BiasPriorResidual(b_0)|^2 + sum_rests |BiasPriorResidual(b_j(rest))|^2
+// + sum_j |BiasRandomWalkResidual(b_j, b_j+1)|^2
+// + |HeadingGaugeResidual(q_0)|^2                               heading of the first node fixed
+// The output has one orientation per IMU sample (InterpolateSamples).
+#ifndef ORIENTRACK_ESTIMATOR_ESTIMATOR_H_
+#define ORIENTRACK_ESTIMATOR_ESTIMATOR_H_
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "estimator/estimator_options.h"
+#include "io/recordings.h"
+
+namespace orientrack {
+
+struct EstimatorResult {
+  Trajectory trajectory;                  // one orientation per IMU sample, world <- body
+  std::string backend;
+  std::string cost_model;
+  int iterations = 0;                     // solver iterations taken (0 for gyro)
+  double initial_cost = 0.0;              // 1/2 sum |r|^2 of the initial trajectory
+  double final_cost = 0.0;
+  std::vector<double> iteration_costs;    // [0] = initial, then one per iteration
+  std::vector<double> iteration_time_s;   // cumulative solver time at each entry
+  double solve_time_s = 0.0;              // preintegration + solve + per-sample output
+  std::vector<Eigen::Vector3d> gyro_bias_knots_rad_s;  // residual bias per knot (static mean removed)
+  double bias_knot_spacing_s = 0.0;
+  Eigen::Vector3d gyro_scale_error = Eigen::Vector3d::Zero();  // per axis [1]
+  size_t nodes = 0;
+  size_t rest_periods = 0;
+  std::string termination;                // the solver's reason for stopping, in words
+};
+
+// Called after each solver iteration (long solves show progress).
+using ProgressCallback = std::function<void(int iteration, double cost)>;
+
+// The IMU must have strictly increasing timestamps, finite samples and at least two samples
+// (io's calibration guarantees this; it is checked again here). False with *error otherwise, or
+// when the solver fails or is interrupted (Ctrl-C).
+[[nodiscard]] bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options,
+                                      EstimatorResult* result, std::string* error,
+                                      const ProgressCallback& on_iteration = {});
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_ESTIMATOR_ESTIMATOR_H_

@@ -1,0 +1,113 @@
+// Options of the batch orientation estimator. Every physical parameter carries its unit; the
+// defaults are the one set used for every recording (ECE 100 Hz boards and BROAD 286 Hz IMUs).
+#ifndef ORIENTRACK_ESTIMATOR_ESTIMATOR_OPTIONS_H_
+#define ORIENTRACK_ESTIMATOR_ESTIMATOR_OPTIONS_H_
+
+#include <string>
+
+namespace orientrack {
+
+// The solver back-ends, all behind EstimateTrajectory().
+enum class Backend {
+  kCeresLm,      // Levenberg-Marquardt on Ceres over RightQuaternionManifold (default)
+  kCeresDogleg,  // Powell's dogleg on Ceres, same problem
+  kPgd,          // the seed's projected gradient descent: fixed step, renormalise after each step
+  kGyro,         // gyro integration only (no accelerometer), from the initial tilt
+};
+const char* BackendName(Backend backend);
+[[nodiscard]] bool ParseBackend(const std::string& name, Backend* backend);
+
+// Which cost the back-ends minimise.
+enum class CostModel {
+  // Noise-whitened motion and gravity terms, nodes every node_spacing_s, gyro bias estimated.
+  kWeighted,
+  // The seed report's cost: a node per sample, unit weights on both terms, no bias, no gauge.
+  kSeed,
+};
+const char* CostModelName(CostModel model);
+[[nodiscard]] bool ParseCostModel(const std::string& name, CostModel* model);
+
+// How the accelerometer enters the cost.
+enum class AccelModel {
+  // Inertial: velocity states per node; the world-frame specific force integrated between nodes
+  // must equal the velocity change plus gravity; a prior keeps the velocity near zero. Linear
+  // acceleration is absorbed by the velocity instead of being read as tilt.
+  kVelocity,
+  // The accelerometer direction as a direct measurement of the tilt (the seed's h(q)).
+  kDirection,
+};
+const char* AccelModelName(AccelModel model);
+[[nodiscard]] bool ParseAccelModel(const std::string& name, AccelModel* model);
+
+struct EstimatorOptions {
+  Backend backend = Backend::kCeresLm;
+  CostModel cost_model = CostModel::kWeighted;
+
+  // Time between trajectory nodes (orientation parameter blocks); gyro samples between nodes are
+  // preintegrated. The output still has one orientation per IMU sample. 0 = a node per sample.
+  // Default 0.2 s.
+  double node_spacing_s = 0.2;
+
+  // Effective gyro noise density driving the motion term: white noise plus what the model leaves
+  // out (scale factor, misalignment). Default 0.01 rad/s/sqrt(Hz).
+  double gyro_noise_rad_s_sqrt_hz = 0.01;
+  // Accelerometer direction noise density: the angle between measured and true gravity directions,
+  // dominated by linear acceleration. Together with the gyro noise it sets the time over which
+  // the accelerometer is averaged, about accel / gyro = 3 s. Default 0.03 rad*sqrt(s).
+  double accel_noise_rad_sqrt_s = 0.03;
+  AccelModel accel_model = AccelModel::kVelocity;
+  // kVelocity: accelerometer noise density (white noise plus vibration and scale errors).
+  // Default 0.1 m/s^2/sqrt(Hz).
+  double accel_noise_m_s2_sqrt_hz = 0.1;
+  // kVelocity: spread of the velocity around zero [m/s] over velocity_correlation_s: the IMU stays
+  // in a bounded volume. Default 0.5 m/s over 1 s.
+  double velocity_sigma_m_s = 0.5;
+  double velocity_correlation_s = 1.0;
+  // kVelocity: velocity sigma while at rest (zero-velocity update). Default 0.01 m/s.
+  double rest_velocity_sigma_m_s = 0.01;
+  // kDirection: a sample whose |accel| departs from 1 g by this much gets half the weight (Cauchy fall-off):
+  // taps, vibration and linear acceleration. Default 0.1 g.
+  double accel_magnitude_tolerance_g = 0.1;
+
+  // Residual gyro bias (after the static-period mean is removed) estimated as a random walk.
+  bool estimate_gyro_bias = true;
+  // Time between bias knots; 0 = one constant bias for the whole recording. Default 10 s.
+  double bias_knot_spacing_s = 10.0;
+  // Prior standard deviation of the residual bias at the start. Default 0.002 rad/s.
+  double bias_prior_rad_s = 0.002;
+  // Bias random walk between knots. Default 1e-4 rad/s/sqrt(s).
+  double bias_random_walk_rad_s_sqrt_s = 1e-4;
+
+  // Prior sigma of the gyro scale-factor error per axis, estimated with the trajectory (the
+  // accelerometer observes it when the body tilts); 0 = not estimated. Default 0.
+  double gyro_scale_prior = 0.0;
+
+  // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
+  // when the body does not turn), which makes the vertical bias observable.
+  bool use_rest_periods = true;
+  double rest_min_duration_s = 1.0;       // Default 1 s.
+  double rest_max_gyro_rad_s = 0.02;      // max |gyro| per axis (static bias removed). Default 0.02 rad/s.
+  double rest_max_accel_g = 0.02;         // max |accel| deviation from the window mean. Default 0.02 g.
+  double rest_bias_sigma_rad_s = 2e-4;    // bias measurement sigma per rest. Default 2e-4 rad/s.
+
+  // An interval longer than this is a gap: the motion term across it is relaxed by
+  // gap_rate_sigma_rad_s * gap. Default 0.1 s.
+  double max_gap_s = 0.1;
+  double gap_rate_sigma_rad_s = 1.0;      // Default 1 rad/s.
+
+  // Ceres back-ends.
+  int max_num_iterations = 50;            // Default 50.
+  double function_tolerance = 1e-6;       // relative cost change to stop. Default 1e-6.
+  int num_threads = 1;                    // Default 1.
+
+  // pgd back-end (the seed's values by default).
+  int pgd_iterations = 20;                // Default 20.
+  double pgd_step = 0.001;                // Default 0.001 (per unit gradient).
+
+  // On failure sets *error, e.g. "EstimatorOptions::node_spacing_s = -1: must be >= 0".
+  bool IsValid(std::string* error) const;
+};
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_ESTIMATOR_ESTIMATOR_OPTIONS_H_

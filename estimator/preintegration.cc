@@ -1,0 +1,218 @@
+#include "estimator/preintegration.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "manifold/quaternion.h"
+
+namespace orientrack {
+namespace {
+
+double MedianInterval(const ImuRecording& imu) {
+  std::vector<double> dt;
+  dt.reserve(imu.size());
+  for (size_t i = 1; i < imu.size(); ++i) dt.push_back(imu.timestamp_s[i] - imu.timestamp_s[i - 1]);
+  if (dt.empty()) return 0.0;
+  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
+  return dt[dt.size() / 2];
+}
+
+// A gyro sample is the mean rate over the interval that ends at its timestamp (as sampled,
+// integrating sensors deliver it, and as VQF integrates): [t_i, t_i+1] turns at gyro[i+1].
+// Measured on BROAD: this rule halves the tilt error against the rule gyro[i] (which lags the
+// truth by one sample).
+const Eigen::Vector3d& IntervalRate(const ImuRecording& imu, size_t i) {
+  return imu.gyro_rad_s[i + 1];
+}
+
+double AccelWeight(const Eigen::Vector3d& accel_g, double tolerance_g) {
+  const double x = (accel_g.norm() - 1.0) / tolerance_g;
+  return 1.0 / (1.0 + x * x);
+}
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+}  // namespace
+
+std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu,
+                                          const EstimatorOptions& options) {
+  std::vector<NodeSegment> nodes;
+  const size_t n = imu.size();
+  if (n == 0) return nodes;
+  const double median_dt_s = MedianInterval(imu);
+  size_t stride = 1;
+  if (options.node_spacing_s > 0 && median_dt_s > 0) {
+    stride = std::max<size_t>(1, static_cast<size_t>(std::lround(options.node_spacing_s / median_dt_s)));
+  }
+  size_t begin = 0;
+  while (begin < n) {
+    size_t end = std::min(n, begin + stride);
+    // A gap ends the segment before it, and starts one of its own.
+    for (size_t i = begin; i + 1 < end; ++i) {
+      if (imu.timestamp_s[i + 1] - imu.timestamp_s[i] > options.max_gap_s) {
+        end = i + 1;
+        break;
+      }
+    }
+    if (end == n && begin + 1 < n) end = n - 1;  // the last sample is a node of its own
+    NodeSegment node;
+    node.begin = begin;
+    node.end = end;
+    nodes.push_back(node);
+    begin = end;
+  }
+  const double t0 = imu.timestamp_s.front();
+  for (NodeSegment& node : nodes) {
+    node.bias_knot = options.bias_knot_spacing_s > 0
+                         ? static_cast<int>((imu.timestamp_s[node.begin] - t0) /
+                                            options.bias_knot_spacing_s)
+                         : 0;
+  }
+  return nodes;
+}
+
+void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
+                  const std::vector<Eigen::Vector3d>& bias_rad_s,
+                  std::vector<NodeSegment>* nodes) {
+  const size_t n = imu.size();
+  const double median_dt_s = MedianInterval(imu);
+  for (size_t k = 0; k < nodes->size(); ++k) {
+    NodeSegment& node = (*nodes)[k];
+    const Eigen::Vector3d& bias = bias_rad_s[std::min<size_t>(node.bias_knot, bias_rad_s.size() - 1)];
+    Eigen::Quaterniond delta_q = Eigen::Quaterniond::Identity();
+    Eigen::Matrix3d j_bias = Eigen::Matrix3d::Zero();
+    Eigen::Matrix3d j_scale = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d direction_sum = Eigen::Vector3d::Zero();
+    Eigen::Vector3d delta_v = Eigen::Vector3d::Zero();
+    double weight_sum = 0.0;
+    double longest = 0.0;
+    const bool has_next = k + 1 < nodes->size();
+    for (size_t i = node.begin; i < node.end; ++i) {
+      // Accelerometer direction of sample i in the node's frame: R(dR_begin->i) u_i.
+      const double dt_s = i + 1 < n ? imu.timestamp_s[i + 1] - imu.timestamp_s[i] : 0.0;
+      // Each sample weighs by the time it stands for; across a gap, by a typical interval.
+      const double represented_s = dt_s > 0 && dt_s <= options.max_gap_s ? dt_s : median_dt_s;
+      const double weight_s =
+          AccelWeight(imu.accel_g[i], options.accel_magnitude_tolerance_g) * represented_s;
+      const double norm = imu.accel_g[i].norm();
+      if (norm > 1e-6) {
+        direction_sum += weight_s * (delta_q * (imu.accel_g[i] / norm));
+        weight_sum += weight_s;
+      }
+      if (!has_next) break;
+      delta_v += (delta_q * imu.accel_g[i]) * (kStandardGravityMS2 * dt_s);
+      // dR' = dR Exp(w dt); J' = Exp(w dt)^T J - Jr(w dt) dt, Jr ~ I - [w dt]x / 2. A scale
+      // error s changes the true rate by -diag(w) s, hence J_scale' = D^T J_scale - Jr diag(w) dt.
+      const Eigen::Vector3d rate = IntervalRate(imu, i) - bias;
+      const Eigen::Vector3d rotation = rate * dt_s;
+      const Eigen::Quaterniond step = Exp<double>(rotation);
+      const Eigen::Matrix3d step_transpose = step.conjugate().toRotationMatrix();
+      const Eigen::Matrix3d jr_dt = (Eigen::Matrix3d::Identity() - 0.5 * Skew(rotation)) * dt_s;
+      j_bias = step_transpose * j_bias - jr_dt;
+      j_scale = step_transpose * j_scale - jr_dt * rate.asDiagonal();
+      delta_q = (delta_q * step).normalized();
+      longest = std::max(longest, dt_s);
+    }
+    if (node.begin == node.end) {  // the last node: its own sample
+      const double norm = imu.accel_g[node.begin].norm();
+      if (norm > 1e-6) {
+        const double weight_s =
+            AccelWeight(imu.accel_g[node.begin], options.accel_magnitude_tolerance_g) * median_dt_s;
+        direction_sum = weight_s * imu.accel_g[node.begin] / norm;
+        weight_sum = weight_s;
+      }
+    }
+    node.delta_q = delta_q;
+    node.j_bias = j_bias;
+    node.j_scale = j_scale;
+    node.duration_s = has_next ? imu.timestamp_s[(*nodes)[k + 1].begin] - imu.timestamp_s[node.begin] : 0.0;
+    node.longest_interval_s = longest;
+    node.accel_weight_s = weight_sum;
+    node.delta_v_imu_m_s = delta_v;
+    node.accel_direction_imu =
+        weight_sum > 0 ? Eigen::Vector3d(direction_sum / weight_sum) : Eigen::Vector3d::UnitZ();
+  }
+}
+
+std::vector<RestPeriod> DetectRestPeriods(const ImuRecording& imu,
+                                          const EstimatorOptions& options) {
+  // Grow a window while every gyro sample stays small (the static-period bias is already removed,
+  // so a body turning slowly at a constant rate is not mistaken for a rest) and the accelerometer
+  // stays near its running mean: a linear-time scan with no rolling window length to tune.
+  std::vector<RestPeriod> rests;
+  const size_t n = imu.size();
+  size_t begin = 0;
+  while (begin < n) {
+    Eigen::Vector3d accel_ref = imu.accel_g[begin];
+    Eigen::Vector3d gyro_sum = Eigen::Vector3d::Zero();
+    Eigen::Vector3d accel_sum = Eigen::Vector3d::Zero();
+    size_t end = begin;
+    while (end < n) {
+      const size_t count = end - begin;
+      if (count >= 8) {  // compare against the running mean once it is meaningful
+        accel_ref = accel_sum / static_cast<double>(count);
+      }
+      if (imu.gyro_rad_s[end].cwiseAbs().maxCoeff() > options.rest_max_gyro_rad_s ||
+          (imu.accel_g[end] - accel_ref).cwiseAbs().maxCoeff() > options.rest_max_accel_g) {
+        break;
+      }
+      if (end > begin && imu.timestamp_s[end] - imu.timestamp_s[end - 1] > options.max_gap_s) break;
+      gyro_sum += imu.gyro_rad_s[end];
+      accel_sum += imu.accel_g[end];
+      ++end;
+    }
+    if (end > begin + 1 &&
+        imu.timestamp_s[end - 1] - imu.timestamp_s[begin] >= options.rest_min_duration_s) {
+      RestPeriod rest;
+      rest.begin = begin;
+      rest.end = end;
+      rest.mean_gyro_rad_s = gyro_sum / static_cast<double>(end - begin);
+      rests.push_back(rest);
+      begin = end;
+    } else {
+      ++begin;
+    }
+  }
+  return rests;
+}
+
+Trajectory InterpolateSamples(const ImuRecording& imu, const std::vector<NodeSegment>& nodes,
+                              const std::vector<Eigen::Quaterniond>& q_world_imu_nodes,
+                              const std::vector<Eigen::Vector3d>& bias_rad_s,
+                              const Eigen::Vector3d& gyro_scale_error) {
+  Trajectory trajectory;
+  trajectory.timestamp_s = imu.timestamp_s;
+  trajectory.q_world_body.resize(imu.size());
+  std::vector<Eigen::Quaterniond> forward;
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    const NodeSegment& node = nodes[k];
+    const Eigen::Vector3d& bias = bias_rad_s[std::min<size_t>(node.bias_knot, bias_rad_s.size() - 1)];
+    Eigen::Quaterniond q = q_world_imu_nodes[k];
+    if (k + 1 == nodes.size()) {
+      trajectory.q_world_body[node.begin] = q;
+      break;
+    }
+    forward.clear();
+    for (size_t i = node.begin; i < node.end; ++i) {
+      forward.push_back(q);
+      const double dt_s = imu.timestamp_s[i + 1] - imu.timestamp_s[i];
+      const Eigen::Vector3d rate = IntervalRate(imu, i) - bias;
+      q = (q * Exp<double>((rate - rate.cwiseProduct(gyro_scale_error)) * dt_s)).normalized();
+    }
+    // Spread the mismatch at the next node linearly in time over the segment.
+    const Eigen::Vector3d mismatch = Log<double>(q.conjugate() * q_world_imu_nodes[k + 1]);
+    const double t_begin = imu.timestamp_s[node.begin];
+    const double duration_s = imu.timestamp_s[node.end] - t_begin;
+    for (size_t i = node.begin; i < node.end; ++i) {
+      const double f = duration_s > 0 ? (imu.timestamp_s[i] - t_begin) / duration_s : 0.0;
+      trajectory.q_world_body[i] = (forward[i - node.begin] * Exp<double>(f * mismatch)).normalized();
+    }
+  }
+  return trajectory;
+}
+
+}  // namespace orientrack

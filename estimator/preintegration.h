@@ -1,0 +1,68 @@
+// From IMU samples to trajectory nodes: which samples each node stands for, the gyro integrated
+// between nodes, and the accelerometer directions gathered into each node's body frame.
+#ifndef ORIENTRACK_ESTIMATOR_PREINTEGRATION_H_
+#define ORIENTRACK_ESTIMATOR_PREINTEGRATION_H_
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "estimator/estimator_options.h"
+#include "io/calibration.h"
+#include "io/recordings.h"
+
+namespace orientrack {
+
+// Node k sits at sample begin; it stands for samples [begin, end) (end = next node's begin; the
+// last node stands for its own sample only).
+struct NodeSegment {
+  size_t begin = 0;
+  size_t end = 0;
+  int bias_knot = 0;
+  // Gyro integrated from this node to the next, with bias_lin removed: dR = prod Exp(w dt).
+  Eigen::Quaterniond delta_q = Eigen::Quaterniond::Identity();
+  Eigen::Matrix3d j_bias = Eigen::Matrix3d::Zero();  // d dR / d bias, right perturbation [s]
+  Eigen::Matrix3d j_scale = Eigen::Matrix3d::Zero(); // d dR / d scale-factor error [rad]
+  double duration_s = 0.0;                           // to the next node
+  double longest_interval_s = 0.0;
+  // Accelerometer: weighted mean unit direction in this node's body frame, and the summed weight
+  // sum_k w_k dt_k [s] (w_k from the |a| - 1 g fall-off).
+  Eigen::Vector3d accel_direction_imu = Eigen::Vector3d::UnitZ();
+  double accel_weight_s = 0.0;
+  // Specific force integrated to the next node in this node's body frame [m/s].
+  Eigen::Vector3d delta_v_imu_m_s = Eigen::Vector3d::Zero();
+  bool at_rest = false;  // inside a detected rest period
+};
+
+
+struct RestPeriod {
+  size_t begin = 0;
+  size_t end = 0;
+  Eigen::Vector3d mean_gyro_rad_s = Eigen::Vector3d::Zero();
+};
+
+// Node boundaries: every max(1, round(node_spacing_s / median dt)) samples, and at both ends of
+// every gap (interval > max_gap_s). node_spacing_s = 0 puts a node at every sample.
+std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const EstimatorOptions& options);
+
+// Fills delta_q, j_bias, durations and accelerometer terms for the bias `bias_rad_s` (one per
+// knot). The sample interval [t_i, t_i+1] turns at gyro_rad_s[i+1]: a gyro sample is the mean
+// rate over the interval ending at its timestamp.
+void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
+                  const std::vector<Eigen::Vector3d>& bias_rad_s, std::vector<NodeSegment>* nodes);
+
+// Windows of at least rest_min_duration_s where gyro and accel stay within their rest bounds.
+std::vector<RestPeriod> DetectRestPeriods(const ImuRecording& imu, const EstimatorOptions& options);
+
+// The per-sample trajectory from solved node orientations: each node's orientation integrated
+// forward with the bias-corrected gyro, the mismatch at the next node spread linearly over time.
+Trajectory InterpolateSamples(const ImuRecording& imu, const std::vector<NodeSegment>& nodes,
+                              const std::vector<Eigen::Quaterniond>& q_world_imu_nodes,
+                              const std::vector<Eigen::Vector3d>& bias_rad_s,
+                              const Eigen::Vector3d& gyro_scale_error);
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_ESTIMATOR_PREINTEGRATION_H_

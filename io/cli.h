@@ -1,0 +1,38 @@
+// What every command-line tool shares: how it fails, and how it shows progress.
+// Exit status: 0 success, 1 bad input file or failed run, 2 bad flags.
+#ifndef ORIENTRACK_IO_CLI_H_
+#define ORIENTRACK_IO_CLI_H_
+
+#include <cstdio>
+#include <string>
+
+namespace orientrack {
+
+constexpr int kExitBadInput = 1;
+constexpr int kExitBadFlags = 2;
+
+// "tool: error: message" on stderr; returns kExitBadInput.
+inline int Fail(const char* tool, const std::string& message) {
+  std::fprintf(stderr, "%s: error: %s\n", tool, message.c_str());
+  return kExitBadInput;
+}
+
+// "tool: error: --flag=value: rule" on stderr; returns kExitBadFlags.
+inline int FailFlag(const char* tool, const std::string& flag, const std::string& value,
+                    const std::string& rule) {
+  std::fprintf(stderr, "%s: error: --%s=%s: %s\n", tool, flag.c_str(), value.c_str(), rule.c_str());
+  return kExitBadFlags;
+}
+
+// Turns an options struct's IsValid() message "Struct::field = value: rule" into the flag's words
+// "--field=value: rule", since flags carry the fields' names.
+inline std::string OptionErrorAsFlag(const std::string& message) {
+  const size_t scope = message.find("::");
+  const size_t equals = message.find(" = ");
+  if (scope == std::string::npos || equals == std::string::npos || equals < scope) return message;
+  return "--" + message.substr(scope + 2, equals - scope - 2) + "=" + message.substr(equals + 3);
+}
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_IO_CLI_H_

@@ -1,0 +1,269 @@
+#include "io/csv.h"
+
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "io/atomic_file.h"
+#include "io/calibration.h"
+
+namespace orientrack {
+namespace {
+
+// One field of a line: its text (whitespace trimmed) and its 1-based character column.
+struct Field {
+  std::string text;
+  size_t column = 1;
+};
+
+bool IsBlank(char c) { return c == ' ' || c == '\t'; }
+
+// A field for messages: printable, at most 40 characters.
+std::string Quote(const std::string& text) {
+  std::string out = "'";
+  for (size_t i = 0; i < text.size() && i < 40; ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (std::isprint(c)) {
+      out += static_cast<char>(c);
+    } else {
+      char buffer[8];
+      std::snprintf(buffer, sizeof(buffer), "\\x%02x", c);
+      out += buffer;
+    }
+  }
+  if (text.size() > 40) out += "...";
+  return out + "'";
+}
+
+std::vector<Field> SplitFields(const std::string& line) {
+  std::vector<Field> fields;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = line.find(',', start);
+    const size_t end = comma == std::string::npos ? line.size() : comma;
+    size_t begin = start;
+    size_t stop = end;
+    while (begin < stop && IsBlank(line[begin])) ++begin;
+    while (stop > begin && IsBlank(line[stop - 1])) --stop;
+    fields.push_back({line.substr(begin, stop - begin), begin + 1});
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return fields;
+}
+
+// Strict: the whole field must be a decimal floating-point number, finite.
+bool ParseNumber(const std::string& where, const std::string& column_name, const Field& field,
+                 double* value, std::string* error) {
+  const std::string prefix =
+      where + ":" + std::to_string(field.column) + ": column '" + column_name + "': ";
+  if (field.text.empty()) {
+    *error = prefix + "empty field (expected a number)";
+    return false;
+  }
+  for (char c : field.text) {
+    if (!(std::isdigit(static_cast<unsigned char>(c)) || c == '+' || c == '-' || c == '.' ||
+          c == 'e' || c == 'E')) {
+      const bool special =
+          std::strchr("nNiI", field.text[field.text.find_first_not_of("+-")]) != nullptr;
+      *error = prefix + "expected a finite number, got " + Quote(field.text) +
+               (special ? " (NaN and infinity are not allowed)" : "");
+      return false;
+    }
+  }
+  errno = 0;
+  char* end = nullptr;
+  const double parsed = std::strtod(field.text.c_str(), &end);
+  if (end != field.text.c_str() + field.text.size()) {
+    *error = prefix + "expected a number, got " + Quote(field.text);
+    return false;
+  }
+  if (!std::isfinite(parsed)) {
+    *error = prefix + "number out of range: " + Quote(field.text);
+    return false;
+  }
+  *value = parsed;
+  return true;
+}
+
+// Walks the text line by line: comments ('#') and blank lines skipped, '\r' before '\n'
+// tolerated, the first other line must be the header; every later line gives `expected.size()`
+// numbers to `on_row`.
+template <typename OnRow>
+bool ParseTable(const std::string& text, const std::string& name,
+                const std::vector<std::string>& expected, OnRow on_row, size_t* rows,
+                std::string* error) {
+  std::string header_text;
+  for (size_t i = 0; i < expected.size(); ++i) header_text += (i ? "," : "") + expected[i];
+  bool have_header = false;
+  *rows = 0;
+  size_t line_number = 0;
+  size_t start = 0;
+  std::vector<double> values(expected.size());
+  while (start < text.size()) {
+    size_t newline = text.find('\n', start);
+    if (newline == std::string::npos) newline = text.size();
+    std::string line = text.substr(start, newline - start);
+    start = newline + 1;
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line_number == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // BOM
+    size_t first = 0;
+    while (first < line.size() && IsBlank(line[first])) ++first;
+    if (first == line.size() || line[first] == '#') continue;
+    const std::string where = name + ":" + std::to_string(line_number);
+    const std::vector<Field> fields = SplitFields(line);
+    if (!have_header) {
+      bool matches = fields.size() == expected.size();
+      for (size_t i = 0; matches && i < fields.size(); ++i) {
+        std::string lower = fields[i].text;
+        for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        matches = lower == expected[i];
+      }
+      if (!matches) {
+        *error = where + ": expected the header line '" + header_text + "', got " + Quote(line);
+        return false;
+      }
+      have_header = true;
+      continue;
+    }
+    if (fields.size() != expected.size()) {
+      *error = where + ": expected " + std::to_string(expected.size()) + " columns (" +
+               header_text + "), got " + std::to_string(fields.size());
+      return false;
+    }
+    for (size_t i = 0; i < fields.size(); ++i) {
+      if (!ParseNumber(where, expected[i], fields[i], &values[i], error)) return false;
+    }
+    if (!on_row(where, values, error)) return false;
+    ++*rows;
+  }
+  if (!have_header) {
+    *error = name + ": no samples (empty file; expected the header line '" + header_text + "')";
+    return false;
+  }
+  if (*rows == 0) {
+    *error = name + ": no samples (only the header line)";
+    return false;
+  }
+  return true;
+}
+
+bool ReadWholeFile(const std::string& path, std::string* text, std::string* error) {
+  errno = 0;
+  std::ifstream file(path, std::ios::binary);
+  if (!file) {
+    *error = path + ": cannot open: " + std::strerror(errno);
+    return false;
+  }
+  std::ostringstream buffer;
+  buffer << file.rdbuf();
+  if (file.bad()) {
+    *error = path + ": read failed: " + std::strerror(errno);
+    return false;
+  }
+  *text = buffer.str();
+  return true;
+}
+
+}  // namespace
+
+bool ParseImuCsv(const std::string& text, const std::string& name, ImuRecording* imu,
+                 std::string* error) {
+  ImuRecording parsed;
+  parsed.source = name;
+  const std::vector<std::string> columns = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
+  auto on_row = [&](const std::string&, const std::vector<double>& v, std::string*) {
+    parsed.timestamp_s.push_back(v[0]);
+    parsed.gyro_rad_s.emplace_back(v[1], v[2], v[3]);
+    parsed.accel_g.emplace_back(Eigen::Vector3d(v[4], v[5], v[6]) / kStandardGravityMS2);
+    return true;
+  };
+  size_t rows = 0;
+  if (!ParseTable(text, name, columns, on_row, &rows, error)) return false;
+  *imu = std::move(parsed);
+  return true;
+}
+
+bool ReadImuCsv(const std::string& path, ImuRecording* imu, std::string* error) {
+  std::string text;
+  return ReadWholeFile(path, &text, error) && ParseImuCsv(text, path, imu, error);
+}
+
+bool ParseTrajectoryCsv(const std::string& text, const std::string& name, Trajectory* trajectory,
+                        std::string* error) {
+  Trajectory parsed;
+  const std::vector<std::string> columns = {"t", "qw", "qx", "qy", "qz"};
+  auto on_row = [&](const std::string& where, const std::vector<double>& v, std::string* err) {
+    if (!parsed.timestamp_s.empty() && !(v[0] > parsed.timestamp_s.back())) {
+      char buffer[128];
+      std::snprintf(buffer, sizeof(buffer), ": column 't': time %.9f s is not after %.9f s", v[0],
+                    parsed.timestamp_s.back());
+      *err = where + buffer;
+      return false;
+    }
+    const Eigen::Quaterniond q(v[1], v[2], v[3], v[4]);  // w first in files
+    const double norm = q.norm();
+    if (!(norm > 1e-9) || !std::isfinite(norm)) {
+      *err = where + ": quaternion (" + std::to_string(v[1]) + ", " + std::to_string(v[2]) + ", " +
+             std::to_string(v[3]) + ", " + std::to_string(v[4]) + ") has zero norm";
+      return false;
+    }
+    parsed.timestamp_s.push_back(v[0]);
+    parsed.q_world_body.push_back(q.normalized());
+    return true;
+  };
+  size_t rows = 0;
+  if (!ParseTable(text, name, columns, on_row, &rows, error)) return false;
+  *trajectory = std::move(parsed);
+  return true;
+}
+
+bool ReadTrajectoryCsv(const std::string& path, Trajectory* trajectory, std::string* error) {
+  std::string text;
+  return ReadWholeFile(path, &text, error) && ParseTrajectoryCsv(text, path, trajectory, error);
+}
+
+bool WriteTrajectoryCsv(const std::string& path, const Trajectory& trajectory, std::string* error) {
+  if (trajectory.q_world_body.size() != trajectory.timestamp_s.size()) {
+    *error = path + ": trajectory has " + std::to_string(trajectory.timestamp_s.size()) +
+             " timestamps but " + std::to_string(trajectory.q_world_body.size()) + " quaternions";
+    return false;
+  }
+  std::string out = "t,qw,qx,qy,qz\n";
+  out.reserve(out.size() + trajectory.size() * 80);
+  char line[256];
+  for (size_t k = 0; k < trajectory.size(); ++k) {
+    const Eigen::Quaterniond& q = trajectory.q_world_body[k];
+    std::snprintf(line, sizeof(line), "%.9f,%.9f,%.9f,%.9f,%.9f\n", trajectory.timestamp_s[k],
+                  q.w(), q.x(), q.y(), q.z());
+    out += line;
+  }
+  return WriteFileAtomically(path, out, error);
+}
+
+bool WriteImuCsv(const std::string& path, const ImuRecording& imu, std::string* error) {
+  if (imu.gyro_rad_s.size() != imu.size() || imu.accel_g.size() != imu.size()) {
+    *error = path + ": IMU recording has inconsistent sizes";
+    return false;
+  }
+  std::string out = "t,gx,gy,gz,ax,ay,az\n";
+  char line[320];
+  for (size_t k = 0; k < imu.size(); ++k) {
+    const Eigen::Vector3d& w = imu.gyro_rad_s[k];
+    const Eigen::Vector3d a = imu.accel_g[k] * kStandardGravityMS2;
+    std::snprintf(line, sizeof(line), "%.9f,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g\n",
+                  imu.timestamp_s[k], w.x(), w.y(), w.z(), a.x(), a.y(), a.z());
+    out += line;
+  }
+  return WriteFileAtomically(path, out, error);
+}
+
+}  // namespace orientrack

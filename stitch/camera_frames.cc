@@ -1,0 +1,357 @@
+#include "stitch/camera_frames.h"
+
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "io/atomic_file.h"
+#include "io/load.h"
+#include "io/pickle.h"
+
+namespace orientrack::stitch {
+namespace {
+
+bool IsDirectory(const std::string& path) {
+  struct stat info;
+  return stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode);
+}
+
+std::string JoinPath(const std::string& folder, const std::string& name) {
+  if (!folder.empty() && folder.back() == '/') return folder + name;
+  return folder + "/" + name;
+}
+
+std::string Trim(const std::string& text) {
+  const size_t begin = text.find_first_not_of(" \t\r");
+  if (begin == std::string::npos) return "";
+  const size_t end = text.find_last_not_of(" \t\r");
+  return text.substr(begin, end - begin + 1);
+}
+
+bool ReadTimestampsCsv(const std::string& path, std::vector<std::string>* names,
+                       std::vector<double>* timestamps_s, std::string* error) {
+  std::ifstream in(path);
+  if (!in) {
+    *error = path + ": cannot open (a camera folder needs timestamps.csv with header frame,t)";
+    return false;
+  }
+  std::string line;
+  int line_number = 0;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    ++line_number;
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty() || trimmed[0] == '#') continue;
+    if (!header_seen) {
+      if (trimmed != "frame,t") {
+        *error = path + ": line " + std::to_string(line_number) + ": expected header 'frame,t', got '" +
+                 trimmed + "'";
+        return false;
+      }
+      header_seen = true;
+      continue;
+    }
+    const size_t comma = trimmed.find(',');
+    if (comma == std::string::npos || trimmed.find(',', comma + 1) != std::string::npos) {
+      *error = path + ": line " + std::to_string(line_number) + ": expected 2 columns";
+      return false;
+    }
+    const std::string name = Trim(trimmed.substr(0, comma));
+    const std::string t_text = Trim(trimmed.substr(comma + 1));
+    char* end = nullptr;
+    const double t_s = std::strtod(t_text.c_str(), &end);
+    if (t_text.empty() || end == nullptr || *end != '\0' || !std::isfinite(t_s)) {
+      *error = path + ": line " + std::to_string(line_number) + ": field 't': '" + t_text +
+               "' is not a finite number";
+      return false;
+    }
+    if (name.empty()) {
+      *error = path + ": line " + std::to_string(line_number) + ": field 'frame' is empty";
+      return false;
+    }
+    names->push_back(name);
+    timestamps_s->push_back(t_s);
+  }
+  if (!header_seen) {
+    *error = path + ": empty (expected header 'frame,t')";
+    return false;
+  }
+  return true;
+}
+
+std::string FrameFileName(int64_t k) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "frame_%06lld.png", static_cast<long long>(k));
+  return name;
+}
+
+bool ReadCameraFolder(const std::string& folder, CameraRecording* camera, std::string* error) {
+  std::vector<std::string> names;
+  std::vector<double> timestamps_s;
+  const std::string csv_path = JoinPath(folder, "timestamps.csv");
+  if (!ReadTimestampsCsv(csv_path, &names, &timestamps_s, error)) return false;
+  if (names.empty()) {
+    *error = csv_path + ": no frames listed (empty recording)";
+    return false;
+  }
+  int rows = 0, cols = 0;
+  std::vector<uint8_t*> destination(1);
+  for (size_t k = 0; k < names.size(); ++k) {
+    std::string name = names[k];
+    if (name.find_first_not_of("0123456789") == std::string::npos) {
+      name = FrameFileName(std::stoll(name));  // a bare frame number
+    }
+    const std::string image_path = JoinPath(folder, name);
+    cv::Mat bgr;
+    try {
+      bgr = cv::imread(image_path, cv::IMREAD_COLOR);
+    } catch (const cv::Exception& e) {
+      *error = image_path + ": cannot read image: " + e.what();
+      return false;
+    }
+    if (bgr.empty()) {
+      *error = image_path + ": cannot read image (missing or not an image)";
+      return false;
+    }
+    if (k == 0) {
+      rows = bgr.rows;
+      cols = bgr.cols;
+      *camera = MakeCameraRecording(rows, cols, static_cast<int64_t>(names.size()));
+    } else if (bgr.rows != rows || bgr.cols != cols) {
+      std::ostringstream message;
+      message << image_path << ": frame size " << bgr.rows << " x " << bgr.cols
+              << " differs from the first frame's " << rows << " x " << cols;
+      *error = message.str();
+      return false;
+    }
+    cv::Mat rgb;
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    if (!rgb.isContinuous()) rgb = rgb.clone();
+    detail::StoreFrames({rgb.ptr<uint8_t>()}, static_cast<int64_t>(k), 0, rows, &camera->frames);
+  }
+  camera->timestamp_s = timestamps_s;
+  camera->source = folder;
+  return true;
+}
+
+}  // namespace
+
+CameraRecording MakeCameraRecording(int rows, int cols, int64_t num_frames) {
+  CameraRecording camera;
+  camera.frames.dtype = DType::kUint8;
+  camera.frames.shape = {rows, cols, 3, num_frames};
+  camera.frames.fortran_order = false;
+  camera.frames.bytes.assign(static_cast<size_t>(rows) * cols * 3 * num_frames, 0);
+  camera.timestamp_s.assign(num_frames, 0.0);
+  return camera;
+}
+
+bool LoadCameraFrames(const std::string& path, CameraRecording* camera, std::string* error) {
+  if (IsDirectory(path)) return ReadCameraFolder(path, camera, error);
+  return LoadCameraPickle(path, camera, error);
+}
+
+bool ValidateCameraRecording(const CameraRecording& camera, const CameraModel& model,
+                             std::string* error) {
+  const NdArray& frames = camera.frames;
+  const std::string& name = camera.source.empty() ? std::string("camera") : camera.source;
+  if (frames.dtype != DType::kUint8) {
+    *error = name + ": key 'cam': expected uint8 frames, got dtype " + DTypeName(frames.dtype);
+    return false;
+  }
+  if (frames.Rank() != 4 || frames.shape[0] != model.rows() || frames.shape[1] != model.cols() ||
+      frames.shape[2] != 3) {
+    std::ostringstream message;
+    message << name << ": key 'cam': expected frames of " << model.rows() << " x " << model.cols()
+            << " x 3 (rows, cols, RGB, K) for the camera model, got shape "
+            << frames.ShapeString();
+    *error = message.str();
+    return false;
+  }
+  if (frames.shape[3] == 0) {
+    *error = name + ": key 'cam': the recording has no frames";
+    return false;
+  }
+  if (static_cast<int64_t>(frames.bytes.size()) != frames.NumElements()) {
+    *error = name + ": key 'cam': data size does not match shape " + frames.ShapeString();
+    return false;
+  }
+  if (static_cast<int64_t>(camera.timestamp_s.size()) != frames.shape[3]) {
+    std::ostringstream message;
+    message << name << ": key 'ts': " << camera.timestamp_s.size() << " timestamps for "
+            << frames.shape[3] << " frames";
+    *error = message.str();
+    return false;
+  }
+  for (size_t k = 0; k < camera.timestamp_s.size(); ++k) {
+    if (!std::isfinite(camera.timestamp_s[k])) {
+      *error = name + ": key 'ts': timestamp " + std::to_string(k) + " is not finite";
+      return false;
+    }
+  }
+  return true;
+}
+
+bool WriteCameraPickle(const std::string& path, const CameraRecording& camera,
+                       std::string* error) {
+  ArrayDict arrays;
+  arrays["cam"] = camera.frames;
+  NdArray ts;
+  ts.dtype = DType::kFloat64;
+  ts.shape = {1, static_cast<int64_t>(camera.timestamp_s.size())};
+  ts.bytes.resize(camera.timestamp_s.size() * sizeof(double));
+  if (!camera.timestamp_s.empty()) {
+    std::memcpy(ts.bytes.data(), camera.timestamp_s.data(), ts.bytes.size());
+  }
+  arrays["ts"] = std::move(ts);
+  return WritePickleProtocol0(path, arrays, error);
+}
+
+bool WriteCameraFolder(const std::string& folder, const CameraRecording& camera,
+                       std::string* error) {
+  if (!IsDirectory(folder) && mkdir(folder.c_str(), 0755) != 0) {
+    *error = folder + ": cannot create folder: " + std::strerror(errno);
+    return false;
+  }
+  const NdArray& frames = camera.frames;
+  const int rows = static_cast<int>(frames.shape[0]);
+  const int cols = static_cast<int>(frames.shape[1]);
+  cv::Mat rgb(rows, cols, CV_8UC3), bgr;
+  std::ostringstream csv;
+  csv << "frame,t\n";
+  for (int64_t k = 0; k < camera.NumFrames(); ++k) {
+    detail::ExtractFrames(frames, k, {rgb.ptr<uint8_t>()}, 0, rows);
+    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+    std::vector<uint8_t> png;
+    try {
+      if (!cv::imencode(".png", bgr, png)) {
+        *error = folder + ": cannot encode frame " + std::to_string(k) + " as PNG";
+        return false;
+      }
+    } catch (const cv::Exception& e) {
+      *error = folder + ": cannot encode frame " + std::to_string(k) + ": " + e.what();
+      return false;
+    }
+    const std::string name = FrameFileName(k);
+    if (!WriteFileAtomically(JoinPath(folder, name), std::string(png.begin(), png.end()), error)) {
+      return false;
+    }
+    char t_text[64];
+    std::snprintf(t_text, sizeof(t_text), "%.9f", camera.timestamp_s[k]);
+    csv << name << "," << t_text << "\n";
+  }
+  return WriteFileAtomically(JoinPath(folder, "timestamps.csv"), csv.str(), error);
+}
+
+namespace detail {
+namespace {
+
+#if defined(__SSE2__)
+// 16 samples x 16 frames of a C-order recording (sample stride `stride` bytes, frames adjacent)
+// -> 16 contiguous bytes in each frame's buffer. Four rounds of interleaving row i with row
+// i + 8 transpose a 16 x 16 byte matrix.
+void Transpose16x16(const uint8_t* in, int64_t stride, uint8_t* const* out, int64_t offset) {
+  __m128i x[16], y[16];
+  for (int i = 0; i < 16; ++i) {
+    x[i] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in + i * stride));
+  }
+  for (int round = 0; round < 4; ++round) {
+    for (int i = 0; i < 8; ++i) {
+      y[2 * i] = _mm_unpacklo_epi8(x[i], x[i + 8]);
+      y[2 * i + 1] = _mm_unpackhi_epi8(x[i], x[i + 8]);
+    }
+    for (int i = 0; i < 16; ++i) x[i] = y[i];
+  }
+  for (int j = 0; j < 16; ++j) {
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out[j] + offset), x[j]);
+  }
+}
+#endif
+
+}  // namespace
+
+void ExtractFrames(const NdArray& frames, int64_t first, const std::vector<uint8_t*>& dst,
+                   int row_begin, int row_end) {
+  const int64_t rows = frames.shape[0], cols = frames.shape[1], num_frames = frames.shape[3];
+  const int64_t count = static_cast<int64_t>(dst.size());
+  const uint8_t* src = frames.bytes.data();
+  if (!frames.fortran_order) {
+    // offset = ((r * cols + c) * 3 + ch) * K + k: the batch's bytes of one sample are adjacent.
+#if defined(__SSE2__)
+    if (count % 16 == 0 && (cols * 3) % 16 == 0) {
+      for (int64_t r = row_begin; r < row_end; ++r) {
+        for (int64_t sample = r * cols * 3; sample < (r + 1) * cols * 3; sample += 16) {
+          for (int64_t j = 0; j < count; j += 16) {
+            Transpose16x16(src + sample * num_frames + first + j, num_frames, dst.data() + j,
+                           sample);
+          }
+        }
+      }
+      return;
+    }
+#endif
+    for (int64_t r = row_begin; r < row_end; ++r) {
+      for (int64_t c = 0; c < cols; ++c) {
+        for (int64_t ch = 0; ch < 3; ++ch) {
+          const int64_t sample = (r * cols + c) * 3 + ch;
+          const uint8_t* in = src + sample * num_frames + first;
+          for (int64_t j = 0; j < count; ++j) dst[j][sample] = in[j];
+        }
+      }
+    }
+    return;
+  }
+  // offset = r + rows * (c + cols * (ch + 3 * k)): one frame is one contiguous block.
+  for (int64_t j = 0; j < count; ++j) {
+    uint8_t* out = dst[j];
+    for (int64_t ch = 0; ch < 3; ++ch) {
+      for (int64_t c = 0; c < cols; ++c) {
+        const uint8_t* in = src + rows * (c + cols * (ch + 3 * (first + j)));
+        for (int64_t r = row_begin; r < row_end; ++r) out[(r * cols + c) * 3 + ch] = in[r];
+      }
+    }
+  }
+}
+
+void StoreFrames(const std::vector<const uint8_t*>& src, int64_t first, int row_begin,
+                 int row_end, NdArray* frames) {
+  const int64_t rows = frames->shape[0], cols = frames->shape[1], num_frames = frames->shape[3];
+  const int64_t count = static_cast<int64_t>(src.size());
+  uint8_t* dst = frames->bytes.data();
+  if (!frames->fortran_order) {
+    for (int64_t r = row_begin; r < row_end; ++r) {
+      for (int64_t c = 0; c < cols; ++c) {
+        for (int64_t ch = 0; ch < 3; ++ch) {
+          const int64_t sample = (r * cols + c) * 3 + ch;
+          uint8_t* out = dst + sample * num_frames + first;
+          for (int64_t j = 0; j < count; ++j) out[j] = src[j][sample];
+        }
+      }
+    }
+    return;
+  }
+  for (int64_t j = 0; j < count; ++j) {
+    const uint8_t* in = src[j];
+    for (int64_t ch = 0; ch < 3; ++ch) {
+      for (int64_t c = 0; c < cols; ++c) {
+        uint8_t* out = dst + rows * (c + cols * (ch + 3 * (first + j)));
+        for (int64_t r = row_begin; r < row_end; ++r) out[r] = in[(r * cols + c) * 3 + ch];
+      }
+    }
+  }
+}
+
+}  // namespace detail
+}  // namespace orientrack::stitch

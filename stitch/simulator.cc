@@ -1,0 +1,310 @@
+#include "stitch/simulator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "io/interrupt.h"
+#include "stitch/camera_frames.h"
+#include "stitch/fast_math.h"
+
+namespace orientrack::stitch {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kFramesPerBatch = 16;
+
+bool OptionFail(const std::string& field, double value, const char* rule, std::string* error) {
+  std::ostringstream message;
+  message << "RenderOptions::" << field << " = " << value << ": " << rule;
+  *error = message.str();
+  return false;
+}
+
+// Counter-based noise: the same (seed, frame, sample) always gives the same value, whatever the
+// thread count.
+uint64_t SplitMix64(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+void GaussianPair(uint64_t key, float* a, float* b) {
+  const uint64_t bits = SplitMix64(key);
+  const double u1 = ((bits >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+  const double u2 = ((SplitMix64(bits) >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+  const double radius = std::sqrt(-2.0 * std::log(u1));
+  *a = static_cast<float>(radius * std::cos(2.0 * kPi * u2));
+  *b = static_cast<float>(radius * std::sin(2.0 * kPi * u2));
+}
+
+// Camera-frame rays of the sub-sample grid, separable: ray(i, j) = ce[i] (ca[j] x + sa[j] y) +
+// se[i] z for the equiangular model, (f, u[j], v[i]) unnormalised for the pinhole.
+struct SubsampleTables {
+  std::vector<float> a_col, b_col;  // per sub-column
+  std::vector<float> a_row, b_row;  // per sub-row
+};
+
+SubsampleTables MakeTables(const CameraModel& camera, int s) {
+  SubsampleTables tables;
+  const int sub_cols = camera.cols() * s, sub_rows = camera.rows() * s;
+  tables.a_col.resize(sub_cols);
+  tables.b_col.resize(sub_cols);
+  tables.a_row.resize(sub_rows);
+  tables.b_row.resize(sub_rows);
+  for (int j = 0; j < sub_cols; ++j) {
+    const double col = (j + 0.5) / s - 0.5;
+    const double u_px = 0.5 * camera.cols() - (col + 0.5);
+    if (camera.projection() == CameraProjection::kPinhole) {
+      tables.a_col[j] = static_cast<float>(u_px);
+      tables.b_col[j] = 0.0f;
+    } else {
+      const double azimuth_rad = u_px * camera.hfov_rad() / camera.cols();
+      tables.a_col[j] = static_cast<float>(std::cos(azimuth_rad));
+      tables.b_col[j] = static_cast<float>(std::sin(azimuth_rad));
+    }
+  }
+  for (int i = 0; i < sub_rows; ++i) {
+    const double row = (i + 0.5) / s - 0.5;
+    const double v_px = 0.5 * camera.rows() - (row + 0.5);
+    if (camera.projection() == CameraProjection::kPinhole) {
+      tables.a_row[i] = static_cast<float>(v_px);
+      tables.b_row[i] = 0.0f;
+    } else {
+      const double elevation_rad = v_px * camera.vfov_rad() / camera.rows();
+      tables.a_row[i] = static_cast<float>(std::cos(elevation_rad));
+      tables.b_row[i] = static_cast<float>(std::sin(elevation_rad));
+    }
+  }
+  return tables;
+}
+
+// Renders image rows [row_begin, row_end) of one frame into interleaved RGB.
+void RenderRows(const CameraModel& camera, const SubsampleTables& tables, int s,
+                const Eigen::Matrix3f& R_world_camera, const cv::Mat& world, double noise_std,
+                uint64_t noise_key, int row_begin, int row_end, uint8_t* rgb) {
+  const int cols = camera.cols();
+  const int world_w = world.cols, world_h = world.rows;
+  const float u_scale = world_w / (2.0f * detail::kPiF);
+  const float v_scale = world_h / detail::kPiF;
+  const bool pinhole = camera.projection() == CameraProjection::kPinhole;
+  const float f = static_cast<float>(camera.focal_length_px());
+  const float m00 = R_world_camera(0, 0), m01 = R_world_camera(0, 1), m02 = R_world_camera(0, 2);
+  const float m10 = R_world_camera(1, 0), m11 = R_world_camera(1, 1), m12 = R_world_camera(1, 2);
+  const float m20 = R_world_camera(2, 0), m21 = R_world_camera(2, 1), m22 = R_world_camera(2, 2);
+  const float inv_count = 1.0f / (s * s);
+  const int sub_cols = cols * s;
+  std::vector<float> sums(static_cast<size_t>(cols) * 3);
+  std::vector<float> u_buffer(sub_cols), v_buffer(sub_cols);
+  float* __restrict u_out = u_buffer.data();
+  float* __restrict v_out = v_buffer.data();
+  const float* __restrict a_col = tables.a_col.data();
+  const float* __restrict b_col = tables.b_col.data();
+  const float max_v = static_cast<float>(world_h - 1);
+  for (int r = row_begin; r < row_end; ++r) {
+    std::fill(sums.begin(), sums.end(), 0.0f);
+    for (int si = 0; si < s; ++si) {
+      const int i = r * s + si;
+      // Ray in the camera frame: (ar ac, ar bc, br) (equiangular) or (f, ac, ar) (pinhole);
+      // world ray = R_world_camera * ray. First all positions (vectorised), then the samples.
+      const float ar = tables.a_row[i], br = tables.b_row[i];
+      for (int j = 0; j < sub_cols; ++j) {
+        const float cx = pinhole ? f : ar * a_col[j];
+        const float cy = pinhole ? a_col[j] : ar * b_col[j];
+        const float cz = pinhole ? ar : br;
+        const float x = m00 * cx + m01 * cy + m02 * cz;
+        const float y = m10 * cx + m11 * cy + m12 * cz;
+        const float z = m20 * cx + m21 * cy + m22 * cz;
+        const float azimuth = detail::FastAtan2(y, x);
+        const float elevation = detail::FastAtan2(z, std::sqrt(x * x + y * y));
+        u_out[j] = (detail::kPiF - azimuth) * u_scale - 0.5f;
+        const float v = (0.5f * detail::kPiF - elevation) * v_scale - 0.5f;
+        v_out[j] = v < 0.0f ? 0.0f : (v > max_v ? max_v : v);
+      }
+      for (int j = 0; j < sub_cols; ++j) {
+        const float u = u_out[j], v = v_out[j];
+        const float u_floor = std::floor(u);
+        const float fx = u - u_floor;
+        int x0 = static_cast<int>(u_floor) % world_w;
+        if (x0 < 0) x0 += world_w;
+        const int x1 = x0 + 1 == world_w ? 0 : x0 + 1;
+        const int y0 = std::min(static_cast<int>(v), world_h - 2);
+        const float fy = v - y0;
+        const uint8_t* row0 = world.ptr<uint8_t>(y0);
+        const uint8_t* row1 = world.ptr<uint8_t>(y0 + 1);
+        const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy,
+                    w11 = fx * fy;
+        float* sum = &sums[static_cast<size_t>(j / s) * 3];
+        for (int ch = 0; ch < 3; ++ch) {
+          sum[ch] += w00 * row0[3 * x0 + ch] + w01 * row0[3 * x1 + ch] + w10 * row1[3 * x0 + ch] +
+                     w11 * row1[3 * x1 + ch];
+        }
+      }
+    }
+    uint8_t* out = rgb + static_cast<size_t>(r) * cols * 3;
+    for (int n = 0; n < cols * 3; n += 2) {
+      float noise_a = 0.0f, noise_b = 0.0f;
+      if (noise_std > 0.0) {
+        GaussianPair(noise_key ^ (static_cast<uint64_t>(r) * cols * 3 + n) * 0x2545F4914F6CDD1Dull,
+                     &noise_a, &noise_b);
+      }
+      out[n] = cv::saturate_cast<uint8_t>(sums[n] * inv_count + noise_std * noise_a);
+      if (n + 1 < cols * 3) {
+        out[n + 1] = cv::saturate_cast<uint8_t>(sums[n + 1] * inv_count + noise_std * noise_b);
+      }
+    }
+  }
+}
+
+bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
+                const RenderOptions& options, CameraRecording* camera_recording,
+                RenderReport* report, std::string* error) {
+  const auto start = std::chrono::steady_clock::now();
+  if (!options.IsValid(error)) return false;
+  if (world_rgb.empty() || world_rgb.type() != CV_8UC3 || world_rgb.rows < 2 ||
+      world_rgb.cols < 2) {
+    *error = "world image: expected a non-empty 8-bit 3-channel image";
+    return false;
+  }
+  if (trajectory.size() < 2 || !(trajectory.timestamp_s.back() > trajectory.timestamp_s.front())) {
+    *error = "trajectory: needs at least two samples spanning a positive time";
+    return false;
+  }
+  const CameraModel camera(options.camera);
+  // Anti-aliasing: reduce a much finer world, then box-filter s x s sub-samples per pixel.
+  const double world_pixel_rad = 2.0 * kPi / world_rgb.cols;
+  double ratio = camera.PixelAngleRad() / world_pixel_rad;
+  cv::Mat world = world_rgb;
+  if (ratio > 2.0) {
+    const int width = static_cast<int>(std::ceil(2.0 * kPi / (camera.PixelAngleRad() / 2.0)));
+    cv::resize(world_rgb, world, cv::Size(width, std::max(2, width / 2)), 0, 0, cv::INTER_AREA);
+    ratio = camera.PixelAngleRad() / (2.0 * kPi / world.cols);
+  }
+  if (!world.isContinuous()) world = world.clone();
+  const int s = options.supersampling > 0
+                    ? options.supersampling
+                    : std::clamp(static_cast<int>(std::ceil(2.0 * ratio)), 2, 4);
+  const SubsampleTables tables = MakeTables(camera, s);
+
+  const double t0_s = trajectory.timestamp_s.front(), t1_s = trajectory.timestamp_s.back();
+  const int64_t num_frames = static_cast<int64_t>(std::floor((t1_s - t0_s) * options.rate_hz + 1e-9)) + 1;
+  if (num_frames > 1000000) {
+    *error = "trajectory: rate_hz gives more than 1000000 frames";
+    return false;
+  }
+  const int rows = camera.rows(), cols = camera.cols();
+  *camera_recording = MakeCameraRecording(rows, cols, num_frames);
+  camera_recording->source = "rendered";
+  int num_threads = options.num_threads;
+  if (num_threads <= 0) num_threads = static_cast<int>(std::thread::hardware_concurrency());
+  num_threads = std::clamp(num_threads, 1, 64);
+
+  const size_t frame_bytes = static_cast<size_t>(rows) * cols * 3;
+  std::vector<std::vector<uint8_t>> buffers(kFramesPerBatch, std::vector<uint8_t>(frame_bytes));
+  for (int64_t first = 0; first < num_frames; first += kFramesPerBatch) {
+    const int count = static_cast<int>(std::min<int64_t>(kFramesPerBatch, num_frames - first));
+    for (int j = 0; j < count; ++j) {
+      if (InterruptRequested()) {
+        *error = "interrupted";
+        return false;
+      }
+      const int64_t k = first + j;
+      const double t_s = std::min(t0_s + k / options.rate_hz, t1_s);
+      Eigen::Quaterniond q_world_body;
+      if (!trajectory.Interpolate(t_s, &q_world_body)) {
+        *error = "trajectory: cannot interpolate at t = " + std::to_string(t_s);
+        return false;
+      }
+      camera_recording->timestamp_s[k] = t_s;
+      const Eigen::Matrix3f R_world_camera =
+          q_world_body.normalized().toRotationMatrix().cast<float>();
+      const uint64_t noise_key = SplitMix64(options.seed * 0x100000001B3ull + static_cast<uint64_t>(k));
+      std::vector<std::thread> workers;
+      auto work = [&](int t) {
+        RenderRows(camera, tables, s, R_world_camera, world, options.noise_std, noise_key,
+                   rows * t / num_threads, rows * (t + 1) / num_threads, buffers[j].data());
+      };
+      for (int t = 1; t < num_threads; ++t) workers.emplace_back(work, t);
+      work(0);
+      for (std::thread& worker : workers) worker.join();
+      if (options.progress) options.progress(k + 1, num_frames);
+    }
+    std::vector<const uint8_t*> sources(count);
+    for (int j = 0; j < count; ++j) sources[j] = buffers[j].data();
+    detail::StoreFrames(sources, first, 0, rows, &camera_recording->frames);
+  }
+  report->frames = num_frames;
+  report->supersampling = s;
+  report->world_width_px = world.cols;
+  report->render_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return true;
+}
+
+}  // namespace
+
+bool RenderOptions::IsValid(std::string* error) const {
+  std::string camera_error;
+  if (!camera.IsValid(&camera_error)) {
+    *error = "RenderOptions::camera: " + camera_error;
+    return false;
+  }
+  if (!(rate_hz > 0.0 && rate_hz <= 10000.0)) {
+    return OptionFail("rate_hz", rate_hz, "must be in (0, 10000]", error);
+  }
+  if (!(noise_std >= 0.0 && noise_std <= 100.0)) {
+    return OptionFail("noise_std", noise_std, "must be in [0, 100] (8-bit levels)", error);
+  }
+  if (supersampling < 0 || supersampling > 16) {
+    return OptionFail("supersampling", supersampling, "must be in [0, 16] (0: automatic)", error);
+  }
+  if (num_threads < 0 || num_threads > 64) {
+    return OptionFail("num_threads", num_threads, "must be in [0, 64] (0: all cores)", error);
+  }
+  return true;
+}
+
+bool LoadWorldImage(const std::string& path, cv::Mat* world_rgb, std::string* error) {
+  try {
+    const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+    if (bgr.empty()) {
+      *error = path + ": cannot read image (missing, unreadable or not an image)";
+      return false;
+    }
+    const double aspect = static_cast<double>(bgr.cols) / bgr.rows;
+    if (aspect < 1.9 || aspect > 2.1 || bgr.rows < 2) {
+      std::ostringstream message;
+      message << path << ": " << bgr.cols << " x " << bgr.rows
+              << " is not an equirectangular (2:1) world image";
+      *error = message.str();
+      return false;
+    }
+    cv::cvtColor(bgr, *world_rgb, cv::COLOR_BGR2RGB);
+    return true;
+  } catch (const cv::Exception& e) {
+    *error = path + ": cannot read image: " + e.what();
+    return false;
+  }
+}
+
+bool RenderCameraFrames(const cv::Mat& world_rgb, const Trajectory& trajectory,
+                        const RenderOptions& options, CameraRecording* camera,
+                        RenderReport* report, std::string* error) {
+  try {
+    return RenderImpl(world_rgb, trajectory, options, camera, report, error);
+  } catch (const cv::Exception& e) {
+    *error = std::string("OpenCV error while rendering: ") + e.what();
+  } catch (const std::bad_alloc&) {
+    *error = "out of memory while rendering (too many frames: lower rate_hz)";
+  }
+  return false;
+}
+
+}  // namespace orientrack::stitch

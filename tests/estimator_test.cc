@@ -1,0 +1,177 @@
+// The estimator on synthetic IMU data made from a known trajectory.
+#include "estimator/estimator.h"
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "manifold/quaternion.h"
+
+namespace orientrack {
+namespace {
+
+constexpr double kDegPerRad = 180.0 / M_PI;
+
+struct Synthetic {
+  ImuRecording imu;
+  QuaternionVector q_world_imu_truth;
+};
+
+// 100 Hz, `duration_s` long, static for the first 2 s, then smooth turning. Gyro sample i is the
+// mean rate over (t_i-1, t_i] (the convention the estimator integrates), plus `bias` and noise.
+Synthetic MakeSynthetic(double duration_s, const Eigen::Vector3d& bias_rad_s, double gyro_noise,
+                        double accel_noise, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  Synthetic s;
+  const double dt_s = 0.01;
+  const int n = static_cast<int>(duration_s / dt_s);
+  Eigen::Quaterniond q(Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitX()));
+  for (int i = 0; i < n; ++i) {
+    const double t = i * dt_s;
+    Eigen::Vector3d rate = Eigen::Vector3d::Zero();
+    if (i > 0 && t > 2.0) {
+      const double tm = t - 0.5 * dt_s;
+      rate = Eigen::Vector3d(0.8 * std::sin(0.7 * tm), 0.6 * std::cos(0.45 * tm) - 0.6,
+                             0.5 * std::sin(0.3 * tm));
+      q = (q * Exp<double>(rate * dt_s)).normalized();
+    }
+    s.q_world_imu_truth.push_back(q);
+    s.imu.timestamp_s.push_back(t);
+    s.imu.gyro_rad_s.push_back(rate + bias_rad_s +
+                               gyro_noise * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+    s.imu.accel_g.push_back(q.conjugate() * Eigen::Vector3d::UnitZ() +
+                            accel_noise * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+  }
+  s.imu.source = "synthetic";
+  return s;
+}
+
+double RmsErrorDeg(const Trajectory& estimate, const QuaternionVector& truth) {
+  double sum = 0.0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const double e = AngleBetween(estimate.q_world_body[i], truth[i]);
+    sum += e * e;
+  }
+  return kDegPerRad * std::sqrt(sum / static_cast<double>(truth.size()));
+}
+
+TEST(EstimateTrajectory, RecoversKnownRotationFromSyntheticImu) {
+  // A bias the static-period mean did not remove; the 2 s rest at the start measures it.
+  const Synthetic s = MakeSynthetic(40.0, Eigen::Vector3d(0.004, -0.003, 0.002), 0.002, 0.003, 1);
+  EstimatorOptions options;
+  std::string error;
+  EstimatorResult lm, gyro;
+  ASSERT_TRUE(EstimateTrajectory(s.imu, options, &lm, &error)) << error;
+  options.backend = Backend::kGyro;
+  ASSERT_TRUE(EstimateTrajectory(s.imu, options, &gyro, &error)) << error;
+  ASSERT_EQ(lm.trajectory.size(), s.imu.size());  // one orientation per sample
+  const double lm_deg = RmsErrorDeg(lm.trajectory, s.q_world_imu_truth);
+  const double gyro_deg = RmsErrorDeg(gyro.trajectory, s.q_world_imu_truth);
+  EXPECT_LT(lm_deg, 0.5);
+  EXPECT_GT(gyro_deg, 3.0 * lm_deg);  // the bias makes plain integration drift
+  EXPECT_LT(lm.final_cost, lm.initial_cost);
+  EXPECT_GT(lm.iterations, 0);
+  EXPECT_EQ(lm.iteration_costs.size(), static_cast<size_t>(lm.iterations) + 1);
+  // The residual bias is found within the prior's reach.
+  ASSERT_FALSE(lm.gyro_bias_knots_rad_s.empty());
+  EXPECT_GE(lm.rest_periods, 1u);
+  EXPECT_NEAR(lm.gyro_bias_knots_rad_s[0].x(), 0.004, 0.001);
+  EXPECT_NEAR(lm.gyro_bias_knots_rad_s[0].y(), -0.003, 0.001);
+  EXPECT_NEAR(lm.gyro_bias_knots_rad_s[0].z(), 0.002, 0.001);
+}
+
+TEST(EstimateTrajectory, DoglegAndDirectionModelAlsoConverge) {
+  const Synthetic s = MakeSynthetic(20.0, Eigen::Vector3d::Zero(), 0.002, 0.01, 2);
+  for (const bool dogleg : {false, true}) {
+    EstimatorOptions options;
+    options.backend = dogleg ? Backend::kCeresDogleg : Backend::kCeresLm;
+    options.accel_model = dogleg ? AccelModel::kVelocity : AccelModel::kDirection;
+    EstimatorResult result;
+    std::string error;
+    ASSERT_TRUE(EstimateTrajectory(s.imu, options, &result, &error)) << error;
+    EXPECT_LT(RmsErrorDeg(result.trajectory, s.q_world_imu_truth), 1.0) << dogleg;
+  }
+}
+
+TEST(EstimateTrajectory, PgdLowersTheCostMonotonicallyWithASmallStep) {
+  const Synthetic s = MakeSynthetic(10.0, Eigen::Vector3d(0.01, 0, 0), 0.002, 0.02, 3);
+  EstimatorOptions options;
+  options.backend = Backend::kPgd;
+  options.cost_model = CostModel::kSeed;
+  options.pgd_iterations = 15;
+  options.pgd_step = 1e-4;
+  EstimatorResult result;
+  std::string error;
+  ASSERT_TRUE(EstimateTrajectory(s.imu, options, &result, &error)) << error;
+  ASSERT_EQ(result.iteration_costs.size(), 16u);
+  for (size_t k = 1; k < result.iteration_costs.size(); ++k) {
+    EXPECT_LE(result.iteration_costs[k], result.iteration_costs[k - 1]) << "iteration " << k;
+  }
+  EXPECT_LT(result.final_cost, result.initial_cost);
+}
+
+TEST(EstimateTrajectory, HandlesAGapInTheRecording) {
+  Synthetic s = MakeSynthetic(20.0, Eigen::Vector3d::Zero(), 0.002, 0.01, 4);
+  // Drop 0.5 s of samples in the middle: the motion term across the gap is relaxed.
+  const size_t begin = 1000, end = 1050;
+  auto erase = [&](auto* v) { v->erase(v->begin() + begin, v->begin() + end); };
+  erase(&s.imu.timestamp_s);
+  erase(&s.imu.gyro_rad_s);
+  erase(&s.imu.accel_g);
+  erase(&s.q_world_imu_truth);
+  EstimatorOptions options;
+  EstimatorResult result;
+  std::string error;
+  ASSERT_TRUE(EstimateTrajectory(s.imu, options, &result, &error)) << error;
+  EXPECT_EQ(result.trajectory.size(), s.imu.size());
+  // Tilt is recovered after the gap; heading may shift there, so compare inclination only.
+  double worst_tilt_deg = 0.0;
+  for (size_t i = 0; i < s.imu.size(); ++i) {
+    const Eigen::Vector3d up_est = result.trajectory.q_world_body[i].conjugate() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d up_true = s.q_world_imu_truth[i].conjugate() * Eigen::Vector3d::UnitZ();
+    worst_tilt_deg = std::max(worst_tilt_deg, kDegPerRad * std::acos(std::min(1.0, up_est.dot(up_true))));
+  }
+  EXPECT_LT(worst_tilt_deg, 3.0);
+}
+
+TEST(EstimateTrajectory, NanSampleIsAnErrorNamingTheSample) {
+  Synthetic s = MakeSynthetic(5.0, Eigen::Vector3d::Zero(), 0.0, 0.0, 5);
+  s.imu.gyro_rad_s[123].y() = std::nan("");
+  EstimatorResult result;
+  std::string error;
+  EXPECT_FALSE(EstimateTrajectory(s.imu, EstimatorOptions(), &result, &error));
+  EXPECT_NE(error.find("sample 123"), std::string::npos) << error;
+}
+
+TEST(EstimateTrajectory, NonIncreasingTimeAndTinyRecordingsAreErrors) {
+  Synthetic s = MakeSynthetic(5.0, Eigen::Vector3d::Zero(), 0.0, 0.0, 6);
+  s.imu.timestamp_s[200] = s.imu.timestamp_s[199];
+  EstimatorResult result;
+  std::string error;
+  EXPECT_FALSE(EstimateTrajectory(s.imu, EstimatorOptions(), &result, &error));
+  EXPECT_NE(error.find("sample 200"), std::string::npos) << error;
+  ImuRecording one;
+  one.timestamp_s = {0.0};
+  one.gyro_rad_s = {Eigen::Vector3d::Zero()};
+  one.accel_g = {Eigen::Vector3d::UnitZ()};
+  EXPECT_FALSE(EstimateTrajectory(one, EstimatorOptions(), &result, &error));
+}
+
+TEST(EstimatorOptions, IsValidNamesFieldValueAndRule) {
+  EstimatorOptions options;
+  std::string error;
+  EXPECT_TRUE(options.IsValid(&error));
+  options.node_spacing_s = -1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "EstimatorOptions::node_spacing_s = -1: must be >= 0");
+  options = EstimatorOptions();
+  options.gyro_noise_rad_s_sqrt_hz = 0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("gyro_noise_rad_s_sqrt_hz"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace orientrack

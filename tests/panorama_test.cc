@@ -1,0 +1,352 @@
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "io/recordings.h"
+#include "stitch/camera_frames.h"
+#include "stitch/quality.h"
+#include "stitch/simulator.h"
+#include "stitch/stitcher.h"
+
+namespace orientrack::stitch {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+// A smooth coloured checkerboard on the sphere (12 x 6 squares of 30 deg), equirectangular,
+// continuous across azimuth +-180 deg (which falls mid-square).
+cv::Mat CheckerboardWorld(int width) {
+  cv::Mat world(width / 2, width, CV_8UC3);
+  for (int v = 0; v < world.rows; ++v) {
+    for (int u = 0; u < world.cols; ++u) {
+      const int square = ((u + world.cols / 24) * 12 / world.cols) % 12 + (v * 6 / world.rows);
+      const bool dark = square % 2 == 0;
+      const int shade = static_cast<int>(60 * std::cos(2 * kPi * u / world.cols));
+      world.at<cv::Vec3b>(v, u) = dark ? cv::Vec3b(40, 120 + shade, 200)
+                                       : cv::Vec3b(220, 200, 30 + (v * 180) / world.rows);
+    }
+  }
+  cv::GaussianBlur(world, world, cv::Size(0, 0), 1.5);
+  return world;
+}
+
+Eigen::Quaterniond YawPitch(double yaw_rad, double pitch_rad) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
+                            Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitY()));
+}
+
+// A full turn in yaw over 10 s, nodding +-20 deg in pitch, sampled at 100 Hz.
+Trajectory SweepTrajectory() {
+  Trajectory trajectory;
+  for (int i = 0; i <= 1000; ++i) {
+    const double t_s = 100.0 + i * 0.01;
+    trajectory.timestamp_s.push_back(t_s);
+    trajectory.q_world_body.push_back(
+        YawPitch(-kPi + 2 * kPi * i / 1000.0, 20 * kDeg * std::sin(2 * kPi * i / 250.0)));
+  }
+  return trajectory;
+}
+
+Trajectory FixedTrajectory(const Eigen::Quaterniond& q, double t0_s, double t1_s) {
+  Trajectory trajectory;
+  trajectory.timestamp_s = {t0_s, t1_s};
+  trajectory.q_world_body = {q, q};
+  return trajectory;
+}
+
+CameraModelOptions SmallCamera() {
+  CameraModelOptions camera;
+  camera.rows = 120;
+  camera.cols = 160;
+  return camera;
+}
+
+struct RoundTrip {
+  cv::Mat world, panorama, reference;
+  StitchReport report;
+};
+
+void StitchRoundTrip(BlendMode blend, RoundTrip* result) {
+  result->world = CheckerboardWorld(1024);
+  const Trajectory trajectory = SweepTrajectory();
+  RenderOptions render;
+  render.camera = SmallCamera();
+  render.rate_hz = 10;
+  CameraRecording camera;
+  RenderReport render_report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(result->world, trajectory, render, &camera, &render_report, &error))
+      << error;
+  StitchOptions options;
+  options.camera = SmallCamera();
+  options.width_px = 960;  // the camera's pixel size (0.375 deg)
+  options.blend = blend;
+  ASSERT_TRUE(StitchPanorama(camera, trajectory, options, &result->panorama, &result->report, &error))
+      << error;
+  const PanoramaGeometry geometry(PanoramaProjection::kEquirectangular, 960, 0);
+  ASSERT_TRUE(MakeReferencePanorama(result->world, geometry, &result->reference, &error)) << error;
+}
+
+TEST(StitchPanorama, RoundTripReproducesTheWorldForEveryBlend) {
+  for (const BlendMode blend : {BlendMode::kAverage, BlendMode::kFeather, BlendMode::kMultiband}) {
+    RoundTrip trip;
+    StitchRoundTrip(blend, &trip);
+    ASSERT_FALSE(trip.panorama.empty());
+    EXPECT_EQ(trip.panorama.cols, 960);
+    EXPECT_EQ(trip.panorama.rows, 480);
+    EXPECT_EQ(trip.report.frames, 101);
+    EXPECT_EQ(trip.report.frames_used, 101);
+    EXPECT_EQ(trip.report.frames_skipped, 0);
+    EXPECT_NEAR(trip.report.megapixels, 101 * 120 * 160 * 1e-6, 1e-9);
+    // The sweep covers the whole horizon band.
+    EXPECT_GT(trip.report.covered_fraction, 0.4);
+    PsnrResult psnr;
+    std::string error;
+    ASSERT_TRUE(CoveredPsnr(trip.panorama, trip.reference, &psnr, &error)) << error;
+    std::printf("%s: %.2f dB\n", BlendModeName(blend), psnr.psnr_db);
+    EXPECT_GT(psnr.psnr_db, 40.0) << BlendModeName(blend);
+  }
+}
+
+// One frame looking at azimuth 180 deg straddles the panorama's left/right edges.
+TEST(StitchPanorama, FrameStraddlingAzimuth180HasNoSeamOrGap) {
+  const cv::Mat world = CheckerboardWorld(1024);
+  const Trajectory trajectory = FixedTrajectory(YawPitch(kPi, 0), 0.0, 1.0);
+  RenderOptions render;
+  render.camera = SmallCamera();
+  render.rate_hz = 1;
+  CameraRecording camera;
+  RenderReport render_report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(world, trajectory, render, &camera, &render_report, &error)) << error;
+  for (const BlendMode blend : {BlendMode::kFeather, BlendMode::kMultiband}) {
+    StitchOptions options;
+    options.camera = SmallCamera();
+    options.width_px = 960;
+    options.blend = blend;
+    cv::Mat panorama;
+    StitchReport report;
+    ASSERT_TRUE(StitchPanorama(camera, trajectory, options, &panorama, &report, &error)) << error;
+    // Horizon row: covered over azimuth 180 +- 29 deg, i.e. columns [0, 77) and [883, 960).
+    const int horizon = 240;
+    for (int u = 0; u < 77; ++u) {
+      EXPECT_EQ(panorama.at<cv::Vec4b>(horizon, u)[3], 255) << "column " << u;
+      EXPECT_EQ(panorama.at<cv::Vec4b>(horizon, 959 - u)[3], 255) << "column " << 959 - u;
+    }
+    EXPECT_EQ(panorama.at<cv::Vec4b>(horizon, 480)[3], 0);
+    // Continuity across the seam: the columns beside +-180 deg match the world as well as the
+    // frame's other columns do.
+    cv::Mat reference;
+    ASSERT_TRUE(MakeReferencePanorama(
+        world, PanoramaGeometry(PanoramaProjection::kEquirectangular, 960, 0), &reference, &error));
+    auto column_error = [&](int u) {
+      double sum = 0.0;
+      for (int v = horizon - 50; v < horizon + 50; ++v) {
+        for (int ch = 0; ch < 3; ++ch) {
+          sum += std::fabs(double(panorama.at<cv::Vec4b>(v, u)[ch]) - reference.at<cv::Vec3b>(v, u)[ch]);
+        }
+      }
+      return sum / 300.0;
+    };
+    double seam_error = 0.0, other_error = 0.0;
+    for (const int u : {958, 959, 0, 1}) seam_error += column_error(u) / 4;
+    for (int u = 20; u < 60; ++u) other_error += (column_error(u) + column_error(959 - u)) / 80;
+    EXPECT_LT(seam_error, 1.5 * other_error + 1.0) << BlendModeName(blend);
+    PsnrResult psnr;
+    ASSERT_TRUE(CoveredPsnr(panorama, reference, &psnr, &error)) << error;
+    EXPECT_GT(psnr.psnr_db, 30.0) << BlendModeName(blend);
+  }
+}
+
+// Alpha is 255 exactly where a frame's field of view reaches (checked with the double-precision
+// camera model, a hair's breadth allowed at the image border).
+TEST(StitchPanorama, AlphaMarksExactlyTheCoveredPixels) {
+  CameraModelOptions camera_options = SmallCamera();
+  const CameraModel model(camera_options);
+  const std::vector<Eigen::Quaterniond, Eigen::aligned_allocator<Eigen::Quaterniond>> poses = {
+      YawPitch(0.3, 0.2), YawPitch(-2.0, -0.6) * Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX())),
+      YawPitch(2.9, -1.3)};  // the last one sees the north pole
+  Trajectory trajectory;
+  CameraRecording camera = MakeCameraRecording(120, 160, 3);
+  camera.source = "synthetic";
+  for (size_t k = 0; k < poses.size(); ++k) {
+    trajectory.timestamp_s.push_back(static_cast<double>(k));
+    trajectory.q_world_body.push_back(poses[k]);
+    camera.timestamp_s[k] = static_cast<double>(k);
+  }
+  std::fill(camera.frames.bytes.begin(), camera.frames.bytes.end(), 128);
+  StitchOptions options;
+  options.camera = camera_options;
+  options.width_px = 480;
+  options.blend = BlendMode::kFeather;
+  cv::Mat panorama;
+  StitchReport report;
+  std::string error;
+  ASSERT_TRUE(StitchPanorama(camera, trajectory, options, &panorama, &report, &error)) << error;
+  const PanoramaGeometry geometry(PanoramaProjection::kEquirectangular, 480, 0);
+  int64_t checked = 0, covered = 0;
+  for (int v = 0; v < panorama.rows; ++v) {
+    for (int u = 0; u < panorama.cols; ++u) {
+      const Eigen::Vector3d ray_world = geometry.RayOfPixel(u + 0.5, v + 0.5);
+      bool inside = false, borderline = false;
+      for (const Eigen::Quaterniond& q : poses) {
+        double row = 0, col = 0;
+        const bool hit = model.RayToPixel(q.conjugate() * ray_world, &row, &col);
+        inside = inside || hit;
+        const double distance = std::min({std::fabs(row + 0.5), std::fabs(row - 119.5),
+                                          std::fabs(col + 0.5), std::fabs(col - 159.5)});
+        if (distance < 1e-3 && (q.conjugate() * ray_world).x() > 0) borderline = true;
+      }
+      if (borderline) continue;
+      ++checked;
+      const cv::Vec4b pixel = panorama.at<cv::Vec4b>(v, u);
+      ASSERT_EQ(pixel[3], inside ? 255 : 0) << "v " << v << " u " << u;
+      if (inside) {
+        ++covered;
+        EXPECT_EQ(pixel[0], 128);
+      } else {
+        EXPECT_EQ(pixel[0], 0);
+      }
+    }
+  }
+  EXPECT_GT(checked, 480 * 240 - 100);
+  EXPECT_GT(covered, 1000);
+  // The frame that sees the pole covers the whole top row.
+  for (int u = 0; u < 480; ++u) ASSERT_EQ(panorama.at<cv::Vec4b>(0, u)[3], 255) << u;
+}
+
+TEST(StitchPanorama, SingleFrameAverageAndFeatherAgree) {
+  const cv::Mat world = CheckerboardWorld(512);
+  const Trajectory trajectory = FixedTrajectory(YawPitch(1.0, 0.3), 5.0, 6.0);
+  RenderOptions render;
+  render.camera = SmallCamera();
+  render.rate_hz = 1;
+  CameraRecording camera;
+  RenderReport render_report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(world, trajectory, render, &camera, &render_report, &error));
+  cv::Mat average, feather;
+  StitchReport report;
+  StitchOptions options;
+  options.camera = SmallCamera();
+  options.width_px = 640;
+  options.blend = BlendMode::kAverage;
+  ASSERT_TRUE(StitchPanorama(camera, trajectory, options, &average, &report, &error)) << error;
+  options.blend = BlendMode::kFeather;
+  options.num_threads = 1;
+  ASSERT_TRUE(StitchPanorama(camera, trajectory, options, &feather, &report, &error)) << error;
+  cv::Mat difference;
+  cv::absdiff(average, feather, difference);
+  double max_difference = 0;
+  cv::minMaxLoc(difference.reshape(1), nullptr, &max_difference);
+  EXPECT_LE(max_difference, 1.0);
+}
+
+TEST(StitchPanorama, FramesOutsideTheTrajectoryAreSkippedAndCounted) {
+  CameraRecording camera = MakeCameraRecording(120, 160, 6);
+  camera.source = "cam.p";
+  camera.timestamp_s = {0.5, 1.0, 1.5, 2.0, 2.5, 3.5};
+  const Trajectory trajectory = FixedTrajectory(YawPitch(0, 0), 1.0, 2.0);
+  StitchOptions options;
+  options.camera = SmallCamera();
+  options.width_px = 320;
+  cv::Mat panorama;
+  StitchReport report;
+  std::string error;
+  ASSERT_TRUE(StitchPanorama(camera, trajectory, options, &panorama, &report, &error)) << error;
+  EXPECT_EQ(report.frames, 6);
+  EXPECT_EQ(report.frames_used, 3);
+  EXPECT_EQ(report.frames_skipped, 3);
+  EXPECT_EQ(report.skipped_frames, (std::vector<int64_t>{0, 4, 5}));
+  // None inside at all: an error naming the file.
+  camera.timestamp_s = {10, 11, 12, 13, 14, 15};
+  EXPECT_FALSE(StitchPanorama(camera, trajectory, options, &panorama, &report, &error));
+  EXPECT_NE(error.find("cam.p: none of the 6 frames"), std::string::npos) << error;
+}
+
+TEST(StitchPanorama, RejectsWrongFrameSizeTimestampCountAndEmptyRecording) {
+  const Trajectory trajectory = FixedTrajectory(YawPitch(0, 0), 0.0, 1.0);
+  StitchOptions options;  // the course's 240 x 320 camera
+  cv::Mat panorama;
+  StitchReport report;
+  std::string error;
+  CameraRecording small = MakeCameraRecording(120, 160, 2);
+  small.source = "cam9.p";
+  EXPECT_FALSE(StitchPanorama(small, trajectory, options, &panorama, &report, &error));
+  EXPECT_EQ(error,
+            "cam9.p: key 'cam': expected frames of 240 x 320 x 3 (rows, cols, RGB, K) for the "
+            "camera model, got shape (120, 160, 3, 2)");
+  CameraRecording miscounted = MakeCameraRecording(240, 320, 2);
+  miscounted.source = "cam9.p";
+  miscounted.timestamp_s.push_back(2.0);
+  EXPECT_FALSE(StitchPanorama(miscounted, trajectory, options, &panorama, &report, &error));
+  EXPECT_EQ(error, "cam9.p: key 'ts': 3 timestamps for 2 frames");
+  CameraRecording empty = MakeCameraRecording(240, 320, 0);
+  empty.source = "cam9.p";
+  EXPECT_FALSE(StitchPanorama(empty, trajectory, options, &panorama, &report, &error));
+  EXPECT_NE(error.find("no frames"), std::string::npos) << error;
+  EXPECT_TRUE(panorama.empty());
+}
+
+TEST(StitchOptions, RejectsBadFieldsNamingThem) {
+  StitchOptions options;
+  std::string error;
+  EXPECT_TRUE(options.IsValid(&error));
+  options.width_px = 1001;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "StitchOptions::width_px = 1001: must be even and in [8, 65536]");
+  options = StitchOptions();
+  options.multiband_num_bands = 0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("multiband_num_bands"), std::string::npos);
+  BlendMode mode;
+  EXPECT_TRUE(ParseBlendMode("multiband", &mode));
+  EXPECT_EQ(mode, BlendMode::kMultiband);
+  EXPECT_FALSE(ParseBlendMode("median", &mode));
+}
+
+TEST(StitchPanorama, CylindricalProjectionMatchesItsReference) {
+  RoundTrip trip;
+  trip.world = CheckerboardWorld(1024);
+  const Trajectory trajectory = SweepTrajectory();
+  RenderOptions render;
+  render.camera = SmallCamera();
+  render.rate_hz = 5;
+  CameraRecording camera;
+  RenderReport render_report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(trip.world, trajectory, render, &camera, &render_report, &error));
+  StitchOptions options;
+  options.camera = SmallCamera();
+  options.width_px = 960;
+  options.projection = PanoramaProjection::kCylindrical;
+  options.cylindrical_max_elevation_deg = 50;
+  ASSERT_TRUE(StitchPanorama(camera, trajectory, options, &trip.panorama, &trip.report, &error));
+  const PanoramaGeometry geometry(PanoramaProjection::kCylindrical, 960, 50 * kDeg);
+  EXPECT_EQ(trip.panorama.rows, geometry.height_px());
+  ASSERT_TRUE(MakeReferencePanorama(trip.world, geometry, &trip.reference, &error)) << error;
+  PsnrResult psnr;
+  ASSERT_TRUE(CoveredPsnr(trip.panorama, trip.reference, &psnr, &error)) << error;
+  EXPECT_GT(psnr.psnr_db, 28.0);
+}
+
+TEST(CoveredPsnr, CountsOnlyCoveredPixels) {
+  cv::Mat panorama(4, 4, CV_8UC4, cv::Scalar(10, 10, 10, 0));
+  cv::Mat reference(4, 4, CV_8UC3, cv::Scalar(0, 0, 0));
+  panorama.at<cv::Vec4b>(1, 1) = cv::Vec4b(3, 3, 3, 255);
+  PsnrResult psnr;
+  std::string error;
+  ASSERT_TRUE(CoveredPsnr(panorama, reference, &psnr, &error)) << error;
+  EXPECT_EQ(psnr.covered_pixels, 1);
+  EXPECT_DOUBLE_EQ(psnr.mse, 9.0);
+  EXPECT_NEAR(psnr.psnr_db, 10 * std::log10(255.0 * 255.0 / 9.0), 1e-9);
+  panorama.setTo(cv::Scalar(0, 0, 0, 0));
+  EXPECT_FALSE(CoveredPsnr(panorama, reference, &psnr, &error));
+}
+
+}  // namespace
+}  // namespace orientrack::stitch

@@ -1,0 +1,93 @@
+// The estimator's flags, shared by solve_trajectory and the benches: one flag per
+// EstimatorOptions field, same name, same default (see estimator/estimator_options.h).
+// Include from exactly one translation unit per binary (it defines the flags).
+#ifndef ORIENTRACK_TOOLS_ESTIMATOR_FLAGS_H_
+#define ORIENTRACK_TOOLS_ESTIMATOR_FLAGS_H_
+
+#include <cstdio>
+#include <string>
+
+#include <gflags/gflags.h>
+
+#include "estimator/estimator_options.h"
+#include "io/cli.h"
+
+DEFINE_string(backend, "ceres_lm", "Solver: ceres_lm, ceres_dogleg, pgd (the seed's projected "
+                                   "gradient descent), gyro (integration only).");
+DEFINE_string(cost, "", "Cost model: weighted (noise-whitened, preintegrated nodes, gyro bias) or "
+                        "seed (the seed report's unit-weight cost, a node per sample). Default: "
+                        "seed for --backend=pgd, weighted otherwise.");
+// EstimatorOptions, flag per field (same names, same defaults: see estimator_options.h).
+static const orientrack::EstimatorOptions kDefaults;
+DEFINE_double(node_spacing_s, kDefaults.node_spacing_s, "Time between trajectory nodes [s]; 0 = every sample.");
+DEFINE_double(gyro_noise_rad_s_sqrt_hz, kDefaults.gyro_noise_rad_s_sqrt_hz, "Effective gyro noise density [rad/s/sqrt(Hz)].");
+DEFINE_double(accel_noise_rad_sqrt_s, kDefaults.accel_noise_rad_sqrt_s, "Accelerometer direction noise density [rad*sqrt(s)].");
+DEFINE_string(accel_model, "velocity", "Accelerometer model: velocity (inertial, velocity states) or direction (gravity direction).");
+DEFINE_double(accel_noise_m_s2_sqrt_hz, kDefaults.accel_noise_m_s2_sqrt_hz, "velocity model: accelerometer noise density [m/s^2/sqrt(Hz)].");
+DEFINE_double(velocity_sigma_m_s, kDefaults.velocity_sigma_m_s, "velocity model: spread of the velocity around zero [m/s].");
+DEFINE_double(velocity_correlation_s, kDefaults.velocity_correlation_s, "velocity model: time over which velocity_sigma_m_s applies [s].");
+DEFINE_double(rest_velocity_sigma_m_s, kDefaults.rest_velocity_sigma_m_s, "velocity model: velocity sigma at rest [m/s].");
+DEFINE_double(accel_magnitude_tolerance_g, kDefaults.accel_magnitude_tolerance_g, "|accel| - 1 g at which a sample's weight halves [g].");
+DEFINE_bool(estimate_gyro_bias, kDefaults.estimate_gyro_bias, "Estimate the residual gyro bias.");
+DEFINE_double(bias_knot_spacing_s, kDefaults.bias_knot_spacing_s, "Time between gyro bias knots [s]; 0 = constant bias.");
+DEFINE_double(bias_prior_rad_s, kDefaults.bias_prior_rad_s, "Prior sigma of the residual bias [rad/s].");
+DEFINE_double(bias_random_walk_rad_s_sqrt_s, kDefaults.bias_random_walk_rad_s_sqrt_s, "Bias random walk [rad/s/sqrt(s)].");
+DEFINE_double(gyro_scale_prior, kDefaults.gyro_scale_prior, "Prior sigma of the gyro scale-factor error [1]; 0 = not estimated.");
+DEFINE_bool(use_rest_periods, kDefaults.use_rest_periods, "Use detected rests as bias measurements.");
+DEFINE_double(rest_min_duration_s, kDefaults.rest_min_duration_s, "Shortest rest [s].");
+DEFINE_double(rest_bias_sigma_rad_s, kDefaults.rest_bias_sigma_rad_s, "Bias measurement sigma per rest [rad/s].");
+DEFINE_double(max_gap_s, kDefaults.max_gap_s, "Intervals longer than this are gaps [s].");
+DEFINE_int32(max_num_iterations, kDefaults.max_num_iterations, "Ceres iteration cap.");
+DEFINE_double(function_tolerance, kDefaults.function_tolerance, "Ceres relative cost change to stop.");
+DEFINE_int32(num_threads, kDefaults.num_threads, "Ceres threads.");
+DEFINE_int32(pgd_iterations, kDefaults.pgd_iterations, "pgd: iterations.");
+DEFINE_double(pgd_step, kDefaults.pgd_step, "pgd: fixed step.");
+
+namespace orientrack {
+
+// Flags are read here and nowhere else.
+inline int EstimatorOptionsFromFlags(const char* kTool, EstimatorOptions* options) {
+  if (!ParseBackend(FLAGS_backend, &options->backend)) {
+    return FailFlag(kTool, "backend", FLAGS_backend, "must be ceres_lm, ceres_dogleg, pgd or gyro");
+  }
+  const std::string cost =
+      !FLAGS_cost.empty() ? FLAGS_cost : (options->backend == Backend::kPgd ? "seed" : "weighted");
+  if (!ParseCostModel(cost, &options->cost_model)) {
+    return FailFlag(kTool, "cost", FLAGS_cost, "must be weighted or seed");
+  }
+  if (!ParseAccelModel(FLAGS_accel_model, &options->accel_model)) {
+    return FailFlag(kTool, "accel_model", FLAGS_accel_model, "must be velocity or direction");
+  }
+  options->accel_noise_m_s2_sqrt_hz = FLAGS_accel_noise_m_s2_sqrt_hz;
+  options->velocity_sigma_m_s = FLAGS_velocity_sigma_m_s;
+  options->velocity_correlation_s = FLAGS_velocity_correlation_s;
+  options->rest_velocity_sigma_m_s = FLAGS_rest_velocity_sigma_m_s;
+  options->node_spacing_s = FLAGS_node_spacing_s;
+  options->gyro_noise_rad_s_sqrt_hz = FLAGS_gyro_noise_rad_s_sqrt_hz;
+  options->accel_noise_rad_sqrt_s = FLAGS_accel_noise_rad_sqrt_s;
+  options->accel_magnitude_tolerance_g = FLAGS_accel_magnitude_tolerance_g;
+  options->estimate_gyro_bias = FLAGS_estimate_gyro_bias;
+  options->bias_knot_spacing_s = FLAGS_bias_knot_spacing_s;
+  options->bias_prior_rad_s = FLAGS_bias_prior_rad_s;
+  options->bias_random_walk_rad_s_sqrt_s = FLAGS_bias_random_walk_rad_s_sqrt_s;
+  options->use_rest_periods = FLAGS_use_rest_periods;
+  options->gyro_scale_prior = FLAGS_gyro_scale_prior;
+  options->rest_min_duration_s = FLAGS_rest_min_duration_s;
+  options->rest_bias_sigma_rad_s = FLAGS_rest_bias_sigma_rad_s;
+  options->max_gap_s = FLAGS_max_gap_s;
+  options->max_num_iterations = FLAGS_max_num_iterations;
+  options->function_tolerance = FLAGS_function_tolerance;
+  options->num_threads = FLAGS_num_threads;
+  options->pgd_iterations = FLAGS_pgd_iterations;
+  options->pgd_step = FLAGS_pgd_step;
+  std::string error;
+  if (!options->IsValid(&error)) {
+    std::fprintf(stderr, "%s: error: %s\n", kTool, OptionErrorAsFlag(error).c_str());
+    return kExitBadFlags;
+  }
+  return 0;
+}
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_TOOLS_ESTIMATOR_FLAGS_H_

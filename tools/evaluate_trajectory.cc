@@ -1,0 +1,265 @@
+// Scores an orientation trajectory against ground truth and optionally draws plots.
+//
+//   evaluate_trajectory --trajectory=traj.csv --truth=../shared/data/ece276a/viconRot1.p
+//       [--plots_dir=out/] [--summary=ceres.json,ekf.json] [--json_out=scores.json]
+//
+// Prints one JSON line: raw_total_deg, total_deg, inclination_deg, heading_deg,
+// heading_offset_deg, samples, truth_invalid. Exit status: 0 success, 1 bad input file, 2 bad
+// flags.
+#include <gflags/gflags.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "eval/metrics.h"
+#include "eval/plots.h"
+#include "io/atomic_file.h"
+#include "io/cli.h"
+#include "io/json.h"
+#include "io/load.h"
+#include "manifold/quaternion.h"
+#include "tools/tool_flags.h"
+
+DEFINE_string(trajectory, "",
+              "Estimated trajectory: CSV with header t,qw,qx,qy,qz (world <- body), or any "
+              "ground-truth file (its valid samples). Required.");
+DEFINE_string(truth, "",
+              "Ground truth: viconRotN.p / viconRotN.mat (scored at its timestamps, estimate "
+              "slerped there) or a BROAD trial .mat (scored on its movement mask). Required.");
+DEFINE_string(plots_dir, "",
+              "If set, write rpy.png (roll/pitch/yaw of estimate and truth), error.png (errors "
+              "over time) and, with --summary, cost.png into this folder (created if missing).");
+DEFINE_string(summary, "",
+              "Comma-separated solve_trajectory summary JSON files (keys \"backend\" and "
+              "\"iteration_costs\"), overlaid in cost.png. Needs --plots_dir.");
+DEFINE_string(json_out, "", "If set, also write the JSON scores to this file (atomically).");
+
+namespace orientrack {
+namespace {
+
+constexpr char kToolName[] = "evaluate_trajectory";
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+std::vector<std::string> SplitCommaList(const std::string& text) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t comma = text.find(',', start);
+    const size_t end = comma == std::string::npos ? text.size() : comma;
+    parts.push_back(text.substr(start, end - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return parts;
+}
+
+struct Flags {
+  std::string trajectory;
+  std::string truth;
+  std::string plots_dir;
+  std::vector<std::string> summaries;
+  std::string json_out;
+};
+
+// The one place flags are read. False after printing the error (exit status 2).
+bool ReadFlags(Flags* flags, int* exit_status) {
+  const auto bad = [&](const char* flag, const std::string& value, const std::string& rule) {
+    *exit_status = FailFlag(kToolName, flag, value, rule);
+    return false;
+  };
+  if (FLAGS_trajectory.empty()) {
+    return bad("trajectory", "", "is required (the estimated trajectory CSV)");
+  }
+  if (FLAGS_truth.empty()) {
+    return bad("truth", "", "is required (viconRotN.p/.mat or a BROAD trial .mat)");
+  }
+  flags->trajectory = FLAGS_trajectory;
+  flags->truth = FLAGS_truth;
+  flags->plots_dir = FLAGS_plots_dir;
+  flags->json_out = FLAGS_json_out;
+  if (!FLAGS_summary.empty()) {
+    flags->summaries = SplitCommaList(FLAGS_summary);
+    for (const std::string& summary : flags->summaries) {
+      if (summary.empty()) {
+        return bad("summary", FLAGS_summary, "empty entry in the comma-separated list");
+      }
+    }
+    if (flags->plots_dir.empty()) {
+      return bad("summary", FLAGS_summary, "is only used for cost.png: it needs --plots_dir");
+    }
+  }
+  return true;
+}
+
+bool ReadCostSeries(const std::string& path, CostSeries* series, std::string* error) {
+  JsonObject summary;
+  if (!ReadJsonObjectFile(path, &summary, error)) return false;
+  const JsonValue* costs = summary.Find("iteration_costs");
+  if (costs == nullptr) {
+    *error = path + ": key 'iteration_costs': missing";
+    return false;
+  }
+  if (!costs->is_array()) {
+    *error = path + ": key 'iteration_costs': expected an array of numbers, got a " +
+             std::string(JsonValue::TypeName(costs->type()));
+    return false;
+  }
+  for (size_t k = 0; k < costs->AsArray().size(); ++k) {
+    const JsonValue& element = costs->AsArray()[k];
+    if (!element.is_number() && !element.is_null()) {
+      *error = path + ": key 'iteration_costs': element " + std::to_string(k) +
+               ": expected a number, got a " + JsonValue::TypeName(element.type());
+      return false;
+    }
+  }
+  if (!costs->GetNumberArray(&series->costs)) {
+    *error = path + ": key 'iteration_costs': expected an array of numbers";
+    return false;
+  }
+  if (std::none_of(series->costs.begin(), series->costs.end(),
+                   [](double cost) { return std::isfinite(cost); })) {
+    *error = path + ": key 'iteration_costs': no finite cost to plot";
+    return false;
+  }
+  const JsonValue* backend = summary.Find("backend");
+  if (backend != nullptr && !backend->is_string()) {
+    *error =
+        path + ": key 'backend': expected a string, got a " + JsonValue::TypeName(backend->type());
+    return false;
+  }
+  series->label =
+      backend != nullptr ? backend->AsString() : std::filesystem::path(path).filename().string();
+  return true;
+}
+
+RollPitchYawSeries TrajectoryRpy(const std::string& label, const Trajectory& trajectory) {
+  RollPitchYawSeries series;
+  series.label = label;
+  series.timestamp_s = trajectory.timestamp_s;
+  for (const Eigen::Quaterniond& q : trajectory.q_world_body) {
+    series.rpy_deg.push_back(RollPitchYaw(q.normalized()) * kRadToDeg);
+  }
+  return series;
+}
+
+RollPitchYawSeries TruthRpy(const std::string& label, const GroundTruth& truth) {
+  RollPitchYawSeries series;
+  series.label = label;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    if (!truth.valid[i]) continue;
+    series.timestamp_s.push_back(truth.timestamp_s[i]);
+    series.rpy_deg.push_back(RollPitchYaw(truth.q_world_body[i].normalized()) * kRadToDeg);
+  }
+  return series;
+}
+
+bool WritePlots(const Flags& flags, const Trajectory& estimate, const GroundTruth& truth,
+                const ErrorSeries& errors, const ErrorFigures& figures,
+                const std::vector<CostSeries>& costs, std::string* error) {
+  std::error_code ec;
+  std::filesystem::create_directories(flags.plots_dir, ec);
+  if (ec || !std::filesystem::is_directory(flags.plots_dir)) {
+    *error = flags.plots_dir + ": cannot create the plots folder" +
+             (ec ? ": " + ec.message() : std::string(": exists and is not a folder"));
+    return false;
+  }
+  const std::string trajectory_name = std::filesystem::path(flags.trajectory).filename().string();
+  const std::string truth_name = std::filesystem::path(flags.truth).filename().string();
+  const std::string dir = flags.plots_dir + "/";
+
+  PlotOptions options;
+  options.title = trajectory_name + " vs " + truth_name + ": roll, pitch, yaw (ZYX)";
+  if (!PlotRollPitchYaw({TruthRpy("truth", truth), TrajectoryRpy("estimate", estimate)}, options,
+                        dir + "rpy.png", error)) {
+    return false;
+  }
+
+  char figures_text[200];
+  std::snprintf(figures_text, sizeof(figures_text),
+                "RMSE total %.2f, inclination %.2f, heading %.2f deg (offset %.2f deg removed)",
+                figures.total_deg, figures.inclination_deg, figures.heading_deg,
+                figures.heading_offset_deg);
+  options.title = trajectory_name + " vs " + truth_name + ": " + figures_text;
+  if (!PlotErrorOverTime(errors.timestamp_s, errors.total_error_deg, errors.inclination_error_deg,
+                         errors.heading_error_deg, options, dir + "error.png", error)) {
+    return false;
+  }
+
+  if (!costs.empty()) {
+    options.title = "cost per iteration";
+    if (!PlotCostPerIteration(costs, options, dir + "cost.png", error)) return false;
+  }
+  return true;
+}
+
+int Run(const Flags& flags) {
+  std::string error;
+  Trajectory estimate;
+  if (!LoadTrajectory(flags.trajectory, &estimate, &error)) return Fail(kToolName, error);
+  GroundTruth truth;
+  if (!LoadGroundTruth(flags.truth, &truth, &error)) return Fail(kToolName, error);
+  // Every input is read before anything is written: a bad summary leaves no plots behind.
+  std::vector<CostSeries> costs(flags.summaries.size());
+  for (size_t k = 0; k < flags.summaries.size(); ++k) {
+    if (!ReadCostSeries(flags.summaries[k], &costs[k], &error)) return Fail(kToolName, error);
+  }
+  if (truth.valid.size() != truth.size()) {
+    return Fail(kToolName, flags.truth + ": ground truth has " + std::to_string(truth.size()) +
+                               " samples but " + std::to_string(truth.valid.size()) +
+                               " validity flags");
+  }
+
+  ErrorFigures figures;
+  ErrorSeries errors;
+  if (!EvaluateTrajectory(estimate, truth, &figures, &error,
+                          flags.plots_dir.empty() ? nullptr : &errors)) {
+    return Fail(kToolName, error);
+  }
+  size_t truth_invalid = 0;
+  for (uint8_t valid : truth.valid) truth_invalid += valid ? 0 : 1;
+
+  JsonObject scores;
+  scores.Add("raw_total_deg", figures.raw_total_deg)
+      .Add("total_deg", figures.total_deg)
+      .Add("inclination_deg", figures.inclination_deg)
+      .Add("heading_deg", figures.heading_deg)
+      .Add("heading_offset_deg", figures.heading_offset_deg)
+      .Add("samples", figures.samples)
+      .Add("truth_invalid", truth_invalid);
+  const std::string line = scores.ToString(/*one_line=*/true) + "\n";
+
+  if (!flags.plots_dir.empty() &&
+      !WritePlots(flags, estimate, truth, errors, figures, costs, &error)) {
+    return Fail(kToolName, error);
+  }
+  if (!flags.json_out.empty() && !WriteFileAtomically(flags.json_out, line, &error)) {
+    return Fail(kToolName, error);
+  }
+  std::cout << line << std::flush;
+  return std::cout ? 0 : Fail(kToolName, "cannot write to stdout");
+}
+
+}  // namespace
+}  // namespace orientrack
+
+int main(int argc, char** argv) {
+  orientrack::ParseToolFlags(
+      orientrack::kToolName,
+      "scores an orientation trajectory against ground truth.\n"
+      "  evaluate_trajectory --trajectory=traj.csv --truth=viconRot1.p [--plots_dir=DIR]\n"
+      "      [--summary=a.json,b.json] [--json_out=scores.json]\n"
+      "Prints one JSON line: raw_total_deg (no alignment), total_deg, inclination_deg,\n"
+      "heading_deg (after removing one constant heading offset, heading_offset_deg), samples,\n"
+      "truth_invalid. RMSE in degrees. Exit status: 0 ok, 1 bad input file, 2 bad flags.",
+      "/evaluate_trajectory.cc", &argc, &argv);
+  orientrack::Flags flags;
+  int exit_status = 0;
+  if (!orientrack::ReadFlags(&flags, &exit_status)) return exit_status;
+  return orientrack::Run(flags);
+}

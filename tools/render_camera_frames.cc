@@ -1,0 +1,128 @@
+// render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10]
+//   [--noise_std=1.5] [--seed=1]
+// Simulates the course's camera along a trajectory from an equirectangular photograph. --out
+// ending in '/' or naming an existing folder gets PNG frames plus timestamps.csv instead.
+#include <sys/stat.h>
+
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include <gflags/gflags.h>
+
+#include "io/cli.h"
+#include "io/interrupt.h"
+#include "io/json.h"
+#include "io/load.h"
+#include "stitch/camera_frames.h"
+#include "stitch/simulator.h"
+
+DEFINE_string(world, "", "equirectangular world photograph (2:1)");
+DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
+DEFINE_string(out, "", "output camN.p, or a folder (ending in / or existing) for PNGs");
+DEFINE_double(rate_hz, 10.0, "frame rate [Hz]");
+DEFINE_double(noise_std, 0.0, "Gaussian pixel noise, standard deviation [8-bit levels]");
+DEFINE_uint64(seed, 1, "noise seed");
+DEFINE_int32(supersampling, 0, "samples per pixel per axis, 0 = automatic");
+DEFINE_string(camera_model, "equiangular", "equiangular (the course's camera) or pinhole");
+DEFINE_int32(rows, 240, "frame height [px]");
+DEFINE_int32(cols, 320, "frame width [px]");
+DEFINE_double(hfov_deg, 60.0, "horizontal field of view [deg]");
+DEFINE_double(vfov_deg, 45.0, "vertical field of view [deg] (equiangular)");
+DEFINE_double(focal_length_px, 0.0, "pinhole focal length [px]; 0: from --hfov_deg");
+DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
+
+namespace orientrack {
+namespace {
+
+constexpr char kTool[] = "render_camera_frames";
+
+bool IsDirectory(const std::string& path) {
+  struct stat info;
+  return stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode);
+}
+
+int Run() {
+  if (FLAGS_world.empty()) return FailFlag(kTool, "world", "", "is required");
+  if (FLAGS_trajectory.empty()) return FailFlag(kTool, "trajectory", "", "is required");
+  if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
+  stitch::RenderOptions options;
+  if (!stitch::ParseCameraProjection(FLAGS_camera_model, &options.camera.projection)) {
+    return FailFlag(kTool, "camera_model", FLAGS_camera_model, "must be equiangular or pinhole");
+  }
+  options.camera.rows = FLAGS_rows;
+  options.camera.cols = FLAGS_cols;
+  options.camera.hfov_deg = FLAGS_hfov_deg;
+  options.camera.vfov_deg = FLAGS_vfov_deg;
+  options.camera.focal_length_px = FLAGS_focal_length_px;
+  options.rate_hz = FLAGS_rate_hz;
+  options.noise_std = FLAGS_noise_std;
+  options.seed = FLAGS_seed;
+  options.supersampling = FLAGS_supersampling;
+  options.num_threads = FLAGS_num_threads;
+  std::string error;
+  if (!options.camera.IsValid(&error) || !options.IsValid(&error)) {
+    std::fprintf(stderr, "%s: error: %s\n", kTool, OptionErrorAsFlag(error).c_str());
+    return kExitBadFlags;
+  }
+  InstallInterruptHandler();
+  cv::Mat world;
+  if (!stitch::LoadWorldImage(FLAGS_world, &world, &error)) return Fail(kTool, error);
+  Trajectory trajectory;
+  if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
+  if (trajectory.size() < 2) {
+    return Fail(kTool, FLAGS_trajectory + ": needs at least two valid samples, got " +
+                           std::to_string(trajectory.size()));
+  }
+  int last_decile = -1;
+  options.progress = [&last_decile](int64_t done, int64_t total) {
+    const int decile = static_cast<int>(10 * done / total);
+    if (decile != last_decile) {
+      std::fprintf(stderr, "%s: %3d%% (%lld/%lld frames)\n", kTool, decile * 10,
+                   static_cast<long long>(done), static_cast<long long>(total));
+      last_decile = decile;
+    }
+  };
+  CameraRecording camera;
+  stitch::RenderReport report;
+  if (!stitch::RenderCameraFrames(world, trajectory, options, &camera, &report, &error)) {
+    return Fail(kTool, FLAGS_world + ": " + error);
+  }
+  if (InterruptRequested()) return Fail(kTool, "interrupted; no output written");
+  const bool folder = FLAGS_out.back() == '/' || IsDirectory(FLAGS_out);
+  if (folder ? !stitch::WriteCameraFolder(FLAGS_out, camera, &error)
+             : !stitch::WriteCameraPickle(FLAGS_out, camera, &error)) {
+    return Fail(kTool, error);
+  }
+  JsonObject summary;
+  summary.Add("world", FLAGS_world)
+      .Add("trajectory", FLAGS_trajectory)
+      .Add("out", FLAGS_out)
+      .Add("format", folder ? "png_folder" : "pickle")
+      .Add("frames", report.frames)
+      .Add("rate_hz", options.rate_hz)
+      .Add("noise_std", options.noise_std)
+      .Add("supersampling", report.supersampling)
+      .Add("render_time_s", report.render_time_s);
+  std::printf("%s\n", summary.ToString(/*one_line=*/true).c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace orientrack
+
+int main(int argc, char** argv) {
+  gflags::SetUsageMessage(
+      "render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10] "
+      "[--noise_std=1.5] [--seed=1]");
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  if (argc > 1) {
+    std::fprintf(stderr, "render_camera_frames: error: unexpected argument '%s'\n", argv[1]);
+    return orientrack::kExitBadFlags;
+  }
+  try {
+    return orientrack::Run();
+  } catch (const std::exception& e) {
+    return orientrack::Fail("render_camera_frames", std::string("internal error: ") + e.what());
+  }
+}

@@ -1,0 +1,155 @@
+// stitch_panorama --cam=camN.p --trajectory=PATH --out=pano.png [--width_px=1920]
+//   [--projection=equirectangular|cylindrical] [--blend=average|feather|multiband]
+//   [--summary=stitch.json]
+// Camera frames + an orientation trajectory (solved CSV or VICON file) -> RGBA panorama PNG.
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include <gflags/gflags.h>
+
+#include "io/atomic_file.h"
+#include "io/cli.h"
+#include "io/interrupt.h"
+#include "io/json.h"
+#include "io/load.h"
+#include "stitch/camera_frames.h"
+#include "stitch/stitcher.h"
+
+DEFINE_string(cam, "", "camera frames: camN.p, or a folder of images with timestamps.csv");
+DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
+DEFINE_string(out, "", "output panorama PNG (RGBA, written atomically)");
+DEFINE_int32(width_px, 1920, "panorama width [px], even, in [8, 65536]");
+DEFINE_string(projection, "equirectangular", "equirectangular or cylindrical");
+DEFINE_double(cylindrical_max_elevation_deg, 60.0, "cylindrical extent: +-this elevation [deg]");
+DEFINE_string(blend, "feather", "average, feather or multiband");
+DEFINE_int32(multiband_num_bands, 5, "pyramid levels for --blend=multiband, in [1, 10]");
+DEFINE_string(camera_model, "equiangular", "equiangular (the course's camera) or pinhole");
+DEFINE_double(hfov_deg, 60.0, "camera horizontal field of view [deg]");
+DEFINE_double(vfov_deg, 45.0, "camera vertical field of view [deg] (equiangular)");
+DEFINE_double(focal_length_px, 0.0, "pinhole focal length [px]; 0: from --hfov_deg");
+DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
+DEFINE_string(summary, "", "optional JSON summary file");
+
+namespace orientrack {
+namespace {
+
+constexpr char kTool[] = "stitch_panorama";
+
+int Run() {
+  if (FLAGS_cam.empty()) return FailFlag(kTool, "cam", "", "is required");
+  if (FLAGS_trajectory.empty()) return FailFlag(kTool, "trajectory", "", "is required");
+  if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
+  stitch::StitchOptions options;
+  if (!stitch::ParsePanoramaProjection(FLAGS_projection, &options.projection)) {
+    return FailFlag(kTool, "projection", FLAGS_projection, "must be equirectangular or cylindrical");
+  }
+  if (!stitch::ParseBlendMode(FLAGS_blend, &options.blend)) {
+    return FailFlag(kTool, "blend", FLAGS_blend, "must be average, feather or multiband");
+  }
+  if (!stitch::ParseCameraProjection(FLAGS_camera_model, &options.camera.projection)) {
+    return FailFlag(kTool, "camera_model", FLAGS_camera_model, "must be equiangular or pinhole");
+  }
+  options.camera.hfov_deg = FLAGS_hfov_deg;
+  options.camera.vfov_deg = FLAGS_vfov_deg;
+  options.camera.focal_length_px = FLAGS_focal_length_px;
+  options.width_px = FLAGS_width_px;
+  options.cylindrical_max_elevation_deg = FLAGS_cylindrical_max_elevation_deg;
+  options.multiband_num_bands = FLAGS_multiband_num_bands;
+  options.num_threads = FLAGS_num_threads;
+  std::string error;
+  {
+    std::string camera_error;
+    if (!options.camera.IsValid(&camera_error)) {
+      std::fprintf(stderr, "%s: error: %s\n", kTool, OptionErrorAsFlag(camera_error).c_str());
+      return kExitBadFlags;
+    }
+  }
+  if (!options.IsValid(&error)) {
+    std::fprintf(stderr, "%s: error: %s\n", kTool, OptionErrorAsFlag(error).c_str());
+    return kExitBadFlags;
+  }
+  InstallInterruptHandler();
+
+  const auto read_start = std::chrono::steady_clock::now();
+  CameraRecording camera;
+  if (!stitch::LoadCameraFrames(FLAGS_cam, &camera, &error)) return Fail(kTool, error);
+  if (camera.source.empty()) camera.source = FLAGS_cam;
+  Trajectory trajectory;
+  if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
+  const double read_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - read_start).count();
+  // Frame sizes follow the camera model: rows and cols are taken from the recording only when it
+  // matches nothing else; the model decides (a mismatch is an error below).
+  if (!stitch::ValidateCameraRecording(camera, stitch::CameraModel(options.camera), &error)) {
+    return Fail(kTool, error);
+  }
+
+  int last_decile = -1;
+  options.progress = [&last_decile](int64_t done, int64_t total) {
+    const int decile = static_cast<int>(10 * done / total);
+    if (decile != last_decile) {
+      std::fprintf(stderr, "%s: %3d%% (%lld/%lld frames)\n", kTool, decile * 10,
+                   static_cast<long long>(done), static_cast<long long>(total));
+      last_decile = decile;
+    }
+  };
+  cv::Mat panorama;
+  stitch::StitchReport report;
+  if (!stitch::StitchPanorama(camera, trajectory, options, &panorama, &report, &error)) {
+    // Errors about the recording already name it; the others get the file prepended.
+    return Fail(kTool, error.rfind(camera.source, 0) == 0 ? error : camera.source + ": " + error);
+  }
+  if (report.frames_skipped > 0) {
+    std::fprintf(stderr, "%s: %lld of %lld frames lie outside the trajectory and were skipped\n",
+                 kTool, static_cast<long long>(report.frames_skipped),
+                 static_cast<long long>(report.frames));
+  }
+  if (InterruptRequested()) return Fail(kTool, "interrupted; no output written");
+  if (!stitch::WritePanoramaPng(FLAGS_out, panorama, &error)) return Fail(kTool, error);
+
+  JsonObject summary;
+  summary.Add("cam", FLAGS_cam)
+      .Add("trajectory", FLAGS_trajectory)
+      .Add("out", FLAGS_out)
+      .Add("projection", stitch::PanoramaProjectionName(options.projection))
+      .Add("blend", stitch::BlendModeName(options.blend))
+      .Add("width_px", report.width_px)
+      .Add("height_px", report.height_px)
+      .Add("frames", report.frames_used)
+      .Add("frames_total", report.frames)
+      .Add("frames_skipped", report.frames_skipped)
+      .Add("megapixels", report.megapixels)
+      .Add("covered_fraction", report.covered_fraction)
+      .Add("read_time_s", read_time_s)
+      .Add("stitch_time_s", report.stitch_time_s)
+      .Add("megapixels_per_s", report.stitch_time_s > 0 ? report.megapixels / report.stitch_time_s : 0.0);
+  const std::string line = summary.ToString(/*one_line=*/true);
+  std::printf("%s\n", line.c_str());
+  if (!FLAGS_summary.empty() &&
+      !WriteFileAtomically(FLAGS_summary, summary.ToString(/*one_line=*/false) + "\n", &error)) {
+    return Fail(kTool, error);
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace orientrack
+
+int main(int argc, char** argv) {
+  gflags::SetUsageMessage(
+      "stitch_panorama --cam=camN.p --trajectory=PATH --out=pano.png [--width_px=1920] "
+      "[--projection=equirectangular|cylindrical] [--blend=average|feather|multiband] "
+      "[--summary=stitch.json]");
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  if (argc > 1) {
+    std::fprintf(stderr, "stitch_panorama: error: unexpected argument '%s'\n", argv[1]);
+    return orientrack::kExitBadFlags;
+  }
+  try {
+    return orientrack::Run();
+  } catch (const std::exception& e) {
+    return orientrack::Fail("stitch_panorama", std::string("internal error: ") + e.what());
+  }
+}
