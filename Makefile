@@ -42,10 +42,18 @@ sanitize: deps
 
 # libFuzzer targets (clang), each run for FUZZ_SECONDS from its committed seed corpus.
 FUZZ_SECONDS ?= 60
+FUZZ_PACKAGES := clang libclang-rt-14-dev
 fuzz: deps
+	@missing=""; for p in $(FUZZ_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing >/dev/null; \
+	fi
 	CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORIENTRACK_FUZZ=ON \
 	  -DORIENTRACK_BUILD_TESTS=OFF -DORIENTRACK_BUILD_BENCH=OFF
-	cmake --build build-fuzz -j$(JOBS) --target pickle_fuzzer csv_fuzzer
+	cmake --build build-fuzz -j$(JOBS) --target pickle_fuzzer csv_fuzzer json_fuzzer
 	bash fuzz/run.sh build-fuzz/bin $(FUZZ_SECONDS)
 
 clean:

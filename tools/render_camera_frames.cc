@@ -10,6 +10,7 @@
 
 #include <gflags/gflags.h>
 
+#include "tools/tool_flags.h"
 #include "io/cli.h"
 #include "io/interrupt.h"
 #include "io/json.h"
@@ -112,14 +113,11 @@ int Run() {
 }  // namespace orientrack
 
 int main(int argc, char** argv) {
-  gflags::SetUsageMessage(
+  orientrack::ParseToolFlags(
+      "render_camera_frames",
       "render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10] "
-      "[--noise_std=1.5] [--seed=1]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  if (argc > 1) {
-    std::fprintf(stderr, "render_camera_frames: error: unexpected argument '%s'\n", argv[1]);
-    return orientrack::kExitBadFlags;
-  }
+      "[--noise_std=1.5] [--seed=1]",
+      "/render_camera_frames.cc", &argc, &argv);
   try {
     return orientrack::Run();
   } catch (const std::exception& e) {

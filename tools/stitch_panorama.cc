@@ -9,6 +9,7 @@
 
 #include <gflags/gflags.h>
 
+#include "tools/tool_flags.h"
 #include "io/atomic_file.h"
 #include "io/cli.h"
 #include "io/interrupt.h"
@@ -138,15 +139,12 @@ int Run() {
 }  // namespace orientrack
 
 int main(int argc, char** argv) {
-  gflags::SetUsageMessage(
+  orientrack::ParseToolFlags(
+      "stitch_panorama",
       "stitch_panorama --cam=camN.p --trajectory=PATH --out=pano.png [--width_px=1920] "
       "[--projection=equirectangular|cylindrical] [--blend=average|feather|multiband] "
-      "[--summary=stitch.json]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  if (argc > 1) {
-    std::fprintf(stderr, "stitch_panorama: error: unexpected argument '%s'\n", argv[1]);
-    return orientrack::kExitBadFlags;
-  }
+      "[--summary=stitch.json]",
+      "/stitch_panorama.cc", &argc, &argv);
   try {
     return orientrack::Run();
   } catch (const std::exception& e) {

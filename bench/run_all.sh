@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The benchmarks on the real recordings in ../shared/data (minutes, not part of ctest).
+#   bash bench/run_all.sh BIN_DIR
+set -euo pipefail
+bin=${1:?usage: run_all.sh BIN_DIR}
+echo "== estimator: back-end x recording (accuracy vs ground truth, time per sample)"
+"$bin/compare_backends" --repeats=3
+echo
+echo "== stitcher: PSNR against the world photograph and Mpx/s"
+"$bin/stitch_bench"
