@@ -36,7 +36,7 @@ bench: build
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build and test run (CI runs it too).
 sanitize: deps
-	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORIENTRACK_SANITIZE=ON -DORIENTRACK_BUILD_BENCH=OFF
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS=-O1 -DORIENTRACK_SANITIZE=ON -DORIENTRACK_BUILD_BENCH=OFF
 	cmake --build build-asan -j$(JOBS)
 	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j$(JOBS)
 
@@ -51,7 +51,7 @@ fuzz: deps
 	  echo "installing:$$missing"; \
 	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing >/dev/null; \
 	fi
-	CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORIENTRACK_FUZZ=ON \
+	CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS=-O1 -DORIENTRACK_FUZZ=ON \
 	  -DORIENTRACK_BUILD_TESTS=OFF -DORIENTRACK_BUILD_BENCH=OFF
 	cmake --build build-fuzz -j$(JOBS) --target pickle_fuzzer csv_fuzzer json_fuzzer
 	bash fuzz/run.sh build-fuzz/bin $(FUZZ_SECONDS)
