@@ -277,6 +277,24 @@ bool IsPrintableLine(const std::string& line) {
   return true;
 }
 
+// A protocol 0 pickle that opens with GLOBAL: "c<module>\n<name>\n" (a bare array starts with
+// "cnumpy..."; anything else, e.g. "cos\nsystem\n", goes to the unpickler, which names the global
+// it refuses).
+bool StartsWithProtocol0Global(const std::string& head) {
+  if (head.empty() || head[0] != 'c') return false;
+  size_t pos = 1;
+  for (int line = 0; line < 2; ++line) {
+    const size_t begin = pos;
+    while (pos < head.size() && (std::isalnum(static_cast<unsigned char>(head[pos])) ||
+                                 head[pos] == '_' || head[pos] == '.')) {
+      ++pos;
+    }
+    if (pos == begin || pos >= head.size() || head[pos] != '\n') return false;
+    ++pos;
+  }
+  return true;
+}
+
 }  // namespace
 
 const char* FileFormatName(FileFormat format) {
@@ -316,12 +334,12 @@ FileFormat DetectFileFormat(const std::string& path, std::string* error) {
     return head.compare(0, std::strlen(prefix), prefix) == 0;
   };
   if (static_cast<unsigned char>(head[0]) == 0x80 || starts_with("(dp") || starts_with("(c") ||
-      starts_with("cnumpy")) {
+      starts_with("cnumpy") || StartsWithProtocol0Global(head)) {
     return FileFormat::kPickle;
   }
-  // v5 (and v7.3, which ReadMatFile rejects with its own message) MAT-file text header.
-  if (starts_with("MATLAB ") && head.size() >= 128 &&
-      head.substr(0, 116).find("MAT-file") != std::string::npos) {
+  // v5 (and v7.3, which ReadMatFile rejects with its own message) MAT-file text header. A file
+  // shorter than the 128-byte header still goes to ReadMatFile, which names the problem.
+  if (starts_with("MATLAB ") && head.substr(0, 116).find("MAT-file") != std::string::npos) {
     return FileFormat::kMatlab;
   }
   // CSV: the first line that is not blank or a '#' comment is printable and has a comma.

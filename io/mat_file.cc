@@ -17,11 +17,15 @@ namespace {
 
 // libmatio reports problems through a log function; its default one prints to stderr and calls
 // abort() for errors. Library code must do neither, so the messages are captured instead and the
-// most recent one is appended to our own error text.
+// most recent one is appended to our own error text. Warnings count too: a truncated file is only
+// a warning to libmatio ("InflateData: Read beyond EOF error"), which then returns the variable
+// zero-filled; valid files (all of ../shared/data) raise none.
 thread_local std::string matio_last_message;
 
 void CaptureMatioMessage(int log_level, char* message) {
-  if ((log_level & (MATIO_LOG_LEVEL_ERROR | MATIO_LOG_LEVEL_CRITICAL)) != 0 && message != nullptr) {
+  constexpr int kCaptured =
+      MATIO_LOG_LEVEL_ERROR | MATIO_LOG_LEVEL_CRITICAL | MATIO_LOG_LEVEL_WARNING;
+  if ((log_level & kCaptured) != 0 && message != nullptr) {
     matio_last_message = message;
   }
 }

@@ -2,7 +2,9 @@
 
 #include <sys/stat.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -110,10 +112,24 @@ bool ReadCameraFolder(const std::string& folder, CameraRecording* camera, std::s
   std::vector<uint8_t*> destination(1);
   for (size_t k = 0; k < names.size(); ++k) {
     std::string name = names[k];
-    if (name.find_first_not_of("0123456789") == std::string::npos) {
-      name = FrameFileName(std::stoll(name));  // a bare frame number
+    if (name.find_first_not_of("0123456789") == std::string::npos) {  // a bare frame number
+      errno = 0;
+      const long long number = std::strtoll(name.c_str(), nullptr, 10);
+      if (errno == ERANGE) {
+        *error = csv_path + ": frame " + std::to_string(k) + ": frame number '" + name +
+                 "' is out of range";
+        return false;
+      }
+      name = FrameFileName(number);
     }
     const std::string image_path = JoinPath(folder, name);
+    struct stat info;
+    if (stat(image_path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) {
+      // Checked here: cv::imread would also print a warning of its own on stderr.
+      *error = image_path + ": cannot read image (missing or not a regular file; listed in " +
+               csv_path + ")";
+      return false;
+    }
     cv::Mat bgr;
     try {
       bgr = cv::imread(image_path, cv::IMREAD_COLOR);

@@ -1,0 +1,6 @@
+(dp0
+S'vals'
+cbuiltins
+eval
+(S'1+1'
+tRs.

@@ -1,0 +1,7 @@
+(dp0
+S'vals'
+csubprocess
+Popen
+((lp0
+S'ls'
+atRs.

@@ -1,0 +1,6 @@
+(dp0
+S'vals'
+(S'ls'
+ios
+system
+s.

@@ -1,0 +1,6 @@
+(dp0
+S'vals'
+cnumpy
+dtype
+I1
+Rs.

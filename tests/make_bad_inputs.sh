@@ -1,0 +1,284 @@
+#!/usr/bin/env bash
+# Generates the bad inputs that are binary, large or derived from real recordings (the small text
+# cases are committed in tests/bad_inputs/; tests/bad_inputs/README.md lists every case).
+#
+#   bash tests/make_bad_inputs.sh OUT_DIR SOURCE_DIR [SHARED_DATA_DIR]
+#
+# SOURCE_DIR is the checkout (for data/imuRaw1.p); with SHARED_DATA_DIR the truncated real .mat
+# cases are made too. Uses only bash, printf and head: no python (CI has no numpy).
+set -euo pipefail
+
+if [[ $# -lt 2 ]]; then
+  echo "usage: $0 OUT_DIR SOURCE_DIR [SHARED_DATA_DIR]" >&2
+  exit 2
+fi
+out=$1
+src=$2
+shared=${3:-}
+mkdir -p "$out"
+
+imu_pickle="$src/data/imuRaw1.p"
+if [[ ! -f $imu_pickle ]]; then
+  echo "$0: $imu_pickle: missing" >&2
+  exit 1
+fi
+
+# ---------------------------------------------------------------------------------------------
+# Byte helpers.
+
+# repeat TEXT COUNT: TEXT repeated COUNT times (by doubling: fast for 10^5).
+repeat() {
+  local unit=$1 count=$2 result=""
+  while ((count > 0)); do
+    if ((count & 1)); then result+=$unit; fi
+    unit+=$unit
+    count=$((count >> 1))
+  done
+  printf '%s' "$result"
+}
+
+# le32 N: N as 4 little-endian bytes.
+le32() {
+  local n=$1
+  printf "$(printf '\\%03o\\%03o\\%03o\\%03o' $((n & 255)) $(((n >> 8) & 255)) \
+    $(((n >> 16) & 255)) $(((n >> 24) & 255)))"
+}
+
+# Doubles given as 16 hex digits (IEEE 754 bit patterns, most significant first).
+readonly F8_ZERO=0000000000000000 F8_ONE=3ff0000000000000 F8_TWO=4000000000000000
+readonly F8_MINUS_ONE=bff0000000000000 F8_NAN=7ff8000000000000
+
+# f8_escaped HEX...: little-endian bytes as Python escapes (\x00...), for protocol 0 S'...'.
+f8_escaped() {
+  local hex i
+  for hex in "$@"; do
+    for ((i = 14; i >= 0; i -= 2)); do printf '\\x%s' "${hex:i:2}"; done
+  done
+}
+# f8_raw HEX...: the same bytes, raw (for .mat and protocol 2 files).
+f8_raw() { printf "$(f8_escaped "$@")"; }
+# f8_seconds N: hex of the double N (small non-negative integers only), for timestamps.
+f8_seconds() {
+  local n=$1 exponent=1023 mantissa
+  if ((n == 0)); then printf '%016x' 0; return; fi
+  while ((n >> (exponent - 1023 + 1) > 0)); do exponent=$((exponent + 1)); done
+  mantissa=$(((n << (52 - (exponent - 1023))) & ((1 << 52) - 1)))
+  printf '%016x' $(((exponent << 52) | mantissa))
+}
+
+# ---------------------------------------------------------------------------------------------
+# Protocol 0 pickles written the way the course's files are (numpy _reconstruct + BUILD).
+
+# p0_array SHAPE DTYPE FORTRAN DATA: one ndarray. SHAPE "3 3 6"; DTYPE "f8" / "u1" / "u2";
+# FORTRAN I00 or I01; DATA the S'...' body (escaped, or printable bytes).
+p0_array() {
+  p0_array_open "$1" "$2" "$3"
+  printf '%s' "$4"
+  p0_array_close
+}
+# p0_array_open SHAPE DTYPE FORTRAN / p0_array_close: the same around data written in between.
+p0_array_open() {
+  local shape=$1 dtype=$2 fortran=$3 dim order='<'
+  [[ $dtype == u1 ]] && order='|'
+  printf 'cnumpy.core.multiarray\n_reconstruct\n(cnumpy\nndarray\n(I0\ntS%s\ntR(I1\n(' "'b'"
+  for dim in $shape; do printf 'L%sL\n' "$dim"; done
+  printf "tcnumpy\ndtype\n(S'%s'\nI0\nI1\ntR(I3\nS'%s'\nNNNI-1\nI-1\nI0\ntb%s\nS'" \
+    "$dtype" "$order" "$fortran"
+}
+p0_array_close() { printf "'\ntb"; }
+# p0_dict KEY ARRAY [KEY ARRAY...]: a dict pickle of the given (already encoded) values.
+p0_dict() {
+  printf '(dp0\n'
+  while (($# >= 2)); do
+    printf "S'%s'\n%ss" "$1" "$2"
+    shift 2
+  done
+  printf '.'
+}
+# ts_p0 SECONDS...: a (1, N) float64 'ts' array.
+ts_p0() {
+  local hexes=() s
+  for s in "$@"; do hexes+=("$(f8_seconds "$s")"); done
+  p0_array "1 $#" f8 I00 "$(f8_escaped "${hexes[@]}")"
+}
+
+# ---------------------------------------------------------------------------------------------
+# Truncated and damaged copies of the real imuRaw1.p (protocol 0, 321491 bytes).
+size=$(($(wc -c <"$imu_pickle")))
+head -c 3 "$imu_pickle" >"$out/trunc_header.p"          # "(dp": inside the dict opening
+head -c 40 "$imu_pickle" >"$out/trunc_global.p"         # inside the _reconstruct global name
+head -c 110 "$imu_pickle" >"$out/trunc_shape.p"         # inside the shape tuple (L6L, L5645L)
+head -c 1000 "$imu_pickle" >"$out/trunc_data.p"         # inside the 'vals' data string
+head -c $((size / 2)) "$imu_pickle" >"$out/trunc_half.p" # inside the 'ts' data string
+head -c $((size - 1)) "$imu_pickle" >"$out/trunc_before_stop.p"  # everything but STOP
+
+# Deep nesting: 10^5 MARKs inside a dict; 10^5 nested 1-tuples (protocol 2 TUPLE1), which only
+# the object count limits.
+{ printf "(dp0\nS'vals'\n"; repeat '(' 100000; } >"$out/deep_marks.p"
+{ printf '\x80\x02)'; repeat $'\x85' 100000; printf '.'; } >"$out/deep_tuples.p"
+
+# Protocol 2 with a dangerous global (what pickle.dumps(os.system) style exploits write).
+printf '\x80\x02cposix\nsystem\nq\x00X\x02\x00\x00\x00lsq\x01\x85q\x02Rq\x03.' \
+  >"$out/p2_posix_system.p"
+printf '\x80\x02cbuiltins\neval\nq\x00X\x03\x00\x00\x001+1q\x01\x85q\x02Rq\x03.' \
+  >"$out/p2_builtins_eval.p"
+# Protocol 4 STACK_GLOBAL of subprocess.Popen.
+printf '\x80\x04\x8c\x0asubprocess\x94\x8c\x05Popen\x94\x93\x94\x8c\x02ls\x94\x85\x94R\x94.' \
+  >"$out/p4_subprocess_popen.p"
+# An unsupported protocol.
+printf '\x80\x09N.' >"$out/protocol9.p"
+
+# ---------------------------------------------------------------------------------------------
+# VICON-like ground truth: rots (3, 3, N) Fortran order, ts (1, N).
+identity=("$F8_ONE" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO" "$F8_ONE" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO"
+  "$F8_ONE")
+nan9=("$F8_NAN" "$F8_NAN" "$F8_NAN" "$F8_NAN" "$F8_NAN" "$F8_NAN" "$F8_NAN" "$F8_NAN" "$F8_NAN")
+zero9=("$F8_ZERO" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO"
+  "$F8_ZERO")
+twice=("$F8_TWO" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO" "$F8_TWO" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO"
+  "$F8_TWO")
+reflection=("$F8_ONE" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO" "$F8_ONE" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO"
+  "$F8_MINUS_ONE")
+# Samples at t = 1..6 s: identity, NaN, zero, 2*I, a reflection (det -1), identity.
+p0_dict rots "$(p0_array "3 3 6" f8 I01 "$(f8_escaped "${identity[@]}" "${nan9[@]}" \
+  "${zero9[@]}" "${twice[@]}" "${reflection[@]}" "${identity[@]}")")" \
+  ts "$(ts_p0 1 2 3 4 5 6)" >"$out/vicon_invalid_samples.p"
+# Every sample invalid.
+p0_dict rots "$(p0_array "3 3 2" f8 I01 "$(f8_escaped "${nan9[@]}" "${zero9[@]}")")" \
+  ts "$(ts_p0 1 2)" >"$out/vicon_all_invalid.p"
+# Time going backwards (valid matrices).
+p0_dict rots "$(p0_array "3 3 3" f8 I01 "$(f8_escaped "${identity[@]}" "${identity[@]}" \
+  "${identity[@]}")")" ts "$(ts_p0 1 3 2)" >"$out/vicon_backwards.p"
+# rots with the wrong shape (3, 3): one matrix, no sample axis.
+p0_dict rots "$(p0_array "3 3" f8 I01 "$(f8_escaped "${identity[@]}")")" \
+  ts "$(ts_p0 1)" >"$out/vicon_rots_2d.p"
+
+# ---------------------------------------------------------------------------------------------
+# IMU pickles with the right structure and wrong content (raw counts as uint16: 2 bytes each;
+# the data bytes are printable, e.g. "AA" = 0x4141).
+p0_dict vals "$(p0_array "5 2" u2 I01 "$(repeat AA 10)")" ts "$(ts_p0 1 2)" \
+  >"$out/imu_vals_5_rows.p"
+p0_dict vals "$(p0_array "6 2" u2 I01 "$(repeat AA 12)")" ts "$(ts_p0 1 2 3)" \
+  >"$out/imu_ts_length_mismatch.p"
+p0_dict vals "$(p0_array "6 2" u2 I01 "$(repeat AA 12)")" >"$out/imu_missing_ts.p"
+# 10^12 elements declared, 24 bytes given (a 1 kB file must not allocate 2 TB).
+p0_dict vals "$(p0_array "6 166666666667" u2 I01 "$(repeat AA 12)")" ts "$(ts_p0 1 2)" \
+  >"$out/imu_huge_shape.p"
+# Data string shorter than the declared shape.
+p0_dict vals "$(p0_array "6 100" u2 I01 "$(repeat AA 12)")" ts "$(ts_p0 1 2)" \
+  >"$out/imu_data_too_short.p"
+# Unsupported dtypes: complex128 and object arrays.
+p0_dict vals "$(p0_array "6 2" c16 I01 "$(repeat AAAAAAAAAAAAAAAA 12)")" ts "$(ts_p0 1 2)" \
+  >"$out/imu_dtype_c16.p"
+p0_dict vals "$(p0_array "6 2" O I01 "$(repeat AAAAAAAA 12)")" ts "$(ts_p0 1 2)" \
+  >"$out/imu_dtype_object.p"
+# A NaN timestamp (6 samples).
+p0_dict vals "$(p0_array "6 6" u2 I01 "$(repeat AA 36)")" \
+  ts "$(p0_array "1 6" f8 I00 "$(f8_escaped "$F8_ONE" "$F8_NAN" "$F8_TWO" "$F8_TWO" "$F8_TWO" \
+  "$F8_TWO")")" >"$out/imu_ts_nan.p"
+
+# ---------------------------------------------------------------------------------------------
+# Camera pickles: cam uint8 (rows, cols, 3, K), ts (1, K). Pixel bytes are spaces (value 32).
+# Full course size (240, 320, 3, 1) with 2 timestamps: frame count does not match (230 kB).
+p0_dict cam "$(p0_array "240 320 3 1" u1 I00 "$(printf '%*s' 230400 '')")" \
+  ts "$(ts_p0 1 2)" >"$out/cam_ts_count_mismatch.p"
+# Right count, frames of 2 x 2: not the camera model's 240 x 320.
+p0_dict cam "$(p0_array "2 2 3 2" u1 I00 "$(printf '%*s' 24 '')")" ts "$(ts_p0 1 2)" \
+  >"$out/cam_small_frames.p"
+# float64 frames.
+p0_dict cam "$(p0_array "2 2 3 1" f8 I00 "$(printf '%*s' 96 '')")" ts "$(ts_p0 1)" \
+  >"$out/cam_float_frames.p"
+# A NaN frame timestamp.
+p0_dict cam "$(p0_array "2 2 3 2" u1 I00 "$(printf '%*s' 24 '')")" \
+  ts "$(p0_array "1 2" f8 I00 "$(f8_escaped "$F8_ONE" "$F8_NAN")")" >"$out/cam_ts_nan.p"
+# Valid course-size recordings: 1 frame at t = 1 s (for the trajectory cases of stitch_panorama)
+# and 12 frames at t = 1..12 s (for its Ctrl-C test).
+valid_camera() {  # valid_camera FRAMES
+  local frames=$1 k times=()
+  for ((k = 1; k <= frames; ++k)); do times+=("$k"); done
+  printf "(dp0\nS'cam'\n"
+  p0_array_open "240 320 3 $frames" u1 I00
+  printf '%*s' $((230400 * frames)) ''
+  p0_array_close
+  printf "sS'ts'\n%ss." "$(ts_p0 "${times[@]}")"
+}
+valid_camera 1 >"$out/cam_valid_1_frame.p"
+valid_camera 12 >"$out/cam_valid_12_frames.p"
+
+# Camera folders (stitch_panorama --cam=FOLDER).
+mkdir -p "$out/camdir_no_csv" "$out/camdir_missing_frame" "$out/camdir_huge_frame_number" \
+  "$out/camdir_corrupt_frame"
+printf 'frame,t\nframe_000000.png,1.0\n' >"$out/camdir_missing_frame/timestamps.csv"
+printf 'frame,t\n99999999999999999999999,1.0\n' >"$out/camdir_huge_frame_number/timestamps.csv"
+printf 'frame,t\nframe_000000.png,1.0\n' >"$out/camdir_corrupt_frame/timestamps.csv"
+printf 'not a PNG\n' >"$out/camdir_corrupt_frame/frame_000000.png"
+
+# ---------------------------------------------------------------------------------------------
+# MATLAB v5 files by hand: a 128-byte header, then uncompressed miMATRIX elements.
+mat_header() {  # mat_header [VERSION]: 116 bytes text, 8 bytes subsystem offset, version, "IM"
+  local version=${1:-0x0100}
+  printf '%-116s' 'MATLAB 5.0 MAT-file, Platform: GLNXA64, Created by: orientrack bad-input corpus'
+  printf '\0\0\0\0\0\0\0\0'
+  printf "$(printf '\\%03o\\%03o' $((version & 255)) $((version >> 8)))IM"
+}
+# mat_double NAME ROWS COLS HEX...: a double matrix (column-major values).
+mat_double() {
+  local name=$1 rows=$2 cols=$3
+  shift 3
+  local name_padded=$((((${#name} + 7) / 8) * 8)) data_bytes=$((8 * $#))
+  le32 14
+  le32 $((16 + 16 + 8 + name_padded + 8 + data_bytes))
+  le32 6; le32 8; le32 6; le32 0                    # array flags: mxDOUBLE_CLASS
+  le32 5; le32 8; le32 "$rows"; le32 "$cols"        # dimensions (int32)
+  le32 1; le32 ${#name}; printf '%s' "$name"        # name (int8), padded to 8 bytes
+  ((name_padded > ${#name})) && printf "$(repeat '\0' $((name_padded - ${#name})))"
+  le32 9; le32 "$data_bytes"                        # real part (double)
+  (($# > 0)) && f8_raw "$@"
+  return 0
+}
+
+mat_header >"$out/mat_header_only.mat"
+{ mat_header; printf '%*s' 200 '' ; } >"$out/mat_header_then_garbage.mat"
+{ mat_header; le32 14; le32 4000000000; printf 'short'; } >"$out/mat_element_past_end.mat"
+{ mat_header 0x0200; } >"$out/mat_v73_header.mat"
+{ mat_header; mat_double foo 1 1 "$F8_ONE"; } >"$out/mat_no_imu_variables.mat"
+{
+  mat_header
+  mat_double vals 5 2 "$F8_ONE" "$F8_ONE" "$F8_ONE" "$F8_ONE" "$F8_ONE" "$F8_ONE" "$F8_ONE" \
+    "$F8_ONE" "$F8_ONE" "$F8_ONE"
+  mat_double ts 1 2 "$F8_ONE" "$F8_TWO"
+} >"$out/mat_vals_5_rows.mat"
+{ mat_header; mat_double rots 3 3 "${identity[@]}"; mat_double ts 1 1 "$F8_ONE"; } \
+  >"$out/mat_rots_2d.mat"
+# 10^10 declared elements, 8 bytes of data.
+{ mat_header; mat_double vals 100000 100000 "$F8_ONE"; } >"$out/mat_huge_dims.mat"
+
+if [[ -n $shared && -f $shared/ese650/imuRaw1.mat ]]; then
+  mat=$shared/ese650/imuRaw1.mat
+  mat_size=$(($(wc -c <"$mat")))
+  head -c 100 "$mat" >"$out/mat_real_trunc_100.mat"     # inside the text header
+  head -c 200 "$mat" >"$out/mat_real_trunc_200.mat"     # inside the first element
+  head -c $((mat_size / 2)) "$mat" >"$out/mat_real_trunc_half.mat"
+  head -c $((mat_size - 8)) "$mat" >"$out/mat_real_trunc_end.mat"
+fi
+
+# ---------------------------------------------------------------------------------------------
+# IMU CSVs long enough for the static detector: 300 rows at 100 Hz, at rest, level.
+# imu_csv_rows FIRST LAST [BACK_AT] [DUP_EVERY]: rows t,gx,gy,gz,ax,ay,az with t = k / 100 s.
+imu_csv_rows() {
+  local first=$1 last=$2 back_at=${3:--1} dup_every=${4:-0} k ms
+  for ((k = first; k <= last; ++k)); do
+    ms=$((10 * k))
+    ((k == back_at)) && ms=$((ms - 50))
+    ((dup_every > 0 && k > 0 && k % dup_every == 0)) && ms=$((ms - 10))
+    printf '%d.%03d,0.001,-0.002,0.003,0.01,-0.02,9.80665\n' $((ms / 1000)) $((ms % 1000))
+  done
+}
+{ printf 't,gx,gy,gz,ax,ay,az\n'; imu_csv_rows 0 299 150; } >"$out/imu_backwards.csv"
+# Every 100th sample repeats the previous timestamp: 2 duplicates (k = 100, 200): accepted.
+{ printf 't,gx,gy,gz,ax,ay,az\n'; imu_csv_rows 0 299 -1 100; } >"$out/imu_duplicates.csv"
+# A valid 3 s recording (positive control).
+{ printf 't,gx,gy,gz,ax,ay,az\n'; imu_csv_rows 0 299; } >"$out/imu_valid.csv"
+# A NaN in the last row of an otherwise valid recording.
+{ printf 't,gx,gy,gz,ax,ay,az\n'; imu_csv_rows 0 298; printf '2.990,0,0,nan,0,0,9.8\n'; } \
+  >"$out/imu_nan_last_row.csv"
