@@ -200,6 +200,11 @@ bool SensorPreset(const std::string& name, SensorDescription* sensor) {
   return true;
 }
 
+bool IsSensorChoice(const std::string& name) {
+  SensorDescription unused;
+  return name == "auto" || SensorPreset(name, &unused);
+}
+
 bool StaticDetectorOptions::IsValid(std::string* error) const {
   auto positive = [&](const char* field, double value) {
     if (value > 0.0 && std::isfinite(value)) return true;

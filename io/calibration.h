@@ -63,6 +63,10 @@ constexpr double kStandardGravityMS2 = 9.80665;
 // Returns false for an unknown name.
 [[nodiscard]] bool SensorPreset(const std::string& name, SensorDescription* sensor);
 
+// What --sensor accepts: "auto" (chosen from the file's content) or a preset name.
+constexpr char kSensorChoices[] = "auto, ece276a, si or broad";
+bool IsSensorChoice(const std::string& name);
+
 struct StaticDetectorOptions {
   // Window length for the rolling statistics. Default 0.25 s.
   double window_s = 0.25;

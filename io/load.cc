@@ -369,9 +369,8 @@ bool LoadRawImu(const std::string& path, RawImuRecording* raw, std::string* erro
 bool LoadImu(const std::string& path, const std::string& sensor_name,
              const StaticDetectorOptions& static_options, ImuRecording* imu,
              CalibrationReport* report, std::string* error) {
-  if (sensor_name != "auto" && sensor_name != "ece276a" && sensor_name != "si" &&
-      sensor_name != "broad") {
-    *error = "unknown sensor '" + sensor_name + "' (expected auto, ece276a, si or broad)";
+  if (!IsSensorChoice(sensor_name)) {
+    *error = "unknown sensor '" + sensor_name + "' (expected " + kSensorChoices + ")";
     return false;
   }
   if (!static_options.IsValid(error)) return false;

@@ -1,5 +1,7 @@
 #include "stitch/simulator.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -272,6 +274,12 @@ bool RenderOptions::IsValid(std::string* error) const {
 }
 
 bool LoadWorldImage(const std::string& path, cv::Mat* world_rgb, std::string* error) {
+  struct stat info;
+  if (stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) {
+    // Checked here: cv::imread would also print a warning of its own on stderr.
+    *error = path + ": cannot read image (missing or not a regular file)";
+    return false;
+  }
   try {
     const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
     if (bgr.empty()) {

@@ -39,9 +39,10 @@ repeat() {
 
 # le32 N: N as 4 little-endian bytes.
 le32() {
-  local n=$1
-  printf "$(printf '\\%03o\\%03o\\%03o\\%03o' $((n & 255)) $(((n >> 8) & 255)) \
-    $(((n >> 16) & 255)) $(((n >> 24) & 255)))"
+  local n=$1 escaped
+  printf -v escaped '\\x%02x\\x%02x\\x%02x\\x%02x' $((n & 255)) $(((n >> 8) & 255)) \
+    $(((n >> 16) & 255)) $(((n >> 24) & 255))
+  printf '%b' "$escaped"
 }
 
 # Doubles given as 16 hex digits (IEEE 754 bit patterns, most significant first).
@@ -50,56 +51,65 @@ readonly F8_MINUS_ONE=bff0000000000000 F8_NAN=7ff8000000000000
 
 # f8_escaped HEX...: little-endian bytes as Python escapes (\x00...), for protocol 0 S'...'.
 f8_escaped() {
-  local hex i
+  local hex i escaped=""
   for hex in "$@"; do
-    for ((i = 14; i >= 0; i -= 2)); do printf '\\x%s' "${hex:i:2}"; done
+    for ((i = 14; i >= 0; i -= 2)); do escaped+="\\x${hex:i:2}"; done
   done
+  printf '%s' "$escaped"
 }
-# f8_raw HEX...: the same bytes, raw (for .mat and protocol 2 files).
-f8_raw() { printf "$(f8_escaped "$@")"; }
-# f8_seconds N: hex of the double N (small non-negative integers only), for timestamps.
+# f8_raw HEX...: the same bytes, raw (for .mat files).
+f8_raw() {
+  local hex i escaped=""
+  for hex in "$@"; do
+    for ((i = 14; i >= 0; i -= 2)); do escaped+="\\x${hex:i:2}"; done
+  done
+  printf '%b' "$escaped"
+}
+# f8_seconds N...: the doubles N (small non-negative integers: timestamps in seconds) as Python
+# escapes, like f8_escaped.
 f8_seconds() {
-  local n=$1 exponent=1023 mantissa
-  if ((n == 0)); then printf '%016x' 0; return; fi
-  while ((n >> (exponent - 1023 + 1) > 0)); do exponent=$((exponent + 1)); done
-  mantissa=$(((n << (52 - (exponent - 1023))) & ((1 << 52) - 1)))
-  printf '%016x' $(((exponent << 52) | mantissa))
+  local n exponent hex escaped="" i
+  for n in "$@"; do
+    exponent=0
+    while ((n >> (exponent + 1) > 0)); do exponent=$((exponent + 1)); done
+    if ((n == 0)); then hex=0; else
+      hex=$((((1023 + exponent) << 52) | ((n << (52 - exponent)) & ((1 << 52) - 1))))
+    fi
+    printf -v hex '%016x' "$hex"
+    for ((i = 14; i >= 0; i -= 2)); do escaped+="\\x${hex:i:2}"; done
+  done
+  printf '%s' "$escaped"
 }
 
 # ---------------------------------------------------------------------------------------------
-# Protocol 0 pickles written the way the course's files are (numpy _reconstruct + BUILD).
+# Protocol 0 pickles written the way the course's files are (numpy _reconstruct + BUILD), as
+# streams: { p0_dict_open; p0_item KEY COMMAND...; ...; p0_dict_close; } >file.
 
-# p0_array SHAPE DTYPE FORTRAN DATA: one ndarray. SHAPE "3 3 6"; DTYPE "f8" / "u1" / "u2";
-# FORTRAN I00 or I01; DATA the S'...' body (escaped, or printable bytes).
+# p0_array SHAPE DTYPE FORTRAN COMMAND...: one ndarray. SHAPE "3 3 6"; DTYPE "f8" / "u1" / "u2";
+# FORTRAN I00 or I01; COMMAND prints the S'...' body (escaped, or printable bytes).
 p0_array() {
-  p0_array_open "$1" "$2" "$3"
-  printf '%s' "$4"
-  p0_array_close
-}
-# p0_array_open SHAPE DTYPE FORTRAN / p0_array_close: the same around data written in between.
-p0_array_open() {
   local shape=$1 dtype=$2 fortran=$3 dim order='<'
+  shift 3
   [[ $dtype == u1 ]] && order='|'
   printf 'cnumpy.core.multiarray\n_reconstruct\n(cnumpy\nndarray\n(I0\ntS%s\ntR(I1\n(' "'b'"
   for dim in $shape; do printf 'L%sL\n' "$dim"; done
   printf "tcnumpy\ndtype\n(S'%s'\nI0\nI1\ntR(I3\nS'%s'\nNNNI-1\nI-1\nI0\ntb%s\nS'" \
     "$dtype" "$order" "$fortran"
+  "$@"
+  printf "'\ntb"
 }
-p0_array_close() { printf "'\ntb"; }
-# p0_dict KEY ARRAY [KEY ARRAY...]: a dict pickle of the given (already encoded) values.
-p0_dict() {
-  printf '(dp0\n'
-  while (($# >= 2)); do
-    printf "S'%s'\n%ss" "$1" "$2"
-    shift 2
-  done
-  printf '.'
-}
-# ts_p0 SECONDS...: a (1, N) float64 'ts' array.
-ts_p0() {
-  local hexes=() s
-  for s in "$@"; do hexes+=("$(f8_seconds "$s")"); done
-  p0_array "1 $#" f8 I00 "$(f8_escaped "${hexes[@]}")"
+# ts_p0 SECONDS...: a (1, N) float64 timestamp array.
+ts_p0() { p0_array "1 $#" f8 I00 f8_seconds "$@"; }
+# spaces N: N bytes of value 32 (printable pixel and count data).
+spaces() { printf '%*s' "$1" ''; }
+p0_dict_open() { printf '(dp0\n'; }
+p0_dict_close() { printf '.'; }
+# p0_item KEY COMMAND...: one dict entry whose value COMMAND prints.
+p0_item() {
+  printf "S'%s'\n" "$1"
+  shift
+  "$@"
+  printf 's'
 }
 
 # ---------------------------------------------------------------------------------------------
@@ -140,70 +150,96 @@ twice=("$F8_TWO" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO" "$F8_TWO" "$F8_ZERO" "$F8_ZERO
 reflection=("$F8_ONE" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO" "$F8_ONE" "$F8_ZERO" "$F8_ZERO" "$F8_ZERO"
   "$F8_MINUS_ONE")
 # Samples at t = 1..6 s: identity, NaN, zero, 2*I, a reflection (det -1), identity.
-p0_dict rots "$(p0_array "3 3 6" f8 I01 "$(f8_escaped "${identity[@]}" "${nan9[@]}" \
-  "${zero9[@]}" "${twice[@]}" "${reflection[@]}" "${identity[@]}")")" \
-  ts "$(ts_p0 1 2 3 4 5 6)" >"$out/vicon_invalid_samples.p"
+{
+  p0_dict_open
+  p0_item rots p0_array "3 3 6" f8 I01 f8_escaped "${identity[@]}" "${nan9[@]}" "${zero9[@]}" \
+    "${twice[@]}" "${reflection[@]}" "${identity[@]}"
+  p0_item ts ts_p0 1 2 3 4 5 6
+  p0_dict_close
+} >"$out/vicon_invalid_samples.p"
 # Every sample invalid.
-p0_dict rots "$(p0_array "3 3 2" f8 I01 "$(f8_escaped "${nan9[@]}" "${zero9[@]}")")" \
-  ts "$(ts_p0 1 2)" >"$out/vicon_all_invalid.p"
+{
+  p0_dict_open
+  p0_item rots p0_array "3 3 2" f8 I01 f8_escaped "${nan9[@]}" "${zero9[@]}"
+  p0_item ts ts_p0 1 2
+  p0_dict_close
+} >"$out/vicon_all_invalid.p"
 # Time going backwards (valid matrices).
-p0_dict rots "$(p0_array "3 3 3" f8 I01 "$(f8_escaped "${identity[@]}" "${identity[@]}" \
-  "${identity[@]}")")" ts "$(ts_p0 1 3 2)" >"$out/vicon_backwards.p"
+{
+  p0_dict_open
+  p0_item rots p0_array "3 3 3" f8 I01 f8_escaped "${identity[@]}" "${identity[@]}" \
+    "${identity[@]}"
+  p0_item ts ts_p0 1 3 2
+  p0_dict_close
+} >"$out/vicon_backwards.p"
 # rots with the wrong shape (3, 3): one matrix, no sample axis.
-p0_dict rots "$(p0_array "3 3" f8 I01 "$(f8_escaped "${identity[@]}")")" \
-  ts "$(ts_p0 1)" >"$out/vicon_rots_2d.p"
+{
+  p0_dict_open
+  p0_item rots p0_array "3 3" f8 I01 f8_escaped "${identity[@]}"
+  p0_item ts ts_p0 1
+  p0_dict_close
+} >"$out/vicon_rots_2d.p"
 
 # ---------------------------------------------------------------------------------------------
-# IMU pickles with the right structure and wrong content (raw counts as uint16: 2 bytes each;
-# the data bytes are printable, e.g. "AA" = 0x4141).
-p0_dict vals "$(p0_array "5 2" u2 I01 "$(repeat AA 10)")" ts "$(ts_p0 1 2)" \
-  >"$out/imu_vals_5_rows.p"
-p0_dict vals "$(p0_array "6 2" u2 I01 "$(repeat AA 12)")" ts "$(ts_p0 1 2 3)" \
-  >"$out/imu_ts_length_mismatch.p"
-p0_dict vals "$(p0_array "6 2" u2 I01 "$(repeat AA 12)")" >"$out/imu_missing_ts.p"
-# 10^12 elements declared, 24 bytes given (a 1 kB file must not allocate 2 TB).
-p0_dict vals "$(p0_array "6 166666666667" u2 I01 "$(repeat AA 12)")" ts "$(ts_p0 1 2)" \
-  >"$out/imu_huge_shape.p"
+# IMU pickles with the right structure and wrong content. Raw counts are uint16 (2 bytes each;
+# the data bytes are spaces: 0x2020 counts).
+# imu_pickle VALS_SHAPE VALS_DTYPE DATA_BYTES [TS_SECONDS...]: vals, then ts if seconds are given.
+imu_pickle() {
+  local shape=$1 dtype=$2 bytes=$3
+  shift 3
+  p0_dict_open
+  p0_item vals p0_array "$shape" "$dtype" I01 spaces "$bytes"
+  (($# > 0)) && p0_item ts ts_p0 "$@"
+  p0_dict_close
+}
+imu_pickle "5 2" u2 20 1 2 >"$out/imu_vals_5_rows.p"
+imu_pickle "6 2" u2 24 1 2 3 >"$out/imu_ts_length_mismatch.p"
+imu_pickle "6 2" u2 24 >"$out/imu_missing_ts.p"
+# 10^12 elements declared, 24 bytes given (a 400-byte file must not allocate 2 TB).
+imu_pickle "6 166666666667" u2 24 1 2 >"$out/imu_huge_shape.p"
 # Data string shorter than the declared shape.
-p0_dict vals "$(p0_array "6 100" u2 I01 "$(repeat AA 12)")" ts "$(ts_p0 1 2)" \
-  >"$out/imu_data_too_short.p"
+imu_pickle "6 100" u2 24 1 2 >"$out/imu_data_too_short.p"
 # Unsupported dtypes: complex128 and object arrays.
-p0_dict vals "$(p0_array "6 2" c16 I01 "$(repeat AAAAAAAAAAAAAAAA 12)")" ts "$(ts_p0 1 2)" \
-  >"$out/imu_dtype_c16.p"
-p0_dict vals "$(p0_array "6 2" O I01 "$(repeat AAAAAAAA 12)")" ts "$(ts_p0 1 2)" \
-  >"$out/imu_dtype_object.p"
+imu_pickle "6 2" c16 192 1 2 >"$out/imu_dtype_c16.p"
+imu_pickle "6 2" O 96 1 2 >"$out/imu_dtype_object.p"
 # A NaN timestamp (6 samples).
-p0_dict vals "$(p0_array "6 6" u2 I01 "$(repeat AA 36)")" \
-  ts "$(p0_array "1 6" f8 I00 "$(f8_escaped "$F8_ONE" "$F8_NAN" "$F8_TWO" "$F8_TWO" "$F8_TWO" \
-  "$F8_TWO")")" >"$out/imu_ts_nan.p"
+{
+  p0_dict_open
+  p0_item vals p0_array "6 6" u2 I01 spaces 72
+  p0_item ts p0_array "1 6" f8 I00 f8_escaped "$F8_ONE" "$F8_NAN" "$F8_TWO" "$F8_TWO" "$F8_TWO" \
+    "$F8_TWO"
+  p0_dict_close
+} >"$out/imu_ts_nan.p"
 
 # ---------------------------------------------------------------------------------------------
 # Camera pickles: cam uint8 (rows, cols, 3, K), ts (1, K). Pixel bytes are spaces (value 32).
+# camera_pickle CAM_SHAPE CAM_DTYPE DATA_BYTES TS_SECONDS...
+camera_pickle() {
+  local shape=$1 dtype=$2 bytes=$3
+  shift 3
+  p0_dict_open
+  p0_item cam p0_array "$shape" "$dtype" I00 spaces "$bytes"
+  p0_item ts ts_p0 "$@"
+  p0_dict_close
+}
 # Full course size (240, 320, 3, 1) with 2 timestamps: frame count does not match (230 kB).
-p0_dict cam "$(p0_array "240 320 3 1" u1 I00 "$(printf '%*s' 230400 '')")" \
-  ts "$(ts_p0 1 2)" >"$out/cam_ts_count_mismatch.p"
+camera_pickle "240 320 3 1" u1 230400 1 2 >"$out/cam_ts_count_mismatch.p"
 # Right count, frames of 2 x 2: not the camera model's 240 x 320.
-p0_dict cam "$(p0_array "2 2 3 2" u1 I00 "$(printf '%*s' 24 '')")" ts "$(ts_p0 1 2)" \
-  >"$out/cam_small_frames.p"
+camera_pickle "2 2 3 2" u1 24 1 2 >"$out/cam_small_frames.p"
 # float64 frames.
-p0_dict cam "$(p0_array "2 2 3 1" f8 I00 "$(printf '%*s' 96 '')")" ts "$(ts_p0 1)" \
-  >"$out/cam_float_frames.p"
+camera_pickle "2 2 3 1" f8 96 1 >"$out/cam_float_frames.p"
 # A NaN frame timestamp.
-p0_dict cam "$(p0_array "2 2 3 2" u1 I00 "$(printf '%*s' 24 '')")" \
-  ts "$(p0_array "1 2" f8 I00 "$(f8_escaped "$F8_ONE" "$F8_NAN")")" >"$out/cam_ts_nan.p"
+{
+  p0_dict_open
+  p0_item cam p0_array "2 2 3 2" u1 I00 spaces 24
+  p0_item ts p0_array "1 2" f8 I00 f8_escaped "$F8_ONE" "$F8_NAN"
+  p0_dict_close
+} >"$out/cam_ts_nan.p"
 # Valid course-size recordings: 1 frame at t = 1 s (for the trajectory cases of stitch_panorama)
 # and 12 frames at t = 1..12 s (for its Ctrl-C test).
-valid_camera() {  # valid_camera FRAMES
-  local frames=$1 k times=()
-  for ((k = 1; k <= frames; ++k)); do times+=("$k"); done
-  printf "(dp0\nS'cam'\n"
-  p0_array_open "240 320 3 $frames" u1 I00
-  printf '%*s' $((230400 * frames)) ''
-  p0_array_close
-  printf "sS'ts'\n%ss." "$(ts_p0 "${times[@]}")"
-}
-valid_camera 1 >"$out/cam_valid_1_frame.p"
-valid_camera 12 >"$out/cam_valid_12_frames.p"
+camera_pickle "240 320 3 1" u1 230400 1 >"$out/cam_valid_1_frame.p"
+camera_pickle "240 320 3 12" u1 $((230400 * 12)) 1 2 3 4 5 6 7 8 9 10 11 12 \
+  >"$out/cam_valid_12_frames.p"
 
 # Camera folders (stitch_panorama --cam=FOLDER).
 mkdir -p "$out/camdir_no_csv" "$out/camdir_missing_frame" "$out/camdir_huge_frame_number" \
@@ -219,7 +255,9 @@ mat_header() {  # mat_header [VERSION]: 116 bytes text, 8 bytes subsystem offset
   local version=${1:-0x0100}
   printf '%-116s' 'MATLAB 5.0 MAT-file, Platform: GLNXA64, Created by: orientrack bad-input corpus'
   printf '\0\0\0\0\0\0\0\0'
-  printf "$(printf '\\%03o\\%03o' $((version & 255)) $((version >> 8)))IM"
+  local escaped
+  printf -v escaped '\\x%02x\\x%02x' $((version & 255)) $((version >> 8))
+  printf '%bIM' "$escaped"
 }
 # mat_double NAME ROWS COLS HEX...: a double matrix (column-major values).
 mat_double() {
@@ -231,7 +269,9 @@ mat_double() {
   le32 6; le32 8; le32 6; le32 0                    # array flags: mxDOUBLE_CLASS
   le32 5; le32 8; le32 "$rows"; le32 "$cols"        # dimensions (int32)
   le32 1; le32 ${#name}; printf '%s' "$name"        # name (int8), padded to 8 bytes
-  ((name_padded > ${#name})) && printf "$(repeat '\0' $((name_padded - ${#name})))"
+  local padding
+  printf -v padding '%*s' $((name_padded - ${#name})) ''
+  printf '%b' "${padding// /\\0}"
   le32 9; le32 "$data_bytes"                        # real part (double)
   (($# > 0)) && f8_raw "$@"
   return 0
@@ -250,6 +290,13 @@ mat_header >"$out/mat_header_only.mat"
 } >"$out/mat_vals_5_rows.mat"
 { mat_header; mat_double rots 3 3 "${identity[@]}"; mat_double ts 1 1 "$F8_ONE"; } \
   >"$out/mat_rots_2d.mat"
+# A valid raw IMU file (vals 6 x 2, ts 1 x 2): the unit test checks that every prefix fails.
+{
+  mat_header
+  mat_double vals 6 2 "$F8_ONE" "$F8_ONE" "$F8_ONE" "$F8_ONE" "$F8_ONE" "$F8_ONE" "$F8_TWO" \
+    "$F8_TWO" "$F8_TWO" "$F8_TWO" "$F8_TWO" "$F8_TWO"
+  mat_double ts 1 2 "$F8_ONE" "$F8_TWO"
+} >"$out/mat_raw_imu_valid.mat"
 # 10^10 declared elements, 8 bytes of data.
 { mat_header; mat_double vals 100000 100000 "$F8_ONE"; } >"$out/mat_huge_dims.mat"
 

@@ -125,8 +125,8 @@ int Run() {
   if (FLAGS_imu.empty()) return FailFlag(kTool, "imu", FLAGS_imu, "required (one or more paths)");
   const std::vector<std::string> paths = SplitPaths(FLAGS_imu);
   if (paths.empty()) return FailFlag(kTool, "imu", FLAGS_imu, "no path given");
-  if (FLAGS_sensor != "auto" && FLAGS_sensor != "ece276a" && FLAGS_sensor != "si") {
-    return FailFlag(kTool, "sensor", FLAGS_sensor, "must be auto, ece276a or si");
+  if (!IsSensorChoice(FLAGS_sensor)) {
+    return FailFlag(kTool, "sensor", FLAGS_sensor, std::string("must be ") + kSensorChoices);
   }
   StaticDetectorOptions options;
   options.window_s = FLAGS_window_s;

@@ -64,6 +64,9 @@ JsonObject Summary(const ImuRecording& imu, const CalibrationReport& calibration
 int Run() {
   if (FLAGS_imu.empty()) return FailFlag(kTool, "imu", "", "is required");
   if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
+  if (!IsSensorChoice(FLAGS_sensor)) {
+    return FailFlag(kTool, "sensor", FLAGS_sensor, std::string("must be ") + kSensorChoices);
+  }
   EstimatorOptions options;
   if (const int status = EstimatorOptionsFromFlags(kTool, &options); status != 0) return status;
 
