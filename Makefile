@@ -36,7 +36,7 @@ bench: build
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build and test run (CI runs it too).
 sanitize: deps
-	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS=-O1 -DORIENTRACK_SANITIZE=ON -DORIENTRACK_BUILD_BENCH=OFF
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -DNDEBUG" -DORIENTRACK_SANITIZE=ON -DORIENTRACK_BUILD_BENCH=OFF
 	cmake --build build-asan -j$(JOBS)
 	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j$(JOBS)
 

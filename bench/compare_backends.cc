@@ -87,7 +87,7 @@ struct Row {
 
 int Run() {
   EstimatorOptions base;
-  if (const int status = EstimatorOptionsFromFlags(kTool, &base); status != 0) return status;
+  if (const int status = EstimatorOptionsFromFlags(kTool, "", &base); status != 0) return status;
   std::vector<Backend> backends;
   for (const std::string& name : Split(FLAGS_backends)) {
     Backend backend;
@@ -109,6 +109,9 @@ int Run() {
     if (!LoadImu(c.imu_path, "auto", StaticDetectorOptions(), &imu, &calibration, &error) ||
         !LoadGroundTruth(c.truth_path, &truth, &error)) {
       return Fail(kTool, error);
+    }
+    if (const int status = EstimatorOptionsFromFlags(kTool, calibration.sensor, &base); status != 0) {
+      return status;
     }
     for (const Backend backend : backends) {
       EstimatorOptions options = base;

@@ -14,6 +14,8 @@
 #include "manifold/so3_manifold.h"
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
+#include "residuals/gyro_error_prior_residual.h"
+#include "residuals/gyro_integration_cost.h"
 #include "residuals/gravity_direction_residual.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
@@ -91,15 +93,7 @@ class TrajectoryProblem {
     }
     bias_.assign(num_knots, Eigen::Vector3d::Zero());
     for (auto& b : bias_) problem_.AddParameterBlock(b.data(), 3);
-    problem_.AddParameterBlock(scale_.data(), 3);
-    if (seed || !(options.gyro_scale_prior > 0)) {
-      problem_.SetParameterBlockConstant(scale_.data());
-    } else {
-      problem_.AddResidualBlock(
-          BiasPriorResidual::Create(Eigen::Vector3d::Zero(),
-                                    Eigen::Vector3d::Constant(1.0 / options.gyro_scale_prior)),
-          nullptr, scale_.data());
-    }
+    AddGyroErrorMatrix(options, seed);
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       const NodeSegment& node = nodes[k];
@@ -113,9 +107,14 @@ class TrajectoryProblem {
         }
         sqrt_info = 1.0 / std::sqrt(std::max(variance, 1e-18));
       }
+      ceres::CostFunction* motion =
+          options.analytic_jacobians
+              ? GyroIntegrationCost::Create(node.delta_q, node.j_bias, node.j_gyro, zero, sqrt_info)
+              : GyroIntegrationResidual::Create(node.delta_q, node.j_bias, node.j_gyro, zero,
+                                                sqrt_info);
       problem_.AddResidualBlock(
-          GyroIntegrationResidual::Create(node.delta_q, node.j_bias, node.j_scale, zero, sqrt_info),
-          nullptr, q_[k].data(), q_[k + 1].data(), bias_[node.bias_knot].data(), scale_.data());
+          motion, nullptr, q_[k].data(), q_[k + 1].data(), bias_[node.bias_knot].data(),
+          gyro_matrix_.data());
     }
     if (!seed && options.accel_model == AccelModel::kVelocity) {
       AddVelocityTerms(options, nodes);
@@ -127,6 +126,32 @@ class TrajectoryProblem {
       problem_.AddResidualBlock(HeadingGaugeResidual::Create(q_init[0], kGaugeSqrtInfo), nullptr,
                                 q_[0].data());
     }
+  }
+
+  // The gyro error matrix: diagonal (scale) and off-diagonal (misalignment) entries estimated
+  // where their prior sigma is > 0, held at zero otherwise.
+  void AddGyroErrorMatrix(const EstimatorOptions& options, bool seed) {
+    const bool scale = !seed && options.gyro_scale_prior > 0;
+    const bool misalignment = !seed && options.gyro_misalignment_prior > 0;
+    std::vector<int> constant;
+    Eigen::Matrix<double, 9, 1> sqrt_info = Eigen::Matrix<double, 9, 1>::Zero();
+    for (int k = 0; k < 9; ++k) {
+      const bool diagonal = k % 4 == 0;
+      if (diagonal ? scale : misalignment) {
+        sqrt_info[k] = 1.0 / (diagonal ? options.gyro_scale_prior : options.gyro_misalignment_prior);
+      } else {
+        constant.push_back(k);
+      }
+    }
+    if (constant.size() == 9) {
+      problem_.AddParameterBlock(gyro_matrix_.data(), 9);
+      problem_.SetParameterBlockConstant(gyro_matrix_.data());
+      return;
+    }
+    if (!constant.empty()) subset_manifold_ = std::make_unique<ceres::SubsetManifold>(9, constant);
+    problem_.AddParameterBlock(gyro_matrix_.data(), 9, subset_manifold_.get());
+    problem_.AddResidualBlock(GyroErrorPriorResidual::Create(sqrt_info), nullptr,
+                              gyro_matrix_.data());
   }
 
   void AddDirectionTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
@@ -211,7 +236,9 @@ class TrajectoryProblem {
     return blocks;
   }
   const std::vector<Eigen::Vector3d>& bias() const { return bias_; }
-  const Eigen::Vector3d& scale() const { return scale_; }
+  Eigen::Matrix3d GyroErrorMatrix() const {
+    return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(gyro_matrix_.data());
+  }
 
   double Cost() {
     double cost = 0.0;
@@ -230,7 +257,8 @@ class TrajectoryProblem {
   RightQuaternionManifold manifold_;
   std::vector<std::array<double, 4>> q_;  // xyzw
   std::vector<Eigen::Vector3d> bias_;
-  Eigen::Vector3d scale_ = Eigen::Vector3d::Zero();  // gyro scale-factor error per axis
+  std::array<double, 9> gyro_matrix_{};  // gyro error matrix M, row-major
+  std::unique_ptr<ceres::SubsetManifold> subset_manifold_;
   std::vector<Eigen::Vector3d> v_;  // world-frame velocity per node [m/s] (kVelocity only)
   ceres::Problem problem_;  // declared last: destroyed first, before the blocks it points to
 };
@@ -388,9 +416,9 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   }
   if (!ok) return false;
   result->gyro_bias_knots_rad_s = problem.bias();
-  result->gyro_scale_error = problem.scale();
+  result->gyro_error_matrix = problem.GyroErrorMatrix();
   result->trajectory =
-      InterpolateSamples(imu, nodes, problem.Nodes(), problem.bias(), problem.scale());
+      InterpolateSamples(imu, nodes, problem.Nodes(), problem.bias(), result->gyro_error_matrix);
   result->solve_time_s = std::chrono::duration<double>(Clock::now() - start).count();
   return true;
 }

@@ -34,7 +34,8 @@ struct EstimatorResult {
   double solve_time_s = 0.0;              // preintegration + solve + per-sample output
   std::vector<Eigen::Vector3d> gyro_bias_knots_rad_s;  // residual bias per knot (static mean removed)
   double bias_knot_spacing_s = 0.0;
-  Eigen::Vector3d gyro_scale_error = Eigen::Vector3d::Zero();  // per axis [1]
+  // Gyro error matrix M: the gyro reports (I + M) times the true rate [1].
+  Eigen::Matrix3d gyro_error_matrix = Eigen::Matrix3d::Zero();
   size_t nodes = 0;
   size_t rest_periods = 0;
   std::string termination;                // the solver's reason for stopping, in words

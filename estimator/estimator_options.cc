@@ -71,6 +71,15 @@ bool ParseCostModel(const std::string& name, CostModel* model) {
   return true;
 }
 
+EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name) {
+  EstimatorOptions options;
+  if (sensor_name == "ece276a") {
+    options.gyro_scale_prior = 0.05;
+    options.gyro_misalignment_prior = 0.05;
+  }
+  return options;
+}
+
 bool EstimatorOptions::IsValid(std::string* error) const {
   const struct {
     const char* field;
@@ -88,6 +97,7 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"bias_knot_spacing_s", bias_knot_spacing_s, false},
       {"bias_prior_rad_s", bias_prior_rad_s, true},
       {"gyro_scale_prior", gyro_scale_prior, false},
+      {"gyro_misalignment_prior", gyro_misalignment_prior, false},
       {"bias_random_walk_rad_s_sqrt_s", bias_random_walk_rad_s_sqrt_s, true},
       {"rest_min_duration_s", rest_min_duration_s, true},
       {"rest_max_gyro_rad_s", rest_max_gyro_rad_s, true},

@@ -79,8 +79,12 @@ struct EstimatorOptions {
   double bias_random_walk_rad_s_sqrt_s = 1e-4;
 
   // Prior sigma of the gyro scale-factor error per axis, estimated with the trajectory (the
-  // accelerometer observes it when the body tilts); 0 = not estimated. Default 0.
-  double gyro_scale_prior = 0.0;
+  // accelerometer observes it when the body tilts); 0 = not estimated. Default 0.003 (chosen on
+  // the four BROAD tuning trials).
+  double gyro_scale_prior = 0.003;
+  // Prior sigma of the gyro cross-axis (misalignment) terms [rad]; 0 = not estimated.
+  // Default 0.02 (about 1 degree; chosen on the four BROAD tuning trials).
+  double gyro_misalignment_prior = 0.02;
 
   // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
   // when the body does not turn), which makes the vertical bias observable.
@@ -95,6 +99,11 @@ struct EstimatorOptions {
   double max_gap_s = 0.1;
   double gap_rate_sigma_rad_s = 1.0;      // Default 1 rad/s.
 
+  // The motion term with hand-written Jacobians (GyroIntegrationCost) instead of autodiff
+  // (GyroIntegrationResidual); same residual, checked against each other in the tests.
+  // Default true.
+  bool analytic_jacobians = true;
+
   // Ceres back-ends.
   int max_num_iterations = 50;            // Default 50.
   double function_tolerance = 1e-6;       // relative cost change to stop. Default 1e-6.
@@ -103,6 +112,12 @@ struct EstimatorOptions {
   // pgd back-end (the seed's values by default).
   int pgd_iterations = 20;                // Default 20.
   double pgd_step = 0.001;                // Default 0.001 (per unit gradient).
+
+  // The defaults for a sensor preset (io/calibration.h): one set per sensor type, each chosen on
+  // a few recordings of that type. "ece276a" (chosen on recordings 1-3): gyro_scale_prior and
+  // gyro_misalignment_prior 0.05 (the course board's gyro is far from its datasheet). Any other
+  // name: the defaults above (chosen on four BROAD trials).
+  static EstimatorOptions ForSensor(const std::string& sensor_name);
 
   // On failure sets *error, e.g. "EstimatorOptions::node_spacing_s = -1: must be >= 0".
   bool IsValid(std::string* error) const;

@@ -85,7 +85,7 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
     const Eigen::Vector3d& bias = bias_rad_s[std::min<size_t>(node.bias_knot, bias_rad_s.size() - 1)];
     Eigen::Quaterniond delta_q = Eigen::Quaterniond::Identity();
     Eigen::Matrix3d j_bias = Eigen::Matrix3d::Zero();
-    Eigen::Matrix3d j_scale = Eigen::Matrix3d::Zero();
+    Eigen::Matrix<double, 3, 9> j_gyro = Eigen::Matrix<double, 3, 9>::Zero();
     Eigen::Vector3d direction_sum = Eigen::Vector3d::Zero();
     Eigen::Vector3d delta_v = Eigen::Vector3d::Zero();
     double weight_sum = 0.0;
@@ -105,15 +105,18 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
       }
       if (!has_next) break;
       delta_v += (delta_q * imu.accel_g[i]) * (kStandardGravityMS2 * dt_s);
-      // dR' = dR Exp(w dt); J' = Exp(w dt)^T J - Jr(w dt) dt, Jr ~ I - [w dt]x / 2. A scale
-      // error s changes the true rate by -diag(w) s, hence J_scale' = D^T J_scale - Jr diag(w) dt.
+      // dR' = dR Exp(w dt); J' = Exp(w dt)^T J - Jr(w dt) dt, Jr ~ I - [w dt]x / 2. The gyro
+      // error matrix M changes the true rate by -M w: d rate_a / d M_ab = -w_b, hence
+      // J_gyro' = D^T J_gyro - Jr dt W with W = d(M w)/d vec(M) (row a holds w^T at columns 3a..).
       const Eigen::Vector3d rate = IntervalRate(imu, i) - bias;
       const Eigen::Vector3d rotation = rate * dt_s;
       const Eigen::Quaterniond step = Exp<double>(rotation);
       const Eigen::Matrix3d step_transpose = step.conjugate().toRotationMatrix();
       const Eigen::Matrix3d jr_dt = (Eigen::Matrix3d::Identity() - 0.5 * Skew(rotation)) * dt_s;
       j_bias = step_transpose * j_bias - jr_dt;
-      j_scale = step_transpose * j_scale - jr_dt * rate.asDiagonal();
+      Eigen::Matrix<double, 3, 9> w = Eigen::Matrix<double, 3, 9>::Zero();
+      for (int a = 0; a < 3; ++a) w.block<1, 3>(a, 3 * a) = rate.transpose();
+      j_gyro = step_transpose * j_gyro - jr_dt * w;
       delta_q = (delta_q * step).normalized();
       longest = std::max(longest, dt_s);
     }
@@ -128,7 +131,7 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
     }
     node.delta_q = delta_q;
     node.j_bias = j_bias;
-    node.j_scale = j_scale;
+    node.j_gyro = j_gyro;
     node.duration_s = has_next ? imu.timestamp_s[(*nodes)[k + 1].begin] - imu.timestamp_s[node.begin] : 0.0;
     node.longest_interval_s = longest;
     node.accel_weight_s = weight_sum;
@@ -183,7 +186,7 @@ std::vector<RestPeriod> DetectRestPeriods(const ImuRecording& imu,
 Trajectory InterpolateSamples(const ImuRecording& imu, const std::vector<NodeSegment>& nodes,
                               const std::vector<Eigen::Quaterniond>& q_world_imu_nodes,
                               const std::vector<Eigen::Vector3d>& bias_rad_s,
-                              const Eigen::Vector3d& gyro_scale_error) {
+                              const Eigen::Matrix3d& gyro_error_matrix) {
   Trajectory trajectory;
   trajectory.timestamp_s = imu.timestamp_s;
   trajectory.q_world_body.resize(imu.size());
@@ -201,7 +204,7 @@ Trajectory InterpolateSamples(const ImuRecording& imu, const std::vector<NodeSeg
       forward.push_back(q);
       const double dt_s = imu.timestamp_s[i + 1] - imu.timestamp_s[i];
       const Eigen::Vector3d rate = IntervalRate(imu, i) - bias;
-      q = (q * Exp<double>((rate - rate.cwiseProduct(gyro_scale_error)) * dt_s)).normalized();
+      q = (q * Exp<double>((rate - gyro_error_matrix * rate) * dt_s)).normalized();
     }
     // Spread the mismatch at the next node linearly in time over the segment.
     const Eigen::Vector3d mismatch = Log<double>(q.conjugate() * q_world_imu_nodes[k + 1]);

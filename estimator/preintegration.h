@@ -24,7 +24,8 @@ struct NodeSegment {
   // Gyro integrated from this node to the next, with bias_lin removed: dR = prod Exp(w dt).
   Eigen::Quaterniond delta_q = Eigen::Quaterniond::Identity();
   Eigen::Matrix3d j_bias = Eigen::Matrix3d::Zero();  // d dR / d bias, right perturbation [s]
-  Eigen::Matrix3d j_scale = Eigen::Matrix3d::Zero(); // d dR / d scale-factor error [rad]
+  // d dR / d vec(M), M the gyro error matrix (row-major) [rad].
+  Eigen::Matrix<double, 3, 9> j_gyro = Eigen::Matrix<double, 3, 9>::Zero();
   double duration_s = 0.0;                           // to the next node
   double longest_interval_s = 0.0;
   // Accelerometer: weighted mean unit direction in this node's body frame, and the summed weight
@@ -61,7 +62,7 @@ std::vector<RestPeriod> DetectRestPeriods(const ImuRecording& imu, const Estimat
 Trajectory InterpolateSamples(const ImuRecording& imu, const std::vector<NodeSegment>& nodes,
                               const std::vector<Eigen::Quaterniond>& q_world_imu_nodes,
                               const std::vector<Eigen::Vector3d>& bias_rad_s,
-                              const Eigen::Vector3d& gyro_scale_error);
+                              const Eigen::Matrix3d& gyro_error_matrix);
 
 }  // namespace orientrack
 

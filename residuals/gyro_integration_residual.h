@@ -1,15 +1,16 @@
 // Motion term: orientation change between two trajectory nodes predicted by the gyro samples
 // between them (preintegrated, see estimator/preintegration.h):
-//   q_pred = q_world_imu_i * dR_ij * Exp(J_bias_ij * (b - b_lin) + J_scale_ij * s)
+//   q_pred = q_world_imu_i * dR_ij * Exp(J_bias_ij * (b - b_lin) + J_gyro_ij * vec(M))
 //   r      = sqrt_info * Log(q_pred^-1 * q_world_imu_j)                                  [rad]
 // dR_ij    product of Exp((gyro_rad_s - b_lin) * dt_s) over the samples between the nodes;
 // J_bias   d dR_ij / d b as a right perturbation [rad per rad/s]; b the gyro bias [rad/s];
-// J_scale  d dR_ij / d s [rad]; s the gyro scale-factor error per axis [1]: the rate the
-//          gyro reports is (1 + s) times the true one, to first order;
+// J_gyro   d dR_ij / d vec(M) [rad], 3 x 9; M the gyro's scale-factor (diagonal) and
+//          cross-axis (off-diagonal) error [1], row-major: the gyro reports (I + M) times the
+//          true rate, to first order;
 // sqrt_info whitens by the integrated gyro noise, 1 / (sigma_gyro * sqrt(T_ij)) for white noise.
 // Log forces w >= 0 (double cover) and has a small-angle branch (manifold/quaternion.h).
 // Parameter blocks: q_world_imu_i (4, xyzw), q_world_imu_j (4, xyzw), gyro bias (3, rad/s),
-// gyro scale-factor error (3).
+// gyro error matrix M (9, row-major).
 #ifndef ORIENTRACK_RESIDUALS_GYRO_INTEGRATION_RESIDUAL_H_
 #define ORIENTRACK_RESIDUALS_GYRO_INTEGRATION_RESIDUAL_H_
 
@@ -24,20 +25,20 @@ namespace orientrack {
 class GyroIntegrationResidual {
  public:
   GyroIntegrationResidual(const Eigen::Quaterniond& delta_q_ij, const Eigen::Matrix3d& j_bias,
-                          const Eigen::Matrix3d& j_scale, const Eigen::Vector3d& bias_lin_rad_s,
-                          double sqrt_info)
-      : delta_q_ij_(delta_q_ij), j_bias_(j_bias), j_scale_(j_scale),
+                          const Eigen::Matrix<double, 3, 9>& j_gyro,
+                          const Eigen::Vector3d& bias_lin_rad_s, double sqrt_info)
+      : delta_q_ij_(delta_q_ij), j_bias_(j_bias), j_gyro_(j_gyro),
         bias_lin_rad_s_(bias_lin_rad_s), sqrt_info_(sqrt_info) {}
 
   template <typename T>
   bool operator()(const T* q_world_imu_i, const T* q_world_imu_j, const T* bias_rad_s,
-                  const T* scale_error, T* residual) const {
+                  const T* gyro_error_matrix, T* residual) const {
     const Eigen::Map<const Quaternion<T>> q_i(q_world_imu_i);
     const Eigen::Map<const Quaternion<T>> q_j(q_world_imu_j);
     const Eigen::Map<const Vector3<T>> b(bias_rad_s);
-    const Eigen::Map<const Vector3<T>> s(scale_error);
+    const Eigen::Map<const Eigen::Matrix<T, 9, 1>> m(gyro_error_matrix);
     const Vector3<T> bias_correction =
-        j_bias_.cast<T>() * (b - bias_lin_rad_s_.cast<T>()) + j_scale_.cast<T>() * s;
+        j_bias_.cast<T>() * (b - bias_lin_rad_s_.cast<T>()) + j_gyro_.cast<T>() * m;
     const Quaternion<T> q_pred = q_i * delta_q_ij_.cast<T>() * Exp<T>(bias_correction);
     Eigen::Map<Vector3<T>> r(residual);
     r = T(sqrt_info_) * Log<T>(q_pred.conjugate() * q_j);
@@ -45,16 +46,17 @@ class GyroIntegrationResidual {
   }
 
   static ceres::CostFunction* Create(const Eigen::Quaterniond& delta_q_ij,
-                                     const Eigen::Matrix3d& j_bias, const Eigen::Matrix3d& j_scale,
+                                     const Eigen::Matrix3d& j_bias,
+                                     const Eigen::Matrix<double, 3, 9>& j_gyro,
                                      const Eigen::Vector3d& bias_lin_rad_s, double sqrt_info) {
-    return new ceres::AutoDiffCostFunction<GyroIntegrationResidual, 3, 4, 4, 3, 3>(
-        new GyroIntegrationResidual(delta_q_ij, j_bias, j_scale, bias_lin_rad_s, sqrt_info));
+    return new ceres::AutoDiffCostFunction<GyroIntegrationResidual, 3, 4, 4, 3, 9>(
+        new GyroIntegrationResidual(delta_q_ij, j_bias, j_gyro, bias_lin_rad_s, sqrt_info));
   }
 
  private:
   const Eigen::Quaterniond delta_q_ij_;
   const Eigen::Matrix3d j_bias_;
-  const Eigen::Matrix3d j_scale_;
+  const Eigen::Matrix<double, 3, 9> j_gyro_;
   const Eigen::Vector3d bias_lin_rad_s_;
   const double sqrt_info_;
 };

@@ -1,10 +1,10 @@
-// Every residual against numeric differentiation (ceres::GradientChecker), with the project's
+// Every residual against numeric differentiation on the tangent space, with the project's
 // manifold on the orientation blocks.
 #include <memory>
 #include <random>
 #include <vector>
 
-#include <ceres/gradient_checker.h>
+#include <ceres/cost_function.h>
 #include <gtest/gtest.h>
 
 #include "manifold/quaternion.h"
@@ -12,6 +12,8 @@
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
 #include "residuals/gravity_direction_residual.h"
+#include "residuals/gyro_error_prior_residual.h"
+#include "residuals/gyro_integration_cost.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
 #include "residuals/velocity_prior_residual.h"
@@ -20,46 +22,91 @@
 namespace orientrack {
 namespace {
 
-constexpr double kRelativePrecision = 1e-6;
-
 Eigen::Quaterniond Rotation(double x, double y, double z) {
   return Exp<double>(Eigen::Vector3d(x, y, z));
 }
 
-// Probes `cost` at `parameters`; `is_quaternion[k]` puts RightQuaternionManifold on block k.
+// Compares `cost`'s Jacobians at `parameters` with central differences on the tangent space
+// (RightQuaternionManifold on the blocks where `is_quaternion[k]`). Our own check rather than
+// ceres::GradientChecker: Debian's Ceres 2.1 GradientChecker reads out of bounds (ASan) for
+// blocks whose tangent is smaller than the ambient space.
 void ExpectJacobiansMatchNumericDiff(const ceres::CostFunction& cost,
                                      const std::vector<double*>& parameters,
                                      const std::vector<bool>& is_quaternion) {
+  constexpr double kStep = 1e-6;
   const RightQuaternionManifold manifold;
-  std::vector<const ceres::Manifold*> manifolds;
-  for (const bool q : is_quaternion) manifolds.push_back(q ? &manifold : nullptr);
-  ceres::NumericDiffOptions numeric_options;
-  ceres::GradientChecker checker(&cost, &manifolds, numeric_options);
-  ceres::GradientChecker::ProbeResults results;
-  EXPECT_TRUE(checker.Probe(parameters.data(), kRelativePrecision, &results)) << results.error_log;
+  const int num_residuals = cost.num_residuals();
+  const std::vector<int32_t>& sizes = cost.parameter_block_sizes();
+  ASSERT_EQ(sizes.size(), parameters.size());
+  std::vector<std::vector<double>> jacobians(sizes.size());
+  std::vector<double*> jacobian_pointers;
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    jacobians[k].resize(num_residuals * sizes[k]);
+    jacobian_pointers.push_back(jacobians[k].data());
+  }
+  std::vector<double> residual(num_residuals), plus(num_residuals), minus(num_residuals);
+  ASSERT_TRUE(cost.Evaluate(parameters.data(), residual.data(), jacobian_pointers.data()));
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    const int ambient = sizes[k];
+    const int tangent = is_quaternion[k] ? 3 : ambient;
+    // Analytic Jacobian on the tangent: J_ambient * PlusJacobian (or J itself).
+    Eigen::MatrixXd analytic = Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(
+        jacobians[k].data(), num_residuals, ambient);
+    if (is_quaternion[k]) {
+      Eigen::Matrix<double, 4, 3, Eigen::RowMajor> plus_jacobian;
+      ASSERT_TRUE(manifold.PlusJacobian(parameters[k], plus_jacobian.data()));
+      analytic = analytic * plus_jacobian;
+    }
+    const std::vector<double> original(parameters[k], parameters[k] + ambient);
+    for (int d = 0; d < tangent; ++d) {
+      for (const double sign : {1.0, -1.0}) {
+        Eigen::VectorXd delta = Eigen::VectorXd::Zero(tangent);
+        delta[d] = sign * kStep;
+        if (is_quaternion[k]) {
+          ASSERT_TRUE(manifold.Plus(original.data(), delta.data(), parameters[k]));
+        } else {
+          for (int a = 0; a < ambient; ++a) parameters[k][a] = original[a] + delta[a];
+        }
+        ASSERT_TRUE(cost.Evaluate(parameters.data(), sign > 0 ? plus.data() : minus.data(),
+                                  nullptr));
+        std::copy(original.begin(), original.end(), parameters[k]);
+      }
+      for (int r = 0; r < num_residuals; ++r) {
+        const double numeric = (plus[r] - minus[r]) / (2 * kStep);
+        EXPECT_NEAR(analytic(r, d), numeric, 1e-5 * std::max(1.0, std::abs(numeric)))
+            << "block " << k << " residual " << r << " tangent " << d;
+      }
+    }
+  }
 }
 
 TEST(GyroIntegrationResidual, ZeroRateEqualOrientationsGiveZeroResidual) {
   const std::unique_ptr<ceres::CostFunction> cost(GyroIntegrationResidual::Create(
-      Eigen::Quaterniond::Identity(), -0.1 * Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Zero(),
-      Eigen::Vector3d::Zero(), 100.0));
+      Eigen::Quaterniond::Identity(), -0.1 * Eigen::Matrix3d::Identity(),
+      Eigen::Matrix<double, 3, 9>::Zero(), Eigen::Vector3d::Zero(), 100.0));
   Eigen::Quaterniond q = Rotation(0.3, 0.2, -1.0);
-  Eigen::Vector3d bias = Eigen::Vector3d::Zero(), scale = Eigen::Vector3d::Zero();
-  double* parameters[] = {q.coeffs().data(), q.coeffs().data(), bias.data(), scale.data()};
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 9, 1> gyro_matrix = Eigen::Matrix<double, 9, 1>::Zero();
+  double* parameters[] = {q.coeffs().data(), q.coeffs().data(), bias.data(), gyro_matrix.data()};
   Eigen::Vector3d residual;
   ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
   EXPECT_LT(residual.norm(), 1e-12);  // and no NaN from the log at exactly zero
 }
 
 TEST(GyroIntegrationResidual, JacobianMatchesNumericDiff) {
-  Eigen::Matrix3d j_bias, j_scale;
+  Eigen::Matrix3d j_bias;
   j_bias << -0.1, 0.01, 0, -0.02, -0.1, 0.003, 0, 0.01, -0.1;
-  j_scale << 0.02, 0, 0.01, 0, -0.03, 0, 0.005, 0, 0.01;
+  Eigen::Matrix<double, 3, 9> j_scale;
+  j_scale << 0.02, 0, 0.01, 0, -0.03, 0, 0.005, 0, 0.01,  //
+      0.001, 0.01, 0, 0.002, 0, -0.01, 0, 0.003, 0.004,    //
+      0, 0, 0.02, -0.001, 0.005, 0, 0.01, 0, -0.02;
   const std::unique_ptr<ceres::CostFunction> cost(GyroIntegrationResidual::Create(
       Rotation(0.05, -0.02, 0.1), j_bias, j_scale, Eigen::Vector3d(0.001, 0, 0), 30.0));
   Eigen::Quaterniond q_i = Rotation(0.3, 0.2, -1.0);
   Eigen::Quaterniond q_j = q_i * Rotation(0.06, -0.01, 0.12);
-  Eigen::Vector3d bias(0.002, -0.001, 0.003), scale(0.01, -0.02, 0.005);
+  Eigen::Vector3d bias(0.002, -0.001, 0.003);
+  Eigen::Matrix<double, 9, 1> scale;
+  scale << 0.01, -0.002, 0.001, 0.003, -0.02, 0.0, -0.001, 0.002, 0.005;
   ExpectJacobiansMatchNumericDiff(
       *cost, {q_i.coeffs().data(), q_j.coeffs().data(), bias.data(), scale.data()},
       {true, true, false, false});
@@ -71,7 +118,8 @@ TEST(GyroIntegrationResidual, JacobianMatchesNumericDiff) {
   double* parameters[] = {q_i.coeffs().data(), q_j.coeffs().data(), bias.data(), scale.data()};
   Eigen::Vector3d residual;
   Eigen::Matrix<double, 3, 4, Eigen::RowMajor> d_q_i, d_q_j;
-  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> d_bias, d_scale;
+  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> d_bias;
+  Eigen::Matrix<double, 3, 9, Eigen::RowMajor> d_scale;
   double* jacobians[] = {d_q_i.data(), d_q_j.data(), d_bias.data(), d_scale.data()};
   ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), jacobians));
   EXPECT_LT(residual.norm(), 1e-9);
@@ -80,6 +128,52 @@ TEST(GyroIntegrationResidual, JacobianMatchesNumericDiff) {
   Eigen::Matrix<double, 4, 3, Eigen::RowMajor> plus_jacobian;
   ASSERT_TRUE(manifold.PlusJacobian(q_j.coeffs().data(), plus_jacobian.data()));
   EXPECT_LT((d_q_j * plus_jacobian - 30.0 * Eigen::Matrix3d::Identity()).norm(), 1e-6);
+}
+
+TEST(GyroIntegrationCost, AnalyticJacobiansMatchAutodiffAndNumericDiff) {
+  Eigen::Matrix3d j_bias;
+  j_bias << -0.2, 0.01, 0, -0.02, -0.2, 0.003, 0, 0.01, -0.2;
+  Eigen::Matrix<double, 3, 9> j_gyro;
+  j_gyro << 0.02, 0, 0.01, 0, -0.03, 0, 0.005, 0, 0.01,  //
+      0.001, 0.01, 0, 0.002, 0, -0.01, 0, 0.003, 0.004,   //
+      0, 0, 0.02, -0.001, 0.005, 0, 0.01, 0, -0.02;
+  const Eigen::Quaterniond delta_q = Rotation(0.3, -0.2, 0.5);
+  const Eigen::Vector3d bias_lin(0.001, 0, 0);
+  const std::unique_ptr<ceres::CostFunction> analytic(
+      GyroIntegrationCost::Create(delta_q, j_bias, j_gyro, bias_lin, 25.0));
+  const std::unique_ptr<ceres::CostFunction> autodiff(
+      GyroIntegrationResidual::Create(delta_q, j_bias, j_gyro, bias_lin, 25.0));
+  Eigen::Quaterniond q_i = Rotation(0.3, 0.2, -1.0);
+  Eigen::Vector3d bias(0.02, -0.01, 0.03);
+  Eigen::Matrix<double, 9, 1> m;
+  m << 0.01, -0.002, 0.001, 0.003, -0.02, 0.0, -0.001, 0.002, 0.005;
+  for (const double mismatch_rad : {0.4, 1e-3, 0.0}) {
+    Eigen::Quaterniond q_j = q_i * delta_q * Exp<double>(j_bias * (bias - bias_lin) + j_gyro * m) *
+                             Rotation(mismatch_rad, -0.5 * mismatch_rad, 0.3 * mismatch_rad);
+    double* parameters[] = {q_i.coeffs().data(), q_j.coeffs().data(), bias.data(), m.data()};
+    Eigen::Vector3d r_analytic, r_autodiff;
+    Eigen::Matrix<double, 3, 4, Eigen::RowMajor> a0, a1, d0, d1;
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> a2, d2;
+    Eigen::Matrix<double, 3, 9, Eigen::RowMajor> a3, d3;
+    double* analytic_jacobians[] = {a0.data(), a1.data(), a2.data(), a3.data()};
+    double* autodiff_jacobians[] = {d0.data(), d1.data(), d2.data(), d3.data()};
+    ASSERT_TRUE(analytic->Evaluate(parameters, r_analytic.data(), analytic_jacobians));
+    ASSERT_TRUE(autodiff->Evaluate(parameters, r_autodiff.data(), autodiff_jacobians));
+    EXPECT_LT((r_analytic - r_autodiff).norm(), 1e-10);
+    // Quaternion blocks compare on the tangent space (both lift through PlusJacobian).
+    const RightQuaternionManifold manifold;
+    Eigen::Matrix<double, 4, 3, Eigen::RowMajor> p_i, p_j;
+    ASSERT_TRUE(manifold.PlusJacobian(q_i.coeffs().data(), p_i.data()));
+    ASSERT_TRUE(manifold.PlusJacobian(q_j.coeffs().data(), p_j.data()));
+    EXPECT_LT((a0 * p_i - d0 * p_i).norm(), 1e-7) << mismatch_rad;
+    EXPECT_LT((a1 * p_j - d1 * p_j).norm(), 1e-7) << mismatch_rad;
+    EXPECT_LT((a2 - d2).norm(), 1e-6) << mismatch_rad;
+    EXPECT_LT((a3 - d3).norm(), 1e-6) << mismatch_rad;
+    if (mismatch_rad > 0.01) {
+      ExpectJacobiansMatchNumericDiff(*analytic, {parameters[0], parameters[1], parameters[2], parameters[3]},
+                                      {true, true, false, false});
+    }
+  }
 }
 
 TEST(GravityDirectionResidual, JacobianMatchesNumericDiffAndLevelBodyMatchesUp) {
@@ -128,6 +222,15 @@ TEST(HeadingGaugeResidual, SeesHeadingButNotTilt) {
   ASSERT_TRUE(cost->Evaluate(tilted_parameters, &residual, nullptr));
   EXPECT_NEAR(residual, 0.0, 1e-12);
   ExpectJacobiansMatchNumericDiff(*cost, {yawed.coeffs().data()}, {true});
+}
+
+TEST(GyroErrorPriorResidual, JacobianMatchesNumericDiff) {
+  Eigen::Matrix<double, 9, 1> sqrt_info;
+  sqrt_info << 300, 0, 0, 0, 300, 0, 0, 0, 300;
+  const std::unique_ptr<ceres::CostFunction> cost(GyroErrorPriorResidual::Create(sqrt_info));
+  Eigen::Matrix<double, 9, 1> m;
+  m << 0.01, 0.002, 0, 0, -0.01, 0.001, 0, 0, 0.003;
+  ExpectJacobiansMatchNumericDiff(*cost, {m.data()}, {false});
 }
 
 TEST(BiasResiduals, JacobiansMatchNumericDiff) {

@@ -194,7 +194,10 @@ check_interrupted() {
   elif [[ -n $left ]]; then
     report FAIL "$label" "exit $status, left behind: $left"
   else
-    report OK "$label" "exit $status: ${stderr_lines[-1]:0:120}"
+    # A signal that arrives before the tool installs its handler ends it silently: fine too.
+    local last="(no message: the signal came before the handler was installed)"
+    ((${#stderr_lines[@]} > 0)) && last=${stderr_lines[-1]:0:120}
+    report OK "$label" "exit $status: $last"
   fi
 }
 

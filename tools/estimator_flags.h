@@ -32,7 +32,9 @@ DEFINE_bool(estimate_gyro_bias, kDefaults.estimate_gyro_bias, "Estimate the resi
 DEFINE_double(bias_knot_spacing_s, kDefaults.bias_knot_spacing_s, "Time between gyro bias knots [s]; 0 = constant bias.");
 DEFINE_double(bias_prior_rad_s, kDefaults.bias_prior_rad_s, "Prior sigma of the residual bias [rad/s].");
 DEFINE_double(bias_random_walk_rad_s_sqrt_s, kDefaults.bias_random_walk_rad_s_sqrt_s, "Bias random walk [rad/s/sqrt(s)].");
-DEFINE_double(gyro_scale_prior, kDefaults.gyro_scale_prior, "Prior sigma of the gyro scale-factor error [1]; 0 = not estimated.");
+DEFINE_double(gyro_scale_prior, kDefaults.gyro_scale_prior, "Prior sigma of the gyro scale-factor error [1]; 0 = not estimated. Default by sensor: 0.003 (BROAD, si), 0.05 (ece276a).");
+DEFINE_double(gyro_misalignment_prior, kDefaults.gyro_misalignment_prior, "Prior sigma of the gyro cross-axis terms [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0.05 (ece276a).");
+DEFINE_bool(analytic_jacobians, kDefaults.analytic_jacobians, "Motion term with analytic Jacobians (else autodiff).");
 DEFINE_bool(use_rest_periods, kDefaults.use_rest_periods, "Use detected rests as bias measurements.");
 DEFINE_double(rest_min_duration_s, kDefaults.rest_min_duration_s, "Shortest rest [s].");
 DEFINE_double(rest_bias_sigma_rad_s, kDefaults.rest_bias_sigma_rad_s, "Bias measurement sigma per rest [rad/s].");
@@ -46,7 +48,13 @@ DEFINE_double(pgd_step, kDefaults.pgd_step, "pgd: fixed step.");
 namespace orientrack {
 
 // Flags are read here and nowhere else.
-inline int EstimatorOptionsFromFlags(const char* kTool, EstimatorOptions* options) {
+// Starts from the defaults for `sensor_name` (EstimatorOptions::ForSensor; "" = generic) and
+// applies every flag given on the command line or in a flagfile.
+inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& sensor_name,
+                                     EstimatorOptions* options) {
+  *options = EstimatorOptions::ForSensor(sensor_name);
+#define ORIENTRACK_FLAG_OVERRIDES(field) \
+  if (!gflags::GetCommandLineFlagInfoOrDie(#field).is_default) options->field = FLAGS_##field
   if (!ParseBackend(FLAGS_backend, &options->backend)) {
     return FailFlag(kTool, "backend", FLAGS_backend, "must be ceres_lm, ceres_dogleg, pgd or gyro");
   }
@@ -58,28 +66,31 @@ inline int EstimatorOptionsFromFlags(const char* kTool, EstimatorOptions* option
   if (!ParseAccelModel(FLAGS_accel_model, &options->accel_model)) {
     return FailFlag(kTool, "accel_model", FLAGS_accel_model, "must be velocity or direction");
   }
-  options->accel_noise_m_s2_sqrt_hz = FLAGS_accel_noise_m_s2_sqrt_hz;
-  options->velocity_sigma_m_s = FLAGS_velocity_sigma_m_s;
-  options->velocity_correlation_s = FLAGS_velocity_correlation_s;
-  options->rest_velocity_sigma_m_s = FLAGS_rest_velocity_sigma_m_s;
-  options->node_spacing_s = FLAGS_node_spacing_s;
-  options->gyro_noise_rad_s_sqrt_hz = FLAGS_gyro_noise_rad_s_sqrt_hz;
-  options->accel_noise_rad_sqrt_s = FLAGS_accel_noise_rad_sqrt_s;
-  options->accel_magnitude_tolerance_g = FLAGS_accel_magnitude_tolerance_g;
-  options->estimate_gyro_bias = FLAGS_estimate_gyro_bias;
-  options->bias_knot_spacing_s = FLAGS_bias_knot_spacing_s;
-  options->bias_prior_rad_s = FLAGS_bias_prior_rad_s;
-  options->bias_random_walk_rad_s_sqrt_s = FLAGS_bias_random_walk_rad_s_sqrt_s;
-  options->use_rest_periods = FLAGS_use_rest_periods;
-  options->gyro_scale_prior = FLAGS_gyro_scale_prior;
-  options->rest_min_duration_s = FLAGS_rest_min_duration_s;
-  options->rest_bias_sigma_rad_s = FLAGS_rest_bias_sigma_rad_s;
-  options->max_gap_s = FLAGS_max_gap_s;
-  options->max_num_iterations = FLAGS_max_num_iterations;
-  options->function_tolerance = FLAGS_function_tolerance;
-  options->num_threads = FLAGS_num_threads;
-  options->pgd_iterations = FLAGS_pgd_iterations;
-  options->pgd_step = FLAGS_pgd_step;
+  ORIENTRACK_FLAG_OVERRIDES(accel_noise_m_s2_sqrt_hz);
+  ORIENTRACK_FLAG_OVERRIDES(velocity_sigma_m_s);
+  ORIENTRACK_FLAG_OVERRIDES(velocity_correlation_s);
+  ORIENTRACK_FLAG_OVERRIDES(rest_velocity_sigma_m_s);
+  ORIENTRACK_FLAG_OVERRIDES(node_spacing_s);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_noise_rad_s_sqrt_hz);
+  ORIENTRACK_FLAG_OVERRIDES(accel_noise_rad_sqrt_s);
+  ORIENTRACK_FLAG_OVERRIDES(accel_magnitude_tolerance_g);
+  ORIENTRACK_FLAG_OVERRIDES(estimate_gyro_bias);
+  ORIENTRACK_FLAG_OVERRIDES(bias_knot_spacing_s);
+  ORIENTRACK_FLAG_OVERRIDES(bias_prior_rad_s);
+  ORIENTRACK_FLAG_OVERRIDES(bias_random_walk_rad_s_sqrt_s);
+  ORIENTRACK_FLAG_OVERRIDES(use_rest_periods);
+  ORIENTRACK_FLAG_OVERRIDES(analytic_jacobians);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_scale_prior);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_misalignment_prior);
+  ORIENTRACK_FLAG_OVERRIDES(rest_min_duration_s);
+  ORIENTRACK_FLAG_OVERRIDES(rest_bias_sigma_rad_s);
+  ORIENTRACK_FLAG_OVERRIDES(max_gap_s);
+  ORIENTRACK_FLAG_OVERRIDES(max_num_iterations);
+  ORIENTRACK_FLAG_OVERRIDES(function_tolerance);
+  ORIENTRACK_FLAG_OVERRIDES(num_threads);
+  ORIENTRACK_FLAG_OVERRIDES(pgd_iterations);
+  ORIENTRACK_FLAG_OVERRIDES(pgd_step);
+#undef ORIENTRACK_FLAG_OVERRIDES
   std::string error;
   if (!options->IsValid(&error)) {
     std::fprintf(stderr, "%s: error: %s\n", kTool, OptionErrorAsFlag(error).c_str());

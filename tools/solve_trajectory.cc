@@ -67,14 +67,17 @@ int Run() {
   if (!IsSensorChoice(FLAGS_sensor)) {
     return FailFlag(kTool, "sensor", FLAGS_sensor, std::string("must be ") + kSensorChoices);
   }
-  EstimatorOptions options;
-  if (const int status = EstimatorOptionsFromFlags(kTool, &options); status != 0) return status;
+  EstimatorOptions options;  // flags checked before any file is read, then per sensor below
+  if (const int status = EstimatorOptionsFromFlags(kTool, "", &options); status != 0) return status;
 
   std::string error;
   ImuRecording imu;
   CalibrationReport calibration;
   if (!LoadImu(FLAGS_imu, FLAGS_sensor, StaticDetectorOptions(), &imu, &calibration, &error)) {
     return Fail(kTool, error);
+  }
+  if (const int status = EstimatorOptionsFromFlags(kTool, calibration.sensor, &options); status != 0) {
+    return status;
   }
   if (!FLAGS_quiet) {
     std::fprintf(stderr, "%s: %s: %zu samples over %.1f s, sensor %s, static period %.2f s\n",
