@@ -374,13 +374,37 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   result->backend = BackendName(options.backend);
   result->cost_model = CostModelName(options.cost_model);
 
-  std::vector<NodeSegment> nodes = MakeNodeSegments(imu, options);
+  // Gyro dropouts: the frozen rate is replaced by zero, and the segments there get the gap
+  // treatment (their motion term relaxed by gap_rate_sigma_rad_s over their duration).
+  std::vector<SampleRange> dropouts;
+  if (options.detect_gyro_dropouts && options.cost_model == CostModel::kWeighted &&
+      options.backend != Backend::kGyro) {
+    dropouts = DetectGyroDropouts(imu, options);
+  }
+  ImuRecording repaired;
+  if (!dropouts.empty()) {
+    repaired = imu;
+    for (const SampleRange& dropout : dropouts) {
+      for (size_t i = dropout.begin; i < dropout.end; ++i) repaired.gyro_rad_s[i].setZero();
+    }
+  }
+  const ImuRecording& data = dropouts.empty() ? imu : repaired;
+  result->gyro_dropouts = dropouts.size();
+
+  std::vector<NodeSegment> nodes = MakeNodeSegments(data, options, dropouts);
   int num_knots = 1;
   for (const NodeSegment& node : nodes) num_knots = std::max(num_knots, node.bias_knot + 1);
   std::vector<Eigen::Vector3d> bias(num_knots, Eigen::Vector3d::Zero());
-  Preintegrate(imu, options, bias, &nodes);
+  Preintegrate(data, options, bias, &nodes);
+  for (NodeSegment& node : nodes) {
+    for (const SampleRange& dropout : dropouts) {
+      if (node.begin >= dropout.begin && node.begin < dropout.end) {
+        node.longest_interval_s = std::max(node.longest_interval_s, node.duration_s);
+      }
+    }
+  }
   const std::vector<RestPeriod> rests = options.use_rest_periods && options.cost_model == CostModel::kWeighted
-                                            ? DetectRestPeriods(imu, options)
+                                            ? DetectRestPeriods(data, options)
                                             : std::vector<RestPeriod>();
   for (const RestPeriod& rest : rests) {
     for (NodeSegment& node : nodes) {
@@ -395,7 +419,7 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   // The seed started from gyro integration; the other back-ends from a complementary filter.
   const bool init_with_accel = !gyro_only && options.cost_model == CostModel::kWeighted;
   const std::vector<Eigen::Quaterniond> q_init = InitialNodes(nodes, init_with_accel);
-  TrajectoryProblem problem(options, nodes, rests, imu, num_knots, q_init,
+  TrajectoryProblem problem(options, nodes, rests, data, num_knots, q_init,
                             /*use_manifold=*/options.backend != Backend::kPgd);
   result->iteration_costs.push_back(problem.Cost());
   result->iteration_time_s.push_back(0.0);
@@ -418,7 +442,7 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   result->gyro_bias_knots_rad_s = problem.bias();
   result->gyro_error_matrix = problem.GyroErrorMatrix();
   result->trajectory =
-      InterpolateSamples(imu, nodes, problem.Nodes(), problem.bias(), result->gyro_error_matrix);
+      InterpolateSamples(data, nodes, problem.Nodes(), problem.bias(), result->gyro_error_matrix);
   result->solve_time_s = std::chrono::duration<double>(Clock::now() - start).count();
   return true;
 }

@@ -38,6 +38,7 @@ struct EstimatorResult {
   Eigen::Matrix3d gyro_error_matrix = Eigen::Matrix3d::Zero();
   size_t nodes = 0;
   size_t rest_periods = 0;
+  size_t gyro_dropouts = 0;               // frozen-gyro stretches treated as gaps
   std::string termination;                // the solver's reason for stopping, in words
 };
 

@@ -94,6 +94,14 @@ struct EstimatorOptions {
   double rest_max_accel_g = 0.02;         // max |accel| deviation from the window mean. Default 0.02 g.
   double rest_bias_sigma_rad_s = 2e-4;    // bias measurement sigma per rest. Default 2e-4 rad/s.
 
+  // Gyro dropouts (DetectGyroDropouts in estimator/preintegration.h) are treated like gaps: the
+  // frozen rate is replaced by zero and the motion term across them relaxed.
+  bool detect_gyro_dropouts = true;            // Default true.
+  double gyro_dropout_min_s = 0.3;             // Default 0.3 s.
+  double gyro_dropout_tolerance_rad_s = 0.02;  // Default 0.02 rad/s (about one ece276a count).
+  double gyro_dropout_min_rate_rad_s = 0.05;   // Default 0.05 rad/s.
+  double gyro_dropout_accel_g = 0.05;          // Default 0.05 g.
+
   // An interval longer than this is a gap: the motion term across it is relaxed by
   // gap_rate_sigma_rad_s * gap. Default 0.1 s.
   double max_gap_s = 0.1;

@@ -39,7 +39,8 @@ Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
 }  // namespace
 
 std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu,
-                                          const EstimatorOptions& options) {
+                                          const EstimatorOptions& options,
+                                          const std::vector<SampleRange>& breaks) {
   std::vector<NodeSegment> nodes;
   const size_t n = imu.size();
   if (n == 0) return nodes;
@@ -56,6 +57,11 @@ std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu,
       if (imu.timestamp_s[i + 1] - imu.timestamp_s[i] > options.max_gap_s) {
         end = i + 1;
         break;
+      }
+    }
+    for (const SampleRange& range : breaks) {
+      for (const size_t boundary : {range.begin, range.end}) {
+        if (boundary > begin && boundary < end) end = boundary;
       }
     }
     if (end == n && begin + 1 < n) end = n - 1;  // the last sample is a node of its own
@@ -139,6 +145,35 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
     node.accel_direction_imu =
         weight_sum > 0 ? Eigen::Vector3d(direction_sum / weight_sum) : Eigen::Vector3d::UnitZ();
   }
+}
+
+std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu,
+                                           const EstimatorOptions& options) {
+  std::vector<SampleRange> dropouts;
+  const size_t n = imu.size();
+  size_t begin = 0;
+  while (begin < n) {
+    const Eigen::Vector3d& frozen = imu.gyro_rad_s[begin];
+    Eigen::Vector3d accel_min = imu.accel_g[begin], accel_max = imu.accel_g[begin];
+    size_t end = begin + 1;
+    while (end < n &&
+           (imu.gyro_rad_s[end] - frozen).cwiseAbs().maxCoeff() <= options.gyro_dropout_tolerance_rad_s) {
+      accel_min = accel_min.cwiseMin(imu.accel_g[end]);
+      accel_max = accel_max.cwiseMax(imu.accel_g[end]);
+      ++end;
+    }
+    const double duration_s = imu.timestamp_s[end - 1] - imu.timestamp_s[begin];
+    if (duration_s >= options.gyro_dropout_min_s &&
+        frozen.norm() >= options.gyro_dropout_min_rate_rad_s &&
+        (accel_max - accel_min).maxCoeff() > options.gyro_dropout_accel_g) {
+      SampleRange dropout;
+      dropout.begin = begin;
+      dropout.end = end;
+      dropouts.push_back(dropout);
+    }
+    begin = end;
+  }
+  return dropouts;
 }
 
 std::vector<RestPeriod> DetectRestPeriods(const ImuRecording& imu,

@@ -44,9 +44,25 @@ struct RestPeriod {
   Eigen::Vector3d mean_gyro_rad_s = Eigen::Vector3d::Zero();
 };
 
-// Node boundaries: every max(1, round(node_spacing_s / median dt)) samples, and at both ends of
-// every gap (interval > max_gap_s). node_spacing_s = 0 puts a node at every sample.
-std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const EstimatorOptions& options);
+// Samples [begin, end).
+struct SampleRange {
+  size_t begin = 0;
+  size_t end = 0;
+};
+
+// Node boundaries: every max(1, round(node_spacing_s / median dt)) samples, at both ends of every
+// gap (interval > max_gap_s) and at both ends of every range in `breaks` (gyro dropouts).
+// node_spacing_s = 0 puts a node at every sample.
+std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const EstimatorOptions& options,
+                                          const std::vector<SampleRange>& breaks = {});
+
+// Gyro dropouts: at least gyro_dropout_min_s where every gyro axis stays within
+// gyro_dropout_tolerance_rad_s of the window's first reading, at a rate of at least
+// gyro_dropout_min_rate_rad_s (a gyro frozen at a non-zero value; a rest reads ~0 after the
+// static bias is removed), while the accelerometer moves by more than gyro_dropout_accel_g.
+// Seen on the course board: its gyro sticks at about (0.14, 0.13, 0.21) rad/s for 1-3 s in 7 of
+// the 9 recordings with VICON, while the accelerometer and VICON show motion.
+std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu, const EstimatorOptions& options);
 
 // Fills delta_q, j_bias, durations and accelerometer terms for the bias `bias_rad_s` (one per
 // knot). The sample interval [t_i, t_i+1] turns at gyro_rad_s[i+1]: a gyro sample is the mean

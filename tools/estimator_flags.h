@@ -38,6 +38,7 @@ DEFINE_bool(analytic_jacobians, kDefaults.analytic_jacobians, "Motion term with 
 DEFINE_bool(use_rest_periods, kDefaults.use_rest_periods, "Use detected rests as bias measurements.");
 DEFINE_double(rest_min_duration_s, kDefaults.rest_min_duration_s, "Shortest rest [s].");
 DEFINE_double(rest_bias_sigma_rad_s, kDefaults.rest_bias_sigma_rad_s, "Bias measurement sigma per rest [rad/s].");
+DEFINE_bool(detect_gyro_dropouts, kDefaults.detect_gyro_dropouts, "Treat a gyro frozen at a non-zero rate while the accelerometer moves as a gap.");
 DEFINE_double(max_gap_s, kDefaults.max_gap_s, "Intervals longer than this are gaps [s].");
 DEFINE_int32(max_num_iterations, kDefaults.max_num_iterations, "Ceres iteration cap.");
 DEFINE_double(function_tolerance, kDefaults.function_tolerance, "Ceres relative cost change to stop.");
@@ -85,6 +86,7 @@ inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& senso
   ORIENTRACK_FLAG_OVERRIDES(rest_min_duration_s);
   ORIENTRACK_FLAG_OVERRIDES(rest_bias_sigma_rad_s);
   ORIENTRACK_FLAG_OVERRIDES(max_gap_s);
+  ORIENTRACK_FLAG_OVERRIDES(detect_gyro_dropouts);
   ORIENTRACK_FLAG_OVERRIDES(max_num_iterations);
   ORIENTRACK_FLAG_OVERRIDES(function_tolerance);
   ORIENTRACK_FLAG_OVERRIDES(num_threads);

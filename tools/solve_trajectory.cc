@@ -54,6 +54,7 @@ JsonObject Summary(const ImuRecording& imu, const CalibrationReport& calibration
       .Add("bias_knot_spacing_s", result.bias_knot_spacing_s)
       .Add("static_period_s", calibration.static_period.duration_s)
       .Add("rest_periods", result.rest_periods)
+      .Add("gyro_dropouts", result.gyro_dropouts)
       .Add("duplicates_dropped", calibration.duplicates_dropped)
       .Add("gaps", calibration.gaps)
       .Add("iteration_costs", result.iteration_costs)
