@@ -108,6 +108,7 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"gyro_dropout_tolerance_rad_s", gyro_dropout_tolerance_rad_s, false},
       {"gyro_dropout_min_rate_rad_s", gyro_dropout_min_rate_rad_s, false},
       {"gyro_dropout_accel_g", gyro_dropout_accel_g, false},
+      {"gyro_dropout_mismatch_rad", gyro_dropout_mismatch_rad, true},
       {"gap_rate_sigma_rad_s", gap_rate_sigma_rad_s, true},
       {"function_tolerance", function_tolerance, true},
       {"pgd_step", pgd_step, true},

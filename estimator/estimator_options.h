@@ -101,6 +101,8 @@ struct EstimatorOptions {
   double gyro_dropout_tolerance_rad_s = 0.02;  // Default 0.02 rad/s (about one ece276a count).
   double gyro_dropout_min_rate_rad_s = 0.05;   // Default 0.05 rad/s.
   double gyro_dropout_accel_g = 0.05;          // Default 0.05 g.
+  // ... and the frozen rate turns gravity this far from where the accelerometer sees it.
+  double gyro_dropout_mismatch_rad = 0.087;    // Default 0.087 rad (5 degrees).
 
   // An interval longer than this is a gap: the motion term across it is relaxed by
   // gap_rate_sigma_rad_s * gap. Default 0.1 s.

@@ -147,6 +147,26 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
   }
 }
 
+// Whether the gyro's rotation over [begin, end) turns the accelerometer's gravity direction at
+// `begin` somewhere else than where the accelerometer finds it at `end` (directions averaged over
+// a few samples at each end) by more than `mismatch_rad`. A gyro that is right, however steady its
+// rate, agrees (up to linear acceleration).
+bool GyroContradictsAccelerometer(const ImuRecording& imu, size_t begin, size_t end,
+                                  double mismatch_rad) {
+  const size_t k = std::max<size_t>(1, std::min<size_t>(10, (end - begin) / 4));
+  Eigen::Vector3d up_begin = Eigen::Vector3d::Zero(), up_end = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < k; ++i) {
+    up_begin += imu.accel_g[begin + i];
+    up_end += imu.accel_g[end - 1 - i];
+  }
+  Eigen::Quaterniond turn = Eigen::Quaterniond::Identity();  // body at begin+k/2 -> end-1-k/2
+  for (size_t i = begin + k / 2; i + 1 < end - k / 2; ++i) {
+    turn = turn * Exp<double>(IntervalRate(imu, i) * (imu.timestamp_s[i + 1] - imu.timestamp_s[i]));
+  }
+  const Eigen::Vector3d predicted = turn.conjugate() * up_begin.normalized();
+  return std::acos(std::clamp(predicted.dot(up_end.normalized()), -1.0, 1.0)) > mismatch_rad;
+}
+
 std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu,
                                            const EstimatorOptions& options) {
   std::vector<SampleRange> dropouts;
@@ -165,7 +185,8 @@ std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu,
     const double duration_s = imu.timestamp_s[end - 1] - imu.timestamp_s[begin];
     if (duration_s >= options.gyro_dropout_min_s &&
         frozen.norm() >= options.gyro_dropout_min_rate_rad_s &&
-        (accel_max - accel_min).maxCoeff() > options.gyro_dropout_accel_g) {
+        (accel_max - accel_min).maxCoeff() > options.gyro_dropout_accel_g &&
+        GyroContradictsAccelerometer(imu, begin, end, options.gyro_dropout_mismatch_rad)) {
       SampleRange dropout;
       dropout.begin = begin;
       dropout.end = end;

@@ -59,7 +59,9 @@ std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const Estimat
 // Gyro dropouts: at least gyro_dropout_min_s where every gyro axis stays within
 // gyro_dropout_tolerance_rad_s of the window's first reading, at a rate of at least
 // gyro_dropout_min_rate_rad_s (a gyro frozen at a non-zero value; a rest reads ~0 after the
-// static bias is removed), while the accelerometer moves by more than gyro_dropout_accel_g.
+// static bias is removed), while the accelerometer moves by more than gyro_dropout_accel_g and the
+// frozen rate turns gravity more than gyro_dropout_mismatch_rad away from where the accelerometer
+// finds it (a correct but steady gyro agrees with the accelerometer).
 // Seen on the course board: its gyro sticks at about (0.14, 0.13, 0.21) rad/s for 1-3 s in 7 of
 // the 9 recordings with VICON, while the accelerometer and VICON show motion.
 std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu, const EstimatorOptions& options);

@@ -1,5 +1,6 @@
 // The estimator on synthetic IMU data made from a known trajectory.
 #include "estimator/estimator.h"
+#include "estimator/preintegration.h"
 
 #include <cmath>
 #include <random>
@@ -135,6 +136,45 @@ TEST(EstimateTrajectory, HandlesAGapInTheRecording) {
     worst_tilt_deg = std::max(worst_tilt_deg, kDegPerRad * std::acos(std::min(1.0, up_est.dot(up_true))));
   }
   EXPECT_LT(worst_tilt_deg, 3.0);
+}
+
+TEST(DetectGyroDropouts, FindsAFrozenGyroAndNotASteadyTurn) {
+  Synthetic s = MakeSynthetic(20.0, Eigen::Vector3d::Zero(), 0.002, 0.003, 7);
+  EstimatorOptions options;
+  // Smooth turning with slowly varying rates: the gyro agrees with the accelerometer.
+  EXPECT_TRUE(DetectGyroDropouts(s.imu, options).empty());
+  // The course board's failure: the gyro sticks at a non-zero reading for 2 s while the body turns.
+  const Synthetic truth = s;
+  for (size_t i = 800; i < 1000; ++i) s.imu.gyro_rad_s[i] = Eigen::Vector3d(0.14, 0.13, 0.21);
+  const std::vector<SampleRange> dropouts = DetectGyroDropouts(s.imu, options);
+  ASSERT_EQ(dropouts.size(), 1u);
+  EXPECT_EQ(dropouts[0].begin, 800u);
+  EXPECT_EQ(dropouts[0].end, 1000u);
+  // The estimate bridges the dropout: tilt stays much closer to the truth than when the frozen
+  // rate is believed (heading there is lost either way).
+  auto worst_tilt_deg = [&](const EstimatorOptions& o, size_t* dropouts_used) {
+    EstimatorResult result;
+    std::string error;
+    EXPECT_TRUE(EstimateTrajectory(s.imu, o, &result, &error)) << error;
+    *dropouts_used = result.gyro_dropouts;
+    double worst = 0.0;
+    for (size_t i = 0; i < s.imu.size(); ++i) {
+      const Eigen::Vector3d up_est =
+          result.trajectory.q_world_body[i].conjugate() * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d up_true =
+          truth.q_world_imu_truth[i].conjugate() * Eigen::Vector3d::UnitZ();
+      worst = std::max(worst, kDegPerRad * std::acos(std::min(1.0, up_est.dot(up_true))));
+    }
+    return worst;
+  };
+  size_t used = 0;
+  const double handled_deg = worst_tilt_deg(options, &used);
+  EXPECT_EQ(used, 1u);
+  options.detect_gyro_dropouts = false;
+  const double believed_deg = worst_tilt_deg(options, &used);
+  EXPECT_EQ(used, 0u);
+  EXPECT_LT(handled_deg, 10.0);
+  EXPECT_LT(2.0 * handled_deg, believed_deg);
 }
 
 TEST(EstimateTrajectory, NanSampleIsAnErrorNamingTheSample) {
