@@ -290,6 +290,10 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
                                                   ? ceres::DOGLEG
                                                   : ceres::LEVENBERG_MARQUARDT;
   solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  // The normal equations are nearly banded (a chain of nodes plus a few global blocks): Eigen's
+  // simplicial Cholesky solves them in about half the time CHOLMOD's supernodal one takes here
+  // (measured on BROAD trial 18: 1.9 vs 4.6 ms per iteration).
+  solver_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   solver_options.max_num_iterations = options.max_num_iterations;
   solver_options.function_tolerance = options.function_tolerance;
   solver_options.gradient_tolerance = 1e-12;

@@ -20,9 +20,9 @@ if [ ${#targets[@]} -eq 0 ]; then
   echo "fuzz/run.sh: no *_fuzzer binaries in $bin_dir (configure with CC=clang CXX=clang++ -DORIENTRACK_FUZZ=ON)" >&2
   exit 2
 fi
-status=0
-for target in "${targets[@]}"; do
-  [ -x "$target" ] || continue
+# One target; prints one line (more on a crash); returns 1 on a crash.
+fuzz_one() {
+  local target=$1 name scratch seeds rc executions corpus_after
   name=$(basename "$target")
   name=${name%_fuzzer}
   scratch=$(mktemp -d "${TMPDIR:-/tmp}/fuzz_${name}.XXXXXX")
@@ -42,10 +42,22 @@ for target in "${targets[@]}"; do
   if [ $rc -ne 0 ]; then
     echo "$name: CRASH after ${executions:-?} executions (exit $rc); inputs in $scratch/artifacts/, log $scratch/log"
     grep -m 20 -E 'ERROR|SUMMARY|pickle_fuzzer|==[0-9]+==' "$scratch/log" | sed 's/^/  /'
-    status=1
+    return 1
   else
     echo "$name: ${executions:-?} executions in ${seconds} s, corpus $seeds -> $corpus_after inputs, no crash"
     rm -rf "$scratch"
   fi
+}
+
+# The targets run side by side (CI has 2 cores); each still gets SECONDS of its own.
+pids=()
+for target in "${targets[@]}"; do
+  [ -x "$target" ] || continue
+  fuzz_one "$target" &
+  pids+=($!)
+done
+status=0
+for pid in "${pids[@]}"; do
+  wait "$pid" || status=1
 done
 exit $status
