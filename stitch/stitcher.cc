@@ -2,10 +2,17 @@
 
 #include <algorithm>
 #include <chrono>
-#include <memory>
 #include <cmath>
+#include <cstdlib>
+#include <memory>
+#include <new>
 #include <sstream>
 #include <thread>
+#include <utility>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -21,6 +28,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kRowInterleave = 4;  // rows per thread stripe: threads never write the same row
+constexpr int kAccumulateBandRows = 16;  // the same for kAverage / kFeather
 constexpr size_t kMaxSkippedListed = 1000;
 
 bool OptionFail(const std::string& field, double value, const char* rule, std::string* error) {
@@ -40,21 +48,51 @@ void RunParallel(int num_threads, Fn fn) {
   for (std::thread& worker : workers) worker.join();
 }
 
+// A zero-filled float array straight from the kernel: no memset, and on Linux transparent huge
+// pages where the system allows them (the first touch of a 30 MB panorama then costs ~15 page
+// faults instead of ~7000). Throws std::bad_alloc when the memory is not there.
+class ZeroedFloats {
+ public:
+  ZeroedFloats() = default;
+  explicit ZeroedFloats(size_t size) : bytes_(size * sizeof(float)) {
+    if (bytes_ == 0) return;
+#if defined(__linux__)
+    void* memory =
+        mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (memory == MAP_FAILED) throw std::bad_alloc();
+#if defined(MADV_HUGEPAGE)
+    madvise(memory, bytes_, MADV_HUGEPAGE);  // advice only: fine if refused
+#endif
+    data_ = static_cast<float*>(memory);
+#else
+    data_ = static_cast<float*>(std::calloc(size, sizeof(float)));
+    if (data_ == nullptr) throw std::bad_alloc();
+#endif
+  }
+  ZeroedFloats(const ZeroedFloats&) = delete;
+  ZeroedFloats& operator=(const ZeroedFloats&) = delete;
+  ZeroedFloats& operator=(ZeroedFloats&& other) noexcept {
+    std::swap(data_, other.data_);
+    std::swap(bytes_, other.bytes_);
+    return *this;
+  }
+  ~ZeroedFloats() {
+    if (data_ == nullptr) return;
+#if defined(__linux__)
+    munmap(data_, bytes_);
+#else
+    std::free(data_);
+#endif
+  }
+  float* data() { return data_; }
+
+ private:
+  float* data_ = nullptr;
+  size_t bytes_ = 0;
+};
+
 bool OwnsRow(int v, int thread, int num_threads) {
   return (v / kRowInterleave) % num_threads == thread;
-}
-
-detail::FrameWarp MakeFrameWarp(const Eigen::Quaterniond& q_world_body, const uint8_t* rgb,
-                                const CameraModel& camera, const PanoramaGeometry& geometry) {
-  detail::FrameWarp warp;
-  const Eigen::Matrix3d R_world_camera = q_world_body.normalized().toRotationMatrix();
-  const Eigen::Matrix3d R_camera_world = R_world_camera.transpose();
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) warp.R_camera_world[3 * i + j] = static_cast<float>(R_camera_world(i, j));
-  }
-  warp.rgb = rgb;
-  warp.footprint = detail::ComputeFootprint(camera, geometry, R_world_camera);
-  return warp;
 }
 
 // sum/weight accumulation for kAverage and kFeather: buffer of (r, g, b, w) floats per pixel.
@@ -63,25 +101,21 @@ void AccumulateFrames(const CameraModel& camera, const PanoramaGeometry& geometr
                       int num_threads, float* accumulator) {
   detail::RowSamples samples;
   const int rows = camera.rows(), cols = camera.cols(), width = geometry.width_px();
-  for (const detail::FrameWarp& warp : warps) {
-    const detail::Footprint& footprint = warp.footprint;
-    for (int v = footprint.row_begin; v < footprint.row_end; ++v) {
-      if (!OwnsRow(v, thread, num_threads)) continue;
-      float* row_accumulator = accumulator + static_cast<int64_t>(v) * width * 4;
-      detail::ForEachSegment(footprint, width, [&](int begin, int end, int /*shift*/) {
-        detail::MapRowSegment(camera, geometry, warp, v, begin, end, &samples);
-        for (int i = 0; i < samples.count; ++i) {
-          float rgb[3];
-          detail::SampleBilinear(warp.rgb, rows, cols, samples.row[i], samples.col[i], rgb);
-          const float w =
-              feather ? detail::FeatherWeight(rows, cols, samples.row[i], samples.col[i]) : 1.0f;
-          float* pixel = row_accumulator + static_cast<int64_t>(samples.index[i]) * 4;
-          pixel[0] += w * rgb[0];
-          pixel[1] += w * rgb[1];
-          pixel[2] += w * rgb[2];
-          pixel[3] += w;
-        }
-      });
+  const int height = geometry.height_px();
+  // Band by band, every frame of the batch: consecutive frames overlap, so a band's
+  // accumulator rows stay in cache while the batch is summed into them.
+  for (int band = thread * kAccumulateBandRows; band < height;
+       band += kAccumulateBandRows * num_threads) {
+    for (const detail::FrameWarp& warp : warps) {
+      const detail::Footprint& footprint = warp.footprint;
+      const int v_end = std::min(footprint.row_end, band + kAccumulateBandRows);
+      for (int v = std::max(footprint.row_begin, band); v < v_end; ++v) {
+        float* row_accumulator = accumulator + static_cast<int64_t>(v) * width * 4;
+        detail::ForEachSegment(footprint, width, [&](int begin, int end, int /*shift*/) {
+          detail::MapRowSegmentFast(camera, geometry, warp, v, begin, end, &samples);
+          detail::AccumulateRowSamples(warp.rgb, rows, cols, samples, feather, row_accumulator);
+        });
+      }
     }
   }
 }
@@ -100,8 +134,8 @@ void WarpFrameToImage(const CameraModel& camera, const PanoramaGeometry& geometr
     cv::Vec3f* image_row = image->ptr<cv::Vec3f>(v - footprint.row_begin);
     float* weight_row = weight->ptr<float>(v - footprint.row_begin);
     detail::ForEachSegment(footprint, width, [&](int begin, int end, int shift) {
-      detail::MapRowSegment(camera, geometry, warp, v, begin, end, &samples,
-                            /*keep_outside=*/true);
+      detail::MapRowSegmentFast(camera, geometry, warp, v, begin, end, &samples,
+                                /*keep_outside=*/true);
       for (int i = 0; i < samples.count; ++i) {
         float rgb[3];
         detail::SampleBilinear(warp.rgb, rows, cols, samples.row[i], samples.col[i], rgb);
@@ -183,7 +217,7 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
   }
 
   const bool multiband = options.blend == BlendMode::kMultiband;
-  std::vector<float> accumulator;
+  ZeroedFloats accumulator;
   std::vector<uint8_t> coverage;
   std::unique_ptr<detail::CyclicMultiBandBlender> blender;
   if (multiband) {
@@ -191,12 +225,13 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
     blender = std::make_unique<detail::CyclicMultiBandBlender>(width, height,
                                                                options.multiband_num_bands);
   } else {
-    accumulator.assign(static_cast<size_t>(width) * height * 4, 0.0f);
+    accumulator = ZeroedFloats(static_cast<size_t>(width) * height * 4);
   }
 
   const int batch = options.frames_per_batch;
   const size_t frame_bytes = static_cast<size_t>(rows) * cols * 3;
-  std::vector<std::vector<uint8_t>> buffers(batch, std::vector<uint8_t>(frame_bytes));
+  // Padded: the bilinear sampler reads 4 bytes per 3-byte pixel.
+  std::vector<std::vector<uint8_t>> buffers(batch, std::vector<uint8_t>(frame_bytes + 16));
   for (int64_t first = 0; first < num_frames; first += batch) {
     if (InterruptRequested()) {
       *error = "interrupted";
@@ -205,14 +240,20 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
     const int count = static_cast<int>(std::min<int64_t>(batch, num_frames - first));
     std::vector<uint8_t*> destinations(count);
     for (int j = 0; j < count; ++j) destinations[j] = buffers[j].data();
+    std::vector<detail::FrameWarp> batch_warps(count);
     RunParallel(num_threads, [&](int t) {
       const int row_begin = rows * t / num_threads, row_end = rows * (t + 1) / num_threads;
       detail::ExtractFrames(camera_recording.frames, first, destinations, row_begin, row_end);
+      for (int j = t; j < count; j += num_threads) {
+        if (usable[first + j]) {
+          batch_warps[j] =
+              detail::MakeFrameWarp(q_world_body[first + j], destinations[j], camera, geometry);
+        }
+      }
     });
     std::vector<detail::FrameWarp> warps;
     for (int j = 0; j < count; ++j) {
-      if (!usable[first + j]) continue;
-      warps.push_back(MakeFrameWarp(q_world_body[first + j], destinations[j], camera, geometry));
+      if (usable[first + j]) warps.push_back(batch_warps[j]);
     }
     if (!multiband) {
       RunParallel(num_threads, [&](int t) {
@@ -240,21 +281,25 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
   cv::Mat rgba(height, width, CV_8UC4);
   int64_t covered = 0;
   if (!multiband) {
-    for (int v = 0; v < height; ++v) {
-      const float* in = accumulator.data() + static_cast<int64_t>(v) * width * 4;
-      cv::Vec4b* out = rgba.ptr<cv::Vec4b>(v);
-      for (int u = 0; u < width; ++u, in += 4) {
-        if (in[3] > 0.0f) {
-          const float inv = 1.0f / in[3];
-          out[u] = cv::Vec4b(cv::saturate_cast<uint8_t>(in[0] * inv),
-                             cv::saturate_cast<uint8_t>(in[1] * inv),
-                             cv::saturate_cast<uint8_t>(in[2] * inv), 255);
-          ++covered;
-        } else {
-          out[u] = cv::Vec4b(0, 0, 0, 0);
+    std::vector<int64_t> covered_by_thread(num_threads, 0);
+    RunParallel(num_threads, [&](int t) {
+      for (int v = height * t / num_threads; v < height * (t + 1) / num_threads; ++v) {
+        const float* in = accumulator.data() + static_cast<int64_t>(v) * width * 4;
+        cv::Vec4b* out = rgba.ptr<cv::Vec4b>(v);
+        for (int u = 0; u < width; ++u, in += 4) {
+          if (in[3] > 0.0f) {
+            const float inv = 1.0f / in[3];
+            out[u] = cv::Vec4b(cv::saturate_cast<uint8_t>(in[0] * inv),
+                               cv::saturate_cast<uint8_t>(in[1] * inv),
+                               cv::saturate_cast<uint8_t>(in[2] * inv), 255);
+            ++covered_by_thread[t];
+          } else {
+            out[u] = cv::Vec4b(0, 0, 0, 0);
+          }
         }
       }
-    }
+    });
+    for (const int64_t n : covered_by_thread) covered += n;
   } else {
     const cv::Mat rgb_float = blender->Blend();
     cv::Mat rgb;

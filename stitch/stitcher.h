@@ -3,8 +3,10 @@
 // Each frame's orientation is the trajectory slerped at the frame's timestamp
 // (Trajectory::Interpolate); frames outside the trajectory are skipped and counted. The world ray
 // of every panorama pixel in a frame's footprint is rotated into the camera and the frame sampled
-// bilinearly (inverse mapping: no holes, no seam at +-180 deg). Frames are streamed from the
-// uint8 recording a small batch at a time: memory is the panorama plus a few frames.
+// bilinearly (inverse mapping: no holes, no seam at +-180 deg); the mapping is exact every 8
+// panorama columns and interpolated in between (within 0.05 px, detail::MapRowSegmentFast).
+// Frames are streamed from the uint8 recording a small batch at a time: memory is the panorama
+// plus a few frames.
 #ifndef ORIENTRACK_STITCH_STITCHER_H_
 #define ORIENTRACK_STITCH_STITCHER_H_
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "stitch/camera_model.h"
 #include "stitch/panorama_geometry.h"
@@ -33,7 +34,14 @@ struct FrameWarp {
   float R_camera_world[9];  // row-major
   const uint8_t* rgb = nullptr;  // interleaved RGB, rows x cols
   Footprint footprint;
+  // MapRowSegmentFast skips a piece of a row when a knot's camera ray has x below this (it then
+  // lies further outside the image's cone of view than the piece is long). -2: never skip.
+  float skip_below_x = -2.0f;
 };
+
+// The warp of a frame taken at q_world_body (normalised here) with interleaved RGB pixels `rgb`.
+FrameWarp MakeFrameWarp(const Eigen::Quaterniond& q_world_body, const uint8_t* rgb,
+                        const CameraModel& camera, const PanoramaGeometry& geometry);
 
 // Samples of one panorama row segment: columns [col_begin, col_end) in [0, W).
 struct RowSamples {
@@ -41,6 +49,10 @@ struct RowSamples {
   std::vector<int> index;       // panorama column of each sample
   std::vector<uint8_t> inside;  // with keep_outside: 1 where the sample lands inside the image
   int count = 0;
+  std::vector<float> ray_x;     // scratch: the camera rays' x
+  // MapRowSegmentFast's scratch: the knots' panorama columns and exact camera coordinates.
+  std::vector<int> knot_u;
+  std::vector<float> knot_row, knot_col, knot_x, knot_ca, knot_sa, knot_curvature;
 };
 
 // Maps panorama row `v`, columns [col_begin, col_end) (within [0, W)) into the camera; keeps the
@@ -49,6 +61,31 @@ struct RowSamples {
 void MapRowSegment(const CameraModel& camera, const PanoramaGeometry& geometry,
                    const FrameWarp& warp, int v, int col_begin, int col_end,
                    RowSamples* samples, bool keep_outside = false);
+
+// MapRowSegment's contract, faster: the mapping is evaluated exactly (as MapRowSegment does) at
+// knots every kKnotSpacingPx panorama columns and linearly interpolated in between wherever the
+// knots' second differences put the interpolation error under kMaxInterpolationErrorPx (pieces
+// up to 4x over it are halved with one more exact knot) and the camera ray stays well in front of
+// the camera; elsewhere every pixel is mapped exactly. The error is an estimate: tests bound the
+// actual deviation from MapRowSegment by 0.05 px (measured ~0.01 px at W = 1920). Pieces
+// that cannot reach the image are skipped without per-pixel work: those whose knots lie beyond the
+// image's cone of view by more than the piece's angular length, and (interpolated pieces) those
+// whose knot segment is more than a pixel outside the image. Pixels whose interpolated position
+// is within kBorderBandPx of the image border are re-mapped exactly, so inside/outside is decided
+// as MapRowSegment decides it.
+constexpr int kKnotSpacingPx = 8;
+constexpr float kMaxInterpolationErrorPx = 0.01f;
+constexpr float kBorderBandPx = 0.05f;
+void MapRowSegmentFast(const CameraModel& camera, const PanoramaGeometry& geometry,
+                       const FrameWarp& warp, int v, int col_begin, int col_end,
+                       RowSamples* samples, bool keep_outside = false);
+
+// For kAverage / kFeather: adds, for each of samples->count samples (inside the image, as
+// MapRowSegment(Fast) leaves them), (w r, w g, w b, w) to the 4-float pixel
+// row_accumulator[4 * index] with w = 1 (or FeatherWeight with `feather`). Bilinear weights in
+// 1/128 px fixed point; `rgb` must be readable one byte past its last pixel.
+void AccumulateRowSamples(const uint8_t* rgb, int rows, int cols, const RowSamples& samples,
+                          bool feather, float* row_accumulator);
 
 // Calls segment(col_begin, col_end, shift) for the pieces of the footprint's unwrapped column
 // range inside [0, W); shift is the unwrapped column minus the panorama column.

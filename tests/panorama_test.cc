@@ -1,6 +1,9 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -10,6 +13,7 @@
 #include "stitch/quality.h"
 #include "stitch/simulator.h"
 #include "stitch/stitcher.h"
+#include "stitch/warp.h"
 
 namespace orientrack::stitch {
 namespace {
@@ -346,6 +350,111 @@ TEST(CoveredPsnr, CountsOnlyCoveredPixels) {
   EXPECT_NEAR(psnr.psnr_db, 10 * std::log10(255.0 * 255.0 / 9.0), 1e-9);
   panorama.setTo(cv::Scalar(0, 0, 0, 0));
   EXPECT_FALSE(CoveredPsnr(panorama, reference, &psnr, &error));
+}
+
+// Poses that exercise the mapping: level, rolled, steep, looking at either pole, random.
+std::vector<Eigen::Quaterniond> MappingTestPoses() {
+  std::vector<Eigen::Quaterniond> poses = {
+      YawPitch(0.0, 0.0), YawPitch(kPi, 0.0), YawPitch(1.0, 0.6), YawPitch(-2.0, -1.2),
+      YawPitch(0.4, 1.45), YawPitch(2.5, -1.5),  // the last two see a pole
+      YawPitch(-0.7, 0.3) * Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitX())),
+      YawPitch(3.0, -0.9) * Eigen::Quaterniond(Eigen::AngleAxisd(-1.4, Eigen::Vector3d::UnitX()))};
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  for (int i = 0; i < 6; ++i) {
+    poses.push_back(
+        Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized());
+  }
+  return poses;
+}
+
+// The interpolated mapping against the exact one, every row of every pose's footprint: the same
+// pixels land inside the image, at camera coordinates within 0.05 px (also with keep_outside,
+// which keeps and clamps the pixels outside).
+TEST(StitchWarp, FastRowMappingAgreesWithTheExactOneWithinFiveHundredthsOfAPixel) {
+  CameraModelOptions pinhole;
+  pinhole.projection = CameraProjection::kPinhole;
+  CameraModelOptions wide;
+  wide.hfov_deg = 120;
+  wide.vfov_deg = 90;
+  for (const CameraModelOptions& camera_options : {CameraModelOptions(), pinhole, wide}) {
+    const CameraModel camera(camera_options);
+    for (const int width : {480, 1920, 3000}) {
+      const PanoramaGeometry geometry(PanoramaProjection::kEquirectangular, width, 0);
+      double max_error_px = 0.0;
+      int64_t inside = 0;
+      for (const Eigen::Quaterniond& q : MappingTestPoses()) {
+        const detail::FrameWarp warp = detail::MakeFrameWarp(q, nullptr, camera, geometry);
+        detail::RowSamples exact, fast;
+        for (int v = warp.footprint.row_begin; v < warp.footprint.row_end; ++v) {
+          detail::ForEachSegment(warp.footprint, width, [&](int begin, int end, int) {
+            for (const bool keep_outside : {false, true}) {
+              detail::MapRowSegment(camera, geometry, warp, v, begin, end, &exact, keep_outside);
+              detail::MapRowSegmentFast(camera, geometry, warp, v, begin, end, &fast,
+                                        keep_outside);
+              ASSERT_EQ(exact.count, fast.count)
+                  << "row " << v << " columns " << begin << ".." << end << " width " << width;
+              for (int i = 0; i < exact.count; ++i) {
+                ASSERT_EQ(exact.index[i], fast.index[i]) << "row " << v << " sample " << i;
+                if (keep_outside) {
+                  ASSERT_EQ(exact.inside[i], fast.inside[i])
+                      << "row " << v << " column " << exact.index[i];
+                } else {
+                  ++inside;
+                }
+                max_error_px = std::max({max_error_px,
+                                         std::fabs(double(exact.row[i]) - fast.row[i]),
+                                         std::fabs(double(exact.col[i]) - fast.col[i])});
+              }
+            }
+          });
+        }
+      }
+      std::printf("%s %dx%d, panorama width %d: %lld pixels inside, max error %.4f px\n",
+                  CameraProjectionName(camera_options.projection), camera_options.cols,
+                  camera_options.rows, width, static_cast<long long>(inside), max_error_px);
+      EXPECT_GT(inside, 0);
+      EXPECT_LE(max_error_px, 0.05) << "width " << width;
+    }
+  }
+}
+
+// The fixed-point sampler against the float bilinear sample and FeatherWeight.
+TEST(StitchWarp, FixedPointSamplerMatchesBilinearSamplingTimesTheBlendWeight) {
+  const int rows = 24, cols = 32;
+  std::mt19937 rng(3);
+  std::vector<uint8_t> rgb(rows * cols * 3 + 1);
+  for (uint8_t& value : rgb) value = static_cast<uint8_t>(rng());
+  std::uniform_real_distribution<float> row_of(-0.5f, rows - 0.5f), col_of(-0.5f, cols - 0.5f);
+  detail::RowSamples samples;
+  const int n = 203;  // not a multiple of 4
+  for (int i = 0; i < n; ++i) {
+    samples.row.push_back(i < 4 ? (i % 2 ? -0.5f : rows - 0.5f) : row_of(rng));
+    samples.col.push_back(i < 4 ? (i / 2 ? -0.5f : cols - 0.5f) : col_of(rng));
+    samples.index.push_back(i);
+  }
+  for (int i = 0; i < 4; ++i) {  // padding that must not be read as samples
+    samples.row.push_back(1e9f);
+    samples.col.push_back(-1e9f);
+    samples.index.push_back(1 << 30);
+  }
+  samples.count = n;
+  for (const bool feather : {false, true}) {
+    std::vector<float> accumulator(4 * n, 0.0f);
+    detail::AccumulateRowSamples(rgb.data(), rows, cols, samples, feather, accumulator.data());
+    for (int i = 0; i < n; ++i) {
+      float expected[3];
+      detail::SampleBilinear(rgb.data(), rows, cols, samples.row[i], samples.col[i], expected);
+      const float w =
+          feather ? detail::FeatherWeight(rows, cols, samples.row[i], samples.col[i]) : 1.0f;
+      ASSERT_NEAR(accumulator[4 * i + 3], w, 1e-6f * std::max(w, 1.0f)) << i;
+      for (int ch = 0; ch < 3; ++ch) {
+        // 1/128 px weights: at most 2 px/128 of the steepest (255-level) gradient.
+        EXPECT_NEAR(accumulator[4 * i + ch] / w, expected[ch], 2.0f)
+            << "sample " << i << " channel " << ch;
+      }
+    }
+  }
 }
 
 }  // namespace
