@@ -3,10 +3,11 @@
 //
 //   build/bin/compare_backends [--backends=ceres_lm,gyro] [--datasets=ece,broad]
 //                              [--ece_recordings=1,2,...] [any estimator flag, e.g. --node_spacing_s=0.1]
+#include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <map>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -29,16 +30,6 @@ namespace {
 
 constexpr char kTool[] = "compare_backends";
 
-std::vector<std::string> Split(const std::string& text) {
-  std::vector<std::string> parts;
-  std::stringstream stream(text);
-  std::string part;
-  while (std::getline(stream, part, ',')) {
-    if (!part.empty()) parts.push_back(part);
-  }
-  return parts;
-}
-
 struct Case {
   std::string dataset;
   std::string name;
@@ -48,25 +39,21 @@ struct Case {
 
 std::vector<Case> Cases() {
   std::vector<Case> cases;
-  for (const std::string& dataset : Split(FLAGS_datasets)) {
+  for (const std::string& dataset : SplitCommaList(FLAGS_datasets)) {
     if (dataset == "ece") {
-      for (const std::string& n : Split(FLAGS_ece_recordings)) {
+      for (const std::string& n : SplitCommaList(FLAGS_ece_recordings)) {
         cases.push_back({"ece", "imuRaw" + n, FLAGS_data_dir + "/ece276a/imuRaw" + n + ".p",
                          FLAGS_data_dir + "/ece276a/viconRot" + n + ".p"});
       }
     } else if (dataset == "broad") {
-      std::vector<std::string> trials = Split(FLAGS_broad_trials);
+      std::vector<std::string> trials = SplitCommaList(FLAGS_broad_trials);
       if (trials.empty()) {
-        const std::string list = "ls " + FLAGS_data_dir + "/broad/*.mat 2>/dev/null";
-        if (FILE* pipe = popen(list.c_str(), "r")) {
-          char line[4096];
-          while (std::fgets(line, sizeof(line), pipe)) {
-            std::string path(line);
-            while (!path.empty() && (path.back() == '\n' || path.back() == '\r')) path.pop_back();
-            trials.push_back(path);
-          }
-          pclose(pipe);
+        std::error_code ignored;
+        for (const auto& entry :
+             std::filesystem::directory_iterator(FLAGS_data_dir + "/broad", ignored)) {
+          if (entry.path().extension() == ".mat") trials.push_back(entry.path().string());
         }
+        std::sort(trials.begin(), trials.end());
       }
       for (const std::string& path : trials) {
         const size_t slash = path.find_last_of('/');
@@ -89,7 +76,7 @@ int Run() {
   EstimatorOptions base;
   if (const int status = EstimatorOptionsFromFlags(kTool, "", &base); status != 0) return status;
   std::vector<Backend> backends;
-  for (const std::string& name : Split(FLAGS_backends)) {
+  for (const std::string& name : SplitCommaList(FLAGS_backends)) {
     Backend backend;
     if (!ParseBackend(name, &backend)) {
       return FailFlag(kTool, "backends", FLAGS_backends, "unknown back-end '" + name + "'");

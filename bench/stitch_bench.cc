@@ -13,12 +13,12 @@
 
 #include <cstdio>
 #include <ctime>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <gflags/gflags.h>
 
+#include "io/cli.h"
 #include "io/csv.h"
 #include "io/load.h"
 #include "stitch/quality.h"
@@ -38,16 +38,6 @@ DEFINE_string(save_dir, "", "optional folder for the panoramas (PNG)");
 
 namespace orientrack {
 namespace {
-
-std::vector<std::string> Split(const std::string& text) {
-  std::vector<std::string> parts;
-  std::stringstream stream(text);
-  std::string part;
-  while (std::getline(stream, part, ',')) {
-    if (!part.empty()) parts.push_back(part);
-  }
-  return parts;
-}
 
 bool Exists(const std::string& path) {
   struct stat info;
@@ -83,7 +73,7 @@ bool TimedStitch(const CameraRecording& camera, const Trajectory& trajectory,
 
 int Run() {
   std::vector<stitch::BlendMode> blends;
-  for (const std::string& name : Split(FLAGS_blends)) {
+  for (const std::string& name : SplitCommaList(FLAGS_blends)) {
     stitch::BlendMode mode;
     if (!stitch::ParseBlendMode(name, &mode)) {
       std::fprintf(stderr, "stitch_bench: error: --blends=%s: unknown blend '%s'\n",
@@ -101,7 +91,7 @@ int Run() {
                 "PSNR_dB");
   }
   std::printf("\n");
-  for (const std::string& photo : Split(FLAGS_photos)) {
+  for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
     std::string error;
     cv::Mat world;
     if (!stitch::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
@@ -113,7 +103,7 @@ int Run() {
       std::fprintf(stderr, "stitch_bench: error: %s\n", error.c_str());
       return 1;
     }
-    for (const std::string& recording : Split(FLAGS_recordings)) {
+    for (const std::string& recording : SplitCommaList(FLAGS_recordings)) {
       Trajectory vicon;
       const std::string vicon_path = FLAGS_data_dir + "/ece276a/viconRot" + recording + ".p";
       if (!LoadTrajectory(vicon_path, &vicon, &error)) {

@@ -30,12 +30,6 @@ double AccelWeight(const Eigen::Vector3d& accel_g, double tolerance_g) {
   return 1.0 / (1.0 + x * x);
 }
 
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
-
 }  // namespace
 
 std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu,
@@ -111,14 +105,14 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
       }
       if (!has_next) break;
       delta_v += (delta_q * imu.accel_g[i]) * (kStandardGravityMS2 * dt_s);
-      // dR' = dR Exp(w dt); J' = Exp(w dt)^T J - Jr(w dt) dt, Jr ~ I - [w dt]x / 2. The gyro
+      // dR' = dR Exp(w dt); J' = Exp(w dt)^T J - Jr(w dt) dt. The gyro
       // error matrix M changes the true rate by -M w: d rate_a / d M_ab = -w_b, hence
       // J_gyro' = D^T J_gyro - Jr dt W with W = d(M w)/d vec(M) (row a holds w^T at columns 3a..).
       const Eigen::Vector3d rate = IntervalRate(imu, i) - bias;
       const Eigen::Vector3d rotation = rate * dt_s;
       const Eigen::Quaterniond step = Exp<double>(rotation);
       const Eigen::Matrix3d step_transpose = step.conjugate().toRotationMatrix();
-      const Eigen::Matrix3d jr_dt = (Eigen::Matrix3d::Identity() - 0.5 * Skew(rotation)) * dt_s;
+      const Eigen::Matrix3d jr_dt = RightJacobian(rotation) * dt_s;
       j_bias = step_transpose * j_bias - jr_dt;
       Eigen::Matrix<double, 3, 9> w = Eigen::Matrix<double, 3, 9>::Zero();
       for (int a = 0; a < 3; ++a) w.block<1, 3>(a, 3 * a) = rate.transpose();

@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <string>
+#include <vector>
 
 namespace orientrack {
 
@@ -31,6 +32,20 @@ inline std::string OptionErrorAsFlag(const std::string& message) {
   const size_t equals = message.find(" = ");
   if (scope == std::string::npos || equals == std::string::npos || equals < scope) return message;
   return "--" + message.substr(scope + 2, equals - scope - 2) + "=" + message.substr(equals + 3);
+}
+
+// "a,b,,c" -> {"a", "b", "", "c"} (empty entries kept, so that callers can reject them);
+// "" -> {}.
+inline std::vector<std::string> SplitCommaList(const std::string& text) {
+  std::vector<std::string> parts;
+  if (text.empty()) return parts;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = text.find(',', start);
+    parts.push_back(text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) return parts;
+    start = comma + 1;
+  }
 }
 
 }  // namespace orientrack

@@ -69,6 +69,36 @@ Vector3<T> Log(const Quaternion<T>& q) {
   return (T(2) / w) * (T(1) + sin_half_sq / T(6)) * v;
 }
 
+// [v]x: the matrix with [v]x w = v x w.
+template <typename T>
+Eigen::Matrix<T, 3, 3> Skew(const Vector3<T>& v) {
+  Eigen::Matrix<T, 3, 3> s;
+  s << T(0), -v.z(), v.y(), v.z(), T(0), -v.x(), -v.y(), v.x(), T(0);
+  return s;
+}
+
+// Right Jacobian of SO(3): Exp(v + d) ~ Exp(v) Exp(Jr(v) d).
+//   Jr(v) = I - (1 - cos t)/t^2 [v]x + (t - sin t)/t^3 [v]x^2, t = |v|.
+inline Eigen::Matrix3d RightJacobian(const Eigen::Vector3d& v) {
+  const double t2 = v.squaredNorm();
+  const Eigen::Matrix3d s = Skew<double>(v);
+  if (t2 < 1e-10) return Eigen::Matrix3d::Identity() - 0.5 * s + s * s / 6.0;
+  const double t = std::sqrt(t2);
+  return Eigen::Matrix3d::Identity() - (1.0 - std::cos(t)) / t2 * s +
+         (t - std::sin(t)) / (t2 * t) * s * s;
+}
+
+// Its inverse: Log(Exp(v) Exp(d)) ~ v + Jr^-1(v) d.
+//   Jr^-1(v) = I + [v]x / 2 + (1/t^2 - (1 + cos t) / (2 t sin t)) [v]x^2.
+inline Eigen::Matrix3d RightJacobianInverse(const Eigen::Vector3d& v) {
+  const double t2 = v.squaredNorm();
+  const Eigen::Matrix3d s = Skew<double>(v);
+  if (t2 < 1e-10) return Eigen::Matrix3d::Identity() + 0.5 * s + s * s / 12.0;
+  const double t = std::sqrt(t2);
+  return Eigen::Matrix3d::Identity() + 0.5 * s +
+         (1.0 / t2 - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t))) * s * s;
+}
+
 // Error of an estimated orientation against truth as one rotation angle [rad] in [0, pi].
 inline double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return Log<double>(a.conjugate() * b).norm();

@@ -78,30 +78,6 @@ class GyroIntegrationCost final : public ceres::SizedCostFunction<3, 4, 4, 3, 9>
   }
 
  private:
-  static Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-    Eigen::Matrix3d s;
-    s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-    return s;
-  }
-  // Jr(v) = I - (1 - cos t)/t^2 [v]x + (t - sin t)/t^3 [v]x^2, t = |v|.
-  static Eigen::Matrix3d RightJacobian(const Eigen::Vector3d& v) {
-    const double t2 = v.squaredNorm();
-    const Eigen::Matrix3d s = Skew(v);
-    if (t2 < 1e-10) return Eigen::Matrix3d::Identity() - 0.5 * s + s * s / 6.0;
-    const double t = std::sqrt(t2);
-    return Eigen::Matrix3d::Identity() - (1.0 - std::cos(t)) / t2 * s +
-           (t - std::sin(t)) / (t2 * t) * s * s;
-  }
-  // Jr^-1(v) = I + [v]x / 2 + (1/t^2 - (1 + cos t) / (2 t sin t)) [v]x^2.
-  static Eigen::Matrix3d RightJacobianInverse(const Eigen::Vector3d& v) {
-    const double t2 = v.squaredNorm();
-    const Eigen::Matrix3d s = Skew(v);
-    if (t2 < 1e-10) return Eigen::Matrix3d::Identity() + 0.5 * s + s * s / 12.0;
-    const double t = std::sqrt(t2);
-    return Eigen::Matrix3d::Identity() + 0.5 * s +
-           (1.0 / t2 - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t))) * s * s;
-  }
-
   const Eigen::Quaterniond delta_q_ij_;
   const Eigen::Matrix3d j_bias_;
   const Eigen::Matrix<double, 3, 9> j_gyro_;

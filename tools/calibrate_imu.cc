@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -37,16 +36,6 @@ namespace orientrack {
 namespace {
 
 constexpr char kTool[] = "calibrate_imu";
-
-std::vector<std::string> SplitPaths(const std::string& list) {
-  std::vector<std::string> paths;
-  std::stringstream stream(list);
-  std::string item;
-  while (std::getline(stream, item, ',')) {
-    if (!item.empty()) paths.push_back(item);
-  }
-  return paths;
-}
 
 std::string BaseName(const std::string& path) {
   const size_t slash = path.find_last_of('/');
@@ -123,8 +112,10 @@ void PrintTable(const std::vector<Result>& results) {
 
 int Run() {
   if (FLAGS_imu.empty()) return FailFlag(kTool, "imu", FLAGS_imu, "required (one or more paths)");
-  const std::vector<std::string> paths = SplitPaths(FLAGS_imu);
-  if (paths.empty()) return FailFlag(kTool, "imu", FLAGS_imu, "no path given");
+  const std::vector<std::string> paths = SplitCommaList(FLAGS_imu);
+  for (const std::string& path : paths) {
+    if (path.empty()) return FailFlag(kTool, "imu", FLAGS_imu, "empty path in the list");
+  }
   if (!IsSensorChoice(FLAGS_sensor)) {
     return FailFlag(kTool, "sensor", FLAGS_sensor, std::string("must be ") + kSensorChoices);
   }

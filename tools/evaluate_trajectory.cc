@@ -46,19 +46,6 @@ namespace {
 constexpr char kToolName[] = "evaluate_trajectory";
 constexpr double kRadToDeg = 180.0 / M_PI;
 
-std::vector<std::string> SplitCommaList(const std::string& text) {
-  std::vector<std::string> parts;
-  size_t start = 0;
-  while (start <= text.size()) {
-    const size_t comma = text.find(',', start);
-    const size_t end = comma == std::string::npos ? text.size() : comma;
-    parts.push_back(text.substr(start, end - start));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return parts;
-}
-
 struct Flags {
   std::string trajectory;
   std::string truth;
