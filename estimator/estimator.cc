@@ -19,6 +19,7 @@
 #include "residuals/gravity_direction_residual.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
+#include "residuals/velocity_cost.h"
 #include "residuals/velocity_prior_residual.h"
 #include "residuals/velocity_residual.h"
 
@@ -114,7 +115,7 @@ class TrajectoryProblem {
                                                 sqrt_info);
       problem_.AddResidualBlock(
           motion, nullptr, q_[k].data(), q_[k + 1].data(), bias_[node.bias_knot].data(),
-          gyro_matrix_.data());
+          gyro_error_.data());
     }
     if (!seed && options.accel_model == AccelModel::kVelocity) {
       AddVelocityTerms(options, nodes);
@@ -128,30 +129,30 @@ class TrajectoryProblem {
     }
   }
 
-  // The gyro error matrix: diagonal (scale) and off-diagonal (misalignment) entries estimated
-  // where their prior sigma is > 0, held at zero otherwise.
+  // The gyro error parameters (GyroErrorBasis in estimator/preintegration.h): scale factors,
+  // axis non-orthogonality and the gyro triad's rotation, each group estimated where its prior
+  // sigma is > 0 and held at zero otherwise.
   void AddGyroErrorMatrix(const EstimatorOptions& options, bool seed) {
-    const bool scale = !seed && options.gyro_scale_prior > 0;
-    const bool misalignment = !seed && options.gyro_misalignment_prior > 0;
+    const double sigma[3] = {options.gyro_scale_prior, options.gyro_misalignment_prior,
+                             options.gyro_rotation_prior};
     std::vector<int> constant;
     Eigen::Matrix<double, 9, 1> sqrt_info = Eigen::Matrix<double, 9, 1>::Zero();
     for (int k = 0; k < 9; ++k) {
-      const bool diagonal = k % 4 == 0;
-      if (diagonal ? scale : misalignment) {
-        sqrt_info[k] = 1.0 / (diagonal ? options.gyro_scale_prior : options.gyro_misalignment_prior);
+      if (!seed && sigma[k / 3] > 0) {
+        sqrt_info[k] = 1.0 / sigma[k / 3];
       } else {
         constant.push_back(k);
       }
     }
     if (constant.size() == 9) {
-      problem_.AddParameterBlock(gyro_matrix_.data(), 9);
-      problem_.SetParameterBlockConstant(gyro_matrix_.data());
+      problem_.AddParameterBlock(gyro_error_.data(), 9);
+      problem_.SetParameterBlockConstant(gyro_error_.data());
       return;
     }
     if (!constant.empty()) subset_manifold_ = std::make_unique<ceres::SubsetManifold>(9, constant);
-    problem_.AddParameterBlock(gyro_matrix_.data(), 9, subset_manifold_.get());
+    problem_.AddParameterBlock(gyro_error_.data(), 9, subset_manifold_.get());
     problem_.AddResidualBlock(GyroErrorPriorResidual::Create(sqrt_info), nullptr,
-                              gyro_matrix_.data());
+                              gyro_error_.data());
   }
 
   void AddDirectionTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
@@ -173,10 +174,15 @@ class TrajectoryProblem {
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       const NodeSegment& node = nodes[k];
       const double sqrt_info = 1.0 / (noise * std::sqrt(std::max(node.duration_s, 1e-6)));
+      ceres::CostFunction* velocity =
+          options.analytic_jacobians
+              ? VelocityCost::Create(node.delta_v_imu_m_s, node.duration_s, kStandardGravityMS2,
+                                     sqrt_info)
+              : VelocityResidual::Create(node.delta_v_imu_m_s, node.duration_s,
+                                         kStandardGravityMS2, sqrt_info);
       problem_.AddResidualBlock(
-          VelocityResidual::Create(node.delta_v_imu_m_s, node.duration_s, kStandardGravityMS2,
-                                   sqrt_info),
-          nullptr, q_[k].data(), v_[k].data(), v_[k + 1].data());
+          velocity,
+          nullptr, q_[k].data(), q_[k + 1].data(), v_[k].data(), v_[k + 1].data());
     }
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     for (size_t k = 0; k < nodes.size(); ++k) {
@@ -237,7 +243,7 @@ class TrajectoryProblem {
   }
   const std::vector<Eigen::Vector3d>& bias() const { return bias_; }
   Eigen::Matrix3d GyroErrorMatrix() const {
-    return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(gyro_matrix_.data());
+    return orientrack::GyroErrorMatrix(gyro_error_);
   }
 
   double Cost() {
@@ -257,9 +263,10 @@ class TrajectoryProblem {
   RightQuaternionManifold manifold_;
   std::vector<std::array<double, 4>> q_;  // xyzw
   std::vector<Eigen::Vector3d> bias_;
-  std::array<double, 9> gyro_matrix_{};  // gyro error matrix M, row-major
+  // Gyro error parameters theta (GyroErrorBasis).
+  Eigen::Matrix<double, 9, 1> gyro_error_ = Eigen::Matrix<double, 9, 1>::Zero();
   std::unique_ptr<ceres::SubsetManifold> subset_manifold_;
-  std::vector<Eigen::Vector3d> v_;  // world-frame velocity per node [m/s] (kVelocity only)
+  std::vector<Eigen::Vector3d> v_;  // velocity per node in its body frame [m/s] (kVelocity only)
   ceres::Problem problem_;  // declared last: destroyed first, before the blocks it points to
 };
 

@@ -76,6 +76,7 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name) {
   if (sensor_name == "ece276a") {
     options.gyro_scale_prior = 0.05;
     options.gyro_misalignment_prior = 0.05;
+    options.gyro_rotation_prior = 0.0;
   }
   return options;
 }
@@ -98,6 +99,7 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"bias_prior_rad_s", bias_prior_rad_s, true},
       {"gyro_scale_prior", gyro_scale_prior, false},
       {"gyro_misalignment_prior", gyro_misalignment_prior, false},
+      {"gyro_rotation_prior", gyro_rotation_prior, false},
       {"bias_random_walk_rad_s_sqrt_s", bias_random_walk_rad_s_sqrt_s, true},
       {"rest_min_duration_s", rest_min_duration_s, true},
       {"rest_max_gyro_rad_s", rest_max_gyro_rad_s, true},

@@ -29,8 +29,9 @@ const char* CostModelName(CostModel model);
 
 // How the accelerometer enters the cost.
 enum class AccelModel {
-  // Inertial: velocity states per node; the world-frame specific force integrated between nodes
-  // must equal the velocity change plus gravity; a prior keeps the velocity near zero. Linear
+  // Inertial: a velocity per node (in its body frame); the world-frame specific force integrated
+  // between nodes must equal the velocity change plus gravity; a prior keeps the velocity near
+  // zero. Linear
   // acceleration is absorbed by the velocity instead of being read as tilt.
   kVelocity,
   // The accelerometer direction as a direct measurement of the tilt (the seed's h(q)).
@@ -82,9 +83,15 @@ struct EstimatorOptions {
   // accelerometer observes it when the body tilts); 0 = not estimated. Default 0.003 (chosen on
   // the four BROAD tuning trials).
   double gyro_scale_prior = 0.003;
-  // Prior sigma of the gyro cross-axis (misalignment) terms [rad]; 0 = not estimated.
-  // Default 0.02 (about 1 degree; chosen on the four BROAD tuning trials).
+  // Prior sigma of the gyro axes' non-orthogonality, the symmetric cross-axis part
+  // (M_ab + M_ba) / sqrt(2) [rad]; 0 = not estimated. Default 0.02 (about 1 degree; chosen on the
+  // four BROAD tuning trials).
   double gyro_misalignment_prior = 0.02;
+  // Prior sigma of the gyro triad's rotation against the accelerometer's frame, the skew
+  // cross-axis part (M_ab - M_ba) / sqrt(2) [rad]; 0 = not estimated. Only the accelerometer
+  // sees it, through tilt. Default 0.02 (as the non-orthogonality: together, that sigma on every
+  // cross-axis entry of M).
+  double gyro_rotation_prior = 0.02;
 
   // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
   // when the body does not turn), which makes the vertical bias observable.
@@ -109,8 +116,9 @@ struct EstimatorOptions {
   double max_gap_s = 0.1;
   double gap_rate_sigma_rad_s = 1.0;      // Default 1 rad/s.
 
-  // The motion term with hand-written Jacobians (GyroIntegrationCost) instead of autodiff
-  // (GyroIntegrationResidual); same residual, checked against each other in the tests.
+  // The motion and velocity terms with hand-written Jacobians (GyroIntegrationCost, VelocityCost)
+  // instead of autodiff (GyroIntegrationResidual, VelocityResidual); same residuals, checked
+  // against each other in the tests.
   // Default true.
   bool analytic_jacobians = true;
 
@@ -125,8 +133,8 @@ struct EstimatorOptions {
 
   // The defaults for a sensor preset (io/calibration.h): one set per sensor type, each chosen on
   // a few recordings of that type. "ece276a" (chosen on recordings 1-3): gyro_scale_prior and
-  // gyro_misalignment_prior 0.05 (the course board's gyro is far from its datasheet). Any other
-  // name: the defaults above (chosen on four BROAD trials).
+  // gyro_misalignment_prior 0.05 (the course board's gyro is far from its datasheet), gyro
+  // rotation not estimated. Any other name: the defaults above (chosen on four BROAD trials).
   static EstimatorOptions ForSensor(const std::string& sensor_name);
 
   // On failure sets *error, e.g. "EstimatorOptions::node_spacing_s = -1: must be >= 0".

@@ -75,6 +75,30 @@ std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu,
   return nodes;
 }
 
+const Eigen::Matrix<double, 9, 9>& GyroErrorBasis() {
+  static const Eigen::Matrix<double, 9, 9> basis = [] {
+    Eigen::Matrix<double, 9, 9> b = Eigen::Matrix<double, 9, 9>::Zero();
+    for (int a = 0; a < 3; ++a) b(4 * a, a) = 1.0;  // diagonal entry (a, a) is vec index 4a
+    const int pairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+    const double h = std::sqrt(0.5);
+    for (int k = 0; k < 3; ++k) {
+      const int ab = 3 * pairs[k][0] + pairs[k][1];
+      const int ba = 3 * pairs[k][1] + pairs[k][0];
+      b(ab, 3 + k) = h;
+      b(ba, 3 + k) = h;
+      b(ab, 6 + k) = h;
+      b(ba, 6 + k) = -h;
+    }
+    return b;
+  }();
+  return basis;
+}
+
+Eigen::Matrix3d GyroErrorMatrix(const Eigen::Matrix<double, 9, 1>& theta) {
+  const Eigen::Matrix<double, 9, 1> m = GyroErrorBasis() * theta;
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(m.data());
+}
+
 void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
                   const std::vector<Eigen::Vector3d>& bias_rad_s,
                   std::vector<NodeSegment>* nodes) {
@@ -131,7 +155,7 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
     }
     node.delta_q = delta_q;
     node.j_bias = j_bias;
-    node.j_gyro = j_gyro;
+    node.j_gyro = j_gyro * GyroErrorBasis();
     node.duration_s = has_next ? imu.timestamp_s[(*nodes)[k + 1].begin] - imu.timestamp_s[node.begin] : 0.0;
     node.longest_interval_s = longest;
     node.accel_weight_s = weight_sum;

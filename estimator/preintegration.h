@@ -24,7 +24,7 @@ struct NodeSegment {
   // Gyro integrated from this node to the next, with bias_lin removed: dR = prod Exp(w dt).
   Eigen::Quaterniond delta_q = Eigen::Quaterniond::Identity();
   Eigen::Matrix3d j_bias = Eigen::Matrix3d::Zero();  // d dR / d bias, right perturbation [s]
-  // d dR / d vec(M), M the gyro error matrix (row-major) [rad].
+  // d dR / d theta, theta the gyro error parameters (GyroErrorBasis) [rad].
   Eigen::Matrix<double, 3, 9> j_gyro = Eigen::Matrix<double, 3, 9>::Zero();
   double duration_s = 0.0;                           // to the next node
   double longest_interval_s = 0.0;
@@ -37,6 +37,17 @@ struct NodeSegment {
   bool at_rest = false;  // inside a detected rest period
 };
 
+
+// The gyro error matrix M (the gyro reports (I + M) times the true rate) in parameters theta
+// whose priors mean something physical: vec(M) = GyroErrorBasis() * theta, M row-major,
+//   theta[0..2]  scale-factor errors M_xx, M_yy, M_zz                                     [1]
+//   theta[3..5]  axis non-orthogonality (M_ab + M_ba) / sqrt(2) for ab = xy, xz, yz        [rad]
+//   theta[6..8]  rotation of the gyro triad against the accelerometer's frame,
+//                (M_ab - M_ba) / sqrt(2) for ab = xy, xz, yz                               [rad]
+// The basis is orthonormal: equal priors on theta[3..8] are the same as that prior on every
+// off-diagonal entry of M.
+const Eigen::Matrix<double, 9, 9>& GyroErrorBasis();
+Eigen::Matrix3d GyroErrorMatrix(const Eigen::Matrix<double, 9, 1>& theta);
 
 struct RestPeriod {
   size_t begin = 0;

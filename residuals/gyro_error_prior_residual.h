@@ -1,8 +1,9 @@
-// Prior on the gyro error matrix M (scale-factor errors on the diagonal, cross-axis sensitivity
-// off it; the gyro reports (I + M) times the true rate):
-//   r_ab = M_ab / sigma_ab                                                                [1]
-// sigma_ab: scale-factor sigma on the diagonal, misalignment sigma off it (Infinity -> 0 info).
-// Parameter block: M (9, row-major).
+// Prior on the gyro error parameters theta (the gyro reports (I + M) times the true rate;
+// vec(M) = GyroErrorBasis() theta, estimator/preintegration.h: scale factors, axis
+// non-orthogonality, rotation of the gyro triad):
+//   r_k = theta_k / sigma_k                                                               [1]
+// sqrt_info_k = 1 / sigma_k (0: no information on that parameter).
+// Parameter block: theta (9).
 #ifndef ORIENTRACK_RESIDUALS_GYRO_ERROR_PRIOR_RESIDUAL_H_
 #define ORIENTRACK_RESIDUALS_GYRO_ERROR_PRIOR_RESIDUAL_H_
 
@@ -17,8 +18,8 @@ class GyroErrorPriorResidual {
       : sqrt_info_(sqrt_info) {}
 
   template <typename T>
-  bool operator()(const T* gyro_error_matrix, T* residual) const {
-    for (int k = 0; k < 9; ++k) residual[k] = T(sqrt_info_[k]) * gyro_error_matrix[k];
+  bool operator()(const T* gyro_error, T* residual) const {
+    for (int k = 0; k < 9; ++k) residual[k] = T(sqrt_info_[k]) * gyro_error[k];
     return true;
   }
 

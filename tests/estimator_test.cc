@@ -177,6 +177,50 @@ TEST(DetectGyroDropouts, FindsAFrozenGyroAndNotASteadyTurn) {
   EXPECT_LT(2.0 * handled_deg, believed_deg);
 }
 
+TEST(GyroErrorBasis, IsOrthonormalAndSplitsScaleNonOrthogonalityAndRotation) {
+  const Eigen::Matrix<double, 9, 9>& basis = GyroErrorBasis();
+  EXPECT_LT((basis.transpose() * basis - Eigen::Matrix<double, 9, 9>::Identity()).norm(), 1e-12);
+  Eigen::Matrix<double, 9, 1> theta = Eigen::Matrix<double, 9, 1>::Zero();
+  theta << 0.01, 0.02, 0.03, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0;
+  EXPECT_LT((GyroErrorMatrix(theta) - Eigen::Vector3d(0.01, 0.02, 0.03).asDiagonal().toDenseMatrix())
+                .norm(), 1e-15);
+  theta.setZero();
+  theta[6] = 0.02;  // rotation part, xy: skew
+  const Eigen::Matrix3d skew = GyroErrorMatrix(theta);
+  EXPECT_NEAR(skew(0, 1), 0.02 * std::sqrt(0.5), 1e-15);
+  EXPECT_LT((skew + skew.transpose()).norm(), 1e-15);
+  theta.setZero();
+  theta[4] = 0.02;  // non-orthogonality, xz: symmetric
+  const Eigen::Matrix3d symmetric = GyroErrorMatrix(theta);
+  EXPECT_NEAR(symmetric(2, 0), 0.02 * std::sqrt(0.5), 1e-15);
+  EXPECT_LT((symmetric - symmetric.transpose()).norm(), 1e-15);
+}
+
+TEST(Preintegrate, GyroErrorJacobianPredictsTheIntegratedRotation) {
+  // The gyro reports (I + M) times the true rate; integrating the corrected rates (I - M) w must
+  // agree with dR Exp(J_gyro theta) to first order in theta.
+  const Synthetic s = MakeSynthetic(6.0, Eigen::Vector3d::Zero(), 0.0, 0.0, 3);
+  EstimatorOptions options;
+  options.node_spacing_s = 1.0;
+  const std::vector<Eigen::Vector3d> no_bias(1, Eigen::Vector3d::Zero());
+  std::vector<NodeSegment> nodes = MakeNodeSegments(s.imu, options, {});
+  Preintegrate(s.imu, options, no_bias, &nodes);
+  Eigen::Matrix<double, 9, 1> theta;
+  theta << 0.004, -0.003, 0.002, 0.003, -0.002, 0.001, 0.004, 0.002, -0.003;
+  const Eigen::Matrix3d m = GyroErrorMatrix(theta);
+  ImuRecording corrected = s.imu;
+  for (Eigen::Vector3d& w : corrected.gyro_rad_s) w -= m * w;
+  std::vector<NodeSegment> exact = MakeNodeSegments(corrected, options, {});
+  Preintegrate(corrected, options, no_bias, &exact);
+  ASSERT_EQ(nodes.size(), exact.size());
+  for (size_t k = 3; k + 1 < nodes.size(); ++k) {  // turning from t = 2 s
+    const Eigen::Quaterniond predicted = nodes[k].delta_q * Exp<double>(nodes[k].j_gyro * theta);
+    const double change = AngleBetween(nodes[k].delta_q, exact[k].delta_q);
+    EXPECT_GT(change, 1e-4) << k;
+    EXPECT_LT(AngleBetween(predicted, exact[k].delta_q), 0.02 * change) << k;
+  }
+}
+
 TEST(EstimateTrajectory, NanSampleIsAnErrorNamingTheSample) {
   Synthetic s = MakeSynthetic(5.0, Eigen::Vector3d::Zero(), 0.0, 0.0, 5);
   s.imu.gyro_rad_s[123].y() = std::nan("");

@@ -16,6 +16,7 @@
 #include "residuals/gyro_integration_cost.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
+#include "residuals/velocity_cost.h"
 #include "residuals/velocity_prior_residual.h"
 #include "residuals/velocity_residual.h"
 
@@ -194,19 +195,63 @@ TEST(GravityDirectionResidual, JacobianMatchesNumericDiffAndLevelBodyMatchesUp) 
 TEST(VelocityResidual, JacobianMatchesNumericDiffAndRestBalancesGravity) {
   const std::unique_ptr<ceres::CostFunction> cost(
       VelocityResidual::Create(Eigen::Vector3d(0.3, -0.1, 1.9), 0.2, 9.80665, 10.0));
-  Eigen::Quaterniond q = Rotation(0.1, 0.3, -0.5);
+  Eigen::Quaterniond q_i = Rotation(0.1, 0.3, -0.5), q_j = Rotation(0.15, 0.2, -0.3);
   Eigen::Vector3d v_i(0.1, 0.2, -0.05), v_j(0.12, 0.1, 0.0);
-  ExpectJacobiansMatchNumericDiff(*cost, {q.coeffs().data(), v_i.data(), v_j.data()},
-                                  {true, false, false});
+  ExpectJacobiansMatchNumericDiff(
+      *cost, {q_i.coeffs().data(), q_j.coeffs().data(), v_i.data(), v_j.data()},
+      {true, true, false, false});
   // A level body at rest for 0.2 s measures +1 g up: dv = [0, 0, g * 0.2], zero residual.
   const std::unique_ptr<ceres::CostFunction> rest(
       VelocityResidual::Create(Eigen::Vector3d(0, 0, 9.80665 * 0.2), 0.2, 9.80665, 10.0));
   Eigen::Quaterniond level = Rotation(0, 0, 0.4);
   Eigen::Vector3d zero = Eigen::Vector3d::Zero();
-  double* parameters[] = {level.coeffs().data(), zero.data(), zero.data()};
+  double* parameters[] = {level.coeffs().data(), level.coeffs().data(), zero.data(), zero.data()};
   Eigen::Vector3d residual;
   ASSERT_TRUE(rest->Evaluate(parameters, residual.data(), nullptr));
   EXPECT_LT(residual.norm(), 1e-12);
+  // Constant body-frame velocity through a 0.3 rad turn: the world velocity turns with the body;
+  // dv (what the accelerometer integrates) is that change of world velocity plus gravity, in
+  // node i's frame, so the residual is zero.
+  const Eigen::Quaterniond turned = Rotation(0, 0, 0.4 + 0.3);
+  const Eigen::Vector3d u(0.5, 0.0, 0.0);
+  const Eigen::Vector3d dv = Eigen::Vector3d(0, 0, 9.80665 * 0.2) +
+                             level.conjugate() * (turned * u - level * u);
+  const std::unique_ptr<ceres::CostFunction> turning(VelocityResidual::Create(dv, 0.2, 9.80665, 10.0));
+  Eigen::Quaterniond q_turned = turned;
+  Eigen::Vector3d u_i = u, u_j = u;
+  double* turning_parameters[] = {level.coeffs().data(), q_turned.coeffs().data(), u_i.data(),
+                                  u_j.data()};
+  ASSERT_TRUE(turning->Evaluate(turning_parameters, residual.data(), nullptr));
+  EXPECT_LT(residual.norm(), 1e-12);
+}
+
+TEST(VelocityCost, AnalyticJacobiansMatchAutodiffAndNumericDiff) {
+  const Eigen::Vector3d dv(0.3, -0.1, 1.9);
+  const std::unique_ptr<ceres::CostFunction> analytic(VelocityCost::Create(dv, 0.2, 9.80665, 10.0));
+  const std::unique_ptr<ceres::CostFunction> autodiff(
+      VelocityResidual::Create(dv, 0.2, 9.80665, 10.0));
+  Eigen::Quaterniond q_i = Rotation(0.1, 0.3, -0.5), q_j = Rotation(-0.2, 0.25, 1.1);
+  Eigen::Vector3d v_i(0.1, 0.2, -0.05), v_j(0.4, -0.3, 0.2);
+  double* parameters[] = {q_i.coeffs().data(), q_j.coeffs().data(), v_i.data(), v_j.data()};
+  Eigen::Vector3d r_analytic, r_autodiff;
+  Eigen::Matrix<double, 3, 4, Eigen::RowMajor> a0, a1, d0, d1;
+  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> a2, a3, d2, d3;
+  double* analytic_jacobians[] = {a0.data(), a1.data(), a2.data(), a3.data()};
+  double* autodiff_jacobians[] = {d0.data(), d1.data(), d2.data(), d3.data()};
+  ASSERT_TRUE(analytic->Evaluate(parameters, r_analytic.data(), analytic_jacobians));
+  ASSERT_TRUE(autodiff->Evaluate(parameters, r_autodiff.data(), autodiff_jacobians));
+  EXPECT_LT((r_analytic - r_autodiff).norm(), 1e-12);
+  const RightQuaternionManifold manifold;
+  Eigen::Matrix<double, 4, 3, Eigen::RowMajor> p_i, p_j;
+  ASSERT_TRUE(manifold.PlusJacobian(q_i.coeffs().data(), p_i.data()));
+  ASSERT_TRUE(manifold.PlusJacobian(q_j.coeffs().data(), p_j.data()));
+  EXPECT_LT((a0 * p_i - d0 * p_i).norm(), 1e-10);
+  EXPECT_LT((a1 * p_j - d1 * p_j).norm(), 1e-10);
+  EXPECT_LT((a2 - d2).norm(), 1e-12);
+  EXPECT_LT((a3 - d3).norm(), 1e-12);
+  ExpectJacobiansMatchNumericDiff(*analytic, {parameters[0], parameters[1], parameters[2],
+                                              parameters[3]},
+                                  {true, true, false, false});
 }
 
 TEST(HeadingGaugeResidual, SeesHeadingButNotTilt) {

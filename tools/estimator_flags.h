@@ -33,7 +33,8 @@ DEFINE_double(bias_knot_spacing_s, kDefaults.bias_knot_spacing_s, "Time between 
 DEFINE_double(bias_prior_rad_s, kDefaults.bias_prior_rad_s, "Prior sigma of the residual bias [rad/s].");
 DEFINE_double(bias_random_walk_rad_s_sqrt_s, kDefaults.bias_random_walk_rad_s_sqrt_s, "Bias random walk [rad/s/sqrt(s)].");
 DEFINE_double(gyro_scale_prior, kDefaults.gyro_scale_prior, "Prior sigma of the gyro scale-factor error [1]; 0 = not estimated. Default by sensor: 0.003 (BROAD, si), 0.05 (ece276a).");
-DEFINE_double(gyro_misalignment_prior, kDefaults.gyro_misalignment_prior, "Prior sigma of the gyro cross-axis terms [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0.05 (ece276a).");
+DEFINE_double(gyro_misalignment_prior, kDefaults.gyro_misalignment_prior, "Prior sigma of the gyro axes' non-orthogonality (symmetric cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0.05 (ece276a).");
+DEFINE_double(gyro_rotation_prior, kDefaults.gyro_rotation_prior, "Prior sigma of the gyro triad's rotation against the accelerometer (skew cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0 (ece276a).");
 DEFINE_bool(analytic_jacobians, kDefaults.analytic_jacobians, "Motion term with analytic Jacobians (else autodiff).");
 DEFINE_bool(use_rest_periods, kDefaults.use_rest_periods, "Use detected rests as bias measurements.");
 DEFINE_double(rest_min_duration_s, kDefaults.rest_min_duration_s, "Shortest rest [s].");
@@ -83,6 +84,7 @@ inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& senso
   ORIENTRACK_FLAG_OVERRIDES(analytic_jacobians);
   ORIENTRACK_FLAG_OVERRIDES(gyro_scale_prior);
   ORIENTRACK_FLAG_OVERRIDES(gyro_misalignment_prior);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_rotation_prior);
   ORIENTRACK_FLAG_OVERRIDES(rest_min_duration_s);
   ORIENTRACK_FLAG_OVERRIDES(rest_bias_sigma_rad_s);
   ORIENTRACK_FLAG_OVERRIDES(max_gap_s);
