@@ -173,7 +173,15 @@ class TrajectoryProblem {
     const double noise = options.accel_noise_m_s2_sqrt_hz;
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       const NodeSegment& node = nodes[k];
-      const double sqrt_info = 1.0 / (noise * std::sqrt(std::max(node.duration_s, 1e-6)));
+      double variance = noise * noise * std::max(node.duration_s, 1e-6);
+      if (node.longest_interval_s > options.max_gap_s) {
+        // Across a gap or a gyro dropout the samples were summed without knowing how the body
+        // turned between them: dv is off by about |dv| times half the unknown turn. Measured on
+        // ECE recording 2 (a 1 s dropout): 12 -> 5 LM iterations, inclination 4.09 -> 3.69 deg.
+        const double turn_rad = 0.5 * options.gap_rate_sigma_rad_s * node.longest_interval_s;
+        variance += node.delta_v_imu_m_s.squaredNorm() * turn_rad * turn_rad;
+      }
+      const double sqrt_info = 1.0 / std::sqrt(variance);
       ceres::CostFunction* velocity =
           options.analytic_jacobians
               ? VelocityCost::Create(node.delta_v_imu_m_s, node.duration_s, kStandardGravityMS2,
