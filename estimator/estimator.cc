@@ -30,8 +30,11 @@ using Clock = std::chrono::steady_clock;
 
 // Weight of the heading gauge: stiff compared with every other term.
 constexpr double kGaugeSqrtInfo = 1e4;
-// Time constant of the forward complementary filter that initialises the solvers [s].
-constexpr double kInitTiltTimeConstantS = 1.0;
+// Time constant of the forward complementary filter that initialises the solvers [s]. Long:
+// the filter only has to keep the gyro's tilt drift bounded. At 1 s it read the linear
+// acceleration of BROAD's translation trials as tilt and Levenberg-Marquardt needed twice the
+// iterations (BROAD mean 9.1 -> 6.6 at 10 s).
+constexpr double kInitTiltTimeConstantS = 10.0;
 
 bool CheckImu(const ImuRecording& imu, std::string* error) {
   const std::string& name = imu.source.empty() ? std::string("IMU recording") : imu.source;
@@ -78,6 +81,75 @@ std::vector<Eigen::Quaterniond> InitialNodes(const std::vector<NodeSegment>& nod
   return q;
 }
 
+// Square-root weights of the velocity model: VelocityResidual from node k to k + 1 (`change`,
+// one fewer than the nodes) and VelocityPriorResidual at node k (`prior`).
+struct VelocityWeights {
+  std::vector<double> change;
+  std::vector<double> prior;
+};
+
+VelocityWeights MakeVelocityWeights(const EstimatorOptions& options,
+                                    const std::vector<NodeSegment>& nodes) {
+  VelocityWeights weights;
+  const double noise = options.accel_noise_m_s2_sqrt_hz;
+  for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+    const NodeSegment& node = nodes[k];
+    double variance = noise * noise * std::max(node.duration_s, 1e-6);
+    if (node.longest_interval_s > options.max_gap_s) {
+      // Across a gap or a gyro dropout the samples were summed without knowing how the body
+      // turned between them: dv is off by about |dv| times half the unknown turn. Measured on
+      // ECE recording 2 (a 1 s dropout): 12 -> 5 LM iterations, inclination 4.09 -> 3.69 deg.
+      const double turn_rad = 0.5 * options.gap_rate_sigma_rad_s * node.longest_interval_s;
+      variance += node.delta_v_imu_m_s.squaredNorm() * turn_rad * turn_rad;
+    }
+    weights.change.push_back(1.0 / std::sqrt(variance));
+  }
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    const double duration_s = k + 1 < nodes.size() ? nodes[k].duration_s : nodes[k - 1].duration_s;
+    weights.prior.push_back(nodes[k].at_rest ? 1.0 / options.rest_velocity_sigma_m_s
+                                             : std::sqrt(duration_s / options.velocity_correlation_s) /
+                                                   options.velocity_sigma_m_s);
+  }
+  return weights;
+}
+
+// The velocities that minimise the velocity terms for the orientations q: with q fixed, each
+// world axis is a linear least-squares problem with a tridiagonal normal matrix,
+//   (p_k + w_k-1 + w_k) v_k - w_k-1 v_k-1 - w_k v_k+1 = w_k-1 d_k-1 - w_k d_k,
+// d_k = (R(q_k) dv_k - g T_k)_axis, w and p the squared weights; solved exactly by forward
+// elimination and back substitution. Returned in each node's body frame. Starting from zero
+// velocities instead, Levenberg-Marquardt first read the unexplained linear acceleration as
+// tilt: on BROAD trial 18 (fast translation) its first steps turned nodes by over 100 degrees.
+std::vector<Eigen::Vector3d> InitialVelocities(const std::vector<NodeSegment>& nodes,
+                                               const std::vector<Eigen::Quaterniond>& q,
+                                               const VelocityWeights& weights) {
+  const size_t n = nodes.size();
+  std::vector<Eigen::Vector3d> d(n, Eigen::Vector3d::Zero());
+  std::vector<double> w(n, 0.0);  // w[k]: squared weight of the change k -> k + 1 (0 for the last)
+  for (size_t k = 0; k + 1 < n; ++k) {
+    d[k] = q[k] * nodes[k].delta_v_imu_m_s -
+           Eigen::Vector3d(0.0, 0.0, kStandardGravityMS2 * nodes[k].duration_s);
+    w[k] = weights.change[k] * weights.change[k];
+  }
+  std::vector<double> diagonal(n), upper(n);
+  std::vector<Eigen::Vector3d> rhs(n), v(n);
+  for (size_t k = 0; k < n; ++k) {
+    const double w_before = k > 0 ? w[k - 1] : 0.0;
+    diagonal[k] = weights.prior[k] * weights.prior[k] + w_before + w[k];
+    upper[k] = -w[k];
+    rhs[k] = (k > 0 ? Eigen::Vector3d(w_before * d[k - 1]) : Eigen::Vector3d::Zero()) - w[k] * d[k];
+  }
+  for (size_t k = 1; k < n; ++k) {  // forward elimination (the matrix is symmetric, diagonally dominant)
+    const double factor = upper[k - 1] / diagonal[k - 1];
+    diagonal[k] -= factor * upper[k - 1];
+    rhs[k] -= factor * rhs[k - 1];
+  }
+  v[n - 1] = rhs[n - 1] / diagonal[n - 1];
+  for (size_t k = n - 1; k-- > 0;) v[k] = (rhs[k] - upper[k] * v[k + 1]) / diagonal[k];
+  for (size_t k = 0; k < n; ++k) v[k] = q[k].conjugate() * v[k];
+  return v;
+}
+
 // The Ceres problem for one set of options. Owns the parameter blocks.
 class TrajectoryProblem {
  public:
@@ -118,7 +190,9 @@ class TrajectoryProblem {
           gyro_error_.data());
     }
     if (!seed && options.accel_model == AccelModel::kVelocity) {
-      AddVelocityTerms(options, nodes);
+      const VelocityWeights weights = MakeVelocityWeights(options, nodes);
+      AddVelocityTerms(nodes, weights, InitialVelocities(nodes, q_init, weights),
+                       options.analytic_jacobians);
     } else {
       AddDirectionTerms(options, nodes, seed);
     }
@@ -167,39 +241,24 @@ class TrajectoryProblem {
     }
   }
 
-  void AddVelocityTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes) {
-    v_.assign(nodes.size(), Eigen::Vector3d::Zero());
+  void AddVelocityTerms(const std::vector<NodeSegment>& nodes, const VelocityWeights& weights,
+                        const std::vector<Eigen::Vector3d>& v_init, bool analytic_jacobians) {
+    v_ = v_init;
     for (auto& v : v_) problem_.AddParameterBlock(v.data(), 3);
-    const double noise = options.accel_noise_m_s2_sqrt_hz;
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       const NodeSegment& node = nodes[k];
-      double variance = noise * noise * std::max(node.duration_s, 1e-6);
-      if (node.longest_interval_s > options.max_gap_s) {
-        // Across a gap or a gyro dropout the samples were summed without knowing how the body
-        // turned between them: dv is off by about |dv| times half the unknown turn. Measured on
-        // ECE recording 2 (a 1 s dropout): 12 -> 5 LM iterations, inclination 4.09 -> 3.69 deg.
-        const double turn_rad = 0.5 * options.gap_rate_sigma_rad_s * node.longest_interval_s;
-        variance += node.delta_v_imu_m_s.squaredNorm() * turn_rad * turn_rad;
-      }
-      const double sqrt_info = 1.0 / std::sqrt(variance);
       ceres::CostFunction* velocity =
-          options.analytic_jacobians
+          analytic_jacobians
               ? VelocityCost::Create(node.delta_v_imu_m_s, node.duration_s, kStandardGravityMS2,
-                                     sqrt_info)
+                                     weights.change[k])
               : VelocityResidual::Create(node.delta_v_imu_m_s, node.duration_s,
-                                         kStandardGravityMS2, sqrt_info);
-      problem_.AddResidualBlock(
-          velocity,
-          nullptr, q_[k].data(), q_[k + 1].data(), v_[k].data(), v_[k + 1].data());
+                                         kStandardGravityMS2, weights.change[k]);
+      problem_.AddResidualBlock(velocity, nullptr, q_[k].data(), q_[k + 1].data(), v_[k].data(),
+                                v_[k + 1].data());
     }
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     for (size_t k = 0; k < nodes.size(); ++k) {
-      const double duration_s = k + 1 < nodes.size() ? nodes[k].duration_s : nodes[k - 1].duration_s;
-      const double sqrt_info =
-          nodes[k].at_rest ? 1.0 / options.rest_velocity_sigma_m_s
-                           : std::sqrt(duration_s / options.velocity_correlation_s) /
-                                 options.velocity_sigma_m_s;
-      problem_.AddResidualBlock(VelocityPriorResidual::Create(zero, sqrt_info), nullptr,
+      problem_.AddResidualBlock(VelocityPriorResidual::Create(zero, weights.prior[k]), nullptr,
                                 v_[k].data());
     }
   }
@@ -296,6 +355,39 @@ class RecordingCallback final : public ceres::IterationCallback {
   const ProgressCallback& on_iteration_;
 };
 
+// Ends the solve once the last successful step turned no node by more than `tolerance_rad`.
+// Needs Solver::Options::update_state_every_iteration (the blocks then hold each iterate).
+class OrientationToleranceCallback final : public ceres::IterationCallback {
+ public:
+  OrientationToleranceCallback(std::vector<double*> blocks, double tolerance_rad)
+      : blocks_(std::move(blocks)), tolerance_rad_(tolerance_rad) {
+    Save();
+  }
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    if (summary.iteration == 0 || !summary.step_is_successful) return ceres::SOLVER_CONTINUE;
+    double largest_turn_rad = 0.0;
+    for (size_t k = 0; k < blocks_.size(); ++k) {
+      largest_turn_rad = std::max(
+          largest_turn_rad, AngleBetween(previous_[k], Eigen::Map<const Eigen::Quaterniond>(blocks_[k])));
+    }
+    Save();
+    return largest_turn_rad < tolerance_rad_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+                                             : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  void Save() {
+    previous_.resize(blocks_.size());
+    for (size_t k = 0; k < blocks_.size(); ++k) {
+      previous_[k] = Eigen::Map<const Eigen::Quaterniond>(blocks_[k]);
+    }
+  }
+
+  const std::vector<double*> blocks_;
+  const double tolerance_rad_;
+  std::vector<Eigen::Quaterniond> previous_;
+};
+
 bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
                     EstimatorResult* result, std::string* error,
                     const ProgressCallback& on_iteration) {
@@ -318,6 +410,12 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   solver_options.minimizer_progress_to_stdout = false;
   RecordingCallback callback(result, on_iteration);
   solver_options.callbacks.push_back(&callback);
+  OrientationToleranceCallback orientation_tolerance(problem->NodeBlocks(),
+                                                     options.orientation_tolerance_rad);
+  if (options.orientation_tolerance_rad > 0) {
+    solver_options.update_state_every_iteration = true;
+    solver_options.callbacks.push_back(&orientation_tolerance);
+  }
   std::string options_error;
   if (!solver_options.IsValid(&options_error)) {
     *error = "ceres: " + options_error;

@@ -113,6 +113,7 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"gyro_dropout_mismatch_rad", gyro_dropout_mismatch_rad, true},
       {"gap_rate_sigma_rad_s", gap_rate_sigma_rad_s, true},
       {"function_tolerance", function_tolerance, true},
+      {"orientation_tolerance_rad", orientation_tolerance_rad, false},
       {"pgd_step", pgd_step, true},
   };
   for (const auto& check : checks) {

@@ -124,7 +124,14 @@ struct EstimatorOptions {
 
   // Ceres back-ends.
   int max_num_iterations = 50;            // Default 50.
-  double function_tolerance = 1e-6;       // relative cost change to stop. Default 1e-6.
+  // Stop when no node turned by more than this in the last step [rad]: the answer no longer
+  // moves. Default 1e-3 rad (0.06 degrees; 1e-4 changed no error figure by more than 0.003 deg
+  // and took 25% more iterations).
+  double orientation_tolerance_rad = 1e-3;
+  // ... or when the cost changes by less than this, relative. A heading drift costs little, so
+  // a loose cost test stops before the heading settles (at 1e-6, BROAD trial 18 stopped with a
+  // heading error of 0.49 deg instead of the converged 0.22). Default 1e-10.
+  double function_tolerance = 1e-10;
   int num_threads = 1;                    // Default 1.
 
   // pgd back-end (the seed's values by default).

@@ -97,6 +97,22 @@ TEST(EstimateTrajectory, DoglegAndDirectionModelAlsoConverge) {
   }
 }
 
+TEST(EstimateTrajectory, StopsWhenTheOrientationsNoLongerMove) {
+  const Synthetic s = MakeSynthetic(20.0, Eigen::Vector3d(0.003, 0.0, -0.002), 0.002, 0.01, 4);
+  EstimatorOptions options;
+  options.function_tolerance = 1e-15;
+  EstimatorResult coarse, fine;
+  std::string error;
+  options.orientation_tolerance_rad = 0.5;  // any first step turns the nodes by less
+  ASSERT_TRUE(EstimateTrajectory(s.imu, options, &coarse, &error)) << error;
+  options.orientation_tolerance_rad = 1e-6;
+  ASSERT_TRUE(EstimateTrajectory(s.imu, options, &fine, &error)) << error;
+  EXPECT_EQ(coarse.iterations, 1);
+  EXPECT_GT(fine.iterations, coarse.iterations);
+  EXPECT_LE(fine.final_cost, coarse.final_cost);
+  EXPECT_LT(RmsErrorDeg(fine.trajectory, s.q_world_imu_truth), 1.0);
+}
+
 TEST(EstimateTrajectory, PgdLowersTheCostMonotonicallyWithASmallStep) {
   const Synthetic s = MakeSynthetic(10.0, Eigen::Vector3d(0.01, 0, 0), 0.002, 0.02, 3);
   EstimatorOptions options;

@@ -42,7 +42,8 @@ DEFINE_double(rest_bias_sigma_rad_s, kDefaults.rest_bias_sigma_rad_s, "Bias meas
 DEFINE_bool(detect_gyro_dropouts, kDefaults.detect_gyro_dropouts, "Treat a gyro frozen at a non-zero rate while the accelerometer moves as a gap.");
 DEFINE_double(max_gap_s, kDefaults.max_gap_s, "Intervals longer than this are gaps [s].");
 DEFINE_int32(max_num_iterations, kDefaults.max_num_iterations, "Ceres iteration cap.");
-DEFINE_double(function_tolerance, kDefaults.function_tolerance, "Ceres relative cost change to stop.");
+DEFINE_double(function_tolerance, kDefaults.function_tolerance, "Ceres back-ends: stop when the cost changes by less than this, relative.");
+DEFINE_double(orientation_tolerance_rad, kDefaults.orientation_tolerance_rad, "Ceres back-ends: stop when no node turned by more than this in the last step [rad].");
 DEFINE_int32(num_threads, kDefaults.num_threads, "Ceres threads.");
 DEFINE_int32(pgd_iterations, kDefaults.pgd_iterations, "pgd: iterations.");
 DEFINE_double(pgd_step, kDefaults.pgd_step, "pgd: fixed step.");
@@ -91,6 +92,7 @@ inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& senso
   ORIENTRACK_FLAG_OVERRIDES(detect_gyro_dropouts);
   ORIENTRACK_FLAG_OVERRIDES(max_num_iterations);
   ORIENTRACK_FLAG_OVERRIDES(function_tolerance);
+  ORIENTRACK_FLAG_OVERRIDES(orientation_tolerance_rad);
   ORIENTRACK_FLAG_OVERRIDES(num_threads);
   ORIENTRACK_FLAG_OVERRIDES(pgd_iterations);
   ORIENTRACK_FLAG_OVERRIDES(pgd_step);
