@@ -114,6 +114,7 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"gap_rate_sigma_rad_s", gap_rate_sigma_rad_s, true},
       {"function_tolerance", function_tolerance, true},
       {"orientation_tolerance_rad", orientation_tolerance_rad, false},
+      {"initial_trust_region_radius", initial_trust_region_radius, true},
       {"pgd_step", pgd_step, true},
   };
   for (const auto& check : checks) {

@@ -124,6 +124,11 @@ struct EstimatorOptions {
 
   // Ceres back-ends.
   int max_num_iterations = 50;            // Default 50.
+  // Initial trust-region radius (Levenberg-Marquardt: 1 / the initial damping). The start is
+  // close (complementary filter, velocities solved for it), so start near Gauss-Newton: at
+  // Ceres' default 1e4 the damping held back the weakly observed heading drift (BROAD mean 6.6
+  // iterations against 3.5 here). Default 1e8.
+  double initial_trust_region_radius = 1e8;
   // Stop when no node turned by more than this in the last step [rad]: the answer no longer
   // moves. Default 1e-3 rad (0.06 degrees; 1e-4 changed no error figure by more than 0.003 deg
   // and took 25% more iterations).

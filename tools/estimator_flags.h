@@ -43,6 +43,7 @@ DEFINE_bool(detect_gyro_dropouts, kDefaults.detect_gyro_dropouts, "Treat a gyro 
 DEFINE_double(max_gap_s, kDefaults.max_gap_s, "Intervals longer than this are gaps [s].");
 DEFINE_int32(max_num_iterations, kDefaults.max_num_iterations, "Ceres iteration cap.");
 DEFINE_double(function_tolerance, kDefaults.function_tolerance, "Ceres back-ends: stop when the cost changes by less than this, relative.");
+DEFINE_double(initial_trust_region_radius, kDefaults.initial_trust_region_radius, "Ceres back-ends: initial trust-region radius (Levenberg-Marquardt: 1 / initial damping).");
 DEFINE_double(orientation_tolerance_rad, kDefaults.orientation_tolerance_rad, "Ceres back-ends: stop when no node turned by more than this in the last step [rad].");
 DEFINE_int32(num_threads, kDefaults.num_threads, "Ceres threads.");
 DEFINE_int32(pgd_iterations, kDefaults.pgd_iterations, "pgd: iterations.");
@@ -93,6 +94,7 @@ inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& senso
   ORIENTRACK_FLAG_OVERRIDES(max_num_iterations);
   ORIENTRACK_FLAG_OVERRIDES(function_tolerance);
   ORIENTRACK_FLAG_OVERRIDES(orientation_tolerance_rad);
+  ORIENTRACK_FLAG_OVERRIDES(initial_trust_region_radius);
   ORIENTRACK_FLAG_OVERRIDES(num_threads);
   ORIENTRACK_FLAG_OVERRIDES(pgd_iterations);
   ORIENTRACK_FLAG_OVERRIDES(pgd_step);
