@@ -37,6 +37,8 @@ JsonObject Summary(const ImuRecording& imu, const CalibrationReport& calibration
     for (int k = 0; k < 3; ++k) knots.push_back(calibration.gyro_bias_rad_s[k] + b[k]);
   }
   JsonObject summary;
+  // The gyro reports (I + M) times the true rate; written row-major.
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> gyro_error = result.gyro_error_matrix;
   summary.Add("imu", imu.source)
       .Add("sensor", calibration.sensor)
       .Add("backend", result.backend)
@@ -52,6 +54,7 @@ JsonObject Summary(const ImuRecording& imu, const CalibrationReport& calibration
       .Add("gyro_bias_rad_s", std::vector<double>{bias.x(), bias.y(), bias.z()})
       .Add("gyro_bias_knots_rad_s", knots)
       .Add("bias_knot_spacing_s", result.bias_knot_spacing_s)
+      .Add("gyro_error_matrix", std::vector<double>(gyro_error.data(), gyro_error.data() + 9))
       .Add("static_period_s", calibration.static_period.duration_s)
       .Add("rest_periods", result.rest_periods)
       .Add("gyro_dropouts", result.gyro_dropouts)
