@@ -1,12 +1,12 @@
 #include "estimator/estimator.h"
 
+#include <ceres/ceres.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <sstream>
-
-#include <ceres/ceres.h>
 
 #include "estimator/preintegration.h"
 #include "io/interrupt.h"
@@ -14,9 +14,9 @@
 #include "manifold/so3_manifold.h"
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
+#include "residuals/gravity_direction_residual.h"
 #include "residuals/gyro_error_prior_residual.h"
 #include "residuals/gyro_integration_cost.h"
-#include "residuals/gravity_direction_residual.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
 #include "residuals/velocity_cost.h"
@@ -106,9 +106,10 @@ VelocityWeights MakeVelocityWeights(const EstimatorOptions& options,
   }
   for (size_t k = 0; k < nodes.size(); ++k) {
     const double duration_s = k + 1 < nodes.size() ? nodes[k].duration_s : nodes[k - 1].duration_s;
-    weights.prior.push_back(nodes[k].at_rest ? 1.0 / options.rest_velocity_sigma_m_s
-                                             : std::sqrt(duration_s / options.velocity_correlation_s) /
-                                                   options.velocity_sigma_m_s);
+    weights.prior.push_back(nodes[k].at_rest
+                                ? 1.0 / options.rest_velocity_sigma_m_s
+                                : std::sqrt(duration_s / options.velocity_correlation_s) /
+                                      options.velocity_sigma_m_s);
   }
   return weights;
 }
@@ -139,7 +140,8 @@ std::vector<Eigen::Vector3d> InitialVelocities(const std::vector<NodeSegment>& n
     upper[k] = -w[k];
     rhs[k] = (k > 0 ? Eigen::Vector3d(w_before * d[k - 1]) : Eigen::Vector3d::Zero()) - w[k] * d[k];
   }
-  for (size_t k = 1; k < n; ++k) {  // forward elimination (the matrix is symmetric, diagonally dominant)
+  for (size_t k = 1; k < n;
+       ++k) {  // forward elimination (the matrix is symmetric, diagonally dominant)
     const double factor = upper[k - 1] / diagonal[k - 1];
     diagonal[k] -= factor * upper[k - 1];
     rhs[k] -= factor * rhs[k - 1];
@@ -154,9 +156,8 @@ std::vector<Eigen::Vector3d> InitialVelocities(const std::vector<NodeSegment>& n
 class TrajectoryProblem {
  public:
   TrajectoryProblem(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
-                    const std::vector<RestPeriod>& rests, const ImuRecording& imu,
-                    int num_knots, const std::vector<Eigen::Quaterniond>& q_init,
-                    bool use_manifold)
+                    const std::vector<RestPeriod>& rests, const ImuRecording& imu, int num_knots,
+                    const std::vector<Eigen::Quaterniond>& q_init, bool use_manifold)
       : problem_(ProblemOptions()) {
     const bool seed = options.cost_model == CostModel::kSeed;
     q_.resize(nodes.size());
@@ -172,8 +173,8 @@ class TrajectoryProblem {
       const NodeSegment& node = nodes[k];
       double sqrt_info = 1.0;
       if (!seed) {
-        double variance = options.gyro_noise_rad_s_sqrt_hz * options.gyro_noise_rad_s_sqrt_hz *
-                          node.duration_s;
+        double variance =
+            options.gyro_noise_rad_s_sqrt_hz * options.gyro_noise_rad_s_sqrt_hz * node.duration_s;
         if (node.longest_interval_s > options.max_gap_s) {
           const double gap_sigma = options.gap_rate_sigma_rad_s * node.longest_interval_s;
           variance += gap_sigma * gap_sigma;
@@ -185,9 +186,8 @@ class TrajectoryProblem {
               ? GyroIntegrationCost::Create(node.delta_q, node.j_bias, node.j_gyro, zero, sqrt_info)
               : GyroIntegrationResidual::Create(node.delta_q, node.j_bias, node.j_gyro, zero,
                                                 sqrt_info);
-      problem_.AddResidualBlock(
-          motion, nullptr, q_[k].data(), q_[k + 1].data(), bias_[node.bias_knot].data(),
-          gyro_error_.data());
+      problem_.AddResidualBlock(motion, nullptr, q_[k].data(), q_[k + 1].data(),
+                                bias_[node.bias_knot].data(), gyro_error_.data());
     }
     if (!seed && options.accel_model == AccelModel::kVelocity) {
       const VelocityWeights weights = MakeVelocityWeights(options, nodes);
@@ -248,11 +248,10 @@ class TrajectoryProblem {
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       const NodeSegment& node = nodes[k];
       ceres::CostFunction* velocity =
-          analytic_jacobians
-              ? VelocityCost::Create(node.delta_v_imu_m_s, node.duration_s, kStandardGravityMS2,
-                                     weights.change[k])
-              : VelocityResidual::Create(node.delta_v_imu_m_s, node.duration_s,
-                                         kStandardGravityMS2, weights.change[k]);
+          analytic_jacobians ? VelocityCost::Create(node.delta_v_imu_m_s, node.duration_s,
+                                                    kStandardGravityMS2, weights.change[k])
+                             : VelocityResidual::Create(node.delta_v_imu_m_s, node.duration_s,
+                                                        kStandardGravityMS2, weights.change[k]);
       problem_.AddResidualBlock(velocity, nullptr, q_[k].data(), q_[k + 1].data(), v_[k].data(),
                                 v_[k + 1].data());
     }
@@ -272,7 +271,8 @@ class TrajectoryProblem {
       for (auto& b : bias_) problem_.SetParameterBlockConstant(b.data());
     } else {
       problem_.AddResidualBlock(
-          BiasPriorResidual::Create(zero, Eigen::Vector3d::Constant(1.0 / options.bias_prior_rad_s)),
+          BiasPriorResidual::Create(zero,
+                                    Eigen::Vector3d::Constant(1.0 / options.bias_prior_rad_s)),
           nullptr, bias_[0].data());
       const double knot_s = options.bias_knot_spacing_s;
       for (int j = 0; j + 1 < num_knots; ++j) {
@@ -284,9 +284,10 @@ class TrajectoryProblem {
         for (const RestPeriod& rest : rests) {
           const size_t middle = (rest.begin + rest.end) / 2;
           const double t0 = imu.timestamp_s.front();
-          const int knot = knot_s > 0 ? std::min(num_knots - 1, static_cast<int>(
-                                                     (imu.timestamp_s[middle] - t0) / knot_s))
-                                      : 0;
+          const int knot = knot_s > 0
+                               ? std::min(num_knots - 1,
+                                          static_cast<int>((imu.timestamp_s[middle] - t0) / knot_s))
+                               : 0;
           problem_.AddResidualBlock(
               BiasPriorResidual::Create(
                   rest.mean_gyro_rad_s,
@@ -300,7 +301,8 @@ class TrajectoryProblem {
   ceres::Problem& problem() { return problem_; }
   std::vector<Eigen::Quaterniond> Nodes() const {
     std::vector<Eigen::Quaterniond> out(q_.size());
-    for (size_t k = 0; k < q_.size(); ++k) out[k] = Eigen::Map<const Eigen::Quaterniond>(q_[k].data()).normalized();
+    for (size_t k = 0; k < q_.size(); ++k)
+      out[k] = Eigen::Map<const Eigen::Quaterniond>(q_[k].data()).normalized();
     return out;
   }
   std::vector<double*> NodeBlocks() {
@@ -309,9 +311,7 @@ class TrajectoryProblem {
     return blocks;
   }
   const std::vector<Eigen::Vector3d>& bias() const { return bias_; }
-  Eigen::Matrix3d GyroErrorMatrix() const {
-    return orientrack::GyroErrorMatrix(gyro_error_);
-  }
+  Eigen::Matrix3d GyroErrorMatrix() const { return orientrack::GyroErrorMatrix(gyro_error_); }
 
   double Cost() {
     double cost = 0.0;
@@ -355,8 +355,10 @@ class RecordingCallback final : public ceres::IterationCallback {
   const ProgressCallback& on_iteration_;
 };
 
-// Ends the solve once the last successful step turned no node by more than `tolerance_rad`.
-// Needs Solver::Options::update_state_every_iteration (the blocks then hold each iterate).
+// Ends the solve once the last successful step turned no node by more than `tolerance_rad`,
+// counting only steps not cut short by the trust region: one that follows a rejected step was
+// taken inside a shrunken region and may be small without being converged. Needs
+// Solver::Options::update_state_every_iteration (the blocks then hold each accepted iterate).
 class OrientationToleranceCallback final : public ceres::IterationCallback {
  public:
   OrientationToleranceCallback(std::vector<double*> blocks, double tolerance_rad)
@@ -364,15 +366,21 @@ class OrientationToleranceCallback final : public ceres::IterationCallback {
     Save();
   }
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
-    if (summary.iteration == 0 || !summary.step_is_successful) return ceres::SOLVER_CONTINUE;
+    if (summary.iteration == 0) return ceres::SOLVER_CONTINUE;
+    if (!summary.step_is_successful) {
+      rejected_since_last_step_ = true;
+      return ceres::SOLVER_CONTINUE;
+    }
     double largest_turn_rad = 0.0;
     for (size_t k = 0; k < blocks_.size(); ++k) {
-      largest_turn_rad = std::max(
-          largest_turn_rad, AngleBetween(previous_[k], Eigen::Map<const Eigen::Quaterniond>(blocks_[k])));
+      const Eigen::Map<const Eigen::Quaterniond> current(blocks_[k]);
+      largest_turn_rad = std::max(largest_turn_rad, AngleBetween(previous_[k], current));
     }
     Save();
-    return largest_turn_rad < tolerance_rad_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
-                                             : ceres::SOLVER_CONTINUE;
+    const bool full_step = !rejected_since_last_step_;
+    rejected_since_last_step_ = false;
+    return full_step && largest_turn_rad < tolerance_rad_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+                                                          : ceres::SOLVER_CONTINUE;
   }
 
  private:
@@ -386,6 +394,7 @@ class OrientationToleranceCallback final : public ceres::IterationCallback {
   const std::vector<double*> blocks_;
   const double tolerance_rad_;
   std::vector<Eigen::Quaterniond> previous_;
+  bool rejected_since_last_step_ = false;
 };
 
 bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
@@ -393,9 +402,8 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
                     const ProgressCallback& on_iteration) {
   ceres::Solver::Options solver_options;
   solver_options.minimizer_type = ceres::TRUST_REGION;
-  solver_options.trust_region_strategy_type = options.backend == Backend::kCeresDogleg
-                                                  ? ceres::DOGLEG
-                                                  : ceres::LEVENBERG_MARQUARDT;
+  solver_options.trust_region_strategy_type =
+      options.backend == Backend::kCeresDogleg ? ceres::DOGLEG : ceres::LEVENBERG_MARQUARDT;
   solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   // The normal equations are nearly banded (a chain of nodes plus a few global blocks): Eigen's
   // simplicial Cholesky solves them in about half the time CHOLMOD's supernodal one takes here
@@ -412,11 +420,12 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   solver_options.minimizer_progress_to_stdout = false;
   RecordingCallback callback(result, on_iteration);
   solver_options.callbacks.push_back(&callback);
-  OrientationToleranceCallback orientation_tolerance(problem->NodeBlocks(),
-                                                     options.orientation_tolerance_rad);
+  std::unique_ptr<OrientationToleranceCallback> orientation_tolerance;
   if (options.orientation_tolerance_rad > 0) {
+    orientation_tolerance = std::make_unique<OrientationToleranceCallback>(
+        problem->NodeBlocks(), options.orientation_tolerance_rad);
     solver_options.update_state_every_iteration = true;
-    solver_options.callbacks.push_back(&orientation_tolerance);
+    solver_options.callbacks.push_back(orientation_tolerance.get());
   }
   std::string options_error;
   if (!solver_options.IsValid(&options_error)) {
@@ -522,9 +531,10 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
       }
     }
   }
-  const std::vector<RestPeriod> rests = options.use_rest_periods && options.cost_model == CostModel::kWeighted
-                                            ? DetectRestPeriods(data, options)
-                                            : std::vector<RestPeriod>();
+  const std::vector<RestPeriod> rests =
+      options.use_rest_periods && options.cost_model == CostModel::kWeighted
+          ? DetectRestPeriods(data, options)
+          : std::vector<RestPeriod>();
   for (const RestPeriod& rest : rests) {
     for (NodeSegment& node : nodes) {
       if (node.begin >= rest.begin && node.begin < rest.end) node.at_rest = true;

@@ -32,7 +32,8 @@ struct EstimatorResult {
   std::vector<double> iteration_costs;    // [0] = initial, then one per iteration
   std::vector<double> iteration_time_s;   // cumulative solver time at each entry
   double solve_time_s = 0.0;              // preintegration + solve + per-sample output
-  std::vector<Eigen::Vector3d> gyro_bias_knots_rad_s;  // residual bias per knot (static mean removed)
+  // Residual gyro bias per knot (the static-period mean removed).
+  std::vector<Eigen::Vector3d> gyro_bias_knots_rad_s;
   double bias_knot_spacing_s = 0.0;
   // Gyro error matrix M: the gyro reports (I + M) times the true rate [1].
   Eigen::Matrix3d gyro_error_matrix = Eigen::Matrix3d::Zero();

@@ -118,7 +118,8 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"pgd_step", pgd_step, true},
   };
   for (const auto& check : checks) {
-    if (!std::isfinite(check.value)) return Fails(check.field, check.value, "must be finite", error);
+    if (!std::isfinite(check.value))
+      return Fails(check.field, check.value, "must be finite", error);
     if (check.positive && !(check.value > 0)) {
       return Fails(check.field, check.value, "must be > 0", error);
     }

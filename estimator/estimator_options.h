@@ -31,8 +31,7 @@ const char* CostModelName(CostModel model);
 enum class AccelModel {
   // Inertial: a velocity per node (in its body frame); the world-frame specific force integrated
   // between nodes must equal the velocity change plus gravity; a prior keeps the velocity near
-  // zero. Linear
-  // acceleration is absorbed by the velocity instead of being read as tilt.
+  // zero. Linear acceleration is absorbed by the velocity instead of being read as tilt.
   kVelocity,
   // The accelerometer direction as a direct measurement of the tilt (the seed's h(q)).
   kDirection,
@@ -66,8 +65,8 @@ struct EstimatorOptions {
   double velocity_correlation_s = 1.0;
   // kVelocity: velocity sigma while at rest (zero-velocity update). Default 0.01 m/s.
   double rest_velocity_sigma_m_s = 0.01;
-  // kDirection: a sample whose |accel| departs from 1 g by this much gets half the weight (Cauchy fall-off):
-  // taps, vibration and linear acceleration. Default 0.1 g.
+  // kDirection: a sample whose |accel| departs from 1 g by this much gets half the weight (Cauchy
+  // fall-off): taps, vibration and linear acceleration. Default 0.1 g.
   double accel_magnitude_tolerance_g = 0.1;
 
   // Residual gyro bias (after the static-period mean is removed) estimated as a random walk.
@@ -84,21 +83,22 @@ struct EstimatorOptions {
   // the four BROAD tuning trials).
   double gyro_scale_prior = 0.003;
   // Prior sigma of the gyro axes' non-orthogonality, the symmetric cross-axis part
-  // (M_ab + M_ba) / sqrt(2) [rad]; 0 = not estimated. Default 0.02 (about 1 degree; chosen on the
-  // four BROAD tuning trials).
+  // (M_ab + M_ba) / sqrt(2) [rad] (GyroErrorBasis); 0 = not estimated. Default 0.02 (chosen on
+  // the four BROAD tuning trials).
   double gyro_misalignment_prior = 0.02;
   // Prior sigma of the gyro triad's rotation against the accelerometer's frame, the skew
   // cross-axis part (M_ab - M_ba) / sqrt(2) [rad]; 0 = not estimated. Only the accelerometer
-  // sees it, through tilt. Default 0.02 (as the non-orthogonality: together, that sigma on every
-  // cross-axis entry of M).
+  // sees it, through tilt. Default 0.02 (as the non-orthogonality: together, a sigma of 0.02,
+  // about 1.1 degrees, on every cross-axis entry of M).
   double gyro_rotation_prior = 0.02;
 
   // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
   // when the body does not turn), which makes the vertical bias observable.
   bool use_rest_periods = true;
   double rest_min_duration_s = 1.0;       // Default 1 s.
-  double rest_max_gyro_rad_s = 0.02;      // max |gyro| per axis (static bias removed). Default 0.02 rad/s.
-  double rest_max_accel_g = 0.02;         // max |accel| deviation from the window mean. Default 0.02 g.
+  // Max |gyro| per axis (static bias removed). Default 0.02 rad/s.
+  double rest_max_gyro_rad_s = 0.02;
+  double rest_max_accel_g = 0.02;         // max |accel| deviation from window mean. Default 0.02 g.
   double rest_bias_sigma_rad_s = 2e-4;    // bias measurement sigma per rest. Default 2e-4 rad/s.
 
   // Gyro dropouts (DetectGyroDropouts in estimator/preintegration.h) are treated like gaps: the
@@ -130,8 +130,8 @@ struct EstimatorOptions {
   // iterations against 3.5 here). Default 1e8.
   double initial_trust_region_radius = 1e8;
   // Stop when no node turned by more than this in the last step [rad]: the answer no longer
-  // moves. Default 1e-3 rad (0.06 degrees; 1e-4 changed no error figure by more than 0.003 deg
-  // and took 25% more iterations).
+  // moves; 0 = no such test. Default 1e-3 rad (0.06 degrees; 1e-4 changed no error figure by
+  // more than 0.003 deg and took 25% more iterations).
   double orientation_tolerance_rad = 1e-3;
   // ... or when the cost changes by less than this, relative. A heading drift costs little, so
   // a loose cost test stops before the heading settles (at 1e-6, BROAD trial 18 stopped with a

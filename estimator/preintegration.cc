@@ -32,8 +32,7 @@ double AccelWeight(const Eigen::Vector3d& accel_g, double tolerance_g) {
 
 }  // namespace
 
-std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu,
-                                          const EstimatorOptions& options,
+std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const EstimatorOptions& options,
                                           const std::vector<SampleRange>& breaks) {
   std::vector<NodeSegment> nodes;
   const size_t n = imu.size();
@@ -41,7 +40,8 @@ std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu,
   const double median_dt_s = MedianInterval(imu);
   size_t stride = 1;
   if (options.node_spacing_s > 0 && median_dt_s > 0) {
-    stride = std::max<size_t>(1, static_cast<size_t>(std::lround(options.node_spacing_s / median_dt_s)));
+    stride =
+        std::max<size_t>(1, static_cast<size_t>(std::lround(options.node_spacing_s / median_dt_s)));
   }
   size_t begin = 0;
   while (begin < n) {
@@ -67,10 +67,10 @@ std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu,
   }
   const double t0 = imu.timestamp_s.front();
   for (NodeSegment& node : nodes) {
-    node.bias_knot = options.bias_knot_spacing_s > 0
-                         ? static_cast<int>((imu.timestamp_s[node.begin] - t0) /
-                                            options.bias_knot_spacing_s)
-                         : 0;
+    node.bias_knot =
+        options.bias_knot_spacing_s > 0
+            ? static_cast<int>((imu.timestamp_s[node.begin] - t0) / options.bias_knot_spacing_s)
+            : 0;
   }
   return nodes;
 }
@@ -100,13 +100,13 @@ Eigen::Matrix3d GyroErrorMatrix(const Eigen::Matrix<double, 9, 1>& theta) {
 }
 
 void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
-                  const std::vector<Eigen::Vector3d>& bias_rad_s,
-                  std::vector<NodeSegment>* nodes) {
+                  const std::vector<Eigen::Vector3d>& bias_rad_s, std::vector<NodeSegment>* nodes) {
   const size_t n = imu.size();
   const double median_dt_s = MedianInterval(imu);
   for (size_t k = 0; k < nodes->size(); ++k) {
     NodeSegment& node = (*nodes)[k];
-    const Eigen::Vector3d& bias = bias_rad_s[std::min<size_t>(node.bias_knot, bias_rad_s.size() - 1)];
+    const Eigen::Vector3d& bias =
+        bias_rad_s[std::min<size_t>(node.bias_knot, bias_rad_s.size() - 1)];
     Eigen::Quaterniond delta_q = Eigen::Quaterniond::Identity();
     Eigen::Matrix3d j_bias = Eigen::Matrix3d::Zero();
     Eigen::Matrix<double, 3, 9> j_gyro = Eigen::Matrix<double, 3, 9>::Zero();
@@ -156,7 +156,8 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
     node.delta_q = delta_q;
     node.j_bias = j_bias;
     node.j_gyro = j_gyro * GyroErrorBasis();
-    node.duration_s = has_next ? imu.timestamp_s[(*nodes)[k + 1].begin] - imu.timestamp_s[node.begin] : 0.0;
+    node.duration_s =
+        has_next ? imu.timestamp_s[(*nodes)[k + 1].begin] - imu.timestamp_s[node.begin] : 0.0;
     node.longest_interval_s = longest;
     node.accel_weight_s = weight_sum;
     node.delta_v_imu_m_s = delta_v;
@@ -186,7 +187,7 @@ bool GyroContradictsAccelerometer(const ImuRecording& imu, size_t begin, size_t 
 }
 
 std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu,
-                                           const EstimatorOptions& options) {
+                                            const EstimatorOptions& options) {
   std::vector<SampleRange> dropouts;
   const size_t n = imu.size();
   size_t begin = 0;
@@ -194,8 +195,8 @@ std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu,
     const Eigen::Vector3d& frozen = imu.gyro_rad_s[begin];
     Eigen::Vector3d accel_min = imu.accel_g[begin], accel_max = imu.accel_g[begin];
     size_t end = begin + 1;
-    while (end < n &&
-           (imu.gyro_rad_s[end] - frozen).cwiseAbs().maxCoeff() <= options.gyro_dropout_tolerance_rad_s) {
+    while (end < n && (imu.gyro_rad_s[end] - frozen).cwiseAbs().maxCoeff() <=
+                          options.gyro_dropout_tolerance_rad_s) {
       accel_min = accel_min.cwiseMin(imu.accel_g[end]);
       accel_max = accel_max.cwiseMax(imu.accel_g[end]);
       ++end;
@@ -267,7 +268,8 @@ Trajectory InterpolateSamples(const ImuRecording& imu, const std::vector<NodeSeg
   std::vector<Eigen::Quaterniond> forward;
   for (size_t k = 0; k < nodes.size(); ++k) {
     const NodeSegment& node = nodes[k];
-    const Eigen::Vector3d& bias = bias_rad_s[std::min<size_t>(node.bias_knot, bias_rad_s.size() - 1)];
+    const Eigen::Vector3d& bias =
+        bias_rad_s[std::min<size_t>(node.bias_knot, bias_rad_s.size() - 1)];
     Eigen::Quaterniond q = q_world_imu_nodes[k];
     if (k + 1 == nodes.size()) {
       trajectory.q_world_body[node.begin] = q;
@@ -286,7 +288,8 @@ Trajectory InterpolateSamples(const ImuRecording& imu, const std::vector<NodeSeg
     const double duration_s = imu.timestamp_s[node.end] - t_begin;
     for (size_t i = node.begin; i < node.end; ++i) {
       const double f = duration_s > 0 ? (imu.timestamp_s[i] - t_begin) / duration_s : 0.0;
-      trajectory.q_world_body[i] = (forward[i - node.begin] * Exp<double>(f * mismatch)).normalized();
+      trajectory.q_world_body[i] =
+          (forward[i - node.begin] * Exp<double>(f * mismatch)).normalized();
     }
   }
   return trajectory;

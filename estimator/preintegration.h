@@ -3,11 +3,10 @@
 #ifndef ORIENTRACK_ESTIMATOR_PREINTEGRATION_H_
 #define ORIENTRACK_ESTIMATOR_PREINTEGRATION_H_
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
+#include <vector>
 
 #include "estimator/estimator_options.h"
 #include "io/calibration.h"
@@ -26,7 +25,7 @@ struct NodeSegment {
   Eigen::Matrix3d j_bias = Eigen::Matrix3d::Zero();  // d dR / d bias, right perturbation [s]
   // d dR / d theta, theta the gyro error parameters (GyroErrorBasis) [rad].
   Eigen::Matrix<double, 3, 9> j_gyro = Eigen::Matrix<double, 3, 9>::Zero();
-  double duration_s = 0.0;                           // to the next node
+  double duration_s = 0.0;  // to the next node
   double longest_interval_s = 0.0;
   // Accelerometer: weighted mean unit direction in this node's body frame, and the summed weight
   // sum_k w_k dt_k [s] (w_k from the |a| - 1 g fall-off).
@@ -37,13 +36,14 @@ struct NodeSegment {
   bool at_rest = false;  // inside a detected rest period
 };
 
-
 // The gyro error matrix M (the gyro reports (I + M) times the true rate) in parameters theta
 // whose priors mean something physical: vec(M) = GyroErrorBasis() * theta, M row-major,
 //   theta[0..2]  scale-factor errors M_xx, M_yy, M_zz                                     [1]
-//   theta[3..5]  axis non-orthogonality (M_ab + M_ba) / sqrt(2) for ab = xy, xz, yz        [rad]
+//   theta[3..5]  axis non-orthogonality (M_ab + M_ba) / sqrt(2) for ab = xy, xz, yz:
+//                sqrt(2) times the common value of M_ab and M_ba                          [rad]
 //   theta[6..8]  rotation of the gyro triad against the accelerometer's frame,
-//                (M_ab - M_ba) / sqrt(2) for ab = xy, xz, yz                               [rad]
+//                (M_ab - M_ba) / sqrt(2) for ab = xy, xz, yz: sqrt(2) times the angle about
+//                the third axis, sign as M_ab                                              [rad]
 // The basis is orthonormal: equal priors on theta[3..8] are the same as that prior on every
 // off-diagonal entry of M.
 const Eigen::Matrix<double, 9, 9>& GyroErrorBasis();
@@ -75,7 +75,8 @@ std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const Estimat
 // finds it (a correct but steady gyro agrees with the accelerometer).
 // Seen on the course board: its gyro sticks at about (0.14, 0.13, 0.21) rad/s for 1-3 s in 7 of
 // the 9 recordings with VICON, while the accelerometer and VICON show motion.
-std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu, const EstimatorOptions& options);
+std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu,
+                                            const EstimatorOptions& options);
 
 // Fills delta_q, j_bias, durations and accelerometer terms for the bias `bias_rad_s` (one per
 // knot). The sample interval [t_i, t_i+1] turns at gyro_rad_s[i+1]: a gyro sample is the mean

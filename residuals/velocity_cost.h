@@ -11,6 +11,7 @@
 #define ORIENTRACK_RESIDUALS_VELOCITY_COST_H_
 
 #include <ceres/sized_cost_function.h>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -29,8 +30,10 @@ class VelocityCost final : public ceres::SizedCostFunction<3, 4, 4, 3, 3> {
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    const Eigen::Matrix3d r_i = Eigen::Map<const Eigen::Quaterniond>(parameters[0]).toRotationMatrix();
-    const Eigen::Matrix3d r_j = Eigen::Map<const Eigen::Quaterniond>(parameters[1]).toRotationMatrix();
+    const Eigen::Matrix3d r_i =
+        Eigen::Map<const Eigen::Quaterniond>(parameters[0]).toRotationMatrix();
+    const Eigen::Matrix3d r_j =
+        Eigen::Map<const Eigen::Quaterniond>(parameters[1]).toRotationMatrix();
     const Eigen::Map<const Eigen::Vector3d> v_i(parameters[2]);
     const Eigen::Map<const Eigen::Vector3d> v_j(parameters[3]);
     const Eigen::Vector3d v_i_plus_dv = v_i + delta_v_imu_m_s_;

@@ -1,6 +1,6 @@
 // Observation term, inertial form: the accelerometer's specific force, rotated into the world
 // frame and integrated between two nodes, must match the change of velocity plus gravity:
-//   r = sqrt_info * (R(q_world_imu_j) v_j - R(q_world_imu_i) (v_i + dv_ij) + g_world * T_ij)   [m/s]
+//   r = sqrt_info * (R(q_world_imu_j) v_j - R(q_world_imu_i) (v_i + dv_ij) + g_world * T_ij) [m/s]
 // v_i, v_j: each node's velocity in its own body frame [m/s]; dv_ij = sum_k R(dR_ik) a_k dt_k:
 // the specific force of the samples between the nodes, each rotated into node i's body frame by
 // the preintegrated gyro [m/s]; g_world = [0, 0, 9.80665] m/s^2 (the specific force at rest
@@ -18,6 +18,7 @@
 #define ORIENTRACK_RESIDUALS_VELOCITY_RESIDUAL_H_
 
 #include <ceres/autodiff_cost_function.h>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -41,8 +42,8 @@ class VelocityResidual {
     const Eigen::Map<const Vector3<T>> v_i(v_imu_i);
     const Eigen::Map<const Vector3<T>> v_j(v_imu_j);
     Eigen::Map<Vector3<T>> r(residual);
-    r = T(sqrt_info_) * (q_j * v_j - q_i * (v_i + delta_v_imu_m_s_.cast<T>()) +
-                         gravity_dv_m_s_.cast<T>());
+    r = T(sqrt_info_) *
+        (q_j * v_j - q_i * (v_i + delta_v_imu_m_s_.cast<T>()) + gravity_dv_m_s_.cast<T>());
     return true;
   }
 

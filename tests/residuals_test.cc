@@ -1,11 +1,11 @@
 // Every residual against numeric differentiation on the tangent space, with the project's
 // manifold on the orientation blocks.
+#include <ceres/cost_function.h>
+#include <gtest/gtest.h>
+
 #include <memory>
 #include <random>
 #include <vector>
-
-#include <ceres/cost_function.h>
-#include <gtest/gtest.h>
 
 #include "manifold/quaternion.h"
 #include "manifold/so3_manifold.h"
@@ -68,8 +68,8 @@ void ExpectJacobiansMatchNumericDiff(const ceres::CostFunction& cost,
         } else {
           for (int a = 0; a < ambient; ++a) parameters[k][a] = original[a] + delta[a];
         }
-        ASSERT_TRUE(cost.Evaluate(parameters.data(), sign > 0 ? plus.data() : minus.data(),
-                                  nullptr));
+        ASSERT_TRUE(
+            cost.Evaluate(parameters.data(), sign > 0 ? plus.data() : minus.data(), nullptr));
         std::copy(original.begin(), original.end(), parameters[k]);
       }
       for (int r = 0; r < num_residuals; ++r) {
@@ -99,7 +99,7 @@ TEST(GyroIntegrationResidual, JacobianMatchesNumericDiff) {
   j_bias << -0.1, 0.01, 0, -0.02, -0.1, 0.003, 0, 0.01, -0.1;
   Eigen::Matrix<double, 3, 9> j_scale;
   j_scale << 0.02, 0, 0.01, 0, -0.03, 0, 0.005, 0, 0.01,  //
-      0.001, 0.01, 0, 0.002, 0, -0.01, 0, 0.003, 0.004,    //
+      0.001, 0.01, 0, 0.002, 0, -0.01, 0, 0.003, 0.004,   //
       0, 0, 0.02, -0.001, 0.005, 0, 0.01, 0, -0.02;
   const std::unique_ptr<ceres::CostFunction> cost(GyroIntegrationResidual::Create(
       Rotation(0.05, -0.02, 0.1), j_bias, j_scale, Eigen::Vector3d(0.001, 0, 0), 30.0));
@@ -136,7 +136,7 @@ TEST(GyroIntegrationCost, AnalyticJacobiansMatchAutodiffAndNumericDiff) {
   j_bias << -0.2, 0.01, 0, -0.02, -0.2, 0.003, 0, 0.01, -0.2;
   Eigen::Matrix<double, 3, 9> j_gyro;
   j_gyro << 0.02, 0, 0.01, 0, -0.03, 0, 0.005, 0, 0.01,  //
-      0.001, 0.01, 0, 0.002, 0, -0.01, 0, 0.003, 0.004,   //
+      0.001, 0.01, 0, 0.002, 0, -0.01, 0, 0.003, 0.004,  //
       0, 0, 0.02, -0.001, 0.005, 0, 0.01, 0, -0.02;
   const Eigen::Quaterniond delta_q = Rotation(0.3, -0.2, 0.5);
   const Eigen::Vector3d bias_lin(0.001, 0, 0);
@@ -171,7 +171,8 @@ TEST(GyroIntegrationCost, AnalyticJacobiansMatchAutodiffAndNumericDiff) {
     EXPECT_LT((a2 - d2).norm(), 1e-6) << mismatch_rad;
     EXPECT_LT((a3 - d3).norm(), 1e-6) << mismatch_rad;
     if (mismatch_rad > 0.01) {
-      ExpectJacobiansMatchNumericDiff(*analytic, {parameters[0], parameters[1], parameters[2], parameters[3]},
+      ExpectJacobiansMatchNumericDiff(*analytic,
+                                      {parameters[0], parameters[1], parameters[2], parameters[3]},
                                       {true, true, false, false});
     }
   }
@@ -214,9 +215,10 @@ TEST(VelocityResidual, JacobianMatchesNumericDiffAndRestBalancesGravity) {
   // node i's frame, so the residual is zero.
   const Eigen::Quaterniond turned = Rotation(0, 0, 0.4 + 0.3);
   const Eigen::Vector3d u(0.5, 0.0, 0.0);
-  const Eigen::Vector3d dv = Eigen::Vector3d(0, 0, 9.80665 * 0.2) +
-                             level.conjugate() * (turned * u - level * u);
-  const std::unique_ptr<ceres::CostFunction> turning(VelocityResidual::Create(dv, 0.2, 9.80665, 10.0));
+  const Eigen::Vector3d dv =
+      Eigen::Vector3d(0, 0, 9.80665 * 0.2) + level.conjugate() * (turned * u - level * u);
+  const std::unique_ptr<ceres::CostFunction> turning(
+      VelocityResidual::Create(dv, 0.2, 9.80665, 10.0));
   Eigen::Quaterniond q_turned = turned;
   Eigen::Vector3d u_i = u, u_j = u;
   double* turning_parameters[] = {level.coeffs().data(), q_turned.coeffs().data(), u_i.data(),
@@ -249,8 +251,8 @@ TEST(VelocityCost, AnalyticJacobiansMatchAutodiffAndNumericDiff) {
   EXPECT_LT((a1 * p_j - d1 * p_j).norm(), 1e-10);
   EXPECT_LT((a2 - d2).norm(), 1e-12);
   EXPECT_LT((a3 - d3).norm(), 1e-12);
-  ExpectJacobiansMatchNumericDiff(*analytic, {parameters[0], parameters[1], parameters[2],
-                                              parameters[3]},
+  ExpectJacobiansMatchNumericDiff(*analytic,
+                                  {parameters[0], parameters[1], parameters[2], parameters[3]},
                                   {true, true, false, false});
 }
 
@@ -258,11 +260,13 @@ TEST(HeadingGaugeResidual, SeesHeadingButNotTilt) {
   const Eigen::Quaterniond reference = Rotation(0.1, -0.2, 0.0);
   const std::unique_ptr<ceres::CostFunction> cost(HeadingGaugeResidual::Create(reference, 1.0));
   double residual = 0;
-  Eigen::Quaterniond yawed = Eigen::Quaterniond(Eigen::AngleAxisd(0.25, Eigen::Vector3d::UnitZ())) * reference;
+  Eigen::Quaterniond yawed =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.25, Eigen::Vector3d::UnitZ())) * reference;
   double* yawed_parameters[] = {yawed.coeffs().data()};
   ASSERT_TRUE(cost->Evaluate(yawed_parameters, &residual, nullptr));
   EXPECT_NEAR(residual, 0.25, 1e-12);
-  Eigen::Quaterniond tilted = Eigen::Quaterniond(Eigen::AngleAxisd(0.25, Eigen::Vector3d::UnitX())) * reference;
+  Eigen::Quaterniond tilted =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.25, Eigen::Vector3d::UnitX())) * reference;
   double* tilted_parameters[] = {tilted.coeffs().data()};
   ASSERT_TRUE(cost->Evaluate(tilted_parameters, &residual, nullptr));
   EXPECT_NEAR(residual, 0.0, 1e-12);

@@ -307,6 +307,9 @@ check_fails solve_trajectory 2 backend -- --imu="$imu_ok" --out="$out/t.csv" --b
 check_fails solve_trajectory 2 pgd_iterations -- --imu="$imu_ok" --out="$out/t.csv" --pgd_iterations=-5
 check_fails solve_trajectory 2 max_num_iterations -- --imu="$imu_ok" --out="$out/t.csv" --max_num_iterations=abc
 check_fails solve_trajectory 2 sensor -- --imu="$imu_ok" --out="$out/t.csv" --sensor=nope
+check_fails solve_trajectory 2 initial_trust_region_radius -- --imu="$imu_ok" --out="$out/t.csv" --initial_trust_region_radius=0
+check_fails solve_trajectory 2 orientation_tolerance_rad -- --imu="$imu_ok" --out="$out/t.csv" --orientation_tolerance_rad=nan
+check_fails solve_trajectory 2 gyro_rotation_prior -- --imu="$imu_ok" --out="$out/t.csv" --gyro_rotation_prior=-0.1
 check_fails solve_trajectory 2 no_such_flag -- --imu="$imu_ok" --out="$out/t.csv" --no_such_flag=1
 check_fails solve_trajectory 2 stray -- --imu="$imu_ok" --out="$out/t.csv" stray
 check_fails solve_trajectory 2 out -- --imu="$imu_ok"

@@ -35,7 +35,7 @@ DEFINE_double(bias_random_walk_rad_s_sqrt_s, kDefaults.bias_random_walk_rad_s_sq
 DEFINE_double(gyro_scale_prior, kDefaults.gyro_scale_prior, "Prior sigma of the gyro scale-factor error [1]; 0 = not estimated. Default by sensor: 0.003 (BROAD, si), 0.05 (ece276a).");
 DEFINE_double(gyro_misalignment_prior, kDefaults.gyro_misalignment_prior, "Prior sigma of the gyro axes' non-orthogonality (symmetric cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0.05 (ece276a).");
 DEFINE_double(gyro_rotation_prior, kDefaults.gyro_rotation_prior, "Prior sigma of the gyro triad's rotation against the accelerometer (skew cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0 (ece276a).");
-DEFINE_bool(analytic_jacobians, kDefaults.analytic_jacobians, "Motion term with analytic Jacobians (else autodiff).");
+DEFINE_bool(analytic_jacobians, kDefaults.analytic_jacobians, "Motion and velocity terms with analytic Jacobians (else autodiff).");
 DEFINE_bool(use_rest_periods, kDefaults.use_rest_periods, "Use detected rests as bias measurements.");
 DEFINE_double(rest_min_duration_s, kDefaults.rest_min_duration_s, "Shortest rest [s].");
 DEFINE_double(rest_bias_sigma_rad_s, kDefaults.rest_bias_sigma_rad_s, "Bias measurement sigma per rest [rad/s].");
