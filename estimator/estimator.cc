@@ -437,7 +437,15 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   result->initial_cost = summary.initial_cost;
   result->final_cost = summary.final_cost;
   result->iterations = static_cast<int>(summary.iterations.size()) - 1;
-  result->termination = ceres::TerminationTypeToString(summary.termination_type);
+  if (summary.termination_type == ceres::USER_SUCCESS) {
+    std::ostringstream reason;
+    reason << "CONVERGENCE (no node turned by more than " << options.orientation_tolerance_rad
+           << " rad in the last step)";
+    result->termination = reason.str();
+  } else {
+    result->termination = std::string(ceres::TerminationTypeToString(summary.termination_type)) +
+                          " (" + summary.message + ")";
+  }
   if (summary.termination_type == ceres::USER_FAILURE) {
     *error = "interrupted";
     return false;

@@ -109,6 +109,10 @@ int Run() {
                  result.final_cost, 1e3 * result.solve_time_s,
                  1e6 * result.solve_time_s / static_cast<double>(imu.size()), FLAGS_out.c_str());
   }
+  if (result.termination.rfind("NO_CONVERGENCE", 0) == 0) {
+    std::fprintf(stderr, "%s: warning: not converged: %s; raise --max_num_iterations\n", kTool,
+                 result.termination.c_str());
+  }
   return 0;
 }
 
