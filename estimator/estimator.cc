@@ -15,7 +15,7 @@
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
 #include "residuals/gravity_direction_residual.h"
-#include "residuals/gyro_error_prior_residual.h"
+#include "residuals/diagonal_prior_residual.h"
 #include "residuals/gyro_integration_cost.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
@@ -167,7 +167,7 @@ class TrajectoryProblem {
     }
     bias_.assign(num_knots, Eigen::Vector3d::Zero());
     for (auto& b : bias_) problem_.AddParameterBlock(b.data(), 3);
-    AddGyroErrorMatrix(options, seed);
+    AddGyroErrorParameters(options, seed);
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       const NodeSegment& node = nodes[k];
@@ -191,6 +191,10 @@ class TrajectoryProblem {
     }
     if (!seed && options.accel_model == AccelModel::kVelocity) {
       const VelocityWeights weights = MakeVelocityWeights(options, nodes);
+      Eigen::Matrix<double, 6, 1> sigma;
+      sigma << Eigen::Vector3d::Constant(options.accel_bias_prior_g),
+          Eigen::Vector3d::Constant(options.accel_scale_prior);
+      AddErrorParameters(sigma, &accel_error_, &accel_error_manifold_);
       AddVelocityTerms(nodes, weights, InitialVelocities(nodes, q_init, weights),
                        options.analytic_jacobians);
     } else {
@@ -204,29 +208,41 @@ class TrajectoryProblem {
   }
 
   // The gyro error parameters (GyroErrorBasis in estimator/preintegration.h): scale factors,
-  // axis non-orthogonality and the gyro triad's rotation, each group estimated where its prior
-  // sigma is > 0 and held at zero otherwise.
-  void AddGyroErrorMatrix(const EstimatorOptions& options, bool seed) {
-    const double sigma[3] = {options.gyro_scale_prior, options.gyro_misalignment_prior,
-                             options.gyro_rotation_prior};
+  // axis non-orthogonality and the gyro triad's rotation, each group with its prior sigma.
+  void AddGyroErrorParameters(const EstimatorOptions& options, bool seed) {
+    Eigen::Matrix<double, 9, 1> sigma = Eigen::Matrix<double, 9, 1>::Zero();
+    if (!seed) {
+      sigma << Eigen::Vector3d::Constant(options.gyro_scale_prior),
+          Eigen::Vector3d::Constant(options.gyro_misalignment_prior),
+          Eigen::Vector3d::Constant(options.gyro_rotation_prior);
+    }
+    AddErrorParameters(sigma, &gyro_error_, &gyro_error_manifold_);
+  }
+
+  // A block of sensor error parameters with a zero-mean prior: entry k estimated where
+  // sigma[k] > 0, held at zero otherwise.
+  template <int kSize>
+  void AddErrorParameters(const Eigen::Matrix<double, kSize, 1>& sigma,
+                          Eigen::Matrix<double, kSize, 1>* block,
+                          std::unique_ptr<ceres::SubsetManifold>* manifold) {
     std::vector<int> constant;
-    Eigen::Matrix<double, 9, 1> sqrt_info = Eigen::Matrix<double, 9, 1>::Zero();
-    for (int k = 0; k < 9; ++k) {
-      if (!seed && sigma[k / 3] > 0) {
-        sqrt_info[k] = 1.0 / sigma[k / 3];
+    Eigen::Matrix<double, kSize, 1> sqrt_info = Eigen::Matrix<double, kSize, 1>::Zero();
+    for (int k = 0; k < kSize; ++k) {
+      if (sigma[k] > 0) {
+        sqrt_info[k] = 1.0 / sigma[k];
       } else {
         constant.push_back(k);
       }
     }
-    if (constant.size() == 9) {
-      problem_.AddParameterBlock(gyro_error_.data(), 9);
-      problem_.SetParameterBlockConstant(gyro_error_.data());
+    if (constant.size() == static_cast<size_t>(kSize)) {
+      problem_.AddParameterBlock(block->data(), kSize);
+      problem_.SetParameterBlockConstant(block->data());
       return;
     }
-    if (!constant.empty()) subset_manifold_ = std::make_unique<ceres::SubsetManifold>(9, constant);
-    problem_.AddParameterBlock(gyro_error_.data(), 9, subset_manifold_.get());
-    problem_.AddResidualBlock(GyroErrorPriorResidual::Create(sqrt_info), nullptr,
-                              gyro_error_.data());
+    if (!constant.empty()) *manifold = std::make_unique<ceres::SubsetManifold>(kSize, constant);
+    problem_.AddParameterBlock(block->data(), kSize, manifold->get());
+    problem_.AddResidualBlock(DiagonalPriorResidual<kSize>::Create(sqrt_info), nullptr,
+                              block->data());
   }
 
   void AddDirectionTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
@@ -248,12 +264,13 @@ class TrajectoryProblem {
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       const NodeSegment& node = nodes[k];
       ceres::CostFunction* velocity =
-          analytic_jacobians ? VelocityCost::Create(node.delta_v_imu_m_s, node.duration_s,
-                                                    kStandardGravityMS2, weights.change[k])
-                             : VelocityResidual::Create(node.delta_v_imu_m_s, node.duration_s,
-                                                        kStandardGravityMS2, weights.change[k]);
+          analytic_jacobians
+              ? VelocityCost::Create(node.delta_v_imu_m_s, node.j_accel, node.duration_s,
+                                     kStandardGravityMS2, weights.change[k])
+              : VelocityResidual::Create(node.delta_v_imu_m_s, node.j_accel, node.duration_s,
+                                         kStandardGravityMS2, weights.change[k]);
       problem_.AddResidualBlock(velocity, nullptr, q_[k].data(), q_[k + 1].data(), v_[k].data(),
-                                v_[k + 1].data());
+                                v_[k + 1].data(), accel_error_.data());
     }
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     for (size_t k = 0; k < nodes.size(); ++k) {
@@ -312,6 +329,7 @@ class TrajectoryProblem {
   }
   const std::vector<Eigen::Vector3d>& bias() const { return bias_; }
   Eigen::Matrix3d GyroErrorMatrix() const { return orientrack::GyroErrorMatrix(gyro_error_); }
+  const Eigen::Matrix<double, 6, 1>& AccelError() const { return accel_error_; }
 
   double Cost() {
     double cost = 0.0;
@@ -332,7 +350,10 @@ class TrajectoryProblem {
   std::vector<Eigen::Vector3d> bias_;
   // Gyro error parameters theta (GyroErrorBasis).
   Eigen::Matrix<double, 9, 1> gyro_error_ = Eigen::Matrix<double, 9, 1>::Zero();
-  std::unique_ptr<ceres::SubsetManifold> subset_manifold_;
+  std::unique_ptr<ceres::SubsetManifold> gyro_error_manifold_;
+  // Accelerometer biases [g] and scale-factor errors [1] (NodeSegment::j_accel).
+  Eigen::Matrix<double, 6, 1> accel_error_ = Eigen::Matrix<double, 6, 1>::Zero();
+  std::unique_ptr<ceres::SubsetManifold> accel_error_manifold_;
   std::vector<Eigen::Vector3d> v_;  // velocity per node in its body frame [m/s] (kVelocity only)
   ceres::Problem problem_;  // declared last: destroyed first, before the blocks it points to
 };
@@ -578,6 +599,8 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   if (!ok) return false;
   result->gyro_bias_knots_rad_s = problem.bias();
   result->gyro_error_matrix = problem.GyroErrorMatrix();
+  result->accel_bias_g = problem.AccelError().head<3>();
+  result->accel_scale_error = problem.AccelError().tail<3>();
   result->trajectory =
       InterpolateSamples(data, nodes, problem.Nodes(), problem.bias(), result->gyro_error_matrix);
   result->solve_time_s = std::chrono::duration<double>(Clock::now() - start).count();

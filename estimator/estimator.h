@@ -37,6 +37,9 @@ struct EstimatorResult {
   double bias_knot_spacing_s = 0.0;
   // Gyro error matrix M: the gyro reports (I + M) times the true rate [1].
   Eigen::Matrix3d gyro_error_matrix = Eigen::Matrix3d::Zero();
+  // Accelerometer errors left after calibration: it reports (I + diag(scale)) a + bias.
+  Eigen::Vector3d accel_bias_g = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_scale_error = Eigen::Vector3d::Zero();
   size_t nodes = 0;
   size_t rest_periods = 0;
   size_t gyro_dropouts = 0;               // frozen-gyro stretches treated as gaps

@@ -100,6 +100,8 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"gyro_scale_prior", gyro_scale_prior, false},
       {"gyro_misalignment_prior", gyro_misalignment_prior, false},
       {"gyro_rotation_prior", gyro_rotation_prior, false},
+      {"accel_bias_prior_g", accel_bias_prior_g, false},
+      {"accel_scale_prior", accel_scale_prior, false},
       {"bias_random_walk_rad_s_sqrt_s", bias_random_walk_rad_s_sqrt_s, true},
       {"rest_min_duration_s", rest_min_duration_s, true},
       {"rest_max_gyro_rad_s", rest_max_gyro_rad_s, true},

@@ -92,6 +92,14 @@ struct EstimatorOptions {
   // about 1.1 degrees, on every cross-axis entry of M).
   double gyro_rotation_prior = 0.02;
 
+  // kVelocity: prior sigma of the accelerometer biases left after calibration [g] and of its
+  // scale-factor errors [1], estimated with the trajectory (observable as the body takes
+  // different orientations); 0 = not estimated. Default 0: BROAD's IMU is calibrated, and on the
+  // ECE tuning recordings 1-3 it did not help once the ece276a preset's sensitivity was right
+  // (at 300 mV/g it found the x and y scale factors 6-12% high, which led to the 330 mV/g there).
+  double accel_bias_prior_g = 0.0;
+  double accel_scale_prior = 0.0;
+
   // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
   // when the body does not turn), which makes the vertical bias observable.
   bool use_rest_periods = true;

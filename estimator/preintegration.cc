@@ -112,6 +112,7 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
     Eigen::Matrix<double, 3, 9> j_gyro = Eigen::Matrix<double, 3, 9>::Zero();
     Eigen::Vector3d direction_sum = Eigen::Vector3d::Zero();
     Eigen::Vector3d delta_v = Eigen::Vector3d::Zero();
+    Eigen::Matrix<double, 3, 6> j_accel = Eigen::Matrix<double, 3, 6>::Zero();
     double weight_sum = 0.0;
     double longest = 0.0;
     const bool has_next = k + 1 < nodes->size();
@@ -128,7 +129,10 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
         weight_sum += weight_s;
       }
       if (!has_next) break;
-      delta_v += (delta_q * imu.accel_g[i]) * (kStandardGravityMS2 * dt_s);
+      const Eigen::Matrix3d to_node = delta_q.toRotationMatrix() * (kStandardGravityMS2 * dt_s);
+      delta_v += to_node * imu.accel_g[i];
+      j_accel.leftCols<3>() -= to_node;
+      j_accel.rightCols<3>() -= to_node * imu.accel_g[i].asDiagonal();
       // dR' = dR Exp(w dt); J' = Exp(w dt)^T J - Jr(w dt) dt. The gyro
       // error matrix M changes the true rate by -M w: d rate_a / d M_ab = -w_b, hence
       // J_gyro' = D^T J_gyro - Jr dt W with W = d(M w)/d vec(M) (row a holds w^T at columns 3a..).
@@ -161,6 +165,7 @@ void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
     node.longest_interval_s = longest;
     node.accel_weight_s = weight_sum;
     node.delta_v_imu_m_s = delta_v;
+    node.j_accel = j_accel;
     node.accel_direction_imu =
         weight_sum > 0 ? Eigen::Vector3d(direction_sum / weight_sum) : Eigen::Vector3d::UnitZ();
   }

@@ -33,6 +33,10 @@ struct NodeSegment {
   double accel_weight_s = 0.0;
   // Specific force integrated to the next node in this node's body frame [m/s].
   Eigen::Vector3d delta_v_imu_m_s = Eigen::Vector3d::Zero();
+  // d delta_v / d [accelerometer biases (3) [g], scale-factor errors (3) [1]]: the
+  // accelerometer reports (I + diag(s)) a + b, so to first order a = a_meas - b - diag(a_meas) s
+  // [m/s per g, m/s].
+  Eigen::Matrix<double, 3, 6> j_accel = Eigen::Matrix<double, 3, 6>::Zero();
   bool at_rest = false;  // inside a detected rest period
 };
 

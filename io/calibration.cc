@@ -186,7 +186,12 @@ bool SensorPreset(const std::string& name, SensorDescription* sensor) {
     std::copy(accel_sign, accel_sign + 3, preset.accel_sign);
     preset.vref_mv = 3300.0;
     preset.adc_bits = 10;
-    preset.accel_sensitivity_mv_per_g = 300.0;
+    // The ADXL335 is ratiometric: its datasheet's 300 mV/g holds at a 3 V supply, and the
+    // board runs it at 3.3 V (the ADC reference), hence 330 mV/g. With 300 mV/g the estimator
+    // found the x and y accelerometer scale factors 6-12% high on every VICON recording, and
+    // the ECE error figures (total / inclination, deg) improve from 4.51 / 1.98 to 3.81 / 1.45
+    // at 330 (recordings 1-3: 4.88 / 2.89 -> 3.14 / 1.53; 4-9: 4.32 / 1.52 -> 4.15 / 1.41).
+    preset.accel_sensitivity_mv_per_g = 330.0;
     preset.gyro_sensitivity_mv_per_deg_s = 3.33;
   } else if (name == "si") {
     preset.si_units = true;  // rows [ax, ay, az, gx, gy, gz] in m/s^2 and rad/s

@@ -18,7 +18,7 @@ using ::testing::HasSubstr;
 
 constexpr double kRateHz = 100.0;
 // ece276a nominal scales.
-constexpr double kAccelGPerCount = 3300.0 / 1023.0 / 300.0;
+constexpr double kAccelGPerCount = 3300.0 / 1023.0 / 330.0;  // ADXL335 at 3.3 V
 constexpr double kGyroRadSPerCount = 3300.0 / 1023.0 / 3.33 * M_PI / 180.0;
 
 // Known biases in file row order [Ax, Ay, Az, Wz, Wx, Wy].
@@ -105,8 +105,8 @@ TEST(CalibrateRawImu, RecoversBiasesAndUnitsFromTheStaticPeriod) {
   EXPECT_EQ(report.static_period.begin, 0u);
   EXPECT_NEAR(report.static_period.duration_s, 2.0, 0.25);
   for (int row : {0, 1, 3, 4, 5}) EXPECT_NEAR(report.bias_counts[row], kBias[row], 0.2) << row;
-  // Gravity axis: the static reading is +1 g.
-  EXPECT_NEAR(report.bias_counts[2], kBias[2], 0.2);
+  // Gravity axis: the static reading is +1 g (102.3 counts, rounded in the synthetic file).
+  EXPECT_NEAR(report.bias_counts[2], kBias[2], 0.5);
   EXPECT_NEAR(report.gravity_imu_g.z(), 1.0, 1e-9);
   EXPECT_NEAR(report.gravity_imu_g.head<2>().norm(), 0.0, 1e-9);
   EXPECT_NEAR(report.median_dt_s, 0.01, 1e-7);  // Unix-time timestamps: ~1e-7 s resolution
@@ -118,7 +118,7 @@ TEST(CalibrateRawImu, RecoversBiasesAndUnitsFromTheStaticPeriod) {
     EXPECT_NEAR((imu.gyro_rad_s[k] - gyro_rad_s).cwiseAbs().maxCoeff(), 0.0,
                 1.5 * kGyroRadSPerCount)
         << k;
-    EXPECT_NEAR((imu.accel_g[k] - accel_g).cwiseAbs().maxCoeff(), 0.0, 1.5 * kAccelGPerCount) << k;
+    EXPECT_NEAR((imu.accel_g[k] - accel_g).cwiseAbs().maxCoeff(), 0.0, 2.0 * kAccelGPerCount) << k;
   }
   // Static-mean gyro bias removed.
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();

@@ -241,6 +241,31 @@ TEST(Preintegrate, GyroErrorJacobianPredictsTheIntegratedRotation) {
   }
 }
 
+TEST(Preintegrate, AccelErrorJacobianGivesTheCorrectedVelocityChange) {
+  // dv is linear in the samples, so dv + J_accel e must equal dv integrated from the corrected
+  // samples a - b - diag(a) s exactly.
+  const Synthetic s = MakeSynthetic(6.0, Eigen::Vector3d::Zero(), 0.0, 0.01, 5);
+  EstimatorOptions options;
+  options.node_spacing_s = 0.5;
+  const std::vector<Eigen::Vector3d> no_bias(1, Eigen::Vector3d::Zero());
+  std::vector<NodeSegment> nodes = MakeNodeSegments(s.imu, options, {});
+  Preintegrate(s.imu, options, no_bias, &nodes);
+  Eigen::Matrix<double, 6, 1> e;
+  e << 0.02, -0.01, 0.03, 0.05, -0.04, 0.02;
+  ImuRecording corrected = s.imu;
+  for (Eigen::Vector3d& a : corrected.accel_g) {
+    a = a - e.head<3>() - a.cwiseProduct(e.tail<3>());
+  }
+  std::vector<NodeSegment> exact = MakeNodeSegments(corrected, options, {});
+  Preintegrate(corrected, options, no_bias, &exact);
+  ASSERT_EQ(nodes.size(), exact.size());
+  for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+    const Eigen::Vector3d predicted = nodes[k].delta_v_imu_m_s + nodes[k].j_accel * e;
+    EXPECT_GT((nodes[k].delta_v_imu_m_s - exact[k].delta_v_imu_m_s).norm(), 1e-3) << k;
+    EXPECT_LT((predicted - exact[k].delta_v_imu_m_s).norm(), 1e-12) << k;
+  }
+}
+
 TEST(EstimateTrajectory, NanSampleIsAnErrorNamingTheSample) {
   Synthetic s = MakeSynthetic(5.0, Eigen::Vector3d::Zero(), 0.0, 0.0, 5);
   s.imu.gyro_rad_s[123].y() = std::nan("");

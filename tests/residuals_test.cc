@@ -12,7 +12,7 @@
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
 #include "residuals/gravity_direction_residual.h"
-#include "residuals/gyro_error_prior_residual.h"
+#include "residuals/diagonal_prior_residual.h"
 #include "residuals/gyro_integration_cost.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
@@ -193,20 +193,34 @@ TEST(GravityDirectionResidual, JacobianMatchesNumericDiffAndLevelBodyMatchesUp) 
   EXPECT_LT(residual.norm(), 1e-12);
 }
 
+// A made-up accelerometer error Jacobian for the tests (NodeSegment::j_accel's shape).
+Eigen::Matrix<double, 3, 6> TestAccelJacobian() {
+  Eigen::Matrix<double, 3, 6> j;
+  j << -1.9, 0.1, 0.0, -0.1, 0.02, 0.3,  //
+      -0.1, -1.9, 0.2, 0.01, -0.05, 0.1,  //
+      0.0, 0.3, -1.95, 0.0, 0.04, -1.8;
+  return j;
+}
+
 TEST(VelocityResidual, JacobianMatchesNumericDiffAndRestBalancesGravity) {
+  const Eigen::Matrix<double, 3, 6> j_accel = TestAccelJacobian();
   const std::unique_ptr<ceres::CostFunction> cost(
-      VelocityResidual::Create(Eigen::Vector3d(0.3, -0.1, 1.9), 0.2, 9.80665, 10.0));
+      VelocityResidual::Create(Eigen::Vector3d(0.3, -0.1, 1.9), j_accel, 0.2, 9.80665, 10.0));
   Eigen::Quaterniond q_i = Rotation(0.1, 0.3, -0.5), q_j = Rotation(0.15, 0.2, -0.3);
   Eigen::Vector3d v_i(0.1, 0.2, -0.05), v_j(0.12, 0.1, 0.0);
+  Eigen::Matrix<double, 6, 1> e;
+  e << 0.01, -0.02, 0.005, 0.01, 0.0, -0.02;
   ExpectJacobiansMatchNumericDiff(
-      *cost, {q_i.coeffs().data(), q_j.coeffs().data(), v_i.data(), v_j.data()},
-      {true, true, false, false});
+      *cost, {q_i.coeffs().data(), q_j.coeffs().data(), v_i.data(), v_j.data(), e.data()},
+      {true, true, false, false, false});
   // A level body at rest for 0.2 s measures +1 g up: dv = [0, 0, g * 0.2], zero residual.
-  const std::unique_ptr<ceres::CostFunction> rest(
-      VelocityResidual::Create(Eigen::Vector3d(0, 0, 9.80665 * 0.2), 0.2, 9.80665, 10.0));
+  const std::unique_ptr<ceres::CostFunction> rest(VelocityResidual::Create(
+      Eigen::Vector3d(0, 0, 9.80665 * 0.2), j_accel, 0.2, 9.80665, 10.0));
   Eigen::Quaterniond level = Rotation(0, 0, 0.4);
   Eigen::Vector3d zero = Eigen::Vector3d::Zero();
-  double* parameters[] = {level.coeffs().data(), level.coeffs().data(), zero.data(), zero.data()};
+  Eigen::Matrix<double, 6, 1> no_error = Eigen::Matrix<double, 6, 1>::Zero();
+  double* parameters[] = {level.coeffs().data(), level.coeffs().data(), zero.data(), zero.data(),
+                          no_error.data()};
   Eigen::Vector3d residual;
   ASSERT_TRUE(rest->Evaluate(parameters, residual.data(), nullptr));
   EXPECT_LT(residual.norm(), 1e-12);
@@ -218,28 +232,39 @@ TEST(VelocityResidual, JacobianMatchesNumericDiffAndRestBalancesGravity) {
   const Eigen::Vector3d dv =
       Eigen::Vector3d(0, 0, 9.80665 * 0.2) + level.conjugate() * (turned * u - level * u);
   const std::unique_ptr<ceres::CostFunction> turning(
-      VelocityResidual::Create(dv, 0.2, 9.80665, 10.0));
+      VelocityResidual::Create(dv, j_accel, 0.2, 9.80665, 10.0));
   Eigen::Quaterniond q_turned = turned;
   Eigen::Vector3d u_i = u, u_j = u;
   double* turning_parameters[] = {level.coeffs().data(), q_turned.coeffs().data(), u_i.data(),
-                                  u_j.data()};
+                                  u_j.data(), no_error.data()};
   ASSERT_TRUE(turning->Evaluate(turning_parameters, residual.data(), nullptr));
   EXPECT_LT(residual.norm(), 1e-12);
+  // An accelerometer error shifts dv by J e, in node i's frame.
+  double* error_parameters[] = {level.coeffs().data(), q_turned.coeffs().data(), u_i.data(),
+                                u_j.data(), e.data()};
+  ASSERT_TRUE(turning->Evaluate(error_parameters, residual.data(), nullptr));
+  EXPECT_LT((residual + 10.0 * (level * (j_accel * e))).norm(), 1e-12);
 }
 
 TEST(VelocityCost, AnalyticJacobiansMatchAutodiffAndNumericDiff) {
   const Eigen::Vector3d dv(0.3, -0.1, 1.9);
-  const std::unique_ptr<ceres::CostFunction> analytic(VelocityCost::Create(dv, 0.2, 9.80665, 10.0));
+  const Eigen::Matrix<double, 3, 6> j_accel = TestAccelJacobian();
+  const std::unique_ptr<ceres::CostFunction> analytic(
+      VelocityCost::Create(dv, j_accel, 0.2, 9.80665, 10.0));
   const std::unique_ptr<ceres::CostFunction> autodiff(
-      VelocityResidual::Create(dv, 0.2, 9.80665, 10.0));
+      VelocityResidual::Create(dv, j_accel, 0.2, 9.80665, 10.0));
   Eigen::Quaterniond q_i = Rotation(0.1, 0.3, -0.5), q_j = Rotation(-0.2, 0.25, 1.1);
   Eigen::Vector3d v_i(0.1, 0.2, -0.05), v_j(0.4, -0.3, 0.2);
-  double* parameters[] = {q_i.coeffs().data(), q_j.coeffs().data(), v_i.data(), v_j.data()};
+  Eigen::Matrix<double, 6, 1> e;
+  e << -0.01, 0.02, 0.03, -0.01, 0.02, 0.0;
+  double* parameters[] = {q_i.coeffs().data(), q_j.coeffs().data(), v_i.data(), v_j.data(),
+                          e.data()};
   Eigen::Vector3d r_analytic, r_autodiff;
   Eigen::Matrix<double, 3, 4, Eigen::RowMajor> a0, a1, d0, d1;
   Eigen::Matrix<double, 3, 3, Eigen::RowMajor> a2, a3, d2, d3;
-  double* analytic_jacobians[] = {a0.data(), a1.data(), a2.data(), a3.data()};
-  double* autodiff_jacobians[] = {d0.data(), d1.data(), d2.data(), d3.data()};
+  Eigen::Matrix<double, 3, 6, Eigen::RowMajor> a4, d4;
+  double* analytic_jacobians[] = {a0.data(), a1.data(), a2.data(), a3.data(), a4.data()};
+  double* autodiff_jacobians[] = {d0.data(), d1.data(), d2.data(), d3.data(), d4.data()};
   ASSERT_TRUE(analytic->Evaluate(parameters, r_analytic.data(), analytic_jacobians));
   ASSERT_TRUE(autodiff->Evaluate(parameters, r_autodiff.data(), autodiff_jacobians));
   EXPECT_LT((r_analytic - r_autodiff).norm(), 1e-12);
@@ -251,9 +276,10 @@ TEST(VelocityCost, AnalyticJacobiansMatchAutodiffAndNumericDiff) {
   EXPECT_LT((a1 * p_j - d1 * p_j).norm(), 1e-10);
   EXPECT_LT((a2 - d2).norm(), 1e-12);
   EXPECT_LT((a3 - d3).norm(), 1e-12);
-  ExpectJacobiansMatchNumericDiff(*analytic,
-                                  {parameters[0], parameters[1], parameters[2], parameters[3]},
-                                  {true, true, false, false});
+  EXPECT_LT((a4 - d4).norm(), 1e-12);
+  ExpectJacobiansMatchNumericDiff(
+      *analytic, {parameters[0], parameters[1], parameters[2], parameters[3], parameters[4]},
+      {true, true, false, false, false});
 }
 
 TEST(HeadingGaugeResidual, SeesHeadingButNotTilt) {
@@ -273,13 +299,19 @@ TEST(HeadingGaugeResidual, SeesHeadingButNotTilt) {
   ExpectJacobiansMatchNumericDiff(*cost, {yawed.coeffs().data()}, {true});
 }
 
-TEST(GyroErrorPriorResidual, JacobianMatchesNumericDiff) {
+TEST(DiagonalPriorResidual, JacobianMatchesNumericDiffAndWeighsEachEntry) {
   Eigen::Matrix<double, 9, 1> sqrt_info;
   sqrt_info << 300, 0, 0, 0, 300, 0, 0, 0, 300;
-  const std::unique_ptr<ceres::CostFunction> cost(GyroErrorPriorResidual::Create(sqrt_info));
+  const std::unique_ptr<ceres::CostFunction> cost(DiagonalPriorResidual<9>::Create(sqrt_info));
   Eigen::Matrix<double, 9, 1> m;
   m << 0.01, 0.002, 0, 0, -0.01, 0.001, 0, 0, 0.003;
   ExpectJacobiansMatchNumericDiff(*cost, {m.data()}, {false});
+  double* parameters[] = {m.data()};
+  Eigen::Matrix<double, 9, 1> residual;
+  ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
+  EXPECT_NEAR(residual[0], 3.0, 1e-12);
+  EXPECT_EQ(residual[1], 0.0);
+  EXPECT_NEAR(residual[8], 0.9, 1e-12);
 }
 
 TEST(BiasResiduals, JacobiansMatchNumericDiff) {

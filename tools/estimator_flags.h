@@ -34,6 +34,8 @@ DEFINE_double(bias_prior_rad_s, kDefaults.bias_prior_rad_s, "Prior sigma of the 
 DEFINE_double(bias_random_walk_rad_s_sqrt_s, kDefaults.bias_random_walk_rad_s_sqrt_s, "Bias random walk [rad/s/sqrt(s)].");
 DEFINE_double(gyro_scale_prior, kDefaults.gyro_scale_prior, "Prior sigma of the gyro scale-factor error [1]; 0 = not estimated. Default by sensor: 0.003 (BROAD, si), 0.05 (ece276a).");
 DEFINE_double(gyro_misalignment_prior, kDefaults.gyro_misalignment_prior, "Prior sigma of the gyro axes' non-orthogonality (symmetric cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0.05 (ece276a).");
+DEFINE_double(accel_bias_prior_g, kDefaults.accel_bias_prior_g, "velocity model: prior sigma of the accelerometer biases left after calibration [g]; 0 = not estimated. Default by sensor.");
+DEFINE_double(accel_scale_prior, kDefaults.accel_scale_prior, "velocity model: prior sigma of the accelerometer scale-factor errors [1]; 0 = not estimated. Default by sensor.");
 DEFINE_double(gyro_rotation_prior, kDefaults.gyro_rotation_prior, "Prior sigma of the gyro triad's rotation against the accelerometer (skew cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0 (ece276a).");
 DEFINE_bool(analytic_jacobians, kDefaults.analytic_jacobians, "Motion and velocity terms with analytic Jacobians (else autodiff).");
 DEFINE_bool(use_rest_periods, kDefaults.use_rest_periods, "Use detected rests as bias measurements.");
@@ -87,6 +89,8 @@ inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& senso
   ORIENTRACK_FLAG_OVERRIDES(gyro_scale_prior);
   ORIENTRACK_FLAG_OVERRIDES(gyro_misalignment_prior);
   ORIENTRACK_FLAG_OVERRIDES(gyro_rotation_prior);
+  ORIENTRACK_FLAG_OVERRIDES(accel_bias_prior_g);
+  ORIENTRACK_FLAG_OVERRIDES(accel_scale_prior);
   ORIENTRACK_FLAG_OVERRIDES(rest_min_duration_s);
   ORIENTRACK_FLAG_OVERRIDES(rest_bias_sigma_rad_s);
   ORIENTRACK_FLAG_OVERRIDES(max_gap_s);

@@ -55,6 +55,10 @@ JsonObject Summary(const ImuRecording& imu, const CalibrationReport& calibration
       .Add("gyro_bias_knots_rad_s", knots)
       .Add("bias_knot_spacing_s", result.bias_knot_spacing_s)
       .Add("gyro_error_matrix", std::vector<double>(gyro_error.data(), gyro_error.data() + 9))
+      .Add("accel_bias_g", std::vector<double>(result.accel_bias_g.data(),
+                                               result.accel_bias_g.data() + 3))
+      .Add("accel_scale_error", std::vector<double>(result.accel_scale_error.data(),
+                                                    result.accel_scale_error.data() + 3))
       .Add("static_period_s", calibration.static_period.duration_s)
       .Add("rest_periods", result.rest_periods)
       .Add("gyro_dropouts", result.gyro_dropouts)
