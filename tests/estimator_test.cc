@@ -216,22 +216,26 @@ TEST(GyroErrorBasis, IsOrthonormalAndSplitsScaleNonOrthogonalityAndRotation) {
   EXPECT_LT((symmetric - symmetric.transpose()).norm(), 1e-15);
 }
 
+// Node segments every `node_spacing_s`, preintegrated without bias.
+std::vector<NodeSegment> PreintegratedNodes(const ImuRecording& imu, double node_spacing_s) {
+  EstimatorOptions options;
+  options.node_spacing_s = node_spacing_s;
+  std::vector<NodeSegment> nodes = MakeNodeSegments(imu, options, {});
+  Preintegrate(imu, options, std::vector<Eigen::Vector3d>(1, Eigen::Vector3d::Zero()), &nodes);
+  return nodes;
+}
+
 TEST(Preintegrate, GyroErrorJacobianPredictsTheIntegratedRotation) {
   // The gyro reports (I + M) times the true rate; integrating the corrected rates (I - M) w must
   // agree with dR Exp(J_gyro theta) to first order in theta.
   const Synthetic s = MakeSynthetic(6.0, Eigen::Vector3d::Zero(), 0.0, 0.0, 3);
-  EstimatorOptions options;
-  options.node_spacing_s = 1.0;
-  const std::vector<Eigen::Vector3d> no_bias(1, Eigen::Vector3d::Zero());
-  std::vector<NodeSegment> nodes = MakeNodeSegments(s.imu, options, {});
-  Preintegrate(s.imu, options, no_bias, &nodes);
+  const std::vector<NodeSegment> nodes = PreintegratedNodes(s.imu, 1.0);
   Eigen::Matrix<double, 9, 1> theta;
   theta << 0.004, -0.003, 0.002, 0.003, -0.002, 0.001, 0.004, 0.002, -0.003;
   const Eigen::Matrix3d m = GyroErrorMatrix(theta);
   ImuRecording corrected = s.imu;
   for (Eigen::Vector3d& w : corrected.gyro_rad_s) w -= m * w;
-  std::vector<NodeSegment> exact = MakeNodeSegments(corrected, options, {});
-  Preintegrate(corrected, options, no_bias, &exact);
+  const std::vector<NodeSegment> exact = PreintegratedNodes(corrected, 1.0);
   ASSERT_EQ(nodes.size(), exact.size());
   for (size_t k = 3; k + 1 < nodes.size(); ++k) {  // turning from t = 2 s
     const Eigen::Quaterniond predicted = nodes[k].delta_q * Exp<double>(nodes[k].j_gyro * theta);
@@ -245,19 +249,14 @@ TEST(Preintegrate, AccelErrorJacobianGivesTheCorrectedVelocityChange) {
   // dv is linear in the samples, so dv + J_accel e must equal dv integrated from the corrected
   // samples a - b - diag(a) s exactly.
   const Synthetic s = MakeSynthetic(6.0, Eigen::Vector3d::Zero(), 0.0, 0.01, 5);
-  EstimatorOptions options;
-  options.node_spacing_s = 0.5;
-  const std::vector<Eigen::Vector3d> no_bias(1, Eigen::Vector3d::Zero());
-  std::vector<NodeSegment> nodes = MakeNodeSegments(s.imu, options, {});
-  Preintegrate(s.imu, options, no_bias, &nodes);
+  const std::vector<NodeSegment> nodes = PreintegratedNodes(s.imu, 0.5);
   Eigen::Matrix<double, 6, 1> e;
   e << 0.02, -0.01, 0.03, 0.05, -0.04, 0.02;
   ImuRecording corrected = s.imu;
   for (Eigen::Vector3d& a : corrected.accel_g) {
     a = a - e.head<3>() - a.cwiseProduct(e.tail<3>());
   }
-  std::vector<NodeSegment> exact = MakeNodeSegments(corrected, options, {});
-  Preintegrate(corrected, options, no_bias, &exact);
+  const std::vector<NodeSegment> exact = PreintegratedNodes(corrected, 0.5);
   ASSERT_EQ(nodes.size(), exact.size());
   for (size_t k = 0; k + 1 < nodes.size(); ++k) {
     const Eigen::Vector3d predicted = nodes[k].delta_v_imu_m_s + nodes[k].j_accel * e;
