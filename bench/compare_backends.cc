@@ -169,5 +169,5 @@ int main(int argc, char** argv) {
   orientrack::ParseToolFlags("compare_backends",
                              "compare_backends [--backends=ceres_lm,gyro] [--datasets=ece,broad]",
                              "/bench/", &argc, &argv);
-  return orientrack::Run();
+  return orientrack::RunTool("compare_backends", [] { return orientrack::Run(); });
 }

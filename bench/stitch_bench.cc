@@ -24,6 +24,7 @@
 #include "stitch/quality.h"
 #include "stitch/simulator.h"
 #include "stitch/stitcher.h"
+#include "tools/tool_flags.h"
 
 DEFINE_string(data_dir, ORIENTRACK_SHARED_DATA_DIR, "shared data folder");
 DEFINE_string(photos, "indoor_kiara_2k.jpg", "comma-separated photographs in panorama/");
@@ -167,7 +168,8 @@ int Run() {
 }  // namespace orientrack
 
 int main(int argc, char** argv) {
-  gflags::SetUsageMessage("stitch_bench [--photos=...] [--recordings=1,2] [--trajectory_csv_dir=DIR]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  return orientrack::Run();
+  orientrack::ParseToolFlags(
+      "stitch_bench", "stitch_bench [--photos=...] [--recordings=1,2] [--trajectory_csv_dir=DIR]",
+      "/bench/", &argc, &argv);
+  return orientrack::RunTool("stitch_bench", [] { return orientrack::Run(); });
 }

@@ -1,12 +1,12 @@
 #include "estimator/estimator.h"
 
-#include <ceres/ceres.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <sstream>
+
+#include <ceres/ceres.h>
 
 #include "estimator/preintegration.h"
 #include "io/interrupt.h"
@@ -14,8 +14,8 @@
 #include "manifold/so3_manifold.h"
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
-#include "residuals/gravity_direction_residual.h"
 #include "residuals/diagonal_prior_residual.h"
+#include "residuals/gravity_direction_residual.h"
 #include "residuals/gyro_integration_cost.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
@@ -140,8 +140,8 @@ std::vector<Eigen::Vector3d> InitialVelocities(const std::vector<NodeSegment>& n
     upper[k] = -w[k];
     rhs[k] = (k > 0 ? Eigen::Vector3d(w_before * d[k - 1]) : Eigen::Vector3d::Zero()) - w[k] * d[k];
   }
-  for (size_t k = 1; k < n;
-       ++k) {  // forward elimination (the matrix is symmetric, diagonally dominant)
+  // Forward elimination (the matrix is symmetric and diagonally dominant: no pivoting needed).
+  for (size_t k = 1; k < n; ++k) {
     const double factor = upper[k - 1] / diagonal[k - 1];
     diagonal[k] -= factor * upper[k - 1];
     rhs[k] -= factor * rhs[k - 1];
@@ -318,8 +318,9 @@ class TrajectoryProblem {
   ceres::Problem& problem() { return problem_; }
   std::vector<Eigen::Quaterniond> Nodes() const {
     std::vector<Eigen::Quaterniond> out(q_.size());
-    for (size_t k = 0; k < q_.size(); ++k)
+    for (size_t k = 0; k < q_.size(); ++k) {
       out[k] = Eigen::Map<const Eigen::Quaterniond>(q_[k].data()).normalized();
+    }
     return out;
   }
   std::vector<double*> NodeBlocks() {

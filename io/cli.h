@@ -34,6 +34,13 @@ inline std::string OptionErrorAsFlag(const std::string& message) {
   return "--" + message.substr(scope + 2, equals - scope - 2) + "=" + message.substr(equals + 3);
 }
 
+// An options struct's IsValid() message as the flag's words (OptionErrorAsFlag):
+// "tool: error: --field=value: rule" on stderr; returns kExitBadFlags.
+inline int FailOptions(const char* tool, const std::string& options_error) {
+  std::fprintf(stderr, "%s: error: %s\n", tool, OptionErrorAsFlag(options_error).c_str());
+  return kExitBadFlags;
+}
+
 // "a,b,,c" -> {"a", "b", "", "c"} (empty entries kept, so that callers can reject them);
 // "" -> {}.
 inline std::vector<std::string> SplitCommaList(const std::string& text) {

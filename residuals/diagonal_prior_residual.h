@@ -9,7 +9,6 @@
 #define ORIENTRACK_RESIDUALS_DIAGONAL_PRIOR_RESIDUAL_H_
 
 #include <ceres/autodiff_cost_function.h>
-
 #include <Eigen/Core>
 
 namespace orientrack {

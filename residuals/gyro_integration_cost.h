@@ -13,11 +13,11 @@
 #ifndef ORIENTRACK_RESIDUALS_GYRO_INTEGRATION_COST_H_
 #define ORIENTRACK_RESIDUALS_GYRO_INTEGRATION_COST_H_
 
-#include <ceres/sized_cost_function.h>
+#include <cmath>
 
+#include <ceres/sized_cost_function.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <cmath>
 
 #include "manifold/quaternion.h"
 #include "manifold/so3_manifold.h"

@@ -16,7 +16,6 @@
 #define ORIENTRACK_RESIDUALS_GYRO_INTEGRATION_RESIDUAL_H_
 
 #include <ceres/autodiff_cost_function.h>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 

@@ -12,7 +12,6 @@
 #define ORIENTRACK_RESIDUALS_VELOCITY_COST_H_
 
 #include <ceres/sized_cost_function.h>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 

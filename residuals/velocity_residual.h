@@ -23,7 +23,6 @@
 #define ORIENTRACK_RESIDUALS_VELOCITY_RESIDUAL_H_
 
 #include <ceres/autodiff_cost_function.h>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 

@@ -1,11 +1,11 @@
 // The estimator on synthetic IMU data made from a known trajectory.
 #include "estimator/estimator.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <random>
 #include <string>
+
+#include <gtest/gtest.h>
 
 #include "estimator/preintegration.h"
 #include "manifold/quaternion.h"

@@ -19,14 +19,10 @@ namespace orientrack {
 namespace {
 
 using ::orientrack::testing::SharedDataPath;
+using ::orientrack::testing::TempPath;
+using ::orientrack::testing::WriteBytes;
 using ::testing::HasSubstr;
 
-std::string TempPath(const std::string& name) { return ::testing::TempDir() + "/" + name; }
-
-void WriteBytes(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out << bytes;
-}
 
 // A C-order array from doubles converted to `dtype`.
 NdArray MakeArray(DType dtype, std::vector<int64_t> shape, const std::vector<double>& values) {

@@ -16,14 +16,10 @@ namespace orientrack {
 namespace {
 
 using ::orientrack::testing::SharedDataPath;
+using ::orientrack::testing::TempPath;
+using ::orientrack::testing::WriteBytes;
 using ::testing::HasSubstr;
 
-std::string TempPath(const std::string& name) { return ::testing::TempDir() + "/" + name; }
-
-void WriteBytes(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out << bytes;
-}
 
 std::string ReadBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

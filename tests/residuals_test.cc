@@ -1,18 +1,18 @@
 // Every residual against numeric differentiation on the tangent space, with the project's
 // manifold on the orientation blocks.
-#include <ceres/cost_function.h>
-#include <gtest/gtest.h>
-
 #include <memory>
 #include <random>
 #include <vector>
+
+#include <ceres/cost_function.h>
+#include <gtest/gtest.h>
 
 #include "manifold/quaternion.h"
 #include "manifold/so3_manifold.h"
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
-#include "residuals/gravity_direction_residual.h"
 #include "residuals/diagonal_prior_residual.h"
+#include "residuals/gravity_direction_residual.h"
 #include "residuals/gyro_integration_cost.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"

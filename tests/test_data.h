@@ -2,8 +2,12 @@
 #ifndef ORIENTRACK_TESTS_TEST_DATA_H_
 #define ORIENTRACK_TESTS_TEST_DATA_H_
 
-#include <string>
 #include <sys/stat.h>
+
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
 
 namespace orientrack::testing {
 
@@ -16,6 +20,12 @@ inline bool SharedDataAvailable() {
 }
 inline std::string ToolPath(const std::string& tool) {
   return std::string(ORIENTRACK_BIN_DIR) + "/" + tool;
+}
+// A file `name` in GoogleTest's temporary folder, and writing raw bytes to one.
+inline std::string TempPath(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+inline void WriteBytes(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out << bytes;
 }
 
 }  // namespace orientrack::testing

@@ -127,8 +127,7 @@ int Run() {
   options.max_start_s = FLAGS_max_start_s;
   std::string error;
   if (!options.IsValid(&error)) {
-    std::fprintf(stderr, "%s: error: %s\n", kTool, OptionErrorAsFlag(error).c_str());
-    return kExitBadFlags;
+    return FailOptions(kTool, error);
   }
 
   std::vector<Result> results;
@@ -161,5 +160,5 @@ int main(int argc, char** argv) {
   orientrack::ParseToolFlags(orientrack::kTool,
                              "calibrate_imu --imu=PATH[,PATH...] [--sensor=auto|ece276a|si]",
                              "calibrate_imu", &argc, &argv);
-  return orientrack::Run();
+  return orientrack::RunTool(orientrack::kTool, [] { return orientrack::Run(); });
 }

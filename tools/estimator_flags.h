@@ -105,8 +105,7 @@ inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& senso
 #undef ORIENTRACK_FLAG_OVERRIDES
   std::string error;
   if (!options->IsValid(&error)) {
-    std::fprintf(stderr, "%s: error: %s\n", kTool, OptionErrorAsFlag(error).c_str());
-    return kExitBadFlags;
+    return FailOptions(kTool, error);
   }
   return 0;
 }

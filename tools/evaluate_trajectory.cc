@@ -248,5 +248,5 @@ int main(int argc, char** argv) {
   orientrack::Flags flags;
   int exit_status = 0;
   if (!orientrack::ReadFlags(&flags, &exit_status)) return exit_status;
-  return orientrack::Run(flags);
+  return orientrack::RunTool(orientrack::kToolName, [&flags] { return orientrack::Run(flags); });
 }

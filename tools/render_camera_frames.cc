@@ -63,8 +63,7 @@ int Run() {
   options.num_threads = FLAGS_num_threads;
   std::string error;
   if (!options.camera.IsValid(&error) || !options.IsValid(&error)) {
-    std::fprintf(stderr, "%s: error: %s\n", kTool, OptionErrorAsFlag(error).c_str());
-    return kExitBadFlags;
+    return FailOptions(kTool, error);
   }
   InstallInterruptHandler();
   cv::Mat world;
@@ -118,9 +117,5 @@ int main(int argc, char** argv) {
       "render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10] "
       "[--noise_std=1.5] [--seed=1]",
       "/render_camera_frames.cc", &argc, &argv);
-  try {
-    return orientrack::Run();
-  } catch (const std::exception& e) {
-    return orientrack::Fail("render_camera_frames", std::string("internal error: ") + e.what());
-  }
+  return orientrack::RunTool("render_camera_frames", [] { return orientrack::Run(); });
 }

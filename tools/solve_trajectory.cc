@@ -130,5 +130,5 @@ int main(int argc, char** argv) {
       "[--backend=ceres_lm] [--flagfile=run.flags]\n"
       "Batch orientation estimate (world <- body, Hamilton, w first) at every IMU sample.",
       "/tools/", &argc, &argv);
-  return orientrack::Run();
+  return orientrack::RunTool("solve_trajectory", [] { return orientrack::Run(); });
 }

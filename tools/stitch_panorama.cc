@@ -60,16 +60,8 @@ int Run() {
   options.multiband_num_bands = FLAGS_multiband_num_bands;
   options.num_threads = FLAGS_num_threads;
   std::string error;
-  {
-    std::string camera_error;
-    if (!options.camera.IsValid(&camera_error)) {
-      std::fprintf(stderr, "%s: error: %s\n", kTool, OptionErrorAsFlag(camera_error).c_str());
-      return kExitBadFlags;
-    }
-  }
-  if (!options.IsValid(&error)) {
-    std::fprintf(stderr, "%s: error: %s\n", kTool, OptionErrorAsFlag(error).c_str());
-    return kExitBadFlags;
+  if (!options.camera.IsValid(&error) || !options.IsValid(&error)) {
+    return FailOptions(kTool, error);
   }
   InstallInterruptHandler();
 
@@ -145,9 +137,5 @@ int main(int argc, char** argv) {
       "[--projection=equirectangular|cylindrical] [--blend=average|feather|multiband] "
       "[--summary=stitch.json]",
       "/stitch_panorama.cc", &argc, &argv);
-  try {
-    return orientrack::Run();
-  } catch (const std::exception& e) {
-    return orientrack::Fail("stitch_panorama", std::string("internal error: ") + e.what());
-  }
+  return orientrack::RunTool("stitch_panorama", [] { return orientrack::Run(); });
 }

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <string>
 
 #include <gflags/gflags.h>
@@ -55,6 +56,17 @@ inline void ParseToolFlags(const char* tool, const char* usage, const char* sour
     std::exit(kExitBadFlags);
   }
   InstallInterruptHandler();
+}
+
+// Runs a tool's body: an exception that escapes it (out of memory on a huge input, say) becomes
+// one "tool: error: internal error: ..." line and exit status 1, never an abort.
+template <typename Body>
+int RunTool(const char* tool, Body&& body) {
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    return Fail(tool, std::string("internal error: ") + e.what());
+  }
 }
 
 }  // namespace orientrack
