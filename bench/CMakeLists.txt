@@ -1,9 +1,10 @@
 # Benchmarks on real data: built with the project, run by hand or `make bench`, never by ctest.
-file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-foreach(source ${bench_sources})
-  get_filename_component(name ${source} NAME_WE)
-  orientrack_tool(${name} ${source})
-  target_link_libraries(${name} PRIVATE orientrack_all)
+function(orientrack_bench name)
+  orientrack_tool(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE orientrack_tools ${ARGN})
   target_compile_definitions(${name} PRIVATE
       ORIENTRACK_SHARED_DATA_DIR="${ORIENTRACK_SHARED_DATA_DIR}")
-endforeach()
+endfunction()
+
+orientrack_bench(compare_backends orientrack_io orientrack_estimator orientrack_eval)
+orientrack_bench(stitch_bench orientrack_io orientrack_stitch)

@@ -18,12 +18,12 @@
 
 #include <gflags/gflags.h>
 
-#include "io/cli.h"
 #include "io/csv.h"
 #include "io/load.h"
 #include "stitch/quality.h"
 #include "stitch/simulator.h"
 #include "stitch/stitcher.h"
+#include "tools/cli.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(data_dir, ORIENTRACK_SHARED_DATA_DIR, "shared data folder");

@@ -1,3 +1,3 @@
-file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-orientrack_library(orientrack_estimator SOURCES ${sources}
-                   DEPS orientrack_io orientrack_manifold orientrack_residuals Ceres::ceres)
+orientrack_library(orientrack_estimator
+                   SOURCES estimator.cc estimator_options.cc preintegration.cc
+                   DEPS orientrack_core orientrack_manifold orientrack_residuals Ceres::ceres)

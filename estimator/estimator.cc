@@ -8,9 +8,9 @@
 
 #include <ceres/ceres.h>
 
+#include "core/quaternion.h"
+#include "core/units.h"
 #include "estimator/preintegration.h"
-#include "io/interrupt.h"
-#include "manifold/quaternion.h"
 #include "manifold/so3_manifold.h"
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
@@ -361,20 +361,22 @@ class TrajectoryProblem {
 
 class RecordingCallback final : public ceres::IterationCallback {
  public:
-  RecordingCallback(EstimatorResult* result, const ProgressCallback& on_iteration)
-      : result_(result), on_iteration_(on_iteration) {}
+  RecordingCallback(EstimatorResult* result, const ProgressCallback& on_iteration,
+                    const CancelledCallback& cancelled)
+      : result_(result), on_iteration_(on_iteration), cancelled_(cancelled) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
     if (summary.iteration > 0) {
       result_->iteration_costs.push_back(summary.cost);
       result_->iteration_time_s.push_back(summary.cumulative_time_in_seconds);
       if (on_iteration_) on_iteration_(summary.iteration, summary.cost);
     }
-    return InterruptRequested() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+    return IsCancelled(cancelled_) ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
   }
 
  private:
   EstimatorResult* result_;
   const ProgressCallback& on_iteration_;
+  const CancelledCallback& cancelled_;
 };
 
 // Ends the solve once the last successful step turned no node by more than `tolerance_rad`,
@@ -440,7 +442,7 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   solver_options.num_threads = options.num_threads;
   solver_options.logging_type = ceres::SILENT;
   solver_options.minimizer_progress_to_stdout = false;
-  RecordingCallback callback(result, on_iteration);
+  RecordingCallback callback(result, on_iteration, options.cancelled);
   solver_options.callbacks.push_back(&callback);
   std::unique_ptr<OrientationToleranceCallback> orientation_tolerance;
   if (options.orientation_tolerance_rad > 0) {
@@ -493,7 +495,7 @@ bool SolveWithPgd(const EstimatorOptions& options, TrajectoryProblem* problem,
   problem->problem().Evaluate(evaluate, &cost, nullptr, &gradient, nullptr);
   result->initial_cost = cost;
   for (int iteration = 1; iteration <= options.pgd_iterations; ++iteration) {
-    if (InterruptRequested()) {
+    if (IsCancelled(options.cancelled)) {
       *error = "interrupted";
       return false;
     }

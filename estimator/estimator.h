@@ -1,12 +1,16 @@
 // The batch orientation estimator: one facade over every back-end.
 //
-// Problem: node orientations q_world_imu_k (RightQuaternionManifold) and gyro bias knots b_j
-// minimise
-//   sum_k |GyroIntegrationResidual(q_k, q_k+1, b_j(k))|^2       motion (preintegrated gyro)
-// + sum_k |GravityDirectionResidual(q_k)|^2                     accelerometer directions
+// Problem: node orientations q_world_imu_k (RightQuaternionManifold), node velocities v_k (in
+// each node's body frame), gyro bias knots b_j, the gyro error parameters theta (GyroErrorBasis)
+// and the accelerometer errors e minimise
+//   sum_k |GyroIntegrationResidual(q_k, q_k+1, b_j(k), theta)|^2   motion (preintegrated gyro)
+// + sum_k |VelocityResidual(q_k, q_k+1, v_k, v_k+1, e)|^2          specific force vs dv + gravity
+// + sum_k |VelocityPriorResidual(v_k)|^2                            bounded volume; zero at rests
+//   (AccelModel::kDirection instead: sum_k |GravityDirectionResidual(q_k)|^2)
 // + |BiasPriorResidual(b_0)|^2 + sum_rests |BiasPriorResidual(b_j(rest))|^2
 // + sum_j |BiasRandomWalkResidual(b_j, b_j+1)|^2
-// + |HeadingGaugeResidual(q_0)|^2                               heading of the first node fixed
+// + |DiagonalPriorResidual(theta)|^2 + |DiagonalPriorResidual(e)|^2
+// + |HeadingGaugeResidual(q_0)|^2                                   heading of the first node fixed
 // The output has one orientation per IMU sample (InterpolateSamples).
 #ifndef ORIENTRACK_ESTIMATOR_ESTIMATOR_H_
 #define ORIENTRACK_ESTIMATOR_ESTIMATOR_H_
@@ -17,8 +21,8 @@
 
 #include <Eigen/Core>
 
+#include "core/recordings.h"
 #include "estimator/estimator_options.h"
-#include "io/recordings.h"
 
 namespace orientrack {
 

@@ -5,6 +5,8 @@
 
 #include <string>
 
+#include "core/cancellation.h"
+
 namespace orientrack {
 
 // The solver back-ends, all behind EstimateTrajectory().
@@ -149,9 +151,13 @@ struct EstimatorOptions {
 
   // pgd back-end (the seed's values by default).
   int pgd_iterations = 20;                // Default 20.
+
+  // Polled after every iteration; when it returns true the solve stops with "interrupted".
+  // May be empty (never cancelled). The tools wire it to Ctrl-C.
+  CancelledCallback cancelled;
   double pgd_step = 0.001;                // Default 0.001 (per unit gradient).
 
-  // The defaults for a sensor preset (io/calibration.h): one set per sensor type, each chosen on
+  // The defaults for a sensor preset (core/calibration.h): one set per sensor type, each chosen on
   // a few recordings of that type. "ece276a" (chosen on recordings 1-3): gyro_scale_prior and
   // gyro_misalignment_prior 0.05 (the course board's gyro is far from its datasheet), gyro
   // rotation not estimated. Any other name: the defaults above (chosen on four BROAD trials).

@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "manifold/quaternion.h"
+#include "core/quaternion.h"
+#include "core/units.h"
 
 namespace orientrack {
 namespace {

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "core/recordings.h"
+#include "core/units.h"
 #include "estimator/estimator_options.h"
-#include "io/calibration.h"
-#include "io/recordings.h"
 
 namespace orientrack {
 

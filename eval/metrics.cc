@@ -3,17 +3,17 @@
 #include <cmath>
 #include <cstdio>
 
-#include "manifold/quaternion.h"
+#include "core/quaternion.h"
+#include "core/units.h"
 
 namespace orientrack {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
 
 // Angle wrapped to (-pi, pi].
 double WrapAngleRad(double angle_rad) {
-  double wrapped = std::remainder(angle_rad, 2.0 * M_PI);  // [-pi, pi]
-  if (wrapped <= -M_PI) wrapped += 2.0 * M_PI;
+  double wrapped = std::remainder(angle_rad, 2.0 * kPi);  // [-pi, pi]
+  if (wrapped <= -kPi) wrapped += 2.0 * kPi;
   return wrapped;
 }
 

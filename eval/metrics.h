@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "io/recordings.h"
+#include "core/recordings.h"
 
 namespace orientrack {
 

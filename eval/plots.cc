@@ -16,7 +16,7 @@
 #include <limits>
 #include <sstream>
 
-#include "io/atomic_file.h"
+#include "core/atomic_file.h"
 
 extern char** environ;
 

@@ -1,5 +1,5 @@
 # libFuzzer targets: configure with CC=clang CXX=clang++ -DORIENTRACK_FUZZ=ON.
-file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_fuzzer.cc)
+set(fuzz_sources csv_fuzzer.cc json_fuzzer.cc pickle_fuzzer.cc)
 foreach(source ${fuzz_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})

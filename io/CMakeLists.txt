@@ -1,2 +1,6 @@
-file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-orientrack_library(orientrack_io SOURCES ${sources} DEPS Eigen3::Eigen PkgConfig::MATIO)
+# File formats only: pickle, MATLAB, CSV, JSON, camera files; everything they fill lives in core/.
+orientrack_library(orientrack_io
+                   SOURCES camera_files.cc csv.cc json.cc load.cc mat_file.cc pickle_reader.cc
+                           pickle_writer.cc
+                   DEPS orientrack_core PkgConfig::MATIO opencv_core opencv_imgcodecs opencv_imgproc)
+target_include_directories(orientrack_io SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

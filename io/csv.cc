@@ -11,8 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "io/atomic_file.h"
-#include "io/calibration.h"
+#include "core/atomic_file.h"
+#include "core/calibration.h"
+#include "core/units.h"
 
 namespace orientrack {
 namespace {

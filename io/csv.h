@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "io/recordings.h"
+#include "core/recordings.h"
 
 namespace orientrack {
 

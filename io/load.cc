@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/units.h"
 #include "io/csv.h"
 #include "io/mat_file.h"
 #include "io/pickle.h"

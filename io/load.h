@@ -7,8 +7,8 @@
 
 #include <string>
 
-#include "io/calibration.h"
-#include "io/recordings.h"
+#include "core/calibration.h"
+#include "core/recordings.h"
 
 namespace orientrack {
 

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "io/nd_array.h"
+#include "core/nd_array.h"
 
 namespace orientrack {
 

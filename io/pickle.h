@@ -18,7 +18,7 @@
 #include <cstdint>
 #include <string>
 
-#include "io/nd_array.h"
+#include "core/nd_array.h"
 
 namespace orientrack {
 

@@ -9,7 +9,7 @@
 #include <ostream>
 #include <string>
 
-#include "io/atomic_file.h"
+#include "core/atomic_file.h"
 #include "io/pickle.h"
 
 namespace orientrack {

@@ -1,2 +1,2 @@
-file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-orientrack_library(orientrack_manifold SOURCES ${sources} DEPS Eigen3::Eigen Ceres::ceres)
+# The Ceres manifold of the orientation blocks; the Eigen-only SO(3) maths it uses are in core/.
+orientrack_library(orientrack_manifold SOURCES so3_manifold.cc DEPS orientrack_core Ceres::ceres)

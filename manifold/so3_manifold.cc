@@ -2,7 +2,7 @@
 
 #include <Eigen/Geometry>
 
-#include "manifold/quaternion.h"
+#include "core/quaternion.h"
 
 namespace orientrack {
 namespace {

@@ -1,6 +1,6 @@
 // The manifold of the orientation parameter blocks.
 //
-// A unit quaternion stored xyzw (Eigen's order, see manifold/quaternion.h), perturbed on the right
+// A unit quaternion stored xyzw (Eigen's order, see core/quaternion.h), perturbed on the right
 // by a rotation vector in radians, full angle, in the body frame:
 //   Plus(q, delta) = q * Exp(delta),   Minus(y, x) = Log(x^-1 * y).
 //

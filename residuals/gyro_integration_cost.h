@@ -19,7 +19,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "manifold/quaternion.h"
+#include "core/quaternion.h"
 #include "manifold/so3_manifold.h"
 
 namespace orientrack {

@@ -9,7 +9,7 @@
 //          estimator/preintegration.h): the gyro reports (I + M) times the true rate, to first
 //          order;
 // sqrt_info whitens by the integrated gyro noise, 1 / (sigma_gyro * sqrt(T_ij)) for white noise.
-// Log forces w >= 0 (double cover) and has a small-angle branch (manifold/quaternion.h).
+// Log forces w >= 0 (double cover) and has a small-angle branch (core/quaternion.h).
 // Parameter blocks: q_world_imu_i (4, xyzw), q_world_imu_j (4, xyzw), gyro bias (3, rad/s),
 // gyro error parameters theta (9).
 #ifndef ORIENTRACK_RESIDUALS_GYRO_INTEGRATION_RESIDUAL_H_
@@ -19,7 +19,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "manifold/quaternion.h"
+#include "core/quaternion.h"
 
 namespace orientrack {
 

@@ -26,7 +26,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "manifold/quaternion.h"
+#include "core/quaternion.h"
 
 namespace orientrack {
 

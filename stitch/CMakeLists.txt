@@ -1,6 +1,7 @@
-file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-orientrack_library(orientrack_stitch SOURCES ${sources}
-                   DEPS orientrack_io orientrack_manifold ${OpenCV_LIBS})
+orientrack_library(orientrack_stitch
+                   SOURCES camera_frames.cc camera_model.cc multiband.cc panorama_geometry.cc
+                           quality.cc simulator.cc stitcher.cc warp.cc
+                   DEPS orientrack_core ${OpenCV_LIBS} glog::glog)
 target_include_directories(orientrack_stitch SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # The per-pixel loops use sqrt in vectorisable loops: errno must not be set for them.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/warp.cc ${CMAKE_CURRENT_SOURCE_DIR}/simulator.cc

@@ -6,11 +6,11 @@
 
 #include <glog/logging.h>
 
+#include "core/units.h"
+
 namespace orientrack::stitch {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
 
 bool Fail(const std::string& field, double value, const char* rule, std::string* error) {
   std::ostringstream message;

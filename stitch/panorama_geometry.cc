@@ -5,9 +5,10 @@
 
 #include <glog/logging.h>
 
+#include "core/units.h"
+
 namespace orientrack::stitch {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 }  // namespace
 
 const char* PanoramaProjectionName(PanoramaProjection projection) {

@@ -5,6 +5,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/units.h"
+
 namespace orientrack::stitch {
 
 bool CoveredPsnr(const cv::Mat& panorama_rgba, const cv::Mat& reference_rgb, PsnrResult* result,
@@ -63,7 +65,6 @@ bool MakeReferencePanorama(const cv::Mat& world_rgb, const PanoramaGeometry& geo
     }
     const int height = geometry.height_px();
     cv::Mat map_x(height, width, CV_32F), map_y(height, width, CV_32F);
-    const double kPi = 3.14159265358979323846;
     for (int v = 0; v < height; ++v) {
       const double elevation_rad = geometry.ElevationOfRow(v + 0.5);
       const float source_row = static_cast<float>((0.5 * kPi - elevation_rad) / kPi * (width / 2) - 0.5);

@@ -12,14 +12,13 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "io/interrupt.h"
-#include "stitch/camera_frames.h"
+#include "core/camera_frames.h"
+#include "core/units.h"
 #include "stitch/fast_math.h"
 
 namespace orientrack::stitch {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kFramesPerBatch = 16;
 
 bool OptionFail(const std::string& field, double value, const char* rule, std::string* error) {
@@ -213,7 +212,7 @@ bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
   for (int64_t first = 0; first < num_frames; first += kFramesPerBatch) {
     const int count = static_cast<int>(std::min<int64_t>(kFramesPerBatch, num_frames - first));
     for (int j = 0; j < count; ++j) {
-      if (InterruptRequested()) {
+      if (IsCancelled(options.cancelled)) {
         *error = "interrupted";
         return false;
       }
@@ -240,7 +239,7 @@ bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
     }
     std::vector<const uint8_t*> sources(count);
     for (int j = 0; j < count; ++j) sources[j] = buffers[j].data();
-    detail::StoreFrames(sources, first, 0, rows, &camera_recording->frames);
+    StoreFrames(sources, first, 0, rows, &camera_recording->frames);
   }
   report->frames = num_frames;
   report->supersampling = s;

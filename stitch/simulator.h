@@ -14,7 +14,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "io/recordings.h"
+#include "core/cancellation.h"
+#include "core/recordings.h"
 #include "stitch/camera_model.h"
 
 namespace orientrack::stitch {
@@ -31,6 +32,8 @@ struct RenderOptions {
   int num_threads = 0;        // 0 = all hardware threads. Default 0.
   // Called after each frame with (frames done, total frames); may be empty.
   std::function<void(int64_t, int64_t)> progress;
+  // Polled before each frame; when it returns true rendering stops with "interrupted". May be empty.
+  CancelledCallback cancelled;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 
@@ -48,7 +51,7 @@ struct RenderReport {
 
 // world_rgb: CV_8UC3 RGB, 2:1 equirectangular. The output holds uint8 (rows, cols, 3, K) RGB
 // frames in C order (the course's layout) and their timestamps. Fails (with *error) on invalid
-// options, an empty/one-sample trajectory, InterruptRequested() ("interrupted") and OpenCV errors.
+// options, an empty/one-sample trajectory, options.cancelled ("interrupted") and OpenCV errors.
 [[nodiscard]] bool RenderCameraFrames(const cv::Mat& world_rgb, const Trajectory& trajectory,
                                       const RenderOptions& options, CameraRecording* camera,
                                       RenderReport* report, std::string* error);

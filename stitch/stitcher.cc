@@ -17,8 +17,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "io/atomic_file.h"
-#include "io/interrupt.h"
+#include "core/atomic_file.h"
+#include "core/camera_frames.h"
+#include "core/units.h"
 #include "stitch/camera_frames.h"
 #include "stitch/multiband.h"
 #include "stitch/warp.h"
@@ -26,7 +27,6 @@
 namespace orientrack::stitch {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kRowInterleave = 4;  // rows per thread stripe: threads never write the same row
 constexpr int kAccumulateBandRows = 16;  // the same for kAverage / kFeather
 constexpr size_t kMaxSkippedListed = 1000;
@@ -177,7 +177,7 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
   const CameraModel camera(options.camera);
   if (!ValidateCameraRecording(camera_recording, camera, error)) return false;
   const PanoramaGeometry geometry(options.projection, options.width_px,
-                                  options.cylindrical_max_elevation_deg * kPi / 180.0);
+                                  options.cylindrical_max_elevation_deg * kDegToRad);
   const int width = geometry.width_px(), height = geometry.height_px();
   const int rows = camera.rows(), cols = camera.cols();
   int num_threads = options.num_threads;
@@ -233,7 +233,7 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
   // Padded: the bilinear sampler reads 4 bytes per 3-byte pixel.
   std::vector<std::vector<uint8_t>> buffers(batch, std::vector<uint8_t>(frame_bytes + 16));
   for (int64_t first = 0; first < num_frames; first += batch) {
-    if (InterruptRequested()) {
+    if (IsCancelled(options.cancelled)) {
       *error = "interrupted";
       return false;
     }
@@ -243,7 +243,7 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
     std::vector<detail::FrameWarp> batch_warps(count);
     RunParallel(num_threads, [&](int t) {
       const int row_begin = rows * t / num_threads, row_end = rows * (t + 1) / num_threads;
-      detail::ExtractFrames(camera_recording.frames, first, destinations, row_begin, row_end);
+      ExtractFrames(camera_recording.frames, first, destinations, row_begin, row_end);
       for (int j = t; j < count; j += num_threads) {
         if (usable[first + j]) {
           batch_warps[j] =

@@ -17,7 +17,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "io/recordings.h"
+#include "core/cancellation.h"
+#include "core/recordings.h"
 #include "stitch/camera_model.h"
 #include "stitch/panorama_geometry.h"
 
@@ -46,6 +47,9 @@ struct StitchOptions {
   int frames_per_batch = 16;    // frames unpacked at a time, in [1, 256]. Default 16.
   // Called after each batch with (frames done, total frames); may be empty.
   std::function<void(int64_t, int64_t)> progress;
+  // Polled between batches of frames; when it returns true the stitch stops with "interrupted".
+  // May be empty.
+  CancelledCallback cancelled;
   // On failure sets *error, e.g. "StitchOptions::width_px = 1001: must be even and in [8, 65536]".
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
@@ -64,7 +68,7 @@ struct StitchReport {
 // panorama_rgba: CV_8UC4 in R, G, B, A order; alpha 255 where any frame contributed, else 0
 // (colour 0 there). The camera must be valid for options.camera (ValidateCameraRecording).
 // Fails on invalid options, bad frames, when no frame lies within the trajectory, on
-// InterruptRequested() ("interrupted") and on OpenCV errors (in words, nothing thrown).
+// options.cancelled ("interrupted") and on OpenCV errors (in words, nothing thrown).
 [[nodiscard]] bool StitchPanorama(const CameraRecording& camera, const Trajectory& trajectory,
                                   const StitchOptions& options, cv::Mat* panorama_rgba,
                                   StitchReport* report, std::string* error);

@@ -9,11 +9,11 @@
 #include <emmintrin.h>
 #endif
 
+#include "core/units.h"
 #include "stitch/fast_math.h"
 
 namespace orientrack::stitch::detail {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kBoundarySamplesPerEdge = 64;
 constexpr double kMarginPx = 3.0;
 // Interpolation only where the camera ray is within ~75 deg of the optical axis: the mapping is

@@ -1,24 +1,46 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# One GoogleTest executable per tests/*_test.cc.
-file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
-foreach(source ${test_sources})
-  get_filename_component(name ${source} NAME_WE)
-  add_executable(${name} ${source})
+# orientrack_test(NAME LIBS...): tests/NAME.cc linked with the module it tests (plus io where it
+# reads the shared recordings), so that the dependency graph stays visible.
+function(orientrack_test name)
+  add_executable(${name} ${name}.cc)
   target_compile_options(${name} PRIVATE ${ORIENTRACK_WARNINGS})
-  target_link_libraries(${name} PRIVATE orientrack_all GTest::gtest GTest::gmock GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
       ORIENTRACK_SHARED_DATA_DIR="${ORIENTRACK_SHARED_DATA_DIR}"
       ORIENTRACK_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
       ORIENTRACK_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-endforeach()
+endfunction()
+
+# core
+orientrack_test(atomic_file_test orientrack_core)
+orientrack_test(nd_array_test orientrack_core)
+orientrack_test(static_detector_test orientrack_core)
+orientrack_test(calibration_test orientrack_core orientrack_io)
+# io
+orientrack_test(bad_inputs_test orientrack_io)
+orientrack_test(csv_test orientrack_io)
+orientrack_test(json_test orientrack_io)
+orientrack_test(load_test orientrack_io)
+orientrack_test(mat_file_test orientrack_io)
+orientrack_test(pickle_reader_test orientrack_io)
+orientrack_test(pickle_writer_test orientrack_io)
+# manifold, residuals, estimator, eval
+orientrack_test(so3_manifold_test orientrack_manifold)
+orientrack_test(residuals_test orientrack_residuals)
+orientrack_test(estimator_test orientrack_estimator)
+orientrack_test(metrics_test orientrack_eval)
+# stitch
+orientrack_test(camera_model_test orientrack_stitch)
+orientrack_test(panorama_test orientrack_stitch)
+orientrack_test(camera_simulator_test orientrack_stitch orientrack_io)
+# tools
+orientrack_test(interrupt_test orientrack_tools)
 
 # Shell-level tests of the tools (exit codes, messages, no partial outputs).
-file(GLOB script_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.sh)
-foreach(script ${script_tests})
-  get_filename_component(name ${script} NAME_WE)
-  add_test(NAME ${name} COMMAND bash ${script} ${CMAKE_BINARY_DIR}/bin ${ORIENTRACK_SHARED_DATA_DIR})
-endforeach()
+add_test(NAME tools_bad_input_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_bad_input_test.sh ${CMAKE_BINARY_DIR}/bin
+                 ${ORIENTRACK_SHARED_DATA_DIR})

@@ -1,4 +1,4 @@
-#include "io/atomic_file.h"
+#include "core/atomic_file.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -9,7 +9,6 @@
 #include <fstream>
 #include <string>
 
-#include "io/interrupt.h"
 
 namespace orientrack {
 namespace {
@@ -90,13 +89,6 @@ TEST(AtomicFileWriter, RenameOntoAFolderFailsAndRemovesTheTemporaryFile) {
   EXPECT_THAT(error, HasSubstr(path + ": cannot rename"));
   EXPECT_THAT(error, HasSubstr("Is a directory"));
   EXPECT_FALSE(Exists(TempOf(path)));
-}
-
-TEST(Interrupt, SignalSetsTheFlag) {
-  InstallInterruptHandler();
-  EXPECT_FALSE(InterruptRequested());
-  std::raise(SIGINT);
-  EXPECT_TRUE(InterruptRequested());
 }
 
 }  // namespace

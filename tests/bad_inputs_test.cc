@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "io/calibration.h"
+#include "core/calibration.h"
 #include "io/load.h"
 #include "io/mat_file.h"
 #include "io/pickle.h"

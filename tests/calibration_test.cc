@@ -1,4 +1,5 @@
-#include "io/calibration.h"
+#include "core/calibration.h"
+#include "core/units.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -19,7 +20,7 @@ using ::testing::HasSubstr;
 constexpr double kRateHz = 100.0;
 // ece276a nominal scales.
 constexpr double kAccelGPerCount = 3300.0 / 1023.0 / 330.0;  // ADXL335 at 3.3 V
-constexpr double kGyroRadSPerCount = 3300.0 / 1023.0 / 3.33 * M_PI / 180.0;
+constexpr double kGyroRadSPerCount = 3300.0 / 1023.0 / 3.33 * kPi / 180.0;
 
 // Known biases in file row order [Ax, Ay, Az, Wz, Wx, Wy].
 const double kBias[6] = {511.0, 501.0, 510.0, 370.0, 374.0, 376.0};
@@ -34,7 +35,7 @@ void SyntheticTruth(int k, Eigen::Vector3d* gyro_rad_s, Eigen::Vector3d* accel_g
     *accel_g = Eigen::Vector3d(0, 0, 1);
     return;
   }
-  const double wobble = std::sin(2.0 * M_PI * 3.0 * t);
+  const double wobble = std::sin(2.0 * kPi * 3.0 * t);
   *gyro_rad_s = Eigen::Vector3d(0.5 + 0.3 * wobble, 0.0, 0.0);
   *accel_g = Eigen::Vector3d(0.1 + 0.05 * wobble, -0.2, 0.9);
 }

@@ -1,3 +1,4 @@
+#include "core/units.h"
 #include "stitch/camera_model.h"
 
 #include <cmath>
@@ -11,7 +12,6 @@
 namespace orientrack::stitch {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 constexpr double kToleranceRad = 1e-12;
 constexpr double kTolerancePx = 1e-9;

@@ -7,14 +7,16 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "io/recordings.h"
+#include "core/camera_frames.h"
+#include "core/recordings.h"
+#include "core/units.h"
+#include "io/camera_files.h"
 #include "stitch/camera_frames.h"
 #include "stitch/simulator.h"
 
 namespace orientrack::stitch {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 Trajectory IdentityTrajectory(double t0_s, double t1_s) {
   Trajectory trajectory;
@@ -158,7 +160,7 @@ TEST(ExtractFrames, MatchesElementAccessInBothMemoryOrders) {
       std::vector<uint8_t*> destinations;
       for (auto& buffer : buffers) destinations.push_back(buffer.data());
       const int64_t first = 17;
-      detail::ExtractFrames(camera.frames, first, destinations, 0, 6);
+      ExtractFrames(camera.frames, first, destinations, 0, 6);
       for (int j = 0; j < count; ++j) {
         for (int64_t r = 0; r < 6; ++r) {
           for (int64_t c = 0; c < 16; ++c) {
@@ -173,7 +175,7 @@ TEST(ExtractFrames, MatchesElementAccessInBothMemoryOrders) {
       CameraRecording copy = MakeCameraRecording(6, 16, 37);
       copy.frames.fortran_order = fortran_order;
       std::vector<const uint8_t*> sources(destinations.begin(), destinations.end());
-      detail::StoreFrames(sources, first, 0, 6, &copy.frames);
+      StoreFrames(sources, first, 0, 6, &copy.frames);
       EXPECT_EQ(Pixel(copy, 3, 9, 1, first + count - 1), Pixel(camera, 3, 9, 1, first + count - 1));
     }
   }

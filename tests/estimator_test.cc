@@ -1,4 +1,5 @@
 // The estimator on synthetic IMU data made from a known trajectory.
+#include "core/units.h"
 #include "estimator/estimator.h"
 
 #include <cmath>
@@ -7,13 +8,13 @@
 
 #include <gtest/gtest.h>
 
+#include "core/quaternion.h"
 #include "estimator/preintegration.h"
-#include "manifold/quaternion.h"
 
 namespace orientrack {
 namespace {
 
-constexpr double kDegPerRad = 180.0 / M_PI;
+constexpr double kDegPerRad = kRadToDeg;
 
 struct Synthetic {
   ImuRecording imu;
@@ -128,6 +129,21 @@ TEST(EstimateTrajectory, PgdLowersTheCostMonotonicallyWithASmallStep) {
     EXPECT_LE(result.iteration_costs[k], result.iteration_costs[k - 1]) << "iteration " << k;
   }
   EXPECT_LT(result.final_cost, result.initial_cost);
+}
+
+TEST(EstimateTrajectory, StopsWithInterruptedWhenTheCallerCancels) {
+  const Synthetic s = MakeSynthetic(10.0, Eigen::Vector3d(0.003, 0, 0), 0.002, 0.01, 5);
+  std::string error;
+  for (const Backend backend : {Backend::kCeresLm, Backend::kPgd}) {
+    EstimatorOptions options;
+    options.backend = backend;
+    int polls = 0;
+    options.cancelled = [&polls] { return ++polls >= 2; };
+    EstimatorResult result;
+    EXPECT_FALSE(EstimateTrajectory(s.imu, options, &result, &error)) << BackendName(backend);
+    EXPECT_EQ(error, "interrupted") << BackendName(backend);
+    EXPECT_GE(polls, 2);
+  }
 }
 
 TEST(EstimateTrajectory, HandlesAGapInTheRecording) {

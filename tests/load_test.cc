@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "core/quaternion.h"
 #include "io/csv.h"
 #include "io/mat_file.h"
 #include "io/pickle.h"
-#include "manifold/quaternion.h"
 #include "tests/test_data.h"
 
 namespace orientrack {

@@ -1,3 +1,4 @@
+#include "core/units.h"
 #include "eval/metrics.h"
 
 #include <gmock/gmock.h>
@@ -11,15 +12,14 @@
 #include <string>
 #include <vector>
 
+#include "core/quaternion.h"
 #include "eval/plots.h"
-#include "manifold/quaternion.h"
 
 namespace orientrack {
 namespace {
 
 using ::testing::HasSubstr;
 
-constexpr double kDegToRad = M_PI / 180.0;
 constexpr double kToleranceDeg = 1e-9;
 constexpr double kDtS = 0.01;
 

@@ -8,7 +8,9 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "io/recordings.h"
+#include "core/camera_frames.h"
+#include "core/recordings.h"
+#include "core/units.h"
 #include "stitch/camera_frames.h"
 #include "stitch/quality.h"
 #include "stitch/simulator.h"
@@ -18,7 +20,6 @@
 namespace orientrack::stitch {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 
 // A smooth coloured checkerboard on the sphere (12 x 6 squares of 30 deg), equirectangular,

@@ -7,7 +7,7 @@
 #include <ceres/cost_function.h>
 #include <gtest/gtest.h>
 
-#include "manifold/quaternion.h"
+#include "core/quaternion.h"
 #include "manifold/so3_manifold.h"
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"

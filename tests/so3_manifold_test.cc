@@ -5,7 +5,7 @@
 #include <ceres/manifold_test_utils.h>
 #include <gtest/gtest.h>
 
-#include "manifold/quaternion.h"
+#include "core/quaternion.h"
 
 namespace orientrack {
 namespace {

@@ -5,7 +5,7 @@
 #include <random>
 #include <string>
 
-#include "io/calibration.h"
+#include "core/calibration.h"
 
 namespace orientrack {
 namespace {

@@ -180,7 +180,7 @@ check_accepts() {
   fi
 }
 
-# check_interrupted DELAY_S TOOL ARGS...: SIGINT after DELAY_S; must exit non-zero within 10 s
+# check_interrupted DELAY_S TOOL ARGS...: SIGINT after DELAY_S; must exit 130 within 10 s
 # of the signal and leave nothing behind.
 check_interrupted() {
   local delay=$1 tool=$2
@@ -191,6 +191,8 @@ check_interrupted() {
     report FAIL "$label" "finished before the signal: make the run longer"
   elif ((status == 137)); then
     report FAIL "$label" "still running 10 s after SIGINT"
+  elif ((status != 130)); then
+    report FAIL "$label" "exit $status: an interrupted run exits 130"
   elif [[ -n $left ]]; then
     report FAIL "$label" "exit $status, left behind: $left"
   else

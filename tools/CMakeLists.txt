@@ -1,10 +1,14 @@
-# One executable per tools/*.cc; tools only parse flags and call the libraries.
-add_library(orientrack_all INTERFACE)
-target_link_libraries(orientrack_all INTERFACE orientrack_io orientrack_manifold orientrack_estimator
-                      orientrack_eval orientrack_stitch gflags glog::glog)
-file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-foreach(source ${tool_sources})
-  get_filename_component(name ${source} NAME_WE)
-  orientrack_tool(${name} ${source})
-  target_link_libraries(${name} PRIVATE orientrack_all)
-endforeach()
+# Command-line tools: they parse flags and call the libraries. orientrack_tools holds what only
+# tools share: exit statuses and failure messages (cli.h), flag parsing, the Ctrl-C handler.
+orientrack_library(orientrack_tools SOURCES interrupt.cc DEPS gflags glog::glog)
+
+function(orientrack_cli name)
+  orientrack_tool(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE orientrack_tools ${ARGN})
+endfunction()
+
+orientrack_cli(calibrate_imu orientrack_io)
+orientrack_cli(solve_trajectory orientrack_io orientrack_estimator)
+orientrack_cli(evaluate_trajectory orientrack_io orientrack_eval)
+orientrack_cli(render_camera_frames orientrack_io orientrack_stitch)
+orientrack_cli(stitch_panorama orientrack_io orientrack_stitch)

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "io/calibration.h"
-#include "io/cli.h"
+#include "core/calibration.h"
 #include "io/load.h"
+#include "tools/cli.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(imu, "",
@@ -132,7 +132,7 @@ int Run() {
 
   std::vector<Result> results;
   for (const std::string& path : paths) {
-    if (InterruptRequested()) return Fail(kTool, "interrupted");
+    if (InterruptRequested()) return FailInterrupted(kTool);
     Result result;
     result.path = path;
     ImuRecording imu;

@@ -10,7 +10,7 @@
 #include <gflags/gflags.h>
 
 #include "estimator/estimator_options.h"
-#include "io/cli.h"
+#include "tools/cli.h"
 
 DEFINE_string(backend, "ceres_lm", "Solver: ceres_lm, ceres_dogleg, pgd (the seed's projected "
                                    "gradient descent), gyro (integration only).");

@@ -17,13 +17,14 @@
 #include <string>
 #include <vector>
 
+#include "core/atomic_file.h"
+#include "core/quaternion.h"
+#include "core/units.h"
 #include "eval/metrics.h"
 #include "eval/plots.h"
-#include "io/atomic_file.h"
-#include "io/cli.h"
 #include "io/json.h"
 #include "io/load.h"
-#include "manifold/quaternion.h"
+#include "tools/cli.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(trajectory, "",
@@ -44,7 +45,6 @@ namespace orientrack {
 namespace {
 
 constexpr char kToolName[] = "evaluate_trajectory";
-constexpr double kRadToDeg = 180.0 / M_PI;
 
 struct Flags {
   std::string trajectory;

@@ -10,13 +10,13 @@
 
 #include <gflags/gflags.h>
 
-#include "tools/tool_flags.h"
-#include "io/cli.h"
-#include "io/interrupt.h"
+#include "io/camera_files.h"
 #include "io/json.h"
 #include "io/load.h"
-#include "stitch/camera_frames.h"
 #include "stitch/simulator.h"
+#include "tools/cli.h"
+#include "tools/interrupt.h"
+#include "tools/tool_flags.h"
 
 DEFINE_string(world, "", "equirectangular world photograph (2:1)");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
@@ -85,13 +85,15 @@ int Run() {
   };
   CameraRecording camera;
   stitch::RenderReport report;
+  options.cancelled = InterruptRequested;
   if (!stitch::RenderCameraFrames(world, trajectory, options, &camera, &report, &error)) {
+    if (InterruptRequested()) return FailInterrupted(kTool);
     return Fail(kTool, FLAGS_world + ": " + error);
   }
-  if (InterruptRequested()) return Fail(kTool, "interrupted; no output written");
+  if (InterruptRequested()) return FailInterrupted(kTool);
   const bool folder = FLAGS_out.back() == '/' || IsDirectory(FLAGS_out);
-  if (folder ? !stitch::WriteCameraFolder(FLAGS_out, camera, &error)
-             : !stitch::WriteCameraPickle(FLAGS_out, camera, &error)) {
+  if (folder ? !WriteCameraFolder(FLAGS_out, camera, &error)
+             : !WriteCameraPickle(FLAGS_out, camera, &error)) {
     return Fail(kTool, error);
   }
   JsonObject summary;

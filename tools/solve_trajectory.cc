@@ -2,14 +2,14 @@
 #include <cstdio>
 #include <string>
 
+#include "core/atomic_file.h"
 #include "estimator/estimator.h"
-#include "io/atomic_file.h"
-#include "io/cli.h"
 #include "io/csv.h"
-#include "io/interrupt.h"
 #include "io/json.h"
 #include "io/load.h"
+#include "tools/cli.h"
 #include "tools/estimator_flags.h"
+#include "tools/interrupt.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(imu, "", "IMU recording: imuRawN.p / .mat (raw counts), a BROAD trial .mat, or a CSV "
@@ -96,8 +96,10 @@ int Run() {
   const ProgressCallback progress = [](int iteration, double cost) {
     if (!FLAGS_quiet) std::fprintf(stderr, "%s: iteration %3d  cost %.6e\n", kTool, iteration, cost);
   };
+  options.cancelled = InterruptRequested;
   EstimatorResult result;
   if (!EstimateTrajectory(imu, options, &result, &error, progress)) {
+    if (InterruptRequested()) return FailInterrupted(kTool);
     return Fail(kTool, FLAGS_imu + ": " + error);
   }
   if (!WriteTrajectoryCsv(FLAGS_out, result.trajectory, &error)) return Fail(kTool, error);

@@ -9,14 +9,15 @@
 
 #include <gflags/gflags.h>
 
-#include "tools/tool_flags.h"
-#include "io/atomic_file.h"
-#include "io/cli.h"
-#include "io/interrupt.h"
+#include "core/atomic_file.h"
+#include "io/camera_files.h"
 #include "io/json.h"
 #include "io/load.h"
 #include "stitch/camera_frames.h"
 #include "stitch/stitcher.h"
+#include "tools/cli.h"
+#include "tools/interrupt.h"
+#include "tools/tool_flags.h"
 
 DEFINE_string(cam, "", "camera frames: camN.p, or a folder of images with timestamps.csv");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
@@ -67,7 +68,7 @@ int Run() {
 
   const auto read_start = std::chrono::steady_clock::now();
   CameraRecording camera;
-  if (!stitch::LoadCameraFrames(FLAGS_cam, &camera, &error)) return Fail(kTool, error);
+  if (!LoadCameraFrames(FLAGS_cam, &camera, &error)) return Fail(kTool, error);
   if (camera.source.empty()) camera.source = FLAGS_cam;
   Trajectory trajectory;
   if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
@@ -90,7 +91,9 @@ int Run() {
   };
   cv::Mat panorama;
   stitch::StitchReport report;
+  options.cancelled = InterruptRequested;
   if (!stitch::StitchPanorama(camera, trajectory, options, &panorama, &report, &error)) {
+    if (InterruptRequested()) return FailInterrupted(kTool);
     // Errors about the recording already name it; the others get the file prepended.
     return Fail(kTool, error.rfind(camera.source, 0) == 0 ? error : camera.source + ": " + error);
   }
@@ -99,7 +102,7 @@ int Run() {
                  kTool, static_cast<long long>(report.frames_skipped),
                  static_cast<long long>(report.frames));
   }
-  if (InterruptRequested()) return Fail(kTool, "interrupted; no output written");
+  if (InterruptRequested()) return FailInterrupted(kTool);
   if (!stitch::WritePanoramaPng(FLAGS_out, panorama, &error)) return Fail(kTool, error);
 
   JsonObject summary;

@@ -14,8 +14,8 @@
 
 #include <gflags/gflags.h>
 
-#include "io/cli.h"
-#include "io/interrupt.h"
+#include "tools/cli.h"
+#include "tools/interrupt.h"
 
 namespace orientrack {
 

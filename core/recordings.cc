@@ -1,9 +1,9 @@
-#include "io/recordings.h"
+#include "core/recordings.h"
 
 #include <algorithm>
 #include <iterator>
 
-#include "manifold/quaternion.h"
+#include "core/quaternion.h"
 
 namespace orientrack {
 

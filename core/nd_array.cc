@@ -1,4 +1,4 @@
-#include "io/nd_array.h"
+#include "core/nd_array.h"
 
 #include <cstdio>
 #include <cstdlib>

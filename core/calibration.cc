@@ -1,4 +1,4 @@
-#include "io/calibration.h"
+#include "core/calibration.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,10 +6,11 @@
 #include <string>
 #include <vector>
 
+#include "core/units.h"
+
 namespace orientrack {
 namespace {
 
-constexpr double kDegToRad = M_PI / 180.0;
 
 std::string Number(double value) {
   char buffer[64];

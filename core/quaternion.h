@@ -3,15 +3,15 @@
 // Hamilton quaternions (ij = k), unit norm, active rotation: v_world = q_world_imu * v_imu.
 // In memory (Ceres parameter blocks, Eigen::Map, Eigen::Quaternion::coeffs()) the order is
 // Eigen's [x, y, z, w]; in files and logs it is [w, x, y, z] (columns qw,qx,qy,qz).
-// Only io code converts between the two (io/trajectory_csv.h, io/ground_truth.h).
+// Only io code converts between the two (io/csv.cc, io/load.cc).
 //
 // Frames: world z up (gravity along -z), body x forward, y left, z up.
 // Tangent vectors are rotation vectors in radians (full angle, not half angle), applied on the
 // right: q_world_imu * Exp(delta_imu).
 //
 // Every function here is templated so that it works with double and with ceres::Jet.
-#ifndef ORIENTRACK_MANIFOLD_QUATERNION_H_
-#define ORIENTRACK_MANIFOLD_QUATERNION_H_
+#ifndef ORIENTRACK_CORE_QUATERNION_H_
+#define ORIENTRACK_CORE_QUATERNION_H_
 
 #include <algorithm>
 #include <cmath>
@@ -139,4 +139,4 @@ inline Eigen::Vector3d RollPitchYaw(const Eigen::Quaterniond& q_world_imu) {
 
 }  // namespace orientrack
 
-#endif  // ORIENTRACK_MANIFOLD_QUATERNION_H_
+#endif  // ORIENTRACK_CORE_QUATERNION_H_

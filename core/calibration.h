@@ -18,13 +18,13 @@
 // - fewer samples than the static detector's window needs is an error.
 // Static period: the detector (DetectStaticPeriod) runs on bias-free data, so raw counts are first
 // scaled with the nominal sensitivities (a standard deviation does not depend on the bias).
-#ifndef ORIENTRACK_IO_CALIBRATION_H_
-#define ORIENTRACK_IO_CALIBRATION_H_
+#ifndef ORIENTRACK_CORE_CALIBRATION_H_
+#define ORIENTRACK_CORE_CALIBRATION_H_
 
 #include <Eigen/Core>
 #include <string>
 
-#include "io/recordings.h"
+#include "core/recordings.h"
 
 namespace orientrack {
 
@@ -57,7 +57,6 @@ struct SensorDescription {
 
 // Intervals longer than this many median intervals count as gaps.
 constexpr double kGapFactor = 5.0;
-constexpr double kStandardGravityMS2 = 9.80665;
 
 // Built-in presets: "ece276a" (the course's board) and "si" (already rad/s and m/s^2).
 // Returns false for an unknown name.
@@ -137,4 +136,4 @@ struct CalibrationReport {
 
 }  // namespace orientrack
 
-#endif  // ORIENTRACK_IO_CALIBRATION_H_
+#endif  // ORIENTRACK_CORE_CALIBRATION_H_

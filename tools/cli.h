@@ -1,7 +1,7 @@
 // What every command-line tool shares: how it fails, and how it shows progress.
-// Exit status: 0 success, 1 bad input file or failed run, 2 bad flags.
-#ifndef ORIENTRACK_IO_CLI_H_
-#define ORIENTRACK_IO_CLI_H_
+// Exit status: 0 success, 1 bad input file or failed run, 2 bad flags, 130 interrupted.
+#ifndef ORIENTRACK_TOOLS_CLI_H_
+#define ORIENTRACK_TOOLS_CLI_H_
 
 #include <cstdio>
 #include <string>
@@ -11,6 +11,14 @@ namespace orientrack {
 
 constexpr int kExitBadInput = 1;
 constexpr int kExitBadFlags = 2;
+// Stopped by Ctrl-C or SIGTERM (the shell's 128 + SIGINT); no output was written.
+constexpr int kExitInterrupted = 130;
+
+// "tool: interrupted; no output written" on stderr; returns kExitInterrupted.
+inline int FailInterrupted(const char* tool) {
+  std::fprintf(stderr, "%s: interrupted; no output written\n", tool);
+  return kExitInterrupted;
+}
 
 // "tool: error: message" on stderr; returns kExitBadInput.
 inline int Fail(const char* tool, const std::string& message) {
@@ -57,4 +65,4 @@ inline std::vector<std::string> SplitCommaList(const std::string& text) {
 
 }  // namespace orientrack
 
-#endif  // ORIENTRACK_IO_CLI_H_
+#endif  // ORIENTRACK_TOOLS_CLI_H_

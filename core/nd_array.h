@@ -1,7 +1,7 @@
 // A typed n-dimensional array as numpy and MATLAB files hold it: the common currency of the
 // pickle and MATLAB readers.
-#ifndef ORIENTRACK_IO_ND_ARRAY_H_
-#define ORIENTRACK_IO_ND_ARRAY_H_
+#ifndef ORIENTRACK_CORE_ND_ARRAY_H_
+#define ORIENTRACK_CORE_ND_ARRAY_H_
 
 #include <cstdint>
 #include <map>
@@ -39,4 +39,4 @@ using ArrayDict = std::map<std::string, NdArray>;
 
 }  // namespace orientrack
 
-#endif  // ORIENTRACK_IO_ND_ARRAY_H_
+#endif  // ORIENTRACK_CORE_ND_ARRAY_H_

@@ -1,4 +1,4 @@
-#include "io/interrupt.h"
+#include "tools/interrupt.h"
 
 #include <csignal>
 

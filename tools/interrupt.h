@@ -1,7 +1,7 @@
 // Ctrl-C for long runs: the handler only sets a flag; loops poll it, return an error, and the
 // AtomicFileWriter destructors remove their temporary files. No partial outputs remain.
-#ifndef ORIENTRACK_IO_INTERRUPT_H_
-#define ORIENTRACK_IO_INTERRUPT_H_
+#ifndef ORIENTRACK_TOOLS_INTERRUPT_H_
+#define ORIENTRACK_TOOLS_INTERRUPT_H_
 
 namespace orientrack {
 
@@ -10,4 +10,4 @@ bool InterruptRequested();
 
 }  // namespace orientrack
 
-#endif  // ORIENTRACK_IO_INTERRUPT_H_
+#endif  // ORIENTRACK_TOOLS_INTERRUPT_H_

@@ -1,6 +1,6 @@
 // Recordings as plain types, independent of the file they came from.
-#ifndef ORIENTRACK_IO_RECORDINGS_H_
-#define ORIENTRACK_IO_RECORDINGS_H_
+#ifndef ORIENTRACK_CORE_RECORDINGS_H_
+#define ORIENTRACK_CORE_RECORDINGS_H_
 
 #include <cstdint>
 #include <string>
@@ -10,7 +10,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/StdVector>
 
-#include "io/nd_array.h"
+#include "core/nd_array.h"
 
 namespace orientrack {
 
@@ -64,4 +64,4 @@ struct CameraRecording {
 
 }  // namespace orientrack
 
-#endif  // ORIENTRACK_IO_RECORDINGS_H_
+#endif  // ORIENTRACK_CORE_RECORDINGS_H_

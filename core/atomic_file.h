@@ -1,6 +1,6 @@
 // Never leave a half-written output: write to a temporary file in the same folder, then rename.
-#ifndef ORIENTRACK_IO_ATOMIC_FILE_H_
-#define ORIENTRACK_IO_ATOMIC_FILE_H_
+#ifndef ORIENTRACK_CORE_ATOMIC_FILE_H_
+#define ORIENTRACK_CORE_ATOMIC_FILE_H_
 
 #include <fstream>
 #include <string>
@@ -31,4 +31,4 @@ class AtomicFileWriter {
 
 }  // namespace orientrack
 
-#endif  // ORIENTRACK_IO_ATOMIC_FILE_H_
+#endif  // ORIENTRACK_CORE_ATOMIC_FILE_H_

@@ -1,0 +1,5 @@
+# The domain under everything: recording types, units and constants, rotation maths (Eigen only),
+# sensor calibration with the rest detector, frame access, atomic file writes, cancellation.
+orientrack_library(orientrack_core
+                   SOURCES atomic_file.cc calibration.cc camera_frames.cc nd_array.cc recordings.cc
+                   DEPS Eigen3::Eigen)

@@ -1,0 +1,29 @@
+// Frame access for CameraRecording (uint8 (rows, cols, 3, K), RGB): making an empty recording and
+// copying frames in and out of interleaved RGB buffers, one small batch at a time (the stitcher,
+// the simulator, the vision front end and the camera file formats stream through these).
+#ifndef ORIENTRACK_CORE_CAMERA_FRAMES_H_
+#define ORIENTRACK_CORE_CAMERA_FRAMES_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "core/recordings.h"
+
+namespace orientrack {
+
+// An empty (rows, cols, 3, K) uint8 recording in C order (numpy's default, the course's layout).
+CameraRecording MakeCameraRecording(int rows, int cols, int64_t num_frames);
+
+// Copies frames [first, first + dst.size()) of a validated recording into interleaved row-major
+// RGB buffers (rows * cols * 3 bytes each), only image rows [row_begin, row_end). Works for
+// both memory orders; for C order (frame index fastest) it reads each cache line once per batch.
+void ExtractFrames(const NdArray& frames, int64_t first, const std::vector<uint8_t*>& dst,
+                   int row_begin, int row_end);
+
+// The inverse: stores interleaved RGB buffers as frames [first, first + src.size()).
+void StoreFrames(const std::vector<const uint8_t*>& src, int64_t first, int row_begin,
+                 int row_end, NdArray* frames);
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_CORE_CAMERA_FRAMES_H_

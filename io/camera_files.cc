@@ -1,0 +1,220 @@
+#include "io/camera_files.h"
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/atomic_file.h"
+#include "core/camera_frames.h"
+#include "io/load.h"
+#include "io/pickle.h"
+
+namespace orientrack {
+namespace {
+
+bool IsDirectory(const std::string& path) {
+  struct stat info;
+  return stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode);
+}
+
+std::string JoinPath(const std::string& folder, const std::string& name) {
+  if (!folder.empty() && folder.back() == '/') return folder + name;
+  return folder + "/" + name;
+}
+
+std::string Trim(const std::string& text) {
+  const size_t begin = text.find_first_not_of(" \t\r");
+  if (begin == std::string::npos) return "";
+  const size_t end = text.find_last_not_of(" \t\r");
+  return text.substr(begin, end - begin + 1);
+}
+
+bool ReadTimestampsCsv(const std::string& path, std::vector<std::string>* names,
+                       std::vector<double>* timestamps_s, std::string* error) {
+  std::ifstream in(path);
+  if (!in) {
+    *error = path + ": cannot open (a camera folder needs timestamps.csv with header frame,t)";
+    return false;
+  }
+  std::string line;
+  int line_number = 0;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    ++line_number;
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty() || trimmed[0] == '#') continue;
+    if (!header_seen) {
+      if (trimmed != "frame,t") {
+        *error = path + ": line " + std::to_string(line_number) + ": expected header 'frame,t', got '" +
+                 trimmed + "'";
+        return false;
+      }
+      header_seen = true;
+      continue;
+    }
+    const size_t comma = trimmed.find(',');
+    if (comma == std::string::npos || trimmed.find(',', comma + 1) != std::string::npos) {
+      *error = path + ": line " + std::to_string(line_number) + ": expected 2 columns";
+      return false;
+    }
+    const std::string name = Trim(trimmed.substr(0, comma));
+    const std::string t_text = Trim(trimmed.substr(comma + 1));
+    char* end = nullptr;
+    const double t_s = std::strtod(t_text.c_str(), &end);
+    if (t_text.empty() || end == nullptr || *end != '\0' || !std::isfinite(t_s)) {
+      *error = path + ": line " + std::to_string(line_number) + ": field 't': '" + t_text +
+               "' is not a finite number";
+      return false;
+    }
+    if (name.empty()) {
+      *error = path + ": line " + std::to_string(line_number) + ": field 'frame' is empty";
+      return false;
+    }
+    names->push_back(name);
+    timestamps_s->push_back(t_s);
+  }
+  if (!header_seen) {
+    *error = path + ": empty (expected header 'frame,t')";
+    return false;
+  }
+  return true;
+}
+
+std::string FrameFileName(int64_t k) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "frame_%06lld.png", static_cast<long long>(k));
+  return name;
+}
+
+bool ReadCameraFolder(const std::string& folder, CameraRecording* camera, std::string* error) {
+  std::vector<std::string> names;
+  std::vector<double> timestamps_s;
+  const std::string csv_path = JoinPath(folder, "timestamps.csv");
+  if (!ReadTimestampsCsv(csv_path, &names, &timestamps_s, error)) return false;
+  if (names.empty()) {
+    *error = csv_path + ": no frames listed (empty recording)";
+    return false;
+  }
+  int rows = 0, cols = 0;
+  std::vector<uint8_t*> destination(1);
+  for (size_t k = 0; k < names.size(); ++k) {
+    std::string name = names[k];
+    if (name.find_first_not_of("0123456789") == std::string::npos) {  // a bare frame number
+      errno = 0;
+      const long long number = std::strtoll(name.c_str(), nullptr, 10);
+      if (errno == ERANGE) {
+        *error = csv_path + ": frame " + std::to_string(k) + ": frame number '" + name +
+                 "' is out of range";
+        return false;
+      }
+      name = FrameFileName(number);
+    }
+    const std::string image_path = JoinPath(folder, name);
+    struct stat info;
+    if (stat(image_path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) {
+      // Checked here: cv::imread would also print a warning of its own on stderr.
+      *error = image_path + ": cannot read image (missing or not a regular file; listed in " +
+               csv_path + ")";
+      return false;
+    }
+    cv::Mat bgr;
+    try {
+      bgr = cv::imread(image_path, cv::IMREAD_COLOR);
+    } catch (const cv::Exception& e) {
+      *error = image_path + ": cannot read image: " + e.what();
+      return false;
+    }
+    if (bgr.empty()) {
+      *error = image_path + ": cannot read image (missing or not an image)";
+      return false;
+    }
+    if (k == 0) {
+      rows = bgr.rows;
+      cols = bgr.cols;
+      *camera = MakeCameraRecording(rows, cols, static_cast<int64_t>(names.size()));
+    } else if (bgr.rows != rows || bgr.cols != cols) {
+      std::ostringstream message;
+      message << image_path << ": frame size " << bgr.rows << " x " << bgr.cols
+              << " differs from the first frame's " << rows << " x " << cols;
+      *error = message.str();
+      return false;
+    }
+    cv::Mat rgb;
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    if (!rgb.isContinuous()) rgb = rgb.clone();
+    StoreFrames({rgb.ptr<uint8_t>()}, static_cast<int64_t>(k), 0, rows, &camera->frames);
+  }
+  camera->timestamp_s = timestamps_s;
+  camera->source = folder;
+  return true;
+}
+
+}  // namespace
+
+bool LoadCameraFrames(const std::string& path, CameraRecording* camera, std::string* error) {
+  if (IsDirectory(path)) return ReadCameraFolder(path, camera, error);
+  return LoadCameraPickle(path, camera, error);
+}
+
+bool WriteCameraPickle(const std::string& path, const CameraRecording& camera,
+                       std::string* error) {
+  ArrayDict arrays;
+  arrays["cam"] = camera.frames;
+  NdArray ts;
+  ts.dtype = DType::kFloat64;
+  ts.shape = {1, static_cast<int64_t>(camera.timestamp_s.size())};
+  ts.bytes.resize(camera.timestamp_s.size() * sizeof(double));
+  if (!camera.timestamp_s.empty()) {
+    std::memcpy(ts.bytes.data(), camera.timestamp_s.data(), ts.bytes.size());
+  }
+  arrays["ts"] = std::move(ts);
+  return WritePickleProtocol0(path, arrays, error);
+}
+
+bool WriteCameraFolder(const std::string& folder, const CameraRecording& camera,
+                       std::string* error) {
+  if (!IsDirectory(folder) && mkdir(folder.c_str(), 0755) != 0) {
+    *error = folder + ": cannot create folder: " + std::strerror(errno);
+    return false;
+  }
+  const NdArray& frames = camera.frames;
+  const int rows = static_cast<int>(frames.shape[0]);
+  const int cols = static_cast<int>(frames.shape[1]);
+  cv::Mat rgb(rows, cols, CV_8UC3), bgr;
+  std::ostringstream csv;
+  csv << "frame,t\n";
+  for (int64_t k = 0; k < camera.NumFrames(); ++k) {
+    ExtractFrames(frames, k, {rgb.ptr<uint8_t>()}, 0, rows);
+    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+    std::vector<uint8_t> png;
+    try {
+      if (!cv::imencode(".png", bgr, png)) {
+        *error = folder + ": cannot encode frame " + std::to_string(k) + " as PNG";
+        return false;
+      }
+    } catch (const cv::Exception& e) {
+      *error = folder + ": cannot encode frame " + std::to_string(k) + ": " + e.what();
+      return false;
+    }
+    const std::string name = FrameFileName(k);
+    if (!WriteFileAtomically(JoinPath(folder, name), std::string(png.begin(), png.end()), error)) {
+      return false;
+    }
+    char t_text[64];
+    std::snprintf(t_text, sizeof(t_text), "%.9f", camera.timestamp_s[k]);
+    csv << name << "," << t_text << "\n";
+  }
+  return WriteFileAtomically(JoinPath(folder, "timestamps.csv"), csv.str(), error);
+}
+
+}  // namespace orientrack

@@ -1,0 +1,26 @@
+// Camera recordings in and out: the course's camN.p pickle or a folder of images with
+// timestamps.csv (header `frame,t`: an image file name relative to the folder, seconds).
+#ifndef ORIENTRACK_IO_CAMERA_FILES_H_
+#define ORIENTRACK_IO_CAMERA_FILES_H_
+
+#include <string>
+
+#include "core/recordings.h"
+
+namespace orientrack {
+
+// A camN.p file (LoadCameraPickle) or, for a directory, its timestamps.csv and images (read with
+// OpenCV, stored RGB). Errors name the file.
+[[nodiscard]] bool LoadCameraFrames(const std::string& path, CameraRecording* camera,
+                                    std::string* error);
+
+// {'cam': uint8 (rows, cols, 3, K), 'ts': float64 (1, K)} through WritePickleProtocol0 (atomic).
+[[nodiscard]] bool WriteCameraPickle(const std::string& path, const CameraRecording& camera,
+                                     std::string* error);
+// frame_000000.png ... and timestamps.csv in `folder` (created if missing); each file atomic.
+[[nodiscard]] bool WriteCameraFolder(const std::string& folder, const CameraRecording& camera,
+                                     std::string* error);
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_IO_CAMERA_FILES_H_
