@@ -33,6 +33,7 @@ find_package(Ceres 2.0 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs stitching)
 find_package(gflags REQUIRED)
 find_package(glog REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 

@@ -3,7 +3,8 @@ BUILD_DIR ?= build
 JOBS ?= 2
 OUT ?= out/demo
 PACKAGES := cmake g++ make pkg-config libceres-dev libeigen3-dev libgoogle-glog-dev libgflags-dev \
-            libopencv-dev libgtest-dev libgmock-dev libmatio-dev gnuplot-nox
+            libopencv-dev libgtest-dev libgmock-dev libmatio-dev gnuplot-nox \
+            nlohmann-json3-dev
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: deps build test demo bench fuzz sanitize clean

@@ -95,11 +95,12 @@ VelocityWeights MakeVelocityWeights(const EstimatorOptions& options,
   for (size_t k = 0; k + 1 < nodes.size(); ++k) {
     const NodeSegment& node = nodes[k];
     double variance = noise * noise * std::max(node.duration_s, 1e-6);
-    if (node.longest_interval_s > options.max_gap_s) {
+    const double blind_s = GyroBlindIntervalS(node);
+    if (blind_s > options.max_gap_s) {
       // Across a gap or a gyro dropout the samples were summed without knowing how the body
       // turned between them: dv is off by about |dv| times half the unknown turn. Measured on
       // ECE recording 2 (a 1 s dropout): 12 -> 5 LM iterations, inclination 4.09 -> 3.69 deg.
-      const double turn_rad = 0.5 * options.gap_rate_sigma_rad_s * node.longest_interval_s;
+      const double turn_rad = 0.5 * options.gap_rate_sigma_rad_s * blind_s;
       variance += node.delta_v_imu_m_s.squaredNorm() * turn_rad * turn_rad;
     }
     weights.change.push_back(1.0 / std::sqrt(variance));
@@ -159,7 +160,7 @@ class TrajectoryProblem {
                     const std::vector<RestPeriod>& rests, const ImuRecording& imu, int num_knots,
                     const std::vector<Eigen::Quaterniond>& q_init, bool use_manifold)
       : problem_(ProblemOptions()) {
-    const bool seed = options.cost_model == CostModel::kSeed;
+    const bool report_cost = options.cost_model == CostModel::kReport;
     q_.resize(nodes.size());
     for (size_t k = 0; k < nodes.size(); ++k) {
       Eigen::Map<Eigen::Quaterniond>(q_[k].data()) = q_init[k];
@@ -167,16 +168,17 @@ class TrajectoryProblem {
     }
     bias_.assign(num_knots, Eigen::Vector3d::Zero());
     for (auto& b : bias_) problem_.AddParameterBlock(b.data(), 3);
-    AddGyroErrorParameters(options, seed);
+    AddGyroErrorParameters(options, report_cost);
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       const NodeSegment& node = nodes[k];
       double sqrt_info = 1.0;
-      if (!seed) {
+      if (!report_cost) {
         double variance =
             options.gyro_noise_rad_s_sqrt_hz * options.gyro_noise_rad_s_sqrt_hz * node.duration_s;
-        if (node.longest_interval_s > options.max_gap_s) {
-          const double gap_sigma = options.gap_rate_sigma_rad_s * node.longest_interval_s;
+        const double blind_s = GyroBlindIntervalS(node);
+        if (blind_s > options.max_gap_s) {
+          const double gap_sigma = options.gap_rate_sigma_rad_s * blind_s;
           variance += gap_sigma * gap_sigma;
         }
         sqrt_info = 1.0 / std::sqrt(std::max(variance, 1e-18));
@@ -189,19 +191,19 @@ class TrajectoryProblem {
       problem_.AddResidualBlock(motion, nullptr, q_[k].data(), q_[k + 1].data(),
                                 bias_[node.bias_knot].data(), gyro_error_.data());
     }
-    if (!seed && options.accel_model == AccelModel::kVelocity) {
+    if (!report_cost && options.accel_model == AccelModel::kVelocity) {
       const VelocityWeights weights = MakeVelocityWeights(options, nodes);
       Eigen::Matrix<double, 6, 1> sigma;
-      sigma << Eigen::Vector3d::Constant(options.accel_bias_prior_g),
-          Eigen::Vector3d::Constant(options.accel_scale_prior);
+      sigma << Eigen::Vector3d::Constant(options.accel_bias_prior_sigma_g),
+          Eigen::Vector3d::Constant(options.accel_scale_prior_sigma);
       AddErrorParameters(sigma, &accel_error_, &accel_error_manifold_);
       AddVelocityTerms(nodes, weights, InitialVelocities(nodes, q_init, weights),
                        options.analytic_jacobians);
     } else {
-      AddDirectionTerms(options, nodes, seed);
+      AddDirectionTerms(options, nodes, report_cost);
     }
-    AddBiasTerms(options, nodes, rests, imu, num_knots, seed);
-    if (!seed) {
+    AddBiasTerms(options, nodes, rests, imu, num_knots, report_cost);
+    if (!report_cost) {
       problem_.AddResidualBlock(HeadingGaugeResidual::Create(q_init[0], kGaugeSqrtInfo), nullptr,
                                 q_[0].data());
     }
@@ -209,12 +211,12 @@ class TrajectoryProblem {
 
   // The gyro error parameters (GyroErrorBasis in estimator/preintegration.h): scale factors,
   // axis non-orthogonality and the gyro triad's rotation, each group with its prior sigma.
-  void AddGyroErrorParameters(const EstimatorOptions& options, bool seed) {
+  void AddGyroErrorParameters(const EstimatorOptions& options, bool report_cost) {
     Eigen::Matrix<double, 9, 1> sigma = Eigen::Matrix<double, 9, 1>::Zero();
-    if (!seed) {
-      sigma << Eigen::Vector3d::Constant(options.gyro_scale_prior),
-          Eigen::Vector3d::Constant(options.gyro_misalignment_prior),
-          Eigen::Vector3d::Constant(options.gyro_rotation_prior);
+    if (!report_cost) {
+      sigma << Eigen::Vector3d::Constant(options.gyro_scale_prior_sigma),
+          Eigen::Vector3d::Constant(options.gyro_misalignment_prior_sigma_rad),
+          Eigen::Vector3d::Constant(options.gyro_rotation_prior_sigma_rad);
     }
     AddErrorParameters(sigma, &gyro_error_, &gyro_error_manifold_);
   }
@@ -246,11 +248,11 @@ class TrajectoryProblem {
   }
 
   void AddDirectionTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
-                         bool seed) {
+                         bool report_cost) {
     for (size_t k = 0; k < nodes.size(); ++k) {
       if (nodes[k].accel_weight_s <= 0) continue;
       const double sqrt_info =
-          seed ? 1.0 : std::sqrt(nodes[k].accel_weight_s) / options.accel_noise_rad_sqrt_s;
+          report_cost ? 1.0 : std::sqrt(nodes[k].accel_weight_s) / options.accel_noise_rad_sqrt_s;
       problem_.AddResidualBlock(
           GravityDirectionResidual::Create(nodes[k].accel_direction_imu, sqrt_info), nullptr,
           q_[k].data());
@@ -281,15 +283,15 @@ class TrajectoryProblem {
 
   void AddBiasTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
                     const std::vector<RestPeriod>& rests, const ImuRecording& imu, int num_knots,
-                    bool seed) {
+                    bool report_cost) {
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     (void)nodes;
-    if (seed || !options.estimate_gyro_bias) {
+    if (report_cost || !options.estimate_gyro_bias) {
       for (auto& b : bias_) problem_.SetParameterBlockConstant(b.data());
     } else {
       problem_.AddResidualBlock(
           BiasPriorResidual::Create(zero,
-                                    Eigen::Vector3d::Constant(1.0 / options.bias_prior_rad_s)),
+                                    Eigen::Vector3d::Constant(1.0 / options.bias_prior_sigma_rad_s)),
           nullptr, bias_[0].data());
       const double knot_s = options.bias_knot_spacing_s;
       for (int j = 0; j + 1 < num_knots; ++j) {
@@ -459,6 +461,7 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   result->initial_cost = summary.initial_cost;
   result->final_cost = summary.final_cost;
   result->iterations = static_cast<int>(summary.iterations.size()) - 1;
+  result->hit_iteration_limit = summary.termination_type == ceres::NO_CONVERGENCE;
   if (summary.termination_type == ceres::USER_SUCCESS) {
     std::ostringstream reason;
     reason << "CONVERGENCE (no node turned by more than " << options.orientation_tolerance_rad
@@ -479,7 +482,7 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   return true;
 }
 
-// The seed's projected gradient descent: q <- normalise(q - step * dcost/dq), Euclidean
+// The seed report's projected gradient descent: q <- normalise(q - step * dcost/dq), Euclidean
 // gradient on the four quaternion components, both terms, fixed step.
 bool SolveWithPgd(const EstimatorOptions& options, TrajectoryProblem* problem,
                   EstimatorResult* result, std::string* error,
@@ -526,7 +529,7 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   if (!options_in.IsValid(error)) return false;
   if (!CheckImu(imu, error)) return false;
   EstimatorOptions options = options_in;
-  if (options.cost_model == CostModel::kSeed) options.node_spacing_s = 0.0;
+  if (options.cost_model == CostModel::kReport) options.node_spacing_s = 0.0;
   const auto start = Clock::now();
   *result = EstimatorResult();
   result->backend = BackendName(options.backend);
@@ -556,9 +559,7 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   Preintegrate(data, options, bias, &nodes);
   for (NodeSegment& node : nodes) {
     for (const SampleRange& dropout : dropouts) {
-      if (node.begin >= dropout.begin && node.begin < dropout.end) {
-        node.longest_interval_s = std::max(node.longest_interval_s, node.duration_s);
-      }
+      if (node.begin >= dropout.begin && node.begin < dropout.end) node.in_gyro_dropout = true;
     }
   }
   const std::vector<RestPeriod> rests =

@@ -44,6 +44,9 @@ struct EstimatorResult {
   size_t rest_periods = 0;
   size_t gyro_dropouts = 0;               // frozen-gyro stretches treated as gaps
   std::string termination;                // the solver's reason for stopping, in words
+  // Ceres stopped at max_num_iterations before a convergence test passed (NO_CONVERGENCE). pgd
+  // runs its fixed pgd_iterations by design and gyro solves nothing: false for both.
+  bool hit_iteration_limit = false;
 };
 
 // Called after each solver iteration (long solves show progress).

@@ -57,14 +57,14 @@ bool ParseAccelModel(const std::string& name, AccelModel* model) {
 }
 
 const char* CostModelName(CostModel model) {
-  return model == CostModel::kSeed ? "seed" : "weighted";
+  return model == CostModel::kReport ? "report" : "weighted";
 }
 
 bool ParseCostModel(const std::string& name, CostModel* model) {
   if (name == "weighted") {
     *model = CostModel::kWeighted;
-  } else if (name == "seed") {
-    *model = CostModel::kSeed;
+  } else if (name == "report" || name == "seed") {  // "seed": the name before
+    *model = CostModel::kReport;
   } else {
     return false;
   }
@@ -74,9 +74,9 @@ bool ParseCostModel(const std::string& name, CostModel* model) {
 EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name) {
   EstimatorOptions options;
   if (sensor_name == "ece276a") {
-    options.gyro_scale_prior = 0.05;
-    options.gyro_misalignment_prior = 0.05;
-    options.gyro_rotation_prior = 0.0;
+    options.gyro_scale_prior_sigma = 0.05;
+    options.gyro_misalignment_prior_sigma_rad = 0.05;
+    options.gyro_rotation_prior_sigma_rad = 0.0;
   }
   return options;
 }
@@ -96,12 +96,12 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"velocity_correlation_s", velocity_correlation_s, true},
       {"rest_velocity_sigma_m_s", rest_velocity_sigma_m_s, true},
       {"bias_knot_spacing_s", bias_knot_spacing_s, false},
-      {"bias_prior_rad_s", bias_prior_rad_s, true},
-      {"gyro_scale_prior", gyro_scale_prior, false},
-      {"gyro_misalignment_prior", gyro_misalignment_prior, false},
-      {"gyro_rotation_prior", gyro_rotation_prior, false},
-      {"accel_bias_prior_g", accel_bias_prior_g, false},
-      {"accel_scale_prior", accel_scale_prior, false},
+      {"bias_prior_sigma_rad_s", bias_prior_sigma_rad_s, true},
+      {"gyro_scale_prior_sigma", gyro_scale_prior_sigma, false},
+      {"gyro_misalignment_prior_sigma_rad", gyro_misalignment_prior_sigma_rad, false},
+      {"gyro_rotation_prior_sigma_rad", gyro_rotation_prior_sigma_rad, false},
+      {"accel_bias_prior_sigma_g", accel_bias_prior_sigma_g, false},
+      {"accel_scale_prior_sigma", accel_scale_prior_sigma, false},
       {"bias_random_walk_rad_s_sqrt_s", bias_random_walk_rad_s_sqrt_s, true},
       {"rest_min_duration_s", rest_min_duration_s, true},
       {"rest_max_gyro_rad_s", rest_max_gyro_rad_s, true},

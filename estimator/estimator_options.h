@@ -21,8 +21,9 @@ const char* BackendName(Backend backend);
 enum class CostModel {
   // Noise-whitened motion and gravity terms, nodes every node_spacing_s, gyro bias estimated.
   kWeighted,
-  // The seed report's cost: a node per sample, unit weights on both terms, no bias, no gauge.
-  kSeed,
+  // The course report's cost (the seed implementation's): a node per sample, unit weights on
+  // both terms, no bias, no gauge. Named "report" ("seed" is accepted as an alias).
+  kReport,
 };
 const char* CostModelName(CostModel model);
 [[nodiscard]] bool ParseCostModel(const std::string& name, CostModel* model);
@@ -74,31 +75,31 @@ struct EstimatorOptions {
   // Time between bias knots; 0 = one constant bias for the whole recording. Default 10 s.
   double bias_knot_spacing_s = 10.0;
   // Prior standard deviation of the residual bias at the start. Default 0.002 rad/s.
-  double bias_prior_rad_s = 0.002;
+  double bias_prior_sigma_rad_s = 0.002;
   // Bias random walk between knots. Default 1e-4 rad/s/sqrt(s).
   double bias_random_walk_rad_s_sqrt_s = 1e-4;
 
   // Prior sigma of the gyro scale-factor error per axis, estimated with the trajectory (the
   // accelerometer observes it when the body tilts); 0 = not estimated. Default 0.003 (chosen on
   // the four BROAD tuning trials).
-  double gyro_scale_prior = 0.003;
+  double gyro_scale_prior_sigma = 0.003;
   // Prior sigma of the gyro axes' non-orthogonality, the symmetric cross-axis part
   // (M_ab + M_ba) / sqrt(2) [rad] (GyroErrorBasis); 0 = not estimated. Default 0.02 (chosen on
   // the four BROAD tuning trials).
-  double gyro_misalignment_prior = 0.02;
+  double gyro_misalignment_prior_sigma_rad = 0.02;
   // Prior sigma of the gyro triad's rotation against the accelerometer's frame, the skew
   // cross-axis part (M_ab - M_ba) / sqrt(2) [rad]; 0 = not estimated. Only the accelerometer
   // sees it, through tilt. Default 0.02 (as the non-orthogonality: together, a sigma of 0.02,
   // about 1.1 degrees, on every cross-axis entry of M).
-  double gyro_rotation_prior = 0.02;
+  double gyro_rotation_prior_sigma_rad = 0.02;
 
   // kVelocity: prior sigma of the accelerometer biases left after calibration [g] and of its
   // scale-factor errors [1], estimated with the trajectory (observable as the body takes
   // different orientations); 0 = not estimated. Default 0: BROAD's IMU is calibrated, and on the
   // ECE tuning recordings 1-3 it did not help once the ece276a preset's sensitivity was right
   // (at 300 mV/g it found the x and y scale factors 6-12% high, which led to the 330 mV/g there).
-  double accel_bias_prior_g = 0.0;
-  double accel_scale_prior = 0.0;
+  double accel_bias_prior_sigma_g = 0.0;
+  double accel_scale_prior_sigma = 0.0;
 
   // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
   // when the body does not turn), which makes the vertical bias observable.
@@ -152,8 +153,8 @@ struct EstimatorOptions {
   double pgd_step = 0.001;                // Default 0.001 (per unit gradient).
 
   // The defaults for a sensor preset (io/calibration.h): one set per sensor type, each chosen on
-  // a few recordings of that type. "ece276a" (chosen on recordings 1-3): gyro_scale_prior and
-  // gyro_misalignment_prior 0.05 (the course board's gyro is far from its datasheet), gyro
+  // a few recordings of that type. "ece276a" (chosen on recordings 1-3): gyro_scale_prior_sigma and
+  // gyro_misalignment_prior_sigma_rad 0.05 (the course board's gyro is far from its datasheet), gyro
   // rotation not estimated. Any other name: the defaults above (chosen on four BROAD trials).
   static EstimatorOptions ForSensor(const std::string& sensor_name);
 

@@ -75,6 +75,11 @@ std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const Estimat
   return nodes;
 }
 
+double GyroBlindIntervalS(const NodeSegment& node) {
+  return node.in_gyro_dropout ? std::max(node.longest_interval_s, node.duration_s)
+                              : node.longest_interval_s;
+}
+
 const Eigen::Matrix<double, 9, 9>& GyroErrorBasis() {
   static const Eigen::Matrix<double, 9, 9> basis = [] {
     Eigen::Matrix<double, 9, 9> b = Eigen::Matrix<double, 9, 9>::Zero();

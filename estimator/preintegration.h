@@ -26,7 +26,10 @@ struct NodeSegment {
   // d dR / d theta, theta the gyro error parameters (GyroErrorBasis) [rad].
   Eigen::Matrix<double, 3, 9> j_gyro = Eigen::Matrix<double, 3, 9>::Zero();
   double duration_s = 0.0;  // to the next node
-  double longest_interval_s = 0.0;
+  double longest_interval_s = 0.0;  // longest interval between its samples [s]
+  // Inside a gyro dropout (its frozen rates replaced by zero): how the body turned to the next
+  // node is unknown over the whole segment (GyroBlindIntervalS).
+  bool in_gyro_dropout = false;
   // Accelerometer: weighted mean unit direction in this node's body frame, and the summed weight
   // sum_k w_k dt_k [s] (w_k from the |a| - 1 g fall-off).
   Eigen::Vector3d accel_direction_imu = Eigen::Vector3d::UnitZ();
@@ -39,6 +42,11 @@ struct NodeSegment {
   Eigen::Matrix<double, 3, 6> j_accel = Eigen::Matrix<double, 3, 6>::Zero();
   bool at_rest = false;  // inside a detected rest period
 };
+
+// How long the gyro did not see the body turn between this node and the next [s]: the whole
+// segment in a gyro dropout, else the longest sample interval. Above max_gap_s it is a gap and
+// the motion and velocity terms across it are relaxed.
+double GyroBlindIntervalS(const NodeSegment& node);
 
 // The gyro error matrix M (the gyro reports (I + M) times the true rate) in parameters theta
 // whose priors mean something physical: vec(M) = GyroErrorBasis() * theta, M row-major,

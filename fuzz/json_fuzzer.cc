@@ -1,5 +1,6 @@
-// libFuzzer target: the JSON reader on arbitrary bytes; whatever parses must write back and
-// re-parse to the same text (summaries are read back by evaluate_trajectory).
+// libFuzzer target: the JSON reader (io/json.h) on arbitrary bytes; whatever parses must write
+// back and re-parse to the same value, one line and indented (summaries are read back by
+// evaluate_trajectory).
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -8,15 +9,17 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  orientrack::JsonObject object;
+  nlohmann::ordered_json object;
   std::string error;
   if (!orientrack::ParseJsonObject(text, "fuzz", &object, &error)) return 0;
-  for (const bool one_line : {true, false}) {
-    orientrack::JsonObject again;
-    if (!orientrack::ParseJsonObject(object.ToString(one_line), "again", &again, &error)) {
+  const std::string one_line = orientrack::JsonToText(object, /*one_line=*/true);
+  for (const bool flat : {true, false}) {
+    nlohmann::ordered_json again;
+    if (!orientrack::ParseJsonObject(orientrack::JsonToText(object, flat), "again", &again,
+                                     &error)) {
       __builtin_trap();
     }
-    if (again.ToString(true) != object.ToString(true)) __builtin_trap();
+    if (orientrack::JsonToText(again, /*one_line=*/true) != one_line) __builtin_trap();
   }
   return 0;
 }

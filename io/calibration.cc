@@ -343,9 +343,9 @@ bool CalibrateSiImu(const ImuRecording& input, const StaticDetectorOptions& opti
     accel_sum += kept.accel_g[k];
   }
   const double count = static_cast<double>(result.static_period.end - result.static_period.begin);
-  result.gyro_bias_rad_s = gyro_sum / count;
+  result.gyro_zero_rate_level_rad_s = gyro_sum / count;
   result.gravity_imu_g = accel_sum / count;
-  for (Eigen::Vector3d& gyro : kept.gyro_rad_s) gyro -= result.gyro_bias_rad_s;
+  for (Eigen::Vector3d& gyro : kept.gyro_rad_s) gyro -= result.gyro_zero_rate_level_rad_s;
   *imu = std::move(kept);
   *report = result;
   return true;
@@ -431,7 +431,7 @@ bool CalibrateRawImu(const RawImuRecording& raw, const SensorDescription& sensor
   bias[sensor.accel_row[2]] = mean[sensor.accel_row[2]] - sensor.accel_sign[2] / accel_scale;
   result.bias_counts = bias;
   for (int axis = 0; axis < 3; ++axis) {
-    result.gyro_bias_rad_s[axis] =
+    result.gyro_zero_rate_level_rad_s[axis] =
         sensor.gyro_sign[axis] * bias[sensor.gyro_row[axis]] * gyro_scale;
   }
 

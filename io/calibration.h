@@ -100,9 +100,11 @@ struct CalibrationReport {
   size_t samples_in = 0;  // samples in the file
   // Biases in counts, file row order (ece276a: Ax Ay Az Wz Wx Wy); for "si": zeros.
   Eigen::Matrix<double, 6, 1> bias_counts = Eigen::Matrix<double, 6, 1>::Zero();
-  // The gyro offset removed, body frame: for "si" the static mean; for raw sensors the bias
-  // counts times the nominal scale (the zero-rate level).
-  Eigen::Vector3d gyro_bias_rad_s = Eigen::Vector3d::Zero();
+  // The gyro's zero-rate level, removed from every sample, body frame: for raw sensors the bias
+  // counts times the nominal scale (the ADC's reading at zero rate: about 6.3 rad/s on the course
+  // board); for "si" the static-period mean. Not a bias estimate: the estimator's residual gyro
+  // bias (EstimatorResult::gyro_bias_knots_rad_s) is what is left after it.
+  Eigen::Vector3d gyro_zero_rate_level_rad_s = Eigen::Vector3d::Zero();
   // Mean calibrated accel over the static period (raw sensors: (0, 0, 1) up to the x/y residual).
   Eigen::Vector3d gravity_imu_g = Eigen::Vector3d::UnitZ();
   size_t duplicates_dropped = 0;

@@ -202,7 +202,7 @@ TEST(CalibrateSiImu, RemovesStaticMeanGyroAndReportsIt) {
   ASSERT_TRUE(CalibrateSiImu(si, StaticDetectorOptions(), "column 't'", &imu, &report, &error))
       << error;
   EXPECT_EQ(report.sensor, "si");
-  EXPECT_NEAR((report.gyro_bias_rad_s - bias_rad_s).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((report.gyro_zero_rate_level_rad_s - bias_rad_s).norm(), 0.0, 1e-12);
   EXPECT_NEAR(imu.gyro_rad_s[100].norm(), 0.0, 1e-12);
   EXPECT_EQ(report.bias_counts, (Eigen::Matrix<double, 6, 1>::Zero()));
   EXPECT_NEAR(report.static_period.duration_s, 1.5, 0.25);

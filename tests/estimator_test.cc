@@ -117,7 +117,7 @@ TEST(EstimateTrajectory, PgdLowersTheCostMonotonicallyWithASmallStep) {
   const Synthetic s = MakeSynthetic(10.0, Eigen::Vector3d(0.01, 0, 0), 0.002, 0.02, 3);
   EstimatorOptions options;
   options.backend = Backend::kPgd;
-  options.cost_model = CostModel::kSeed;
+  options.cost_model = CostModel::kReport;
   options.pgd_iterations = 15;
   options.pgd_step = 1e-4;
   EstimatorResult result;

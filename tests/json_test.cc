@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -11,149 +12,149 @@
 namespace orientrack {
 namespace {
 
+using nlohmann::ordered_json;
 using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
-JsonObject Parse(const std::string& text) {
-  JsonObject object;
+ordered_json Parse(const std::string& text) {
+  ordered_json object;
   std::string error;
   EXPECT_TRUE(ParseJsonObject(text, "test.json", &object, &error)) << error << "\n" << text;
   return object;
 }
 
 std::string ParseError(const std::string& text) {
-  JsonObject object;
+  ordered_json object;
   std::string error;
   EXPECT_FALSE(ParseJsonObject(text, "bad.json", &object, &error)) << "accepted: " << text;
   return error;
 }
 
-JsonObject SampleSummary() {
-  JsonObject inner;
-  inner.Add("iterations", 12).Add("converged", true);
-  JsonObject summary;
-  summary.Add("backend", "ceres")
-      .Add("cost", 0.1)
-      .Add("third", 1.0 / 3.0)
-      .Add("tiny", 1e-300)
-      .Add("negative_zero", -0.0)
-      .Add("big_integer", std::numeric_limits<int64_t>::max())
-      .Add("small_integer", std::numeric_limits<int64_t>::min())
-      .Add("samples", size_t{5645})
-      .Add("gyro_bias_rad_s", std::vector<double>{1e-3, -2.5e-4, 0.0})
-      .Add("empty_array", std::vector<double>{})
-      .Add("solver", inner)
-      .Add("empty_object", JsonObject())
-      .Add("text", std::string("quote \" backslash \\ tab \t newline \n bell \x07 utf8 \xc3\xa9"))
-      .AddNull("nothing");
+ordered_json SampleSummary() {
+  ordered_json summary;
+  summary["backend"] = "ceres";
+  summary["cost"] = 0.1;
+  summary["third"] = 1.0 / 3.0;
+  summary["tiny"] = 1e-300;
+  summary["negative_zero"] = -0.0;
+  summary["big_integer"] = std::numeric_limits<int64_t>::max();
+  summary["small_integer"] = std::numeric_limits<int64_t>::min();
+  summary["samples"] = size_t{5645};
+  summary["gyro_bias_rad_s"] = std::vector<double>{1e-3, -2.5e-4, 0.0};
+  summary["empty_array"] = ordered_json::array();
+  summary["solver"] = {{"iterations", 12}, {"converged", true}};
+  summary["empty_object"] = ordered_json::object();
+  summary["text"] = "quote \" backslash \\ tab \t newline \n bell \x07 utf8 \xc3\xa9";
+  summary["nothing"] = nullptr;
   return summary;
 }
 
-void ExpectSampleSummary(const JsonObject& object) {
+void ExpectSampleSummary(const ordered_json& object) {
   ASSERT_EQ(object.size(), 14u);
-  EXPECT_EQ(object.entries()[0].first, "backend");
-  EXPECT_EQ(object.entries()[13].first, "nothing");
-  EXPECT_EQ(object.Find("backend")->AsString(), "ceres");
-  EXPECT_EQ(object.Find("cost")->AsNumber(), 0.1);
-  EXPECT_EQ(object.Find("third")->AsNumber(), 1.0 / 3.0);
-  EXPECT_EQ(object.Find("tiny")->AsNumber(), 1e-300);
-  EXPECT_TRUE(std::signbit(object.Find("negative_zero")->AsNumber()));
-  EXPECT_EQ(object.Find("big_integer")->AsInteger(), std::numeric_limits<int64_t>::max());
-  EXPECT_EQ(object.Find("small_integer")->AsInteger(), std::numeric_limits<int64_t>::min());
-  EXPECT_EQ(object.Find("samples")->AsInteger(), 5645);
+  EXPECT_EQ(object.begin().key(), "backend");
+  EXPECT_EQ((--object.end()).key(), "nothing");
+  EXPECT_EQ(object["backend"], "ceres");
+  EXPECT_EQ(object["cost"].get<double>(), 0.1);
+  EXPECT_EQ(object["third"].get<double>(), 1.0 / 3.0);
+  EXPECT_EQ(object["tiny"].get<double>(), 1e-300);
+  EXPECT_TRUE(std::signbit(object["negative_zero"].get<double>()));
+  EXPECT_EQ(object["big_integer"].get<int64_t>(), std::numeric_limits<int64_t>::max());
+  EXPECT_EQ(object["small_integer"].get<int64_t>(), std::numeric_limits<int64_t>::min());
+  size_t samples = 0;
+  std::string error;
+  EXPECT_TRUE(ReadJsonField(object, "samples", &samples, &error)) << error;
+  EXPECT_EQ(samples, 5645u);
   std::vector<double> bias;
-  ASSERT_TRUE(object.Find("gyro_bias_rad_s")->GetNumberArray(&bias));
+  ASSERT_TRUE(ReadJsonField(object, "gyro_bias_rad_s", &bias, &error)) << error;
   EXPECT_EQ(bias, (std::vector<double>{1e-3, -2.5e-4, 0.0}));
-  std::vector<double> empty;
-  ASSERT_TRUE(object.Find("empty_array")->GetNumberArray(&empty));
+  std::vector<double> empty = {1.0};
+  ASSERT_TRUE(ReadJsonField(object, "empty_array", &empty, &error)) << error;
   EXPECT_TRUE(empty.empty());
-  const JsonObject& solver = object.Find("solver")->AsObject();
-  EXPECT_EQ(solver.Find("iterations")->AsInteger(), 12);
-  EXPECT_TRUE(solver.Find("converged")->AsBool());
-  EXPECT_TRUE(object.Find("empty_object")->AsObject().empty());
-  EXPECT_EQ(object.Find("text")->AsString(),
-            "quote \" backslash \\ tab \t newline \n bell \x07 utf8 \xc3\xa9");
-  EXPECT_TRUE(object.Find("nothing")->is_null());
-  EXPECT_EQ(object.Find("missing"), nullptr);
+  EXPECT_EQ(object["solver"]["iterations"], 12);
+  EXPECT_EQ(object["solver"]["converged"], true);
+  EXPECT_TRUE(object["empty_object"].is_object());
+  EXPECT_TRUE(object["empty_object"].empty());
+  EXPECT_EQ(object["text"], "quote \" backslash \\ tab \t newline \n bell \x07 utf8 \xc3\xa9");
+  EXPECT_TRUE(object["nothing"].is_null());
+  EXPECT_FALSE(object.contains("missing"));
 }
 
-TEST(JsonObject, OneLineRoundTripKeepsOrderTypesAndExactNumbers) {
-  const std::string text = SampleSummary().ToString(/*one_line=*/true);
+TEST(JsonToText, OneLineRoundTripKeepsOrderTypesAndExactNumbers) {
+  const std::string text = JsonToText(SampleSummary(), /*one_line=*/true);
   EXPECT_EQ(text.find('\n'), std::string::npos) << text;
   ExpectSampleSummary(Parse(text));
 }
 
-TEST(JsonObject, IndentedRoundTripGivesTheSameObject) {
-  const std::string text = SampleSummary().ToString(/*one_line=*/false);
+TEST(JsonToText, IndentedRoundTripGivesTheSameObject) {
+  const std::string text = JsonToText(SampleSummary(), /*one_line=*/false);
   EXPECT_NE(text.find("\n  \"backend\": \"ceres\""), std::string::npos) << text;
-  EXPECT_NE(text.find("[0.001, -0.00025, 0]"), std::string::npos) << text;
   ExpectSampleSummary(Parse(text));
+  EXPECT_EQ(Parse(text), SampleSummary());
 }
 
-TEST(JsonObject, WritesExpectedText) {
-  JsonObject position;
-  position.Add("x", 1.5);
-  JsonObject object;
-  object.Add("name", "a\"b")
-      .Add("n", 3)
-      .Add("ok", false)
-      .Add("v", std::vector<double>{0.1, 2.0})
-      .Add("p", position);
-  EXPECT_EQ(object.ToString(true),
-            R"({"name": "a\"b", "n": 3, "ok": false, "v": [0.1, 2], "p": {"x": 1.5}})");
-  EXPECT_EQ(JsonObject().ToString(true), "{}");
+TEST(JsonToText, WritesExpectedText) {
+  ordered_json object;
+  object["name"] = "a\"b";
+  object["n"] = 3;
+  object["ok"] = false;
+  object["v"] = std::vector<double>{0.1, 2.0};
+  object["p"] = {{"x", 1.5}};
+  EXPECT_EQ(JsonToText(object, true), R"({"name":"a\"b","n":3,"ok":false,"v":[0.1,2.0],"p":{"x":1.5}})");
+  EXPECT_EQ(JsonToText(ordered_json::object(), true), "{}");
 }
 
-TEST(JsonObject, NonFiniteNumbersAreWrittenAsNull) {
-  JsonObject object;
-  object.Add("nan", std::nan(""))
-      .Add("inf", std::numeric_limits<double>::infinity())
-      .Add("costs", std::vector<double>{1.0, -std::numeric_limits<double>::infinity(), 2.0});
-  const std::string text = object.ToString(true);
-  EXPECT_EQ(text, R"({"nan": null, "inf": null, "costs": [1, null, 2]})");
+TEST(JsonToText, NonFiniteNumbersAreWrittenAsNull) {
+  ordered_json object;
+  object["nan"] = std::nan("");
+  object["inf"] = std::numeric_limits<double>::infinity();
+  object["costs"] = std::vector<double>{1.0, -std::numeric_limits<double>::infinity(), 2.0};
+  const std::string text = JsonToText(object, true);
+  EXPECT_EQ(text, R"({"nan":null,"inf":null,"costs":[1.0,null,2.0]})");
+  const ordered_json parsed = Parse(text);
   std::vector<double> costs;
-  ASSERT_TRUE(Parse(text).Find("costs")->GetNumberArray(&costs));
-  ASSERT_EQ(costs.size(), 3u);
-  EXPECT_TRUE(std::isnan(costs[1]));
-}
-
-TEST(JsonObject, AddingAnExistingKeyReplacesItInPlace) {
-  JsonObject object;
-  object.Add("a", 1).Add("b", 2).Add("a", "three");
-  EXPECT_EQ(object.ToString(true), R"({"a": "three", "b": 2})");
-}
-
-TEST(JsonObject, StringsAreEscapedAndInvalidUtf8Replaced) {
-  EXPECT_EQ(QuoteJsonString(std::string("\x01\x1f/\r", 4)), R"("\u0001\u001f/\r")");
-  EXPECT_EQ(QuoteJsonString("caf\xc3\xa9"), "\"caf\xc3\xa9\"");
-  EXPECT_EQ(QuoteJsonString("bad \xff byte"), R"("bad \ufffd byte")");
-  EXPECT_EQ(QuoteJsonString("cut \xe2\x82"), R"("cut \ufffd\ufffd")");
-  // Whatever goes in, the output parses.
-  JsonObject object;
-  object.Add("key \xc0\x80", std::string("\xed\xa0\x80 surrogate"));
-  const std::string text = object.ToString(true);
-  JsonObject parsed;
   std::string error;
-  EXPECT_TRUE(ParseJsonObject(text, "x", &parsed, &error)) << error;
+  ASSERT_TRUE(ReadJsonField(parsed, "costs", &costs, &error)) << error;
+  ASSERT_EQ(costs.size(), 3u);
+  EXPECT_EQ(costs[0], 1.0);
+  EXPECT_TRUE(std::isnan(costs[1]));
+  double nan = 0.0;
+  ASSERT_TRUE(ReadJsonField(parsed, "nan", &nan, &error)) << error;
+  EXPECT_TRUE(std::isnan(nan));
 }
 
-TEST(JsonObject, FormatsNumbersShortestRoundTrip) {
-  EXPECT_EQ(FormatJsonNumber(0.1), "0.1");
-  EXPECT_EQ(FormatJsonNumber(2.0), "2");
-  EXPECT_EQ(FormatJsonNumber(1e21), "1e+21");
-  EXPECT_EQ(FormatJsonNumber(std::nan("")), "null");
-  const double value = 1.3e9 + 0.123456789;
-  EXPECT_EQ(std::stod(FormatJsonNumber(value)), value);
+TEST(JsonToText, NumbersAreShortestRoundTrip) {
+  ordered_json object;
+  object["tenth"] = 0.1;
+  object["big"] = 1e21;
+  object["timestamp"] = 1.3e9 + 0.123456789;
+  object["third"] = 1.0 / 3.0;
+  const std::string text = JsonToText(object, true);
+  EXPECT_THAT(text, HasSubstr("\"tenth\":0.1,"));
+  EXPECT_THAT(text, HasSubstr("\"big\":1e+21,"));
+  EXPECT_THAT(text, HasSubstr("\"third\":0.3333333333333333}"));
+  EXPECT_EQ(Parse(text)["timestamp"].get<double>(), 1.3e9 + 0.123456789);
+}
+
+TEST(JsonToText, InvalidUtf8IsReplacedAndTheOutputParses) {
+  ordered_json object;
+  object["bad"] = "bad \xff byte";
+  object["key \xc0\x80"] = std::string("\xed\xa0\x80 surrogate");
+  object["control"] = std::string("\x01\x1f/\r", 4);
+  const std::string text = JsonToText(object, true);
+  EXPECT_THAT(text, HasSubstr("\"bad \xef\xbf\xbd byte\""));
+  EXPECT_THAT(text, HasSubstr(R"("\u0001\u001f/\r")"));
+  Parse(text);
 }
 
 TEST(ParseJsonObject, ReadsEscapesAndSurrogatePairs) {
-  const JsonObject object =
+  const ordered_json object =
       Parse(R"({"s": "\u00e9\ud83d\ude00\/\b\f\n\r\t", "e": -1.5E+2, "z": 0, "f": 0.25e-1})");
-  EXPECT_EQ(object.Find("s")->AsString(), "\xc3\xa9\xf0\x9f\x98\x80/\b\f\n\r\t");
-  EXPECT_EQ(object.Find("e")->AsNumber(), -150.0);
-  EXPECT_TRUE(object.Find("z")->is_integer());
-  EXPECT_EQ(object.Find("f")->AsNumber(), 0.025);
-  // An integer beyond int64 is still a number.
-  EXPECT_EQ(Parse(R"({"n": 123456789012345678901234})").Find("n")->AsNumber(),
+  EXPECT_EQ(object["s"], "\xc3\xa9\xf0\x9f\x98\x80/\b\f\n\r\t");
+  EXPECT_EQ(object["e"].get<double>(), -150.0);
+  EXPECT_TRUE(object["z"].is_number_integer());
+  EXPECT_EQ(object["f"].get<double>(), 0.025);
+  // An integer beyond 64 bits is still a number.
+  EXPECT_EQ(Parse(R"({"n": 123456789012345678901234})")["n"].get<double>(),
             1.2345678901234568e23);
 }
 
@@ -161,8 +162,6 @@ TEST(ParseJsonObject, RejectsMalformedInput) {
   const std::vector<std::string> bad = {
       "",
       "   ",
-      "[]",
-      "\"text\"",
       "{",
       "{\"a\"",
       "{\"a\":}",
@@ -194,7 +193,6 @@ TEST(ParseJsonObject, RejectsMalformedInput) {
       "{\"a\":\"tab\tinside\"}",
       "{\"a\":\"\xff\"}",
       "{\"a\":\"\xc0\xaf\"}",
-      "{\"a\":1,\"a\":2}",
       "{\"a\":[1,2,]}",
       "{\"a\":[1 2]}",
       "{\"a\":{\"b\":}}",
@@ -202,23 +200,37 @@ TEST(ParseJsonObject, RejectsMalformedInput) {
       "{} // comment",
   };
   for (const std::string& text : bad) {
-    const std::string error = ParseError(text);
-    EXPECT_THAT(error, HasSubstr("bad.json: line ")) << text;
+    EXPECT_THAT(ParseError(text), StartsWith("bad.json: ")) << text;
   }
 }
 
-TEST(ParseJsonObject, ErrorsGiveLineAndColumn) {
-  EXPECT_EQ(ParseError("{\n  \"a\": 1,\n  \"b\": x\n}"),
-            "bad.json: line 3, column 8: expected a value, got 'x'");
-  EXPECT_THAT(ParseError("{\"a\": 1, \"a\": 2}"), HasSubstr("column 10: duplicate key \"a\""));
+TEST(ParseJsonObject, TopLevelMustBeAnObject) {
+  EXPECT_EQ(ParseError("[]"), "bad.json: the top level must be an object, got an array");
+  EXPECT_EQ(ParseError("\"text\""), "bad.json: the top level must be an object, got a string");
+  EXPECT_EQ(ParseError("3"), "bad.json: the top level must be an object, got a number");
+}
+
+TEST(ParseJsonObject, ErrorsGiveTheBytePosition) {
+  const std::string error = ParseError("{\n  \"a\": 1,\n  \"b\": x\n}");
+  EXPECT_THAT(error, StartsWith("bad.json: byte 20: "));
+  EXPECT_THAT(error, HasSubstr("line 3, column 8"));
+}
+
+TEST(ParseJsonObject, RejectsDuplicateKeysAtAnyLevel) {
+  EXPECT_EQ(ParseError(R"({"a": 1, "a": 2})"), "bad.json: duplicate key \"a\"");
+  EXPECT_EQ(ParseError(R"({"a": {"b": 1, "c": [{"d": 0, "d": 1}]}})"),
+            "bad.json: duplicate key \"d\"");
+  // The same key in different objects is fine.
+  const ordered_json object = Parse(R"({"a": {"a": 1}, "b": [{"a": 2}, {"a": 3}]})");
+  EXPECT_EQ(object["b"][1]["a"], 3);
 }
 
 TEST(ParseJsonObject, DeepNestingIsRejectedWithoutCrashing) {
   const std::string deep_arrays = "{\"a\":" + std::string(1000000, '[');
-  EXPECT_THAT(ParseError(deep_arrays), HasSubstr("nesting deeper than"));
+  EXPECT_THAT(ParseError(deep_arrays), HasSubstr("nesting deeper than 64 levels"));
   std::string deep_objects = "{";
   for (int k = 0; k < 100000; ++k) deep_objects += "\"a\":{";
-  EXPECT_THAT(ParseError(deep_objects), HasSubstr("nesting deeper than"));
+  EXPECT_THAT(ParseError(deep_objects), HasSubstr("nesting deeper than 64 levels"));
   // Exactly at the limit is fine: the top-level object is level 1.
   std::string at_limit = "{\"a\":";
   for (int k = 1; k < kMaxJsonDepth; ++k) at_limit += "[";
@@ -226,23 +238,51 @@ TEST(ParseJsonObject, DeepNestingIsRejectedWithoutCrashing) {
   for (int k = 1; k < kMaxJsonDepth; ++k) at_limit += "]";
   at_limit += "}";
   Parse(at_limit);
-  std::string over_limit =
+  const std::string over_limit =
       "{\"a\":" + std::string(kMaxJsonDepth, '[') + "1" + std::string(kMaxJsonDepth, ']') + "}";
-  EXPECT_THAT(ParseError(over_limit), HasSubstr("nesting deeper than"));
+  EXPECT_THAT(ParseError(over_limit), HasSubstr("nesting deeper than 64 levels"));
 }
 
-TEST(JsonValue, GetNumberArrayRejectsNonNumbers) {
-  const JsonObject object = Parse(R"({"mixed": [1, "two"], "scalar": 3, "nested": [[1]]})");
+TEST(ReadJsonField, ErrorsNameTheKeyAndTheType) {
+  const ordered_json object =
+      Parse(R"({"mixed": [1, "two"], "scalar": 3, "negative": -2, "fraction": 2.5,
+                "text": "x", "flag": true, "huge": 1e300})");
+  std::string error;
   std::vector<double> values = {42.0};
-  EXPECT_FALSE(object.Find("mixed")->GetNumberArray(&values));
-  EXPECT_FALSE(object.Find("scalar")->GetNumberArray(&values));
-  EXPECT_FALSE(object.Find("nested")->GetNumberArray(&values));
+  EXPECT_FALSE(ReadJsonField(object, "mixed", &values, &error));
+  EXPECT_EQ(error, "key 'mixed': element 1: expected a number, got a string");
+  EXPECT_FALSE(ReadJsonField(object, "scalar", &values, &error));
+  EXPECT_EQ(error, "key 'scalar': expected an array of numbers, got a number");
   EXPECT_EQ(values, std::vector<double>{42.0});  // untouched on failure
-  EXPECT_EQ(object.Find("nested")->AsArray()[0].AsArray()[0].AsInteger(), 1);
+  EXPECT_FALSE(ReadJsonField(object, "absent", &values, &error));
+  EXPECT_EQ(error, "key 'absent': missing");
+
+  size_t count = 7;
+  EXPECT_FALSE(ReadJsonField(object, "negative", &count, &error));
+  EXPECT_THAT(error, HasSubstr("key 'negative': -2 is out of range"));
+  EXPECT_FALSE(ReadJsonField(object, "fraction", &count, &error));
+  EXPECT_EQ(error, "key 'fraction': expected an unsigned integer, got a number");
+  int integer = 0;
+  EXPECT_TRUE(ReadJsonField(object, "negative", &integer, &error)) << error;
+  EXPECT_EQ(integer, -2);
+  EXPECT_FALSE(ReadJsonField(object, "huge", &integer, &error));
+  EXPECT_EQ(error, "key 'huge': expected an integer, got a number");
+  bool flag = false;
+  EXPECT_FALSE(ReadJsonField(object, "text", &flag, &error));
+  EXPECT_EQ(error, "key 'text': expected a boolean, got a string");
+  EXPECT_TRUE(ReadJsonField(object, "flag", &flag, &error));
+  EXPECT_TRUE(flag);
+  std::string text;
+  EXPECT_FALSE(ReadJsonField(object, "flag", &text, &error));
+  EXPECT_EQ(error, "key 'flag': expected a string, got a boolean");
+  double number = 0.0;
+  EXPECT_FALSE(ReadJsonField(object, "text", &number, &error));
+  EXPECT_EQ(error, "key 'text': expected a number, got a string");
+  EXPECT_EQ(count, 7u);
 }
 
 TEST(ReadJsonObjectFile, MissingFileNamesThePath) {
-  JsonObject object;
+  ordered_json object;
   std::string error;
   EXPECT_FALSE(ReadJsonObjectFile("/nonexistent/summary.json", &object, &error));
   EXPECT_THAT(error, HasSubstr("/nonexistent/summary.json"));

@@ -150,7 +150,7 @@ TEST(LoadImu, BroadTrialUsesSamplingRateAndSiUnits) {
   EXPECT_EQ(imu.timestamp_s[0], -broad.latency_s);
   EXPECT_NEAR(imu.timestamp_s[286], 286.0 / 285.7142857 - broad.latency_s, 1e-6);
   EXPECT_NEAR(report.gravity_imu_g.norm(), 1.0, 0.05);
-  EXPECT_LT(report.gyro_bias_rad_s.norm(), 0.05);
+  EXPECT_LT(report.gyro_zero_rate_level_rad_s.norm(), 0.05);
   EXPECT_GT(report.static_period.duration_s, 0.5);
   // ece276a on SI data is refused.
   EXPECT_FALSE(LoadImu(SharedDataPath("broad/02_undisturbed_slow_rotation_B.mat"), "ece276a",
@@ -171,7 +171,7 @@ TEST(LoadImu, CsvInSiUnits) {
   std::string error;
   ASSERT_TRUE(LoadImu(path, "auto", StaticDetectorOptions(), &imu, &report, &error)) << error;
   EXPECT_EQ(report.sensor, "si");
-  EXPECT_NEAR(report.gyro_bias_rad_s.x(), 0.01, 1e-12);
+  EXPECT_NEAR(report.gyro_zero_rate_level_rad_s.x(), 0.01, 1e-12);
   EXPECT_NEAR(imu.gyro_rad_s[50].x(), 0.0, 1e-12);
   EXPECT_NEAR(imu.accel_g[50].z(), 1.0, 1e-12);
   EXPECT_FALSE(LoadImu(path, "bosch", StaticDetectorOptions(), &imu, &report, &error));

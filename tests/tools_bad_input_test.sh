@@ -309,7 +309,7 @@ check_fails solve_trajectory 2 max_num_iterations -- --imu="$imu_ok" --out="$out
 check_fails solve_trajectory 2 sensor -- --imu="$imu_ok" --out="$out/t.csv" --sensor=nope
 check_fails solve_trajectory 2 initial_trust_region_radius -- --imu="$imu_ok" --out="$out/t.csv" --initial_trust_region_radius=0
 check_fails solve_trajectory 2 orientation_tolerance_rad -- --imu="$imu_ok" --out="$out/t.csv" --orientation_tolerance_rad=nan
-check_fails solve_trajectory 2 gyro_rotation_prior -- --imu="$imu_ok" --out="$out/t.csv" --gyro_rotation_prior=-0.1
+check_fails solve_trajectory 2 gyro_rotation_prior_sigma_rad -- --imu="$imu_ok" --out="$out/t.csv" --gyro_rotation_prior_sigma_rad=-0.1
 check_fails solve_trajectory 2 no_such_flag -- --imu="$imu_ok" --out="$out/t.csv" --no_such_flag=1
 check_fails solve_trajectory 2 stray -- --imu="$imu_ok" --out="$out/t.csv" stray
 check_fails solve_trajectory 2 out -- --imu="$imu_ok"
@@ -342,12 +342,49 @@ check_accepts calibrate_imu 'duplicates dropped: 2\)' imu_duplicates.csv -- \
   --imu="$gen/imu_duplicates.csv"
 check_accepts solve_trajectory '"duplicates_dropped": 2[,}]' imu_duplicates.csv -- \
   --imu="$gen/imu_duplicates.csv" --out="$out/traj.csv" --summary="$out/summary.json" --quiet
-check_accepts evaluate_trajectory '"truth_invalid": 4[,}]' vicon_invalid_samples.p -- \
+check_accepts evaluate_trajectory '"truth_invalid": ?4[,}]' vicon_invalid_samples.p -- \
   --trajectory="$traj_ok" --truth="$gen/vicon_invalid_samples.p"
 if [[ -f $shared/ece276a/viconRot6.p ]]; then
-  check_accepts evaluate_trajectory '"truth_invalid": [1-9][0-9]*' viconRot6.p -- \
+  check_accepts evaluate_trajectory '"truth_invalid": ?[1-9][0-9]*' viconRot6.p -- \
     --trajectory="$shared/ece276a/viconRot6.p" --truth="$shared/ece276a/viconRot6.p"
 fi
+
+# check_solve_warning LABEL WARNING CONVERGED -- ARGS...: solve_trajectory exits 0; its stderr
+# has a line with WARNING (empty: no "warning" line at all) and its summary says "converged":
+# CONVERGED.
+check_solve_warning() {
+  local label="solve_trajectory $1" warning=$2 converged=$3
+  shift 4
+  run_tool solve_trajectory "$@" --summary="$out/summary.json" --quiet
+  local problems=() line found="" summary status_text
+  for line in "${stderr_lines[@]}"; do
+    if [[ $line == *warning* ]]; then
+      if [[ -n $warning && $line == *"$warning"* ]]; then found=$line; else problems+=("'$line'"); fi
+    fi
+  done
+  [[ -z $warning || -n $found ]] || problems+=("no warning '$warning'")
+  local text=""
+  [[ -f $out/summary.json ]] && text=$(<"$out/summary.json")
+  [[ $text =~ \"converged\":\ $converged, ]] || problems+=("summary lacks \"converged\": $converged")
+  ((status == 0)) || { describe_status; problems+=("$status_text"); }
+  summarize_stderr
+  if ((${#problems[@]} == 0)); then
+    report OK "$label" "exit 0: ${found:-no warning}"
+  else
+    local joined
+    printf -v joined '%s; ' "${problems[@]}"
+    report FAIL "$label" "${joined%; } -- $summary"
+  fi
+}
+
+# A solve whose cost rises is not converged (the weighted cost is not what pgd's fixed step
+# suits); Levenberg-Marquardt on the same data converges without a warning; at its iteration cap
+# it warns.
+check_solve_warning "--backend=pgd --cost=weighted (cost rises)" "the cost rose" false -- \
+  --imu="$imu_ok" --out="$out/traj.csv" --backend=pgd --cost=weighted
+check_solve_warning "--backend=ceres_lm" "" true -- --imu="$imu_ok" --out="$out/traj.csv"
+check_solve_warning "--max_num_iterations=1" "raise --max_num_iterations" false -- \
+  --imu="$imu_ok" --out="$out/traj.csv" --max_num_iterations=1
 
 # Ctrl-C during long runs.
 check_interrupted 0.3 solve_trajectory --imu="$imu_ok" --backend=pgd --pgd_iterations=100000 \

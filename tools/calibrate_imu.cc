@@ -77,8 +77,8 @@ void PrintReport(const Result& result) {
     for (int row = 0; row < 6; ++row) std::printf("%s%.2f", row ? "  " : "", r.bias_counts[row]);
     std::printf(")\n");
   }
-  std::printf("gyro bias:       %.6f %.6f %.6f rad/s (body x y z)\n", r.gyro_bias_rad_s.x(),
-              r.gyro_bias_rad_s.y(), r.gyro_bias_rad_s.z());
+  std::printf("gyro zero rate:  %.6f %.6f %.6f rad/s (body x y z)\n", r.gyro_zero_rate_level_rad_s.x(),
+              r.gyro_zero_rate_level_rad_s.y(), r.gyro_zero_rate_level_rad_s.z());
   std::printf("static accel:    %.5f %.5f %.5f g (body x y z)\n", r.gravity_imu_g.x(),
               r.gravity_imu_g.y(), r.gravity_imu_g.z());
 }
@@ -86,14 +86,14 @@ void PrintReport(const Result& result) {
 void PrintTable(const std::vector<Result>& results) {
   std::printf(
       "Bias per axis in raw counts (body axes: Ax Ay Az Wx Wy Wz; si recordings: -), "
-      "gyro offset removed [mrad/s], static period from the detector.\n");
+      "gyro zero-rate level removed [mrad/s], static period from the detector.\n");
   int width = 9;
   for (const Result& result : results) {
     width = std::max(width, static_cast<int>(BaseName(result.path).size()));
   }
   std::printf("%-*s %8s %7s %8s %8s %8s %8s %8s %8s %8s %5s %5s %9s %9s %9s\n", width, "recording",
               "static[s]", "samples", "Ax", "Ay", "Az", "Wx", "Wy", "Wz", "dt[ms]", "dup", "gaps",
-              "gx_bias", "gy_bias", "gz_bias");
+              "gx_zero", "gy_zero", "gz_zero");
   for (const Result& result : results) {
     const CalibrationReport& r = result.report;
     std::printf("%-*s %8.2f %7zu", width, BaseName(result.path).c_str(), r.static_period.duration_s,
@@ -105,8 +105,8 @@ void PrintTable(const std::vector<Result>& results) {
       for (int i = 0; i < 6; ++i) std::printf(" %8.2f", body[i]);
     }
     std::printf(" %8.3f %5zu %5zu %9.2f %9.2f %9.2f\n", 1e3 * r.median_dt_s, r.duplicates_dropped,
-                r.gaps, 1e3 * r.gyro_bias_rad_s.x(), 1e3 * r.gyro_bias_rad_s.y(),
-                1e3 * r.gyro_bias_rad_s.z());
+                r.gaps, 1e3 * r.gyro_zero_rate_level_rad_s.x(), 1e3 * r.gyro_zero_rate_level_rad_s.y(),
+                1e3 * r.gyro_zero_rate_level_rad_s.z());
   }
 }
 

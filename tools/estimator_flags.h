@@ -15,8 +15,8 @@
 DEFINE_string(backend, "ceres_lm", "Solver: ceres_lm, ceres_dogleg, pgd (the seed's projected "
                                    "gradient descent), gyro (integration only).");
 DEFINE_string(cost, "", "Cost model: weighted (noise-whitened, preintegrated nodes, gyro bias) or "
-                        "seed (the seed report's unit-weight cost, a node per sample). Default: "
-                        "seed for --backend=pgd, weighted otherwise.");
+                        "report (the course report's unit-weight cost, a node per sample; 'seed' "
+                        "is an alias). Default: report for --backend=pgd, weighted otherwise.");
 // EstimatorOptions, flag per field (same names, same defaults: see estimator_options.h).
 static const orientrack::EstimatorOptions kDefaults;
 DEFINE_double(node_spacing_s, kDefaults.node_spacing_s, "Time between trajectory nodes [s]; 0 = every sample.");
@@ -30,13 +30,13 @@ DEFINE_double(rest_velocity_sigma_m_s, kDefaults.rest_velocity_sigma_m_s, "veloc
 DEFINE_double(accel_magnitude_tolerance_g, kDefaults.accel_magnitude_tolerance_g, "|accel| - 1 g at which a sample's weight halves [g].");
 DEFINE_bool(estimate_gyro_bias, kDefaults.estimate_gyro_bias, "Estimate the residual gyro bias.");
 DEFINE_double(bias_knot_spacing_s, kDefaults.bias_knot_spacing_s, "Time between gyro bias knots [s]; 0 = constant bias.");
-DEFINE_double(bias_prior_rad_s, kDefaults.bias_prior_rad_s, "Prior sigma of the residual bias [rad/s].");
+DEFINE_double(bias_prior_sigma_rad_s, kDefaults.bias_prior_sigma_rad_s, "Prior sigma of the residual bias [rad/s].");
 DEFINE_double(bias_random_walk_rad_s_sqrt_s, kDefaults.bias_random_walk_rad_s_sqrt_s, "Bias random walk [rad/s/sqrt(s)].");
-DEFINE_double(gyro_scale_prior, kDefaults.gyro_scale_prior, "Prior sigma of the gyro scale-factor error [1]; 0 = not estimated. Default by sensor: 0.003 (BROAD, si), 0.05 (ece276a).");
-DEFINE_double(gyro_misalignment_prior, kDefaults.gyro_misalignment_prior, "Prior sigma of the gyro axes' non-orthogonality (symmetric cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0.05 (ece276a).");
-DEFINE_double(accel_bias_prior_g, kDefaults.accel_bias_prior_g, "velocity model: prior sigma of the accelerometer biases left after calibration [g]; 0 = not estimated. Default by sensor.");
-DEFINE_double(accel_scale_prior, kDefaults.accel_scale_prior, "velocity model: prior sigma of the accelerometer scale-factor errors [1]; 0 = not estimated. Default by sensor.");
-DEFINE_double(gyro_rotation_prior, kDefaults.gyro_rotation_prior, "Prior sigma of the gyro triad's rotation against the accelerometer (skew cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0 (ece276a).");
+DEFINE_double(gyro_scale_prior_sigma, kDefaults.gyro_scale_prior_sigma, "Prior sigma of the gyro scale-factor error [1]; 0 = not estimated. Default by sensor: 0.003 (BROAD, si), 0.05 (ece276a).");
+DEFINE_double(gyro_misalignment_prior_sigma_rad, kDefaults.gyro_misalignment_prior_sigma_rad, "Prior sigma of the gyro axes' non-orthogonality (symmetric cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0.05 (ece276a).");
+DEFINE_double(accel_bias_prior_sigma_g, kDefaults.accel_bias_prior_sigma_g, "velocity model: prior sigma of the accelerometer biases left after calibration [g]; 0 = not estimated. Default by sensor.");
+DEFINE_double(accel_scale_prior_sigma, kDefaults.accel_scale_prior_sigma, "velocity model: prior sigma of the accelerometer scale-factor errors [1]; 0 = not estimated. Default by sensor.");
+DEFINE_double(gyro_rotation_prior_sigma_rad, kDefaults.gyro_rotation_prior_sigma_rad, "Prior sigma of the gyro triad's rotation against the accelerometer (skew cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0 (ece276a).");
 DEFINE_bool(analytic_jacobians, kDefaults.analytic_jacobians, "Motion and velocity terms with analytic Jacobians (else autodiff).");
 DEFINE_bool(use_rest_periods, kDefaults.use_rest_periods, "Use detected rests as bias measurements.");
 DEFINE_double(rest_min_duration_s, kDefaults.rest_min_duration_s, "Shortest rest [s].");
@@ -65,9 +65,9 @@ inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& senso
     return FailFlag(kTool, "backend", FLAGS_backend, "must be ceres_lm, ceres_dogleg, pgd or gyro");
   }
   const std::string cost =
-      !FLAGS_cost.empty() ? FLAGS_cost : (options->backend == Backend::kPgd ? "seed" : "weighted");
+      !FLAGS_cost.empty() ? FLAGS_cost : (options->backend == Backend::kPgd ? "report" : "weighted");
   if (!ParseCostModel(cost, &options->cost_model)) {
-    return FailFlag(kTool, "cost", FLAGS_cost, "must be weighted or seed");
+    return FailFlag(kTool, "cost", FLAGS_cost, "must be weighted or report (alias seed)");
   }
   if (!ParseAccelModel(FLAGS_accel_model, &options->accel_model)) {
     return FailFlag(kTool, "accel_model", FLAGS_accel_model, "must be velocity or direction");
@@ -82,15 +82,15 @@ inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& senso
   ORIENTRACK_FLAG_OVERRIDES(accel_magnitude_tolerance_g);
   ORIENTRACK_FLAG_OVERRIDES(estimate_gyro_bias);
   ORIENTRACK_FLAG_OVERRIDES(bias_knot_spacing_s);
-  ORIENTRACK_FLAG_OVERRIDES(bias_prior_rad_s);
+  ORIENTRACK_FLAG_OVERRIDES(bias_prior_sigma_rad_s);
   ORIENTRACK_FLAG_OVERRIDES(bias_random_walk_rad_s_sqrt_s);
   ORIENTRACK_FLAG_OVERRIDES(use_rest_periods);
   ORIENTRACK_FLAG_OVERRIDES(analytic_jacobians);
-  ORIENTRACK_FLAG_OVERRIDES(gyro_scale_prior);
-  ORIENTRACK_FLAG_OVERRIDES(gyro_misalignment_prior);
-  ORIENTRACK_FLAG_OVERRIDES(gyro_rotation_prior);
-  ORIENTRACK_FLAG_OVERRIDES(accel_bias_prior_g);
-  ORIENTRACK_FLAG_OVERRIDES(accel_scale_prior);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_scale_prior_sigma);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_misalignment_prior_sigma_rad);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_rotation_prior_sigma_rad);
+  ORIENTRACK_FLAG_OVERRIDES(accel_bias_prior_sigma_g);
+  ORIENTRACK_FLAG_OVERRIDES(accel_scale_prior_sigma);
   ORIENTRACK_FLAG_OVERRIDES(rest_min_duration_s);
   ORIENTRACK_FLAG_OVERRIDES(rest_bias_sigma_rad_s);
   ORIENTRACK_FLAG_OVERRIDES(max_gap_s);

@@ -15,8 +15,10 @@
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "estimator/solve_summary.h"
 #include "eval/metrics.h"
 #include "eval/plots.h"
 #include "io/atomic_file.h"
@@ -36,8 +38,9 @@ DEFINE_string(plots_dir, "",
               "If set, write rpy.png (roll/pitch/yaw of estimate and truth), error.png (errors "
               "over time) and, with --summary, cost.png into this folder (created if missing).");
 DEFINE_string(summary, "",
-              "Comma-separated solve_trajectory summary JSON files (keys \"backend\" and "
-              "\"iteration_costs\"), overlaid in cost.png. Needs --plots_dir.");
+              "Comma-separated solve_trajectory summary JSON files (SolveSummary; their "
+              "\"iteration_costs\", labelled by \"backend\"), overlaid in cost.png. Needs "
+              "--plots_dir.");
 DEFINE_string(json_out, "", "If set, also write the JSON scores to this file (atomically).");
 
 namespace orientrack {
@@ -85,43 +88,20 @@ bool ReadFlags(Flags* flags, int* exit_status) {
 }
 
 bool ReadCostSeries(const std::string& path, CostSeries* series, std::string* error) {
-  JsonObject summary;
-  if (!ReadJsonObjectFile(path, &summary, error)) return false;
-  const JsonValue* costs = summary.Find("iteration_costs");
-  if (costs == nullptr) {
-    *error = path + ": key 'iteration_costs': missing";
+  nlohmann::ordered_json json;
+  if (!ReadJsonObjectFile(path, &json, error)) return false;
+  SolveSummary summary;
+  if (!FromJson(json, &summary, error)) {
+    *error = path + ": " + *error;
     return false;
   }
-  if (!costs->is_array()) {
-    *error = path + ": key 'iteration_costs': expected an array of numbers, got a " +
-             std::string(JsonValue::TypeName(costs->type()));
-    return false;
-  }
-  for (size_t k = 0; k < costs->AsArray().size(); ++k) {
-    const JsonValue& element = costs->AsArray()[k];
-    if (!element.is_number() && !element.is_null()) {
-      *error = path + ": key 'iteration_costs': element " + std::to_string(k) +
-               ": expected a number, got a " + JsonValue::TypeName(element.type());
-      return false;
-    }
-  }
-  if (!costs->GetNumberArray(&series->costs)) {
-    *error = path + ": key 'iteration_costs': expected an array of numbers";
-    return false;
-  }
-  if (std::none_of(series->costs.begin(), series->costs.end(),
+  if (std::none_of(summary.iteration_costs.begin(), summary.iteration_costs.end(),
                    [](double cost) { return std::isfinite(cost); })) {
     *error = path + ": key 'iteration_costs': no finite cost to plot";
     return false;
   }
-  const JsonValue* backend = summary.Find("backend");
-  if (backend != nullptr && !backend->is_string()) {
-    *error =
-        path + ": key 'backend': expected a string, got a " + JsonValue::TypeName(backend->type());
-    return false;
-  }
-  series->label =
-      backend != nullptr ? backend->AsString() : std::filesystem::path(path).filename().string();
+  series->costs = std::move(summary.iteration_costs);
+  series->label = summary.backend;
   return true;
 }
 
@@ -211,15 +191,15 @@ int Run(const Flags& flags) {
   size_t truth_invalid = 0;
   for (uint8_t valid : truth.valid) truth_invalid += valid ? 0 : 1;
 
-  JsonObject scores;
-  scores.Add("raw_total_deg", figures.raw_total_deg)
-      .Add("total_deg", figures.total_deg)
-      .Add("inclination_deg", figures.inclination_deg)
-      .Add("heading_deg", figures.heading_deg)
-      .Add("heading_offset_deg", figures.heading_offset_deg)
-      .Add("samples", figures.samples)
-      .Add("truth_invalid", truth_invalid);
-  const std::string line = scores.ToString(/*one_line=*/true) + "\n";
+  nlohmann::ordered_json scores;
+  scores["raw_total_deg"] = figures.raw_total_deg;
+  scores["total_deg"] = figures.total_deg;
+  scores["inclination_deg"] = figures.inclination_deg;
+  scores["heading_deg"] = figures.heading_deg;
+  scores["heading_offset_deg"] = figures.heading_offset_deg;
+  scores["samples"] = figures.samples;
+  scores["truth_invalid"] = truth_invalid;
+  const std::string line = JsonToText(scores, /*one_line=*/true) + "\n";
 
   if (!flags.plots_dir.empty() &&
       !WritePlots(flags, estimate, truth, errors, figures, costs, &error)) {

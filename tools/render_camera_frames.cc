@@ -94,17 +94,17 @@ int Run() {
              : !stitch::WriteCameraPickle(FLAGS_out, camera, &error)) {
     return Fail(kTool, error);
   }
-  JsonObject summary;
-  summary.Add("world", FLAGS_world)
-      .Add("trajectory", FLAGS_trajectory)
-      .Add("out", FLAGS_out)
-      .Add("format", folder ? "png_folder" : "pickle")
-      .Add("frames", report.frames)
-      .Add("rate_hz", options.rate_hz)
-      .Add("noise_std", options.noise_std)
-      .Add("supersampling", report.supersampling)
-      .Add("render_time_s", report.render_time_s);
-  std::printf("%s\n", summary.ToString(/*one_line=*/true).c_str());
+  nlohmann::ordered_json summary;
+  summary["world"] = FLAGS_world;
+  summary["trajectory"] = FLAGS_trajectory;
+  summary["out"] = FLAGS_out;
+  summary["format"] = folder ? "png_folder" : "pickle";
+  summary["frames"] = report.frames;
+  summary["rate_hz"] = options.rate_hz;
+  summary["noise_std"] = options.noise_std;
+  summary["supersampling"] = report.supersampling;
+  summary["render_time_s"] = report.render_time_s;
+  std::printf("%s\n", JsonToText(summary, /*one_line=*/true).c_str());
   return 0;
 }
 

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "estimator/estimator.h"
+#include "estimator/solve_summary.h"
 #include "io/atomic_file.h"
 #include "io/cli.h"
 #include "io/csv.h"
@@ -23,51 +24,6 @@ namespace orientrack {
 namespace {
 
 constexpr char kTool[] = "solve_trajectory";
-
-JsonObject Summary(const ImuRecording& imu, const CalibrationReport& calibration,
-                   const EstimatorResult& result) {
-  Eigen::Vector3d mean_residual_bias = Eigen::Vector3d::Zero();
-  for (const auto& b : result.gyro_bias_knots_rad_s) mean_residual_bias += b;
-  if (!result.gyro_bias_knots_rad_s.empty()) {
-    mean_residual_bias /= static_cast<double>(result.gyro_bias_knots_rad_s.size());
-  }
-  const Eigen::Vector3d bias = calibration.gyro_bias_rad_s + mean_residual_bias;
-  std::vector<double> knots;
-  for (const auto& b : result.gyro_bias_knots_rad_s) {
-    for (int k = 0; k < 3; ++k) knots.push_back(calibration.gyro_bias_rad_s[k] + b[k]);
-  }
-  JsonObject summary;
-  // The gyro reports (I + M) times the true rate; written row-major.
-  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> gyro_error = result.gyro_error_matrix;
-  summary.Add("imu", imu.source)
-      .Add("sensor", calibration.sensor)
-      .Add("backend", result.backend)
-      .Add("cost_model", result.cost_model)
-      .Add("samples", imu.size())
-      .Add("nodes", result.nodes)
-      .Add("iterations", result.iterations)
-      .Add("initial_cost", result.initial_cost)
-      .Add("final_cost", result.final_cost)
-      .Add("termination", result.termination)
-      .Add("solve_time_s", result.solve_time_s)
-      .Add("us_per_sample", 1e6 * result.solve_time_s / static_cast<double>(imu.size()))
-      .Add("gyro_bias_rad_s", std::vector<double>{bias.x(), bias.y(), bias.z()})
-      .Add("gyro_bias_knots_rad_s", knots)
-      .Add("bias_knot_spacing_s", result.bias_knot_spacing_s)
-      .Add("gyro_error_matrix", std::vector<double>(gyro_error.data(), gyro_error.data() + 9))
-      .Add("accel_bias_g", std::vector<double>(result.accel_bias_g.data(),
-                                               result.accel_bias_g.data() + 3))
-      .Add("accel_scale_error", std::vector<double>(result.accel_scale_error.data(),
-                                                    result.accel_scale_error.data() + 3))
-      .Add("static_period_s", calibration.static_period.duration_s)
-      .Add("rest_periods", result.rest_periods)
-      .Add("gyro_dropouts", result.gyro_dropouts)
-      .Add("duplicates_dropped", calibration.duplicates_dropped)
-      .Add("gaps", calibration.gaps)
-      .Add("iteration_costs", result.iteration_costs)
-      .Add("iteration_time_s", result.iteration_time_s);
-  return summary;
-}
 
 int Run() {
   if (FLAGS_imu.empty()) return FailFlag(kTool, "imu", "", "is required");
@@ -101,8 +57,9 @@ int Run() {
     return Fail(kTool, FLAGS_imu + ": " + error);
   }
   if (!WriteTrajectoryCsv(FLAGS_out, result.trajectory, &error)) return Fail(kTool, error);
+  const SolveSummary summary = MakeSolveSummary(imu, calibration, result);
   if (!FLAGS_summary.empty() &&
-      !WriteFileAtomically(FLAGS_summary, Summary(imu, calibration, result).ToString(false) + "\n",
+      !WriteFileAtomically(FLAGS_summary, JsonToText(ToJson(summary), /*one_line=*/false) + "\n",
                            &error)) {
     return Fail(kTool, error);
   }
@@ -113,9 +70,16 @@ int Run() {
                  result.final_cost, 1e3 * result.solve_time_s,
                  1e6 * result.solve_time_s / static_cast<double>(imu.size()), FLAGS_out.c_str());
   }
-  if (result.termination.rfind("NO_CONVERGENCE", 0) == 0) {
+  if (result.hit_iteration_limit) {
     std::fprintf(stderr, "%s: warning: not converged: %s; raise --max_num_iterations\n", kTool,
                  result.termination.c_str());
+  }
+  if (!(result.final_cost <= result.initial_cost)) {
+    std::fprintf(stderr,
+                 "%s: warning: not converged: the cost rose from %.6e to %.6e (%s, cost %s); "
+                 "the trajectory is worse than its start\n",
+                 kTool, result.initial_cost, result.final_cost, result.backend.c_str(),
+                 result.cost_model.c_str());
   }
   return 0;
 }

@@ -102,26 +102,26 @@ int Run() {
   if (InterruptRequested()) return Fail(kTool, "interrupted; no output written");
   if (!stitch::WritePanoramaPng(FLAGS_out, panorama, &error)) return Fail(kTool, error);
 
-  JsonObject summary;
-  summary.Add("cam", FLAGS_cam)
-      .Add("trajectory", FLAGS_trajectory)
-      .Add("out", FLAGS_out)
-      .Add("projection", stitch::PanoramaProjectionName(options.projection))
-      .Add("blend", stitch::BlendModeName(options.blend))
-      .Add("width_px", report.width_px)
-      .Add("height_px", report.height_px)
-      .Add("frames", report.frames_used)
-      .Add("frames_total", report.frames)
-      .Add("frames_skipped", report.frames_skipped)
-      .Add("megapixels", report.megapixels)
-      .Add("covered_fraction", report.covered_fraction)
-      .Add("read_time_s", read_time_s)
-      .Add("stitch_time_s", report.stitch_time_s)
-      .Add("megapixels_per_s", report.stitch_time_s > 0 ? report.megapixels / report.stitch_time_s : 0.0);
-  const std::string line = summary.ToString(/*one_line=*/true);
+  nlohmann::ordered_json summary;
+  summary["cam"] = FLAGS_cam;
+  summary["trajectory"] = FLAGS_trajectory;
+  summary["out"] = FLAGS_out;
+  summary["projection"] = stitch::PanoramaProjectionName(options.projection);
+  summary["blend"] = stitch::BlendModeName(options.blend);
+  summary["width_px"] = report.width_px;
+  summary["height_px"] = report.height_px;
+  summary["frames"] = report.frames_used;
+  summary["frames_total"] = report.frames;
+  summary["frames_skipped"] = report.frames_skipped;
+  summary["megapixels"] = report.megapixels;
+  summary["covered_fraction"] = report.covered_fraction;
+  summary["read_time_s"] = read_time_s;
+  summary["stitch_time_s"] = report.stitch_time_s;
+  summary["megapixels_per_s"] = report.stitch_time_s > 0 ? report.megapixels / report.stitch_time_s : 0.0;
+  const std::string line = JsonToText(summary, /*one_line=*/true);
   std::printf("%s\n", line.c_str());
   if (!FLAGS_summary.empty() &&
-      !WriteFileAtomically(FLAGS_summary, summary.ToString(/*one_line=*/false) + "\n", &error)) {
+      !WriteFileAtomically(FLAGS_summary, JsonToText(summary, /*one_line=*/false) + "\n", &error)) {
     return Fail(kTool, error);
   }
   return 0;
