@@ -290,8 +290,8 @@ class TrajectoryProblem {
       for (auto& b : bias_) problem_.SetParameterBlockConstant(b.data());
     } else {
       problem_.AddResidualBlock(
-          BiasPriorResidual::Create(zero,
-                                    Eigen::Vector3d::Constant(1.0 / options.bias_prior_sigma_rad_s)),
+          BiasPriorResidual::Create(
+              zero, Eigen::Vector3d::Constant(1.0 / options.bias_prior_sigma_rad_s)),
           nullptr, bias_[0].data());
       const double knot_s = options.bias_knot_spacing_s;
       for (int j = 0; j + 1 < num_knots; ++j) {

@@ -154,8 +154,8 @@ struct EstimatorOptions {
 
   // The defaults for a sensor preset (io/calibration.h): one set per sensor type, each chosen on
   // a few recordings of that type. "ece276a" (chosen on recordings 1-3): gyro_scale_prior_sigma and
-  // gyro_misalignment_prior_sigma_rad 0.05 (the course board's gyro is far from its datasheet), gyro
-  // rotation not estimated. Any other name: the defaults above (chosen on four BROAD trials).
+  // gyro_misalignment_prior_sigma_rad 0.05 (the course board's gyro is far from its datasheet),
+  // gyro rotation not estimated. Any other name: the defaults above (chosen on four BROAD trials).
   static EstimatorOptions ForSensor(const std::string& sensor_name);
 
   // On failure sets *error, e.g. "EstimatorOptions::node_spacing_s = -1: must be >= 0".

@@ -161,7 +161,8 @@ bool FromJson(const ordered_json& json, SolveSummary* summary, std::string* erro
   SolveSummary s;
   std::vector<Eigen::Vector3d> gyro_error_rows;
   const bool ok =
-      ReadJsonField(json, "imu", &s.imu, error) && ReadJsonField(json, "sensor", &s.sensor, error) &&
+      ReadJsonField(json, "imu", &s.imu, error) &&
+      ReadJsonField(json, "sensor", &s.sensor, error) &&
       ReadJsonField(json, "backend", &s.backend, error) &&
       ReadJsonField(json, "cost_model", &s.cost_model, error) &&
       ReadJsonField(json, "samples", &s.samples, error) &&
@@ -173,8 +174,7 @@ bool FromJson(const ordered_json& json, SolveSummary* summary, std::string* erro
       ReadJsonField(json, "termination", &s.termination, error) &&
       ReadJsonField(json, "solve_time_s", &s.solve_time_s, error) &&
       ReadVector3(json, "gyro_zero_rate_level_rad_s", &s.gyro_zero_rate_level_rad_s, error) &&
-      ReadVector3Array(json, "gyro_bias_knots_rad_s", "element", &s.gyro_bias_knots_rad_s,
-                       error) &&
+      ReadVector3Array(json, "gyro_bias_knots_rad_s", "element", &s.gyro_bias_knots_rad_s, error) &&
       ReadJsonField(json, "bias_knot_spacing_s", &s.bias_knot_spacing_s, error) &&
       ReadVector3Array(json, "gyro_error_matrix", "row", &gyro_error_rows, error) &&
       ReadVector3(json, "accel_bias_g", &s.accel_bias_g, error) &&
@@ -188,8 +188,8 @@ bool FromJson(const ordered_json& json, SolveSummary* summary, std::string* erro
       ReadJsonField(json, "iteration_time_s", &s.iteration_time_s, error);
   if (!ok) return false;
   if (gyro_error_rows.size() != 3) {
-    *error = "key 'gyro_error_matrix': expected 3 rows, got " +
-             std::to_string(gyro_error_rows.size());
+    *error =
+        "key 'gyro_error_matrix': expected 3 rows, got " + std::to_string(gyro_error_rows.size());
     return false;
   }
   for (int row = 0; row < 3; ++row) s.gyro_error_matrix.row(row) = gyro_error_rows[row];

@@ -204,12 +204,12 @@ bool ReadJsonField(const ordered_json& object, const std::string& key, int* valu
   uint64_t magnitude = 0;
   bool negative = false;
   if (!ReadInteger(object, key, std::numeric_limits<int>::min(),
-                   static_cast<uint64_t>(std::numeric_limits<int>::max()), "an integer",
-                   &magnitude, &negative, error)) {
+                   static_cast<uint64_t>(std::numeric_limits<int>::max()), "an integer", &magnitude,
+                   &negative, error)) {
     return false;
   }
-  *value = negative ? static_cast<int>(-static_cast<int64_t>(magnitude))
-                    : static_cast<int>(magnitude);
+  *value =
+      negative ? static_cast<int>(-static_cast<int64_t>(magnitude)) : static_cast<int>(magnitude);
   return true;
 }
 
@@ -243,15 +243,15 @@ bool ReadJsonField(const ordered_json& object, const std::string& key, std::stri
   return true;
 }
 
-bool ReadJsonField(const ordered_json& object, const std::string& key,
-                   std::vector<double>* values, std::string* error) {
+bool ReadJsonField(const ordered_json& object, const std::string& key, std::vector<double>* values,
+                   std::string* error) {
   const ordered_json* field = Find(object, key, error);
   if (field == nullptr) return false;
   return JsonToNumbers(*field, "key '" + key + "'", values, error);
 }
 
-bool JsonToNumbers(const ordered_json& array, const std::string& what,
-                   std::vector<double>* values, std::string* error) {
+bool JsonToNumbers(const ordered_json& array, const std::string& what, std::vector<double>* values,
+                   std::string* error) {
   if (!array.is_array()) return WrongType(what, "an array of numbers", array, error);
   std::vector<double> numbers;
   numbers.reserve(array.size());

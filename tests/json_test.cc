@@ -99,7 +99,8 @@ TEST(JsonToText, WritesExpectedText) {
   object["ok"] = false;
   object["v"] = std::vector<double>{0.1, 2.0};
   object["p"] = {{"x", 1.5}};
-  EXPECT_EQ(JsonToText(object, true), R"({"name":"a\"b","n":3,"ok":false,"v":[0.1,2.0],"p":{"x":1.5}})");
+  EXPECT_EQ(JsonToText(object, true),
+            R"({"name":"a\"b","n":3,"ok":false,"v":[0.1,2.0],"p":{"x":1.5}})");
   EXPECT_EQ(JsonToText(ordered_json::object(), true), "{}");
 }
 
@@ -154,8 +155,7 @@ TEST(ParseJsonObject, ReadsEscapesAndSurrogatePairs) {
   EXPECT_TRUE(object["z"].is_number_integer());
   EXPECT_EQ(object["f"].get<double>(), 0.025);
   // An integer beyond 64 bits is still a number.
-  EXPECT_EQ(Parse(R"({"n": 123456789012345678901234})")["n"].get<double>(),
-            1.2345678901234568e23);
+  EXPECT_EQ(Parse(R"({"n": 123456789012345678901234})")["n"].get<double>(), 1.2345678901234568e23);
 }
 
 TEST(ParseJsonObject, RejectsMalformedInput) {

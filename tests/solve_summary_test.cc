@@ -32,7 +32,8 @@ SolveSummary SampleSummary() {
   s.termination = "CONVERGENCE (no node turned by more than 0.001 rad in the last step)";
   s.solve_time_s = 0.0071234;
   s.gyro_zero_rate_level_rad_s = Eigen::Vector3d(6.316239060001612, 6.346550148871378, 6.25);
-  s.gyro_bias_knots_rad_s = {Eigen::Vector3d(1e-3, -2e-4, 3e-5), Eigen::Vector3d(-1.0 / 3.0, 0, 1e-300)};
+  s.gyro_bias_knots_rad_s = {Eigen::Vector3d(1e-3, -2e-4, 3e-5),
+                             Eigen::Vector3d(-1.0 / 3.0, 0, 1e-300)};
   s.bias_knot_spacing_s = 10.0;
   for (int k = 0; k < 9; ++k) s.gyro_error_matrix(k / 3, k % 3) = 0.001 * (k + 1);
   s.accel_bias_g = Eigen::Vector3d(0.01, -0.02, 0.03);
@@ -79,8 +80,7 @@ void ExpectSameSummary(const SolveSummary& a, const SolveSummary& b) {
 ordered_json WrittenAndParsed(const SolveSummary& summary, bool one_line) {
   ordered_json json;
   std::string error;
-  EXPECT_TRUE(ParseJsonObject(JsonToText(ToJson(summary), one_line), "summary.json", &json,
-                              &error))
+  EXPECT_TRUE(ParseJsonObject(JsonToText(ToJson(summary), one_line), "summary.json", &json, &error))
       << error;
   return json;
 }
@@ -151,13 +151,19 @@ TEST(SolveSummary, WrongTypesAreNamed) {
       {"iterations", "7", "key 'iterations': expected an integer, got a string"},
       {"converged", 1, "key 'converged': expected a boolean, got a number"},
       {"final_cost", "low", "key 'final_cost': expected a number, got a string"},
-      {"iteration_costs", {1, "x"}, "key 'iteration_costs': element 1: expected a number, got a string"},
+      {"iteration_costs",
+       {1, "x"},
+       "key 'iteration_costs': element 1: expected a number, got a string"},
       {"iteration_costs", 3, "key 'iteration_costs': expected an array of numbers, got a number"},
       {"accel_bias_g", {1, 2}, "key 'accel_bias_g': expected 3 numbers, got 2"},
-      {"gyro_bias_knots_rad_s", {{1, 2, 3}, {1, 2}},
+      {"gyro_bias_knots_rad_s",
+       {{1, 2, 3}, {1, 2}},
        "key 'gyro_bias_knots_rad_s': element 1: expected 3 numbers, got 2"},
-      {"gyro_error_matrix", {{1, 2, 3}, {4, 5, 6}}, "key 'gyro_error_matrix': expected 3 rows, got 2"},
-      {"gyro_error_matrix", {{1, 2, 3}, {4, 5, 6}, {7, 8, "9"}},
+      {"gyro_error_matrix",
+       {{1, 2, 3}, {4, 5, 6}},
+       "key 'gyro_error_matrix': expected 3 rows, got 2"},
+      {"gyro_error_matrix",
+       {{1, 2, 3}, {4, 5, 6}, {7, 8, "9"}},
        "key 'gyro_error_matrix': row 2: element 2: expected a number, got a string"},
       {"gyro_error_matrix", "identity",
        "key 'gyro_error_matrix': expected an array of [x, y, z], got a string"},

@@ -77,8 +77,9 @@ void PrintReport(const Result& result) {
     for (int row = 0; row < 6; ++row) std::printf("%s%.2f", row ? "  " : "", r.bias_counts[row]);
     std::printf(")\n");
   }
-  std::printf("gyro zero rate:  %.6f %.6f %.6f rad/s (body x y z)\n", r.gyro_zero_rate_level_rad_s.x(),
-              r.gyro_zero_rate_level_rad_s.y(), r.gyro_zero_rate_level_rad_s.z());
+  std::printf("gyro zero rate:  %.6f %.6f %.6f rad/s (body x y z)\n",
+              r.gyro_zero_rate_level_rad_s.x(), r.gyro_zero_rate_level_rad_s.y(),
+              r.gyro_zero_rate_level_rad_s.z());
   std::printf("static accel:    %.5f %.5f %.5f g (body x y z)\n", r.gravity_imu_g.x(),
               r.gravity_imu_g.y(), r.gravity_imu_g.z());
 }
@@ -105,8 +106,8 @@ void PrintTable(const std::vector<Result>& results) {
       for (int i = 0; i < 6; ++i) std::printf(" %8.2f", body[i]);
     }
     std::printf(" %8.3f %5zu %5zu %9.2f %9.2f %9.2f\n", 1e3 * r.median_dt_s, r.duplicates_dropped,
-                r.gaps, 1e3 * r.gyro_zero_rate_level_rad_s.x(), 1e3 * r.gyro_zero_rate_level_rad_s.y(),
-                1e3 * r.gyro_zero_rate_level_rad_s.z());
+                r.gaps, 1e3 * r.gyro_zero_rate_level_rad_s.x(),
+                1e3 * r.gyro_zero_rate_level_rad_s.y(), 1e3 * r.gyro_zero_rate_level_rad_s.z());
   }
 }
 

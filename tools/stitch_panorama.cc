@@ -117,7 +117,8 @@ int Run() {
   summary["covered_fraction"] = report.covered_fraction;
   summary["read_time_s"] = read_time_s;
   summary["stitch_time_s"] = report.stitch_time_s;
-  summary["megapixels_per_s"] = report.stitch_time_s > 0 ? report.megapixels / report.stitch_time_s : 0.0;
+  summary["megapixels_per_s"] =
+      report.stitch_time_s > 0 ? report.megapixels / report.stitch_time_s : 0.0;
   const std::string line = JsonToText(summary, /*one_line=*/true);
   std::printf("%s\n", line.c_str());
   if (!FLAGS_summary.empty() &&
