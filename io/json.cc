@@ -1,5 +1,6 @@
 #include "io/json.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -100,6 +101,47 @@ bool ReadInteger(const ordered_json& object, const std::string& key, int64_t min
   return WrongType(what, expected, *value, error);
 }
 
+// nlohmann writes non-finite numbers as null and doubles in the shortest round-trip form.
+std::string Dump(const ordered_json& value) {
+  return value.dump(-1, ' ', /*ensure_ascii=*/false, ordered_json::error_handler_t::replace);
+}
+
+// Two spaces per level, as nlohmann's dump(2), except that an array of scalars stays on one line
+// ([0.1, 2.0, null]): summaries hold long cost series and 3-vectors. Recursion is bounded by the
+// depth of what the project writes (and of what the reader accepts, kMaxJsonDepth).
+void AppendIndented(const ordered_json& value, int level, std::string* text) {
+  const std::string inner(2 * (level + 1), ' ');
+  const std::string outer(2 * level, ' ');
+  if (value.is_object() && !value.empty()) {
+    *text += "{\n";
+    bool first = true;
+    for (auto it = value.begin(); it != value.end(); ++it) {
+      *text += (first ? "" : ",\n") + inner + Dump(ordered_json(it.key())) + ": ";
+      AppendIndented(it.value(), level + 1, text);
+      first = false;
+    }
+    *text += "\n" + outer + "}";
+  } else if (value.is_array() && !value.empty()) {
+    const bool scalars = std::none_of(value.begin(), value.end(), [](const ordered_json& e) {
+      return e.is_structured();
+    });
+    if (scalars) {
+      *text += "[";
+      for (size_t k = 0; k < value.size(); ++k) *text += (k ? ", " : "") + Dump(value[k]);
+      *text += "]";
+      return;
+    }
+    *text += "[\n";
+    for (size_t k = 0; k < value.size(); ++k) {
+      *text += (k ? ",\n" : "") + inner;
+      AppendIndented(value[k], level + 1, text);
+    }
+    *text += "\n" + outer + "]";
+  } else {
+    *text += Dump(value);
+  }
+}
+
 }  // namespace
 
 bool ParseJsonObject(const std::string& text, const std::string& name, ordered_json* object,
@@ -181,9 +223,10 @@ bool ReadJsonObjectFile(const std::string& path, ordered_json* object, std::stri
 }
 
 std::string JsonToText(const ordered_json& value, bool one_line) {
-  // nlohmann writes non-finite numbers as null and doubles in the shortest round-trip form.
-  return value.dump(one_line ? -1 : 2, ' ', /*ensure_ascii=*/false,
-                    ordered_json::error_handler_t::replace);
+  if (one_line) return Dump(value);
+  std::string text;
+  AppendIndented(value, 0, &text);
+  return text;
 }
 
 bool ReadJsonField(const ordered_json& object, const std::string& key, double* value,

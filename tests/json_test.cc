@@ -88,6 +88,11 @@ TEST(JsonToText, OneLineRoundTripKeepsOrderTypesAndExactNumbers) {
 TEST(JsonToText, IndentedRoundTripGivesTheSameObject) {
   const std::string text = JsonToText(SampleSummary(), /*one_line=*/false);
   EXPECT_NE(text.find("\n  \"backend\": \"ceres\""), std::string::npos) << text;
+  // Arrays of numbers stay on one line; objects are indented.
+  EXPECT_NE(text.find("\"gyro_bias_rad_s\": [0.001, -0.00025, 0.0],\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"solver\": {\n    \"iterations\": 12,"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"empty_array\": [],"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"empty_object\": {},"), std::string::npos) << text;
   ExpectSampleSummary(Parse(text));
   EXPECT_EQ(Parse(text), SampleSummary());
 }
