@@ -2,5 +2,6 @@
 orientrack_library(orientrack_io
                    SOURCES camera_files.cc csv.cc json.cc load.cc mat_file.cc pickle_reader.cc
                            pickle_writer.cc
-                   DEPS orientrack_core PkgConfig::MATIO opencv_core opencv_imgcodecs opencv_imgproc)
+                   DEPS orientrack_core PkgConfig::MATIO nlohmann_json::nlohmann_json opencv_core
+                        opencv_imgcodecs opencv_imgproc)
 target_include_directories(orientrack_io SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -32,6 +32,7 @@ orientrack_test(pickle_writer_test orientrack_io)
 orientrack_test(so3_manifold_test orientrack_manifold)
 orientrack_test(residuals_test orientrack_residuals)
 orientrack_test(estimator_test orientrack_estimator)
+orientrack_test(solve_summary_test orientrack_estimator orientrack_io)
 orientrack_test(metrics_test orientrack_eval)
 # stitch
 orientrack_test(camera_model_test orientrack_stitch)
