@@ -49,6 +49,20 @@ namespace orientrack {
 [[nodiscard]] bool EncodePickleProtocol0(const ArrayDict& arrays, std::string* bytes,
                                          std::string* error);
 
+// Writes a protocol 4 pickle of a dict of arrays, the bytes Python 3's pickle.dumps(d,
+// protocol=4) gives for the same numpy arrays (numpy 1.x names): `numpy.core.multiarray
+// _reconstruct` + BUILD with the raw data in BINBYTES, so the file is the array bytes plus a
+// header of a few hundred bytes. Python 3 loads it with plain pickle.load (Python 2 cannot read
+// protocol 4). Written to a temporary file in the same folder, then renamed.
+[[nodiscard]] bool WritePickleProtocol4(const std::string& path, const ArrayDict& arrays,
+                                        std::string* error);
+
+// The bytes WritePickleProtocol4 writes, in memory; a dict holding only the key "" is written
+// as a bare array. False (with *error naming the key) when an array's bytes do not match its
+// shape.
+[[nodiscard]] bool EncodePickleProtocol4(const ArrayDict& arrays, std::string* bytes,
+                                         std::string* error);
+
 }  // namespace orientrack
 
 #endif  // ORIENTRACK_IO_PICKLE_H_

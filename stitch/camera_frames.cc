@@ -232,7 +232,7 @@ bool WriteCameraPickle(const std::string& path, const CameraRecording& camera,
     std::memcpy(ts.bytes.data(), camera.timestamp_s.data(), ts.bytes.size());
   }
   arrays["ts"] = std::move(ts);
-  return WritePickleProtocol0(path, arrays, error);
+  return WritePickleProtocol4(path, arrays, error);
 }
 
 bool WriteCameraFolder(const std::string& folder, const CameraRecording& camera,

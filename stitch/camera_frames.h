@@ -18,7 +18,8 @@ namespace orientrack::stitch {
 [[nodiscard]] bool LoadCameraFrames(const std::string& path, CameraRecording* camera,
                                     std::string* error);
 
-// {'cam': uint8 (rows, cols, 3, K), 'ts': float64 (1, K)} through WritePickleProtocol0 (atomic).
+// {'cam': uint8 (rows, cols, 3, K), 'ts': float64 (1, K)} through WritePickleProtocol4 (atomic;
+// the frame bytes plus a few hundred; Python 3 loads it with pickle.load).
 [[nodiscard]] bool WriteCameraPickle(const std::string& path, const CameraRecording& camera,
                                      std::string* error);
 // frame_000000.png ... and timestamps.csv in `folder` (created if missing); each file atomic.

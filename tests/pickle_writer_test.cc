@@ -117,20 +117,24 @@ bool Decode(const std::string& bytes, ArrayDict* arrays, std::string* error) {
                      error);
 }
 
-TEST(PickleWriter, RoundTripsEveryDTypeRankAndOrder) {
+using Encoder = bool (*)(const ArrayDict&, std::string*, std::string*);
+
+TEST(PickleWriter, RoundTripsEveryDTypeRankAndOrderAtBothProtocols) {
   const std::vector<std::vector<int64_t>> shapes = {{},        {5},          {3, 4}, {1, 6},
                                                     {2, 3, 4}, {4, 5, 3, 2}, {0, 3}, {2, 1, 3}};
+  for (const Encoder encode : {&EncodePickleProtocol0, &EncodePickleProtocol4})
   for (DType dtype : {DType::kUint8, DType::kUint16, DType::kInt16, DType::kInt32, DType::kInt64,
                       DType::kFloat32, DType::kFloat64}) {
     for (const auto& shape : shapes) {
       for (bool fortran : {false, true}) {
         const NdArray array = MakeArray(dtype, shape, fortran);
-        const std::string what =
-            std::string(DTypeName(dtype)) + " " + array.ShapeString() + (fortran ? " F" : " C");
+        const std::string what = std::string(encode == &EncodePickleProtocol0 ? "p0 " : "p4 ") +
+                                 DTypeName(dtype) + " " + array.ShapeString() +
+                                 (fortran ? " F" : " C");
         ArrayDict arrays = {{"a", array}, {"ts", MakeArray(DType::kFloat64, {1, 3}, false)}};
         std::string bytes;
         std::string error;
-        ASSERT_TRUE(EncodePickleProtocol0(arrays, &bytes, &error)) << error;
+        ASSERT_TRUE(encode(arrays, &bytes, &error)) << error;
         ArrayDict decoded;
         ASSERT_TRUE(Decode(bytes, &decoded, &error)) << what << ": " << error;
         ASSERT_EQ(decoded.size(), 2u) << what;
@@ -303,6 +307,145 @@ TEST(PickleWriter, RejectsArrayWhoseBytesDoNotMatchItsShape) {
 TEST(PickleWriter, ReportsUnwritableFolder) {
   std::string error;
   EXPECT_FALSE(WritePickleProtocol0("/nonexistent_folder_for_test/cam.p",
+                                    {{"ts", MakeArray(DType::kFloat64, {1, 2}, false)}}, &error));
+  EXPECT_THAT(error, StartsWith("/nonexistent_folder_for_test/cam.p: "));
+}
+
+std::string FromHex(const std::string& hex) {
+  std::string bytes;
+  for (size_t i = 0; i + 1 < hex.size(); i += 2) {
+    bytes += static_cast<char>(std::stoi(hex.substr(i, 2), nullptr, 16));
+  }
+  return bytes;
+}
+
+// Expected bytes from Python 3.11 + numpy 1.24: pickle.dumps({'cam': np.arange(24,
+// dtype=np.uint8).reshape(2, 3, 2, 2), 'ts': np.array([[0.5, 1.5]])}, protocol=4).hex().
+TEST(PickleWriter, ProtocolFourReproducesPythonBytesForADictOfArrays) {
+  NdArray cam;
+  cam.dtype = DType::kUint8;
+  cam.shape = {2, 3, 2, 2};
+  for (int i = 0; i < 24; ++i) cam.bytes.push_back(static_cast<uint8_t>(i));
+  NdArray ts;
+  ts.dtype = DType::kFloat64;
+  ts.shape = {1, 2};
+  ts.bytes.resize(16);
+  Store(0.5, ts.bytes.data());
+  Store(1.5, ts.bytes.data() + 8);
+  std::string bytes;
+  std::string error;
+  ASSERT_TRUE(EncodePickleProtocol4({{"cam", cam}, {"ts", ts}}, &bytes, &error)) << error;
+  EXPECT_EQ(bytes, FromHex(
+      "8004950a010000000000007d94288c0363616d948c156e756d70792e636f72652e6d756c7469617272617994"
+      "8c0c5f7265636f6e7374727563749493948c056e756d7079948c076e6461727261799493944b008594430162"
+      "9487945294284b01284b024b034b024b02749468058c0564747970659493948c02753194898887945294284b"
+      "038c017c944e4e4e4affffffff4affffffff4b00749462894318000102030405060708090a0b0c0d0e0f1011"
+      "121314151617947494628c02747394680468074b008594680987945294284b014b014b028694680e8c026638"
+      "94898887945294284b038c013c944e4e4e4affffffff4affffffff4b00749462894310000000000000e03f00"
+      "0000000000f83f94749462752e"));
+}
+
+// pickle.dumps({'e': np.zeros((0, 300, 70000, 3000000000), np.uint8)}, protocol=4): extents as
+// BININT1, BININT2, BININT and LONG1, a lone item with SETITEM.
+TEST(PickleWriter, ProtocolFourEncodesIntsOfEveryWidthAsPythonDoes) {
+  NdArray empty;
+  empty.dtype = DType::kUint8;
+  empty.shape = {0, 300, 70000, 3000000000};
+  std::string bytes;
+  std::string error;
+  ASSERT_TRUE(EncodePickleProtocol4({{"e", empty}}, &bytes, &error)) << error;
+  EXPECT_EQ(bytes, FromHex(
+      "8004959f000000000000007d948c0165948c156e756d70792e636f72652e6d756c74696172726179948c0c5f"
+      "7265636f6e7374727563749493948c056e756d7079948c076e6461727261799493944b008594430162948794"
+      "5294284b01284b004d2c014a701101008a05005ed0b200749468058c0564747970659493948c027531948988"
+      "87945294284b038c017c944e4e4e4affffffff4affffffff4b0074946289430094749462732e"));
+  ArrayDict decoded;
+  ASSERT_TRUE(Decode(bytes, &decoded, &error)) << error;
+  EXPECT_EQ(decoded.at("e").shape, empty.shape);
+}
+
+// A payload of 64 KiB or more leaves the frame: FRAME, BINBYTES header and data outside it,
+// then a new FRAME for the rest (pickle.dumps({'x': np.zeros(70000, np.uint8)}, protocol=4)).
+TEST(PickleWriter, ProtocolFourWritesLargeDataOutsideFramesAsPythonDoes) {
+  NdArray zeros;
+  zeros.dtype = DType::kUint8;
+  zeros.shape = {70000};
+  zeros.bytes.assign(70000, 0);
+  std::string bytes;
+  std::string error;
+  ASSERT_TRUE(EncodePickleProtocol4({{"x", zeros}}, &bytes, &error)) << error;
+  const std::string expected =
+      FromHex("8004958a000000000000007d948c0178948c156e756d70792e636f72652e6d756c74696172726179"
+              "948c0c5f7265636f6e7374727563749493948c056e756d7079948c076e646172726179949394"
+              "4b0085944301629487945294284b014a70110100859468058c0564747970659493948c02753194"
+              "898887945294284b038c017c944e4e4e4affffffff4affffffff4b00749462894270110100") +
+      std::string(70000, '\0') + FromHex("95060000000000000094749462732e");
+  EXPECT_TRUE(bytes == expected) << "got " << bytes.size() << " bytes, expected "
+                                 << expected.size();
+}
+
+// pickle.dumps(np.array([1.0, -2.0]), protocol=4).
+TEST(PickleWriter, ProtocolFourBareArrayIsWrittenWithoutDict) {
+  NdArray pair;
+  pair.dtype = DType::kFloat64;
+  pair.shape = {2};
+  pair.bytes.resize(16);
+  Store(1.0, pair.bytes.data());
+  Store(-2.0, pair.bytes.data() + 8);
+  std::string bytes;
+  std::string error;
+  ASSERT_TRUE(EncodePickleProtocol4({{"", pair}}, &bytes, &error)) << error;
+  EXPECT_EQ(bytes, FromHex(
+      "80049598000000000000008c156e756d70792e636f72652e6d756c74696172726179948c0c5f7265636f6e73"
+      "74727563749493948c056e756d7079948c076e6461727261799493944b0085944301629487945294284b014b"
+      "02859468038c0564747970659493948c02663894898887945294284b038c013c944e4e4e4affffffff4affff"
+      "ffff4b00749462894310000000000000f03f00000000000000c0947494622e"));
+}
+
+// A camera file: u1 (240, 320, 3, K) frames and f8 (1, K) timestamps read back exactly, in a
+// file of the raw bytes plus a header (the protocol 0 file is 2.5 times the raw bytes).
+TEST(PickleWriter, ProtocolFourCameraFileIsRawBytesPlusSmallHeader) {
+  const std::string folder = ::testing::TempDir() + "/pickle_writer_p4_test";
+  std::filesystem::create_directories(folder);
+  const std::string path = folder + "/cam1.p";
+  std::remove(path.c_str());
+  const ArrayDict camera = {{"cam", MakeArray(DType::kUint8, {240, 320, 3, 12}, false)},
+                            {"ts", MakeArray(DType::kFloat64, {1, 12}, false)}};
+  std::string error;
+  ASSERT_TRUE(WritePickleProtocol4(path, camera, &error)) << error;
+  ArrayDict back;
+  ASSERT_TRUE(ReadPickleFile(path, &back, &error)) << error;
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back.at("cam").dtype, DType::kUint8);
+  EXPECT_EQ(back.at("cam").shape, (std::vector<int64_t>{240, 320, 3, 12}));
+  EXPECT_EQ(back.at("cam").bytes, camera.at("cam").bytes);
+  ExpectValues(back.at("cam"), "cam");
+  EXPECT_EQ(back.at("ts").shape, (std::vector<int64_t>{1, 12}));
+  ExpectValues(back.at("ts"), "ts");
+  const uint64_t raw_bytes = 240 * 320 * 3 * 12 + 8 * 12;
+  const uint64_t file_bytes = std::filesystem::file_size(path);
+  EXPECT_GE(file_bytes, raw_bytes);
+  EXPECT_LE(file_bytes, raw_bytes + 400);
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    ++files;
+    EXPECT_EQ(entry.path().filename(), "cam1.p");
+  }
+  EXPECT_EQ(files, 1);
+  std::filesystem::remove_all(folder);
+}
+
+TEST(PickleWriter, ProtocolFourRejectsArrayWhoseBytesDoNotMatchItsShape) {
+  NdArray bad = MakeArray(DType::kUint8, {2, 3, 3, 2}, false);
+  bad.bytes.pop_back();
+  const std::string path = ::testing::TempDir() + "/bad_shape_p4.p";
+  std::remove(path.c_str());
+  std::string error;
+  EXPECT_FALSE(WritePickleProtocol4(path, {{"cam", bad}}, &error));
+  EXPECT_EQ(error,
+            path + ": key 'cam': shape (2, 3, 3, 2) of u1 needs 36 bytes but the array holds 35");
+  EXPECT_FALSE(FileExists(path));
+  EXPECT_FALSE(WritePickleProtocol4("/nonexistent_folder_for_test/cam.p",
                                     {{"ts", MakeArray(DType::kFloat64, {1, 2}, false)}}, &error));
   EXPECT_THAT(error, StartsWith("/nonexistent_folder_for_test/cam.p: "));
 }
