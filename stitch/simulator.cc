@@ -88,20 +88,18 @@ SubsampleTables MakeTables(const CameraModel& camera, int s) {
   return tables;
 }
 
-// Renders image rows [row_begin, row_end) of one frame into interleaved RGB.
+// Renders image rows [row_begin, row_end) of one frame into interleaved RGB: each pixel the mean
+// of its s x s sub-samples in each of the views (the sub-views of the exposure).
 void RenderRows(const CameraModel& camera, const SubsampleTables& tables, int s,
-                const Eigen::Matrix3f& R_world_camera, const cv::Mat& world, double noise_std,
-                uint64_t noise_key, int row_begin, int row_end, uint8_t* rgb) {
+                const std::vector<Eigen::Matrix3f>& views_R_world_camera, const cv::Mat& world,
+                double noise_std, uint64_t noise_key, int row_begin, int row_end, uint8_t* rgb) {
   const int cols = camera.cols();
   const int world_w = world.cols, world_h = world.rows;
   const float u_scale = world_w / (2.0f * detail::kPiF);
   const float v_scale = world_h / detail::kPiF;
   const bool pinhole = camera.projection() == CameraProjection::kPinhole;
   const float f = static_cast<float>(camera.focal_length_px());
-  const float m00 = R_world_camera(0, 0), m01 = R_world_camera(0, 1), m02 = R_world_camera(0, 2);
-  const float m10 = R_world_camera(1, 0), m11 = R_world_camera(1, 1), m12 = R_world_camera(1, 2);
-  const float m20 = R_world_camera(2, 0), m21 = R_world_camera(2, 1), m22 = R_world_camera(2, 2);
-  const float inv_count = 1.0f / (s * s);
+  const float inv_count = 1.0f / (s * s * static_cast<float>(views_R_world_camera.size()));
   const int sub_cols = cols * s;
   std::vector<float> sums(static_cast<size_t>(cols) * 3);
   std::vector<float> u_buffer(sub_cols), v_buffer(sub_cols);
@@ -112,7 +110,16 @@ void RenderRows(const CameraModel& camera, const SubsampleTables& tables, int s,
   const float max_v = static_cast<float>(world_h - 1);
   for (int r = row_begin; r < row_end; ++r) {
     std::fill(sums.begin(), sums.end(), 0.0f);
-    for (int si = 0; si < s; ++si) {
+    const int num_passes = static_cast<int>(views_R_world_camera.size()) * s;
+    for (int pass = 0; pass < num_passes; ++pass) {  // (view, sub-row) pairs
+      const Eigen::Matrix3f& R_world_camera = views_R_world_camera[pass / s];
+      const int si = pass % s;
+      const float m00 = R_world_camera(0, 0), m01 = R_world_camera(0, 1),
+                  m02 = R_world_camera(0, 2);
+      const float m10 = R_world_camera(1, 0), m11 = R_world_camera(1, 1),
+                  m12 = R_world_camera(1, 2);
+      const float m20 = R_world_camera(2, 0), m21 = R_world_camera(2, 1),
+                  m22 = R_world_camera(2, 2);
       const int i = r * s + si;
       // Ray in the camera frame: (ar ac, ar bc, br) (equiangular) or (f, ac, ar) (pinhole);
       // world ray = R_world_camera * ray. First all positions (vectorised), then the samples.
@@ -165,6 +172,44 @@ void RenderRows(const CameraModel& camera, const SubsampleTables& tables, int s,
   }
 }
 
+// Upper bound of how many pixels a ray crosses per radian the camera turns: a rotation by
+// angle a moves every ray by at most a. Equiangular: the finest pixel pitch, azimuth pixels
+// shrinking by cos(elevation) towards the top and bottom rows. Pinhole: f / cos^2 at the corner.
+double MaxPixelsPerRad(const CameraModel& camera) {
+  if (camera.projection() == CameraProjection::kPinhole) {
+    const double half_diagonal_px = 0.5 * std::hypot(camera.rows(), camera.cols());
+    const double tan_corner = half_diagonal_px / camera.focal_length_px();
+    return camera.focal_length_px() * (1.0 + tan_corner * tan_corner);
+  }
+  const double pitch_rad = std::min(camera.hfov_rad() / camera.cols(),
+                                    camera.vfov_rad() / camera.rows());
+  return 1.0 / (pitch_rad * std::cos(std::min(0.5 * camera.vfov_rad(), 1.5)));
+}
+
+// Angle the orientation turns through over [begin_s, end_s] (within the span): the sum of the
+// geodesic angles between the interpolated ends and the samples in between (exact for the
+// slerp-interpolated trajectory).
+double PathAngleRad(const Trajectory& trajectory, double begin_s, double end_s) {
+  Eigen::Quaterniond previous, next;
+  if (!trajectory.Interpolate(begin_s, &previous)) return 0.0;
+  const auto& t = trajectory.timestamp_s;
+  double angle_rad = 0.0;
+  for (size_t i = std::upper_bound(t.begin(), t.end(), begin_s) - t.begin();
+       i < t.size() && t[i] < end_s; ++i) {
+    angle_rad += previous.angularDistance(trajectory.q_world_body[i]);
+    previous = trajectory.q_world_body[i];
+  }
+  if (trajectory.Interpolate(end_s, &next)) angle_rad += previous.angularDistance(next);
+  return angle_rad;
+}
+
+Eigen::Quaterniond RotationVectorDegToQuaternion(const Eigen::Vector3d& rotation_deg) {
+  const Eigen::Vector3d rotation_rad = rotation_deg * (kPi / 180.0);
+  const double angle_rad = rotation_rad.norm();
+  if (angle_rad == 0.0) return Eigen::Quaterniond::Identity();
+  return Eigen::Quaterniond(Eigen::AngleAxisd(angle_rad, rotation_rad / angle_rad));
+}
+
 bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
                 const RenderOptions& options, CameraRecording* camera_recording,
                 RenderReport* report, std::string* error) {
@@ -195,12 +240,29 @@ bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
                     : std::clamp(static_cast<int>(std::ceil(2.0 * ratio)), 2, 4);
   const SubsampleTables tables = MakeTables(camera, s);
 
+  // Capture instants t0 + k / rate_hz, k in [k_first, k_last]: those whose exposure fits.
   const double t0_s = trajectory.timestamp_s.front(), t1_s = trajectory.timestamp_s.back();
-  const int64_t num_frames = static_cast<int64_t>(std::floor((t1_s - t0_s) * options.rate_hz + 1e-9)) + 1;
-  if (num_frames > 1000000) {
+  const double half_exposure_s = 0.5 * options.exposure_s;
+  if ((t1_s - t0_s) * options.rate_hz > 1e6) {
     *error = "trajectory: rate_hz gives more than 1000000 frames";
     return false;
   }
+  const int64_t k_first =
+      static_cast<int64_t>(std::ceil(half_exposure_s * options.rate_hz - 1e-9));
+  const int64_t k_last =
+      static_cast<int64_t>(std::floor((t1_s - t0_s - half_exposure_s) * options.rate_hz + 1e-9));
+  if (k_last < k_first) {
+    std::ostringstream message;
+    message << "trajectory: its span " << t1_s - t0_s << " s holds no whole exposure of "
+            << options.exposure_s << " s at a frame instant";
+    *error = message.str();
+    return false;
+  }
+  const int64_t num_frames = k_last - k_first + 1;
+  const Eigen::Quaterniond q_body_camera =
+      RotationVectorDegToQuaternion(options.camera_rotation_deg);
+  const double pixels_per_rad = MaxPixelsPerRad(camera);
+  constexpr double kMaxSubviewSpacingPx = 0.5;
   const int rows = camera.rows(), cols = camera.cols();
   *camera_recording = MakeCameraRecording(rows, cols, num_frames);
   camera_recording->source = "rendered";
@@ -208,6 +270,8 @@ bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
   if (num_threads <= 0) num_threads = static_cast<int>(std::thread::hardware_concurrency());
   num_threads = std::clamp(num_threads, 1, 64);
 
+  *report = RenderReport();
+  int64_t subviews_total = 0;
   const size_t frame_bytes = static_cast<size_t>(rows) * cols * 3;
   std::vector<std::vector<uint8_t>> buffers(kFramesPerBatch, std::vector<uint8_t>(frame_bytes));
   for (int64_t first = 0; first < num_frames; first += kFramesPerBatch) {
@@ -218,19 +282,41 @@ bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
         return false;
       }
       const int64_t k = first + j;
-      const double t_s = std::min(t0_s + k / options.rate_hz, t1_s);
-      Eigen::Quaterniond q_world_body;
-      if (!trajectory.Interpolate(t_s, &q_world_body)) {
-        *error = "trajectory: cannot interpolate at t = " + std::to_string(t_s);
-        return false;
+      const double t_s = t0_s + (k_first + k) / options.rate_hz;
+      int num_views = 1;
+      if (options.exposure_s > 0.0) {
+        if (options.exposure_subviews > 0) {
+          num_views = options.exposure_subviews;
+        } else {
+          const double path_px =
+              PathAngleRad(trajectory, std::max(t0_s, t_s - half_exposure_s),
+                           std::min(t1_s, t_s + half_exposure_s)) *
+              pixels_per_rad;
+          const double needed = std::ceil(path_px / kMaxSubviewSpacingPx);
+          num_views = static_cast<int>(std::clamp(needed, 1.0,
+                                                  static_cast<double>(kMaxAutoExposureSubviews)));
+          if (needed > kMaxAutoExposureSubviews) ++report->frames_at_subview_cap;
+        }
       }
-      camera_recording->timestamp_s[k] = t_s;
-      const Eigen::Matrix3f R_world_camera =
-          q_world_body.normalized().toRotationMatrix().cast<float>();
+      std::vector<Eigen::Matrix3f> views_R_world_camera(num_views);
+      for (int i = 0; i < num_views; ++i) {
+        const double view_t_s = std::clamp(
+            t_s + options.exposure_s * ((i + 0.5) / num_views - 0.5), t0_s, t1_s);
+        Eigen::Quaterniond q_world_body;
+        if (!trajectory.Interpolate(view_t_s, &q_world_body)) {
+          *error = "trajectory: cannot interpolate at t = " + std::to_string(view_t_s);
+          return false;
+        }
+        views_R_world_camera[i] =
+            (q_world_body.normalized() * q_body_camera).toRotationMatrix().cast<float>();
+      }
+      report->max_subviews = std::max(report->max_subviews, num_views);
+      subviews_total += num_views;
+      camera_recording->timestamp_s[k] = t_s + options.time_offset_s;
       const uint64_t noise_key = SplitMix64(options.seed * 0x100000001B3ull + static_cast<uint64_t>(k));
       std::vector<std::thread> workers;
       auto work = [&](int t) {
-        RenderRows(camera, tables, s, R_world_camera, world, options.noise_std, noise_key,
+        RenderRows(camera, tables, s, views_R_world_camera, world, options.noise_std, noise_key,
                    rows * t / num_threads, rows * (t + 1) / num_threads, buffers[j].data());
       };
       for (int t = 1; t < num_threads; ++t) workers.emplace_back(work, t);
@@ -245,6 +331,7 @@ bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
   report->frames = num_frames;
   report->supersampling = s;
   report->world_width_px = world.cols;
+  report->mean_subviews = static_cast<double>(subviews_total) / static_cast<double>(num_frames);
   report->render_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return true;
@@ -269,6 +356,30 @@ bool RenderOptions::IsValid(std::string* error) const {
   }
   if (num_threads < 0 || num_threads > 64) {
     return OptionFail("num_threads", num_threads, "must be in [0, 64] (0: all cores)", error);
+  }
+  if (!camera_rotation_deg.allFinite() || !(camera_rotation_deg.norm() < 180.0)) {
+    std::ostringstream message;
+    message << "RenderOptions::camera_rotation_deg = " << camera_rotation_deg.x() << ","
+            << camera_rotation_deg.y() << "," << camera_rotation_deg.z()
+            << ": must be finite with a rotation angle (its norm) below 180 deg";
+    *error = message.str();
+    return false;
+  }
+  if (!(std::abs(time_offset_s) <= 10.0)) {
+    return OptionFail("time_offset_s", time_offset_s, "must be finite with |offset| <= 10 s",
+                      error);
+  }
+  if (!(exposure_s >= 0.0 && exposure_s < 1.0)) {
+    return OptionFail("exposure_s", exposure_s, "must be in [0, 1) s", error);
+  }
+  if (!(exposure_s < 1.0 / rate_hz)) {
+    std::ostringstream rule;
+    rule << "must be below the frame period 1 / rate_hz = " << 1.0 / rate_hz << " s";
+    return OptionFail("exposure_s", exposure_s, rule.str().c_str(), error);
+  }
+  if (exposure_subviews < 0 || exposure_subviews > 1024) {
+    return OptionFail("exposure_subviews", exposure_subviews,
+                      "must be in [0, 1024] (0: automatic)", error);
   }
   return true;
 }

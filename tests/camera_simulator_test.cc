@@ -1,8 +1,11 @@
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -130,6 +133,340 @@ TEST(RenderOptions, RejectsBadFieldsNamingThem) {
   options.noise_std = -1;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("noise_std"), std::string::npos);
+}
+
+TEST(RenderOptions, RejectsBadRigOffsetAndExposureNamingThem) {
+  RenderOptions options;
+  std::string error;
+  options.camera_rotation_deg = Eigen::Vector3d(0.0, 120.0, 160.0);
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error,
+            "RenderOptions::camera_rotation_deg = 0,120,160: must be finite with a rotation angle "
+            "(its norm) below 180 deg");
+  options.camera_rotation_deg = Eigen::Vector3d(std::nan(""), 0.0, 0.0);
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("camera_rotation_deg = nan,0,0"), std::string::npos) << error;
+  options.camera_rotation_deg = Eigen::Vector3d(100.0, -100.0, 100.0);  // 173 deg: fine
+  EXPECT_TRUE(options.IsValid(&error)) << error;
+
+  options = RenderOptions();
+  options.time_offset_s = 10.5;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "RenderOptions::time_offset_s = 10.5: must be finite with |offset| <= 10 s");
+  options.time_offset_s = -10.0;
+  EXPECT_TRUE(options.IsValid(&error)) << error;
+  options.time_offset_s = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(options.IsValid(&error));
+
+  options = RenderOptions();
+  options.exposure_s = -0.01;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "RenderOptions::exposure_s = -0.01: must be in [0, 1) s");
+  options.rate_hz = 0.5;
+  options.exposure_s = 1.0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "RenderOptions::exposure_s = 1: must be in [0, 1) s");
+  options.rate_hz = 10.0;
+  options.exposure_s = 0.1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error,
+            "RenderOptions::exposure_s = 0.1: must be below the frame period 1 / rate_hz = 0.1 s");
+  options.exposure_s = 0.099;
+  EXPECT_TRUE(options.IsValid(&error)) << error;
+  options.exposure_subviews = -1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "RenderOptions::exposure_subviews = -1: must be in [0, 1024] (0: automatic)");
+}
+
+// A smooth random texture: sharp enough to show a sub-pixel shift, smooth enough that float
+// rounding in the rotation matrices cannot change a pixel by more than one level.
+// blur_sigma_px = 0: plain noise, one texel about two camera pixels wide.
+cv::Mat TexturedWorld(double blur_sigma_px = 1.5) {
+  cv::Mat world(512, 1024, CV_8UC3);
+  cv::RNG rng(12345);
+  rng.fill(world, cv::RNG::UNIFORM, cv::Scalar::all(0), cv::Scalar::all(256));
+  if (blur_sigma_px > 0.0) cv::GaussianBlur(world, world, cv::Size(0, 0), blur_sigma_px);
+  return world;
+}
+
+Eigen::Quaterniond YawQuaternion(double yaw_rad) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()));
+}
+
+// Turning at a constant rate about world z: R_world_body(t) = Rz(yaw_rate_rad_s * t). Slerp
+// between the two samples is exact for one fixed axis.
+Trajectory YawingTrajectory(double yaw_rate_rad_s, double duration_s) {
+  Trajectory trajectory;
+  trajectory.timestamp_s = {0.0, duration_s};
+  trajectory.q_world_body = {YawQuaternion(0.0), YawQuaternion(yaw_rate_rad_s * duration_s)};
+  return trajectory;
+}
+
+// Largest absolute difference of frame k of a and frame k + shift of b, over all pixels.
+int MaxFrameDifference(const CameraRecording& a, int64_t k, const CameraRecording& b,
+                       int64_t shift) {
+  const int64_t rows = a.frames.shape[0], cols = a.frames.shape[1];
+  int largest = 0;
+  for (int64_t r = 0; r < rows; ++r) {
+    for (int64_t c = 0; c < cols; ++c) {
+      for (int64_t ch = 0; ch < 3; ++ch) {
+        largest = std::max(largest, std::abs(Pixel(a, r, c, ch, k) - Pixel(b, r, c, ch, k + shift)));
+      }
+    }
+  }
+  return largest;
+}
+
+double MeanFrameDifference(const CameraRecording& a, int64_t k, const CameraRecording& b,
+                           int64_t shift) {
+  const int64_t rows = a.frames.shape[0], cols = a.frames.shape[1];
+  double sum = 0.0;
+  for (int64_t r = 0; r < rows; ++r) {
+    for (int64_t c = 0; c < cols; ++c) {
+      for (int64_t ch = 0; ch < 3; ++ch) {
+        sum += std::abs(Pixel(a, r, c, ch, k) - Pixel(b, r, c, ch, k + shift));
+      }
+    }
+  }
+  return sum / static_cast<double>(rows * cols * 3);
+}
+
+// Mean absolute difference between neighbouring pixels along image columns (horizontal) or
+// rows (vertical), green channel, of frame k.
+double MeanGradient(const CameraRecording& camera, int64_t k, bool horizontal) {
+  const int64_t rows = camera.frames.shape[0], cols = camera.frames.shape[1];
+  double sum = 0.0;
+  int64_t count = 0;
+  for (int64_t r = 0; r + 1 < rows; ++r) {
+    for (int64_t c = 0; c + 1 < cols; ++c) {
+      sum += std::abs(Pixel(camera, r, c, 1, k) -
+                      (horizontal ? Pixel(camera, r, c + 1, 1, k) : Pixel(camera, r + 1, c, 1, k)));
+      ++count;
+    }
+  }
+  return sum / static_cast<double>(count);
+}
+
+TEST(RenderCameraFrames, RigRotationRendersLikeTheRotatedTrajectory) {
+  const cv::Mat world = TexturedWorld();
+  Trajectory body;
+  body.timestamp_s = {0.0, 1.0, 2.0};
+  body.q_world_body = {
+      Eigen::Quaterniond::Identity(),
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized())),
+      Eigen::Quaterniond(Eigen::AngleAxisd(-0.7, Eigen::Vector3d(-2, 1, 0.5).normalized()))};
+  const Eigen::Vector3d rig_deg(10.0, -20.0, 35.0);
+  const Eigen::Quaterniond q_body_camera(
+      Eigen::AngleAxisd(rig_deg.norm() * kPi / 180.0, rig_deg.normalized()));
+  Trajectory camera_trajectory = body;
+  for (Eigen::Quaterniond& q : camera_trajectory.q_world_body) q = q * q_body_camera;
+
+  RenderOptions options;
+  options.camera = TinyCamera();
+  options.camera.rows = 60;
+  options.camera.cols = 80;
+  options.rate_hz = 2;  // frames at the samples and halfway between them
+  CameraRecording with_rig, rotated, without_rig;
+  RenderReport report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(world, camera_trajectory, options, &rotated, &report, &error))
+      << error;
+  ASSERT_TRUE(RenderCameraFrames(world, body, options, &without_rig, &report, &error)) << error;
+  options.camera_rotation_deg = rig_deg;
+  ASSERT_TRUE(RenderCameraFrames(world, body, options, &with_rig, &report, &error)) << error;
+  ASSERT_EQ(with_rig.NumFrames(), 5);
+  ASSERT_EQ(rotated.NumFrames(), 5);
+  for (int64_t k = 0; k < 5; ++k) {
+    EXPECT_LE(MaxFrameDifference(with_rig, k, rotated, 0), 1) << "frame " << k;
+    EXPECT_LT(MeanFrameDifference(with_rig, k, rotated, 0), 0.01) << "frame " << k;
+    EXPECT_GT(MeanFrameDifference(with_rig, k, without_rig, 0), 5.0) << "frame " << k;
+  }
+}
+
+// R_world_camera = R_world_body * R_body_camera: a camera turned +90 deg about the body's z axis
+// on a body looking along world x looks along world +y (the blue mark at azimuth +90 deg).
+TEST(RenderCameraFrames, RigRotationTurnsTheCameraAgainstTheBody) {
+  cv::Mat world(512, 1024, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::circle(world, cv::Point(512, 256), 6, cv::Scalar(255, 0, 0), cv::FILLED);  // az 0
+  cv::circle(world, cv::Point(256, 256), 6, cv::Scalar(0, 0, 255), cv::FILLED);  // az +90
+  RenderOptions options;
+  options.rate_hz = 1;
+  options.camera_rotation_deg = Eigen::Vector3d(0.0, 0.0, 90.0);
+  CameraRecording camera;
+  RenderReport report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(world, IdentityTrajectory(0.0, 1.0), options, &camera, &report,
+                                 &error))
+      << error;
+  EXPECT_GT(Pixel(camera, 120, 160, 2, 0), 200);  // blue at the centre
+  EXPECT_LT(Pixel(camera, 120, 160, 0, 0), 50);
+}
+
+TEST(RenderCameraFrames, TimeOffsetShiftsTimestampsAndRendersAtTheCaptureInstant) {
+  const cv::Mat world = TexturedWorld();
+  const Trajectory trajectory = YawingTrajectory(0.8, 3.0);
+  RenderOptions options;
+  options.camera = TinyCamera();
+  options.rate_hz = 3;
+  CameraRecording plain, offset;
+  RenderReport report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(world, trajectory, options, &plain, &report, &error)) << error;
+  options.time_offset_s = -0.37;
+  ASSERT_TRUE(RenderCameraFrames(world, trajectory, options, &offset, &report, &error)) << error;
+  ASSERT_EQ(offset.NumFrames(), plain.NumFrames());
+  ASSERT_EQ(offset.NumFrames(), 10);
+  for (int64_t k = 0; k < offset.NumFrames(); ++k) {
+    EXPECT_EQ(offset.timestamp_s[k], plain.timestamp_s[k] + -0.37) << "frame " << k;
+    EXPECT_NEAR(plain.timestamp_s[k], k / 3.0, 1e-12);
+  }
+  // The same views: rendered where the trajectory was at the capture instant, not at the stamp.
+  EXPECT_EQ(offset.frames.bytes, plain.frames.bytes);
+}
+
+TEST(RenderCameraFrames, FramesOnlyWhereTheWholeExposureFitsTheSpan) {
+  const cv::Mat world(64, 128, CV_8UC3, cv::Scalar(10, 20, 30));
+  RenderOptions options;
+  options.camera = TinyCamera();
+  options.rate_hz = 4;
+  options.exposure_s = 0.2;
+  CameraRecording camera;
+  RenderReport report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(world, IdentityTrajectory(100.0, 102.6), options, &camera,
+                                 &report, &error))
+      << error;
+  // Instants 100 + k / 4 with [t - 0.1, t + 0.1] in [100, 102.6]: k = 1 .. 10.
+  ASSERT_EQ(camera.NumFrames(), 10);
+  for (int k = 0; k < 10; ++k) EXPECT_NEAR(camera.timestamp_s[k], 100.25 + k * 0.25, 1e-12);
+  options.rate_hz = 5;
+  options.exposure_s = 0.15;
+  EXPECT_FALSE(RenderCameraFrames(world, IdentityTrajectory(0.0, 0.1), options, &camera, &report,
+                                  &error));
+  EXPECT_EQ(error, "trajectory: its span 0.1 s holds no whole exposure of 0.15 s at a frame instant");
+}
+
+TEST(RenderCameraFrames, ExposureOfAStillCameraEqualsNoBlur) {
+  const cv::Mat world = TexturedWorld();
+  const Trajectory still = IdentityTrajectory(0.0, 2.0);
+  RenderOptions options;
+  options.camera = TinyCamera();
+  options.camera.rows = 60;
+  options.camera.cols = 80;
+  options.rate_hz = 4;
+  CameraRecording sharp, exposed, forced;
+  RenderReport report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(world, still, options, &sharp, &report, &error)) << error;
+  options.exposure_s = 0.1;
+  ASSERT_TRUE(RenderCameraFrames(world, still, options, &exposed, &report, &error)) << error;
+  EXPECT_EQ(report.max_subviews, 1);  // no motion: one view is the exposure's mean
+  // The first and last instants (0 and 2 s) have no whole exposure in the span.
+  ASSERT_EQ(sharp.NumFrames(), 9);
+  ASSERT_EQ(exposed.NumFrames(), 7);
+  for (int64_t k = 0; k < 7; ++k) {
+    EXPECT_EQ(exposed.timestamp_s[k], sharp.timestamp_s[k + 1]);
+    EXPECT_EQ(MaxFrameDifference(exposed, k, sharp, 1), 0) << "frame " << k;
+  }
+  // Eight identical sub-views: the same image up to float rounding of the mean.
+  options.exposure_subviews = 8;
+  ASSERT_TRUE(RenderCameraFrames(world, still, options, &forced, &report, &error)) << error;
+  EXPECT_EQ(report.max_subviews, 8);
+  for (int64_t k = 0; k < 7; ++k) EXPECT_LE(MaxFrameDifference(forced, k, sharp, 1), 1);
+}
+
+// The blurred frame equals the mean of sharp frames at the sub-view instants t + e ((i + 0.5) /
+// n - 0.5), each rendered as the instant's yaw added by a rig rotation about z (which commutes
+// with the trajectory's yaw). Rounding: each sharp frame is rounded, so up to one level apart.
+TEST(RenderCameraFrames, ExposureOfATurningCameraIsTheMeanOfItsSubviews) {
+  const cv::Mat world = TexturedWorld();
+  const double yaw_rate_rad_s = 0.5;
+  const Trajectory turning = YawingTrajectory(yaw_rate_rad_s, 2.0);
+  RenderOptions options;
+  options.camera.rows = 60;  // the course's 60 x 45 deg field of view, at a quarter of the pixels
+  options.camera.cols = 80;
+  options.rate_hz = 2;
+  options.exposure_s = 0.16;
+  options.exposure_subviews = 5;
+  CameraRecording blurred;
+  RenderReport report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(world, turning, options, &blurred, &report, &error)) << error;
+  ASSERT_EQ(blurred.NumFrames(), 3);  // at 0.5, 1.0, 1.5 s
+  std::vector<double> mean(blurred.frames.bytes.size(), 0.0);
+  const int n = options.exposure_subviews;
+  RenderOptions sharp_options = options;
+  sharp_options.exposure_s = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double dt_s = options.exposure_s * ((i + 0.5) / n - 0.5);
+    sharp_options.camera_rotation_deg = Eigen::Vector3d(0, 0, yaw_rate_rad_s * dt_s * 180.0 / kPi);
+    CameraRecording sharp;
+    ASSERT_TRUE(RenderCameraFrames(world, turning, sharp_options, &sharp, &report, &error))
+        << error;
+    ASSERT_EQ(sharp.NumFrames(), 5);  // at 0, 0.5, ..., 2 s
+    for (int64_t k = 0; k < 3; ++k) {
+      for (int64_t r = 0; r < 60; ++r) {
+        for (int64_t c = 0; c < 80; ++c) {
+          for (int64_t ch = 0; ch < 3; ++ch) {
+            mean[blurred.frames.Offset({r, c, ch, k})] += Pixel(sharp, r, c, ch, k + 1) / double(n);
+          }
+        }
+      }
+    }
+  }
+  double largest = 0.0;
+  for (size_t i = 0; i < mean.size(); ++i) {
+    largest = std::max(largest, std::abs(blurred.frames.bytes[i] - mean[i]));
+  }
+  EXPECT_LE(largest, 1.0);
+}
+
+// 0.5 rad/s for 40 ms: 0.02 rad, 6.1 px at the course camera's 0.1875 deg pixels (6.6 px at the
+// top and bottom rows, where azimuth pixels are cos(22.5 deg) narrower): 14 sub-views. A yaw
+// keeps every ray's elevation: bands of constant elevation stay sharp, bands of constant
+// azimuth are smeared along the rows.
+TEST(RenderCameraFrames, ExposureOfATurningCameraBlursAlongTheMotion) {
+  cv::RNG rng(777);
+  cv::Mat band_values(1, 1024, CV_8UC3);
+  rng.fill(band_values, cv::RNG::UNIFORM, cv::Scalar::all(0), cv::Scalar::all(256));
+  cv::Mat azimuth_bands, elevation_bands;
+  cv::repeat(band_values, 512, 1, azimuth_bands);  // value by column (azimuth) only
+  cv::Mat column = band_values.colRange(0, 512).reshape(3, 512).clone();
+  cv::repeat(column, 1, 1024, elevation_bands);    // value by row (elevation) only
+  const double yaw_rate_rad_s = 0.5;
+  const Trajectory turning = YawingTrajectory(yaw_rate_rad_s, 2.0);
+  RenderOptions options;
+  options.rate_hz = 2;
+  CameraRecording sharp_azimuth, sharp_elevation, blurred_azimuth, blurred_elevation;
+  RenderReport report;
+  std::string error;
+  ASSERT_TRUE(RenderCameraFrames(azimuth_bands, turning, options, &sharp_azimuth, &report, &error))
+      << error;
+  ASSERT_TRUE(
+      RenderCameraFrames(elevation_bands, turning, options, &sharp_elevation, &report, &error))
+      << error;
+  options.exposure_s = 0.04;
+  ASSERT_TRUE(
+      RenderCameraFrames(elevation_bands, turning, options, &blurred_elevation, &report, &error))
+      << error;
+  ASSERT_TRUE(
+      RenderCameraFrames(azimuth_bands, turning, options, &blurred_azimuth, &report, &error))
+      << error;
+  const double pixel_rad = 60.0 / 320.0 * kPi / 180.0;
+  const int expected_subviews = static_cast<int>(
+      std::ceil(yaw_rate_rad_s * 0.04 / (pixel_rad * std::cos(22.5 * kPi / 180.0)) / 0.5));
+  EXPECT_EQ(expected_subviews, 14);
+  EXPECT_EQ(report.max_subviews, expected_subviews);
+  EXPECT_EQ(report.mean_subviews, expected_subviews);
+  EXPECT_EQ(report.frames_at_subview_cap, 0);
+  ASSERT_EQ(blurred_azimuth.NumFrames(), 3);
+  for (int64_t k = 0; k < 3; ++k) {
+    EXPECT_LE(MaxFrameDifference(blurred_elevation, k, sharp_elevation, 1), 1) << "frame " << k;
+    const double detail_ratio =
+        MeanGradient(blurred_azimuth, k, true) / MeanGradient(sharp_azimuth, k + 1, true);
+    EXPECT_LT(detail_ratio, 0.5) << "frame " << k;
+    EXPECT_GT(MeanFrameDifference(blurred_azimuth, k, sharp_azimuth, 1), 10.0) << "frame " << k;
+  }
 }
 
 TEST(RenderCameraFrames, RejectsTooShortTrajectory) {

@@ -1,12 +1,16 @@
 // render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10]
-//   [--noise_std=1.5] [--seed=1]
-// Simulates the course's camera along a trajectory from an equirectangular photograph. --out
-// ending in '/' or naming an existing folder gets PNG frames plus timestamps.csv instead.
+//   [--noise_std=0] [--seed=1] [--camera_rotation_deg=0,0,0] [--time_offset_s=0] [--exposure_s=0]
+// Simulates the course's camera along a trajectory from an equirectangular photograph, optionally
+// turned against the body, on its own clock and with motion blur. --out ending in '/' or naming
+// an existing folder gets PNG frames plus timestamps.csv instead.
 #include <sys/stat.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include <gflags/gflags.h>
 
@@ -32,6 +36,19 @@ DEFINE_double(hfov_deg, 60.0, "horizontal field of view [deg]");
 DEFINE_double(vfov_deg, 45.0, "vertical field of view [deg] (equiangular)");
 DEFINE_double(focal_length_px, 0.0, "pinhole focal length [px]; 0: from --hfov_deg");
 DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
+DEFINE_string(camera_rotation_deg, "0,0,0",
+              "rig rotation R_body_camera as a rotation vector rx,ry,rz [deg] in the body frame "
+              "(the camera turned against the body: R_world_camera = R_world_body * "
+              "R_body_camera); angle (norm) below 180");
+DEFINE_double(time_offset_s, 0.0,
+              "camera clock minus trajectory clock [s], |offset| <= 10: the frame captured at "
+              "trajectory time t is stamped t + offset");
+DEFINE_double(exposure_s, 0.0,
+              "exposure [s] for motion blur, in [0, 1) and below 1 / rate_hz: each frame is the "
+              "mean of sub-views over the exposure centred on its instant; only instants whose "
+              "whole exposure lies in the trajectory get a frame; 0 = no blur");
+DEFINE_int32(exposure_subviews, 0,
+             "sub-views per exposed frame, 0 = automatic (at most 0.5 px apart, at most 64)");
 
 namespace orientrack {
 namespace {
@@ -41,6 +58,18 @@ constexpr char kTool[] = "render_camera_frames";
 bool IsDirectory(const std::string& path) {
   struct stat info;
   return stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode);
+}
+
+// "rx,ry,rz": three finite numbers.
+bool ParseVector3(const std::string& text, Eigen::Vector3d* vector) {
+  const std::vector<std::string> parts = SplitCommaList(text);
+  if (parts.size() != 3) return false;
+  for (int i = 0; i < 3; ++i) {
+    char* end = nullptr;
+    (*vector)[i] = std::strtod(parts[i].c_str(), &end);
+    if (parts[i].empty() || *end != '\0' || !std::isfinite((*vector)[i])) return false;
+  }
+  return true;
 }
 
 int Run() {
@@ -61,6 +90,13 @@ int Run() {
   options.seed = FLAGS_seed;
   options.supersampling = FLAGS_supersampling;
   options.num_threads = FLAGS_num_threads;
+  if (!ParseVector3(FLAGS_camera_rotation_deg, &options.camera_rotation_deg)) {
+    return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
+                    "must be three finite numbers rx,ry,rz [deg]");
+  }
+  options.time_offset_s = FLAGS_time_offset_s;
+  options.exposure_s = FLAGS_exposure_s;
+  options.exposure_subviews = FLAGS_exposure_subviews;
   std::string error;
   if (!options.camera.IsValid(&error) || !options.IsValid(&error)) {
     return FailOptions(kTool, error);
@@ -103,6 +139,14 @@ int Run() {
       .Add("rate_hz", options.rate_hz)
       .Add("noise_std", options.noise_std)
       .Add("supersampling", report.supersampling)
+      .Add("camera_rotation_deg", std::vector<double>{options.camera_rotation_deg.x(),
+                                                      options.camera_rotation_deg.y(),
+                                                      options.camera_rotation_deg.z()})
+      .Add("time_offset_s", options.time_offset_s)
+      .Add("exposure_s", options.exposure_s)
+      .Add("max_subviews", report.max_subviews)
+      .Add("mean_subviews", report.mean_subviews)
+      .Add("frames_at_subview_cap", report.frames_at_subview_cap)
       .Add("render_time_s", report.render_time_s);
   std::printf("%s\n", summary.ToString(/*one_line=*/true).c_str());
   return 0;
@@ -115,7 +159,8 @@ int main(int argc, char** argv) {
   orientrack::ParseToolFlags(
       "render_camera_frames",
       "render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10] "
-      "[--noise_std=1.5] [--seed=1]",
+      "[--noise_std=0] [--seed=1] [--camera_rotation_deg=0,0,0] [--time_offset_s=0] "
+      "[--exposure_s=0]",
       "/render_camera_frames.cc", &argc, &argv);
   return orientrack::RunTool("render_camera_frames", [] { return orientrack::Run(); });
 }
