@@ -435,6 +435,29 @@ TEST(PickleWriter, ProtocolFourCameraFileIsRawBytesPlusSmallHeader) {
   std::filesystem::remove_all(folder);
 }
 
+TEST(PickleWriter, ProtocolFourReEncodingPythonFilesReproducesTheirBytes) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  // A bare float64 array as Python 3 saved it: the same bytes.
+  const std::string bare = testing::SharedDataPath("pickle_variants/viconRot1_ts_bare_array_protocol4.p");
+  ArrayDict arrays;
+  std::string error;
+  ASSERT_TRUE(ReadPickleFile(bare, &arrays, &error)) << error;
+  std::string bytes;
+  ASSERT_TRUE(EncodePickleProtocol4(arrays, &bytes, &error)) << error;
+  EXPECT_TRUE(bytes == ReadText(bare)) << bare << " re-encodes to different bytes";
+  // imuRaw1 (Fortran-order uint16 'vals' before 'ts'): Python keeps that order, ours sorts the
+  // keys; the same opcodes otherwise, so the same size and values.
+  const std::string imu = testing::SharedDataPath("pickle_variants/imuRaw1_protocol4.p");
+  ASSERT_TRUE(ReadPickleFile(imu, &arrays, &error)) << error;
+  ASSERT_TRUE(EncodePickleProtocol4(arrays, &bytes, &error)) << error;
+  EXPECT_EQ(bytes.size(), ReadText(imu).size());
+  ArrayDict decoded;
+  ASSERT_TRUE(Decode(bytes, &decoded, &error)) << error;
+  EXPECT_EQ(decoded.at("vals").bytes, arrays.at("vals").bytes);
+  EXPECT_TRUE(decoded.at("vals").fortran_order);
+  EXPECT_EQ(decoded.at("ts").bytes, arrays.at("ts").bytes);
+}
+
 TEST(PickleWriter, ProtocolFourRejectsArrayWhoseBytesDoNotMatchItsShape) {
   NdArray bad = MakeArray(DType::kUint8, {2, 3, 3, 2}, false);
   bad.bytes.pop_back();

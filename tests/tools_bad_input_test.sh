@@ -328,6 +328,18 @@ check_fails render_camera_frames 2 hfov_deg -- --world="$world_ok" --trajectory=
 check_fails render_camera_frames 2 camera_model -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --camera_model=nope
 check_fails render_camera_frames 2 no_such_flag -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --no_such_flag
 check_fails render_camera_frames 2 out -- --world="$world_ok" --trajectory="$traj_ok"
+check_fails render_camera_frames 2 camera_rotation_deg -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --camera_rotation_deg=1,2
+check_fails render_camera_frames 2 camera_rotation_deg -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --camera_rotation_deg=1,x,3
+check_fails render_camera_frames 2 camera_rotation_deg -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --camera_rotation_deg=0,0,nan
+check_fails render_camera_frames 2 camera_rotation_deg -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --camera_rotation_deg=0,120,160
+check_fails render_camera_frames 2 time_offset_s -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --time_offset_s=11
+check_fails render_camera_frames 2 time_offset_s -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --time_offset_s=inf
+check_fails render_camera_frames 2 exposure_s -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --exposure_s=-0.01
+check_fails render_camera_frames 2 exposure_s -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --exposure_s=0.1
+check_fails render_camera_frames 2 exposure_s -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --rate_hz=0.5 --exposure_s=1
+printf 't,qw,qx,qy,qz\n0,1,0,0,0\n0.1,1,0,0,0\n' >"$work/traj_0.1_s.csv"
+check_fails render_camera_frames 1 traj_0.1_s.csv -- --world="$world_ok" --trajectory="$work/traj_0.1_s.csv" --out="$out/cam.p" --rate_hz=5 --exposure_s=0.15
+check_fails render_camera_frames 2 exposure_subviews -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --exposure_s=0.01 --exposure_subviews=-1
 check_fails stitch_panorama 2 width_px -- --cam="$cam_ok" --trajectory="$traj_ok" --out="$out/p.png" --width_px=0
 check_fails stitch_panorama 2 width_px -- --cam="$cam_ok" --trajectory="$traj_ok" --out="$out/p.png" --width_px=7
 check_fails stitch_panorama 2 blend -- --cam="$cam_ok" --trajectory="$traj_ok" --out="$out/p.png" --blend=nope

@@ -24,7 +24,9 @@
 
 DEFINE_string(world, "", "equirectangular world photograph (2:1)");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
-DEFINE_string(out, "", "output camN.p, or a folder (ending in / or existing) for PNGs");
+DEFINE_string(out, "",
+              "output camN.p (a protocol 4 pickle, loaded by Python 3's pickle.load), or a folder "
+              "(ending in / or existing) for PNGs and timestamps.csv");
 DEFINE_double(rate_hz, 10.0, "frame rate [Hz]");
 DEFINE_double(noise_std, 0.0, "Gaussian pixel noise, standard deviation [8-bit levels]");
 DEFINE_uint64(seed, 1, "noise seed");
@@ -122,6 +124,11 @@ int Run() {
   CameraRecording camera;
   stitch::RenderReport report;
   if (!stitch::RenderCameraFrames(world, trajectory, options, &camera, &report, &error)) {
+    // Name the file the problem is in: "trajectory: ..." is about --trajectory.
+    const std::string kTrajectoryPrefix = "trajectory: ";
+    if (error.compare(0, kTrajectoryPrefix.size(), kTrajectoryPrefix) == 0) {
+      return Fail(kTool, FLAGS_trajectory + ": " + error.substr(kTrajectoryPrefix.size()));
+    }
     return Fail(kTool, FLAGS_world + ": " + error);
   }
   if (InterruptRequested()) return Fail(kTool, "interrupted; no output written");
