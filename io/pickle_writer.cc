@@ -314,8 +314,8 @@ class Protocol4Writer {
   std::string& bytes() { return out_; }
 
  private:
-  static constexpr size_t kFrameHeaderBytes = 9;        // FRAME + uint64 length
-  static constexpr size_t kFrameMinBytes = 4;           // shorter frames get no header
+  static constexpr size_t kFrameHeaderBytes = 9;         // FRAME + uint64 length
+  static constexpr size_t kFrameMinBytes = 4;            // shorter frames get no header
   static constexpr size_t kFrameTargetBytes = 64 << 10;  // _pickle.c FRAME_SIZE_TARGET
 
   void Op(char opcode) {
@@ -345,7 +345,7 @@ class Protocol4Writer {
     }
   }
   void Int(int64_t value);
-  void Unicode(const std::string& text);     // SHORT_BINUNICODE / BINUNICODE, memoized
+  void Unicode(const std::string& text);          // SHORT_BINUNICODE / BINUNICODE, memoized
   void InternedUnicode(const std::string& text);  // the same str object on every use
   void Global(const std::string& module, const std::string& name, int* memo);
   bool Bytes(const uint8_t* data, size_t size);  // SHORT_BINBYTES / BINBYTES / BINBYTES8
@@ -471,7 +471,8 @@ void Protocol4Writer::CommitFrame() {
   if (length >= kFrameMinBytes) {
     out_[frame_start_] = '\x95';
     for (size_t i = 0; i < 8; ++i) {
-      out_[frame_start_ + 1 + i] = static_cast<char>((static_cast<uint64_t>(length) >> (8 * i)) & 0xff);
+      out_[frame_start_ + 1 + i] =
+          static_cast<char>((static_cast<uint64_t>(length) >> (8 * i)) & 0xff);
     }
   } else {
     out_.erase(frame_start_, kFrameHeaderBytes);

@@ -181,8 +181,8 @@ double MaxPixelsPerRad(const CameraModel& camera) {
     const double tan_corner = half_diagonal_px / camera.focal_length_px();
     return camera.focal_length_px() * (1.0 + tan_corner * tan_corner);
   }
-  const double pitch_rad = std::min(camera.hfov_rad() / camera.cols(),
-                                    camera.vfov_rad() / camera.rows());
+  const double pitch_rad =
+      std::min(camera.hfov_rad() / camera.cols(), camera.vfov_rad() / camera.rows());
   return 1.0 / (pitch_rad * std::cos(std::min(0.5 * camera.vfov_rad(), 1.5)));
 }
 
@@ -247,8 +247,7 @@ bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
     *error = "trajectory: rate_hz gives more than 1000000 frames";
     return false;
   }
-  const int64_t k_first =
-      static_cast<int64_t>(std::ceil(half_exposure_s * options.rate_hz - 1e-9));
+  const int64_t k_first = static_cast<int64_t>(std::ceil(half_exposure_s * options.rate_hz - 1e-9));
   const int64_t k_last =
       static_cast<int64_t>(std::floor((t1_s - t0_s - half_exposure_s) * options.rate_hz + 1e-9));
   if (k_last < k_first) {
@@ -288,20 +287,19 @@ bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
         if (options.exposure_subviews > 0) {
           num_views = options.exposure_subviews;
         } else {
-          const double path_px =
-              PathAngleRad(trajectory, std::max(t0_s, t_s - half_exposure_s),
-                           std::min(t1_s, t_s + half_exposure_s)) *
-              pixels_per_rad;
+          const double path_px = PathAngleRad(trajectory, std::max(t0_s, t_s - half_exposure_s),
+                                              std::min(t1_s, t_s + half_exposure_s)) *
+                                 pixels_per_rad;
           const double needed = std::ceil(path_px / kMaxSubviewSpacingPx);
-          num_views = static_cast<int>(std::clamp(needed, 1.0,
-                                                  static_cast<double>(kMaxAutoExposureSubviews)));
+          num_views = static_cast<int>(
+              std::clamp(needed, 1.0, static_cast<double>(kMaxAutoExposureSubviews)));
           if (needed > kMaxAutoExposureSubviews) ++report->frames_at_subview_cap;
         }
       }
       std::vector<Eigen::Matrix3f> views_R_world_camera(num_views);
       for (int i = 0; i < num_views; ++i) {
-        const double view_t_s = std::clamp(
-            t_s + options.exposure_s * ((i + 0.5) / num_views - 0.5), t0_s, t1_s);
+        const double view_t_s =
+            std::clamp(t_s + options.exposure_s * ((i + 0.5) / num_views - 0.5), t0_s, t1_s);
         Eigen::Quaterniond q_world_body;
         if (!trajectory.Interpolate(view_t_s, &q_world_body)) {
           *error = "trajectory: cannot interpolate at t = " + std::to_string(view_t_s);
@@ -378,8 +376,8 @@ bool RenderOptions::IsValid(std::string* error) const {
     return OptionFail("exposure_s", exposure_s, rule.str().c_str(), error);
   }
   if (exposure_subviews < 0 || exposure_subviews > 1024) {
-    return OptionFail("exposure_subviews", exposure_subviews,
-                      "must be in [0, 1024] (0: automatic)", error);
+    return OptionFail("exposure_subviews", exposure_subviews, "must be in [0, 1024] (0: automatic)",
+                      error);
   }
   return true;
 }

@@ -66,8 +66,8 @@ struct RenderReport {
   int supersampling = 0;    // the factor used
   int world_width_px = 0;   // after any area reduction
   double render_time_s = 0.0;
-  int max_subviews = 0;              // most sub-views of one frame (1 without blur)
-  double mean_subviews = 0.0;        // over the frames
+  int max_subviews = 0;               // most sub-views of one frame (1 without blur)
+  double mean_subviews = 0.0;         // over the frames
   int64_t frames_at_subview_cap = 0;  // automatic count capped: sub-views over 0.5 px apart
 };
 

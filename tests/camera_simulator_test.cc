@@ -210,7 +210,8 @@ int MaxFrameDifference(const CameraRecording& a, int64_t k, const CameraRecordin
   for (int64_t r = 0; r < rows; ++r) {
     for (int64_t c = 0; c < cols; ++c) {
       for (int64_t ch = 0; ch < 3; ++ch) {
-        largest = std::max(largest, std::abs(Pixel(a, r, c, ch, k) - Pixel(b, r, c, ch, k + shift)));
+        largest =
+            std::max(largest, std::abs(Pixel(a, r, c, ch, k) - Pixel(b, r, c, ch, k + shift)));
       }
     }
   }
@@ -295,8 +296,8 @@ TEST(RenderCameraFrames, RigRotationTurnsTheCameraAgainstTheBody) {
   CameraRecording camera;
   RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, IdentityTrajectory(0.0, 1.0), options, &camera, &report,
-                                 &error))
+  ASSERT_TRUE(
+      RenderCameraFrames(world, IdentityTrajectory(0.0, 1.0), options, &camera, &report, &error))
       << error;
   EXPECT_GT(Pixel(camera, 120, 160, 2, 0), 200);  // blue at the centre
   EXPECT_LT(Pixel(camera, 120, 160, 0, 0), 50);
@@ -333,17 +334,18 @@ TEST(RenderCameraFrames, FramesOnlyWhereTheWholeExposureFitsTheSpan) {
   CameraRecording camera;
   RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, IdentityTrajectory(100.0, 102.6), options, &camera,
-                                 &report, &error))
+  ASSERT_TRUE(RenderCameraFrames(world, IdentityTrajectory(100.0, 102.6), options, &camera, &report,
+                                 &error))
       << error;
   // Instants 100 + k / 4 with [t - 0.1, t + 0.1] in [100, 102.6]: k = 1 .. 10.
   ASSERT_EQ(camera.NumFrames(), 10);
   for (int k = 0; k < 10; ++k) EXPECT_NEAR(camera.timestamp_s[k], 100.25 + k * 0.25, 1e-12);
   options.rate_hz = 5;
   options.exposure_s = 0.15;
-  EXPECT_FALSE(RenderCameraFrames(world, IdentityTrajectory(0.0, 0.1), options, &camera, &report,
-                                  &error));
-  EXPECT_EQ(error, "trajectory: its span 0.1 s holds no whole exposure of 0.15 s at a frame instant");
+  EXPECT_FALSE(
+      RenderCameraFrames(world, IdentityTrajectory(0.0, 0.1), options, &camera, &report, &error));
+  EXPECT_EQ(error,
+            "trajectory: its span 0.1 s holds no whole exposure of 0.15 s at a frame instant");
 }
 
 TEST(RenderCameraFrames, ExposureOfAStillCameraEqualsNoBlur) {
@@ -432,7 +434,7 @@ TEST(RenderCameraFrames, ExposureOfATurningCameraBlursAlongTheMotion) {
   cv::Mat azimuth_bands, elevation_bands;
   cv::repeat(band_values, 512, 1, azimuth_bands);  // value by column (azimuth) only
   cv::Mat column = band_values.colRange(0, 512).reshape(3, 512).clone();
-  cv::repeat(column, 1, 1024, elevation_bands);    // value by row (elevation) only
+  cv::repeat(column, 1, 1024, elevation_bands);  // value by row (elevation) only
   const double yaw_rate_rad_s = 0.5;
   const Trajectory turning = YawingTrajectory(yaw_rate_rad_s, 2.0);
   RenderOptions options;

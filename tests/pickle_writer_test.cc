@@ -122,29 +122,30 @@ using Encoder = bool (*)(const ArrayDict&, std::string*, std::string*);
 TEST(PickleWriter, RoundTripsEveryDTypeRankAndOrderAtBothProtocols) {
   const std::vector<std::vector<int64_t>> shapes = {{},        {5},          {3, 4}, {1, 6},
                                                     {2, 3, 4}, {4, 5, 3, 2}, {0, 3}, {2, 1, 3}};
-  for (const Encoder encode : {&EncodePickleProtocol0, &EncodePickleProtocol4})
-  for (DType dtype : {DType::kUint8, DType::kUint16, DType::kInt16, DType::kInt32, DType::kInt64,
-                      DType::kFloat32, DType::kFloat64}) {
-    for (const auto& shape : shapes) {
-      for (bool fortran : {false, true}) {
-        const NdArray array = MakeArray(dtype, shape, fortran);
-        const std::string what = std::string(encode == &EncodePickleProtocol0 ? "p0 " : "p4 ") +
-                                 DTypeName(dtype) + " " + array.ShapeString() +
-                                 (fortran ? " F" : " C");
-        ArrayDict arrays = {{"a", array}, {"ts", MakeArray(DType::kFloat64, {1, 3}, false)}};
-        std::string bytes;
-        std::string error;
-        ASSERT_TRUE(encode(arrays, &bytes, &error)) << error;
-        ArrayDict decoded;
-        ASSERT_TRUE(Decode(bytes, &decoded, &error)) << what << ": " << error;
-        ASSERT_EQ(decoded.size(), 2u) << what;
-        const NdArray& back = decoded.at("a");
-        EXPECT_EQ(back.dtype, dtype) << what;
-        ASSERT_EQ(back.shape, shape) << what;
-        // Same memory either way: numpy marks Fortran only what is not also C-contiguous.
-        EXPECT_EQ(back.bytes, array.bytes) << what;
-        ExpectValues(back, what);
-        ExpectValues(decoded.at("ts"), what + " ts");
+  for (const Encoder encode : {&EncodePickleProtocol0, &EncodePickleProtocol4}) {
+    for (DType dtype : {DType::kUint8, DType::kUint16, DType::kInt16, DType::kInt32, DType::kInt64,
+                        DType::kFloat32, DType::kFloat64}) {
+      for (const auto& shape : shapes) {
+        for (bool fortran : {false, true}) {
+          const NdArray array = MakeArray(dtype, shape, fortran);
+          const std::string what = std::string(encode == &EncodePickleProtocol0 ? "p0 " : "p4 ") +
+                                   DTypeName(dtype) + " " + array.ShapeString() +
+                                   (fortran ? " F" : " C");
+          ArrayDict arrays = {{"a", array}, {"ts", MakeArray(DType::kFloat64, {1, 3}, false)}};
+          std::string bytes;
+          std::string error;
+          ASSERT_TRUE(encode(arrays, &bytes, &error)) << error;
+          ArrayDict decoded;
+          ASSERT_TRUE(Decode(bytes, &decoded, &error)) << what << ": " << error;
+          ASSERT_EQ(decoded.size(), 2u) << what;
+          const NdArray& back = decoded.at("a");
+          EXPECT_EQ(back.dtype, dtype) << what;
+          ASSERT_EQ(back.shape, shape) << what;
+          // Same memory either way: numpy marks Fortran only what is not also C-contiguous.
+          EXPECT_EQ(back.bytes, array.bytes) << what;
+          ExpectValues(back, what);
+          ExpectValues(decoded.at("ts"), what + " ts");
+        }
       }
     }
   }
@@ -335,14 +336,16 @@ TEST(PickleWriter, ProtocolFourReproducesPythonBytesForADictOfArrays) {
   std::string bytes;
   std::string error;
   ASSERT_TRUE(EncodePickleProtocol4({{"cam", cam}, {"ts", ts}}, &bytes, &error)) << error;
-  EXPECT_EQ(bytes, FromHex(
-      "8004950a010000000000007d94288c0363616d948c156e756d70792e636f72652e6d756c7469617272617994"
-      "8c0c5f7265636f6e7374727563749493948c056e756d7079948c076e6461727261799493944b008594430162"
-      "9487945294284b01284b024b034b024b02749468058c0564747970659493948c02753194898887945294284b"
-      "038c017c944e4e4e4affffffff4affffffff4b00749462894318000102030405060708090a0b0c0d0e0f1011"
-      "121314151617947494628c02747394680468074b008594680987945294284b014b014b028694680e8c026638"
-      "94898887945294284b038c013c944e4e4e4affffffff4affffffff4b00749462894310000000000000e03f00"
-      "0000000000f83f94749462752e"));
+  EXPECT_EQ(
+      bytes,
+      FromHex(
+          "8004950a010000000000007d94288c0363616d948c156e756d70792e636f72652e6d756c7469617272617994"
+          "8c0c5f7265636f6e7374727563749493948c056e756d7079948c076e6461727261799493944b008594430162"
+          "9487945294284b01284b024b034b024b02749468058c0564747970659493948c02753194898887945294284b"
+          "038c017c944e4e4e4affffffff4affffffff4b00749462894318000102030405060708090a0b0c0d0e0f1011"
+          "121314151617947494628c02747394680468074b008594680987945294284b014b014b028694680e8c026638"
+          "94898887945294284b038c013c944e4e4e4affffffff4affffffff4b00749462894310000000000000e03f00"
+          "0000000000f83f94749462752e"));
 }
 
 // pickle.dumps({'e': np.zeros((0, 300, 70000, 3000000000), np.uint8)}, protocol=4): extents as
@@ -354,11 +357,13 @@ TEST(PickleWriter, ProtocolFourEncodesIntsOfEveryWidthAsPythonDoes) {
   std::string bytes;
   std::string error;
   ASSERT_TRUE(EncodePickleProtocol4({{"e", empty}}, &bytes, &error)) << error;
-  EXPECT_EQ(bytes, FromHex(
-      "8004959f000000000000007d948c0165948c156e756d70792e636f72652e6d756c74696172726179948c0c5f"
-      "7265636f6e7374727563749493948c056e756d7079948c076e6461727261799493944b008594430162948794"
-      "5294284b01284b004d2c014a701101008a05005ed0b200749468058c0564747970659493948c027531948988"
-      "87945294284b038c017c944e4e4e4affffffff4affffffff4b0074946289430094749462732e"));
+  EXPECT_EQ(
+      bytes,
+      FromHex(
+          "8004959f000000000000007d948c0165948c156e756d70792e636f72652e6d756c74696172726179948c0c5f"
+          "7265636f6e7374727563749493948c056e756d7079948c076e6461727261799493944b008594430162948794"
+          "5294284b01284b004d2c014a701101008a05005ed0b200749468058c0564747970659493948c027531948988"
+          "87945294284b038c017c944e4e4e4affffffff4affffffff4b0074946289430094749462732e"));
   ArrayDict decoded;
   ASSERT_TRUE(Decode(bytes, &decoded, &error)) << error;
   EXPECT_EQ(decoded.at("e").shape, empty.shape);
@@ -375,10 +380,11 @@ TEST(PickleWriter, ProtocolFourWritesLargeDataOutsideFramesAsPythonDoes) {
   std::string error;
   ASSERT_TRUE(EncodePickleProtocol4({{"x", zeros}}, &bytes, &error)) << error;
   const std::string expected =
-      FromHex("8004958a000000000000007d948c0178948c156e756d70792e636f72652e6d756c74696172726179"
-              "948c0c5f7265636f6e7374727563749493948c056e756d7079948c076e646172726179949394"
-              "4b0085944301629487945294284b014a70110100859468058c0564747970659493948c02753194"
-              "898887945294284b038c017c944e4e4e4affffffff4affffffff4b00749462894270110100") +
+      FromHex(
+          "8004958a000000000000007d948c0178948c156e756d70792e636f72652e6d756c74696172726179"
+          "948c0c5f7265636f6e7374727563749493948c056e756d7079948c076e646172726179949394"
+          "4b0085944301629487945294284b014a70110100859468058c0564747970659493948c02753194"
+          "898887945294284b038c017c944e4e4e4affffffff4affffffff4b00749462894270110100") +
       std::string(70000, '\0') + FromHex("95060000000000000094749462732e");
   EXPECT_TRUE(bytes == expected) << "got " << bytes.size() << " bytes, expected "
                                  << expected.size();
@@ -395,11 +401,13 @@ TEST(PickleWriter, ProtocolFourBareArrayIsWrittenWithoutDict) {
   std::string bytes;
   std::string error;
   ASSERT_TRUE(EncodePickleProtocol4({{"", pair}}, &bytes, &error)) << error;
-  EXPECT_EQ(bytes, FromHex(
-      "80049598000000000000008c156e756d70792e636f72652e6d756c74696172726179948c0c5f7265636f6e73"
-      "74727563749493948c056e756d7079948c076e6461727261799493944b0085944301629487945294284b014b"
-      "02859468038c0564747970659493948c02663894898887945294284b038c013c944e4e4e4affffffff4affff"
-      "ffff4b00749462894310000000000000f03f00000000000000c0947494622e"));
+  EXPECT_EQ(
+      bytes,
+      FromHex(
+          "80049598000000000000008c156e756d70792e636f72652e6d756c74696172726179948c0c5f7265636f6e73"
+          "74727563749493948c056e756d7079948c076e6461727261799493944b0085944301629487945294284b014b"
+          "02859468038c0564747970659493948c02663894898887945294284b038c013c944e4e4e4affffffff4affff"
+          "ffff4b00749462894310000000000000f03f00000000000000c0947494622e"));
 }
 
 // A camera file: u1 (240, 320, 3, K) frames and f8 (1, K) timestamps read back exactly, in a
@@ -438,7 +446,8 @@ TEST(PickleWriter, ProtocolFourCameraFileIsRawBytesPlusSmallHeader) {
 TEST(PickleWriter, ProtocolFourReEncodingPythonFilesReproducesTheirBytes) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   // A bare float64 array as Python 3 saved it: the same bytes.
-  const std::string bare = testing::SharedDataPath("pickle_variants/viconRot1_ts_bare_array_protocol4.p");
+  const std::string bare =
+      testing::SharedDataPath("pickle_variants/viconRot1_ts_bare_array_protocol4.p");
   ArrayDict arrays;
   std::string error;
   ASSERT_TRUE(ReadPickleFile(bare, &arrays, &error)) << error;

@@ -146,9 +146,9 @@ int Run() {
       .Add("rate_hz", options.rate_hz)
       .Add("noise_std", options.noise_std)
       .Add("supersampling", report.supersampling)
-      .Add("camera_rotation_deg", std::vector<double>{options.camera_rotation_deg.x(),
-                                                      options.camera_rotation_deg.y(),
-                                                      options.camera_rotation_deg.z()})
+      .Add("camera_rotation_deg",
+           std::vector<double>{options.camera_rotation_deg.x(), options.camera_rotation_deg.y(),
+                               options.camera_rotation_deg.z()})
       .Add("time_offset_s", options.time_offset_s)
       .Add("exposure_s", options.exposure_s)
       .Add("max_subviews", report.max_subviews)
