@@ -1,6 +1,6 @@
 // libFuzzer target for the restricted unpickler: arbitrary bytes must give true or false with an
 // error, never a crash, a hang or an allocation beyond the input's size. What parses must also
-// survive a trip through the protocol 0 writer unchanged.
+// survive a trip through the protocol 0 and protocol 4 writers unchanged.
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -29,20 +29,24 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const int64_t expected = array.NumElements() * orientrack::DTypeSize(array.dtype);
     if (static_cast<int64_t>(array.bytes.size()) != expected) Die("size mismatch", key);
   }
-  std::string bytes;
-  if (!orientrack::EncodePickleProtocol0(arrays, &bytes, &error)) Die("encode failed", error);
-  orientrack::ArrayDict again;
-  if (!orientrack::ParsePickle(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(),
-                               "again.p", &again, &error)) {
-    Die("re-parse failed", error);
-  }
-  if (again.size() != arrays.size()) Die("key count changed", std::to_string(again.size()));
-  for (const auto& [key, array] : arrays) {
-    const auto found = again.find(key);
-    if (found == again.end()) Die("key lost", key);
-    if (found->second.dtype != array.dtype || found->second.shape != array.shape ||
-        found->second.bytes != array.bytes) {
-      Die("array changed", key);
+  using Encoder = bool (*)(const orientrack::ArrayDict&, std::string*, std::string*);
+  for (const Encoder encode :
+       {&orientrack::EncodePickleProtocol0, &orientrack::EncodePickleProtocol4}) {
+    std::string bytes;
+    if (!encode(arrays, &bytes, &error)) Die("encode failed", error);
+    orientrack::ArrayDict again;
+    if (!orientrack::ParsePickle(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(),
+                                 "again.p", &again, &error)) {
+      Die("re-parse failed", error);
+    }
+    if (again.size() != arrays.size()) Die("key count changed", std::to_string(again.size()));
+    for (const auto& [key, array] : arrays) {
+      const auto found = again.find(key);
+      if (found == again.end()) Die("key lost", key);
+      if (found->second.dtype != array.dtype || found->second.shape != array.shape ||
+          found->second.bytes != array.bytes) {
+        Die("array changed", key);
+      }
     }
   }
   return 0;

@@ -53,7 +53,8 @@ namespace orientrack {
 // protocol=4) gives for the same numpy arrays (numpy 1.x names): `numpy.core.multiarray
 // _reconstruct` + BUILD with the raw data in BINBYTES, so the file is the array bytes plus a
 // header of a few hundred bytes. Python 3 loads it with plain pickle.load (Python 2 cannot read
-// protocol 4). Written to a temporary file in the same folder, then renamed.
+// protocol 4). Keys are written as str (Python reads them as UTF-8). Written to a temporary file
+// in the same folder, then renamed.
 [[nodiscard]] bool WritePickleProtocol4(const std::string& path, const ArrayDict& arrays,
                                         std::string* error);
 
