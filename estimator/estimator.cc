@@ -1,6 +1,7 @@
 #include "estimator/estimator.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -10,15 +11,18 @@
 
 #include "core/quaternion.h"
 #include "core/units.h"
+#include "estimator/camera_anchor.h"
 #include "estimator/preintegration.h"
 #include "manifold/so3_manifold.h"
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
+#include "residuals/camera_bearing_residual.h"
 #include "residuals/diagonal_prior_residual.h"
 #include "residuals/gravity_direction_residual.h"
 #include "residuals/gyro_integration_cost.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
+#include "residuals/rotation_prior_residual.h"
 #include "residuals/velocity_cost.h"
 #include "residuals/velocity_prior_residual.h"
 #include "residuals/velocity_residual.h"
@@ -333,6 +337,15 @@ class TrajectoryProblem {
   const std::vector<Eigen::Vector3d>& bias() const { return bias_; }
   Eigen::Matrix3d GyroErrorMatrix() const { return orientrack::GyroErrorMatrix(gyro_error_); }
   const Eigen::Matrix<double, 6, 1>& AccelError() const { return accel_error_; }
+  const Eigen::Matrix<double, 9, 1>& GyroErrorTheta() const { return gyro_error_; }
+
+  // Starts the solve from given bias knots and gyro error parameters (the node orientations come
+  // with the constructor). Entries the options hold constant keep their value.
+  void WarmStart(const std::vector<Eigen::Vector3d>& bias,
+                 const Eigen::Matrix<double, 9, 1>& gyro_error_theta) {
+    for (size_t j = 0; j < bias_.size() && j < bias.size(); ++j) bias_[j] = bias[j];
+    gyro_error_ = gyro_error_theta;
+  }
 
   double Cost() {
     double cost = 0.0;
@@ -423,9 +436,64 @@ class OrientationToleranceCallback final : public ceres::IterationCallback {
   bool rejected_since_last_step_ = false;
 };
 
+// The IMU as the problem sees it: gyro dropouts zeroed, nodes preintegrated, rests found.
+struct PreparedImu {
+  const ImuRecording* data = nullptr;  // the input, or `repaired` when there were dropouts
+  ImuRecording repaired;
+  std::vector<NodeSegment> nodes;
+  std::vector<RestPeriod> rests;
+  int num_knots = 1;
+  size_t num_dropouts = 0;
+};
+
+void Prepare(const ImuRecording& imu, const EstimatorOptions& options, PreparedImu* prepared) {
+  // Gyro dropouts: the frozen rate is replaced by zero, and the segments there get the gap
+  // treatment (their motion term relaxed by gap_rate_sigma_rad_s over their duration).
+  std::vector<SampleRange> dropouts;
+  if (options.detect_gyro_dropouts && options.cost_model == CostModel::kWeighted &&
+      options.backend != Backend::kGyro) {
+    dropouts = DetectGyroDropouts(imu, options);
+  }
+  ImuRecording& repaired = prepared->repaired;
+  if (!dropouts.empty()) {
+    repaired = imu;
+    for (const SampleRange& dropout : dropouts) {
+      for (size_t i = dropout.begin; i < dropout.end; ++i) repaired.gyro_rad_s[i].setZero();
+    }
+  }
+  prepared->data = dropouts.empty() ? &imu : &prepared->repaired;
+  prepared->num_dropouts = dropouts.size();
+  const ImuRecording& data = *prepared->data;
+
+  std::vector<NodeSegment>& nodes = prepared->nodes;
+  nodes = MakeNodeSegments(data, options, dropouts);
+  int& num_knots = prepared->num_knots;
+  num_knots = 1;
+  for (const NodeSegment& node : nodes) num_knots = std::max(num_knots, node.bias_knot + 1);
+  std::vector<Eigen::Vector3d> bias(num_knots, Eigen::Vector3d::Zero());
+  Preintegrate(data, options, bias, &nodes);
+  for (NodeSegment& node : nodes) {
+    for (const SampleRange& dropout : dropouts) {
+      if (node.begin >= dropout.begin && node.begin < dropout.end) node.in_gyro_dropout = true;
+    }
+  }
+  prepared->rests =
+      options.use_rest_periods && options.cost_model == CostModel::kWeighted
+          ? DetectRestPeriods(data, options)
+          : std::vector<RestPeriod>();
+  for (const RestPeriod& rest : prepared->rests) {
+    for (NodeSegment& node : nodes) {
+      if (node.begin >= rest.begin && node.begin < rest.end) node.at_rest = true;
+    }
+  }
+}
+
+// `landmark_ordering`: when given, the Schur complement eliminates its group 0 first
+// (SPARSE_SCHUR); else sparse normal Cholesky.
 bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
                     EstimatorResult* result, std::string* error,
-                    const ProgressCallback& on_iteration) {
+                    const ProgressCallback& on_iteration,
+                    std::shared_ptr<ceres::ParameterBlockOrdering> landmark_ordering = nullptr) {
   ceres::Solver::Options solver_options;
   solver_options.minimizer_type = ceres::TRUST_REGION;
   solver_options.trust_region_strategy_type =
@@ -435,6 +503,10 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   // simplicial Cholesky solves them in about half the time CHOLMOD's supernodal one takes here
   // (measured on BROAD trial 18: 1.9 vs 4.6 ms per iteration).
   solver_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  if (landmark_ordering) {
+    solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+    solver_options.linear_solver_ordering = landmark_ordering;
+  }
   solver_options.max_num_iterations = options.max_num_iterations;
   solver_options.initial_trust_region_radius = options.initial_trust_region_radius;
   solver_options.max_trust_region_radius = std::max(1e16, options.initial_trust_region_radius);
@@ -537,42 +609,13 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   result->backend = BackendName(options.backend);
   result->cost_model = CostModelName(options.cost_model);
 
-  // Gyro dropouts: the frozen rate is replaced by zero, and the segments there get the gap
-  // treatment (their motion term relaxed by gap_rate_sigma_rad_s over their duration).
-  std::vector<SampleRange> dropouts;
-  if (options.detect_gyro_dropouts && options.cost_model == CostModel::kWeighted &&
-      options.backend != Backend::kGyro) {
-    dropouts = DetectGyroDropouts(imu, options);
-  }
-  ImuRecording repaired;
-  if (!dropouts.empty()) {
-    repaired = imu;
-    for (const SampleRange& dropout : dropouts) {
-      for (size_t i = dropout.begin; i < dropout.end; ++i) repaired.gyro_rad_s[i].setZero();
-    }
-  }
-  const ImuRecording& data = dropouts.empty() ? imu : repaired;
-  result->gyro_dropouts = dropouts.size();
-
-  std::vector<NodeSegment> nodes = MakeNodeSegments(data, options, dropouts);
-  int num_knots = 1;
-  for (const NodeSegment& node : nodes) num_knots = std::max(num_knots, node.bias_knot + 1);
-  std::vector<Eigen::Vector3d> bias(num_knots, Eigen::Vector3d::Zero());
-  Preintegrate(data, options, bias, &nodes);
-  for (NodeSegment& node : nodes) {
-    for (const SampleRange& dropout : dropouts) {
-      if (node.begin >= dropout.begin && node.begin < dropout.end) node.in_gyro_dropout = true;
-    }
-  }
-  const std::vector<RestPeriod> rests =
-      options.use_rest_periods && options.cost_model == CostModel::kWeighted
-          ? DetectRestPeriods(data, options)
-          : std::vector<RestPeriod>();
-  for (const RestPeriod& rest : rests) {
-    for (NodeSegment& node : nodes) {
-      if (node.begin >= rest.begin && node.begin < rest.end) node.at_rest = true;
-    }
-  }
+  PreparedImu prepared;
+  Prepare(imu, options, &prepared);
+  const ImuRecording& data = *prepared.data;
+  const std::vector<NodeSegment>& nodes = prepared.nodes;
+  const std::vector<RestPeriod>& rests = prepared.rests;
+  const int num_knots = prepared.num_knots;
+  result->gyro_dropouts = prepared.num_dropouts;
   result->nodes = nodes.size();
   result->rest_periods = rests.size();
   result->bias_knot_spacing_s = options.bias_knot_spacing_s;
@@ -603,10 +646,318 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   if (!ok) return false;
   result->gyro_bias_knots_rad_s = problem.bias();
   result->gyro_error_matrix = problem.GyroErrorMatrix();
+  result->gyro_error_theta = problem.GyroErrorTheta();
   result->accel_bias_g = problem.AccelError().head<3>();
   result->accel_scale_error = problem.AccelError().tail<3>();
   result->trajectory =
       InterpolateSamples(data, nodes, problem.Nodes(), problem.bias(), result->gyro_error_matrix);
+  result->solve_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+  return true;
+}
+
+namespace {
+
+bool CheckCameraTracks(const CameraTracks& tracks, std::string* error) {
+  const size_t num_frames = tracks.frame_timestamp_s.size();
+  for (size_t j = 0; j < num_frames; ++j) {
+    if (!std::isfinite(tracks.frame_timestamp_s[j])) {
+      *error = "camera tracks: frame " + std::to_string(j) + ": timestamp is not finite";
+      return false;
+    }
+  }
+  if (!(tracks.bearing_sigma_rad > 0) || !std::isfinite(tracks.bearing_sigma_rad)) {
+    *error = "camera tracks: bearing_sigma_rad must be > 0";
+    return false;
+  }
+  for (size_t i = 0; i < tracks.observations.size(); ++i) {
+    const TrackObservation& o = tracks.observations[i];
+    if (o.frame < 0 || static_cast<size_t>(o.frame) >= num_frames || o.track < 0 ||
+        o.track >= tracks.num_tracks || !o.bearing_camera.allFinite() ||
+        !(o.bearing_camera.norm() > 0.5)) {
+      *error = "camera tracks: observation " + std::to_string(i) +
+               ": frame or track index out of range, or not a unit bearing";
+      return false;
+    }
+  }
+  return true;
+}
+
+// The camera's unknowns between relinearisations; Ceres blocks point into it.
+struct CameraState {
+  std::array<double, 4> q_body_camera{0, 0, 0, 1};  // xyzw
+  double time_offset_s = 0.0;
+  std::vector<std::array<double, 3>> landmarks;
+  std::vector<uint8_t> landmark_valid;
+  std::vector<uint8_t> observation_active;
+};
+
+Eigen::Quaterniond QuaternionOf(const std::array<double, 4>& xyzw) {
+  return Eigen::Map<const Eigen::Quaterniond>(xyzw.data()).normalized();
+}
+
+// Anchors of every frame at the current time offset, bias and gyro errors; -1 where the capture
+// instant is outside the node span.
+struct FrameAnchors {
+  std::vector<long> node;
+  std::vector<CameraFrameAnchor> anchor;
+};
+
+FrameAnchors AnchorFrames(const ImuRecording& data, const std::vector<NodeSegment>& nodes,
+                          const std::vector<Eigen::Vector3d>& bias, const Eigen::Matrix3d& m,
+                          const CameraTracks& tracks, double time_offset_s) {
+  FrameAnchors out;
+  const size_t num_frames = tracks.frame_timestamp_s.size();
+  out.node.assign(num_frames, -1);
+  out.anchor.resize(num_frames);
+  for (size_t j = 0; j < num_frames; ++j) {
+    size_t k = 0;
+    if (AnchorAt(data, nodes, bias, m, tracks.frame_timestamp_s[j] - time_offset_s, &k,
+                 &out.anchor[j])) {
+      out.node[j] = static_cast<long>(k);
+      out.anchor[j].dt0_s = time_offset_s;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+bool CameraRigOptions::IsValid(std::string* error) const {
+  auto fail = [error](const char* field, double value, const char* rule) {
+    std::ostringstream message;
+    message << "CameraRigOptions::" << field << " = " << value << ": " << rule;
+    *error = message.str();
+    return false;
+  };
+  if (!camera_rotation_prior_rad.allFinite() || !(camera_rotation_prior_rad.norm() < kPi)) {
+    return fail("camera_rotation_prior_rad", camera_rotation_prior_rad.norm(),
+                "must be finite with an angle below 180 deg");
+  }
+  if (!(camera_rotation_sigma_rad > 0) || !std::isfinite(camera_rotation_sigma_rad)) {
+    return fail("camera_rotation_sigma_rad", camera_rotation_sigma_rad, "must be > 0");
+  }
+  if (!(time_offset_sigma_s > 0) || !std::isfinite(time_offset_sigma_s)) {
+    return fail("time_offset_sigma_s", time_offset_sigma_s, "must be > 0");
+  }
+  if (!(robust_loss_sigmas > 0) || !std::isfinite(robust_loss_sigmas)) {
+    return fail("robust_loss_sigmas", robust_loss_sigmas, "must be > 0");
+  }
+  if (!(outlier_sigmas > 0) || !std::isfinite(outlier_sigmas)) {
+    return fail("outlier_sigmas", outlier_sigmas, "must be > 0");
+  }
+  if (relinearisations < 1 || relinearisations > 10) {
+    return fail("relinearisations", relinearisations, "must be in [1, 10]");
+  }
+  return true;
+}
+
+bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& tracks,
+                                  const CameraRigOptions& rig, const EstimatorOptions& options_in,
+                                  const EstimatorResult& imu_only, EstimatorResult* result,
+                                  CameraSolution* camera, std::string* error,
+                                  const ProgressCallback& on_iteration) {
+  if (!options_in.IsValid(error) || !rig.IsValid(error)) return false;
+  if (options_in.backend != Backend::kCeresLm && options_in.backend != Backend::kCeresDogleg) {
+    *error = std::string("camera terms need a Ceres back-end (ceres_lm or ceres_dogleg), not ") +
+             BackendName(options_in.backend);
+    return false;
+  }
+  if (options_in.cost_model != CostModel::kWeighted) {
+    *error = "camera terms need the weighted cost";
+    return false;
+  }
+  if (!CheckImu(imu, error) || !CheckCameraTracks(tracks, error)) return false;
+  if (imu_only.trajectory.size() != imu.size()) {
+    *error = "the IMU-only result does not belong to this recording";
+    return false;
+  }
+  const EstimatorOptions& options = options_in;
+  const auto start = Clock::now();
+  *result = EstimatorResult();
+  *camera = CameraSolution();
+  result->backend = BackendName(options.backend);
+  result->cost_model = CostModelName(options.cost_model);
+
+  PreparedImu prepared;
+  Prepare(imu, options, &prepared);
+  const ImuRecording& data = *prepared.data;
+  const std::vector<NodeSegment>& nodes = prepared.nodes;
+  result->gyro_dropouts = prepared.num_dropouts;
+  result->nodes = nodes.size();
+  result->rest_periods = prepared.rests.size();
+  result->bias_knot_spacing_s = options.bias_knot_spacing_s;
+  if (nodes.size() < 2) {
+    *error = "camera terms need at least two trajectory nodes";
+    return false;
+  }
+
+  // Start from the IMU-only solution.
+  std::vector<Eigen::Quaterniond> q_nodes(nodes.size());
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    q_nodes[k] = imu_only.trajectory.q_world_body[nodes[k].begin];
+  }
+  std::vector<Eigen::Vector3d> bias = imu_only.gyro_bias_knots_rad_s;
+  bias.resize(prepared.num_knots, bias.empty() ? Eigen::Vector3d::Zero() : bias.back());
+  Eigen::Matrix<double, 9, 1> theta = imu_only.gyro_error_theta;
+
+  CameraState state;
+  Eigen::Map<Eigen::Quaterniond>(state.q_body_camera.data()) =
+      Exp<double>(rig.camera_rotation_prior_rad);
+  state.landmarks.assign(tracks.num_tracks, {0.0, 0.0, 0.0});
+  state.landmark_valid.assign(tracks.num_tracks, 0);
+  state.observation_active.assign(tracks.observations.size(), 1);
+  {
+    // Track directions from the IMU-only camera orientations: the mean world ray.
+    const FrameAnchors anchors = AnchorFrames(data, nodes, bias, GyroErrorMatrix(theta), tracks,
+                                              state.time_offset_s);
+    std::vector<Eigen::Vector3d> sum(tracks.num_tracks, Eigen::Vector3d::Zero());
+    const Eigen::Quaterniond q_bc = QuaternionOf(state.q_body_camera);
+    for (const TrackObservation& o : tracks.observations) {
+      const long k = anchors.node[o.frame];
+      if (k < 0) continue;
+      const Eigen::Quaterniond q_wc =
+          BodyOrientationAt(anchors.anchor[o.frame], q_nodes[k], q_nodes[k + 1]) * q_bc;
+      sum[o.track] += q_wc * o.bearing_camera.normalized();
+    }
+    for (int t = 0; t < tracks.num_tracks; ++t) {
+      if (sum[t].norm() > 1e-9) {
+        Eigen::Map<Eigen::Vector3d>(state.landmarks[t].data()) = sum[t].normalized();
+      }
+    }
+  }
+
+  RightQuaternionManifold quaternion_manifold;
+  ceres::SphereManifold<3> sphere_manifold;
+  const double sqrt_info = 1.0 / tracks.bearing_sigma_rad;
+  result->iteration_costs.clear();
+  int iterations = 0;
+  for (int round = 0; round < rig.relinearisations; ++round) {
+    const FrameAnchors anchors = AnchorFrames(data, nodes, bias, GyroErrorMatrix(theta), tracks,
+                                              state.time_offset_s);
+    // Tracks with at least two active observations in anchored frames.
+    std::vector<int> count(tracks.num_tracks, 0);
+    for (size_t i = 0; i < tracks.observations.size(); ++i) {
+      const TrackObservation& o = tracks.observations[i];
+      if (state.observation_active[i] && anchors.node[o.frame] >= 0) ++count[o.track];
+    }
+    TrajectoryProblem problem(options, nodes, prepared.rests, data, prepared.num_knots, q_nodes,
+                              /*use_manifold=*/true);
+    problem.WarmStart(bias, theta);
+    ceres::Problem& p = problem.problem();
+    const std::vector<double*> node_blocks = problem.NodeBlocks();
+    p.AddParameterBlock(state.q_body_camera.data(), 4, &quaternion_manifold);
+    p.AddResidualBlock(RotationPriorResidual::Create(Exp<double>(rig.camera_rotation_prior_rad),
+                                                     1.0 / rig.camera_rotation_sigma_rad),
+                       nullptr, state.q_body_camera.data());
+    p.AddParameterBlock(&state.time_offset_s, 1);
+    p.AddResidualBlock(
+        DiagonalPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(1.0 / rig.time_offset_sigma_s)),
+        nullptr, &state.time_offset_s);
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    ceres::LossFunction* loss = new ceres::CauchyLoss(rig.robust_loss_sigmas);
+    bool loss_used = false;
+    for (size_t i = 0; i < tracks.observations.size(); ++i) {
+      const TrackObservation& o = tracks.observations[i];
+      const long k = anchors.node[o.frame];
+      if (!state.observation_active[i] || k < 0 || count[o.track] < 2) continue;
+      double* l = state.landmarks[o.track].data();
+      if (!p.HasParameterBlock(l)) {
+        p.AddParameterBlock(l, 3, &sphere_manifold);
+        ordering->AddElementToGroup(l, 0);
+      }
+      p.AddResidualBlock(CameraBearingResidual::Create(anchors.anchor[o.frame], o.bearing_camera,
+                                                       sqrt_info),
+                         loss, node_blocks[k], node_blocks[k + 1], state.q_body_camera.data(),
+                         &state.time_offset_s, l);
+      loss_used = true;
+    }
+    if (!loss_used) {
+      delete loss;
+      ordering.reset();
+    } else {
+      std::vector<double*> all;
+      p.GetParameterBlocks(&all);
+      for (double* block : all) {
+        if (!ordering->IsMember(block)) ordering->AddElementToGroup(block, 1);
+      }
+    }
+    EstimatorResult round_result;
+    round_result.iteration_costs.push_back(problem.Cost());
+    if (round == 0) result->initial_cost = round_result.iteration_costs.front();
+    if (!SolveWithCeres(options, &problem, &round_result, error, on_iteration, ordering)) {
+      return false;
+    }
+    iterations += round_result.iterations;
+    result->iteration_costs.insert(result->iteration_costs.end(),
+                                   round_result.iteration_costs.begin(),
+                                   round_result.iteration_costs.end());
+    result->final_cost = round_result.final_cost;
+    result->termination = round_result.termination;
+    result->hit_iteration_limit = round_result.hit_iteration_limit;
+    q_nodes = problem.Nodes();
+    bias = problem.bias();
+    theta = problem.GyroErrorTheta();
+    result->accel_bias_g = problem.AccelError().head<3>();
+    result->accel_scale_error = problem.AccelError().tail<3>();
+    camera->time_offset_history_s.push_back(state.time_offset_s);
+
+    // Bearing errors at the solution (same anchors: the model just solved); outliers leave.
+    const Eigen::Quaterniond q_bc = QuaternionOf(state.q_body_camera);
+    double sum_sq = 0.0;
+    size_t used = 0, rejected = 0, tracks_used = 0;
+    for (int t = 0; t < tracks.num_tracks; ++t) tracks_used += count[t] >= 2 ? 1 : 0;
+    for (size_t i = 0; i < tracks.observations.size(); ++i) {
+      const TrackObservation& o = tracks.observations[i];
+      const long k = anchors.node[o.frame];
+      if (!state.observation_active[i] || k < 0 || count[o.track] < 2) continue;
+      // The residual as the solve saw it, shift included.
+      const CameraFrameAnchor& a = anchors.anchor[o.frame];
+      const double shift_s = state.time_offset_s - a.dt0_s;
+      CameraFrameAnchor shifted = a;
+      shifted.fraction = a.fraction - shift_s / a.duration_s;
+      const Eigen::Quaterniond q_wb = BodyOrientationAt(shifted, q_nodes[k], q_nodes[k + 1]) *
+                                      Exp<double>(-shift_s * a.rate_body_rad_s);
+      const Eigen::Vector3d l = Eigen::Map<const Eigen::Vector3d>(state.landmarks[o.track].data());
+      const Eigen::Vector3d predicted = ((q_wb * q_bc).conjugate() * l).normalized();
+      const double angle_rad =
+          std::atan2(predicted.cross(o.bearing_camera.normalized()).norm(),
+                     predicted.dot(o.bearing_camera.normalized()));
+      if (round + 1 < rig.relinearisations &&
+          angle_rad > rig.outlier_sigmas * tracks.bearing_sigma_rad) {
+        state.observation_active[i] = 0;
+        ++rejected;
+        continue;
+      }
+      sum_sq += angle_rad * angle_rad;
+      ++used;
+    }
+    camera->observations_rejected += rejected;
+    camera->observations_used = used;
+    camera->tracks_used = tracks_used;
+    camera->bearing_rms_rad = used > 0 ? std::sqrt(sum_sq / static_cast<double>(used)) : 0.0;
+  }
+  result->iterations = iterations;
+
+  const Eigen::Matrix3d m = GyroErrorMatrix(theta);
+  result->gyro_bias_knots_rad_s = bias;
+  result->gyro_error_matrix = m;
+  result->gyro_error_theta = theta;
+  result->trajectory = InterpolateSamples(data, nodes, q_nodes, bias, m);
+
+  camera->q_body_camera = QuaternionOf(state.q_body_camera);
+  camera->time_offset_s = state.time_offset_s;
+  const FrameAnchors anchors = AnchorFrames(data, nodes, bias, m, tracks, state.time_offset_s);
+  for (size_t j = 0; j < tracks.frame_timestamp_s.size(); ++j) {
+    const long k = anchors.node[j];
+    if (k < 0) {
+      camera->frames_outside_imu.push_back(static_cast<int>(j));
+      continue;
+    }
+    camera->frames_used.push_back(static_cast<int>(j));
+    camera->camera_trajectory.timestamp_s.push_back(tracks.frame_timestamp_s[j]);
+    camera->camera_trajectory.q_world_body.push_back(
+        BodyOrientationAt(anchors.anchor[j], q_nodes[k], q_nodes[k + 1]) * camera->q_body_camera);
+  }
   result->solve_time_s = std::chrono::duration<double>(Clock::now() - start).count();
   return true;
 }

@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 
 #include "core/recordings.h"
+#include "estimator/camera_tracks.h"
 #include "estimator/estimator_options.h"
 
 namespace orientrack {
@@ -41,6 +42,8 @@ struct EstimatorResult {
   double bias_knot_spacing_s = 0.0;
   // Gyro error matrix M: the gyro reports (I + M) times the true rate [1].
   Eigen::Matrix3d gyro_error_matrix = Eigen::Matrix3d::Zero();
+  // The same as the parameters theta it is built from (GyroErrorBasis, estimator/preintegration.h).
+  Eigen::Matrix<double, 9, 1> gyro_error_theta = Eigen::Matrix<double, 9, 1>::Zero();
   // Accelerometer errors left after calibration: it reports (I + diag(scale)) a + bias.
   Eigen::Vector3d accel_bias_g = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_scale_error = Eigen::Vector3d::Zero();
@@ -62,6 +65,21 @@ using ProgressCallback = std::function<void(int iteration, double cost)>;
 [[nodiscard]] bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options,
                                       EstimatorResult* result, std::string* error,
                                       const ProgressCallback& on_iteration = {});
+
+// The same problem with the camera's feature tracks added (estimator/camera_tracks.h): one solve
+// over the trajectory, the track directions, R_body_camera and the camera's time offset.
+// `imu_only` is EstimateTrajectory's result for the same imu and options (the front end's
+// predictions came from it; the solve starts there). Needs a Ceres back-end and the weighted cost.
+// *result is the body trajectory as from EstimateTrajectory (iterations and costs summed over the
+// relinearisations), *camera the rig and the camera trajectory. False with *error on invalid
+// tracks or options, a solver failure, or cancellation ("interrupted").
+[[nodiscard]] bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& tracks,
+                                                const CameraRigOptions& rig,
+                                                const EstimatorOptions& options,
+                                                const EstimatorResult& imu_only,
+                                                EstimatorResult* result, CameraSolution* camera,
+                                                std::string* error,
+                                                const ProgressCallback& on_iteration = {});
 
 }  // namespace orientrack
 

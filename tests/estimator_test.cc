@@ -1,14 +1,15 @@
 // The estimator on synthetic IMU data made from a known trajectory.
-#include "core/units.h"
 #include "estimator/estimator.h"
 
 #include <cmath>
 #include <random>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "core/quaternion.h"
+#include "core/units.h"
 #include "estimator/preintegration.h"
 
 namespace orientrack {
@@ -315,6 +316,124 @@ TEST(EstimatorOptions, IsValidNamesFieldValueAndRule) {
   options.gyro_noise_rad_s_sqrt_hz = 0;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("gyro_noise_rad_s_sqrt_hz"), std::string::npos);
+}
+
+// Feature tracks of far world directions as a camera on the synthetic body sees them: frames at
+// 10 Hz on the camera clock (capture instant + time_offset_s), the camera turned by q_body_camera,
+// a 60 deg cone of view, bearing noise sigma_rad, and a fraction of the observations replaced by
+// random bearings (outliers).
+CameraTracks MakeTracks(const Synthetic& s, const Eigen::Quaterniond& q_body_camera,
+                        double time_offset_s, double sigma_rad, double outlier_fraction,
+                        unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  Trajectory truth;
+  truth.timestamp_s = s.imu.timestamp_s;
+  truth.q_world_body = s.q_world_imu_truth;
+  std::vector<Eigen::Vector3d> directions;
+  for (int i = 0; i < 400; ++i) {
+    directions.push_back(Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized());
+  }
+  CameraTracks tracks;
+  tracks.num_tracks = static_cast<int>(directions.size());
+  tracks.bearing_sigma_rad = sigma_rad;
+  for (double t_capture = 0.3; t_capture < s.imu.timestamp_s.back() - 0.3; t_capture += 0.1) {
+    Eigen::Quaterniond q_world_body;
+    if (!truth.Interpolate(t_capture, &q_world_body)) continue;
+    const Eigen::Quaterniond q_world_camera = q_world_body * q_body_camera;
+    const int frame = static_cast<int>(tracks.frame_timestamp_s.size());
+    tracks.frame_timestamp_s.push_back(t_capture + time_offset_s);
+    for (int track = 0; track < tracks.num_tracks; ++track) {
+      const Eigen::Vector3d ray = q_world_camera.conjugate() * directions[track];
+      if (ray.x() < std::cos(30.0 * kDegToRad)) continue;
+      Eigen::Vector3d bearing =
+          ray + sigma_rad * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+      if (uniform(rng) < outlier_fraction) {
+        bearing = Eigen::Vector3d(1.0, uniform(rng) - 0.5, uniform(rng) - 0.5);
+      }
+      tracks.observations.push_back({frame, track, bearing.normalized()});
+    }
+  }
+  return tracks;
+}
+
+struct CameraRun {
+  double imu_only_deg = 0, with_camera_deg = 0, rotation_error_deg = 0, time_offset_error_s = 0;
+  CameraSolution camera;
+};
+
+CameraRun RunWithCamera(double outlier_fraction) {
+  const Synthetic s = MakeSynthetic(30.0, Eigen::Vector3d(0.004, -0.003, 0.002), 0.003, 0.02, 11);
+  const Eigen::Quaterniond q_body_camera = Exp<double>(Eigen::Vector3d(2.0, -1.5, 1.0) * kDegToRad);
+  const double time_offset_s = 0.035;
+  const CameraTracks tracks = MakeTracks(s, q_body_camera, time_offset_s, 1e-3, outlier_fraction, 7);
+  // The synthetic gyro has no scale or axis errors: not estimated. (With them estimated, the
+  // gyro triad's rotation and R_body_camera trade against each other, and only the accelerometer
+  // tells them apart.)
+  EstimatorOptions options;
+  options.gyro_scale_prior_sigma = 0.0;
+  options.gyro_misalignment_prior_sigma_rad = 0.0;
+  options.gyro_rotation_prior_sigma_rad = 0.0;
+  EstimatorResult imu_only, with_camera;
+  CameraRun run;
+  std::string error;
+  EXPECT_TRUE(EstimateTrajectory(s.imu, options, &imu_only, &error)) << error;
+  EXPECT_TRUE(EstimateTrajectoryWithCamera(s.imu, tracks, CameraRigOptions(), options, imu_only,
+                                           &with_camera, &run.camera, &error))
+      << error;
+  run.imu_only_deg = RmsErrorDeg(imu_only.trajectory, s.q_world_imu_truth);
+  run.with_camera_deg = RmsErrorDeg(with_camera.trajectory, s.q_world_imu_truth);
+  run.rotation_error_deg =
+      kDegPerRad * AngleBetween(run.camera.q_body_camera, q_body_camera);
+  run.time_offset_error_s = std::abs(run.camera.time_offset_s - time_offset_s);
+  return run;
+}
+
+TEST(EstimateTrajectoryWithCamera, RecoversTheRigAndBeatsImuOnly) {
+  // Limited by the gyro noise the model assumes (0.01 rad/s/sqrt(Hz)): the rig's rotation is
+  // read off the gyro's rotation axes against the camera's.
+  constexpr double kRigToleranceDeg = 0.25;
+  constexpr double kTimeOffsetToleranceS = 0.002;
+  const CameraRun run = RunWithCamera(0.0);
+  EXPECT_LT(run.rotation_error_deg, kRigToleranceDeg);
+  EXPECT_LT(run.time_offset_error_s, kTimeOffsetToleranceS);
+  EXPECT_LT(run.with_camera_deg, 0.5 * run.imu_only_deg);
+  EXPECT_GT(run.camera.frames_used.size(), 250u);
+  EXPECT_EQ(run.camera.camera_trajectory.size(), run.camera.frames_used.size());
+  EXPECT_LT(run.camera.bearing_rms_rad, 2e-3);
+}
+
+TEST(EstimateTrajectoryWithCamera, OutlierObservationsDoNotMoveTheResult) {
+  const CameraRun clean = RunWithCamera(0.0);
+  const CameraRun dirty = RunWithCamera(0.2);
+  EXPECT_GT(dirty.camera.observations_rejected, 0u);
+  EXPECT_LT(dirty.rotation_error_deg, 0.3);
+  EXPECT_LT(dirty.time_offset_error_s, 0.003);
+  EXPECT_LT(dirty.with_camera_deg, 1.2 * clean.with_camera_deg);
+  EXPECT_LT(dirty.with_camera_deg, dirty.imu_only_deg);
+}
+
+TEST(EstimateTrajectoryWithCamera, RejectsTracksThatPointOutsideTheFrames) {
+  const Synthetic s = MakeSynthetic(5.0, Eigen::Vector3d::Zero(), 0.003, 0.02, 2);
+  EstimatorOptions options;
+  EstimatorResult imu_only, result;
+  CameraSolution camera;
+  std::string error;
+  ASSERT_TRUE(EstimateTrajectory(s.imu, options, &imu_only, &error)) << error;
+  CameraTracks tracks;
+  tracks.frame_timestamp_s = {1.0, 1.1};
+  tracks.num_tracks = 1;
+  tracks.observations = {{0, 0, Eigen::Vector3d::UnitX()}, {2, 0, Eigen::Vector3d::UnitX()}};
+  EXPECT_FALSE(EstimateTrajectoryWithCamera(s.imu, tracks, CameraRigOptions(), options, imu_only,
+                                            &result, &camera, &error));
+  EXPECT_THAT(error, ::testing::HasSubstr("observation 1"));
+  CameraRigOptions rig;
+  rig.time_offset_sigma_s = 0;
+  tracks.observations.pop_back();
+  EXPECT_FALSE(EstimateTrajectoryWithCamera(s.imu, tracks, rig, options, imu_only, &result,
+                                            &camera, &error));
+  EXPECT_THAT(error, ::testing::HasSubstr("CameraRigOptions::time_offset_sigma_s = 0"));
 }
 
 }  // namespace

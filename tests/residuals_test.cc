@@ -11,11 +11,13 @@
 #include "manifold/so3_manifold.h"
 #include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
+#include "residuals/camera_bearing_residual.h"
 #include "residuals/diagonal_prior_residual.h"
 #include "residuals/gravity_direction_residual.h"
 #include "residuals/gyro_integration_cost.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
+#include "residuals/rotation_prior_residual.h"
 #include "residuals/velocity_cost.h"
 #include "residuals/velocity_prior_residual.h"
 #include "residuals/velocity_residual.h"
@@ -324,6 +326,63 @@ TEST(BiasResiduals, JacobiansMatchNumericDiff) {
   ExpectJacobiansMatchNumericDiff(*walk, {a.data(), b.data()}, {false, false});
   ExpectJacobiansMatchNumericDiff(*prior, {a.data()}, {false});
   ExpectJacobiansMatchNumericDiff(*velocity, {b.data()}, {false});
+}
+
+TEST(CameraBearingResidual, JacobianMatchesNumericDiffAndTrueDirectionGivesZero) {
+  CameraFrameAnchor anchor;
+  anchor.delta_q_partial = Rotation(0.01, -0.02, 0.05);
+  anchor.delta_q_segment = Rotation(0.03, -0.05, 0.11);
+  anchor.rate_body_rad_s = Eigen::Vector3d(0.3, -0.2, 0.6);
+  anchor.fraction = 0.4;
+  anchor.duration_s = 0.2;
+  anchor.dt0_s = 0.02;
+  Eigen::Quaterniond q_k = Rotation(0.2, -0.1, 1.0);
+  Eigen::Quaterniond q_k1 = q_k * anchor.delta_q_segment * Rotation(0.002, 0.001, -0.003);
+  Eigen::Quaterniond q_bc = Rotation(0.03, -0.02, 0.05);
+  double dt_s = 0.02;  // at the anchor: no shift
+  // The body at the capture instant, as the model defines it, and a direction it sees.
+  const Eigen::Vector3d mismatch =
+      Log<double>(anchor.delta_q_segment.conjugate() * q_k.conjugate() * q_k1);
+  const Eigen::Quaterniond q_wb =
+      q_k * anchor.delta_q_partial * Exp<double>(anchor.fraction * mismatch);
+  const Eigen::Vector3d u_camera = Eigen::Vector3d(1.0, 0.2, -0.1).normalized();
+  Eigen::Vector3d l = (q_wb * q_bc) * u_camera;
+  const std::unique_ptr<ceres::CostFunction> cost(
+      CameraBearingResidual::Create(anchor, u_camera, 1000.0));
+  double* parameters[] = {q_k.coeffs().data(), q_k1.coeffs().data(), q_bc.coeffs().data(), &dt_s,
+                          l.data()};
+  Eigen::Vector2d residual;
+  ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
+  EXPECT_LT(residual.norm(), 1e-9);
+  // Away from the solution, in every block (the time offset shifted by 8 ms).
+  dt_s = 0.028;
+  l = Eigen::Vector3d(0.9, 0.3, -0.05).normalized();
+  ExpectJacobiansMatchNumericDiff(
+      *cost, {q_k.coeffs().data(), q_k1.coeffs().data(), q_bc.coeffs().data(), &dt_s, l.data()},
+      {true, true, true, false, false});
+  // A 1 mrad turn of the camera about an axis orthogonal to the ray: |r| = 1 mrad * sqrt_info.
+  dt_s = 0.02;
+  l = (q_wb * q_bc) * u_camera;
+  Eigen::Quaterniond turned = q_bc * Rotation(0.0, 0.0, 1e-3);
+  double* turned_parameters[] = {q_k.coeffs().data(), q_k1.coeffs().data(),
+                                 turned.coeffs().data(), &dt_s, l.data()};
+  ASSERT_TRUE(cost->Evaluate(turned_parameters, residual.data(), nullptr));
+  const double expected = 1000.0 * 1e-3 * u_camera.cross(Eigen::Vector3d::UnitZ()).norm();
+  EXPECT_NEAR(residual.norm(), expected, 1e-3 * expected);
+}
+
+TEST(RotationPriorResidual, ZeroAtThePriorAndJacobianMatchesNumericDiff) {
+  const Eigen::Quaterniond prior = Rotation(0.05, -0.02, 0.01);
+  const std::unique_ptr<ceres::CostFunction> cost(RotationPriorResidual::Create(prior, 10.0));
+  Eigen::Quaterniond q = prior;
+  double* parameters[] = {q.coeffs().data()};
+  Eigen::Vector3d residual;
+  ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
+  EXPECT_LT(residual.norm(), 1e-12);
+  q = prior * Rotation(0.01, 0.0, 0.0);
+  ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
+  EXPECT_NEAR(residual.x(), 0.1, 1e-9);
+  ExpectJacobiansMatchNumericDiff(*cost, {q.coeffs().data()}, {true});
 }
 
 }  // namespace

@@ -1,0 +1,73 @@
+// What the camera adds to the orientation problem: feature tracks as unit bearings (the vision
+// front end's output, no image types here), the rig's unknowns and what the solve found.
+//
+// Model (residuals/camera_bearing_residual.h): each track is a world direction l (unit,
+// ceres::SphereManifold<3>); an observation of it at frame j is a bearing residual against
+//   R_world_camera(j) = R_world_body(t_j - dt) * R_body_camera,
+// with R_world_body at any instant from the nodes and the preintegrated gyro, dt the camera clock
+// minus the IMU clock, and R_body_camera the camera's mounting. Both are estimated in the same
+// solve, each with a prior.
+#ifndef ORIENTRACK_ESTIMATOR_CAMERA_TRACKS_H_
+#define ORIENTRACK_ESTIMATOR_CAMERA_TRACKS_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "core/recordings.h"
+
+namespace orientrack {
+
+struct TrackObservation {
+  int frame = 0;  // index into CameraTracks::frame_timestamp_s
+  int track = 0;  // 0 .. num_tracks - 1
+  Eigen::Vector3d bearing_camera = Eigen::Vector3d::UnitX();  // unit ray, camera frame
+};
+
+struct CameraTracks {
+  std::vector<double> frame_timestamp_s;  // camera clock, as in the camera file [s]
+  std::vector<TrackObservation> observations;
+  int num_tracks = 0;
+  // Standard deviation of one bearing [rad]: feature noise in pixels times the pixel angle.
+  double bearing_sigma_rad = 1e-3;
+};
+
+struct CameraRigOptions {
+  // Prior mean of R_body_camera as a rotation vector [rad]. Default 0 (camera axes = body axes).
+  Eigen::Vector3d camera_rotation_prior_rad = Eigen::Vector3d::Zero();
+  // Its sigma per axis [rad], > 0. Default 0.1 rad (5.7 deg).
+  double camera_rotation_sigma_rad = 0.1;
+  // Sigma of the time offset's prior (mean 0) [s], > 0. Default 0.1 s.
+  double time_offset_sigma_s = 0.1;
+  // Cauchy loss scale in bearing sigmas: an observation this far off weighs half. Default 3.
+  double robust_loss_sigmas = 3.0;
+  // Between solves, observations further off than this many sigmas are dropped (outliers the
+  // robust loss only down-weights). Default 5.
+  double outlier_sigmas = 5.0;
+  // Solves with the camera terms, each re-anchored at the last solve's time offset, biases and
+  // gyro errors, with outliers dropped in between. In [1, 10]. Default 3.
+  int relinearisations = 3;
+  [[nodiscard]] bool IsValid(std::string* error) const;
+};
+
+struct CameraSolution {
+  Eigen::Quaterniond q_body_camera = Eigen::Quaterniond::Identity();  // R_body_camera
+  double time_offset_s = 0.0;  // camera file timestamp minus the capture instant on the IMU clock
+  // One row per frame used: t = the frame's file timestamp, q = world <- camera.
+  Trajectory camera_trajectory;
+  std::vector<int> frames_used;                // indices into CameraTracks::frame_timestamp_s
+  std::vector<int> frames_outside_imu;         // capture instant outside the IMU recording
+  size_t observations_used = 0;
+  size_t observations_rejected = 0;            // dropped as outliers
+  size_t tracks_used = 0;
+  double bearing_rms_rad = 0.0;                // over the observations used
+  // Per relinearisation: time offset [s] and the cost at its end (for progress and tests).
+  std::vector<double> time_offset_history_s;
+};
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_ESTIMATOR_CAMERA_TRACKS_H_
