@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "core/units.h"
 
@@ -73,6 +76,16 @@ bool CheckTimestamps(const std::vector<double>& t, const std::string& where, Tim
   std::vector<double> sorted = dt;
   std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
   check->median_dt_s = sorted[sorted.size() / 2];
+  if (!(check->median_dt_s >= kMinMedianIntervalS && check->median_dt_s <= kMaxMedianIntervalS)) {
+    const double median_s = check->median_dt_s;
+    const char* guess = median_s > 1.0 && median_s <= 1000.0 ? " (milliseconds?)"
+                        : median_s > 1000.0                  ? " (microseconds?)"
+                                                             : "";
+    *error = where + ": median interval " + Number(median_s) + " s is no IMU rate (expected " +
+             Number(kMinMedianIntervalS) + " to " + Number(kMaxMedianIntervalS) +
+             " s); timestamps must be in seconds" + guess;
+    return false;
+  }
   for (double interval : dt) {
     check->max_gap_s = std::max(check->max_gap_s, interval);
     if (interval > kGapFactor * check->median_dt_s) ++check->gaps;
@@ -194,6 +207,12 @@ bool SensorPreset(const std::string& name, SensorDescription* sensor) {
     // at 330 (recordings 1-3: 4.88 / 2.89 -> 3.14 / 1.53; 4-9: 4.32 / 1.52 -> 4.15 / 1.41).
     preset.accel_sensitivity_mv_per_g = 330.0;
     preset.gyro_sensitivity_mv_per_deg_s = 3.33;
+    // Levels for a log without a rest: the means of the static starts of the 12 shared course
+    // recordings (calibrate_imu), which agree within 0.2 counts for the gyros (0.003 rad/s) and
+    // 1.2 counts for the accelerometer. The datasheets' nominal levels (gyro 1.23 V = 381
+    // counts, accelerometer mid-supply = 511.5) are up to 11 counts (0.19 rad/s) off here.
+    const double nominal_zero_counts[6] = {510.9, 501.0, 503.5, 369.6, 373.6, 375.4};
+    std::copy(nominal_zero_counts, nominal_zero_counts + 6, preset.nominal_zero_counts);
   } else if (name == "si") {
     preset.si_units = true;  // rows [ax, ay, az, gx, gy, gz] in m/s^2 and rad/s
   } else if (name == "broad") {
@@ -229,9 +248,12 @@ bool StaticDetectorOptions::IsValid(std::string* error) const {
   return true;
 }
 
-bool DetectStaticPeriod(const ImuRecording& imu, const StaticDetectorOptions& options,
-                        StaticPeriod* period, std::string* error) {
-  if (!options.IsValid(error)) return false;
+namespace {
+
+// The longest run of static windows that starts within max_start_s of the first sample (any
+// length; *found false when there is none). False with *error only for unusable input.
+bool LongestStaticRun(const ImuRecording& imu, const StaticDetectorOptions& options,
+                      double max_start_s, StaticPeriod* best, bool* found, std::string* error) {
   const size_t n = imu.size();
   if (imu.gyro_rad_s.size() != n || imu.accel_g.size() != n) {
     *error = imu.source + ": IMU recording has inconsistent sizes";
@@ -267,10 +289,8 @@ bool DetectStaticPeriod(const ImuRecording& imu, const StaticDetectorOptions& op
     return true;
   };
   const double t0 = imu.timestamp_s.front();
-  StaticPeriod best;
-  bool found = false;
-  for (size_t start = 0;
-       start + window <= n && imu.timestamp_s[start] - t0 <= options.max_start_s;) {
+  *found = false;
+  for (size_t start = 0; start + window <= n && imu.timestamp_s[start] - t0 <= max_start_s;) {
     if (!is_static(start)) {
       ++start;
       continue;
@@ -281,28 +301,137 @@ bool DetectStaticPeriod(const ImuRecording& imu, const StaticDetectorOptions& op
     run.begin = start;
     run.end = last + window;
     run.duration_s = imu.timestamp_s[run.end - 1] - imu.timestamp_s[run.begin] + median_dt_s;
-    if (!found || run.duration_s > best.duration_s) best = run;
-    found = true;
+    run.found = true;
+    run.start_s = imu.timestamp_s[run.begin] - t0;
+    if (!*found || run.duration_s > best->duration_s) *best = run;
+    *found = true;
     start = last + 1;
   }
-  const std::string thresholds = "gyro std < " + Number(options.max_gyro_std_rad_s) +
-                                 " rad/s and accel std < " + Number(options.max_accel_std_g) +
-                                 " g over " + Number(options.window_s) + " s windows";
+  return true;
+}
+
+std::string Thresholds(const StaticDetectorOptions& options) {
+  return "gyro std < " + Number(options.max_gyro_std_rad_s) + " rad/s and accel std < " +
+         Number(options.max_accel_std_g) + " g over " + Number(options.window_s) + " s windows";
+}
+
+}  // namespace
+
+bool DetectStaticPeriod(const ImuRecording& imu, const StaticDetectorOptions& options,
+                        StaticPeriod* period, std::string* error) {
+  if (!options.IsValid(error)) return false;
+  StaticPeriod best;
+  bool found = false;
+  if (!LongestStaticRun(imu, options, options.max_start_s, &best, &found, error)) return false;
   if (!found) {
     *error = imu.source + ": no static period starting in the first " +
-             Number(options.max_start_s) + " s (" + thresholds + ")";
+             Number(options.max_start_s) + " s (" + Thresholds(options) + ")";
     return false;
   }
   if (best.duration_s < options.min_static_s) {
     char buffer[96];
-    std::snprintf(buffer, sizeof(buffer), "%.3f s at %.3f s", best.duration_s,
-                  imu.timestamp_s[best.begin] - t0);
+    std::snprintf(buffer, sizeof(buffer), "%.3f s at %.3f s", best.duration_s, best.start_s);
     *error = imu.source + ": no static period of at least " + Number(options.min_static_s) +
              " s starting in the first " + Number(options.max_start_s) + " s (longest: " + buffer +
-             "; " + thresholds + ")";
+             "; " + Thresholds(options) + ")";
     return false;
   }
   *period = best;
+  return true;
+}
+
+bool DetectRest(const ImuRecording& imu, const StaticDetectorOptions& options,
+                StaticPeriod* period, std::string* error) {
+  if (!options.IsValid(error)) return false;
+  StaticPeriod best;
+  bool found = false;
+  if (!LongestStaticRun(imu, options, options.max_start_s, &best, &found, error)) return false;
+  if (found && best.duration_s >= options.min_static_s) {
+    *period = best;
+    return true;
+  }
+  if (!LongestStaticRun(imu, options, std::numeric_limits<double>::infinity(), &best, &found,
+                        error)) {
+    return false;
+  }
+  *period = found && best.duration_s >= options.min_static_s ? best : StaticPeriod();
+  return true;
+}
+
+bool CheckSiUnits(const ImuRecording& imu, std::string* error) {
+  const size_t n = imu.size();
+  if (n < 2) return true;
+  const std::string& name = imu.source.empty() ? std::string("IMU recording") : imu.source;
+  std::vector<double> accel_norm_g(n);
+  double peak_gyro_rad_s = 0.0;
+  for (size_t k = 0; k < n; ++k) {
+    accel_norm_g[k] = imu.accel_g[k].norm();
+    peak_gyro_rad_s = std::max(peak_gyro_rad_s, imu.gyro_rad_s[k].cwiseAbs().maxCoeff());
+  }
+  std::vector<double> sorted = accel_norm_g;
+  std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+  const double median_accel_m_s2 = sorted[n / 2] * kStandardGravityMS2;
+  if (!(median_accel_m_s2 >= 0.3 * kStandardGravityMS2 &&
+        median_accel_m_s2 <= 3.0 * kStandardGravityMS2)) {
+    const char* guess = median_accel_m_s2 > 100.0 ? " (raw ADC counts? use --sensor=ece276a or auto)"
+                        : median_accel_m_s2 < 2.0 ? " (accelerometer in g?)"
+                                                  : "";
+    *error = name + ": accelerometer: median |accel| " + Number(median_accel_m_s2) +
+             " m/s^2 is far from gravity (9.81 m/s^2); expected m/s^2" + guess;
+    return false;
+  }
+  constexpr double kMaxPlausibleGyroRadS = 50.0;
+  if (peak_gyro_rad_s > kMaxPlausibleGyroRadS) {
+    *error = name + ": gyro: peak |rate| " + Number(peak_gyro_rad_s) +
+             " rad/s is beyond any gyro's range (" + Number(kMaxPlausibleGyroRadS) +
+             " rad/s); expected rad/s (gyro in deg/s?)";
+    return false;
+  }
+  // Windows of 0.5 s: how well does the gyro, as given or times pi/180, carry the accelerometer
+  // direction at the start of the window to the one at its end?
+  constexpr double kWindowS = 0.5;
+  constexpr double kMinTurnRad = 10.0 * kDegToRad;
+  constexpr double kAccelNearOneG = 0.1;
+  const double t0 = imu.timestamp_s.front();
+  const double t1 = imu.timestamp_s.back();
+  size_t windows = 0, prefer_degrees = 0;
+  size_t begin = 0;
+  auto quiet = [&](size_t k) { return std::abs(accel_norm_g[k] - 1.0) < kAccelNearOneG; };
+  for (double start_s = t0; start_s + kWindowS <= t1; start_s += kWindowS) {
+    while (begin < n && imu.timestamp_s[begin] < start_s) ++begin;
+    size_t end = begin;
+    while (end + 1 < n && imu.timestamp_s[end + 1] <= start_s + kWindowS) ++end;
+    if (end <= begin || !quiet(begin) || !quiet(end)) continue;
+    const Eigen::Vector3d a0 = imu.accel_g[begin].normalized();
+    const Eigen::Vector3d a1 = imu.accel_g[end].normalized();
+    const double measured_turn_rad = std::acos(std::clamp(a0.dot(a1), -1.0, 1.0));
+    if (measured_turn_rad < kMinTurnRad) continue;
+    // Gravity is fixed in the world: in the body it turns opposite to the body.
+    Eigen::Quaterniond as_given = Eigen::Quaterniond::Identity();
+    Eigen::Quaterniond as_degrees = Eigen::Quaterniond::Identity();
+    for (size_t k = begin; k < end; ++k) {
+      const double dt_s = imu.timestamp_s[k + 1] - imu.timestamp_s[k];
+      const Eigen::Vector3d turn = imu.gyro_rad_s[k] * dt_s;
+      const Eigen::Vector3d turn_deg = turn * kDegToRad;
+      if (turn.norm() > 0) as_given = as_given * Eigen::Quaterniond(Eigen::AngleAxisd(turn.norm(), turn.normalized()));
+      if (turn_deg.norm() > 0) {
+        as_degrees = as_degrees * Eigen::Quaterniond(Eigen::AngleAxisd(turn_deg.norm(), turn_deg.normalized()));
+      }
+    }
+    const auto miss_rad = [&](const Eigen::Quaterniond& q_begin_end) {
+      const Eigen::Vector3d predicted = q_begin_end.conjugate() * a0;
+      return std::acos(std::clamp(predicted.dot(a1), -1.0, 1.0));
+    };
+    ++windows;
+    if (miss_rad(as_degrees) < 0.5 * miss_rad(as_given)) ++prefer_degrees;
+  }
+  constexpr size_t kMinWindows = 5;
+  if (windows >= kMinWindows && prefer_degrees > 0.8 * static_cast<double>(windows)) {
+    *error = name + ": gyro: the rates match the accelerometer's turns only when read as deg/s (" +
+             std::to_string(prefer_degrees) + " of " + std::to_string(windows) +
+             " turning windows); expected rad/s";
+    return false;
+  }
   return true;
 }
 
@@ -334,18 +463,28 @@ bool CalibrateSiImu(const ImuRecording& input, const StaticDetectorOptions& opti
     kept.gyro_rad_s.push_back(input.gyro_rad_s[k]);
     kept.accel_g.push_back(input.accel_g[k]);
   }
+  if (!CheckSiUnits(kept, error)) return false;
   CalibrationReport result;
   result.sensor = "si";
   FillTimestampReport(check, n, &result);
-  if (!DetectStaticPeriod(kept, options, &result.static_period, error)) return false;
-  Eigen::Vector3d gyro_sum = Eigen::Vector3d::Zero(), accel_sum = Eigen::Vector3d::Zero();
-  for (size_t k = result.static_period.begin; k < result.static_period.end; ++k) {
-    gyro_sum += kept.gyro_rad_s[k];
-    accel_sum += kept.accel_g[k];
+  if (!DetectRest(kept, options, &result.static_period, error)) return false;
+  const StaticPeriod& rest = result.static_period;
+  if (rest.found) {
+    Eigen::Vector3d gyro_sum = Eigen::Vector3d::Zero(), accel_sum = Eigen::Vector3d::Zero();
+    for (size_t k = rest.begin; k < rest.end; ++k) {
+      gyro_sum += kept.gyro_rad_s[k];
+      accel_sum += kept.accel_g[k];
+    }
+    const double count = static_cast<double>(rest.end - rest.begin);
+    result.gyro_zero_rate_level_rad_s = gyro_sum / count;
+    result.gravity_imu_g = accel_sum / count;
+  } else {
+    // No rest: an SI sensor is taken to be calibrated (zero offset); the estimator finds the
+    // residual bias. gravity_imu_g: the mean over the log.
+    Eigen::Vector3d accel_sum = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& accel : kept.accel_g) accel_sum += accel;
+    result.gravity_imu_g = accel_sum / static_cast<double>(kept.size());
   }
-  const double count = static_cast<double>(result.static_period.end - result.static_period.begin);
-  result.gyro_zero_rate_level_rad_s = gyro_sum / count;
-  result.gravity_imu_g = accel_sum / count;
   for (Eigen::Vector3d& gyro : kept.gyro_rad_s) gyro -= result.gyro_zero_rate_level_rad_s;
   *imu = std::move(kept);
   *report = result;
@@ -419,17 +558,31 @@ bool CalibrateRawImu(const RawImuRecording& raw, const SensorDescription& sensor
   CalibrationReport result;
   result.sensor = sensor.name;
   FillTimestampReport(check, n, &result);
-  if (!DetectStaticPeriod(nominal, options, &result.static_period, error)) return false;
+  if (!DetectRest(nominal, options, &result.static_period, error)) return false;
+  const StaticPeriod& rest = result.static_period;
 
-  Eigen::Matrix<double, 6, 1> mean = Eigen::Matrix<double, 6, 1>::Zero();
-  for (size_t i = result.static_period.begin; i < result.static_period.end; ++i) {
-    mean += raw.counts[check.kept[i]];
+  Eigen::Matrix<double, 6, 1> bias;
+  for (int row = 0; row < 6; ++row) bias[row] = sensor.nominal_zero_counts[row];
+  if (rest.found) {
+    Eigen::Matrix<double, 6, 1> mean = Eigen::Matrix<double, 6, 1>::Zero();
+    for (size_t i = rest.begin; i < rest.end; ++i) mean += raw.counts[check.kept[i]];
+    mean /= static_cast<double>(rest.end - rest.begin);
+    for (int axis = 0; axis < 3; ++axis) bias[sensor.gyro_row[axis]] = mean[sensor.gyro_row[axis]];
+    // The accelerometer levels from the rest only when it is level: the x, y readings are then
+    // their zero-g levels and z reads +1 g. The nominal zero-g levels tell the tilt.
+    Eigen::Vector3d accel_nominal_g;
+    for (int axis = 0; axis < 3; ++axis) {
+      const int a = sensor.accel_row[axis];
+      accel_nominal_g[axis] = sensor.accel_sign[axis] * (mean[a] - bias[a]) * accel_scale;
+    }
+    constexpr double kMaxLevelTiltRad = 10.0 * kDegToRad;
+    if (accel_nominal_g.normalized().z() > std::cos(kMaxLevelTiltRad)) {
+      for (int axis = 0; axis < 2; ++axis) bias[sensor.accel_row[axis]] = mean[sensor.accel_row[axis]];
+      // Gravity axis (body z): the static reading is +1 g, i.e.
+      // accel_sign_z * (mean_z - bias_z) * scale = 1  =>  bias_z = mean_z - accel_sign_z / scale.
+      bias[sensor.accel_row[2]] = mean[sensor.accel_row[2]] - sensor.accel_sign[2] / accel_scale;
+    }
   }
-  mean /= static_cast<double>(result.static_period.end - result.static_period.begin);
-  Eigen::Matrix<double, 6, 1> bias = mean;
-  // Gravity axis (body z): the static reading is +1 g, i.e.
-  // accel_sign_z * (mean_z - bias_z) * scale = 1  =>  bias_z = mean_z - accel_sign_z / scale.
-  bias[sensor.accel_row[2]] = mean[sensor.accel_row[2]] - sensor.accel_sign[2] / accel_scale;
   result.bias_counts = bias;
   for (int axis = 0; axis < 3; ++axis) {
     result.gyro_zero_rate_level_rad_s[axis] =
@@ -445,10 +598,11 @@ bool CalibrateRawImu(const RawImuRecording& raw, const SensorDescription& sensor
     convert(raw.counts[check.kept[i]], bias, &gyro, &accel);
     calibrated.gyro_rad_s.push_back(gyro);
     calibrated.accel_g.push_back(accel);
-    if (i >= result.static_period.begin && i < result.static_period.end) accel_sum += accel;
+    if (!rest.found || (i >= rest.begin && i < rest.end)) accel_sum += accel;
   }
+  // Mean over the rest; without one, over the log.
   result.gravity_imu_g =
-      accel_sum / static_cast<double>(result.static_period.end - result.static_period.begin);
+      accel_sum / static_cast<double>(rest.found ? rest.end - rest.begin : check.kept.size());
   *imu = std::move(calibrated);
   *report = result;
   return true;

@@ -18,6 +18,13 @@
 // - fewer samples than the static detector's window needs is an error.
 // Static period: the detector (DetectStaticPeriod) runs on bias-free data, so raw counts are first
 // scaled with the nominal sensitivities (a standard deviation does not depend on the bias).
+// A log need not start at rest (DetectRest): the rest at the start is taken when there is one,
+// else the longest rest anywhere, else none; without a rest the zero-rate and zero-g levels are
+// the preset's nominal ones (SensorDescription::nominal_zero_counts; zero gyro offset for SI
+// data) and the estimator is left to find the residual bias with a wide prior
+// (EstimatorOptions::ForSensor(name, /*rest_found=*/false)).
+// Units that look wrong are refused with one line (CheckSiUnits, and the median interval of the
+// timestamps): time in ms or us, gyro in deg/s, raw counts or g read as m/s^2.
 #ifndef ORIENTRACK_CORE_CALIBRATION_H_
 #define ORIENTRACK_CORE_CALIBRATION_H_
 
@@ -40,6 +47,11 @@ struct SensorDescription {
   int adc_bits = 10;
   double accel_sensitivity_mv_per_g = 300.0;
   double gyro_sensitivity_mv_per_deg_s = 3.33;
+  // The reading at zero rate / zero g per file row [counts], used when the log has no rest to
+  // measure it. Default mid-scale, (2^adc_bits - 1) / 2 (511.5 at 10 bits). "ece276a": the mean
+  // of the 12 shared course recordings' static starts (the gyros' datasheet level, 1.23 V =
+  // 381 counts, is 6-11 counts, 0.1-0.2 rad/s, off on this board).
+  double nominal_zero_counts[6] = {511.5, 511.5, 511.5, 511.5, 511.5, 511.5};
   // True for "si": the accel rows are already m/s^2 and the gyro rows rad/s; no ADC scaling and
   // no count biases (only the static-mean gyro is removed).
   bool si_units = false;
@@ -79,7 +91,8 @@ struct StaticDetectorOptions {
   double max_accel_std_g = 0.015;
   // Shortest acceptable static period. Default 0.5 s.
   double min_static_s = 0.5;
-  // The static period must begin within this many seconds of the first sample. Default 2 s.
+  // DetectStaticPeriod: the static period must begin within this many seconds of the first
+  // sample. Default 2 s. DetectRest prefers such a period and otherwise looks everywhere.
   double max_start_s = 2.0;
   bool IsValid(std::string* error) const;
 };
@@ -91,6 +104,8 @@ struct StaticPeriod {
   size_t begin = 0;
   size_t end = 0;
   double duration_s = 0.0;
+  bool found = false;    // false: the log has no rest (begin = end = 0)
+  double start_s = 0.0;  // t[begin] - t[0]: where the rest is
 };
 
 struct CalibrationReport {
@@ -121,9 +136,33 @@ struct CalibrationReport {
 [[nodiscard]] bool DetectStaticPeriod(const ImuRecording& imu, const StaticDetectorOptions& options,
                                       StaticPeriod* period, std::string* error);
 
+// The rest a log's biases are measured on: the static period at the start (DetectStaticPeriod)
+// when there is one, else the longest run of static windows anywhere of at least min_static_s,
+// else none (period->found = false, still true). False with *error only for a recording shorter
+// than one window or with inconsistent sizes.
+[[nodiscard]] bool DetectRest(const ImuRecording& imu, const StaticDetectorOptions& options,
+                              StaticPeriod* period, std::string* error);
+
+// Refuses SI data whose units look wrong, with one line naming the file and what looks wrong:
+// - raw counts, or accel in g, read as m/s^2: the median |accel| is not within 0.3-3 g;
+// - gyro in deg/s: a peak |gyro| above 50 rad/s (2900 deg/s, beyond the range of common MEMS
+//   gyros), or the gyro integrated over 0.5 s windows predicts the accelerometer's change of
+//   direction far better when scaled by pi/180 than as given (checked on windows where the
+//   accelerometer turns by more than 10 degrees at near 1 g).
+// `imu` has accel in g (converted from m/s^2 with standard gravity) and strictly increasing time.
+[[nodiscard]] bool CheckSiUnits(const ImuRecording& imu, std::string* error);
+
+// The plausible median interval of an IMU's timestamps [s]: 1e-4 (10 kHz) to 1 (1 Hz). Outside
+// that, the timestamps are taken to be in other units (ms, us) and refused.
+constexpr double kMinMedianIntervalS = 1e-4;
+constexpr double kMaxMedianIntervalS = 1.0;
+
 // Converts counts to SI and removes the biases estimated over the static period: the gyro bias is
 // the static mean; the accelerometer x, y biases are the static means, and the gravity-axis bias is
-// chosen so that the static reading is +1 g. Timestamps: duplicates are dropped (counted), time
+// chosen so that the static reading is +1 g. A rest found later than the start (DetectRest) gives
+// the gyro levels; its accelerometer levels are used the same way only when the rest is within
+// 10 degrees of level (z up), the nominal zero-g levels otherwise. No rest: nominal levels for all
+// six rows. Timestamps: duplicates are dropped (counted), time
 // going backwards is an error, gaps are counted.
 [[nodiscard]] bool CalibrateRawImu(const RawImuRecording& raw, const SensorDescription& sensor,
                                    const StaticDetectorOptions& options, ImuRecording* imu,

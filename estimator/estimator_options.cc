@@ -71,13 +71,14 @@ bool ParseCostModel(const std::string& name, CostModel* model) {
   return true;
 }
 
-EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name) {
+EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, bool rest_found) {
   EstimatorOptions options;
   if (sensor_name == "ece276a") {
     options.gyro_scale_prior_sigma = 0.05;
     options.gyro_misalignment_prior_sigma_rad = 0.05;
     options.gyro_rotation_prior_sigma_rad = 0.0;
   }
+  if (!rest_found) options.bias_prior_sigma_rad_s = options.no_rest_bias_prior_sigma_rad_s;
   return options;
 }
 
@@ -97,6 +98,7 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"rest_velocity_sigma_m_s", rest_velocity_sigma_m_s, true},
       {"bias_knot_spacing_s", bias_knot_spacing_s, false},
       {"bias_prior_sigma_rad_s", bias_prior_sigma_rad_s, true},
+      {"no_rest_bias_prior_sigma_rad_s", no_rest_bias_prior_sigma_rad_s, true},
       {"gyro_scale_prior_sigma", gyro_scale_prior_sigma, false},
       {"gyro_misalignment_prior_sigma_rad", gyro_misalignment_prior_sigma_rad, false},
       {"gyro_rotation_prior_sigma_rad", gyro_rotation_prior_sigma_rad, false},

@@ -76,8 +76,14 @@ struct EstimatorOptions {
   bool estimate_gyro_bias = true;
   // Time between bias knots; 0 = one constant bias for the whole recording. Default 10 s.
   double bias_knot_spacing_s = 10.0;
-  // Prior standard deviation of the residual bias at the start. Default 0.002 rad/s.
+  // Prior standard deviation of the residual bias at the start. Default 0.002 rad/s; when the
+  // log has no rest to measure the zero-rate level, ForSensor(name, false) sets
+  // no_rest_bias_prior_sigma_rad_s here.
   double bias_prior_sigma_rad_s = 0.002;
+  // The bias prior for a log without a rest (the zero-rate level is the preset's nominal one, or
+  // zero for SI data). Default 0.05 rad/s: the ece276a gyro levels spread by about 2 counts
+  // (0.034 rad/s) across the shared recordings; an SI gyro's uncalibrated offset is of that order.
+  double no_rest_bias_prior_sigma_rad_s = 0.05;
   // Bias random walk between knots. Default 1e-4 rad/s/sqrt(s).
   double bias_random_walk_rad_s_sqrt_s = 1e-4;
 
@@ -162,7 +168,9 @@ struct EstimatorOptions {
   // a few recordings of that type. "ece276a" (chosen on recordings 1-3): gyro_scale_prior_sigma and
   // gyro_misalignment_prior_sigma_rad 0.05 (the course board's gyro is far from its datasheet),
   // gyro rotation not estimated. Any other name: the defaults above (chosen on four BROAD trials).
-  static EstimatorOptions ForSensor(const std::string& sensor_name);
+  // rest_found = false (CalibrationReport::static_period.found): the log has no rest, so
+  // bias_prior_sigma_rad_s = no_rest_bias_prior_sigma_rad_s.
+  static EstimatorOptions ForSensor(const std::string& sensor_name, bool rest_found = true);
 
   // On failure sets *error, e.g. "EstimatorOptions::node_spacing_s = -1: must be >= 0".
   bool IsValid(std::string* error) const;

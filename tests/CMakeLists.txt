@@ -34,6 +34,7 @@ orientrack_test(residuals_test orientrack_residuals)
 orientrack_test(estimator_test orientrack_estimator)
 orientrack_test(solve_summary_test orientrack_estimator orientrack_io)
 orientrack_test(metrics_test orientrack_eval)
+orientrack_test(any_log_test orientrack_estimator orientrack_eval orientrack_io)
 # stitch
 orientrack_test(camera_model_test orientrack_stitch)
 orientrack_test(panorama_test orientrack_stitch)

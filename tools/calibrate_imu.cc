@@ -30,7 +30,7 @@ DEFINE_double(max_accel_std_g, orientrack::StaticDetectorOptions().max_accel_std
 DEFINE_double(min_static_s, orientrack::StaticDetectorOptions().min_static_s,
               "Static detector: shortest acceptable static period [s].");
 DEFINE_double(max_start_s, orientrack::StaticDetectorOptions().max_start_s,
-              "Static detector: the static period must begin within this time of the start [s].");
+              "Static detector: a rest beginning within this time of the start is preferred; otherwise the longest rest anywhere [s].");
 
 namespace orientrack {
 namespace {
@@ -67,8 +67,13 @@ void PrintReport(const Result& result) {
   std::printf("median dt:       %.6f s (%.2f Hz)\n", r.median_dt_s,
               r.median_dt_s > 0 ? 1.0 / r.median_dt_s : 0.0);
   std::printf("gaps (> %.0fx dt): %zu, longest interval %.4f s\n", kGapFactor, r.gaps, r.max_gap_s);
-  std::printf("static period:   samples [%zu, %zu), %.3f s\n", r.static_period.begin,
-              r.static_period.end, r.static_period.duration_s);
+  if (r.static_period.found) {
+    std::printf("rest:            samples [%zu, %zu), %.3f s, starting %.3f s into the log\n",
+                r.static_period.begin, r.static_period.end, r.static_period.duration_s,
+                r.static_period.start_s);
+  } else {
+    std::printf("rest:            none (nominal zero-rate and zero-g levels used)\n");
+  }
   if (!result.sensor.si_units) {
     const Eigen::Matrix<double, 6, 1> body = BodyBiasCounts(result);
     std::printf("bias [counts]:   Ax %.2f  Ay %.2f  Az %.2f  Wx %.2f  Wy %.2f  Wz %.2f\n", body[0],

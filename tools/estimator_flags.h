@@ -31,6 +31,7 @@ DEFINE_double(accel_magnitude_tolerance_g, kDefaults.accel_magnitude_tolerance_g
 DEFINE_bool(estimate_gyro_bias, kDefaults.estimate_gyro_bias, "Estimate the residual gyro bias.");
 DEFINE_double(bias_knot_spacing_s, kDefaults.bias_knot_spacing_s, "Time between gyro bias knots [s]; 0 = constant bias.");
 DEFINE_double(bias_prior_sigma_rad_s, kDefaults.bias_prior_sigma_rad_s, "Prior sigma of the residual bias [rad/s].");
+DEFINE_double(no_rest_bias_prior_sigma_rad_s, kDefaults.no_rest_bias_prior_sigma_rad_s, "Prior sigma of the residual bias for a log without a rest [rad/s].");
 DEFINE_double(bias_random_walk_rad_s_sqrt_s, kDefaults.bias_random_walk_rad_s_sqrt_s, "Bias random walk [rad/s/sqrt(s)].");
 DEFINE_double(gyro_scale_prior_sigma, kDefaults.gyro_scale_prior_sigma, "Prior sigma of the gyro scale-factor error [1]; 0 = not estimated. Default by sensor: 0.003 (BROAD, si), 0.05 (ece276a).");
 DEFINE_double(gyro_misalignment_prior_sigma_rad, kDefaults.gyro_misalignment_prior_sigma_rad, "Prior sigma of the gyro axes' non-orthogonality (symmetric cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0.05 (ece276a).");
@@ -56,9 +57,11 @@ namespace orientrack {
 // Flags are read here and nowhere else.
 // Starts from the defaults for `sensor_name` (EstimatorOptions::ForSensor; "" = generic) and
 // applies every flag given on the command line or in a flagfile.
+// rest_found = false: the log has no rest (CalibrationReport::static_period.found), so the bias
+// prior is no_rest_bias_prior_sigma_rad_s unless --bias_prior_sigma_rad_s is given.
 inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& sensor_name,
-                                     EstimatorOptions* options) {
-  *options = EstimatorOptions::ForSensor(sensor_name);
+                                     EstimatorOptions* options, bool rest_found = true) {
+  *options = EstimatorOptions::ForSensor(sensor_name, rest_found);
 #define ORIENTRACK_FLAG_OVERRIDES(field) \
   if (!gflags::GetCommandLineFlagInfoOrDie(#field).is_default) options->field = FLAGS_##field
   if (!ParseBackend(FLAGS_backend, &options->backend)) {
@@ -82,6 +85,8 @@ inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& senso
   ORIENTRACK_FLAG_OVERRIDES(accel_magnitude_tolerance_g);
   ORIENTRACK_FLAG_OVERRIDES(estimate_gyro_bias);
   ORIENTRACK_FLAG_OVERRIDES(bias_knot_spacing_s);
+  ORIENTRACK_FLAG_OVERRIDES(no_rest_bias_prior_sigma_rad_s);
+  if (!rest_found) options->bias_prior_sigma_rad_s = options->no_rest_bias_prior_sigma_rad_s;
   ORIENTRACK_FLAG_OVERRIDES(bias_prior_sigma_rad_s);
   ORIENTRACK_FLAG_OVERRIDES(bias_random_walk_rad_s_sqrt_s);
   ORIENTRACK_FLAG_OVERRIDES(use_rest_periods);

@@ -40,14 +40,25 @@ int Run() {
   if (!LoadImu(FLAGS_imu, FLAGS_sensor, StaticDetectorOptions(), &imu, &calibration, &error)) {
     return Fail(kTool, error);
   }
-  if (const int status = EstimatorOptionsFromFlags(kTool, calibration.sensor, &options); status != 0) {
+  if (const int status = EstimatorOptionsFromFlags(kTool, calibration.sensor, &options,
+                                                   calibration.static_period.found);
+      status != 0) {
     return status;
   }
   if (!FLAGS_quiet) {
-    std::fprintf(stderr, "%s: %s: %zu samples over %.1f s, sensor %s, static period %.2f s\n",
-                 kTool, FLAGS_imu.c_str(), imu.size(),
-                 imu.timestamp_s.back() - imu.timestamp_s.front(), calibration.sensor.c_str(),
-                 calibration.static_period.duration_s);
+    const StaticPeriod& rest = calibration.static_period;
+    char rest_words[128];
+    if (rest.found) {
+      std::snprintf(rest_words, sizeof(rest_words), "rest %.2f s at %.2f s", rest.duration_s,
+                    rest.start_s);
+    } else {
+      std::snprintf(rest_words, sizeof(rest_words),
+                    "no rest (nominal zero-rate level, bias prior %.3g rad/s)",
+                    options.bias_prior_sigma_rad_s);
+    }
+    std::fprintf(stderr, "%s: %s: %zu samples over %.1f s, sensor %s, %s\n", kTool,
+                 FLAGS_imu.c_str(), imu.size(), imu.timestamp_s.back() - imu.timestamp_s.front(),
+                 calibration.sensor.c_str(), rest_words);
   }
   const ProgressCallback progress = [](int iteration, double cost) {
     if (!FLAGS_quiet) std::fprintf(stderr, "%s: iteration %3d  cost %.6e\n", kTool, iteration, cost);
