@@ -97,7 +97,9 @@ int Run() {
         !LoadGroundTruth(c.truth_path, &truth, &error)) {
       return Fail(kTool, error);
     }
-    if (const int status = EstimatorOptionsFromFlags(kTool, calibration.sensor, &base); status != 0) {
+    if (const int status = EstimatorOptionsFromFlags(kTool, calibration.sensor, &base,
+                                                     calibration.static_period.found);
+        status != 0) {
       return status;
     }
     for (const Backend backend : backends) {

@@ -239,5 +239,168 @@ TEST(CalibrateRawImu, BiasesOfTheCourseRecordingsMatchTableI) {
   }
 }
 
+// A body rocking about x (tilt +-0.6 rad at 0.3 Hz) and slowly about z, with the accelerometer
+// seeing gravity turn accordingly: gyro in rad/s, accel in g, 100 Hz, no rest.
+ImuRecording RockingSi(double seconds) {
+  ImuRecording si;
+  si.source = "rocking.csv";
+  const double w = 2.0 * kPi * 0.3;
+  for (int k = 0; k < static_cast<int>(seconds * kRateHz); ++k) {
+    const double t = k / kRateHz;
+    const double roll_rad = 0.6 * std::sin(w * t);
+    const double roll_rate_rad_s = 0.6 * w * std::cos(w * t);
+    si.timestamp_s.push_back(t);
+    // Roll about body x only: the body rate is (roll_rate, 0, 0) and gravity in the body is
+    // R_x(roll)^T * z = (0, sin(roll), cos(roll)).
+    si.gyro_rad_s.push_back(Eigen::Vector3d(roll_rate_rad_s, 0.0, 0.0));
+    si.accel_g.push_back(Eigen::Vector3d(0.0, std::sin(roll_rad), std::cos(roll_rad)));
+  }
+  return si;
+}
+
+TEST(CheckSiUnits, AcceptsConsistentRadiansPerSecond) {
+  std::string error;
+  EXPECT_TRUE(CheckSiUnits(RockingSi(30.0), &error)) << error;
+}
+
+TEST(CheckSiUnits, GyroInDegreesPerSecondIsNamed) {
+  ImuRecording si = RockingSi(30.0);
+  for (Eigen::Vector3d& gyro : si.gyro_rad_s) gyro /= kDegToRad;  // peak 65 deg/s: above 50
+  std::string error;
+  EXPECT_FALSE(CheckSiUnits(si, &error));
+  EXPECT_THAT(error, HasSubstr("rocking.csv: gyro"));
+  EXPECT_THAT(error, HasSubstr("deg/s"));
+}
+
+TEST(CheckSiUnits, SlowGyroInDegreesPerSecondIsFoundByTheAccelerometer) {
+  ImuRecording si = RockingSi(30.0);
+  // 0.7 x: peak 45 "rad/s", under the range test; the turn test must see it.
+  for (Eigen::Vector3d& gyro : si.gyro_rad_s) gyro *= 0.7 / kDegToRad;
+  for (size_t k = 0; k < si.size(); ++k) {
+    const double roll_rad = 0.7 * 0.6 * std::sin(2.0 * kPi * 0.3 * si.timestamp_s[k]);
+    si.accel_g[k] = Eigen::Vector3d(0.0, std::sin(roll_rad), std::cos(roll_rad));
+  }
+  std::string error;
+  EXPECT_FALSE(CheckSiUnits(si, &error));
+  EXPECT_THAT(error, HasSubstr("only when read as deg/s"));
+}
+
+TEST(CheckSiUnits, RawCountsReadAsSiAreNamed) {
+  ImuRecording si = RockingSi(10.0);
+  for (Eigen::Vector3d& accel : si.accel_g) accel = accel * 100.0 / kStandardGravityMS2 + Eigen::Vector3d(50, 50, 50);
+  std::string error;
+  EXPECT_FALSE(CheckSiUnits(si, &error));
+  EXPECT_THAT(error, HasSubstr("raw ADC counts"));
+}
+
+TEST(CalibrateSiImu, TimestampsInMillisecondsAreNamed) {
+  ImuRecording si = RockingSi(10.0);
+  for (double& t : si.timestamp_s) t *= 1000.0;
+  ImuRecording imu;
+  CalibrationReport report;
+  std::string error;
+  EXPECT_FALSE(CalibrateSiImu(si, StaticDetectorOptions(), "column 't'", &imu, &report, &error));
+  EXPECT_THAT(error, HasSubstr("rocking.csv: column 't': median interval 10 s"));
+  EXPECT_THAT(error, HasSubstr("milliseconds?"));
+}
+
+TEST(CalibrateSiImu, TimestampsInMicrosecondsAreNamed) {
+  ImuRecording si = RockingSi(10.0);
+  for (double& t : si.timestamp_s) t *= 1e6;
+  ImuRecording imu;
+  CalibrationReport report;
+  std::string error;
+  EXPECT_FALSE(CalibrateSiImu(si, StaticDetectorOptions(), "column 't'", &imu, &report, &error));
+  EXPECT_THAT(error, HasSubstr("microseconds?"));
+}
+
+TEST(CalibrateSiImu, LogWithoutRestKeepsTheGyroAsGiven) {
+  ImuRecording si = RockingSi(20.0);
+  ImuRecording imu;
+  CalibrationReport report;
+  std::string error;
+  ASSERT_TRUE(CalibrateSiImu(si, StaticDetectorOptions(), "column 't'", &imu, &report, &error))
+      << error;
+  EXPECT_FALSE(report.static_period.found);
+  EXPECT_EQ(report.gyro_zero_rate_level_rad_s, Eigen::Vector3d::Zero());
+  EXPECT_NEAR((imu.gyro_rad_s[7] - si.gyro_rad_s[7]).norm(), 0.0, 1e-15);
+}
+
+TEST(CalibrateRawImu, RestAfterMotionGivesTheGyroLevels) {
+  // SyntheticTruth moving first: start the log at 2.2 s and append a level rest of 2 s.
+  RawImuRecording raw = SyntheticRaw(600);
+  RawImuRecording cut;
+  cut.source = raw.source;
+  for (size_t k = 220; k < raw.counts.size(); ++k) {
+    cut.timestamp_s.push_back(raw.timestamp_s[k]);
+    cut.counts.push_back(raw.counts[k]);
+  }
+  for (size_t k = 0; k < 200; ++k) {
+    cut.timestamp_s.push_back(cut.timestamp_s.back() + 1.0 / kRateHz);
+    cut.counts.push_back(raw.counts[k]);  // the level rest of the synthetic start
+  }
+  ImuRecording imu;
+  CalibrationReport report;
+  std::string error;
+  ASSERT_TRUE(CalibrateRawImu(cut, Ece276a(), StaticDetectorOptions(), &imu, &report, &error))
+      << error;
+  ASSERT_TRUE(report.static_period.found);
+  EXPECT_NEAR(report.static_period.start_s, 3.8, 0.3);
+  for (int row = 3; row < 6; ++row) EXPECT_NEAR(report.bias_counts[row], kBias[row], 0.5) << row;
+  EXPECT_NEAR(report.bias_counts[0], kBias[0], 0.5);  // level: x, y from the rest too
+  EXPECT_NEAR(report.bias_counts[1], kBias[1], 0.5);
+}
+
+TEST(CalibrateRawImu, LogWithoutRestUsesThePresetsNominalLevels) {
+  RawImuRecording raw = SyntheticRaw(600);
+  RawImuRecording moving;
+  moving.source = raw.source;
+  for (size_t k = 220; k < raw.counts.size(); ++k) {
+    moving.timestamp_s.push_back(raw.timestamp_s[k]);
+    moving.counts.push_back(raw.counts[k]);
+  }
+  const SensorDescription sensor = Ece276a();
+  ImuRecording imu;
+  CalibrationReport report;
+  std::string error;
+  ASSERT_TRUE(CalibrateRawImu(moving, sensor, StaticDetectorOptions(), &imu, &report, &error))
+      << error;
+  EXPECT_FALSE(report.static_period.found);
+  for (int row = 0; row < 6; ++row) {
+    EXPECT_EQ(report.bias_counts[row], sensor.nominal_zero_counts[row]) << row;
+  }
+}
+
+// No false positive on any shared recording: every one passes CheckSiUnits as calibrated, and
+// reading a course recording's gyro as deg/s is caught.
+TEST(CheckSiUnits, EverySharedRecordingPassesAndItsDegreesDoNot) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  std::vector<std::string> paths;
+  for (int n : {1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13}) {
+    paths.push_back(SharedDataPath("ece276a/imuRaw" + std::to_string(n) + ".p"));
+  }
+  for (const char* trial :
+       {"02_undisturbed_slow_rotation_B", "03_undisturbed_slow_rotation_C",
+        "05_undisturbed_slow_rotation_with_breaks_B", "07_undisturbed_fast_rotation_B",
+        "09_undisturbed_fast_rotation_with_breaks_B", "11_undisturbed_slow_translation_B",
+        "12_undisturbed_slow_translation_C", "14_undisturbed_slow_translation_with_breaks_B",
+        "16_undisturbed_fast_translation_B", "18_undisturbed_fast_translation_with_breaks_B",
+        "25_disturbed_tapping_B", "27_disturbed_phone_vibration_B",
+        "30_disturbed_stationary_magnet_C", "31_disturbed_stationary_magnet_D"}) {
+    paths.push_back(SharedDataPath(std::string("broad/") + trial + ".mat"));
+  }
+  int caught = 0;
+  for (const std::string& path : paths) {
+    ImuRecording imu;
+    CalibrationReport report;
+    std::string error;
+    ASSERT_TRUE(LoadImu(path, "auto", StaticDetectorOptions(), &imu, &report, &error)) << error;
+    EXPECT_TRUE(CheckSiUnits(imu, &error)) << error;
+    for (Eigen::Vector3d& gyro : imu.gyro_rad_s) gyro /= kDegToRad;
+    if (!CheckSiUnits(imu, &error)) ++caught;
+  }
+  EXPECT_EQ(caught, static_cast<int>(paths.size()));
+}
+
 }  // namespace
 }  // namespace orientrack
