@@ -326,6 +326,18 @@ imu_csv_rows() {
 { printf 't,gx,gy,gz,ax,ay,az\n'; imu_csv_rows 0 299 -1 100; } >"$out/imu_duplicates.csv"
 # A valid 3 s recording (positive control).
 { printf 't,gx,gy,gz,ax,ay,az\n'; imu_csv_rows 0 299; } >"$out/imu_valid.csv"
+# Wrong units: time in milliseconds (median interval 10 "s"); a turn at 120 deg/s written as if
+# rad/s (beyond any gyro's range in rad/s).
+{
+  printf 't,gx,gy,gz,ax,ay,az\n'
+  for ((k = 0; k < 300; ++k)); do printf '%d,0.001,-0.002,0.003,0.01,-0.02,9.80665\n' $((10 * k)); done
+} >"$out/imu_time_ms.csv"
+{
+  printf 't,gx,gy,gz,ax,ay,az\n'
+  for ((k = 0; k < 300; ++k)); do
+    printf '%d.%02d,0.5,-0.3,%d,0.01,-0.02,9.80665\n' $((k / 100)) $((k % 100)) $((k < 100 ? 0 : 120))
+  done
+} >"$out/imu_gyro_deg_s.csv"
 # A NaN in the last row of an otherwise valid recording.
 { printf 't,gx,gy,gz,ax,ay,az\n'; imu_csv_rows 0 298; printf '2.990,0,0,nan,0,0,9.8\n'; } \
   >"$out/imu_nan_last_row.csv"

@@ -243,6 +243,20 @@ for f in "${imu_cases[@]}"; do
     --summary="$out/summary.json"
 done
 
+# Wrong units: one line saying what looks wrong, exit 1, no output file.
+unit_cases=(
+  "imu_time_ms.csv: column 't': median interval 10 s|--imu=$gen/imu_time_ms.csv"
+  "imu_gyro_deg_s.csv: gyro: peak |rate| 120 rad/s|--imu=$gen/imu_gyro_deg_s.csv"
+  "imuRaw1.p: accelerometer: median |accel||--imu=$imu_ok --sensor=si"
+)
+for entry in "${unit_cases[@]}"; do
+  hint=${entry%%|--*}
+  read -r -a args <<<"--${entry#*|--}"
+  check_fails calibrate_imu 1 "$hint" -- "${args[@]}"
+  check_fails solve_trajectory 1 "$hint" -- "${args[@]}" --out="$out/traj.csv" \
+    --summary="$out/summary.json"
+done
+
 # Bad trajectories: evaluate_trajectory, render_camera_frames and stitch_panorama.
 trajectory_cases=(
   "$corpus/traj_backwards.csv" "$corpus/traj_repeated_time.csv" "$corpus/traj_zero_quat.csv"
