@@ -8,3 +8,4 @@ endfunction()
 
 orientrack_bench(compare_backends orientrack_io orientrack_estimator orientrack_eval)
 orientrack_bench(stitch_bench orientrack_io orientrack_stitch)
+orientrack_bench(loo_defaults orientrack_io orientrack_estimator orientrack_eval)

@@ -76,7 +76,6 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
   if (sensor_name == "ece276a") {
     options.gyro_scale_prior_sigma = 0.05;
     options.gyro_misalignment_prior_sigma_rad = 0.05;
-    options.gyro_rotation_prior_sigma_rad = 0.0;
   }
   if (!rest_found) options.bias_prior_sigma_rad_s = options.no_rest_bias_prior_sigma_rad_s;
   return options;

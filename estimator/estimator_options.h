@@ -92,14 +92,18 @@ struct EstimatorOptions {
   // the four BROAD tuning trials).
   double gyro_scale_prior_sigma = 0.003;
   // Prior sigma of the gyro axes' non-orthogonality, the symmetric cross-axis part
-  // (M_ab + M_ba) / sqrt(2) [rad] (GyroErrorBasis); 0 = not estimated. Default 0.02 (chosen on
-  // the four BROAD tuning trials).
+  // (M_ab + M_ba) / sqrt(2) [rad] (GyroErrorBasis); 0 = not estimated. Default 0.02: by
+  // leave-one-recording-out on the 14 BROAD trials, scale and non-orthogonality together give
+  // 0.744 deg total against 1.138 with the scale alone and 1.283 with neither.
   double gyro_misalignment_prior_sigma_rad = 0.02;
   // Prior sigma of the gyro triad's rotation against the accelerometer's frame, the skew
   // cross-axis part (M_ab - M_ba) / sqrt(2) [rad]; 0 = not estimated. Only the accelerometer
-  // sees it, through tilt. Default 0.02 (as the non-orthogonality: together, a sigma of 0.02,
-  // about 1.1 degrees, on every cross-axis entry of M).
-  double gyro_rotation_prior_sigma_rad = 0.02;
+  // sees it, through tilt, so it can trade for tilt errors. Default 0, chosen by
+  // leave-one-recording-out (bench/loo_defaults, one-standard-error rule) on the 14 shared BROAD
+  // trials: without it total / inclination 0.744 / 0.248 deg (LOO = in-sample), with 0.02 (the
+  // former default) 0.729 / 0.263 in-sample but 0.756 / 0.262 leave-one-out; on hidden trials
+  // the 9-parameter model raised inclination from 0.37 to 0.50 deg (issue 10).
+  double gyro_rotation_prior_sigma_rad = 0.0;
 
   // kVelocity: prior sigma of the accelerometer biases left after calibration [g] and of its
   // scale-factor errors [1], estimated with the trajectory (observable as the body takes
@@ -167,7 +171,9 @@ struct EstimatorOptions {
   // The defaults for a sensor preset (core/calibration.h): one set per sensor type, each chosen on
   // a few recordings of that type. "ece276a" (chosen on recordings 1-3): gyro_scale_prior_sigma and
   // gyro_misalignment_prior_sigma_rad 0.05 (the course board's gyro is far from its datasheet),
-  // gyro rotation not estimated. Any other name: the defaults above (chosen on four BROAD trials).
+  // gyro rotation not estimated: by leave-one-recording-out on ECE recordings 1-9 the best
+  // candidate in all 9 folds, 3.814 / 1.451 deg (scale 0.01 alone 4.661 / 1.687, nothing 5.763 /
+  // 2.564; bench/loo_defaults). Any other name: the defaults above (BROAD, by leave-one-out).
   // rest_found = false (CalibrationReport::static_period.found): the log has no rest, so
   // bias_prior_sigma_rad_s = no_rest_bias_prior_sigma_rad_s.
   static EstimatorOptions ForSensor(const std::string& sensor_name, bool rest_found = true);

@@ -37,7 +37,7 @@ DEFINE_double(gyro_scale_prior_sigma, kDefaults.gyro_scale_prior_sigma, "Prior s
 DEFINE_double(gyro_misalignment_prior_sigma_rad, kDefaults.gyro_misalignment_prior_sigma_rad, "Prior sigma of the gyro axes' non-orthogonality (symmetric cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0.05 (ece276a).");
 DEFINE_double(accel_bias_prior_sigma_g, kDefaults.accel_bias_prior_sigma_g, "velocity model: prior sigma of the accelerometer biases left after calibration [g]; 0 = not estimated. Default by sensor.");
 DEFINE_double(accel_scale_prior_sigma, kDefaults.accel_scale_prior_sigma, "velocity model: prior sigma of the accelerometer scale-factor errors [1]; 0 = not estimated. Default by sensor.");
-DEFINE_double(gyro_rotation_prior_sigma_rad, kDefaults.gyro_rotation_prior_sigma_rad, "Prior sigma of the gyro triad's rotation against the accelerometer (skew cross-axis part) [rad]; 0 = not estimated. Default by sensor: 0.02 (BROAD, si), 0 (ece276a).");
+DEFINE_double(gyro_rotation_prior_sigma_rad, kDefaults.gyro_rotation_prior_sigma_rad, "Prior sigma of the gyro triad's rotation against the accelerometer (skew cross-axis part) [rad]; 0 = not estimated. Default 0 (chosen by leave-one-recording-out, bench/loo_defaults).");
 DEFINE_bool(analytic_jacobians, kDefaults.analytic_jacobians, "Motion and velocity terms with analytic Jacobians (else autodiff).");
 DEFINE_bool(use_rest_periods, kDefaults.use_rest_periods, "Use detected rests as bias measurements.");
 DEFINE_double(rest_min_duration_s, kDefaults.rest_min_duration_s, "Shortest rest [s].");
