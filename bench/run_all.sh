@@ -6,5 +6,8 @@ bin=${1:?usage: run_all.sh BIN_DIR}
 echo "== estimator: back-end x recording (accuracy vs ground truth, time per sample)"
 "$bin/compare_backends" --repeats=3
 echo
+echo "== defaults by leave-one-recording-out (in-sample, leave-one-out, worst recording)"
+"$bin/loo_defaults" --per_recording=false
+echo
 echo "== stitcher: PSNR against the world photograph and Mpx/s"
 "$bin/stitch_bench"
