@@ -161,7 +161,9 @@ TEST(LoadImu, BroadTrialUsesSamplingRateAndSiUnits) {
 TEST(LoadImu, CsvInSiUnits) {
   std::string text = "t,gx,gy,gz,ax,ay,az\n";
   for (int k = 0; k < 200; ++k) {
-    text += std::to_string(0.01 * k) + ",0.01,0,0," + (k < 100 ? "0" : std::to_string(k)) +
+    // Moving in the second half: ax ramps through 10-20 m/s^2 (a plausible 1-2 g; CheckSiUnits
+    // refuses a median |accel| far from gravity).
+    text += std::to_string(0.01 * k) + ",0.01,0,0," + (k < 100 ? "0" : std::to_string(0.1 * k)) +
             ",0,9.80665\n";
   }
   const std::string path = TempPath("imu_si.csv");
