@@ -1,0 +1,299 @@
+#include "vision/feature_tracks.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <numeric>
+#include <sstream>
+#include <thread>
+
+#include "stitch/camera_frames.h"
+#include "vision/frame_features.h"
+#include "vision/guided_matching.h"
+#include "vision/pair_selection.h"
+#include "vision/rotation_ransac.h"
+
+namespace orientrack::vision {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kGridCellPx = 16.0;
+
+bool Fail(const std::string& message, std::string* error) {
+  if (error != nullptr) *error = message;
+  return false;
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Runs work(item) for item in [0, count) on num_threads threads (the caller's one of them),
+// stopping early once stop() is true; stop is called under a lock (cancellation callbacks need
+// not be thread-safe).
+template <typename Work>
+bool ParallelFor(int count, int num_threads, const std::function<bool()>& cancelled, Work work) {
+  std::atomic<int> next{0};
+  std::atomic<bool> stopped{false};
+  std::mutex cancel_mutex;
+  auto run = [&]() {
+    while (!stopped.load()) {
+      const int item = next.fetch_add(1);
+      if (item >= count) return;
+      if (cancelled) {
+        std::lock_guard<std::mutex> lock(cancel_mutex);
+        if (cancelled()) {
+          stopped = true;
+          return;
+        }
+      }
+      work(item);
+    }
+  };
+  std::vector<std::thread> workers;
+  const int threads = std::clamp(std::min(num_threads, count), 1, 64);
+  for (int t = 1; t < threads; ++t) workers.emplace_back(run);
+  run();
+  for (std::thread& worker : workers) worker.join();
+  return !stopped.load();
+}
+
+struct PairResult {
+  bool verified = false;
+  int candidates = 0;  // of the last RANSAC run
+  int inliers = 0;
+  Eigen::Matrix3d R_a_b = Eigen::Matrix3d::Identity();
+  double rms_error_rad = 0.0;
+  std::vector<std::pair<int, int>> matches;  // verified (feature in a, feature in b)
+};
+
+// Guided matching with the prior, RANSAC, matching again around the RANSAC rotation, RANSAC.
+PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid& grid_a,
+                      const detail::FrameFeatures& b, const Eigen::Matrix3d& R_a_b_prior,
+                      const stitch::CameraModel& model, const FrontEndOptions& options,
+                      uint64_t seed) {
+  PairResult result;
+  RotationRansacOptions ransac;
+  ransac.threshold_rad = options.ransac_threshold_px * model.PixelAngleRad();
+  ransac.max_iterations = options.ransac_max_iterations;
+  ransac.min_iterations = std::min(10, ransac.max_iterations);
+  ransac.seed = seed;
+  detail::GuidedMatchOptions match;
+  match.radius_px = options.search_radius_px;
+  match.max_distance = options.max_descriptor_distance;
+  match.ratio = options.ratio_test;
+  Eigen::Matrix3d R_a_b = R_a_b_prior;
+  std::vector<std::pair<int, int>> matches;
+  for (int stage = 0; stage < 2; ++stage) {
+    detail::MatchGuided(a, grid_a, b, R_a_b, model, match, &matches);
+    result.candidates = static_cast<int>(matches.size());
+    result.inliers = 0;
+    if (static_cast<int>(matches.size()) < options.min_inliers) return result;
+    std::vector<Eigen::Vector3d> bearings_a, bearings_b;
+    bearings_a.reserve(matches.size());
+    bearings_b.reserve(matches.size());
+    for (const auto& [i, j] : matches) {
+      bearings_a.push_back(a.bearing_camera[i]);
+      bearings_b.push_back(b.bearing_camera[j]);
+    }
+    RotationRansacResult estimate;
+    std::string ignored;
+    if (!EstimateRotationRansac(bearings_a, bearings_b, ransac, &estimate, &ignored)) return result;
+    result.inliers = static_cast<int>(estimate.inliers.size());
+    if (result.inliers < options.min_inliers) return result;
+    R_a_b = estimate.R_a_b;
+    if (stage == 1) {
+      if (result.inliers < options.min_inlier_ratio * result.candidates) return result;
+      result.verified = true;
+      result.R_a_b = estimate.R_a_b;
+      result.rms_error_rad = estimate.rms_error_rad;
+      for (const int k : estimate.inliers) result.matches.push_back(matches[k]);
+    }
+    match.radius_px = options.refine_radius_px;
+  }
+  return result;
+}
+
+int Find(std::vector<int>* parent, int x) {
+  while ((*parent)[x] != x) {
+    (*parent)[x] = (*parent)[(*parent)[x]];
+    x = (*parent)[x];
+  }
+  return x;
+}
+
+}  // namespace
+
+bool FramesFromRecording(const CameraRecording& camera, const stitch::CameraModel& model,
+                         std::vector<cv::Mat>* frames, std::string* error) {
+  if (!stitch::ValidateCameraRecording(camera, model, error)) return false;
+  const int64_t count = camera.NumFrames();
+  frames->assign(count, cv::Mat());
+  for (int64_t k = 0; k < count; ++k) {
+    (*frames)[k].create(model.rows(), model.cols(), CV_8UC3);
+    stitch::detail::ExtractFrames(camera.frames, k, {(*frames)[k].data}, 0, model.rows());
+  }
+  return true;
+}
+
+bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::CameraModel& model,
+                        const QuaternionVector& q_world_camera_prior, const FrontEndOptions& options,
+                        FeatureTracks* tracks, std::string* error,
+                        const std::function<bool()>& cancelled) {
+  if (!options.IsValid(error)) return false;
+  if (frames.size() != q_world_camera_prior.size()) {
+    return Fail("BuildFeatureTracks: " + std::to_string(frames.size()) + " frames but " +
+                    std::to_string(q_world_camera_prior.size()) + " orientation priors",
+                error);
+  }
+  const int num_frames = static_cast<int>(frames.size());
+  std::vector<Eigen::Matrix3d> R_world_camera(num_frames);
+  for (int k = 0; k < num_frames; ++k) {
+    const cv::Mat& frame = frames[k];
+    if (frame.rows != model.rows() || frame.cols != model.cols()) {
+      std::ostringstream message;
+      message << "BuildFeatureTracks: frame " << k << ": expected " << model.rows() << " x "
+              << model.cols() << " pixels, got " << frame.rows << " x " << frame.cols;
+      return Fail(message.str(), error);
+    }
+    if (frame.type() != CV_8UC3 && frame.type() != CV_8UC1) {
+      return Fail("BuildFeatureTracks: frame " + std::to_string(k) +
+                      ": expected 8-bit RGB (CV_8UC3) or gray (CV_8UC1), got OpenCV type " +
+                      std::to_string(frame.type()),
+                  error);
+    }
+    const double norm = q_world_camera_prior[k].norm();
+    if (!std::isfinite(norm) || norm < 1e-6) {
+      return Fail("BuildFeatureTracks: orientation prior " + std::to_string(k) +
+                      " is zero or not finite",
+                  error);
+    }
+    R_world_camera[k] = q_world_camera_prior[k].normalized().toRotationMatrix();
+  }
+  int num_threads = options.num_threads;
+  if (num_threads <= 0) num_threads = static_cast<int>(std::thread::hardware_concurrency());
+  num_threads = std::clamp(num_threads, 1, 64);
+  *tracks = FeatureTracks();
+
+  // Features.
+  auto start = std::chrono::steady_clock::now();
+  std::vector<detail::FrameFeatures> features(num_frames);
+  const bool detected = ParallelFor(num_frames, num_threads, cancelled, [&](int k) {
+    detail::DetectFrameFeatures(frames[k], model, q_world_camera_prior[k], options, &features[k]);
+  });
+  if (!detected) return Fail("cancelled", error);
+  tracks->features_per_frame.resize(num_frames);
+  for (int k = 0; k < num_frames; ++k) tracks->features_per_frame[k] = static_cast<int>(features[k].size());
+  tracks->features_time_s = SecondsSince(start);
+
+  // Pairs.
+  start = std::chrono::steady_clock::now();
+  std::vector<detail::FeatureGrid> grids;
+  grids.reserve(num_frames);
+  for (int k = 0; k < num_frames; ++k) grids.emplace_back(features[k], model.rows(), model.cols(), kGridCellPx);
+  std::vector<std::pair<int, int>> pairs = detail::SelectFramePairs(R_world_camera, model, options);
+  pairs.erase(std::remove_if(pairs.begin(), pairs.end(),
+                             [&](const std::pair<int, int>& p) {
+                               return static_cast<int>(features[p.first].size()) < options.min_inliers ||
+                                      static_cast<int>(features[p.second].size()) < options.min_inliers;
+                             }),
+              pairs.end());
+  std::vector<PairResult> results(pairs.size());
+  const bool matched = ParallelFor(static_cast<int>(pairs.size()), num_threads, cancelled, [&](int p) {
+    const auto [i, j] = pairs[p];
+    results[p] = VerifyPair(features[i], grids[i], features[j],
+                            R_world_camera[i].transpose() * R_world_camera[j], model, options,
+                            options.ransac_seed + static_cast<uint64_t>(p));
+  });
+  if (!matched) return Fail("cancelled", error);
+  tracks->pairs_tried = static_cast<int>(pairs.size());
+
+  // Tracks: union-find over (frame, feature) nodes joined by verified matches.
+  std::vector<int> offset(num_frames + 1, 0);
+  for (int k = 0; k < num_frames; ++k) offset[k + 1] = offset[k] + static_cast<int>(features[k].size());
+  std::vector<int> parent(offset[num_frames]);
+  std::iota(parent.begin(), parent.end(), 0);
+  std::vector<int> verified_pairs_per_frame(num_frames, 0);
+  int64_t total_candidates = 0, total_inliers = 0;
+  const double away_angle_rad = options.loop_away_angle_deg * kPi / 180.0;
+  for (size_t p = 0; p < pairs.size(); ++p) {
+    const PairResult& result = results[p];
+    total_candidates += result.candidates;
+    total_inliers += result.inliers;
+    if (!result.verified) continue;
+    const auto [i, j] = pairs[p];
+    VerifiedPair verified;
+    verified.frame_a = i;
+    verified.frame_b = j;
+    verified.R_a_b = result.R_a_b;
+    verified.candidates = result.candidates;
+    verified.inliers = result.inliers;
+    verified.rms_error_rad = result.rms_error_rad;
+    verified.loop = detail::IsLoopPair(R_world_camera, i, j, away_angle_rad);
+    tracks->pairs.push_back(verified);
+    if (verified.loop) ++tracks->loop_pairs;
+    ++verified_pairs_per_frame[i];
+    ++verified_pairs_per_frame[j];
+    for (const auto& [feature_i, feature_j] : result.matches) {
+      const int root_i = Find(&parent, offset[i] + feature_i);
+      const int root_j = Find(&parent, offset[j] + feature_j);
+      if (root_i != root_j) parent[std::max(root_i, root_j)] = std::min(root_i, root_j);
+    }
+  }
+  tracks->frame_pairs = static_cast<int>(tracks->pairs.size());
+  tracks->inlier_ratio =
+      total_candidates > 0 ? static_cast<double>(total_inliers) / total_candidates : 0.0;
+
+  // Group the nodes by root; nodes are visited frame by frame, so each group is in frame order.
+  // Roots are the smallest node of their set, so sets come out in order of first appearance.
+  std::vector<std::vector<int>> groups(offset[num_frames]);  // root -> nodes
+  for (int node = 0; node < offset[num_frames]; ++node) groups[Find(&parent, node)].push_back(node);
+  std::vector<int> node_frame(offset[num_frames]);
+  for (int k = 0; k < num_frames; ++k) {
+    for (int node = offset[k]; node < offset[k + 1]; ++node) node_frame[node] = k;
+  }
+  std::vector<int> observations_per_frame(num_frames, 0);
+  for (const std::vector<int>& nodes : groups) {
+    if (nodes.size() < 2) continue;
+    bool conflict = false;
+    for (size_t n = 1; n < nodes.size(); ++n) {
+      if (node_frame[nodes[n]] == node_frame[nodes[n - 1]]) conflict = true;
+    }
+    if (conflict) {
+      ++tracks->conflicting_tracks;
+      continue;
+    }
+    const int track = tracks->num_tracks++;
+    for (const int node : nodes) {
+      const int k = node_frame[node];
+      const int feature = node - offset[k];
+      BearingObservation observation;
+      observation.frame = k;
+      observation.track = track;
+      observation.row_px = features[k].pixel_rc[feature].x();
+      observation.col_px = features[k].pixel_rc[feature].y();
+      observation.bearing_camera = features[k].bearing_camera[feature];
+      tracks->observations.push_back(observation);
+      ++observations_per_frame[k];
+    }
+  }
+  std::stable_sort(tracks->observations.begin(), tracks->observations.end(),
+                   [](const BearingObservation& x, const BearingObservation& y) {
+                     return x.frame != y.frame ? x.frame < y.frame : x.track < y.track;
+                   });
+  for (int k = 0; k < num_frames; ++k) {
+    if (features[k].size() == 0) {
+      tracks->frames_dropped.emplace_back(k, "no features");
+    } else if (verified_pairs_per_frame[k] == 0) {
+      tracks->frames_dropped.emplace_back(k, "no verified pair");
+    } else if (observations_per_frame[k] == 0) {
+      tracks->frames_dropped.emplace_back(k, "no track");
+    }
+  }
+  tracks->matching_time_s = SecondsSince(start);
+  return true;
+}
+
+}  // namespace orientrack::vision

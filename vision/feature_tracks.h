@@ -1,0 +1,87 @@
+// vision::BuildFeatureTracks: the vision front end. Corners on every frame, unit bearing rays
+// through the camera model, matching guided by the orientation priors between any two frames
+// whose predicted views overlap (so that returning to a place closes the loop), verification by
+// rotation-only two-point RANSAC on bearings, and tracks across frames by union-find.
+//
+// Frames: camera frame = body frame unless the caller rotates the priors (x optical axis, y left,
+// z up); q_world_camera maps camera vectors to world. The camera only turns about its centre:
+// bearing_ci = R_ci_cj * bearing_cj for the same world point in frames i and j.
+#ifndef ORIENTRACK_VISION_FEATURE_TRACKS_H_
+#define ORIENTRACK_VISION_FEATURE_TRACKS_H_
+
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "io/recordings.h"
+#include "stitch/camera_model.h"
+#include "vision/front_end_options.h"
+
+namespace orientrack::vision {
+
+struct BearingObservation {
+  int frame = 0;          // frame index
+  int track = 0;          // track id, 0..num_tracks-1
+  double row_px = 0.0;    // pixel position, continuous, pixel centres at integers (camera_model.h)
+  double col_px = 0.0;
+  Eigen::Vector3d bearing_camera = Eigen::Vector3d::UnitX();  // unit ray in the camera frame
+};
+
+// One verified frame pair: R_a_b with bearing_a = R_a_b * bearing_b, from RANSAC on its matches.
+struct VerifiedPair {
+  int frame_a = 0;  // frame_a < frame_b
+  int frame_b = 0;
+  Eigen::Matrix3d R_a_b = Eigen::Matrix3d::Identity();
+  int candidates = 0;  // matches tried in the final RANSAC
+  int inliers = 0;
+  double rms_error_rad = 0.0;  // RMS angle residual of the inliers
+  bool loop = false;           // see FrontEndOptions::loop_away_angle_deg
+};
+
+struct FeatureTracks {
+  std::vector<BearingObservation> observations;  // sorted by frame, then track
+  int num_tracks = 0;  // every track has >= 2 observations, in distinct frames
+  std::vector<int> features_per_frame;  // corners described per frame
+  std::vector<VerifiedPair> pairs;      // sorted by (frame_a, frame_b)
+  int pairs_tried = 0;                  // frame pairs matched (overlap test passed)
+  int frame_pairs = 0;                  // verified pairs
+  // Verified pairs between which the camera looked away (FrontEndOptions::loop_away_angle_deg).
+  int loop_pairs = 0;
+  // RANSAC inliers / candidate matches over all tried pairs (0 when none had candidates).
+  double inlier_ratio = 0.0;
+  int conflicting_tracks = 0;  // tracks dropped for holding two features of one frame
+  // (frame, reason): "no features", "no verified pair", "no track" (verified, but every match
+  // fell into a dropped track).
+  std::vector<std::pair<int, std::string>> frames_dropped;
+  double features_time_s = 0.0;  // corners, sub-pixel refinement, bearings, descriptors [s]
+  double matching_time_s = 0.0;  // pair selection, guided matching, RANSAC, tracks [s]
+};
+
+// frames: K images (CV_8UC3 RGB or CV_8UC1), all model.rows() x model.cols().
+// q_world_camera_prior: one predicted camera orientation per frame (e.g. from the IMU-only
+// solve; may be off by a few degrees in absolute heading and by ~1-3 deg relative over long
+// spans). cancelled: polled between frames and pairs, may be empty.
+// Errors (false, *error): invalid options, frame count != prior count, a frame of the wrong
+// size or type, a non-finite or zero prior, cancellation ("cancelled"). Frames without
+// texture or without any verified pair are not errors: they are listed in frames_dropped, and
+// zero verified pairs give empty tracks (the caller falls back to the IMU alone).
+[[nodiscard]] bool BuildFeatureTracks(const std::vector<cv::Mat>& frames,
+                                      const stitch::CameraModel& model,
+                                      const QuaternionVector& q_world_camera_prior,
+                                      const FrontEndOptions& options, FeatureTracks* tracks,
+                                      std::string* error,
+                                      const std::function<bool()>& cancelled = {});
+
+// The frames of a camera recording as RGB cv::Mat (CV_8UC3, each its own buffer), checked against
+// the model (stitch::ValidateCameraRecording).
+[[nodiscard]] bool FramesFromRecording(const CameraRecording& camera,
+                                       const stitch::CameraModel& model,
+                                       std::vector<cv::Mat>* frames, std::string* error);
+
+}  // namespace orientrack::vision
+
+#endif  // ORIENTRACK_VISION_FEATURE_TRACKS_H_

@@ -1,0 +1,67 @@
+// Options of the vision front end (vision::BuildFeatureTracks).
+#ifndef ORIENTRACK_VISION_FRONT_END_OPTIONS_H_
+#define ORIENTRACK_VISION_FRONT_END_OPTIONS_H_
+
+#include <cstdint>
+#include <string>
+
+namespace orientrack::vision {
+
+struct FrontEndOptions {
+  // Corners kept per frame (strongest first), in [1, 10000]. Default 300.
+  int max_features_per_frame = 300;
+  // Smallest distance between two corners of a frame [px], in [1, 100]. Default 7.
+  double min_feature_distance_px = 7.0;
+  // Shi-Tomasi corner strength relative to the frame's strongest corner, in (0, 1). Default 0.005.
+  double corner_quality = 0.005;
+  // Absolute floor on the Shi-Tomasi response (smaller eigenvalue of the 3 x 3 structure tensor
+  // of gray levels scaled to [0, 1], as cv::cornerMinEigenVal computes it), >= 0: flat or
+  // noise-only frames give no corners. Default 2e-4.
+  double min_corner_response = 2e-4;
+  // ORB descriptor patch size [px], in [7, 63]; corners closer than half of it to the border
+  // are not described. Default 23.
+  int descriptor_patch_px = 23;
+  // Guided-matching window around the position the orientation priors predict [px], > 0:
+  // covers the priors' relative error (1-3 deg is 5-16 px of the course camera). Default 24.
+  double search_radius_px = 24.0;
+  // Largest Hamming distance of an accepted descriptor match [bits of 256], in [1, 256]. Default 80.
+  int max_descriptor_distance = 80;
+  // Lowe's ratio: best / second-best descriptor distance within the window must be below it,
+  // in (0, 1]. Default 0.85.
+  double ratio_test = 0.85;
+  // RANSAC inlier threshold [px], > 0; converted to an angle with the camera's pixel angle.
+  // Default 1.5.
+  double ransac_threshold_px = 1.5;
+  // After the first RANSAC, features are matched again around the positions its rotation
+  // predicts, within this radius [px], > 0 (a tight window finds matches the ratio test lost in
+  // the wide one). Default 4.
+  double refine_radius_px = 4.0;
+  // A frame pair counts only with this many verified matches, >= 2. Default 15.
+  int min_inliers = 15;
+  // Verified matches / candidate matches a pair needs, in [0, 1]: a pair whose window matches are
+  // mostly outliers is not trusted even with min_inliers of them. Default 0.25.
+  double min_inlier_ratio = 0.25;
+  // Predicted view overlap (fraction of one frame's image that the other sees, from the priors)
+  // needed to try a pair, in (0, 1]. Default 0.3.
+  double min_overlap = 0.3;
+  // Frame pairs tried per frame as the earlier frame, >= 1: the next near_pairs frames, then a
+  // spread of time gaps among the overlapping ones (loop candidates). Default 8.
+  int max_pairs_per_frame = 8;
+  // The next frames always tried (if they overlap), in [1, max_pairs_per_frame]. Default 2.
+  int near_pairs = 2;
+  // A verified pair (i, j) is a loop pair when the camera's optical axis turned more than
+  // this angle [deg] away from frame i's at some frame between i and j, in (0, 180). Default 60
+  // (the course camera's horizontal field of view: no overlap in between).
+  double loop_away_angle_deg = 60.0;
+  // RANSAC hypotheses per pair at most, >= 1. Default 300.
+  int ransac_max_iterations = 300;
+  uint64_t ransac_seed = 1;  // RANSAC sampling seed (same seed, same tracks). Default 1.
+  // Worker threads, in [0, 64]; 0 = all hardware threads. Default 0.
+  int num_threads = 0;
+  // On failure sets *error, e.g. "FrontEndOptions::min_inliers = 1: must be >= 2".
+  [[nodiscard]] bool IsValid(std::string* error) const;
+};
+
+}  // namespace orientrack::vision
+
+#endif  // ORIENTRACK_VISION_FRONT_END_OPTIONS_H_

@@ -1,0 +1,90 @@
+#include "vision/pair_selection.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace orientrack::vision::detail {
+namespace {
+
+constexpr int kOverlapGrid = 6;
+
+std::vector<Eigen::Vector3d> GridRays(const stitch::CameraModel& model) {
+  std::vector<Eigen::Vector3d> rays;
+  for (int r = 0; r < kOverlapGrid; ++r) {
+    for (int c = 0; c < kOverlapGrid; ++c) {
+      rays.push_back(model.PixelToRay((r + 0.5) * model.rows() / kOverlapGrid - 0.5,
+                                      (c + 0.5) * model.cols() / kOverlapGrid - 0.5));
+    }
+  }
+  return rays;
+}
+
+double Overlap(const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model,
+               const std::vector<Eigen::Vector3d>& rays) {
+  int inside = 0;
+  for (const Eigen::Vector3d& ray : rays) {
+    double row = 0.0, col = 0.0;
+    if (model.RayToPixel(R_a_b * ray, &row, &col)) ++inside;
+  }
+  return static_cast<double>(inside) / rays.size();
+}
+
+}  // namespace
+
+double PredictedOverlap(const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model) {
+  return Overlap(R_a_b, model, GridRays(model));
+}
+
+std::vector<std::pair<int, int>> SelectFramePairs(const std::vector<Eigen::Matrix3d>& R_world_camera,
+                                                  const stitch::CameraModel& model,
+                                                  const FrontEndOptions& options) {
+  const int num_frames = static_cast<int>(R_world_camera.size());
+  const std::vector<Eigen::Vector3d> rays = GridRays(model);
+  // Optical axes further apart than the image diagonal's angle cannot overlap.
+  const double max_axis_angle_rad = std::hypot(model.hfov_rad(), model.vfov_rad());
+  const double min_axis_cos = std::cos(std::min(max_axis_angle_rad, 3.0));
+  std::vector<std::pair<int, int>> pairs;
+  for (int i = 0; i < num_frames; ++i) {
+    const Eigen::Matrix3d R_ci_world = R_world_camera[i].transpose();
+    const Eigen::Vector3d axis_i = R_world_camera[i].col(0);
+    int taken = 0;
+    for (int j = i + 1; j < num_frames && j <= i + options.near_pairs; ++j) {
+      if (Overlap(R_ci_world * R_world_camera[j], model, rays) >= options.min_overlap) {
+        pairs.emplace_back(i, j);
+        ++taken;
+      }
+    }
+    // Best overlap per gap class, floor(log2(j - i)).
+    std::vector<std::pair<double, int>> best_per_class;
+    for (int j = i + options.near_pairs + 1; j < num_frames; ++j) {
+      if (axis_i.dot(R_world_camera[j].col(0)) < min_axis_cos) continue;
+      const double overlap = Overlap(R_ci_world * R_world_camera[j], model, rays);
+      if (overlap < options.min_overlap) continue;
+      const int gap_class = static_cast<int>(std::floor(std::log2(static_cast<double>(j - i))));
+      if (gap_class >= static_cast<int>(best_per_class.size())) {
+        best_per_class.resize(gap_class + 1, {-1.0, -1});
+      }
+      if (overlap > best_per_class[gap_class].first) best_per_class[gap_class] = {overlap, j};
+    }
+    for (int c = static_cast<int>(best_per_class.size()) - 1;
+         c >= 0 && taken < options.max_pairs_per_frame; --c) {
+      if (best_per_class[c].second < 0) continue;
+      pairs.emplace_back(i, best_per_class[c].second);
+      ++taken;
+    }
+  }
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
+}
+
+bool IsLoopPair(const std::vector<Eigen::Matrix3d>& R_world_camera, int i, int j,
+                double away_angle_rad) {
+  const double away_cos = std::cos(away_angle_rad);
+  const Eigen::Vector3d axis_i = R_world_camera[i].col(0);
+  for (int k = i + 1; k < j; ++k) {
+    if (axis_i.dot(R_world_camera[k].col(0)) < away_cos) return true;
+  }
+  return false;
+}
+
+}  // namespace orientrack::vision::detail
