@@ -66,8 +66,27 @@ struct PairResult {
   int inliers = 0;
   Eigen::Matrix3d R_a_b = Eigen::Matrix3d::Identity();
   double rms_error_rad = 0.0;
+  double match_fraction = 0.0;
   std::vector<std::pair<int, int>> matches;  // verified (feature in a, feature in b)
 };
+
+// Verified matches / features that R_a_b predicts to lie in the other frame (the fewer of the two
+// directions): corners repeat, so the right rotation matches a good share of them, while a wrong
+// one that found a consistent set by chance (repetitive texture, a prior off by more than the
+// window) matches few.
+double MatchFraction(const detail::FrameFeatures& a, const detail::FrameFeatures& b,
+                     const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model, int inliers) {
+  auto count_inside = [&](const detail::FrameFeatures& from, const Eigen::Matrix3d& R_to_from) {
+    int inside = 0;
+    double row = 0.0, col = 0.0;
+    for (const Eigen::Vector3d& bearing : from.bearing_camera) {
+      if (model.RayToPixel(R_to_from * bearing, &row, &col)) ++inside;
+    }
+    return inside;
+  };
+  const int expected = std::min(count_inside(b, R_a_b), count_inside(a, R_a_b.transpose()));
+  return expected > 0 ? std::min(1.0, static_cast<double>(inliers) / expected) : 0.0;
+}
 
 // Guided matching with the prior, RANSAC, matching again around the RANSAC rotation, RANSAC.
 PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid& grid_a,
@@ -105,7 +124,9 @@ PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid&
     if (result.inliers < options.min_inliers) return result;
     R_a_b = estimate.R_a_b;
     if (stage == 1) {
+      result.match_fraction = MatchFraction(a, b, R_a_b, model, result.inliers);
       if (result.inliers < options.min_inlier_ratio * result.candidates) return result;
+      if (result.match_fraction < options.min_match_fraction) return result;
       result.verified = true;
       result.R_a_b = estimate.R_a_b;
       result.rms_error_rad = estimate.rms_error_rad;
@@ -231,6 +252,7 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
     verified.candidates = result.candidates;
     verified.inliers = result.inliers;
     verified.rms_error_rad = result.rms_error_rad;
+    verified.match_fraction = result.match_fraction;
     verified.loop = detail::IsLoopPair(R_world_camera, i, j, away_angle_rad);
     tracks->pairs.push_back(verified);
     if (verified.loop) ++tracks->loop_pairs;

@@ -39,6 +39,8 @@ struct VerifiedPair {
   int candidates = 0;  // matches tried in the final RANSAC
   int inliers = 0;
   double rms_error_rad = 0.0;  // RMS angle residual of the inliers
+  // Inliers / features predicted to lie in the other frame (FrontEndOptions::min_match_fraction).
+  double match_fraction = 0.0;
   bool loop = false;           // see FrontEndOptions::loop_away_angle_deg
 };
 

@@ -55,6 +55,9 @@ bool FrontEndOptions::IsValid(std::string* error) const {
   if (!InRange(min_inlier_ratio, 0.0, 1.0)) {
     return Fail("min_inlier_ratio", min_inlier_ratio, "must be in [0, 1]", error);
   }
+  if (!InRange(min_match_fraction, 0.0, 1.0)) {
+    return Fail("min_match_fraction", min_match_fraction, "must be in [0, 1]", error);
+  }
   if (!(min_overlap > 0.0 && min_overlap <= 1.0)) {
     return Fail("min_overlap", min_overlap, "must be in (0, 1]", error);
   }

@@ -41,6 +41,11 @@ struct FrontEndOptions {
   // Verified matches / candidate matches a pair needs, in [0, 1]: a pair whose window matches are
   // mostly outliers is not trusted even with min_inliers of them. Default 0.25.
   double min_inlier_ratio = 0.25;
+  // Verified matches / features that the verified rotation puts inside the other frame (the
+  // fewer of the two directions) a pair needs, in [0, 1]: the right rotation matches a good share
+  // of the repeated corners, a wrong one found by chance few (bench: right pairs >= 0.43 at the
+  // 1st percentile, wrong ones 0.11-0.20). Default 0.3.
+  double min_match_fraction = 0.3;
   // Predicted view overlap (fraction of one frame's image that the other sees, from the priors)
   // needed to try a pair, in (0, 1]. Default 0.3.
   double min_overlap = 0.3;

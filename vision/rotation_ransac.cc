@@ -229,18 +229,17 @@ bool EstimateRotationRansac(const std::vector<Eigen::Vector3d>& bearings_a,
   std::vector<int> inliers;
   double cost = 0.0;
   score(best_R, &inliers, &cost);
+  // Least squares on the inliers, re-scored, until the inlier set stops changing.
   for (int refine = 0; refine < options.refine_iterations && inliers.size() >= 2; ++refine) {
     Eigen::Matrix3d R;
     if (!Kabsch(a, b, inliers, &R)) break;
+    best_R = R;
     std::vector<int> refined;
     double refined_cost = 0.0;
     score(R, &refined, &refined_cost);
-    // Keep the refit only when it does not lose support.
-    if (refined.size() < inliers.size()) break;
-    const bool same = refined == inliers;
-    best_R = R;
+    if (refined == inliers || refined.size() < 2) break;
     inliers.swap(refined);
-    if (same) break;
+    if (refine + 1 == options.refine_iterations && Kabsch(a, b, inliers, &R)) best_R = R;
   }
   double sum_squared = 0.0;
   for (const int k : inliers) {
