@@ -103,7 +103,9 @@ PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid&
   match.radius_px = options.search_radius_px;
   match.max_distance = options.max_descriptor_distance;
   match.ratio = options.ratio_test;
+  match.min_distance_margin = options.min_distance_margin;
   Eigen::Matrix3d R_a_b = R_a_b_prior;
+  const double max_prior_deviation_rad = options.max_prior_deviation_deg * kPi / 180.0;
   std::vector<std::pair<int, int>> matches;
   for (int stage = 0; stage < 2; ++stage) {
     detail::MatchGuided(a, grid_a, b, R_a_b, model, match, &matches);
@@ -123,6 +125,12 @@ PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid&
     result.inliers = static_cast<int>(estimate.inliers.size());
     if (result.inliers < options.min_inliers) return result;
     R_a_b = estimate.R_a_b;
+    // A rotation further from the prior than the prior can be wrong is a chance set (e.g.
+    // repetitive texture shifted by a period), not the match the window was searched for.
+    if (Eigen::AngleAxisd(R_a_b_prior.transpose() * R_a_b).angle() > max_prior_deviation_rad) {
+      result.inliers = 0;
+      return result;
+    }
     if (stage == 1) {
       result.match_fraction = MatchFraction(a, b, R_a_b, model, result.inliers);
       if (result.inliers < options.min_inlier_ratio * result.candidates) return result;

@@ -45,6 +45,9 @@ bool FrontEndOptions::IsValid(std::string* error) const {
   if (!(ratio_test > 0.0 && ratio_test <= 1.0)) {
     return Fail("ratio_test", ratio_test, "must be in (0, 1]", error);
   }
+  if (min_distance_margin < 0 || min_distance_margin > 256) {
+    return Fail("min_distance_margin", min_distance_margin, "must be in [0, 256]", error);
+  }
   if (!(ransac_threshold_px > 0.0) || !std::isfinite(ransac_threshold_px)) {
     return Fail("ransac_threshold_px", ransac_threshold_px, "must be > 0", error);
   }
@@ -57,6 +60,9 @@ bool FrontEndOptions::IsValid(std::string* error) const {
   }
   if (!InRange(min_match_fraction, 0.0, 1.0)) {
     return Fail("min_match_fraction", min_match_fraction, "must be in [0, 1]", error);
+  }
+  if (!(max_prior_deviation_deg > 0.0) || !std::isfinite(max_prior_deviation_deg)) {
+    return Fail("max_prior_deviation_deg", max_prior_deviation_deg, "must be > 0", error);
   }
   if (!(min_overlap > 0.0 && min_overlap <= 1.0)) {
     return Fail("min_overlap", min_overlap, "must be in (0, 1]", error);

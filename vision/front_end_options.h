@@ -29,6 +29,9 @@ struct FrontEndOptions {
   // Lowe's ratio: best / second-best descriptor distance within the window must be below it,
   // in (0, 1]. Default 0.85.
   double ratio_test = 0.85;
+  // ... and second-best minus best at least this [bits], in [0, 256]: near-identical
+  // descriptors (repetitive texture) pass a ratio test on a few bits of noise. Default 12.
+  int min_distance_margin = 12;
   // RANSAC inlier threshold [px], > 0; converted to an angle with the camera's pixel angle.
   // Default 1.5.
   double ransac_threshold_px = 1.5;
@@ -46,6 +49,10 @@ struct FrontEndOptions {
   // of the repeated corners, a wrong one found by chance few (bench: right pairs >= 0.43 at the
   // 1st percentile, wrong ones 0.11-0.20). Default 0.3.
   double min_match_fraction = 0.3;
+  // A verified rotation must lie within this angle of the priors' relative rotation [deg],
+  // > 0: a consistent set further away is a chance alignment (repetitive texture shifted by a
+  // period). Default 4 (priors' relative error up to ~3 deg).
+  double max_prior_deviation_deg = 4.0;
   // Predicted view overlap (fraction of one frame's image that the other sees, from the priors)
   // needed to try a pair, in (0, 1]. Default 0.3.
   double min_overlap = 0.3;

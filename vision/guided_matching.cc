@@ -80,7 +80,10 @@ void MatchGuided(const FrameFeatures& a, const FeatureGrid& grid_a, const FrameF
       }
     }
     if (best_index < 0 || best > options.max_distance) continue;
-    if (second != INT_MAX && !(best < options.ratio * second)) continue;
+    if (second != INT_MAX &&
+        (!(best < options.ratio * second) || second - best < options.min_distance_margin)) {
+      continue;
+    }
     if (best < best_b_for_a[best_index].first) {
       best_b_for_a[best_index] = {best, static_cast<int>(j)};
     }

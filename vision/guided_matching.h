@@ -32,6 +32,7 @@ struct GuidedMatchOptions {
   double radius_px = 24.0;       // window radius around the predicted pixel [px]
   int max_distance = 80;         // largest accepted Hamming distance [bits]
   double ratio = 0.85;           // best / second best within the window must be below it
+  int min_distance_margin = 12;  // and second - best at least this [bits]
 };
 
 // For each feature of b: R_a_b * bearing_b projected into a, the descriptor-nearest feature of a

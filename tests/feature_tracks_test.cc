@@ -1,0 +1,340 @@
+#include "vision/feature_tracks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "io/load.h"
+#include "stitch/simulator.h"
+#include "tests/test_data.h"
+
+namespace orientrack::vision {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDegToRad = kPi / 180.0;
+// Verified relative rotations against the truth (one pixel of the course camera is 0.19 deg).
+constexpr double kPairToleranceDeg = 0.1;
+
+const stitch::CameraModel& CourseCamera() {
+  static const stitch::CameraModel model{stitch::CameraModelOptions()};
+  return model;
+}
+
+struct RenderedScene {
+  std::vector<cv::Mat> frames;
+  QuaternionVector truth;  // q_world_camera at each frame
+  std::vector<double> timestamp_s;
+};
+
+bool Render(const cv::Mat& world, const Trajectory& trajectory, RenderedScene* scene,
+            std::string* error) {
+  stitch::RenderOptions options;
+  options.rate_hz = 10.0;
+  options.noise_std = 1.5;
+  CameraRecording camera;
+  stitch::RenderReport report;
+  if (!stitch::RenderCameraFrames(world, trajectory, options, &camera, &report, error)) return false;
+  if (!FramesFromRecording(camera, CourseCamera(), &scene->frames, error)) return false;
+  scene->timestamp_s = camera.timestamp_s;
+  scene->truth.clear();
+  for (const double t : camera.timestamp_s) {
+    Eigen::Quaterniond q;
+    if (!trajectory.Interpolate(t, &q)) return false;
+    scene->truth.push_back(q);
+  }
+  return true;
+}
+
+// What an IMU-only solve gives: a constant heading error and a slow drift (about 1 deg).
+QuaternionVector Priors(const RenderedScene& scene) {
+  QuaternionVector priors;
+  const Eigen::Quaterniond heading(Eigen::AngleAxisd(3.0 * kDegToRad, Eigen::Vector3d::UnitZ()));
+  for (size_t k = 0; k < scene.truth.size(); ++k) {
+    const double t = scene.timestamp_s[k] - scene.timestamp_s.front();
+    const Eigen::Vector3d drift_rad = 1.0 * kDegToRad * Eigen::Vector3d(std::sin(t), std::cos(0.7 * t), 0.5);
+    priors.push_back((heading * scene.truth[k] *
+                      Eigen::Quaterniond(Eigen::AngleAxisd(drift_rad.norm(), drift_rad.normalized())))
+                         .normalized());
+  }
+  return priors;
+}
+
+// A 4 s piece of VICON recording 1 rendered from the indoor photograph (40 frames), once.
+const RenderedScene& ViconScene() {
+  static const RenderedScene* scene = [] {
+    auto* rendered = new RenderedScene;
+    std::string error;
+    cv::Mat world;
+    Trajectory vicon;
+    if (!stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"), &world, &error) ||
+        !LoadTrajectory(testing::SharedDataPath("ece276a/viconRot1.p"), &vicon, &error)) {
+      ADD_FAILURE() << error;
+      return rendered;
+    }
+    Trajectory piece;
+    const double t0_s = vicon.timestamp_s.front() + 12.0;
+    for (size_t k = 0; k < vicon.size(); ++k) {
+      if (vicon.timestamp_s[k] >= t0_s && vicon.timestamp_s[k] <= t0_s + 4.0) {
+        piece.timestamp_s.push_back(vicon.timestamp_s[k]);
+        piece.q_world_body.push_back(vicon.q_world_body[k]);
+      }
+    }
+    if (!Render(world, piece, rendered, &error)) ADD_FAILURE() << error;
+    return rendered;
+  }();
+  return *scene;
+}
+
+double PairErrorDeg(const VerifiedPair& pair, const QuaternionVector& truth) {
+  const Eigen::Matrix3d R_true = (truth[pair.frame_a].conjugate() * truth[pair.frame_b]).toRotationMatrix();
+  return Eigen::AngleAxisd(R_true.transpose() * pair.R_a_b).angle() / kDegToRad;
+}
+
+void ExpectEveryPairAccurate(const FeatureTracks& tracks, const QuaternionVector& truth) {
+  for (const VerifiedPair& pair : tracks.pairs) {
+    EXPECT_LT(PairErrorDeg(pair, truth), kPairToleranceDeg)
+        << "pair " << pair.frame_a << "-" << pair.frame_b << ", " << pair.inliers << " inliers";
+  }
+}
+
+// Every observation's bearing is its pixel's ray, observations sorted, tracks in >= 2 distinct frames.
+void ExpectConsistentTracks(const FeatureTracks& tracks) {
+  std::vector<std::set<int>> frames_of_track(tracks.num_tracks);
+  std::vector<int> observations_of_track(tracks.num_tracks, 0);
+  for (size_t k = 0; k < tracks.observations.size(); ++k) {
+    const BearingObservation& o = tracks.observations[k];
+    if (k > 0) {
+      EXPECT_LE(tracks.observations[k - 1].frame, o.frame);
+    }
+    ASSERT_GE(o.track, 0);
+    ASSERT_LT(o.track, tracks.num_tracks);
+    frames_of_track[o.track].insert(o.frame);
+    ++observations_of_track[o.track];
+    EXPECT_NEAR((o.bearing_camera - CourseCamera().PixelToRay(o.row_px, o.col_px)).norm(), 0.0, 1e-12);
+  }
+  for (int t = 0; t < tracks.num_tracks; ++t) {
+    EXPECT_GE(frames_of_track[t].size(), 2u);
+    EXPECT_EQ(static_cast<int>(frames_of_track[t].size()), observations_of_track[t]);
+  }
+}
+
+TEST(BuildFeatureTracks, VerifiedPairsMatchTheTruthOnViconMotion) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  const RenderedScene& scene = ViconScene();
+  ASSERT_GE(scene.frames.size(), 40u);
+  const int num_frames = static_cast<int>(scene.frames.size());
+  FeatureTracks tracks;
+  std::string error;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), Priors(scene), FrontEndOptions(),
+                                 &tracks, &error))
+      << error;
+  EXPECT_TRUE(tracks.frames_dropped.empty());
+  // Every consecutive pair verified, and more.
+  EXPECT_GE(tracks.frame_pairs, 60);
+  for (int k = 0; k + 1 < num_frames; ++k) {
+    EXPECT_TRUE(std::any_of(tracks.pairs.begin(), tracks.pairs.end(), [&](const VerifiedPair& p) {
+      return p.frame_a == k && p.frame_b == k + 1;
+    })) << "frames " << k << "-" << k + 1;
+  }
+  ExpectEveryPairAccurate(tracks, scene.truth);
+  ExpectConsistentTracks(tracks);
+  // Tracks span many frames.
+  std::vector<std::set<int>> frames_of_track(tracks.num_tracks);
+  for (const BearingObservation& o : tracks.observations) frames_of_track[o.track].insert(o.frame);
+  size_t longest = 0;
+  for (const auto& frames : frames_of_track) longest = std::max(longest, frames.size());
+  EXPECT_GE(longest, 10u);
+  EXPECT_GE(static_cast<double>(tracks.observations.size()) / tracks.num_tracks, 4.0);
+  EXPECT_GT(tracks.inlier_ratio, 0.5);
+  EXPECT_EQ(static_cast<int>(tracks.features_per_frame.size()), num_frames);
+}
+
+TEST(BuildFeatureTracks, ReturningToTheSameViewGivesLoopPairs) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  cv::Mat world;
+  std::string error;
+  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"), &world, &error))
+      << error;
+  // Yaw 0 -> 100 deg -> 0 over 4 s with a little pitch: the camera leaves its first view and comes back.
+  Trajectory trajectory;
+  for (int k = 0; k <= 400; ++k) {
+    const double t_s = k * 0.01;
+    const double yaw_rad = 100.0 * kDegToRad * std::sin(kPi * t_s / 4.0);
+    const double pitch_rad = 5.0 * kDegToRad * std::sin(2 * kPi * t_s / 4.0);
+    trajectory.timestamp_s.push_back(t_s);
+    trajectory.q_world_body.push_back(Eigen::Quaterniond(
+        Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitY())));
+  }
+  RenderedScene scene;
+  ASSERT_TRUE(Render(world, trajectory, &scene, &error)) << error;
+  FeatureTracks tracks;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), Priors(scene), FrontEndOptions(),
+                                 &tracks, &error))
+      << error;
+  EXPECT_GE(tracks.loop_pairs, 3);
+  int loops_checked = 0;
+  for (const VerifiedPair& pair : tracks.pairs) {
+    if (!pair.loop) continue;
+    ++loops_checked;
+    EXPECT_GE(pair.frame_b - pair.frame_a, 20);  // left the view and came back
+  }
+  EXPECT_EQ(loops_checked, tracks.loop_pairs);
+  ExpectEveryPairAccurate(tracks, scene.truth);
+  ExpectConsistentTracks(tracks);
+  // Some track is seen both before and after the excursion.
+  std::vector<std::set<int>> frames_of_track(tracks.num_tracks);
+  for (const BearingObservation& o : tracks.observations) frames_of_track[o.track].insert(o.frame);
+  EXPECT_TRUE(std::any_of(frames_of_track.begin(), frames_of_track.end(), [](const std::set<int>& frames) {
+    return *frames.begin() <= 3 && *frames.rbegin() >= 37;
+  }));
+}
+
+TEST(BuildFeatureTracks, UniformWorldGivesNoFeaturesAndDroppedFrames) {
+  const cv::Mat world(256, 512, CV_8UC3, cv::Scalar(90, 90, 90));
+  Trajectory trajectory;
+  trajectory.timestamp_s = {0.0, 1.0};
+  trajectory.q_world_body = {Eigen::Quaterniond::Identity(),
+                             Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()))};
+  RenderedScene scene;
+  std::string error;
+  ASSERT_TRUE(Render(world, trajectory, &scene, &error)) << error;  // with pixel noise
+  scene.frames.push_back(cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)));  // and an all-black gray frame
+  scene.truth.push_back(scene.truth.back());
+  scene.timestamp_s.push_back(scene.timestamp_s.back() + 0.1);
+  FeatureTracks tracks;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), scene.truth, FrontEndOptions(),
+                                 &tracks, &error))
+      << error;
+  EXPECT_EQ(tracks.num_tracks, 0);
+  EXPECT_EQ(tracks.frame_pairs, 0);
+  EXPECT_TRUE(tracks.observations.empty());
+  ASSERT_EQ(tracks.frames_dropped.size(), scene.frames.size());
+  for (size_t k = 0; k < scene.frames.size(); ++k) {
+    EXPECT_EQ(tracks.features_per_frame[k], 0);
+    EXPECT_EQ(tracks.frames_dropped[k].first, static_cast<int>(k));
+    EXPECT_EQ(tracks.frames_dropped[k].second, "no features");
+  }
+}
+
+TEST(BuildFeatureTracks, WrongPriorOnOneFrameGivesNoWrongPairs) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  const RenderedScene& scene = ViconScene();
+  ASSERT_GE(scene.frames.size(), 40u);
+  QuaternionVector priors = Priors(scene);
+  constexpr int kBadFrame = 20;
+  priors[kBadFrame] =
+      priors[kBadFrame] * Eigen::Quaterniond(Eigen::AngleAxisd(12.0 * kDegToRad, Eigen::Vector3d(0.3, 1, 0.5).normalized()));
+  FeatureTracks tracks;
+  std::string error;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error))
+      << error;
+  ExpectEveryPairAccurate(tracks, scene.truth);
+  ExpectConsistentTracks(tracks);
+  for (const VerifiedPair& pair : tracks.pairs) {
+    EXPECT_TRUE(pair.frame_a != kBadFrame && pair.frame_b != kBadFrame)
+        << "pair " << pair.frame_a << "-" << pair.frame_b;
+  }
+  ASSERT_EQ(tracks.frames_dropped.size(), 1u);
+  EXPECT_EQ(tracks.frames_dropped[0].first, kBadFrame);
+  EXPECT_EQ(tracks.frames_dropped[0].second, "no verified pair");
+  EXPECT_GE(tracks.frame_pairs, 50);  // the others still match
+}
+
+TEST(BuildFeatureTracks, RepetitiveTextureGivesNoWrongPairs) {
+  // A checkerboard of 3 deg squares (16 px of the course camera; the same corner repeats every
+  // 4.2 deg, 23 px, inside the 24 px search window), priors off by +-0.5 deg alternately: every
+  // corner has look-alikes in the window, and at 2 deg per frame frames 3 apart look the same
+  // at the same pixels (6 deg, one period): such a chance set is 5 deg from the priors.
+  cv::Mat world(1024, 2048, CV_8UC3);
+  const int square_px = 2048 / 120;
+  for (int r = 0; r < world.rows; ++r) {
+    for (int c = 0; c < world.cols; ++c) {
+      const bool white = ((r / square_px) + (c / square_px)) % 2 == 0;
+      world.at<cv::Vec3b>(r, c) = white ? cv::Vec3b(220, 220, 220) : cv::Vec3b(30, 30, 30);
+    }
+  }
+  Trajectory trajectory;
+  for (int k = 0; k <= 200; ++k) {
+    const double t_s = k * 0.01;
+    trajectory.timestamp_s.push_back(t_s);
+    trajectory.q_world_body.push_back(
+        Eigen::Quaterniond(Eigen::AngleAxisd(20.0 * kDegToRad * t_s, Eigen::Vector3d::UnitZ()) *
+                           Eigen::AngleAxisd(10.0 * kDegToRad, Eigen::Vector3d::UnitY())));
+  }
+  RenderedScene scene;
+  std::string error;
+  ASSERT_TRUE(Render(world, trajectory, &scene, &error)) << error;
+  QuaternionVector priors;
+  for (size_t k = 0; k < scene.truth.size(); ++k) {
+    const double sign = k % 2 == 0 ? 1.0 : -1.0;
+    priors.push_back(scene.truth[k] *
+                     Eigen::Quaterniond(Eigen::AngleAxisd(sign * 0.5 * kDegToRad, Eigen::Vector3d::UnitZ())));
+  }
+  FeatureTracks tracks;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error))
+      << error;
+  EXPECT_GT(tracks.features_per_frame[0], 50);  // plenty of corners, all alike
+  std::printf("repetitive texture: %d of %d pairs verified\n", tracks.frame_pairs, tracks.pairs_tried);
+  ExpectEveryPairAccurate(tracks, scene.truth);
+  ExpectConsistentTracks(tracks);
+}
+
+TEST(BuildFeatureTracks, RejectsWrongFrameSizeAndCountNamingThem) {
+  std::vector<cv::Mat> frames = {cv::Mat(240, 320, CV_8UC3, cv::Scalar(0)),
+                                 cv::Mat(120, 160, CV_8UC3, cv::Scalar(0))};
+  QuaternionVector priors(2, Eigen::Quaterniond::Identity());
+  FeatureTracks tracks;
+  std::string error;
+  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
+  EXPECT_EQ(error, "BuildFeatureTracks: frame 1: expected 240 x 320 pixels, got 120 x 160");
+  frames[1] = cv::Mat(240, 320, CV_32FC1, cv::Scalar(0));
+  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
+  EXPECT_NE(error.find("frame 1: expected 8-bit RGB"), std::string::npos) << error;
+  priors.pop_back();
+  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
+  EXPECT_EQ(error, "BuildFeatureTracks: 2 frames but 1 orientation priors");
+  frames.assign(2, cv::Mat(240, 320, CV_8UC3, cv::Scalar(0)));
+  priors.assign(2, Eigen::Quaterniond(0, 0, 0, 0));
+  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
+  EXPECT_EQ(error, "BuildFeatureTracks: orientation prior 0 is zero or not finite");
+}
+
+TEST(BuildFeatureTracks, CancelledStopsWithAnError) {
+  const std::vector<cv::Mat> frames(3, cv::Mat(240, 320, CV_8UC3, cv::Scalar(0)));
+  const QuaternionVector priors(3, Eigen::Quaterniond::Identity());
+  FeatureTracks tracks;
+  std::string error;
+  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error,
+                                  [] { return true; }));
+  EXPECT_EQ(error, "cancelled");
+}
+
+TEST(FrontEndOptions, InvalidFieldsAreNamedWithValueAndRule) {
+  FrontEndOptions options;
+  std::string error;
+  EXPECT_TRUE(options.IsValid(&error)) << error;
+  options.min_inliers = 1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "FrontEndOptions::min_inliers = 1: must be >= 2");
+  options = FrontEndOptions();
+  options.search_radius_px = -3;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "FrontEndOptions::search_radius_px = -3: must be > 0");
+  options = FrontEndOptions();
+  options.near_pairs = 20;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "FrontEndOptions::near_pairs = 20: must be in [1, max_pairs_per_frame]");
+  FeatureTracks tracks;
+  EXPECT_FALSE(BuildFeatureTracks({}, CourseCamera(), {}, options, &tracks, &error));
+  EXPECT_NE(error.find("near_pairs"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace orientrack::vision
