@@ -20,6 +20,7 @@
 
 #include "io/cli.h"
 #include "io/load.h"
+#include "stitch/camera_frames.h"
 #include "stitch/simulator.h"
 #include "tools/tool_flags.h"
 #include "vision/feature_tracks.h"
@@ -33,9 +34,16 @@ DEFINE_double(noise_std, 1.5, "camera noise [8-bit levels]");
 DEFINE_double(prior_heading_deg, 3.0, "constant heading error of the priors [deg]");
 DEFINE_double(prior_drift_deg, 1.0, "amplitude of the priors' slow drift per axis [deg]");
 DEFINE_int32(num_threads, 0, "front-end threads (0 = all)");
+DEFINE_double(ransac_threshold_px, orientrack::vision::FrontEndOptions().ransac_threshold_px, "FrontEndOptions field");
+DEFINE_double(robust_scale_px, orientrack::vision::FrontEndOptions().robust_scale_px, "FrontEndOptions field");
+DEFINE_double(search_radius_px, orientrack::vision::FrontEndOptions().search_radius_px, "FrontEndOptions field");
+DEFINE_int32(max_features_per_frame, orientrack::vision::FrontEndOptions().max_features_per_frame, "FrontEndOptions field");
+DEFINE_int32(max_pairs_per_frame, orientrack::vision::FrontEndOptions().max_pairs_per_frame, "FrontEndOptions field");
+DEFINE_double(min_match_fraction, orientrack::vision::FrontEndOptions().min_match_fraction, "FrontEndOptions field");
 DEFINE_bool(verbose, false, "print the verified pairs whose error exceeds --verbose_above_deg");
 DEFINE_double(verbose_above_deg, 0.3, "see --verbose [deg]");
 DEFINE_bool(verbose_tracks, false, "with --verbose: residuals of the shared tracks");
+DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames between runs");
 DEFINE_int32(repeats, 1, "front-end runs (the fastest is reported)");
 
 namespace orientrack {
@@ -73,6 +81,12 @@ int Run() {
   const stitch::CameraModel model{stitch::CameraModelOptions()};
   vision::FrontEndOptions options;
   options.num_threads = FLAGS_num_threads;
+  options.ransac_threshold_px = FLAGS_ransac_threshold_px;
+  options.search_radius_px = FLAGS_search_radius_px;
+  options.robust_scale_px = FLAGS_robust_scale_px;
+  options.max_features_per_frame = FLAGS_max_features_per_frame;
+  options.max_pairs_per_frame = FLAGS_max_pairs_per_frame;
+  options.min_match_fraction = FLAGS_min_match_fraction;
   std::string error;
   if (!options.IsValid(&error)) return FailOptions("vision_frontend_bench", error);
   std::printf("%-26s %-3s %6s %7s %6s %6s %5s %6s %6s %6s %6s %8s %8s %8s %7s %7s %8s\n", "photo",
@@ -93,8 +107,17 @@ int Run() {
       render.noise_std = FLAGS_noise_std;
       CameraRecording camera;
       stitch::RenderReport render_report;
-      if (!stitch::RenderCameraFrames(world, vicon, render, &camera, &render_report, &error)) {
-        return Fail("vision_frontend_bench", error);
+      const std::string cached = FLAGS_cache_dir.empty() ? std::string()
+                                     : FLAGS_cache_dir + "/" + photo + "_" + recording + "_" +
+                                           std::to_string(FLAGS_rate_hz) + "_" +
+                                           std::to_string(FLAGS_noise_std) + ".p";
+      if (cached.empty() || !stitch::LoadCameraFrames(cached, &camera, &error)) {
+        if (!stitch::RenderCameraFrames(world, vicon, render, &camera, &render_report, &error)) {
+          return Fail("vision_frontend_bench", error);
+        }
+        if (!cached.empty() && !stitch::WriteCameraPickle(cached, camera, &error)) {
+          return Fail("vision_frontend_bench", error);
+        }
       }
       std::vector<cv::Mat> frames;
       if (!vision::FramesFromRecording(camera, model, &frames, &error)) {

@@ -281,7 +281,7 @@ TEST(BuildFeatureTracks, RepetitiveTextureGivesNoWrongPairs) {
   ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error))
       << error;
   EXPECT_GT(tracks.features_per_frame[0], 50);  // plenty of corners, all alike
-  std::printf("repetitive texture: %d of %d pairs verified\n", tracks.frame_pairs, tracks.pairs_tried);
+  RecordProperty("verified_pairs", tracks.frame_pairs);
   ExpectEveryPairAccurate(tracks, scene.truth);
   ExpectConsistentTracks(tracks);
 }

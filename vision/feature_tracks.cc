@@ -99,6 +99,7 @@ PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid&
   ransac.max_iterations = options.ransac_max_iterations;
   ransac.min_iterations = std::min(10, ransac.max_iterations);
   ransac.seed = seed;
+  ransac.robust_scale_rad = options.robust_scale_px * model.PixelAngleRad();
   detail::GuidedMatchOptions match;
   match.radius_px = options.search_radius_px;
   match.max_distance = options.max_descriptor_distance;

@@ -51,6 +51,9 @@ bool FrontEndOptions::IsValid(std::string* error) const {
   if (!(ransac_threshold_px > 0.0) || !std::isfinite(ransac_threshold_px)) {
     return Fail("ransac_threshold_px", ransac_threshold_px, "must be > 0", error);
   }
+  if (!(robust_scale_px >= 0.0) || !std::isfinite(robust_scale_px)) {
+    return Fail("robust_scale_px", robust_scale_px, "must be >= 0 (0: off)", error);
+  }
   if (!(refine_radius_px > 0.0) || !std::isfinite(refine_radius_px)) {
     return Fail("refine_radius_px", refine_radius_px, "must be > 0", error);
   }

@@ -35,6 +35,9 @@ struct FrontEndOptions {
   // RANSAC inlier threshold [px], > 0; converted to an angle with the camera's pixel angle.
   // Default 1.5.
   double ransac_threshold_px = 1.5;
+  // Scale of the Cauchy weights of the final refit on the inliers [px], >= 0; 0 = plain least
+  // squares. Default 0.5.
+  double robust_scale_px = 0.5;
   // After the first RANSAC, features are matched again around the positions its rotation
   // predicts, within this radius [px], > 0 (a tight window finds matches the ratio test lost in
   // the wide one). Default 4.

@@ -51,11 +51,15 @@ bool TriadRotation(const Eigen::Vector3d& a0, const Eigen::Vector3d& a1, const E
   return true;
 }
 
-// Kabsch on unit bearings; false when H has rank < 2.
+// Kabsch on unit bearings, optionally weighted (one weight per index); false when H has rank < 2.
 bool Kabsch(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b,
-            const std::vector<int>& indices, Eigen::Matrix3d* R_a_b) {
+            const std::vector<int>& indices, Eigen::Matrix3d* R_a_b,
+            const std::vector<double>* weights = nullptr) {
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  for (const int k : indices) H += a[k] * b[k].transpose();
+  for (size_t n = 0; n < indices.size(); ++n) {
+    const int k = indices[n];
+    H += (weights != nullptr ? (*weights)[n] : 1.0) * a[k] * b[k].transpose();
+  }
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Vector3d s = svd.singularValues();
   if (!(s(1) > kMinSinAngle * std::max(s(0), 1e-300))) return false;
@@ -85,6 +89,12 @@ bool RotationRansacOptions::IsValid(std::string* error) const {
   }
   if (!(min_sample_separation_rad > 0.0) || !std::isfinite(min_sample_separation_rad)) {
     return OptionFail("min_sample_separation_rad", min_sample_separation_rad, "must be > 0", error);
+  }
+  if (!(robust_scale_rad >= 0.0) || !std::isfinite(robust_scale_rad)) {
+    return OptionFail("robust_scale_rad", robust_scale_rad, "must be >= 0 (0: off)", error);
+  }
+  if (robust_iterations < 0) {
+    return OptionFail("robust_iterations", robust_iterations, "must be >= 0", error);
   }
   if (refine_iterations < 0) {
     return OptionFail("refine_iterations", refine_iterations, "must be >= 0", error);
@@ -240,6 +250,20 @@ bool EstimateRotationRansac(const std::vector<Eigen::Vector3d>& bearings_a,
     if (refined == inliers || refined.size() < 2) break;
     inliers.swap(refined);
     if (refine + 1 == options.refine_iterations && Kabsch(a, b, inliers, &R)) best_R = R;
+  }
+  // Cauchy-weighted refits on the final inliers: residuals near the threshold (corners that
+  // moved, near-misses) pull the estimate less than the well-localised majority.
+  if (options.robust_scale_rad > 0.0 && inliers.size() >= 3) {
+    std::vector<double> weights(inliers.size());
+    for (int irls = 0; irls < options.robust_iterations; ++irls) {
+      for (size_t m = 0; m < inliers.size(); ++m) {
+        const double e = AngleRad(a[inliers[m]], best_R * b[inliers[m]]) / options.robust_scale_rad;
+        weights[m] = 1.0 / (1.0 + e * e);
+      }
+      Eigen::Matrix3d R;
+      if (!Kabsch(a, b, inliers, &R, &weights)) break;
+      best_R = R;
+    }
   }
   double sum_squared = 0.0;
   for (const int k : inliers) {

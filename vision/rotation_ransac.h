@@ -36,6 +36,10 @@ struct RotationRansacOptions {
   // the rotation about their common direction badly. Default 0.02 rad (about 6 pixels).
   double min_sample_separation_rad = 0.02;
   int refine_iterations = 3;  // least-squares refits on the inliers (then re-scoring), >= 0. Default 3.
+  // Scale of the Cauchy weights 1 / (1 + (angle / scale)^2) of the final refits on the inliers
+  // [rad], >= 0; 0 = plain least squares. Default 0.0016 rad (about half a pixel).
+  double robust_scale_rad = 0.0016;
+  int robust_iterations = 3;  // weighted refits, >= 0. Default 3.
   uint64_t seed = 1;          // sampling seed: same inputs and seed, same result. Default 1.
   // On failure sets *error, e.g. "RotationRansacOptions::threshold_rad = 0: must be > 0".
   [[nodiscard]] bool IsValid(std::string* error) const;
@@ -48,8 +52,9 @@ struct RotationRansacResult {
   double rms_error_rad = 0.0; // RMS angle residual over the inliers
 };
 
-// RANSAC over two-point samples (SolveRotationFromBearings on each), scored by inlier count,
-// best hypothesis refined by least squares on its inliers. Deterministic for a given seed.
+// RANSAC over two-point samples (an exact two-point solution each), scored by inlier count,
+// best hypothesis refined by least squares on its inliers (re-scored until they stop changing),
+// then by Cauchy-weighted least squares. Deterministic for a given seed.
 // Returns true when a model was found (result->inliers may still be few: the caller decides
 // what counts); false (with *error) for invalid options, mismatched sizes, fewer than two
 // correspondences, or no non-degenerate sample.
