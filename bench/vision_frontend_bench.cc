@@ -172,6 +172,9 @@ int Run() {
         }
       }
       if (FLAGS_verbose) {
+        std::map<std::string, int> reasons;
+        for (const auto& [frame, reason] : tracks.frames_dropped) ++reasons[reason];
+        for (const auto& [reason, count] : reasons) std::printf("  dropped (%s): %d\n", reason.c_str(), count);
         std::printf("  match fraction percentiles 1/5/50: %.3f %.3f %.3f\n", Percentile(fractions, 0.01),
                     Percentile(fractions, 0.05), Percentile(fractions, 0.5));
       }

@@ -27,6 +27,64 @@ float UpAngleDeg(const stitch::CameraModel& model, const Eigen::Vector3d& bearin
   return static_cast<float>(angle_deg < 0.0 ? angle_deg + 360.0 : angle_deg);
 }
 
+// Shi-Tomasi corners as cv::goodFeaturesToTrack selects them (local maxima of the smaller
+// structure-tensor eigenvalue above corner_quality times the frame's largest, strongest first,
+// at least min_feature_distance_px apart), plus the absolute floor min_corner_response, from one
+// cv::cornerMinEigenVal pass; only corners at least `margin` pixels inside the image.
+void SelectCorners(const cv::Mat& gray, int margin, const FrontEndOptions& options,
+                   std::vector<cv::Point2f>* corners) {
+  cv::Mat response;
+  cv::cornerMinEigenVal(gray, response, /*blockSize=*/3, /*ksize=*/3);
+  double max_response = 0.0;
+  cv::minMaxLoc(response, nullptr, &max_response);
+  const float threshold = static_cast<float>(
+      std::max(options.corner_quality * max_response, options.min_corner_response));
+  if (!(max_response > 0.0) || max_response < threshold) return;
+  cv::Mat dilated;
+  cv::dilate(response, dilated, cv::Mat());
+  struct Candidate {
+    float response;
+    int row, col;
+  };
+  std::vector<Candidate> candidates;
+  for (int r = margin; r < gray.rows - margin; ++r) {
+    const float* value = response.ptr<float>(r);
+    const float* local_max = dilated.ptr<float>(r);
+    for (int c = margin; c < gray.cols - margin; ++c) {
+      if (value[c] >= threshold && value[c] > 0.0f && value[c] == local_max[c]) {
+        candidates.push_back({value[c], r, c});
+      }
+    }
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& x, const Candidate& y) { return x.response > y.response; });
+  // Minimum distance through a grid of cells min_distance wide: neighbours are in the 3 x 3 cells.
+  const double min_distance = options.min_feature_distance_px;
+  const int cell_px = std::max(1, static_cast<int>(std::ceil(min_distance)));
+  const int grid_cols = gray.cols / cell_px + 1, grid_rows = gray.rows / cell_px + 1;
+  std::vector<std::vector<cv::Point2f>> grid(static_cast<size_t>(grid_rows) * grid_cols);
+  for (const Candidate& candidate : candidates) {
+    if (static_cast<int>(corners->size()) >= options.max_features_per_frame) break;
+    const int gr = candidate.row / cell_px, gc = candidate.col / cell_px;
+    bool too_close = false;
+    for (int r = std::max(0, gr - 1); r <= std::min(grid_rows - 1, gr + 1) && !too_close; ++r) {
+      for (int c = std::max(0, gc - 1); c <= std::min(grid_cols - 1, gc + 1) && !too_close; ++c) {
+        for (const cv::Point2f& kept : grid[static_cast<size_t>(r) * grid_cols + c]) {
+          const double dx = kept.x - candidate.col, dy = kept.y - candidate.row;
+          if (dx * dx + dy * dy < min_distance * min_distance) {
+            too_close = true;
+            break;
+          }
+        }
+      }
+    }
+    if (too_close) continue;
+    const cv::Point2f point(static_cast<float>(candidate.col), static_cast<float>(candidate.row));
+    grid[static_cast<size_t>(gr) * grid_cols + gc].push_back(point);
+    corners->push_back(point);
+  }
+}
+
 }  // namespace
 
 void DetectFrameFeatures(const cv::Mat& frame, const stitch::CameraModel& model,
@@ -44,25 +102,11 @@ void DetectFrameFeatures(const cv::Mat& frame, const stitch::CameraModel& model,
   // Corners whose descriptor patch fits the image (ORB drops the others anyway).
   const int margin = options.descriptor_patch_px / 2 + 2;
   if (gray.rows <= 2 * margin || gray.cols <= 2 * margin) return;
-  cv::Mat mask(gray.size(), CV_8UC1, cv::Scalar(0));
-  mask(cv::Rect(margin, margin, gray.cols - 2 * margin, gray.rows - 2 * margin)).setTo(255);
   std::vector<cv::Point2f> corners;
-  cv::goodFeaturesToTrack(gray, corners, options.max_features_per_frame, options.corner_quality,
-                          options.min_feature_distance_px, mask, /*blockSize=*/3,
-                          /*useHarrisDetector=*/false);
-  if (corners.empty()) return;
-  // goodFeaturesToTrack's threshold is relative; flat or noise-only frames need an absolute one.
-  cv::Mat response;
-  cv::cornerMinEigenVal(gray, response, /*blockSize=*/3, /*ksize=*/3);
-  corners.erase(std::remove_if(corners.begin(), corners.end(),
-                               [&](const cv::Point2f& p) {
-                                 return response.at<float>(cvRound(p.y), cvRound(p.x)) <
-                                        options.min_corner_response;
-                               }),
-                corners.end());
+  SelectCorners(gray, margin, options, &corners);
   if (corners.empty()) return;
   cv::cornerSubPix(gray, corners, cv::Size(3, 3), cv::Size(-1, -1),
-                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 20, 0.01));
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 10, 0.01));
 
   const Eigen::Vector3d up_camera =
       q_world_camera_prior.normalized().conjugate() * Eigen::Vector3d::UnitZ();

@@ -23,7 +23,7 @@ struct FrameFeatures {
 };
 
 // frame: CV_8UC3 RGB or CV_8UC1 of the model's size (checked by the caller). Shi-Tomasi corners
-// (cv::goodFeaturesToTrack) above options.min_corner_response, refined by cv::cornerSubPix,
+// (selected as cv::goodFeaturesToTrack does) above options.min_corner_response, refined by cv::cornerSubPix,
 // described by ORB at the angle of world up (from q_world_camera_prior) in the image.
 void DetectFrameFeatures(const cv::Mat& frame, const stitch::CameraModel& model,
                          const Eigen::Quaterniond& q_world_camera_prior,

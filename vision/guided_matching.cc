@@ -6,29 +6,37 @@
 #include <cstdint>
 #include <cstring>
 
+#include <opencv2/core/hal/hal.hpp>
+
 namespace orientrack::vision::detail {
 
 int HammingDistance32(const unsigned char* x, const unsigned char* y) {
-  int distance = 0;
-  for (int k = 0; k < 4; ++k) {
-    uint64_t u = 0, v = 0;
-    std::memcpy(&u, x + 8 * k, 8);
-    std::memcpy(&v, y + 8 * k, 8);
-    distance += __builtin_popcountll(u ^ v);
-  }
-  return distance;
+  return cv::hal::normHamming(x, y, 32);
 }
 
 FeatureGrid::FeatureGrid(const FrameFeatures& features, int rows, int cols, double cell_px)
-    : features_(&features),
-      cell_px_(cell_px),
+    : cell_px_(cell_px),
       grid_rows_(std::max(1, static_cast<int>(std::ceil(rows / cell_px)))),
-      grid_cols_(std::max(1, static_cast<int>(std::ceil(cols / cell_px)))),
-      cells_(static_cast<size_t>(grid_rows_) * grid_cols_) {
+      grid_cols_(std::max(1, static_cast<int>(std::ceil(cols / cell_px)))) {
+  const int num_cells = grid_rows_ * grid_cols_;
+  std::vector<int> cell_of(features.size());
+  cell_start_.assign(num_cells + 1, 0);
   for (size_t k = 0; k < features.size(); ++k) {
     const int r = std::clamp(static_cast<int>(features.pixel_rc[k].x() / cell_px_), 0, grid_rows_ - 1);
     const int c = std::clamp(static_cast<int>(features.pixel_rc[k].y() / cell_px_), 0, grid_cols_ - 1);
-    cells_[static_cast<size_t>(r) * grid_cols_ + c].push_back(static_cast<int>(k));
+    cell_of[k] = r * grid_cols_ + c;
+    ++cell_start_[cell_of[k] + 1];
+  }
+  for (int k = 0; k < num_cells; ++k) cell_start_[k + 1] += cell_start_[k];
+  index_.resize(features.size());
+  row_.resize(features.size());
+  col_.resize(features.size());
+  std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
+  for (size_t k = 0; k < features.size(); ++k) {
+    const int entry = fill[cell_of[k]]++;
+    index_[entry] = static_cast<int>(k);
+    row_[entry] = static_cast<float>(features.pixel_rc[k].x());
+    col_[entry] = static_cast<float>(features.pixel_rc[k].y());
   }
 }
 
@@ -37,13 +45,14 @@ void FeatureGrid::Query(double row, double col, double radius_px, std::vector<in
   const int r1 = std::min(grid_rows_ - 1, static_cast<int>(std::floor((row + radius_px) / cell_px_)));
   const int c0 = std::max(0, static_cast<int>(std::floor((col - radius_px) / cell_px_)));
   const int c1 = std::min(grid_cols_ - 1, static_cast<int>(std::floor((col + radius_px) / cell_px_)));
-  const double radius_squared = radius_px * radius_px;
+  const float radius_squared = static_cast<float>(radius_px * radius_px);
+  const float row_f = static_cast<float>(row), col_f = static_cast<float>(col);
   for (int r = r0; r <= r1; ++r) {
-    for (int c = c0; c <= c1; ++c) {
-      for (const int k : cells_[static_cast<size_t>(r) * grid_cols_ + c]) {
-        const double dr = features_->pixel_rc[k].x() - row, dc = features_->pixel_rc[k].y() - col;
-        if (dr * dr + dc * dc <= radius_squared) found->push_back(k);
-      }
+    // Cells c0..c1 of one grid row are contiguous entries.
+    const int begin = cell_start_[r * grid_cols_ + c0], end = cell_start_[r * grid_cols_ + c1 + 1];
+    for (int e = begin; e < end; ++e) {
+      const float dr = row_[e] - row_f, dc = col_[e] - col_f;
+      if (dr * dr + dc * dc <= radius_squared) found->push_back(index_[e]);
     }
   }
 }

@@ -22,10 +22,13 @@ class FeatureGrid {
   void Query(double row, double col, double radius_px, std::vector<int>* found) const;
 
  private:
-  const FrameFeatures* features_;
   double cell_px_;
   int grid_rows_, grid_cols_;
-  std::vector<std::vector<int>> cells_;
+  // Compressed rows: the features of cell k are entries [cell_start_[k], cell_start_[k + 1]).
+  std::vector<int> cell_start_;
+  std::vector<int> index_;        // feature index per entry
+  std::vector<float> row_, col_;  // its pixel, per entry
+
 };
 
 struct GuidedMatchOptions {

@@ -6,7 +6,7 @@
 namespace orientrack::vision::detail {
 namespace {
 
-constexpr int kOverlapGrid = 6;
+constexpr int kOverlapGrid = 5;
 
 std::vector<Eigen::Vector3d> GridRays(const stitch::CameraModel& model) {
   std::vector<Eigen::Vector3d> rays;
@@ -19,12 +19,28 @@ std::vector<Eigen::Vector3d> GridRays(const stitch::CameraModel& model) {
   return rays;
 }
 
+// Whether a unit camera ray lands in the image, without trigonometry: inside the azimuth wedge
+// |atan2(y, x)| <= hfov / 2 and, equiangular, |asin(z)| <= vfov / 2 or, pinhole,
+// |z| / x <= tan(vfov / 2).
+struct ImageCone {
+  explicit ImageCone(const stitch::CameraModel& model)
+      : pinhole(model.projection() == stitch::CameraProjection::kPinhole),
+        tan_half_h(std::tan(0.5 * model.hfov_rad())),
+        half_v(pinhole ? std::tan(0.5 * model.vfov_rad()) : std::sin(0.5 * model.vfov_rad())) {}
+  bool Contains(const Eigen::Vector3d& ray) const {
+    if (!(ray.x() > 0.0) || std::abs(ray.y()) > tan_half_h * ray.x()) return false;
+    return pinhole ? std::abs(ray.z()) <= half_v * ray.x() : std::abs(ray.z()) <= half_v;
+  }
+  bool pinhole;
+  double tan_half_h, half_v;
+};
+
 double Overlap(const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model,
                const std::vector<Eigen::Vector3d>& rays) {
+  const ImageCone cone(model);
   int inside = 0;
   for (const Eigen::Vector3d& ray : rays) {
-    double row = 0.0, col = 0.0;
-    if (model.RayToPixel(R_a_b * ray, &row, &col)) ++inside;
+    if (cone.Contains(R_a_b * ray)) ++inside;
   }
   return static_cast<double>(inside) / rays.size();
 }

@@ -13,7 +13,7 @@
 
 namespace orientrack::vision::detail {
 
-// Fraction of frame b's image (a 6 x 6 grid of pixels) that lands inside frame a when rotated by
+// Fraction of frame b's image (a 5 x 5 grid of pixels) that lands inside frame a when rotated by
 // R_a_b (bearing_a = R_a_b * bearing_b).
 double PredictedOverlap(const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model);
 

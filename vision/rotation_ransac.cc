@@ -257,7 +257,8 @@ bool EstimateRotationRansac(const std::vector<Eigen::Vector3d>& bearings_a,
     std::vector<double> weights(inliers.size());
     for (int irls = 0; irls < options.robust_iterations; ++irls) {
       for (size_t m = 0; m < inliers.size(); ++m) {
-        const double e = AngleRad(a[inliers[m]], best_R * b[inliers[m]]) / options.robust_scale_rad;
+        // |a x R b| is the sine of the angle: the angle itself at inlier sizes.
+        const double e = a[inliers[m]].cross(best_R * b[inliers[m]]).norm() / options.robust_scale_rad;
         weights[m] = 1.0 / (1.0 + e * e);
       }
       Eigen::Matrix3d R;
