@@ -7,16 +7,18 @@
 //                         [--prior_heading_deg=3] [--prior_drift_deg=2] [--num_threads=0]
 //
 // Per (photo, recording): frames, mean corners per frame, pairs tried and verified, loop pairs,
-// inlier ratio, tracks and mean track length, frames dropped, relative-rotation error of the
-// verified pairs (median / 95th percentile / max, degrees) and the time of each stage.
+// inlier ratio, tracks and mean track length, tracks dropped for conflicts, frames dropped,
+// relative-rotation error of the verified pairs (median / 95th percentile / max, degrees) and the
+// time of each stage.
+#include <gflags/gflags.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <string>
 #include <vector>
-
-#include <gflags/gflags.h>
 
 #include "io/cli.h"
 #include "io/load.h"
@@ -34,12 +36,18 @@ DEFINE_double(noise_std, 1.5, "camera noise [8-bit levels]");
 DEFINE_double(prior_heading_deg, 3.0, "constant heading error of the priors [deg]");
 DEFINE_double(prior_drift_deg, 1.0, "amplitude of the priors' slow drift per axis [deg]");
 DEFINE_int32(num_threads, 0, "front-end threads (0 = all)");
-DEFINE_double(ransac_threshold_px, orientrack::vision::FrontEndOptions().ransac_threshold_px, "FrontEndOptions field");
-DEFINE_double(robust_scale_px, orientrack::vision::FrontEndOptions().robust_scale_px, "FrontEndOptions field");
-DEFINE_double(search_radius_px, orientrack::vision::FrontEndOptions().search_radius_px, "FrontEndOptions field");
-DEFINE_int32(max_features_per_frame, orientrack::vision::FrontEndOptions().max_features_per_frame, "FrontEndOptions field");
-DEFINE_int32(max_pairs_per_frame, orientrack::vision::FrontEndOptions().max_pairs_per_frame, "FrontEndOptions field");
-DEFINE_double(min_match_fraction, orientrack::vision::FrontEndOptions().min_match_fraction, "FrontEndOptions field");
+DEFINE_double(ransac_threshold_px, orientrack::vision::FrontEndOptions().ransac_threshold_px,
+              "FrontEndOptions field");
+DEFINE_double(robust_scale_px, orientrack::vision::FrontEndOptions().robust_scale_px,
+              "FrontEndOptions field");
+DEFINE_double(search_radius_px, orientrack::vision::FrontEndOptions().search_radius_px,
+              "FrontEndOptions field");
+DEFINE_int32(max_features_per_frame, orientrack::vision::FrontEndOptions().max_features_per_frame,
+             "FrontEndOptions field");
+DEFINE_int32(max_pairs_per_frame, orientrack::vision::FrontEndOptions().max_pairs_per_frame,
+             "FrontEndOptions field");
+DEFINE_double(min_match_fraction, orientrack::vision::FrontEndOptions().min_match_fraction,
+              "FrontEndOptions field");
 DEFINE_bool(verbose, false, "print the verified pairs whose error exceeds --verbose_above_deg");
 DEFINE_double(verbose_above_deg, 0.3, "see --verbose [deg]");
 DEFINE_bool(verbose_tracks, false, "with --verbose: residuals of the shared tracks");
@@ -59,13 +67,14 @@ QuaternionVector PerturbedPriors(const QuaternionVector& truth, const std::vecto
       Eigen::AngleAxisd(FLAGS_prior_heading_deg * kDegToRad, Eigen::Vector3d::UnitZ()));
   for (size_t k = 0; k < truth.size(); ++k) {
     const double t = t_s[k] - t_s.front();
-    const Eigen::Vector3d drift_rad = FLAGS_prior_drift_deg * kDegToRad *
-                                      Eigen::Vector3d(std::sin(2 * kPi * t / 23.0),
-                                                      std::sin(2 * kPi * t / 31.0 + 1.0),
-                                                      std::sin(2 * kPi * t / 41.0 + 2.0));
+    const Eigen::Vector3d drift_rad =
+        FLAGS_prior_drift_deg * kDegToRad *
+        Eigen::Vector3d(std::sin(2 * kPi * t / 23.0), std::sin(2 * kPi * t / 31.0 + 1.0),
+                        std::sin(2 * kPi * t / 41.0 + 2.0));
     const Eigen::Quaterniond drift(Eigen::AngleAxisd(drift_rad.norm(), drift_rad.normalized()));
-    priors.push_back((heading * truth[k] * (drift_rad.norm() > 0 ? drift : Eigen::Quaterniond::Identity()))
-                         .normalized());
+    priors.push_back(
+        (heading * truth[k] * (drift_rad.norm() > 0 ? drift : Eigen::Quaterniond::Identity()))
+            .normalized());
   }
   return priors;
 }
@@ -89,9 +98,10 @@ int Run() {
   options.min_match_fraction = FLAGS_min_match_fraction;
   std::string error;
   if (!options.IsValid(&error)) return FailOptions("vision_frontend_bench", error);
-  std::printf("%-26s %-3s %6s %7s %6s %6s %5s %6s %6s %6s %6s %8s %8s %8s %7s %7s %8s\n", "photo",
-              "rec", "frames", "feat/fr", "tried", "pairs", "loops", "inl_r", "tracks", "len",
-              "drop", "med_deg", "p95_deg", "max_deg", "feat_s", "match_s", "render_s");
+  std::printf("%-26s %-3s %6s %7s %6s %6s %5s %6s %6s %6s %5s %6s %8s %8s %8s %7s %7s %7s %8s\n",
+              "photo", "rec", "frames", "feat/fr", "tried", "pairs", "loops", "inl_r", "tracks",
+              "len", "confl", "drop", "med_deg", "p95_deg", "max_deg", "feat_s", "match_s",
+              "render_s");
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
     cv::Mat world;
     if (!stitch::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
@@ -99,7 +109,8 @@ int Run() {
     }
     for (const std::string& recording : SplitCommaList(FLAGS_recordings)) {
       Trajectory vicon;
-      if (!LoadTrajectory(FLAGS_data_dir + "/ece276a/viconRot" + recording + ".p", &vicon, &error)) {
+      if (!LoadTrajectory(FLAGS_data_dir + "/ece276a/viconRot" + recording + ".p", &vicon,
+                          &error)) {
         return Fail("vision_frontend_bench", error);
       }
       stitch::RenderOptions render;
@@ -107,7 +118,8 @@ int Run() {
       render.noise_std = FLAGS_noise_std;
       CameraRecording camera;
       stitch::RenderReport render_report;
-      const std::string cached = FLAGS_cache_dir.empty() ? std::string()
+      const std::string cached = FLAGS_cache_dir.empty()
+                                     ? std::string()
                                      : FLAGS_cache_dir + "/" + photo + "_" + recording + "_" +
                                            std::to_string(FLAGS_rate_hz) + "_" +
                                            std::to_string(FLAGS_noise_std) + ".p";
@@ -131,11 +143,14 @@ int Run() {
       }
       const QuaternionVector priors = PerturbedPriors(truth, camera.timestamp_s);
       vision::FeatureTracks tracks;
-      double best_features_s = 1e30, best_matching_s = 1e30;
+      double best_features_s = 1e30, best_matching_s = 1e30, best_cpu_s = 1e30;
       for (int run = 0; run < std::max(1, FLAGS_repeats); ++run) {
+        const std::clock_t cpu_start = std::clock();
         if (!vision::BuildFeatureTracks(frames, model, priors, options, &tracks, &error)) {
           return Fail("vision_frontend_bench", error);
         }
+        best_cpu_s =
+            std::min(best_cpu_s, static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
         best_features_s = std::min(best_features_s, tracks.features_time_s);
         best_matching_s = std::min(best_matching_s, tracks.matching_time_s);
       }
@@ -143,54 +158,65 @@ int Run() {
       for (const vision::VerifiedPair& pair : tracks.pairs) {
         const Eigen::Matrix3d R_true =
             (truth[pair.frame_a].conjugate() * truth[pair.frame_b]).toRotationMatrix();
-        errors_deg.push_back(Eigen::AngleAxisd(R_true.transpose() * pair.R_a_b).angle() / kDegToRad);
+        errors_deg.push_back(Eigen::AngleAxisd(R_true.transpose() * pair.R_a_b).angle() /
+                             kDegToRad);
         fractions.push_back(pair.match_fraction);
         if (FLAGS_verbose && errors_deg.back() > FLAGS_verbose_above_deg) {
           const Eigen::Matrix3d R_wa = truth[pair.frame_a].toRotationMatrix();
           const Eigen::Matrix3d R_wb = truth[pair.frame_b].toRotationMatrix();
-          std::printf("  pair %d-%d: error %.3f deg, %d / %d inliers, rms %.3f px, loop %d, "
-                      "fraction %.2f, axis elevation %.1f / %.1f deg, up_z %.2f / %.2f, relative angle %.1f deg\n",
-                      pair.frame_a, pair.frame_b, errors_deg.back(), pair.inliers,
-                      pair.candidates, pair.rms_error_rad / model.PixelAngleRad(), pair.loop,
-                      pair.match_fraction, std::asin(R_wa(2, 0)) / kDegToRad, std::asin(R_wb(2, 0)) / kDegToRad,
-                      R_wa(2, 2), R_wb(2, 2), Eigen::AngleAxisd(R_true).angle() / kDegToRad);
+          std::printf(
+              "  pair %d-%d: error %.3f deg, %d / %d inliers, rms %.3f px, loop %d, "
+              "fraction %.2f, axis elevation %.1f / %.1f deg, up_z %.2f / %.2f, relative angle "
+              "%.1f deg\n",
+              pair.frame_a, pair.frame_b, errors_deg.back(), pair.inliers, pair.candidates,
+              pair.rms_error_rad / model.PixelAngleRad(), pair.loop, pair.match_fraction,
+              std::asin(R_wa(2, 0)) / kDegToRad, std::asin(R_wb(2, 0)) / kDegToRad, R_wa(2, 2),
+              R_wb(2, 2), Eigen::AngleAxisd(R_true).angle() / kDegToRad);
           // Debug: residuals of the shared tracks under truth and estimate.
           std::map<int, const vision::BearingObservation*> in_a;
-          for (const auto& o : tracks.observations) if (o.frame == pair.frame_a) in_a[o.track] = &o;
+          for (const auto& o : tracks.observations)
+            if (o.frame == pair.frame_a) in_a[o.track] = &o;
           for (const auto& o : tracks.observations) {
             if (!FLAGS_verbose_tracks) break;
             if (o.frame != pair.frame_b || !in_a.count(o.track)) continue;
             const auto* oa = in_a[o.track];
-            const Eigen::Vector3d pt = R_true * o.bearing_camera, pe = pair.R_a_b * o.bearing_camera;
+            const Eigen::Vector3d pt = R_true * o.bearing_camera,
+                                  pe = pair.R_a_b * o.bearing_camera;
             double rt, ct, re, ce;
             (void)model.RayToPixel(pt, &rt, &ct);
             (void)model.RayToPixel(pe, &re, &ce);
-            std::printf("    a (%6.1f %6.1f) b (%6.1f %6.1f) true_res (%5.2f %5.2f) est_res (%5.2f %5.2f)\n",
-                        oa->row_px, oa->col_px, o.row_px, o.col_px, rt - oa->row_px, ct - oa->col_px,
-                        re - oa->row_px, ce - oa->col_px);
+            std::printf(
+                "    a (%6.1f %6.1f) b (%6.1f %6.1f) true_res (%5.2f %5.2f) est_res (%5.2f "
+                "%5.2f)\n",
+                oa->row_px, oa->col_px, o.row_px, o.col_px, rt - oa->row_px, ct - oa->col_px,
+                re - oa->row_px, ce - oa->col_px);
           }
         }
       }
       if (FLAGS_verbose) {
         std::map<std::string, int> reasons;
         for (const auto& [frame, reason] : tracks.frames_dropped) ++reasons[reason];
-        for (const auto& [reason, count] : reasons) std::printf("  dropped (%s): %d\n", reason.c_str(), count);
-        std::printf("  match fraction percentiles 1/5/50: %.3f %.3f %.3f\n", Percentile(fractions, 0.01),
-                    Percentile(fractions, 0.05), Percentile(fractions, 0.5));
+        for (const auto& [reason, count] : reasons)
+          std::printf("  dropped (%s): %d\n", reason.c_str(), count);
+        std::printf("  match fraction percentiles 1/5/50: %.3f %.3f %.3f\n",
+                    Percentile(fractions, 0.01), Percentile(fractions, 0.05),
+                    Percentile(fractions, 0.5));
       }
       double mean_features = 0;
       for (const int n : tracks.features_per_frame) mean_features += n;
       mean_features /= std::max<size_t>(1, tracks.features_per_frame.size());
       std::printf(
-          "%-26s %-3s %6zu %7.1f %6d %6d %5d %6.3f %6d %6.2f %6zu %8.4f %8.4f %8.4f %7.3f %7.3f "
+          "%-26s %-3s %6zu %7.1f %6d %6d %5d %6.3f %6d %6.2f %5d %6zu %8.4f %8.4f %8.4f %7.3f "
+          "%7.3f "
           "%8.2f\n",
           photo.c_str(), recording.c_str(), frames.size(), mean_features, tracks.pairs_tried,
           tracks.frame_pairs, tracks.loop_pairs, tracks.inlier_ratio, tracks.num_tracks,
-          tracks.num_tracks > 0 ? static_cast<double>(tracks.observations.size()) / tracks.num_tracks
-                                : 0.0,
-          tracks.frames_dropped.size(), Percentile(errors_deg, 0.5), Percentile(errors_deg, 0.95),
-          Percentile(errors_deg, 1.0), best_features_s, best_matching_s,
-          render_report.render_time_s);
+          tracks.num_tracks > 0
+              ? static_cast<double>(tracks.observations.size()) / tracks.num_tracks
+              : 0.0,
+          tracks.conflicting_tracks, tracks.frames_dropped.size(), Percentile(errors_deg, 0.5),
+          Percentile(errors_deg, 0.95), Percentile(errors_deg, 1.0), best_features_s,
+          best_matching_s, render_report.render_time_s);
       std::fflush(stdout);
     }
   }

@@ -1,14 +1,14 @@
 #include "vision/feature_tracks.h"
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
-#include <gtest/gtest.h>
-#include <opencv2/imgproc.hpp>
 
 #include "io/load.h"
 #include "stitch/simulator.h"
@@ -40,7 +40,8 @@ bool Render(const cv::Mat& world, const Trajectory& trajectory, RenderedScene* s
   options.noise_std = 1.5;
   CameraRecording camera;
   stitch::RenderReport report;
-  if (!stitch::RenderCameraFrames(world, trajectory, options, &camera, &report, error)) return false;
+  if (!stitch::RenderCameraFrames(world, trajectory, options, &camera, &report, error))
+    return false;
   if (!FramesFromRecording(camera, CourseCamera(), &scene->frames, error)) return false;
   scene->timestamp_s = camera.timestamp_s;
   scene->truth.clear();
@@ -58,10 +59,12 @@ QuaternionVector Priors(const RenderedScene& scene) {
   const Eigen::Quaterniond heading(Eigen::AngleAxisd(3.0 * kDegToRad, Eigen::Vector3d::UnitZ()));
   for (size_t k = 0; k < scene.truth.size(); ++k) {
     const double t = scene.timestamp_s[k] - scene.timestamp_s.front();
-    const Eigen::Vector3d drift_rad = 1.0 * kDegToRad * Eigen::Vector3d(std::sin(t), std::cos(0.7 * t), 0.5);
-    priors.push_back((heading * scene.truth[k] *
-                      Eigen::Quaterniond(Eigen::AngleAxisd(drift_rad.norm(), drift_rad.normalized())))
-                         .normalized());
+    const Eigen::Vector3d drift_rad =
+        1.0 * kDegToRad * Eigen::Vector3d(std::sin(t), std::cos(0.7 * t), 0.5);
+    priors.push_back(
+        (heading * scene.truth[k] *
+         Eigen::Quaterniond(Eigen::AngleAxisd(drift_rad.norm(), drift_rad.normalized())))
+            .normalized());
   }
   return priors;
 }
@@ -73,7 +76,8 @@ const RenderedScene& ViconScene() {
     std::string error;
     cv::Mat world;
     Trajectory vicon;
-    if (!stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"), &world, &error) ||
+    if (!stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"), &world,
+                                &error) ||
         !LoadTrajectory(testing::SharedDataPath("ece276a/viconRot1.p"), &vicon, &error)) {
       ADD_FAILURE() << error;
       return rendered;
@@ -93,7 +97,8 @@ const RenderedScene& ViconScene() {
 }
 
 double PairErrorDeg(const VerifiedPair& pair, const QuaternionVector& truth) {
-  const Eigen::Matrix3d R_true = (truth[pair.frame_a].conjugate() * truth[pair.frame_b]).toRotationMatrix();
+  const Eigen::Matrix3d R_true =
+      (truth[pair.frame_a].conjugate() * truth[pair.frame_b]).toRotationMatrix();
   return Eigen::AngleAxisd(R_true.transpose() * pair.R_a_b).angle() / kDegToRad;
 }
 
@@ -104,7 +109,8 @@ void ExpectEveryPairAccurate(const FeatureTracks& tracks, const QuaternionVector
   }
 }
 
-// Every observation's bearing is its pixel's ray, observations sorted, tracks in >= 2 distinct frames.
+// Every observation's bearing is its pixel's ray, observations sorted, tracks in >= 2 distinct
+// frames.
 void ExpectConsistentTracks(const FeatureTracks& tracks) {
   std::vector<std::set<int>> frames_of_track(tracks.num_tracks);
   std::vector<int> observations_of_track(tracks.num_tracks, 0);
@@ -117,7 +123,8 @@ void ExpectConsistentTracks(const FeatureTracks& tracks) {
     ASSERT_LT(o.track, tracks.num_tracks);
     frames_of_track[o.track].insert(o.frame);
     ++observations_of_track[o.track];
-    EXPECT_NEAR((o.bearing_camera - CourseCamera().PixelToRay(o.row_px, o.col_px)).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((o.bearing_camera - CourseCamera().PixelToRay(o.row_px, o.col_px)).norm(), 0.0,
+                1e-12);
   }
   for (int t = 0; t < tracks.num_tracks; ++t) {
     EXPECT_GE(frames_of_track[t].size(), 2u);
@@ -139,9 +146,10 @@ TEST(BuildFeatureTracks, VerifiedPairsMatchTheTruthOnViconMotion) {
   // Every consecutive pair verified, and more.
   EXPECT_GE(tracks.frame_pairs, 60);
   for (int k = 0; k + 1 < num_frames; ++k) {
-    EXPECT_TRUE(std::any_of(tracks.pairs.begin(), tracks.pairs.end(), [&](const VerifiedPair& p) {
-      return p.frame_a == k && p.frame_b == k + 1;
-    })) << "frames " << k << "-" << k + 1;
+    EXPECT_TRUE(
+        std::any_of(tracks.pairs.begin(), tracks.pairs.end(),
+                    [&](const VerifiedPair& p) { return p.frame_a == k && p.frame_b == k + 1; }))
+        << "frames " << k << "-" << k + 1;
   }
   ExpectEveryPairAccurate(tracks, scene.truth);
   ExpectConsistentTracks(tracks);
@@ -160,17 +168,20 @@ TEST(BuildFeatureTracks, ReturningToTheSameViewGivesLoopPairs) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   cv::Mat world;
   std::string error;
-  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"), &world, &error))
+  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
+                                     &world, &error))
       << error;
-  // Yaw 0 -> 100 deg -> 0 over 4 s with a little pitch: the camera leaves its first view and comes back.
+  // Yaw 0 -> 100 deg -> 0 over 4 s with a little pitch: the camera leaves its first view and comes
+  // back.
   Trajectory trajectory;
   for (int k = 0; k <= 400; ++k) {
     const double t_s = k * 0.01;
     const double yaw_rad = 100.0 * kDegToRad * std::sin(kPi * t_s / 4.0);
     const double pitch_rad = 5.0 * kDegToRad * std::sin(2 * kPi * t_s / 4.0);
     trajectory.timestamp_s.push_back(t_s);
-    trajectory.q_world_body.push_back(Eigen::Quaterniond(
-        Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitY())));
+    trajectory.q_world_body.push_back(
+        Eigen::Quaterniond(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
+                           Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitY())));
   }
   RenderedScene scene;
   ASSERT_TRUE(Render(world, trajectory, &scene, &error)) << error;
@@ -191,9 +202,9 @@ TEST(BuildFeatureTracks, ReturningToTheSameViewGivesLoopPairs) {
   // Some track is seen both before and after the excursion.
   std::vector<std::set<int>> frames_of_track(tracks.num_tracks);
   for (const BearingObservation& o : tracks.observations) frames_of_track[o.track].insert(o.frame);
-  EXPECT_TRUE(std::any_of(frames_of_track.begin(), frames_of_track.end(), [](const std::set<int>& frames) {
-    return *frames.begin() <= 3 && *frames.rbegin() >= 37;
-  }));
+  EXPECT_TRUE(std::any_of(
+      frames_of_track.begin(), frames_of_track.end(),
+      [](const std::set<int>& frames) { return *frames.begin() <= 3 && *frames.rbegin() >= 37; }));
 }
 
 TEST(BuildFeatureTracks, UniformWorldGivesNoFeaturesAndDroppedFrames) {
@@ -204,7 +215,7 @@ TEST(BuildFeatureTracks, UniformWorldGivesNoFeaturesAndDroppedFrames) {
                              Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()))};
   RenderedScene scene;
   std::string error;
-  ASSERT_TRUE(Render(world, trajectory, &scene, &error)) << error;  // with pixel noise
+  ASSERT_TRUE(Render(world, trajectory, &scene, &error)) << error;    // with pixel noise
   scene.frames.push_back(cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)));  // and an all-black gray frame
   scene.truth.push_back(scene.truth.back());
   scene.timestamp_s.push_back(scene.timestamp_s.back() + 0.1);
@@ -230,10 +241,12 @@ TEST(BuildFeatureTracks, WrongPriorOnOneFrameGivesNoWrongPairs) {
   QuaternionVector priors = Priors(scene);
   constexpr int kBadFrame = 20;
   priors[kBadFrame] =
-      priors[kBadFrame] * Eigen::Quaterniond(Eigen::AngleAxisd(12.0 * kDegToRad, Eigen::Vector3d(0.3, 1, 0.5).normalized()));
+      priors[kBadFrame] * Eigen::Quaterniond(Eigen::AngleAxisd(
+                              12.0 * kDegToRad, Eigen::Vector3d(0.3, 1, 0.5).normalized()));
   FeatureTracks tracks;
   std::string error;
-  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error))
+  ASSERT_TRUE(
+      BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error))
       << error;
   ExpectEveryPairAccurate(tracks, scene.truth);
   ExpectConsistentTracks(tracks);
@@ -274,11 +287,12 @@ TEST(BuildFeatureTracks, RepetitiveTextureGivesNoWrongPairs) {
   QuaternionVector priors;
   for (size_t k = 0; k < scene.truth.size(); ++k) {
     const double sign = k % 2 == 0 ? 1.0 : -1.0;
-    priors.push_back(scene.truth[k] *
-                     Eigen::Quaterniond(Eigen::AngleAxisd(sign * 0.5 * kDegToRad, Eigen::Vector3d::UnitZ())));
+    priors.push_back(scene.truth[k] * Eigen::Quaterniond(Eigen::AngleAxisd(
+                                          sign * 0.5 * kDegToRad, Eigen::Vector3d::UnitZ())));
   }
   FeatureTracks tracks;
-  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error))
+  ASSERT_TRUE(
+      BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error))
       << error;
   EXPECT_GT(tracks.features_per_frame[0], 50);  // plenty of corners, all alike
   RecordProperty("verified_pairs", tracks.frame_pairs);
@@ -292,17 +306,21 @@ TEST(BuildFeatureTracks, RejectsWrongFrameSizeAndCountNamingThem) {
   QuaternionVector priors(2, Eigen::Quaterniond::Identity());
   FeatureTracks tracks;
   std::string error;
-  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
+  EXPECT_FALSE(
+      BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
   EXPECT_EQ(error, "BuildFeatureTracks: frame 1: expected 240 x 320 pixels, got 120 x 160");
   frames[1] = cv::Mat(240, 320, CV_32FC1, cv::Scalar(0));
-  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
+  EXPECT_FALSE(
+      BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
   EXPECT_NE(error.find("frame 1: expected 8-bit RGB"), std::string::npos) << error;
   priors.pop_back();
-  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
+  EXPECT_FALSE(
+      BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
   EXPECT_EQ(error, "BuildFeatureTracks: 2 frames but 1 orientation priors");
   frames.assign(2, cv::Mat(240, 320, CV_8UC3, cv::Scalar(0)));
   priors.assign(2, Eigen::Quaterniond(0, 0, 0, 0));
-  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
+  EXPECT_FALSE(
+      BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
   EXPECT_EQ(error, "BuildFeatureTracks: orientation prior 0 is zero or not finite");
 }
 
@@ -311,8 +329,8 @@ TEST(BuildFeatureTracks, CancelledStopsWithAnError) {
   const QuaternionVector priors(3, Eigen::Quaterniond::Identity());
   FeatureTracks tracks;
   std::string error;
-  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error,
-                                  [] { return true; }));
+  EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks,
+                                  &error, [] { return true; }));
   EXPECT_EQ(error, "cancelled");
 }
 

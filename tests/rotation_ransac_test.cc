@@ -1,19 +1,17 @@
 #include "vision/rotation_ransac.h"
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 #include <cmath>
 #include <random>
 #include <string>
 #include <vector>
 
-#include <Eigen/Geometry>
-#include <gtest/gtest.h>
-
 namespace orientrack::vision {
 namespace {
 
-double RotationAngleRad(const Eigen::Matrix3d& R) {
-  return Eigen::AngleAxisd(R).angle();
-}
+double RotationAngleRad(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle(); }
 
 Eigen::Matrix3d SomeRotation() {
   return (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) *

@@ -169,8 +169,8 @@ bool FramesFromRecording(const CameraRecording& camera, const stitch::CameraMode
 }
 
 bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::CameraModel& model,
-                        const QuaternionVector& q_world_camera_prior, const FrontEndOptions& options,
-                        FeatureTracks* tracks, std::string* error,
+                        const QuaternionVector& q_world_camera_prior,
+                        const FrontEndOptions& options, FeatureTracks* tracks, std::string* error,
                         const std::function<bool()>& cancelled) {
   if (!options.IsValid(error)) return false;
   if (frames.size() != q_world_camera_prior.size()) {
@@ -196,9 +196,9 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
     }
     const double norm = q_world_camera_prior[k].norm();
     if (!std::isfinite(norm) || norm < 1e-6) {
-      return Fail("BuildFeatureTracks: orientation prior " + std::to_string(k) +
-                      " is zero or not finite",
-                  error);
+      return Fail(
+          "BuildFeatureTracks: orientation prior " + std::to_string(k) + " is zero or not finite",
+          error);
     }
     R_world_camera[k] = q_world_camera_prior[k].normalized().toRotationMatrix();
   }
@@ -215,34 +215,39 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
   });
   if (!detected) return Fail("cancelled", error);
   tracks->features_per_frame.resize(num_frames);
-  for (int k = 0; k < num_frames; ++k) tracks->features_per_frame[k] = static_cast<int>(features[k].size());
+  for (int k = 0; k < num_frames; ++k)
+    tracks->features_per_frame[k] = static_cast<int>(features[k].size());
   tracks->features_time_s = SecondsSince(start);
 
   // Pairs.
   start = std::chrono::steady_clock::now();
   std::vector<detail::FeatureGrid> grids;
   grids.reserve(num_frames);
-  for (int k = 0; k < num_frames; ++k) grids.emplace_back(features[k], model.rows(), model.cols(), kGridCellPx);
+  for (int k = 0; k < num_frames; ++k)
+    grids.emplace_back(features[k], model.rows(), model.cols(), kGridCellPx);
   std::vector<std::pair<int, int>> pairs = detail::SelectFramePairs(R_world_camera, model, options);
-  pairs.erase(std::remove_if(pairs.begin(), pairs.end(),
-                             [&](const std::pair<int, int>& p) {
-                               return static_cast<int>(features[p.first].size()) < options.min_inliers ||
-                                      static_cast<int>(features[p.second].size()) < options.min_inliers;
-                             }),
-              pairs.end());
+  pairs.erase(
+      std::remove_if(pairs.begin(), pairs.end(),
+                     [&](const std::pair<int, int>& p) {
+                       return static_cast<int>(features[p.first].size()) < options.min_inliers ||
+                              static_cast<int>(features[p.second].size()) < options.min_inliers;
+                     }),
+      pairs.end());
   std::vector<PairResult> results(pairs.size());
-  const bool matched = ParallelFor(static_cast<int>(pairs.size()), num_threads, cancelled, [&](int p) {
-    const auto [i, j] = pairs[p];
-    results[p] = VerifyPair(features[i], grids[i], features[j],
-                            R_world_camera[i].transpose() * R_world_camera[j], model, options,
-                            options.ransac_seed + static_cast<uint64_t>(p));
-  });
+  const bool matched =
+      ParallelFor(static_cast<int>(pairs.size()), num_threads, cancelled, [&](int p) {
+        const auto [i, j] = pairs[p];
+        results[p] = VerifyPair(features[i], grids[i], features[j],
+                                R_world_camera[i].transpose() * R_world_camera[j], model, options,
+                                options.ransac_seed + static_cast<uint64_t>(p));
+      });
   if (!matched) return Fail("cancelled", error);
   tracks->pairs_tried = static_cast<int>(pairs.size());
 
   // Tracks: union-find over (frame, feature) nodes joined by verified matches.
   std::vector<int> offset(num_frames + 1, 0);
-  for (int k = 0; k < num_frames; ++k) offset[k + 1] = offset[k] + static_cast<int>(features[k].size());
+  for (int k = 0; k < num_frames; ++k)
+    offset[k + 1] = offset[k] + static_cast<int>(features[k].size());
   std::vector<int> parent(offset[num_frames]);
   std::iota(parent.begin(), parent.end(), 0);
   std::vector<int> verified_pairs_per_frame(num_frames, 0);

@@ -9,13 +9,12 @@
 #ifndef ORIENTRACK_VISION_FEATURE_TRACKS_H_
 #define ORIENTRACK_VISION_FEATURE_TRACKS_H_
 
+#include <Eigen/Core>
 #include <functional>
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 #include "io/recordings.h"
 #include "stitch/camera_model.h"
@@ -24,9 +23,9 @@
 namespace orientrack::vision {
 
 struct BearingObservation {
-  int frame = 0;          // frame index
-  int track = 0;          // track id, 0..num_tracks-1
-  double row_px = 0.0;    // pixel position, continuous, pixel centres at integers (camera_model.h)
+  int frame = 0;        // frame index
+  int track = 0;        // track id, 0..num_tracks-1
+  double row_px = 0.0;  // pixel position, continuous, pixel centres at integers (camera_model.h)
   double col_px = 0.0;
   Eigen::Vector3d bearing_camera = Eigen::Vector3d::UnitX();  // unit ray in the camera frame
 };
@@ -41,12 +40,12 @@ struct VerifiedPair {
   double rms_error_rad = 0.0;  // RMS angle residual of the inliers
   // Inliers / features predicted to lie in the other frame (FrontEndOptions::min_match_fraction).
   double match_fraction = 0.0;
-  bool loop = false;           // see FrontEndOptions::loop_away_angle_deg
+  bool loop = false;  // see FrontEndOptions::loop_away_angle_deg
 };
 
 struct FeatureTracks {
   std::vector<BearingObservation> observations;  // sorted by frame, then track
-  int num_tracks = 0;  // every track has >= 2 observations, in distinct frames
+  int num_tracks = 0;                   // every track has >= 2 observations, in distinct frames
   std::vector<int> features_per_frame;  // corners described per frame
   std::vector<VerifiedPair> pairs;      // sorted by (frame_a, frame_b)
   int pairs_tried = 0;                  // frame pairs matched (overlap test passed)

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -134,10 +133,10 @@ void DetectFrameFeatures(const cv::Mat& frame, const stitch::CameraModel& model,
     pixels.emplace_back(row, col);
   }
   if (keypoints.empty()) return;
-  cv::Ptr<cv::ORB> orb = cv::ORB::create(
-      static_cast<int>(keypoints.size()), 1.2f, /*nlevels=*/1,
-      /*edgeThreshold=*/options.descriptor_patch_px / 2 + 1, /*firstLevel=*/0, /*WTA_K=*/2,
-      cv::ORB::HARRIS_SCORE, /*patchSize=*/options.descriptor_patch_px);
+  cv::Ptr<cv::ORB> orb = cv::ORB::create(static_cast<int>(keypoints.size()), 1.2f, /*nlevels=*/1,
+                                         /*edgeThreshold=*/options.descriptor_patch_px / 2 + 1,
+                                         /*firstLevel=*/0, /*WTA_K=*/2, cv::ORB::HARRIS_SCORE,
+                                         /*patchSize=*/options.descriptor_patch_px);
   cv::Mat descriptors;
   orb->compute(gray, keypoints, descriptors);
   features->pixel_rc.reserve(keypoints.size());

@@ -4,11 +4,10 @@
 #ifndef ORIENTRACK_VISION_FRAME_FEATURES_H_
 #define ORIENTRACK_VISION_FRAME_FEATURES_H_
 
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "stitch/camera_model.h"
 #include "vision/front_end_options.h"
@@ -23,8 +22,9 @@ struct FrameFeatures {
 };
 
 // frame: CV_8UC3 RGB or CV_8UC1 of the model's size (checked by the caller). Shi-Tomasi corners
-// (selected as cv::goodFeaturesToTrack does) above options.min_corner_response, refined by cv::cornerSubPix,
-// described by ORB at the angle of world up (from q_world_camera_prior) in the image.
+// (selected as cv::goodFeaturesToTrack does) above options.min_corner_response, refined by
+// cv::cornerSubPix, described by ORB at the angle of world up (from q_world_camera_prior) in the
+// image.
 void DetectFrameFeatures(const cv::Mat& frame, const stitch::CameraModel& model,
                          const Eigen::Quaterniond& q_world_camera_prior,
                          const FrontEndOptions& options, FrameFeatures* features);

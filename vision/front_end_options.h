@@ -24,7 +24,8 @@ struct FrontEndOptions {
   // Guided-matching window around the position the orientation priors predict [px], > 0:
   // covers the priors' relative error (1-3 deg is 5-16 px of the course camera). Default 24.
   double search_radius_px = 24.0;
-  // Largest Hamming distance of an accepted descriptor match [bits of 256], in [1, 256]. Default 80.
+  // Largest Hamming distance of an accepted descriptor match [bits of 256], in [1, 256].
+  // Default 80.
   int max_descriptor_distance = 80;
   // Lowe's ratio: best / second-best descriptor distance within the window must be below it,
   // in (0, 1]. Default 0.85.

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-
 #include <opencv2/core/hal/hal.hpp>
 
 namespace orientrack::vision::detail {
@@ -22,8 +21,10 @@ FeatureGrid::FeatureGrid(const FrameFeatures& features, int rows, int cols, doub
   std::vector<int> cell_of(features.size());
   cell_start_.assign(num_cells + 1, 0);
   for (size_t k = 0; k < features.size(); ++k) {
-    const int r = std::clamp(static_cast<int>(features.pixel_rc[k].x() / cell_px_), 0, grid_rows_ - 1);
-    const int c = std::clamp(static_cast<int>(features.pixel_rc[k].y() / cell_px_), 0, grid_cols_ - 1);
+    const int r =
+        std::clamp(static_cast<int>(features.pixel_rc[k].x() / cell_px_), 0, grid_rows_ - 1);
+    const int c =
+        std::clamp(static_cast<int>(features.pixel_rc[k].y() / cell_px_), 0, grid_cols_ - 1);
     cell_of[k] = r * grid_cols_ + c;
     ++cell_start_[cell_of[k] + 1];
   }
@@ -42,9 +43,11 @@ FeatureGrid::FeatureGrid(const FrameFeatures& features, int rows, int cols, doub
 
 void FeatureGrid::Query(double row, double col, double radius_px, std::vector<int>* found) const {
   const int r0 = std::max(0, static_cast<int>(std::floor((row - radius_px) / cell_px_)));
-  const int r1 = std::min(grid_rows_ - 1, static_cast<int>(std::floor((row + radius_px) / cell_px_)));
+  const int r1 =
+      std::min(grid_rows_ - 1, static_cast<int>(std::floor((row + radius_px) / cell_px_)));
   const int c0 = std::max(0, static_cast<int>(std::floor((col - radius_px) / cell_px_)));
-  const int c1 = std::min(grid_cols_ - 1, static_cast<int>(std::floor((col + radius_px) / cell_px_)));
+  const int c1 =
+      std::min(grid_cols_ - 1, static_cast<int>(std::floor((col + radius_px) / cell_px_)));
   const float radius_squared = static_cast<float>(radius_px * radius_px);
   const float row_f = static_cast<float>(row), col_f = static_cast<float>(col);
   for (int r = r0; r <= r1; ++r) {
@@ -98,10 +101,13 @@ void MatchGuided(const FrameFeatures& a, const FeatureGrid& grid_a, const FrameF
     }
   }
   for (size_t i = 0; i < a.size(); ++i) {
-    if (best_b_for_a[i].second >= 0) matches->emplace_back(static_cast<int>(i), best_b_for_a[i].second);
+    if (best_b_for_a[i].second >= 0)
+      matches->emplace_back(static_cast<int>(i), best_b_for_a[i].second);
   }
   std::sort(matches->begin(), matches->end(),
-            [](const std::pair<int, int>& x, const std::pair<int, int>& y) { return x.second < y.second; });
+            [](const std::pair<int, int>& x, const std::pair<int, int>& y) {
+              return x.second < y.second;
+            });
 }
 
 }  // namespace orientrack::vision::detail

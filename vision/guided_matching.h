@@ -3,11 +3,10 @@
 #ifndef ORIENTRACK_VISION_GUIDED_MATCHING_H_
 #define ORIENTRACK_VISION_GUIDED_MATCHING_H_
 
-#include <utility>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <utility>
+#include <vector>
 
 #include "stitch/camera_model.h"
 #include "vision/frame_features.h"
@@ -28,7 +27,6 @@ class FeatureGrid {
   std::vector<int> cell_start_;
   std::vector<int> index_;        // feature index per entry
   std::vector<float> row_, col_;  // its pixel, per entry
-
 };
 
 struct GuidedMatchOptions {

@@ -51,9 +51,9 @@ double PredictedOverlap(const Eigen::Matrix3d& R_a_b, const stitch::CameraModel&
   return Overlap(R_a_b, model, GridRays(model));
 }
 
-std::vector<std::pair<int, int>> SelectFramePairs(const std::vector<Eigen::Matrix3d>& R_world_camera,
-                                                  const stitch::CameraModel& model,
-                                                  const FrontEndOptions& options) {
+std::vector<std::pair<int, int>> SelectFramePairs(
+    const std::vector<Eigen::Matrix3d>& R_world_camera, const stitch::CameraModel& model,
+    const FrontEndOptions& options) {
   const int num_frames = static_cast<int>(R_world_camera.size());
   const std::vector<Eigen::Vector3d> rays = GridRays(model);
   // Optical axes further apart than the image diagonal's angle cannot overlap.

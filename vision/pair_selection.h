@@ -2,11 +2,10 @@
 #ifndef ORIENTRACK_VISION_PAIR_SELECTION_H_
 #define ORIENTRACK_VISION_PAIR_SELECTION_H_
 
-#include <utility>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <utility>
+#include <vector>
 
 #include "stitch/camera_model.h"
 #include "vision/front_end_options.h"
@@ -21,9 +20,9 @@ double PredictedOverlap(const Eigen::Matrix3d& R_a_b, const stitch::CameraModel&
 // frames with PredictedOverlap >= options.min_overlap the best-overlapping one per time-gap class
 // [2^k, 2^(k+1)) frames, largest gaps first, up to options.max_pairs_per_frame in all.
 // R_world_camera[k]: prior orientation of frame k.
-std::vector<std::pair<int, int>> SelectFramePairs(const std::vector<Eigen::Matrix3d>& R_world_camera,
-                                                  const stitch::CameraModel& model,
-                                                  const FrontEndOptions& options);
+std::vector<std::pair<int, int>> SelectFramePairs(
+    const std::vector<Eigen::Matrix3d>& R_world_camera, const stitch::CameraModel& model,
+    const FrontEndOptions& options);
 
 // True when between frames i < j some frame's optical axis is more than away_angle_rad from
 // frame i's (the camera looked away and came back).

@@ -1,12 +1,11 @@
 #include "vision/rotation_ransac.h"
 
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
-
-#include <Eigen/Geometry>
-#include <Eigen/SVD>
 
 namespace orientrack::vision {
 namespace {
@@ -80,7 +79,8 @@ bool RotationRansacOptions::IsValid(std::string* error) const {
   if (!(threshold_rad > 0.0) || !std::isfinite(threshold_rad)) {
     return OptionFail("threshold_rad", threshold_rad, "must be > 0", error);
   }
-  if (max_iterations < 1) return OptionFail("max_iterations", max_iterations, "must be >= 1", error);
+  if (max_iterations < 1)
+    return OptionFail("max_iterations", max_iterations, "must be >= 1", error);
   if (min_iterations < 1 || min_iterations > max_iterations) {
     return OptionFail("min_iterations", min_iterations, "must be in [1, max_iterations]", error);
   }
@@ -119,9 +119,9 @@ bool SolveRotationFromBearings(const std::vector<Eigen::Vector3d>& bearings_a,
     used = &all;
   }
   if (used->size() < 2) {
-    return Fail("SolveRotationFromBearings: need >= 2 correspondences, got " +
-                    std::to_string(used->size()),
-                error);
+    return Fail(
+        "SolveRotationFromBearings: need >= 2 correspondences, got " + std::to_string(used->size()),
+        error);
   }
   std::vector<Eigen::Vector3d> a, b;
   std::vector<int> local(used->size());
@@ -226,8 +226,8 @@ bool EstimateRotationRansac(const std::vector<Eigen::Vector3d>& bearings_a,
       if (p_good_sample >= 1.0) {
         needed = 0;
       } else if (p_good_sample > 0.0) {
-        needed = static_cast<int>(std::ceil(std::log(1.0 - options.confidence) /
-                                            std::log(1.0 - p_good_sample)));
+        needed = static_cast<int>(
+            std::ceil(std::log(1.0 - options.confidence) / std::log(1.0 - p_good_sample)));
       }
     }
   }
@@ -258,7 +258,8 @@ bool EstimateRotationRansac(const std::vector<Eigen::Vector3d>& bearings_a,
     for (int irls = 0; irls < options.robust_iterations; ++irls) {
       for (size_t m = 0; m < inliers.size(); ++m) {
         // |a x R b| is the sine of the angle: the angle itself at inlier sizes.
-        const double e = a[inliers[m]].cross(best_R * b[inliers[m]]).norm() / options.robust_scale_rad;
+        const double e =
+            a[inliers[m]].cross(best_R * b[inliers[m]]).norm() / options.robust_scale_rad;
         weights[m] = 1.0 / (1.0 + e * e);
       }
       Eigen::Matrix3d R;

@@ -4,11 +4,10 @@
 #ifndef ORIENTRACK_VISION_ROTATION_RANSAC_H_
 #define ORIENTRACK_VISION_ROTATION_RANSAC_H_
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace orientrack::vision {
 
@@ -28,14 +27,16 @@ struct RotationRansacOptions {
   // Inlier threshold on the angle between bearing_a and R_a_b * bearing_b [rad], > 0.
   // Default 0.0065 rad (about 2 pixels of the course camera).
   double threshold_rad = 0.0065;
-  int max_iterations = 500;   // hypotheses drawn at most, >= 1. Default 500.
-  int min_iterations = 10;    // hypotheses drawn at least, in [1, max_iterations]. Default 10.
-  // Probability that one all-inlier sample was drawn, for the adaptive stop, in (0, 1). Default 0.999.
+  int max_iterations = 500;  // hypotheses drawn at most, >= 1. Default 500.
+  int min_iterations = 10;   // hypotheses drawn at least, in [1, max_iterations]. Default 10.
+  // Probability that one all-inlier sample was drawn, for the adaptive stop, in (0, 1). Default
+  // 0.999.
   double confidence = 0.999;
   // The two bearings of a sample must be at least this far apart [rad], > 0: closer pairs fix
   // the rotation about their common direction badly. Default 0.02 rad (about 6 pixels).
   double min_sample_separation_rad = 0.02;
-  int refine_iterations = 3;  // least-squares refits on the inliers (then re-scoring), >= 0. Default 3.
+  int refine_iterations =
+      3;  // least-squares refits on the inliers (then re-scoring), >= 0. Default 3.
   // Scale of the Cauchy weights 1 / (1 + (angle / scale)^2) of the final refits on the inliers
   // [rad], >= 0; 0 = plain least squares. Default 0.0016 rad (about half a pixel).
   double robust_scale_rad = 0.0016;
@@ -47,9 +48,9 @@ struct RotationRansacOptions {
 
 struct RotationRansacResult {
   Eigen::Matrix3d R_a_b = Eigen::Matrix3d::Identity();  // refined on the inliers
-  std::vector<int> inliers;   // indices into the bearings, ascending
-  int iterations = 0;         // hypotheses drawn
-  double rms_error_rad = 0.0; // RMS angle residual over the inliers
+  std::vector<int> inliers;                             // indices into the bearings, ascending
+  int iterations = 0;                                   // hypotheses drawn
+  double rms_error_rad = 0.0;                           // RMS angle residual over the inliers
 };
 
 // RANSAC over two-point samples (an exact two-point solution each), scored by inlier count,
