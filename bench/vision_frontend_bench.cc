@@ -100,7 +100,7 @@ int Run() {
   if (!options.IsValid(&error)) return FailOptions("vision_frontend_bench", error);
   std::printf("%-26s %-3s %6s %7s %6s %6s %5s %6s %6s %6s %5s %6s %8s %8s %8s %7s %7s %7s %8s\n",
               "photo", "rec", "frames", "feat/fr", "tried", "pairs", "loops", "inl_r", "tracks",
-              "len", "confl", "drop", "med_deg", "p95_deg", "max_deg", "feat_s", "match_s",
+              "len", "confl", "drop", "med_deg", "p95_deg", "max_deg", "feat_s", "match_s", "cpu_s",
               "render_s");
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
     cv::Mat world;
