@@ -207,8 +207,7 @@ int Run() {
       mean_features /= std::max<size_t>(1, tracks.features_per_frame.size());
       std::printf(
           "%-26s %-3s %6zu %7.1f %6d %6d %5d %6.3f %6d %6.2f %5d %6zu %8.4f %8.4f %8.4f %7.3f "
-          "%7.3f "
-          "%8.2f\n",
+          "%7.3f %7.3f %8.2f\n",
           photo.c_str(), recording.c_str(), frames.size(), mean_features, tracks.pairs_tried,
           tracks.frame_pairs, tracks.loop_pairs, tracks.inlier_ratio, tracks.num_tracks,
           tracks.num_tracks > 0
@@ -216,7 +215,7 @@ int Run() {
               : 0.0,
           tracks.conflicting_tracks, tracks.frames_dropped.size(), Percentile(errors_deg, 0.5),
           Percentile(errors_deg, 0.95), Percentile(errors_deg, 1.0), best_features_s,
-          best_matching_s, render_report.render_time_s);
+          best_matching_s, best_cpu_s, render_report.render_time_s);
       std::fflush(stdout);
     }
   }
