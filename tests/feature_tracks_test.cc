@@ -164,6 +164,35 @@ TEST(BuildFeatureTracks, VerifiedPairsMatchTheTruthOnViconMotion) {
   EXPECT_EQ(static_cast<int>(tracks.features_per_frame.size()), num_frames);
 }
 
+TEST(BuildFeatureTracks, SameTracksWithOneOrTwoThreads) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  const RenderedScene& scene = ViconScene();
+  ASSERT_GE(scene.frames.size(), 40u);
+  FrontEndOptions options;
+  FeatureTracks one, two;
+  std::string error;
+  options.num_threads = 1;
+  ASSERT_TRUE(
+      BuildFeatureTracks(scene.frames, CourseCamera(), Priors(scene), options, &one, &error))
+      << error;
+  options.num_threads = 2;
+  ASSERT_TRUE(
+      BuildFeatureTracks(scene.frames, CourseCamera(), Priors(scene), options, &two, &error))
+      << error;
+  ASSERT_EQ(one.num_tracks, two.num_tracks);
+  ASSERT_EQ(one.observations.size(), two.observations.size());
+  for (size_t k = 0; k < one.observations.size(); ++k) {
+    EXPECT_EQ(one.observations[k].frame, two.observations[k].frame);
+    EXPECT_EQ(one.observations[k].track, two.observations[k].track);
+    EXPECT_EQ(one.observations[k].row_px, two.observations[k].row_px);
+    EXPECT_EQ(one.observations[k].col_px, two.observations[k].col_px);
+  }
+  ASSERT_EQ(one.pairs.size(), two.pairs.size());
+  for (size_t k = 0; k < one.pairs.size(); ++k) {
+    EXPECT_TRUE(one.pairs[k].R_a_b.isApprox(two.pairs[k].R_a_b, 0.0));
+  }
+}
+
 TEST(BuildFeatureTracks, ReturningToTheSameViewGivesLoopPairs) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   cv::Mat world;
