@@ -20,10 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "io/cli.h"
 #include "io/load.h"
-#include "stitch/camera_frames.h"
+#include "io/camera_files.h"
 #include "stitch/simulator.h"
+#include "tools/cli.h"
 #include "tools/tool_flags.h"
 #include "vision/feature_tracks.h"
 
@@ -123,11 +123,11 @@ int Run() {
                                      : FLAGS_cache_dir + "/" + photo + "_" + recording + "_" +
                                            std::to_string(FLAGS_rate_hz) + "_" +
                                            std::to_string(FLAGS_noise_std) + ".p";
-      if (cached.empty() || !stitch::LoadCameraFrames(cached, &camera, &error)) {
+      if (cached.empty() || !LoadCameraFrames(cached, &camera, &error)) {
         if (!stitch::RenderCameraFrames(world, vicon, render, &camera, &render_report, &error)) {
           return Fail("vision_frontend_bench", error);
         }
-        if (!cached.empty() && !stitch::WriteCameraPickle(cached, camera, &error)) {
+        if (!cached.empty() && !WriteCameraPickle(cached, camera, &error)) {
           return Fail("vision_frontend_bench", error);
         }
       }

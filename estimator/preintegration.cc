@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "manifold/quaternion.h"
+#include "core/quaternion.h"
+#include "core/units.h"
 
 namespace orientrack {
 namespace {
@@ -73,6 +74,11 @@ std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const Estimat
             : 0;
   }
   return nodes;
+}
+
+double GyroBlindIntervalS(const NodeSegment& node) {
+  return node.in_gyro_dropout ? std::max(node.longest_interval_s, node.duration_s)
+                              : node.longest_interval_s;
 }
 
 const Eigen::Matrix<double, 9, 9>& GyroErrorBasis() {

@@ -1,26 +1,32 @@
 // render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10]
-//   [--noise_std=1.5] [--seed=1]
-// Simulates the course's camera along a trajectory from an equirectangular photograph. --out
-// ending in '/' or naming an existing folder gets PNG frames plus timestamps.csv instead.
+//   [--noise_std=0] [--seed=1] [--camera_rotation_deg=0,0,0] [--time_offset_s=0] [--exposure_s=0]
+// Simulates the course's camera along a trajectory from an equirectangular photograph, optionally
+// turned against the body, on its own clock and with motion blur. --out ending in '/' or naming
+// an existing folder gets PNG frames plus timestamps.csv instead.
 #include <sys/stat.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include <gflags/gflags.h>
 
-#include "tools/tool_flags.h"
-#include "io/cli.h"
-#include "io/interrupt.h"
+#include "io/camera_files.h"
 #include "io/json.h"
 #include "io/load.h"
-#include "stitch/camera_frames.h"
 #include "stitch/simulator.h"
+#include "tools/cli.h"
+#include "tools/interrupt.h"
+#include "tools/tool_flags.h"
 
 DEFINE_string(world, "", "equirectangular world photograph (2:1)");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
-DEFINE_string(out, "", "output camN.p, or a folder (ending in / or existing) for PNGs");
+DEFINE_string(out, "",
+              "output camN.p (a protocol 4 pickle, loaded by Python 3's pickle.load), or a folder "
+              "(ending in / or existing) for PNGs and timestamps.csv");
 DEFINE_double(rate_hz, 10.0, "frame rate [Hz]");
 DEFINE_double(noise_std, 0.0, "Gaussian pixel noise, standard deviation [8-bit levels]");
 DEFINE_uint64(seed, 1, "noise seed");
@@ -32,6 +38,19 @@ DEFINE_double(hfov_deg, 60.0, "horizontal field of view [deg]");
 DEFINE_double(vfov_deg, 45.0, "vertical field of view [deg] (equiangular)");
 DEFINE_double(focal_length_px, 0.0, "pinhole focal length [px]; 0: from --hfov_deg");
 DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
+DEFINE_string(camera_rotation_deg, "0,0,0",
+              "rig rotation R_body_camera as a rotation vector rx,ry,rz [deg] in the body frame "
+              "(the camera turned against the body: R_world_camera = R_world_body * "
+              "R_body_camera); angle (norm) below 180");
+DEFINE_double(time_offset_s, 0.0,
+              "camera clock minus trajectory clock [s], |offset| <= 10: the frame captured at "
+              "trajectory time t is stamped t + offset");
+DEFINE_double(exposure_s, 0.0,
+              "exposure [s] for motion blur, in [0, 1) and below 1 / rate_hz: each frame is the "
+              "mean of sub-views over the exposure centred on its instant; only instants whose "
+              "whole exposure lies in the trajectory get a frame; 0 = no blur");
+DEFINE_int32(exposure_subviews, 0,
+             "sub-views per exposed frame, 0 = automatic (at most 0.5 px apart, at most 64)");
 
 namespace orientrack {
 namespace {
@@ -41,6 +60,18 @@ constexpr char kTool[] = "render_camera_frames";
 bool IsDirectory(const std::string& path) {
   struct stat info;
   return stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode);
+}
+
+// "rx,ry,rz": three finite numbers.
+bool ParseVector3(const std::string& text, Eigen::Vector3d* vector) {
+  const std::vector<std::string> parts = SplitCommaList(text);
+  if (parts.size() != 3) return false;
+  for (int i = 0; i < 3; ++i) {
+    char* end = nullptr;
+    (*vector)[i] = std::strtod(parts[i].c_str(), &end);
+    if (parts[i].empty() || *end != '\0' || !std::isfinite((*vector)[i])) return false;
+  }
+  return true;
 }
 
 int Run() {
@@ -61,6 +92,13 @@ int Run() {
   options.seed = FLAGS_seed;
   options.supersampling = FLAGS_supersampling;
   options.num_threads = FLAGS_num_threads;
+  if (!ParseVector3(FLAGS_camera_rotation_deg, &options.camera_rotation_deg)) {
+    return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
+                    "must be three finite numbers rx,ry,rz [deg]");
+  }
+  options.time_offset_s = FLAGS_time_offset_s;
+  options.exposure_s = FLAGS_exposure_s;
+  options.exposure_subviews = FLAGS_exposure_subviews;
   std::string error;
   if (!options.camera.IsValid(&error) || !options.IsValid(&error)) {
     return FailOptions(kTool, error);
@@ -85,26 +123,40 @@ int Run() {
   };
   CameraRecording camera;
   stitch::RenderReport report;
+  options.cancelled = InterruptRequested;
   if (!stitch::RenderCameraFrames(world, trajectory, options, &camera, &report, &error)) {
+    if (InterruptRequested()) return FailInterrupted(kTool);
+    // Name the file the problem is in: "trajectory: ..." is about --trajectory.
+    const std::string kTrajectoryPrefix = "trajectory: ";
+    if (error.compare(0, kTrajectoryPrefix.size(), kTrajectoryPrefix) == 0) {
+      return Fail(kTool, FLAGS_trajectory + ": " + error.substr(kTrajectoryPrefix.size()));
+    }
     return Fail(kTool, FLAGS_world + ": " + error);
   }
-  if (InterruptRequested()) return Fail(kTool, "interrupted; no output written");
+  if (InterruptRequested()) return FailInterrupted(kTool);
   const bool folder = FLAGS_out.back() == '/' || IsDirectory(FLAGS_out);
-  if (folder ? !stitch::WriteCameraFolder(FLAGS_out, camera, &error)
-             : !stitch::WriteCameraPickle(FLAGS_out, camera, &error)) {
+  if (folder ? !WriteCameraFolder(FLAGS_out, camera, &error)
+             : !WriteCameraPickle(FLAGS_out, camera, &error)) {
     return Fail(kTool, error);
   }
-  JsonObject summary;
-  summary.Add("world", FLAGS_world)
-      .Add("trajectory", FLAGS_trajectory)
-      .Add("out", FLAGS_out)
-      .Add("format", folder ? "png_folder" : "pickle")
-      .Add("frames", report.frames)
-      .Add("rate_hz", options.rate_hz)
-      .Add("noise_std", options.noise_std)
-      .Add("supersampling", report.supersampling)
-      .Add("render_time_s", report.render_time_s);
-  std::printf("%s\n", summary.ToString(/*one_line=*/true).c_str());
+  nlohmann::ordered_json summary;
+  summary["world"] = FLAGS_world;
+  summary["trajectory"] = FLAGS_trajectory;
+  summary["out"] = FLAGS_out;
+  summary["format"] = folder ? "png_folder" : "pickle";
+  summary["frames"] = report.frames;
+  summary["rate_hz"] = options.rate_hz;
+  summary["noise_std"] = options.noise_std;
+  summary["supersampling"] = report.supersampling;
+  summary["camera_rotation_deg"] = {options.camera_rotation_deg.x(), options.camera_rotation_deg.y(),
+                                    options.camera_rotation_deg.z()};
+  summary["time_offset_s"] = options.time_offset_s;
+  summary["exposure_s"] = options.exposure_s;
+  summary["max_subviews"] = report.max_subviews;
+  summary["mean_subviews"] = report.mean_subviews;
+  summary["frames_at_subview_cap"] = report.frames_at_subview_cap;
+  summary["render_time_s"] = report.render_time_s;
+  std::printf("%s\n", JsonToText(summary, /*one_line=*/true).c_str());
   return 0;
 }
 
@@ -115,7 +167,8 @@ int main(int argc, char** argv) {
   orientrack::ParseToolFlags(
       "render_camera_frames",
       "render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10] "
-      "[--noise_std=1.5] [--seed=1]",
+      "[--noise_std=0] [--seed=1] [--camera_rotation_deg=0,0,0] [--time_offset_s=0] "
+      "[--exposure_s=0]",
       "/render_camera_frames.cc", &argc, &argv);
   return orientrack::RunTool("render_camera_frames", [] { return orientrack::Run(); });
 }

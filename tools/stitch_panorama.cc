@@ -9,14 +9,15 @@
 
 #include <gflags/gflags.h>
 
-#include "tools/tool_flags.h"
-#include "io/atomic_file.h"
-#include "io/cli.h"
-#include "io/interrupt.h"
+#include "core/atomic_file.h"
+#include "io/camera_files.h"
 #include "io/json.h"
 #include "io/load.h"
 #include "stitch/camera_frames.h"
 #include "stitch/stitcher.h"
+#include "tools/cli.h"
+#include "tools/interrupt.h"
+#include "tools/tool_flags.h"
 
 DEFINE_string(cam, "", "camera frames: camN.p, or a folder of images with timestamps.csv");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
@@ -67,7 +68,7 @@ int Run() {
 
   const auto read_start = std::chrono::steady_clock::now();
   CameraRecording camera;
-  if (!stitch::LoadCameraFrames(FLAGS_cam, &camera, &error)) return Fail(kTool, error);
+  if (!LoadCameraFrames(FLAGS_cam, &camera, &error)) return Fail(kTool, error);
   if (camera.source.empty()) camera.source = FLAGS_cam;
   Trajectory trajectory;
   if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
@@ -90,7 +91,9 @@ int Run() {
   };
   cv::Mat panorama;
   stitch::StitchReport report;
+  options.cancelled = InterruptRequested;
   if (!stitch::StitchPanorama(camera, trajectory, options, &panorama, &report, &error)) {
+    if (InterruptRequested()) return FailInterrupted(kTool);
     // Errors about the recording already name it; the others get the file prepended.
     return Fail(kTool, error.rfind(camera.source, 0) == 0 ? error : camera.source + ": " + error);
   }
@@ -99,29 +102,30 @@ int Run() {
                  kTool, static_cast<long long>(report.frames_skipped),
                  static_cast<long long>(report.frames));
   }
-  if (InterruptRequested()) return Fail(kTool, "interrupted; no output written");
+  if (InterruptRequested()) return FailInterrupted(kTool);
   if (!stitch::WritePanoramaPng(FLAGS_out, panorama, &error)) return Fail(kTool, error);
 
-  JsonObject summary;
-  summary.Add("cam", FLAGS_cam)
-      .Add("trajectory", FLAGS_trajectory)
-      .Add("out", FLAGS_out)
-      .Add("projection", stitch::PanoramaProjectionName(options.projection))
-      .Add("blend", stitch::BlendModeName(options.blend))
-      .Add("width_px", report.width_px)
-      .Add("height_px", report.height_px)
-      .Add("frames", report.frames_used)
-      .Add("frames_total", report.frames)
-      .Add("frames_skipped", report.frames_skipped)
-      .Add("megapixels", report.megapixels)
-      .Add("covered_fraction", report.covered_fraction)
-      .Add("read_time_s", read_time_s)
-      .Add("stitch_time_s", report.stitch_time_s)
-      .Add("megapixels_per_s", report.stitch_time_s > 0 ? report.megapixels / report.stitch_time_s : 0.0);
-  const std::string line = summary.ToString(/*one_line=*/true);
+  nlohmann::ordered_json summary;
+  summary["cam"] = FLAGS_cam;
+  summary["trajectory"] = FLAGS_trajectory;
+  summary["out"] = FLAGS_out;
+  summary["projection"] = stitch::PanoramaProjectionName(options.projection);
+  summary["blend"] = stitch::BlendModeName(options.blend);
+  summary["width_px"] = report.width_px;
+  summary["height_px"] = report.height_px;
+  summary["frames"] = report.frames_used;
+  summary["frames_total"] = report.frames;
+  summary["frames_skipped"] = report.frames_skipped;
+  summary["megapixels"] = report.megapixels;
+  summary["covered_fraction"] = report.covered_fraction;
+  summary["read_time_s"] = read_time_s;
+  summary["stitch_time_s"] = report.stitch_time_s;
+  summary["megapixels_per_s"] =
+      report.stitch_time_s > 0 ? report.megapixels / report.stitch_time_s : 0.0;
+  const std::string line = JsonToText(summary, /*one_line=*/true);
   std::printf("%s\n", line.c_str());
   if (!FLAGS_summary.empty() &&
-      !WriteFileAtomically(FLAGS_summary, summary.ToString(/*one_line=*/false) + "\n", &error)) {
+      !WriteFileAtomically(FLAGS_summary, JsonToText(summary, /*one_line=*/false) + "\n", &error)) {
     return Fail(kTool, error);
   }
   return 0;

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <thread>
 
+#include "core/camera_frames.h"
 #include "stitch/camera_frames.h"
 #include "vision/frame_features.h"
 #include "vision/guided_matching.h"
@@ -163,7 +164,7 @@ bool FramesFromRecording(const CameraRecording& camera, const stitch::CameraMode
   frames->assign(count, cv::Mat());
   for (int64_t k = 0; k < count; ++k) {
     (*frames)[k].create(model.rows(), model.cols(), CV_8UC3);
-    stitch::detail::ExtractFrames(camera.frames, k, {(*frames)[k].data}, 0, model.rows());
+    ExtractFrames(camera.frames, k, {(*frames)[k].data}, 0, model.rows());
   }
   return true;
 }

@@ -16,7 +16,7 @@
 #include <utility>
 #include <vector>
 
-#include "io/recordings.h"
+#include "core/recordings.h"
 #include "stitch/camera_model.h"
 #include "vision/front_end_options.h"
 

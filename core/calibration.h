@@ -18,13 +18,13 @@
 // - fewer samples than the static detector's window needs is an error.
 // Static period: the detector (DetectStaticPeriod) runs on bias-free data, so raw counts are first
 // scaled with the nominal sensitivities (a standard deviation does not depend on the bias).
-#ifndef ORIENTRACK_IO_CALIBRATION_H_
-#define ORIENTRACK_IO_CALIBRATION_H_
+#ifndef ORIENTRACK_CORE_CALIBRATION_H_
+#define ORIENTRACK_CORE_CALIBRATION_H_
 
 #include <Eigen/Core>
 #include <string>
 
-#include "io/recordings.h"
+#include "core/recordings.h"
 
 namespace orientrack {
 
@@ -57,7 +57,6 @@ struct SensorDescription {
 
 // Intervals longer than this many median intervals count as gaps.
 constexpr double kGapFactor = 5.0;
-constexpr double kStandardGravityMS2 = 9.80665;
 
 // Built-in presets: "ece276a" (the course's board) and "si" (already rad/s and m/s^2).
 // Returns false for an unknown name.
@@ -100,9 +99,11 @@ struct CalibrationReport {
   size_t samples_in = 0;  // samples in the file
   // Biases in counts, file row order (ece276a: Ax Ay Az Wz Wx Wy); for "si": zeros.
   Eigen::Matrix<double, 6, 1> bias_counts = Eigen::Matrix<double, 6, 1>::Zero();
-  // The gyro offset removed, body frame: for "si" the static mean; for raw sensors the bias
-  // counts times the nominal scale (the zero-rate level).
-  Eigen::Vector3d gyro_bias_rad_s = Eigen::Vector3d::Zero();
+  // The gyro's zero-rate level, removed from every sample, body frame: for raw sensors the bias
+  // counts times the nominal scale (the ADC's reading at zero rate: about 6.3 rad/s on the course
+  // board); for "si" the static-period mean. Not a bias estimate: the estimator's residual gyro
+  // bias (EstimatorResult::gyro_bias_knots_rad_s) is what is left after it.
+  Eigen::Vector3d gyro_zero_rate_level_rad_s = Eigen::Vector3d::Zero();
   // Mean calibrated accel over the static period (raw sensors: (0, 0, 1) up to the x/y residual).
   Eigen::Vector3d gravity_imu_g = Eigen::Vector3d::UnitZ();
   size_t duplicates_dropped = 0;
@@ -137,4 +138,4 @@ struct CalibrationReport {
 
 }  // namespace orientrack
 
-#endif  // ORIENTRACK_IO_CALIBRATION_H_
+#endif  // ORIENTRACK_CORE_CALIBRATION_H_
