@@ -20,8 +20,9 @@
 #include <string>
 #include <vector>
 
-#include "io/load.h"
+#include "core/units.h"
 #include "io/camera_files.h"
+#include "io/load.h"
 #include "stitch/simulator.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
@@ -56,9 +57,6 @@ DEFINE_int32(repeats, 1, "front-end runs (the fastest is reported)");
 
 namespace orientrack {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
 
 // Truth * slow drift, rotated by a constant heading: the error an IMU-only solve makes.
 QuaternionVector PerturbedPriors(const QuaternionVector& truth, const std::vector<double>& t_s) {

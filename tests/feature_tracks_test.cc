@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/units.h"
 #include "io/load.h"
 #include "stitch/simulator.h"
 #include "tests/test_data.h"
@@ -17,8 +18,6 @@
 namespace orientrack::vision {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
 // Verified relative rotations against the truth (one pixel of the course camera is 0.19 deg).
 constexpr double kPairToleranceDeg = 0.1;
 
@@ -360,7 +359,7 @@ TEST(BuildFeatureTracks, CancelledStopsWithAnError) {
   std::string error;
   EXPECT_FALSE(BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks,
                                   &error, [] { return true; }));
-  EXPECT_EQ(error, "cancelled");
+  EXPECT_EQ(error, "interrupted");
 }
 
 TEST(FrontEndOptions, InvalidFieldsAreNamedWithValueAndRule) {

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "core/camera_frames.h"
+#include "core/units.h"
 #include "stitch/camera_frames.h"
 #include "vision/frame_features.h"
 #include "vision/guided_matching.h"
@@ -19,7 +20,6 @@
 namespace orientrack::vision {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kGridCellPx = 16.0;
 
 bool Fail(const std::string& message, std::string* error) {
@@ -35,7 +35,7 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 // stopping early once stop() is true; stop is called under a lock (cancellation callbacks need
 // not be thread-safe).
 template <typename Work>
-bool ParallelFor(int count, int num_threads, const std::function<bool()>& cancelled, Work work) {
+bool ParallelFor(int count, int num_threads, const CancelledCallback& cancelled, Work work) {
   std::atomic<int> next{0};
   std::atomic<bool> stopped{false};
   std::mutex cancel_mutex;
@@ -107,7 +107,7 @@ PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid&
   match.ratio = options.ratio_test;
   match.min_distance_margin = options.min_distance_margin;
   Eigen::Matrix3d R_a_b = R_a_b_prior;
-  const double max_prior_deviation_rad = options.max_prior_deviation_deg * kPi / 180.0;
+  const double max_prior_deviation_rad = options.max_prior_deviation_deg * kDegToRad;
   std::vector<std::pair<int, int>> matches;
   for (int stage = 0; stage < 2; ++stage) {
     detail::MatchGuided(a, grid_a, b, R_a_b, model, match, &matches);
@@ -172,7 +172,7 @@ bool FramesFromRecording(const CameraRecording& camera, const stitch::CameraMode
 bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::CameraModel& model,
                         const QuaternionVector& q_world_camera_prior,
                         const FrontEndOptions& options, FeatureTracks* tracks, std::string* error,
-                        const std::function<bool()>& cancelled) {
+                        const CancelledCallback& cancelled) {
   if (!options.IsValid(error)) return false;
   if (frames.size() != q_world_camera_prior.size()) {
     return Fail("BuildFeatureTracks: " + std::to_string(frames.size()) + " frames but " +
@@ -214,7 +214,7 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
   const bool detected = ParallelFor(num_frames, num_threads, cancelled, [&](int k) {
     detail::DetectFrameFeatures(frames[k], model, q_world_camera_prior[k], options, &features[k]);
   });
-  if (!detected) return Fail("cancelled", error);
+  if (!detected) return Fail("interrupted", error);
   tracks->features_per_frame.resize(num_frames);
   for (int k = 0; k < num_frames; ++k)
     tracks->features_per_frame[k] = static_cast<int>(features[k].size());
@@ -242,7 +242,7 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
                                 R_world_camera[i].transpose() * R_world_camera[j], model, options,
                                 options.ransac_seed + static_cast<uint64_t>(p));
       });
-  if (!matched) return Fail("cancelled", error);
+  if (!matched) return Fail("interrupted", error);
   tracks->pairs_tried = static_cast<int>(pairs.size());
 
   // Tracks: union-find over (frame, feature) nodes joined by verified matches.
@@ -253,7 +253,7 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
   std::iota(parent.begin(), parent.end(), 0);
   std::vector<int> verified_pairs_per_frame(num_frames, 0);
   int64_t total_candidates = 0, total_inliers = 0;
-  const double away_angle_rad = options.loop_away_angle_deg * kPi / 180.0;
+  const double away_angle_rad = options.loop_away_angle_deg * kDegToRad;
   for (size_t p = 0; p < pairs.size(); ++p) {
     const PairResult& result = results[p];
     total_candidates += result.candidates;

@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/cancellation.h"
 #include "core/recordings.h"
 #include "stitch/camera_model.h"
 #include "vision/front_end_options.h"
@@ -67,15 +68,14 @@ struct FeatureTracks {
 // solve; may be off by a few degrees in absolute heading and by ~1-3 deg relative over long
 // spans). cancelled: polled between frames and pairs, may be empty.
 // Errors (false, *error): invalid options, frame count != prior count, a frame of the wrong
-// size or type, a non-finite or zero prior, cancellation ("cancelled"). Frames without
+// size or type, a non-finite or zero prior, cancellation ("interrupted"). Frames without
 // texture or without any verified pair are not errors: they are listed in frames_dropped, and
 // zero verified pairs give empty tracks (the caller falls back to the IMU alone).
 [[nodiscard]] bool BuildFeatureTracks(const std::vector<cv::Mat>& frames,
                                       const stitch::CameraModel& model,
                                       const QuaternionVector& q_world_camera_prior,
                                       const FrontEndOptions& options, FeatureTracks* tracks,
-                                      std::string* error,
-                                      const std::function<bool()>& cancelled = {});
+                                      std::string* error, const CancelledCallback& cancelled = {});
 
 // The frames of a camera recording as RGB cv::Mat (CV_8UC3, each its own buffer), checked against
 // the model (stitch::ValidateCameraRecording).

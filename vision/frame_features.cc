@@ -5,10 +5,10 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/units.h"
+
 namespace orientrack::vision::detail {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Angle [deg, OpenCV keypoint convention: x = col right, y = row down] of the world-up direction
 // in the image at a pixel, i.e. where a ray through the pixel moves when tilted towards world up.
@@ -22,7 +22,7 @@ float UpAngleDeg(const stitch::CameraModel& model, const Eigen::Vector3d& bearin
   double row_up = 0.0, col_up = 0.0;
   // RayToPixel is false outside the image, but its coordinates are still meaningful.
   (void)model.RayToPixel(bearing + step_rad * tangent, &row_up, &col_up);
-  const double angle_deg = std::atan2(row_up - row, col_up - col) * 180.0 / kPi;
+  const double angle_deg = std::atan2(row_up - row, col_up - col) * kRadToDeg;
   return static_cast<float>(angle_deg < 0.0 ? angle_deg + 360.0 : angle_deg);
 }
 
