@@ -39,6 +39,9 @@ orientrack_test(any_log_test orientrack_estimator orientrack_eval orientrack_io)
 orientrack_test(camera_model_test orientrack_stitch)
 orientrack_test(panorama_test orientrack_stitch)
 orientrack_test(camera_simulator_test orientrack_stitch orientrack_io)
+# vision
+orientrack_test(rotation_ransac_test orientrack_vision)
+orientrack_test(feature_tracks_test orientrack_vision orientrack_io)
 # tools
 orientrack_test(interrupt_test orientrack_tools)
 
