@@ -8,7 +8,7 @@ function(orientrack_cli name)
 endfunction()
 
 orientrack_cli(calibrate_imu orientrack_io)
-orientrack_cli(solve_trajectory orientrack_io orientrack_estimator)
+orientrack_cli(solve_trajectory orientrack_io orientrack_estimator orientrack_vision)
 orientrack_cli(evaluate_trajectory orientrack_io orientrack_eval orientrack_estimator)
 orientrack_cli(render_camera_frames orientrack_io orientrack_stitch)
 orientrack_cli(stitch_panorama orientrack_io orientrack_stitch)

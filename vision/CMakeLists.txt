@@ -1,4 +1,7 @@
+# The vision front end (OpenCV inside, bearings out) and the visual-inertial facade that joins
+# it to the estimator.
 orientrack_library(orientrack_vision
                    SOURCES feature_tracks.cc frame_features.cc front_end_options.cc
                            guided_matching.cc pair_selection.cc rotation_ransac.cc
-                   DEPS orientrack_core orientrack_stitch ${OpenCV_LIBS})
+                           visual_inertial.cc
+                   DEPS orientrack_core orientrack_stitch orientrack_estimator ${OpenCV_LIBS})

@@ -1,0 +1,215 @@
+#include "vision/visual_inertial.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "core/quaternion.h"
+#include "core/units.h"
+#include "vision/feature_tracks.h"
+
+namespace orientrack::vision {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// The camera trajectory the IMU-only solve predicts: R_world_body(t_j - 0) R_body_camera_prior at
+// each frame inside the IMU recording; `inside` gets their indices.
+Trajectory PredictCamera(const Trajectory& body, const CameraRecording& camera,
+                         const Eigen::Quaterniond& q_body_camera, std::vector<int>* inside) {
+  Trajectory predicted;
+  inside->clear();
+  for (size_t j = 0; j < camera.timestamp_s.size(); ++j) {
+    Eigen::Quaterniond q_world_body;
+    if (!body.Interpolate(camera.timestamp_s[j], &q_world_body)) continue;
+    inside->push_back(static_cast<int>(j));
+    predicted.timestamp_s.push_back(camera.timestamp_s[j]);
+    predicted.q_world_body.push_back((q_world_body * q_body_camera).normalized());
+  }
+  return predicted;
+}
+
+}  // namespace
+
+bool VisualInertialOptions::IsValid(std::string* error) const {
+  if (!front_end.IsValid(error) || !rig.IsValid(error)) return false;
+  auto fail = [error](const char* field, double value, const char* rule) {
+    std::ostringstream message;
+    message << "VisualInertialOptions::" << field << " = " << value << ": " << rule;
+    *error = message.str();
+    return false;
+  };
+  if (!(feature_sigma_px > 0) || !std::isfinite(feature_sigma_px)) {
+    return fail("feature_sigma_px", feature_sigma_px, "must be > 0");
+  }
+  if (min_frame_pairs < 1) return fail("min_frame_pairs", min_frame_pairs, "must be >= 1");
+  if (!(max_prior_sigmas > 0) || !std::isfinite(max_prior_sigmas)) {
+    return fail("max_prior_sigmas", max_prior_sigmas, "must be > 0");
+  }
+  return true;
+}
+
+nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
+  nlohmann::ordered_json json;
+  json["vision_used"] = report.vision_used;
+  json["vision_skipped_reason"] = report.vision_skipped_reason;
+  json["camera_body_rotation_deg"] = {report.camera_body_rotation_deg.x(),
+                                      report.camera_body_rotation_deg.y(),
+                                      report.camera_body_rotation_deg.z()};
+  json["camera_time_offset_s"] = report.camera_time_offset_s;
+  json["frames"] = report.frames;
+  json["frames_used"] = report.frames_used;
+  nlohmann::ordered_json dropped = nlohmann::ordered_json::array();
+  for (const auto& [frame, reason] : report.frames_dropped) {
+    dropped.push_back({{"frame", frame}, {"reason", reason}});
+  }
+  json["frames_dropped"] = dropped;
+  json["features_per_frame"] = report.features_per_frame;
+  json["frame_pairs"] = report.frame_pairs;
+  json["loop_pairs"] = report.loop_pairs;
+  json["inlier_ratio"] = report.inlier_ratio;
+  json["tracks"] = report.tracks;
+  json["observations_used"] = report.observations_used;
+  json["observations_rejected"] = report.observations_rejected;
+  json["reprojection_rms_px"] = report.reprojection_rms_px;
+  json["imu_only_solve_time_s"] = report.imu_only_solve_time_s;
+  json["vision_features_s"] = report.vision_features_s;
+  json["vision_matching_s"] = report.vision_matching_s;
+  json["solve_time_s"] = report.solve_time_s;
+  return json;
+}
+
+bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
+                         const stitch::CameraModel& model, const EstimatorOptions& options,
+                         const VisualInertialOptions& vio, EstimatorResult* result,
+                         CameraSolution* camera_solution, VisualInertialReport* report,
+                         std::string* error, const ProgressCallback& on_iteration) {
+  if (!vio.IsValid(error)) return false;
+  *report = VisualInertialReport();
+  *camera_solution = CameraSolution();
+  std::vector<cv::Mat> all_frames;
+  if (!FramesFromRecording(camera, model, &all_frames, error)) return false;
+  report->frames = static_cast<int>(all_frames.size());
+
+  EstimatorResult imu_only;
+  if (!EstimateTrajectory(imu, options, &imu_only, error, on_iteration)) return false;
+  report->imu_only_solve_time_s = imu_only.solve_time_s;
+  *result = imu_only;
+  const Eigen::Quaterniond q_body_camera_prior = Exp<double>(vio.rig.camera_rotation_prior_rad);
+  std::vector<int> inside;
+  const Trajectory predicted =
+      PredictCamera(imu_only.trajectory, camera, q_body_camera_prior, &inside);
+  // Until vision succeeds, the answer is the IMU's.
+  camera_solution->q_body_camera = q_body_camera_prior;
+  camera_solution->camera_trajectory = predicted;
+  camera_solution->frames_used = inside;
+  report->frames_used = static_cast<int>(inside.size());
+  report->camera_body_rotation_deg = kRadToDeg * vio.rig.camera_rotation_prior_rad;
+  auto skip = [report](const std::string& reason) {
+    report->vision_used = false;
+    report->vision_skipped_reason = reason;
+    return true;
+  };
+  for (size_t j = 0, k = 0; j < camera.timestamp_s.size(); ++j) {
+    if (k < inside.size() && inside[k] == static_cast<int>(j)) {
+      ++k;
+    } else {
+      report->frames_dropped.push_back({static_cast<int>(j), "outside the IMU recording"});
+    }
+  }
+  if (inside.size() < 2) {
+    std::ostringstream reason;
+    reason << "the camera's timestamps (" << camera.timestamp_s.front() << " to "
+           << camera.timestamp_s.back() << " s) do not overlap the IMU recording ("
+           << imu.timestamp_s.front() << " to " << imu.timestamp_s.back() << " s)";
+    return skip(reason.str());
+  }
+
+  std::vector<cv::Mat> frames;
+  for (const int j : inside) frames.push_back(all_frames[j]);
+  FeatureTracks tracks;
+  if (!BuildFeatureTracks(frames, model, predicted.q_world_body, vio.front_end, &tracks, error,
+                          options.cancelled)) {
+    if (IsCancelled(options.cancelled)) *error = "interrupted";
+    return false;
+  }
+  report->vision_features_s = tracks.features_time_s;
+  report->vision_matching_s = tracks.matching_time_s;
+  double feature_sum = 0.0;
+  for (const int n : tracks.features_per_frame) feature_sum += n;
+  report->features_per_frame =
+      tracks.features_per_frame.empty() ? 0.0 : feature_sum / tracks.features_per_frame.size();
+  report->frame_pairs = tracks.frame_pairs;
+  report->loop_pairs = tracks.loop_pairs;
+  report->inlier_ratio = tracks.inlier_ratio;
+  report->tracks = tracks.num_tracks;
+  for (const auto& [frame, reason] : tracks.frames_dropped) {
+    report->frames_dropped.push_back({inside[frame], reason});
+  }
+  if (tracks.frame_pairs < vio.min_frame_pairs || tracks.num_tracks == 0) {
+    int featureless = 0;
+    for (const int n : tracks.features_per_frame) featureless += n == 0 ? 1 : 0;
+    std::ostringstream reason;
+    if (featureless == static_cast<int>(frames.size())) {
+      reason << "no features in any frame (no texture, or black frames)";
+    } else {
+      reason << tracks.frame_pairs << " verified frame pairs (at least " << vio.min_frame_pairs
+             << " needed): the frames do not match each other where the IMU predicts";
+    }
+    return skip(reason.str());
+  }
+
+  CameraTracks camera_tracks;
+  camera_tracks.frame_timestamp_s = predicted.timestamp_s;
+  camera_tracks.num_tracks = tracks.num_tracks;
+  camera_tracks.bearing_sigma_rad = vio.feature_sigma_px * model.PixelAngleRad();
+  camera_tracks.observations.reserve(tracks.observations.size());
+  for (const BearingObservation& o : tracks.observations) {
+    camera_tracks.observations.push_back({o.frame, o.track, o.bearing_camera});
+  }
+  EstimatorResult joint;
+  CameraSolution solution;
+  const auto solve_start = Clock::now();
+  if (!EstimateTrajectoryWithCamera(imu, camera_tracks, vio.rig, options, imu_only, &joint,
+                                    &solution, error, on_iteration)) {
+    return false;
+  }
+  report->solve_time_s = SecondsSince(solve_start);
+  report->observations_used = solution.observations_used;
+  report->observations_rejected = solution.observations_rejected;
+  report->reprojection_rms_px = solution.bearing_rms_rad / model.PixelAngleRad();
+
+  // A solution that contradicts its own priors is a wrong association, not a better answer.
+  const double rig_sigmas = Log<double>(q_body_camera_prior.conjugate() * solution.q_body_camera)
+                                .norm() / vio.rig.camera_rotation_sigma_rad;
+  const double offset_sigmas = std::abs(solution.time_offset_s) / vio.rig.time_offset_sigma_s;
+  const double bearing_sigmas = report->reprojection_rms_px / vio.feature_sigma_px;
+  if (rig_sigmas > vio.max_prior_sigmas || offset_sigmas > vio.max_prior_sigmas ||
+      bearing_sigmas > vio.max_prior_sigmas || solution.frames_used.empty()) {
+    std::ostringstream reason;
+    reason << "the vision solution contradicts its priors (camera rotation " << rig_sigmas
+           << " sigmas, time offset " << offset_sigmas << " sigmas, bearing RMS "
+           << bearing_sigmas << " sigmas): IMU-only result kept";
+    return skip(reason.str());
+  }
+
+  // Frame indices back to the camera recording's.
+  for (int& j : solution.frames_used) j = inside[j];
+  for (int& j : solution.frames_outside_imu) {
+    j = inside[j];
+    report->frames_dropped.push_back({j, "capture instant outside the IMU recording"});
+  }
+  *result = joint;
+  *camera_solution = solution;
+  report->vision_used = true;
+  report->frames_used = static_cast<int>(solution.frames_used.size());
+  report->camera_body_rotation_deg = kRadToDeg * Log<double>(solution.q_body_camera);
+  report->camera_time_offset_s = solution.time_offset_s;
+  return true;
+}
+
+}  // namespace orientrack::vision

@@ -1,0 +1,83 @@
+// vision::SolveVisualInertial: the IMU and the camera in one problem.
+//   1. the IMU-only solve (EstimateTrajectory);
+//   2. each frame's predicted camera orientation from it (at the prior time offset 0 and the prior
+//      R_body_camera), which guides the front end (BuildFeatureTracks);
+//   3. the tracks as bearing residuals in the same Ceres problem (EstimateTrajectoryWithCamera),
+//      with R_body_camera and the camera's time offset estimated.
+// Where vision cannot help (no time overlap, no texture, no verified frame pair, a solution that
+// contradicts its own priors), the IMU-only result stands and the report says why.
+#ifndef ORIENTRACK_VISION_VISUAL_INERTIAL_H_
+#define ORIENTRACK_VISION_VISUAL_INERTIAL_H_
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/cancellation.h"
+#include "core/recordings.h"
+#include "estimator/camera_tracks.h"
+#include "estimator/estimator.h"
+#include "stitch/camera_model.h"
+#include "vision/front_end_options.h"
+
+namespace orientrack::vision {
+
+struct VisualInertialOptions {
+  FrontEndOptions front_end;
+  CameraRigOptions rig;
+  // Standard deviation of a feature's position [px], > 0; times the camera's pixel angle it is
+  // the bearing sigma. Default 0.7.
+  double feature_sigma_px = 0.7;
+  // Fewer verified frame pairs than this: vision is not used. >= 1. Default 3.
+  int min_frame_pairs = 3;
+  // The solution is refused (IMU-only kept) when R_body_camera or the time offset ends further
+  // from its prior than this many prior sigmas, or the bearing RMS exceeds this many feature
+  // sigmas. Default 4.
+  double max_prior_sigmas = 4.0;
+  [[nodiscard]] bool IsValid(std::string* error) const;
+};
+
+struct VisualInertialReport {
+  bool vision_used = false;
+  std::string vision_skipped_reason;  // empty when used
+  int frames = 0;
+  int frames_used = 0;
+  std::vector<std::pair<int, std::string>> frames_dropped;  // (frame, reason)
+  double features_per_frame = 0.0;  // mean over the frames inside the IMU recording
+  int frame_pairs = 0;
+  int loop_pairs = 0;
+  double inlier_ratio = 0.0;
+  int tracks = 0;
+  size_t observations_used = 0;
+  size_t observations_rejected = 0;
+  double reprojection_rms_px = 0.0;
+  Eigen::Vector3d camera_body_rotation_deg = Eigen::Vector3d::Zero();  // rotation vector
+  double camera_time_offset_s = 0.0;
+  double imu_only_solve_time_s = 0.0;
+  double vision_features_s = 0.0;
+  double vision_matching_s = 0.0;
+  double solve_time_s = 0.0;  // the joint solve
+};
+
+// The summary keys of the issue: camera_body_rotation_deg, camera_time_offset_s, frames_used,
+// frames_dropped, features_per_frame, frame_pairs, loop_pairs, inlier_ratio,
+// reprojection_rms_px, vision_used, vision_skipped_reason and the stage times.
+nlohmann::ordered_json ToJson(const VisualInertialReport& report);
+
+// camera: frames validated against `model`; its timestamps on the camera clock. On success
+// *result is the body trajectory (vision-aided where report->vision_used), *camera the rig and
+// camera trajectory (with vision off: the IMU-only trajectory at the frames, prior rig). False
+// with *error only for invalid options or input, a solver failure, or cancellation.
+[[nodiscard]] bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
+                                       const stitch::CameraModel& model,
+                                       const EstimatorOptions& options,
+                                       const VisualInertialOptions& vio, EstimatorResult* result,
+                                       CameraSolution* camera_solution,
+                                       VisualInertialReport* report, std::string* error,
+                                       const ProgressCallback& on_iteration = {});
+
+}  // namespace orientrack::vision
+
+#endif  // ORIENTRACK_VISION_VISUAL_INERTIAL_H_
