@@ -184,7 +184,8 @@ int Run() {
   nlohmann::ordered_json summary_json = ToJson(summary);
   if (!FLAGS_cam.empty()) {
     summary_json["cam"] = FLAGS_cam;
-    for (const auto& [key, value] : ToJson(vision_report).items()) {
+    const nlohmann::ordered_json vision_json = ToJson(vision_report);
+    for (const auto& [key, value] : vision_json.items()) {
       summary_json[key == "solve_time_s" ? "vision_solve_time_s" : key] = value;
     }
   }
