@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/option_error.h"
 #include "core/units.h"
 
 namespace orientrack {
@@ -132,7 +133,8 @@ double SensorDescription::GyroScaleRadSPerCount() const {
 }
 
 bool SensorDescription::IsValid(std::string* error) const {
-  const std::string prefix = "SensorDescription(" + name + ")::";
+  const std::string type = "SensorDescription(" + name + ")";
+  const std::string prefix = type + "::";
   bool used[6] = {false, false, false, false, false, false};
   for (int axis = 0; axis < 3; ++axis) {
     for (const int row : {accel_row[axis], gyro_row[axis]}) {
@@ -154,22 +156,18 @@ bool SensorDescription::IsValid(std::string* error) const {
   }
   if (si_units) return true;
   if (adc_bits < 1 || adc_bits > 31) {
-    *error = prefix + "adc_bits = " + std::to_string(adc_bits) + ": must be in [1, 31]";
-    return false;
+    return FailOption(type, "adc_bits", adc_bits, "must be in [1, 31]", error);
   }
   if (!(vref_mv > 0.0) || !std::isfinite(vref_mv)) {
-    *error = prefix + "vref_mv = " + Number(vref_mv) + ": must be > 0";
-    return false;
+    return FailOption(type, "vref_mv", vref_mv, "must be > 0", error);
   }
   if (!(accel_sensitivity_mv_per_g > 0.0) || !std::isfinite(accel_sensitivity_mv_per_g)) {
-    *error = prefix + "accel_sensitivity_mv_per_g = " + Number(accel_sensitivity_mv_per_g) +
-             ": must be > 0";
-    return false;
+    return FailOption(type, "accel_sensitivity_mv_per_g", accel_sensitivity_mv_per_g,
+                      "must be > 0", error);
   }
   if (!(gyro_sensitivity_mv_per_deg_s > 0.0) || !std::isfinite(gyro_sensitivity_mv_per_deg_s)) {
-    *error = prefix + "gyro_sensitivity_mv_per_deg_s = " + Number(gyro_sensitivity_mv_per_deg_s) +
-             ": must be > 0";
-    return false;
+    return FailOption(type, "gyro_sensitivity_mv_per_deg_s", gyro_sensitivity_mv_per_deg_s,
+                      "must be > 0", error);
   }
   return true;
 }
@@ -214,17 +212,14 @@ bool IsSensorChoice(const std::string& name) {
 bool StaticDetectorOptions::IsValid(std::string* error) const {
   auto positive = [&](const char* field, double value) {
     if (value > 0.0 && std::isfinite(value)) return true;
-    *error =
-        std::string("StaticDetectorOptions::") + field + " = " + Number(value) + ": must be > 0";
-    return false;
+    return FailOption("StaticDetectorOptions", field, value, "must be > 0", error);
   };
   if (!positive("window_s", window_s) || !positive("max_gyro_std_rad_s", max_gyro_std_rad_s) ||
       !positive("max_accel_std_g", max_accel_std_g) || !positive("min_static_s", min_static_s)) {
     return false;
   }
   if (!(max_start_s >= 0.0) || !std::isfinite(max_start_s)) {
-    *error = "StaticDetectorOptions::max_start_s = " + Number(max_start_s) + ": must be >= 0";
-    return false;
+    return FailOption("StaticDetectorOptions", "max_start_s", max_start_s, "must be >= 0", error);
   }
   return true;
 }

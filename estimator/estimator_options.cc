@@ -1,7 +1,8 @@
 #include "estimator/estimator_options.h"
 
 #include <cmath>
-#include <sstream>
+
+#include "core/option_error.h"
 
 namespace orientrack {
 namespace {
@@ -16,10 +17,7 @@ constexpr BackendName kBackendNames[] = {{Backend::kCeresLm, "ceres_lm"},
                                          {Backend::kGyro, "gyro"}};
 
 bool Fails(const char* field, double value, const char* rule, std::string* error) {
-  std::ostringstream message;
-  message << "EstimatorOptions::" << field << " = " << value << ": " << rule;
-  *error = message.str();
-  return false;
+  return FailOption("EstimatorOptions", field, value, rule, error);
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/option_error.h"
 
 extern char** environ;
 
@@ -149,10 +150,10 @@ bool ValidateOptions(const PlotOptions& options, std::string* error) {
   for (const auto& [name, value] : {std::pair<const char*, int>{"width_px", options.width_px},
                                     std::pair<const char*, int>{"height_px", options.height_px}}) {
     if (value < kMinSizePx || value > kMaxSizePx) {
-      *error = std::string("PlotOptions::") + name + " = " + std::to_string(value) +
-               ": must be in [" + std::to_string(kMinSizePx) + ", " + std::to_string(kMaxSizePx) +
-               "]";
-      return false;
+      return FailOption("PlotOptions", name, value,
+                        "must be in [" + std::to_string(kMinSizePx) + ", " +
+                            std::to_string(kMaxSizePx) + "]",
+                        error);
     }
   }
   if (options.gnuplot_binary.empty()) {

@@ -17,6 +17,7 @@
 #include "core/atomic_file.h"
 #include "core/camera_frames.h"
 #include "io/load.h"
+#include "io/parse_number.h"
 #include "io/pickle.h"
 
 namespace orientrack {
@@ -69,9 +70,8 @@ bool ReadTimestampsCsv(const std::string& path, std::vector<std::string>* names,
     }
     const std::string name = Trim(trimmed.substr(0, comma));
     const std::string t_text = Trim(trimmed.substr(comma + 1));
-    char* end = nullptr;
-    const double t_s = std::strtod(t_text.c_str(), &end);
-    if (t_text.empty() || end == nullptr || *end != '\0' || !std::isfinite(t_s)) {
+    double t_s = 0.0;
+    if (ParseDouble(t_text, &t_s) != NumberParse::kOk) {
       *error = path + ": line " + std::to_string(line_number) + ": field 't': '" + t_text +
                "' is not a finite number";
       return false;

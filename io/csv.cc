@@ -1,6 +1,8 @@
 #include "io/csv.h"
 
+#include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -13,10 +15,24 @@
 
 #include "core/atomic_file.h"
 #include "core/calibration.h"
+#include "core/quaternion.h"
 #include "core/units.h"
+#include "io/parse_number.h"
 
 namespace orientrack {
 namespace {
+
+struct FormatName {
+  TrajectoryCsvFormat format;
+  const char* name;
+  const char* header;
+};
+constexpr FormatName kFormatNames[] = {
+    {TrajectoryCsvFormat::kQuaternion, "quaternion", "t,qw,qx,qy,qz"},
+    {TrajectoryCsvFormat::kEulerZyxDeg, "euler_zyx_deg", "t,roll_deg,pitch_deg,yaw_deg"},
+    {TrajectoryCsvFormat::kRotationMatrix, "rotation_matrix",
+     "t,r00,r01,r02,r10,r11,r12,r20,r21,r22"}};
+
 
 // One field of a line: its text (whitespace trimmed) and its 1-based character column.
 struct Field {
@@ -79,19 +95,20 @@ bool ParseNumber(const std::string& where, const std::string& column_name, const
       return false;
     }
   }
-  errno = 0;
-  char* end = nullptr;
-  const double parsed = std::strtod(field.text.c_str(), &end);
-  if (end != field.text.c_str() + field.text.size()) {
-    *error = prefix + "expected a number, got " + Quote(field.text);
-    return false;
+  double parsed = 0.0;
+  switch (ParseDouble(field.text, &parsed)) {
+    case NumberParse::kOk:
+      *value = parsed;
+      return true;
+    case NumberParse::kOutOfRange:
+    case NumberParse::kNotFinite:
+      *error = prefix + "number out of range: " + Quote(field.text);
+      return false;
+    case NumberParse::kNotANumber:
+      break;
   }
-  if (!std::isfinite(parsed)) {
-    *error = prefix + "number out of range: " + Quote(field.text);
-    return false;
-  }
-  *value = parsed;
-  return true;
+  *error = prefix + "expected a number, got " + Quote(field.text);
+  return false;
 }
 
 // Walks the text line by line: comments ('#') and blank lines skipped, '\r' before '\n'
@@ -198,6 +215,34 @@ bool ReadImuCsv(const std::string& path, ImuRecording* imu, std::string* error) 
   return ReadWholeFile(path, &text, error) && ParseImuCsv(text, path, imu, error);
 }
 
+namespace {
+
+// The name of the TrajectoryCsvFormat other than kQuaternion whose header is the text's first
+// line that is not blank or a comment (spaces and case ignored); "" if none.
+std::string OtherTrajectoryFormat(const std::string& text) {
+  size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+  while (start < text.size()) {
+    size_t newline = text.find('\n', start);
+    if (newline == std::string::npos) newline = text.size();
+    std::string line;
+    for (size_t i = start; i < newline; ++i) {
+      const unsigned char c = static_cast<unsigned char>(text[i]);
+      if (!std::isspace(c)) line += static_cast<char>(std::tolower(c));
+    }
+    start = newline + 1;
+    if (line.empty() || line[0] == '#') continue;
+    for (const FormatName& entry : kFormatNames) {
+      if (entry.format != TrajectoryCsvFormat::kQuaternion && line == entry.header) {
+        return entry.name;
+      }
+    }
+    return "";
+  }
+  return "";
+}
+
+}  // namespace
+
 bool ParseTrajectoryCsv(const std::string& text, const std::string& name, Trajectory* trajectory,
                         std::string* error) {
   Trajectory parsed;
@@ -222,7 +267,15 @@ bool ParseTrajectoryCsv(const std::string& text, const std::string& name, Trajec
     return true;
   };
   size_t rows = 0;
-  if (!ParseTable(text, name, columns, on_row, &rows, error)) return false;
+  if (!ParseTable(text, name, columns, on_row, &rows, error)) {
+    const std::string format = OtherTrajectoryFormat(text);
+    if (!format.empty()) {
+      *error = name + ": a trajectory in the " + format +
+               " layout; only quaternion CSV (t,qw,qx,qy,qz) is read "
+               "(write it with solve_trajectory --format=quaternion)";
+    }
+    return false;
+  }
   *trajectory = std::move(parsed);
   return true;
 }
@@ -233,21 +286,87 @@ bool ReadTrajectoryCsv(const std::string& path, Trajectory* trajectory, std::str
 }
 
 bool WriteTrajectoryCsv(const std::string& path, const Trajectory& trajectory, std::string* error) {
+  return WriteTrajectoryCsv(path, trajectory, TrajectoryCsvFormat::kQuaternion, error);
+}
+
+namespace {
+
+// %.9f whatever the locale (snprintf would write a decimal comma under de_DE).
+void AppendFixed9(double value, std::string* out) {
+  char buffer[64];
+  const std::to_chars_result result =
+      std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::fixed, 9);
+  out->append(buffer, result.ptr);
+}
+
+}  // namespace
+
+const char* TrajectoryCsvFormatName(TrajectoryCsvFormat format) {
+  for (const FormatName& entry : kFormatNames) {
+    if (entry.format == format) return entry.name;
+  }
+  return "unknown";
+}
+
+bool ParseTrajectoryCsvFormat(const std::string& name, TrajectoryCsvFormat* format) {
+  for (const FormatName& entry : kFormatNames) {
+    if (name == entry.name) {
+      *format = entry.format;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::string TrajectoryCsvText(const Trajectory& trajectory, TrajectoryCsvFormat format) {
+  std::string out;
+  for (const FormatName& entry : kFormatNames) {
+    if (entry.format == format) out = std::string(entry.header) + "\n";
+  }
+  out.reserve(out.size() + trajectory.size() * 120);
+  const size_t rows = std::min(trajectory.size(), trajectory.q_world_body.size());
+  for (size_t k = 0; k < rows; ++k) {
+    const Eigen::Quaterniond& q = trajectory.q_world_body[k];
+    AppendFixed9(trajectory.timestamp_s[k], &out);
+    switch (format) {
+      case TrajectoryCsvFormat::kQuaternion:
+        for (const double value : {q.w(), q.x(), q.y(), q.z()}) {
+          out += ',';
+          AppendFixed9(value, &out);
+        }
+        break;
+      case TrajectoryCsvFormat::kEulerZyxDeg: {
+        const Eigen::Vector3d rpy_deg = RollPitchYaw(q) * kRadToDeg;
+        for (int i = 0; i < 3; ++i) {
+          out += ',';
+          AppendFixed9(rpy_deg[i], &out);
+        }
+        break;
+      }
+      case TrajectoryCsvFormat::kRotationMatrix: {
+        const Eigen::Matrix3d r_world_body = q.normalized().toRotationMatrix();
+        for (int row = 0; row < 3; ++row) {
+          for (int col = 0; col < 3; ++col) {
+            out += ',';
+            AppendFixed9(r_world_body(row, col), &out);
+          }
+        }
+        break;
+      }
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+bool WriteTrajectoryCsv(const std::string& path, const Trajectory& trajectory,
+                        TrajectoryCsvFormat format, std::string* error) {
   if (trajectory.q_world_body.size() != trajectory.timestamp_s.size()) {
     *error = path + ": trajectory has " + std::to_string(trajectory.timestamp_s.size()) +
              " timestamps but " + std::to_string(trajectory.q_world_body.size()) + " quaternions";
     return false;
   }
-  std::string out = "t,qw,qx,qy,qz\n";
-  out.reserve(out.size() + trajectory.size() * 80);
-  char line[256];
-  for (size_t k = 0; k < trajectory.size(); ++k) {
-    const Eigen::Quaterniond& q = trajectory.q_world_body[k];
-    std::snprintf(line, sizeof(line), "%.9f,%.9f,%.9f,%.9f,%.9f\n", trajectory.timestamp_s[k],
-                  q.w(), q.x(), q.y(), q.z());
-    out += line;
-  }
-  return WriteFileAtomically(path, out, error);
+  return WriteFileAtomically(path, TrajectoryCsvText(trajectory, format), error);
 }
 
 bool WriteImuCsv(const std::string& path, const ImuRecording& imu, std::string* error) {

@@ -30,6 +30,23 @@ namespace orientrack {
 [[nodiscard]] bool WriteTrajectoryCsv(const std::string& path, const Trajectory& trajectory,
                                       std::string* error);
 
+// Layouts of a written trajectory (each orientation is q_world_body, world <- body):
+//   kQuaternion      t,qw,qx,qy,qz                   (what every reader here takes)
+//   kEulerZyxDeg     t,roll_deg,pitch_deg,yaw_deg    (R = Rz(yaw) Ry(pitch) Rx(roll), RollPitchYaw)
+//   kRotationMatrix  t,r00,r01,r02,r10,...,r22       (R_world_body, row-major)
+enum class TrajectoryCsvFormat { kQuaternion, kEulerZyxDeg, kRotationMatrix };
+// "quaternion", "euler_zyx_deg", "rotation_matrix".
+const char* TrajectoryCsvFormatName(TrajectoryCsvFormat format);
+// The name's format; false for anything else.
+[[nodiscard]] bool ParseTrajectoryCsvFormat(const std::string& name, TrajectoryCsvFormat* format);
+// The CSV text of `trajectory` in `format` (%.9f, locale-independent), header line first.
+[[nodiscard]] std::string TrajectoryCsvText(const Trajectory& trajectory,
+                                            TrajectoryCsvFormat format);
+// TrajectoryCsvText written atomically. Only kQuaternion can be read back (ReadTrajectoryCsv
+// names the format of the other headers in its error).
+[[nodiscard]] bool WriteTrajectoryCsv(const std::string& path, const Trajectory& trajectory,
+                                      TrajectoryCsvFormat format, std::string* error);
+
 // IMU CSV in the layout ReadImuCsv takes (accel written back in m/s^2), atomically. For tests and
 // for converting recordings.
 [[nodiscard]] bool WriteImuCsv(const std::string& path, const ImuRecording& imu,

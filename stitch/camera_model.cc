@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include <glog/logging.h>
 
+#include "core/option_error.h"
 #include "core/units.h"
 
 namespace orientrack::stitch {
@@ -13,10 +13,7 @@ namespace {
 
 
 bool Fail(const std::string& field, double value, const char* rule, std::string* error) {
-  std::ostringstream message;
-  message << "CameraModelOptions::" << field << " = " << value << ": " << rule;
-  if (error != nullptr) *error = message.str();
-  return false;
+  return FailOption("CameraModelOptions", field, value, rule, error);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/camera_frames.h"
+#include "core/option_error.h"
 #include "core/units.h"
 #include "stitch/fast_math.h"
 
@@ -22,10 +23,7 @@ namespace {
 constexpr int kFramesPerBatch = 16;
 
 bool OptionFail(const std::string& field, double value, const char* rule, std::string* error) {
-  std::ostringstream message;
-  message << "RenderOptions::" << field << " = " << value << ": " << rule;
-  *error = message.str();
-  return false;
+  return FailOption("RenderOptions", field, value, rule, error);
 }
 
 // Counter-based noise: the same (seed, frame, sample) always gives the same value, whatever the

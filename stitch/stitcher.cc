@@ -19,6 +19,7 @@
 
 #include "core/atomic_file.h"
 #include "core/camera_frames.h"
+#include "core/option_error.h"
 #include "core/units.h"
 #include "stitch/camera_frames.h"
 #include "stitch/multiband.h"
@@ -32,10 +33,7 @@ constexpr int kAccumulateBandRows = 16;  // the same for kAverage / kFeather
 constexpr size_t kMaxSkippedListed = 1000;
 
 bool OptionFail(const std::string& field, double value, const char* rule, std::string* error) {
-  std::ostringstream message;
-  message << "StitchOptions::" << field << " = " << value << ": " << rule;
-  *error = message.str();
-  return false;
+  return FailOption("StitchOptions", field, value, rule, error);
 }
 
 // Runs fn(thread_index) on num_threads threads (the caller's being one of them).

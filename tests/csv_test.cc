@@ -194,5 +194,85 @@ TEST(ImuCsv, WriteThenReadRoundTrips) {
   }
 }
 
+// A 90 degree turn about world z at t = 1 s: yaw 90, matrix columns = body axes in world.
+Trajectory QuarterTurnTrajectory() {
+  Trajectory trajectory;
+  trajectory.timestamp_s = {0.0, 1.0};
+  trajectory.q_world_body = {Eigen::Quaterniond::Identity(),
+                             Eigen::Quaterniond(std::sqrt(0.5), 0.0, 0.0, std::sqrt(0.5))};
+  return trajectory;
+}
+
+TEST(TrajectoryCsvFormat, NamesRoundTrip) {
+  for (const TrajectoryCsvFormat format :
+       {TrajectoryCsvFormat::kQuaternion, TrajectoryCsvFormat::kEulerZyxDeg,
+        TrajectoryCsvFormat::kRotationMatrix}) {
+    TrajectoryCsvFormat parsed = TrajectoryCsvFormat::kQuaternion;
+    ASSERT_TRUE(ParseTrajectoryCsvFormat(TrajectoryCsvFormatName(format), &parsed));
+    EXPECT_EQ(parsed, format);
+  }
+  TrajectoryCsvFormat unused;
+  EXPECT_FALSE(ParseTrajectoryCsvFormat("euler", &unused));
+}
+
+TEST(TrajectoryCsvText, QuaternionLayoutReadsBack) {
+  const std::string text =
+      TrajectoryCsvText(QuarterTurnTrajectory(), TrajectoryCsvFormat::kQuaternion);
+  EXPECT_EQ(text,
+            "t,qw,qx,qy,qz\n"
+            "0.000000000,1.000000000,0.000000000,0.000000000,0.000000000\n"
+            "1.000000000,0.707106781,0.000000000,0.000000000,0.707106781\n");
+  Trajectory read;
+  std::string error;
+  ASSERT_TRUE(ParseTrajectoryCsv(text, "traj.csv", &read, &error)) << error;
+  ASSERT_EQ(read.size(), 2u);
+  EXPECT_NEAR(read.q_world_body[1].angularDistance(QuarterTurnTrajectory().q_world_body[1]), 0.0,
+              1e-8);
+}
+
+TEST(TrajectoryCsvText, EulerLayoutGivesRollPitchYawInDegrees) {
+  const std::string text =
+      TrajectoryCsvText(QuarterTurnTrajectory(), TrajectoryCsvFormat::kEulerZyxDeg);
+  EXPECT_EQ(text.substr(0, text.find('\n')), "t,roll_deg,pitch_deg,yaw_deg");
+  const size_t second_row = text.find("\n1.0");
+  ASSERT_NE(second_row, std::string::npos);
+  double t_s = 0, roll_deg = 1, pitch_deg = 1, yaw_deg = 0;
+  ASSERT_EQ(std::sscanf(text.c_str() + second_row + 1, "%lf,%lf,%lf,%lf", &t_s, &roll_deg,
+                        &pitch_deg, &yaw_deg),
+            4);
+  EXPECT_EQ(t_s, 1.0);
+  EXPECT_NEAR(roll_deg, 0.0, 1e-9);
+  EXPECT_NEAR(pitch_deg, 0.0, 1e-9);
+  EXPECT_NEAR(yaw_deg, 90.0, 1e-7);
+}
+
+TEST(TrajectoryCsvText, RotationMatrixLayoutIsRowMajorWorldFromBody) {
+  const std::string text =
+      TrajectoryCsvText(QuarterTurnTrajectory(), TrajectoryCsvFormat::kRotationMatrix);
+  const size_t second_row = text.find("\n1.0");
+  ASSERT_NE(second_row, std::string::npos);
+  // Body x maps to world y: R = [[0,-1,0],[1,0,0],[0,0,1]].
+  double r[9];
+  ASSERT_EQ(std::sscanf(text.c_str() + second_row + 1, "%*f,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf",
+                        &r[0], &r[1], &r[2], &r[3], &r[4], &r[5], &r[6], &r[7], &r[8]),
+            9);
+  const double expected[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
+  for (int i = 0; i < 9; ++i) EXPECT_NEAR(r[i], expected[i], 1e-9) << "r" << i / 3 << i % 3;
+  EXPECT_EQ(text.substr(0, text.find('\n')), "t,r00,r01,r02,r10,r11,r12,r20,r21,r22");
+}
+
+TEST(TrajectoryCsv, RefusesOtherLayoutsNamingTheFormat) {
+  for (const TrajectoryCsvFormat format :
+       {TrajectoryCsvFormat::kEulerZyxDeg, TrajectoryCsvFormat::kRotationMatrix}) {
+    Trajectory read;
+    std::string error;
+    EXPECT_FALSE(ParseTrajectoryCsv(TrajectoryCsvText(QuarterTurnTrajectory(), format),
+                                    "out.csv", &read, &error));
+    EXPECT_THAT(error, HasSubstr(std::string("out.csv: a trajectory in the ") +
+                                 TrajectoryCsvFormatName(format) + " layout"));
+    EXPECT_THAT(error, HasSubstr("--format=quaternion"));
+  }
+}
+
 }  // namespace
 }  // namespace orientrack

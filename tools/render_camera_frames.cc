@@ -14,6 +14,7 @@
 #include "io/json.h"
 #include "io/load.h"
 #include "stitch/simulator.h"
+#include "tools/camera_flags.h"
 #include "tools/cli.h"
 #include "tools/interrupt.h"
 #include "tools/tool_flags.h"
@@ -25,12 +26,8 @@ DEFINE_double(rate_hz, 10.0, "frame rate [Hz]");
 DEFINE_double(noise_std, 0.0, "Gaussian pixel noise, standard deviation [8-bit levels]");
 DEFINE_uint64(seed, 1, "noise seed");
 DEFINE_int32(supersampling, 0, "samples per pixel per axis, 0 = automatic");
-DEFINE_string(camera_model, "equiangular", "equiangular (the course's camera) or pinhole");
 DEFINE_int32(rows, 240, "frame height [px]");
 DEFINE_int32(cols, 320, "frame width [px]");
-DEFINE_double(hfov_deg, 60.0, "horizontal field of view [deg]");
-DEFINE_double(vfov_deg, 45.0, "vertical field of view [deg] (equiangular)");
-DEFINE_double(focal_length_px, 0.0, "pinhole focal length [px]; 0: from --hfov_deg");
 DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
 
 namespace orientrack {
@@ -48,14 +45,11 @@ int Run() {
   if (FLAGS_trajectory.empty()) return FailFlag(kTool, "trajectory", "", "is required");
   if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
   stitch::RenderOptions options;
-  if (!stitch::ParseCameraProjection(FLAGS_camera_model, &options.camera.projection)) {
-    return FailFlag(kTool, "camera_model", FLAGS_camera_model, "must be equiangular or pinhole");
+  if (const int status = CameraModelOptionsFromFlags(kTool, &options.camera); status != 0) {
+    return status;
   }
   options.camera.rows = FLAGS_rows;
   options.camera.cols = FLAGS_cols;
-  options.camera.hfov_deg = FLAGS_hfov_deg;
-  options.camera.vfov_deg = FLAGS_vfov_deg;
-  options.camera.focal_length_px = FLAGS_focal_length_px;
   options.rate_hz = FLAGS_rate_hz;
   options.noise_std = FLAGS_noise_std;
   options.seed = FLAGS_seed;

@@ -15,6 +15,7 @@
 #include "io/load.h"
 #include "stitch/camera_frames.h"
 #include "stitch/stitcher.h"
+#include "tools/camera_flags.h"
 #include "tools/cli.h"
 #include "tools/interrupt.h"
 #include "tools/tool_flags.h"
@@ -27,10 +28,6 @@ DEFINE_string(projection, "equirectangular", "equirectangular or cylindrical");
 DEFINE_double(cylindrical_max_elevation_deg, 60.0, "cylindrical extent: +-this elevation [deg]");
 DEFINE_string(blend, "feather", "average, feather or multiband");
 DEFINE_int32(multiband_num_bands, 5, "pyramid levels for --blend=multiband, in [1, 10]");
-DEFINE_string(camera_model, "equiangular", "equiangular (the course's camera) or pinhole");
-DEFINE_double(hfov_deg, 60.0, "camera horizontal field of view [deg]");
-DEFINE_double(vfov_deg, 45.0, "camera vertical field of view [deg] (equiangular)");
-DEFINE_double(focal_length_px, 0.0, "pinhole focal length [px]; 0: from --hfov_deg");
 DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
 DEFINE_string(summary, "", "optional JSON summary file");
 
@@ -50,12 +47,9 @@ int Run() {
   if (!stitch::ParseBlendMode(FLAGS_blend, &options.blend)) {
     return FailFlag(kTool, "blend", FLAGS_blend, "must be average, feather or multiband");
   }
-  if (!stitch::ParseCameraProjection(FLAGS_camera_model, &options.camera.projection)) {
-    return FailFlag(kTool, "camera_model", FLAGS_camera_model, "must be equiangular or pinhole");
+  if (const int status = CameraModelOptionsFromFlags(kTool, &options.camera); status != 0) {
+    return status;
   }
-  options.camera.hfov_deg = FLAGS_hfov_deg;
-  options.camera.vfov_deg = FLAGS_vfov_deg;
-  options.camera.focal_length_px = FLAGS_focal_length_px;
   options.width_px = FLAGS_width_px;
   options.cylindrical_max_elevation_deg = FLAGS_cylindrical_max_elevation_deg;
   options.multiband_num_bands = FLAGS_multiband_num_bands;
