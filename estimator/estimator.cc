@@ -12,7 +12,6 @@
 #include "core/units.h"
 #include "estimator/preintegration.h"
 #include "manifold/so3_manifold.h"
-#include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
 #include "residuals/diagonal_prior_residual.h"
 #include "residuals/gravity_direction_residual.h"
@@ -20,7 +19,6 @@
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
 #include "residuals/velocity_cost.h"
-#include "residuals/velocity_prior_residual.h"
 #include "residuals/velocity_residual.h"
 
 namespace orientrack {
@@ -82,7 +80,7 @@ std::vector<Eigen::Quaterniond> InitialNodes(const std::vector<NodeSegment>& nod
 }
 
 // Square-root weights of the velocity model: VelocityResidual from node k to k + 1 (`change`,
-// one fewer than the nodes) and VelocityPriorResidual at node k (`prior`).
+// one fewer than the nodes) and the velocity prior (DiagonalPriorResidual<3>) at node k (`prior`).
 struct VelocityWeights {
   std::vector<double> change;
   std::vector<double> prior;
@@ -274,24 +272,23 @@ class TrajectoryProblem {
       problem_.AddResidualBlock(velocity, nullptr, q_[k].data(), q_[k + 1].data(), v_[k].data(),
                                 v_[k + 1].data(), accel_error_.data());
     }
-    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     for (size_t k = 0; k < nodes.size(); ++k) {
-      problem_.AddResidualBlock(VelocityPriorResidual::Create(zero, weights.prior[k]), nullptr,
-                                v_[k].data());
+      problem_.AddResidualBlock(
+          DiagonalPriorResidual<3>::Create(Eigen::Vector3d::Constant(weights.prior[k])), nullptr,
+          v_[k].data());
     }
   }
 
   void AddBiasTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
                     const std::vector<RestPeriod>& rests, const ImuRecording& imu, int num_knots,
                     bool report_cost) {
-    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     (void)nodes;
     if (report_cost || !options.estimate_gyro_bias) {
       for (auto& b : bias_) problem_.SetParameterBlockConstant(b.data());
     } else {
       problem_.AddResidualBlock(
-          BiasPriorResidual::Create(
-              zero, Eigen::Vector3d::Constant(1.0 / options.bias_prior_sigma_rad_s)),
+          DiagonalPriorResidual<3>::Create(
+              Eigen::Vector3d::Constant(1.0 / options.bias_prior_sigma_rad_s)),
           nullptr, bias_[0].data());
       const double knot_s = options.bias_knot_spacing_s;
       for (int j = 0; j + 1 < num_knots; ++j) {
@@ -308,7 +305,7 @@ class TrajectoryProblem {
                                           static_cast<int>((imu.timestamp_s[middle] - t0) / knot_s))
                                : 0;
           problem_.AddResidualBlock(
-              BiasPriorResidual::Create(
+              DiagonalPriorResidual<3>::Create(
                   rest.mean_gyro_rad_s,
                   Eigen::Vector3d::Constant(1.0 / options.rest_bias_sigma_rad_s)),
               nullptr, bias_[knot].data());

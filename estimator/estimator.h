@@ -5,9 +5,9 @@
 // and the accelerometer errors e minimise
 //   sum_k |GyroIntegrationResidual(q_k, q_k+1, b_j(k), theta)|^2   motion (preintegrated gyro)
 // + sum_k |VelocityResidual(q_k, q_k+1, v_k, v_k+1, e)|^2          specific force vs dv + gravity
-// + sum_k |VelocityPriorResidual(v_k)|^2                            bounded volume; zero at rests
+// + sum_k |DiagonalPriorResidual(v_k)|^2                           bounded volume; zero at rests
 //   (AccelModel::kDirection instead: sum_k |GravityDirectionResidual(q_k)|^2)
-// + |BiasPriorResidual(b_0)|^2 + sum_rests |BiasPriorResidual(b_j(rest))|^2
+// + |DiagonalPriorResidual(b_0)|^2 + sum_rests |DiagonalPriorResidual(b_j(rest) - gyro mean)|^2
 // + sum_j |BiasRandomWalkResidual(b_j, b_j+1)|^2
 // + |DiagonalPriorResidual(theta)|^2 + |DiagonalPriorResidual(e)|^2
 // + |HeadingGaugeResidual(q_0)|^2                                   heading of the first node fixed

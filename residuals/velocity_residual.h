@@ -7,7 +7,7 @@
 // the preintegrated gyro [m/s]; g_world = [0, 0, 9.80665] m/s^2 (the specific force at rest
 // points up); T_ij [s]. Linear acceleration is then explained by the velocity, not mistaken for
 // tilt: a tilt error d leaves g * d * T of velocity that the velocity prior
-// (VelocityPriorResidual) will not accept.
+// (the velocity prior, DiagonalPriorResidual<3>) will not accept.
 // Why body-frame velocities: turning the heading of a stretch of the trajectory must turn its
 // velocities with it. With world-frame velocities that is a circle in parameter space, which
 // Gauss-Newton follows only along its tangent: on BROAD trial 30 every step was a pure heading

@@ -9,7 +9,6 @@
 
 #include "core/quaternion.h"
 #include "manifold/so3_manifold.h"
-#include "residuals/bias_prior_residual.h"
 #include "residuals/bias_random_walk_residual.h"
 #include "residuals/diagonal_prior_residual.h"
 #include "residuals/gravity_direction_residual.h"
@@ -17,7 +16,6 @@
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
 #include "residuals/velocity_cost.h"
-#include "residuals/velocity_prior_residual.h"
 #include "residuals/velocity_residual.h"
 
 namespace orientrack {
@@ -314,12 +312,24 @@ TEST(DiagonalPriorResidual, JacobianMatchesNumericDiffAndWeighsEachEntry) {
   EXPECT_NEAR(residual[8], 0.9, 1e-12);
 }
 
+TEST(DiagonalPriorResidual, SubtractsTheMeanBeforeWeighing) {
+  const std::unique_ptr<ceres::CostFunction> cost(DiagonalPriorResidual<3>::Create(
+      Eigen::Vector3d(0.01, 0.0, -0.02), Eigen::Vector3d(100, 200, 300)));
+  Eigen::Vector3d b(0.02, 0.001, -0.02);
+  double* parameters[] = {b.data()};
+  Eigen::Vector3d residual;
+  ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
+  EXPECT_NEAR(residual[0], 1.0, 1e-12);   // 100 * (0.02 - 0.01)
+  EXPECT_NEAR(residual[1], 0.2, 1e-12);   // 200 * 0.001
+  EXPECT_NEAR(residual[2], 0.0, 1e-12);
+}
+
 TEST(BiasResiduals, JacobiansMatchNumericDiff) {
   const std::unique_ptr<ceres::CostFunction> walk(BiasRandomWalkResidual::Create(50.0));
-  const std::unique_ptr<ceres::CostFunction> prior(
-      BiasPriorResidual::Create(Eigen::Vector3d(0.01, 0, -0.02), Eigen::Vector3d(100, 200, 300)));
+  const std::unique_ptr<ceres::CostFunction> prior(DiagonalPriorResidual<3>::Create(
+      Eigen::Vector3d(0.01, 0, -0.02), Eigen::Vector3d(100, 200, 300)));
   const std::unique_ptr<ceres::CostFunction> velocity(
-      VelocityPriorResidual::Create(Eigen::Vector3d::Zero(), 2.0));
+      DiagonalPriorResidual<3>::Create(Eigen::Vector3d::Constant(2.0)));
   Eigen::Vector3d a(0.001, 0.002, -0.003), b(0.004, -0.001, 0.0);
   ExpectJacobiansMatchNumericDiff(*walk, {a.data(), b.data()}, {false, false});
   ExpectJacobiansMatchNumericDiff(*prior, {a.data()}, {false});
