@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -225,14 +226,16 @@ bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
       const Eigen::Matrix3f R_world_camera =
           q_world_body.normalized().toRotationMatrix().cast<float>();
       const uint64_t noise_key = SplitMix64(options.seed * 0x100000001B3ull + static_cast<uint64_t>(k));
-      std::vector<std::thread> workers;
-      auto work = [&](int t) {
-        RenderRows(camera, tables, s, R_world_camera, world, options.noise_std, noise_key,
-                   rows * t / num_threads, rows * (t + 1) / num_threads, buffers[j].data());
-      };
-      for (int t = 1; t < num_threads; ++t) workers.emplace_back(work, t);
-      work(0);
-      for (std::thread& worker : workers) worker.join();
+      // Row stripes on OpenCV's thread pool; the noise is keyed by pixel, so the frame does not
+      // depend on how the stripes are scheduled.
+      cv::parallel_for_(
+          cv::Range(0, num_threads),
+          [&](const cv::Range& range) {
+            RenderRows(camera, tables, s, R_world_camera, world, options.noise_std, noise_key,
+                       rows * range.start / num_threads, rows * range.end / num_threads,
+                       buffers[j].data());
+          },
+          num_threads);
       if (options.progress) options.progress(k + 1, num_frames);
     }
     std::vector<const uint8_t*> sources(count);

@@ -14,6 +14,7 @@
 #include <sys/mman.h>
 #endif
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -36,14 +37,17 @@ bool OptionFail(const std::string& field, double value, const char* rule, std::s
   return FailOption("StitchOptions", field, value, rule, error);
 }
 
-// Runs fn(thread_index) on num_threads threads (the caller's being one of them).
+// Runs fn(stripe) for stripe in [0, num_stripes) on OpenCV's thread pool (the caller's thread
+// among them); stripes must not depend on each other, since fewer pool threads than stripes run
+// them one after another.
 template <typename Fn>
-void RunParallel(int num_threads, Fn fn) {
-  std::vector<std::thread> workers;
-  workers.reserve(num_threads - 1);
-  for (int t = 1; t < num_threads; ++t) workers.emplace_back(fn, t);
-  fn(0);
-  for (std::thread& worker : workers) worker.join();
+void RunParallel(int num_stripes, const Fn& fn) {
+  cv::parallel_for_(
+      cv::Range(0, num_stripes),
+      [&fn](const cv::Range& range) {
+        for (int stripe = range.start; stripe < range.end; ++stripe) fn(stripe);
+      },
+      num_stripes);
 }
 
 // A zero-filled float array straight from the kernel: no memset, and on Linux transparent huge

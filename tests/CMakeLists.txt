@@ -42,6 +42,7 @@ orientrack_test(panorama_test orientrack_stitch)
 orientrack_test(camera_simulator_test orientrack_stitch orientrack_io)
 # tools
 orientrack_test(interrupt_test orientrack_tools)
+orientrack_test(output_paths_test orientrack_tools)
 
 # Shell-level tests of the tools (exit codes, messages, no partial outputs).
 add_test(NAME tools_bad_input_test

@@ -1,4 +1,4 @@
-// calibrate_imu --imu=PATH[,PATH...] [--sensor=auto|ece276a|si]
+// calibrate_imu --imu=PATH[,PATH...] [--sensor=auto|ece276a|si|broad]
 //
 // Loads IMU recordings (pickle, MATLAB v5 or CSV), detects each one's static period and prints the
 // calibration: one report for a single file, a table (the seed report's Table I layout) for
@@ -19,8 +19,8 @@ DEFINE_string(imu, "",
               "IMU recording(s), comma separated: imuRawN.p / .mat (raw counts), a BROAD "
               "trial .mat, or a CSV t,gx,gy,gz,ax,ay,az (s, rad/s, m/s^2).");
 DEFINE_string(sensor, "auto",
-              "Sensor preset: auto (ece276a for raw counts, si otherwise), ece276a "
-              "or si.");
+              "Sensor preset: auto (ece276a for raw counts, si otherwise), ece276a (course raw "
+              "counts), si (rad/s, m/s^2) or broad (si with the BROAD IMU's 2.5 ms latency).");
 DEFINE_double(window_s, orientrack::StaticDetectorOptions().window_s,
               "Static detector: window length for the rolling standard deviations [s].");
 DEFINE_double(max_gyro_std_rad_s, orientrack::StaticDetectorOptions().max_gyro_std_rad_s,
@@ -159,7 +159,7 @@ int Run() {
 
 int main(int argc, char** argv) {
   orientrack::ParseToolFlags(orientrack::kTool,
-                             "calibrate_imu --imu=PATH[,PATH...] [--sensor=auto|ece276a|si]",
+                             "calibrate_imu --imu=PATH[,PATH...] [--sensor=auto|ece276a|si|broad]",
                              "calibrate_imu", &argc, &argv);
   return orientrack::RunTool(orientrack::kTool, [] { return orientrack::Run(); });
 }

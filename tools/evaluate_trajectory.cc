@@ -34,7 +34,8 @@ DEFINE_string(trajectory, "",
               "ground-truth file (its valid samples). Required.");
 DEFINE_string(truth, "",
               "Ground truth: viconRotN.p / viconRotN.mat (scored at its timestamps, estimate "
-              "slerped there) or a BROAD trial .mat (scored on its movement mask). Required.");
+              "slerped there), a BROAD trial .mat (scored on its movement mask), or a trajectory "
+              "CSV t,qw,qx,qy,qz. Required.");
 DEFINE_string(plots_dir, "",
               "If set, write rpy.png (roll/pitch/yaw of estimate and truth), error.png (errors "
               "over time) and, with --summary, cost.png into this folder (created if missing).");
@@ -67,7 +68,8 @@ bool ReadFlags(Flags* flags, int* exit_status) {
     return bad("trajectory", "", "is required (the estimated trajectory CSV)");
   }
   if (FLAGS_truth.empty()) {
-    return bad("truth", "", "is required (viconRotN.p/.mat or a BROAD trial .mat)");
+    return bad("truth", "",
+               "is required (viconRotN.p/.mat, a BROAD trial .mat or a trajectory CSV)");
   }
   flags->trajectory = FLAGS_trajectory;
   flags->truth = FLAGS_truth;

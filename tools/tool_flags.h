@@ -30,19 +30,38 @@ inline void ExitTwoWhileParsing() {
     _exit(kExitBadFlags);
   }
 }
+// "--name" or "-name" (gflags takes both).
+inline bool IsFlag(const char* arg, const char* name) {
+  if (arg[0] != '-') return false;
+  const char* rest = arg[1] == '-' ? arg + 2 : arg + 1;
+  return std::strcmp(rest, name) == 0;
+}
 }  // namespace detail
 
-// Parses flags; exits 0 after --help, 2 on bad flags or stray arguments. Installs the Ctrl-C
-// handler. `source_file` restricts --help to flags defined in files whose path contains it.
+// The version every tool reports with --version.
+constexpr char kToolVersion[] = "0.1.0";
+
+// Parses flags; exits 2 on bad flags or stray arguments. Installs the Ctrl-C handler.
+// Exits 0 after --help, -h or --helpshort (the tool's own flags: those defined in files whose
+// path contains `source_file`), --helpfull (every flag, gflags' and glog's too), or --version
+// ("tool 0.1.0" on stdout). gflags itself would exit 1 after these.
 inline void ParseToolFlags(const char* tool, const char* usage, const char* source_file, int* argc,
                            char*** argv) {
   gflags::SetUsageMessage(usage);
-  gflags::SetVersionString("0.1.0");
+  gflags::SetVersionString(kToolVersion);
   for (int i = 1; i < *argc; ++i) {
     const char* arg = (*argv)[i];
-    if (std::strcmp(arg, "--help") == 0 || std::strcmp(arg, "-help") == 0 ||
-        std::strcmp(arg, "-h") == 0) {
+    if (detail::IsFlag(arg, "help") || std::strcmp(arg, "-h") == 0 ||
+        detail::IsFlag(arg, "helpshort")) {
       gflags::ShowUsageWithFlagsRestrict(tool, source_file);
+      std::exit(0);
+    }
+    if (detail::IsFlag(arg, "helpfull")) {
+      gflags::ShowUsageWithFlags(tool);
+      std::exit(0);
+    }
+    if (detail::IsFlag(arg, "version")) {
+      std::printf("%s %s\n", tool, kToolVersion);
       std::exit(0);
     }
   }
