@@ -215,6 +215,16 @@ double MedianStep(const std::vector<double>& timestamp_s) {
   return steps[steps.size() / 2];
 }
 
+// The origin of the time axis: options.time_origin_s, else the earliest sample.
+double TimeOrigin(const PlotOptions& options, double earliest_s) {
+  return std::isfinite(options.time_origin_s) ? options.time_origin_s : earliest_s;
+}
+
+std::string TimeLabel(const PlotOptions& options) {
+  return "set xlabel " + GnuplotQuote("time since the " + options.time_origin_name + " [s]") +
+         "\n";
+}
+
 // Rows "t value...", a blank line (gnuplot: lift the pen) at time gaps and, for the columns in
 // `wrapping`, where consecutive values jump by more than 180 (an angle wrapping around).
 std::string DataRows(const std::vector<double>& timestamp_s, double t0_s,
@@ -250,6 +260,26 @@ std::string DataRows(const std::vector<double>& timestamp_s, double t0_s,
 
 }  // namespace
 
+std::vector<double> UnwrapAnglesDeg(const std::vector<double>& angle_deg) {
+  std::vector<double> unwrapped = angle_deg;
+  bool have_previous = false;
+  double previous_raw = 0.0, previous_unwrapped = 0.0;
+  for (double& value : unwrapped) {
+    if (!std::isfinite(value)) continue;
+    if (have_previous) {
+      double step = std::remainder(value - previous_raw, 360.0);
+      if (step <= -180.0) step += 360.0;
+      previous_raw = value;
+      value = previous_unwrapped + step;
+    } else {
+      previous_raw = value;
+    }
+    previous_unwrapped = value;
+    have_previous = true;
+  }
+  return unwrapped;
+}
+
 bool GnuplotAvailable(const std::string& gnuplot_binary) {
   TempFolder folder;
   std::string error;
@@ -281,6 +311,7 @@ bool PlotRollPitchYaw(const std::vector<RollPitchYawSeries>& series, const PlotO
   TempFolder folder;
   if (!folder.Create(error)) return false;
 
+  t0_s = TimeOrigin(options, t0_s);
   const char* kAngleNames[3] = {"roll", "pitch", "yaw"};
   // files[axis] holds one data file per non-empty series.
   std::vector<std::vector<std::pair<std::string, std::string>>> files(3);
@@ -290,9 +321,11 @@ bool PlotRollPitchYaw(const std::vector<RollPitchYawSeries>& series, const PlotO
     for (int axis = 0; axis < 3; ++axis) {
       std::vector<double> angle_deg(one.rpy_deg.size());
       for (size_t k = 0; k < one.rpy_deg.size(); ++k) angle_deg[k] = one.rpy_deg[k][axis];
+      const bool yaw = axis == 2;
+      if (yaw) angle_deg = UnwrapAnglesDeg(angle_deg);
       const std::string path =
           folder.path() + "/series" + std::to_string(s) + "_" + kAngleNames[axis] + ".dat";
-      if (!WriteTextFile(path, DataRows(one.timestamp_s, t0_s, {&angle_deg}, true), error)) {
+      if (!WriteTextFile(path, DataRows(one.timestamp_s, t0_s, {&angle_deg}, !yaw), error)) {
         return false;
       }
       files[axis].emplace_back(path, one.label);
@@ -305,8 +338,11 @@ bool PlotRollPitchYaw(const std::vector<RollPitchYawSeries>& series, const PlotO
   if (!options.title.empty()) script += " title " + GnuplotQuote(options.title);
   script += "\n";
   for (int axis = 0; axis < 3; ++axis) {
-    script += "set ylabel " + GnuplotQuote(std::string(kAngleNames[axis]) + " [deg]") + "\n";
-    script += axis == 2 ? "set xlabel 'time since first sample [s]'\n" : "unset xlabel\n";
+    script += "set ylabel " +
+              GnuplotQuote(std::string(kAngleNames[axis]) + (axis == 2 ? " (unwrapped)" : "") +
+                           " [deg]") +
+              "\n";
+    script += axis == 2 ? TimeLabel(options) : "unset xlabel\n";
     script += "plot ";
     for (size_t f = 0; f < files[axis].size(); ++f) {
       if (f > 0) script += ", ";
@@ -340,7 +376,8 @@ bool PlotErrorOverTime(const std::vector<double>& timestamp_s,
   }
   TempFolder folder;
   if (!folder.Create(error)) return false;
-  const double t0_s = *std::min_element(timestamp_s.begin(), timestamp_s.end());
+  const double t0_s =
+      TimeOrigin(options, *std::min_element(timestamp_s.begin(), timestamp_s.end()));
   const std::string data_path = folder.path() + "/error.dat";
   if (!WriteTextFile(
           data_path,
@@ -352,13 +389,14 @@ bool PlotErrorOverTime(const std::vector<double>& timestamp_s,
   const std::string output_path = folder.path() + "/out.png";
   std::string script = ScriptPreamble(options, output_path);
   if (!options.title.empty()) script += "set title " + GnuplotQuote(options.title) + "\n";
-  script += "set xlabel 'time since first scored sample [s]'\n";
+  script += TimeLabel(options);
   script += "set ylabel 'orientation error [deg]'\n";
   const std::string data = GnuplotQuote(data_path);
   script += "plot " + data +
             " using 1:2 with lines lw 1.5 title 'total (heading offset removed)', " + data +
             " using 1:3 with lines lw 1.5 title 'inclination', " + data +
-            " using 1:4 with lines lw 1.5 title 'heading (offset removed)'\n";
+            " using 1:4 with lines lw 1.5 title "
+            "'heading error (estimate - truth, about world z; offset removed)'\n";
   return RenderScript(folder, script, options, output_path, png_path, error);
 }
 
@@ -370,17 +408,25 @@ bool PlotCostPerIteration(const std::vector<CostSeries>& series, const PlotOptio
   bool all_positive = true;
   std::vector<std::pair<std::string, std::string>> files;
   for (size_t s = 0; s < series.size(); ++s) {
+    const std::vector<double>& costs = series[s].costs;
+    const auto first = std::find_if(costs.begin(), costs.end(),
+                                    [](double cost) { return std::isfinite(cost); });
+    if (first == costs.end()) continue;
+    const double initial = *first;
+    const double scale = initial > 0.0 ? 1.0 / initial : 1.0;
     std::string text;
-    for (size_t k = 0; k < series[s].costs.size(); ++k) {
-      const double cost = series[s].costs[k];
-      if (!std::isfinite(cost)) continue;
-      all_positive = all_positive && cost > 0.0;
-      text += std::to_string(k) + " " + FormatNumber(cost) + "\n";
+    for (size_t k = 0; k < costs.size(); ++k) {
+      if (!std::isfinite(costs[k])) continue;
+      const double relative = costs[k] * scale;
+      all_positive = all_positive && relative > 0.0;
+      text += std::to_string(k) + " " + FormatNumber(relative) + "\n";
     }
-    if (text.empty()) continue;
     const std::string path = folder.path() + "/cost" + std::to_string(s) + ".dat";
     if (!WriteTextFile(path, text, error)) return false;
-    files.emplace_back(path, series[s].label);
+    char initial_text[64];
+    std::snprintf(initial_text, sizeof(initial_text), initial > 0.0 ? " (initial %.3e)" :
+                  " (initial %.3e, not scaled)", initial);
+    files.emplace_back(path, series[s].label + initial_text);
   }
   if (files.empty()) {
     *error = "nothing to plot in " + png_path + ": no finite cost in any series";
@@ -393,9 +439,9 @@ bool PlotCostPerIteration(const std::vector<CostSeries>& series, const PlotOptio
   if (all_positive) {
     script += "set logscale y\n";
     script += "set format y '%.1e'\n";
-    script += "set ylabel 'cost (log scale)'\n";
+    script += "set ylabel 'cost / initial cost (log scale)'\n";
   } else {
-    script += "set ylabel 'cost'\n";
+    script += "set ylabel 'cost / initial cost'\n";
   }
   script += "plot ";
   for (size_t f = 0; f < files.size(); ++f) {

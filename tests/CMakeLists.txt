@@ -36,6 +36,7 @@ orientrack_test(residuals_test orientrack_residuals)
 orientrack_test(estimator_test orientrack_estimator)
 orientrack_test(solve_summary_test orientrack_estimator orientrack_io)
 orientrack_test(metrics_test orientrack_eval)
+orientrack_test(plots_test orientrack_eval)
 # stitch
 orientrack_test(camera_model_test orientrack_stitch)
 orientrack_test(panorama_test orientrack_stitch)

@@ -55,22 +55,27 @@ namespace orientrack {
 
 // Flags are read here and nowhere else.
 // Starts from the defaults for `sensor_name` (EstimatorOptions::ForSensor; "" = generic) and
-// applies every flag given on the command line or in a flagfile.
-inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& sensor_name,
-                                     EstimatorOptions* options) {
+// applies every flag given on the command line or in a flagfile. False with
+// *flag_error = "--flag=value: rule" on a bad flag (nothing printed).
+[[nodiscard]] inline bool EstimatorOptionsFromFlags(const std::string& sensor_name,
+                                                    EstimatorOptions* options,
+                                                    std::string* flag_error) {
   *options = EstimatorOptions::ForSensor(sensor_name);
 #define ORIENTRACK_FLAG_OVERRIDES(field) \
   if (!gflags::GetCommandLineFlagInfoOrDie(#field).is_default) options->field = FLAGS_##field
   if (!ParseBackend(FLAGS_backend, &options->backend)) {
-    return FailFlag(kTool, "backend", FLAGS_backend, "must be ceres_lm, ceres_dogleg, pgd or gyro");
+    *flag_error = "--backend=" + FLAGS_backend + ": must be ceres_lm, ceres_dogleg, pgd or gyro";
+    return false;
   }
   const std::string cost =
       !FLAGS_cost.empty() ? FLAGS_cost : (options->backend == Backend::kPgd ? "report" : "weighted");
   if (!ParseCostModel(cost, &options->cost_model)) {
-    return FailFlag(kTool, "cost", FLAGS_cost, "must be weighted or report (alias seed)");
+    *flag_error = "--cost=" + FLAGS_cost + ": must be weighted or report (alias seed)";
+    return false;
   }
   if (!ParseAccelModel(FLAGS_accel_model, &options->accel_model)) {
-    return FailFlag(kTool, "accel_model", FLAGS_accel_model, "must be velocity or direction");
+    *flag_error = "--accel_model=" + FLAGS_accel_model + ": must be velocity or direction";
+    return false;
   }
   ORIENTRACK_FLAG_OVERRIDES(accel_noise_m_s2_sqrt_hz);
   ORIENTRACK_FLAG_OVERRIDES(velocity_sigma_m_s);
@@ -105,7 +110,19 @@ inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& senso
 #undef ORIENTRACK_FLAG_OVERRIDES
   std::string error;
   if (!options->IsValid(&error)) {
-    return FailOptions(kTool, error);
+    *flag_error = OptionErrorAsFlag(error);
+    return false;
+  }
+  return true;
+}
+
+// Prints "tool: error: --flag=value: rule" and returns kExitBadFlags on a bad flag, else 0.
+inline int EstimatorOptionsFromFlags(const char* kTool, const std::string& sensor_name,
+                                     EstimatorOptions* options) {
+  std::string flag_error;
+  if (!EstimatorOptionsFromFlags(sensor_name, options, &flag_error)) {
+    std::fprintf(stderr, "%s: error: %s\n", kTool, flag_error.c_str());
+    return kExitBadFlags;
   }
   return 0;
 }

@@ -27,6 +27,7 @@
 #include "io/json.h"
 #include "io/load.h"
 #include "tools/cli.h"
+#include "tools/output_paths.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(trajectory, "",
@@ -71,6 +72,16 @@ bool ReadFlags(Flags* flags, int* exit_status) {
     return bad("truth", "",
                "is required (viconRotN.p/.mat, a BROAD trial .mat or a trajectory CSV)");
   }
+  if (const int status =
+          CheckOutputFolderFlag(kToolName, "plots_dir", FLAGS_plots_dir, /*create_parents=*/true);
+      status != 0) {
+    *exit_status = status;
+    return false;
+  }
+  if (const int status = CheckOutputFileFlag(kToolName, "json_out", FLAGS_json_out); status != 0) {
+    *exit_status = status;
+    return false;
+  }
   flags->trajectory = FLAGS_trajectory;
   flags->truth = FLAGS_truth;
   flags->plots_dir = FLAGS_plots_dir;
@@ -103,7 +114,8 @@ bool ReadCostSeries(const std::string& path, CostSeries* series, std::string* er
     return false;
   }
   series->costs = std::move(summary.iteration_costs);
-  series->label = summary.backend;
+  series->label = summary.backend + " (cost " + summary.cost_model + ")";
+  series->recording = std::filesystem::path(summary.imu).filename().string();
   return true;
 }
 
@@ -143,6 +155,10 @@ bool WritePlots(const Flags& flags, const Trajectory& estimate, const GroundTrut
   const std::string dir = flags.plots_dir + "/";
 
   PlotOptions options;
+  // One time origin for every plot: the estimate's first row, i.e. the first IMU sample of a
+  // solve_trajectory output (it has one row per IMU sample).
+  options.time_origin_s = estimate.timestamp_s.front();
+  options.time_origin_name = "first IMU sample";
   options.title = trajectory_name + " vs " + truth_name + ": roll, pitch, yaw (ZYX)";
   if (!PlotRollPitchYaw({TruthRpy("truth", truth), TrajectoryRpy("estimate", estimate)}, options,
                         dir + "rpy.png", error)) {
@@ -161,7 +177,14 @@ bool WritePlots(const Flags& flags, const Trajectory& estimate, const GroundTrut
   }
 
   if (!costs.empty()) {
-    options.title = "cost per iteration";
+    std::string recordings;
+    for (const CostSeries& series : costs) {
+      const std::string name = series.recording.empty() ? "?" : series.recording;
+      if (recordings.find(name) == std::string::npos) {
+        recordings += (recordings.empty() ? "" : ", ") + name;
+      }
+    }
+    options.title = recordings + ": cost per iteration, relative to each back-end's initial cost";
     if (!PlotCostPerIteration(costs, options, dir + "cost.png", error)) return false;
   }
   return true;

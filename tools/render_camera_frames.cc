@@ -17,6 +17,7 @@
 #include "tools/camera_flags.h"
 #include "tools/cli.h"
 #include "tools/interrupt.h"
+#include "tools/output_paths.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(world, "", "equirectangular world photograph (2:1)");
@@ -44,6 +45,13 @@ int Run() {
   if (FLAGS_world.empty()) return FailFlag(kTool, "world", "", "is required");
   if (FLAGS_trajectory.empty()) return FailFlag(kTool, "trajectory", "", "is required");
   if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
+  const bool out_folder = FLAGS_out.back() == '/' || IsDirectory(FLAGS_out);
+  if (const int status = out_folder
+                             ? CheckOutputFolderFlag(kTool, "out", FLAGS_out, /*create_parents=*/false)
+                             : CheckOutputFileFlag(kTool, "out", FLAGS_out);
+      status != 0) {
+    return status;
+  }
   stitch::RenderOptions options;
   if (const int status = CameraModelOptionsFromFlags(kTool, &options.camera); status != 0) {
     return status;
@@ -85,8 +93,7 @@ int Run() {
     return Fail(kTool, FLAGS_world + ": " + error);
   }
   if (InterruptRequested()) return FailInterrupted(kTool);
-  const bool folder = FLAGS_out.back() == '/' || IsDirectory(FLAGS_out);
-  if (folder ? !WriteCameraFolder(FLAGS_out, camera, &error)
+  if (out_folder ? !WriteCameraFolder(FLAGS_out, camera, &error)
              : !WriteCameraPickle(FLAGS_out, camera, &error)) {
     return Fail(kTool, error);
   }

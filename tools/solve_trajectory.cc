@@ -1,6 +1,18 @@
 // solve_trajectory: calibrated IMU recording in, orientation trajectory (one row per sample) out.
+// One recording (--imu=FILE --out=traj.csv), or a batch (--imu=FOLDER or --imu=a.p,b.p with
+// --out_dir=DIR): DIR/<stem>.csv and DIR/<stem>.json per recording, one progress line each, a
+// failing recording named without stopping the others.
+#include <dirent.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <atomic>
 #include <cstdio>
+#include <filesystem>
+#include <mutex>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "core/atomic_file.h"
 #include "estimator/estimator.h"
@@ -11,13 +23,23 @@
 #include "tools/cli.h"
 #include "tools/estimator_flags.h"
 #include "tools/interrupt.h"
+#include "tools/output_paths.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(imu, "", "IMU recording: imuRawN.p / .mat (raw counts), a BROAD trial .mat, or a CSV "
-                       "with header t,gx,gy,gz,ax,ay,az (s, rad/s, m/s^2). Required.");
+                       "with header t,gx,gy,gz,ax,ay,az (s, rad/s, m/s^2). Batch (with --out_dir): "
+                       "a folder (its .p, .mat and .csv files, sorted, except vicon* and cam* "
+                       "files) or a comma-separated list. Required.");
 DEFINE_string(sensor, "auto", "Sensor: auto (from the file), ece276a (course raw counts), si (rad/s, m/s^2), broad (si with the BROAD IMU latency).");
-DEFINE_string(out, "", "Output trajectory CSV (t,qw,qx,qy,qz; world <- body). Required.");
+DEFINE_string(out, "", "Output trajectory CSV (layout: --format). Required for one recording.");
 DEFINE_string(summary, "", "Optional summary JSON (iterations, costs, timing, biases).");
+DEFINE_string(out_dir, "", "Batch: folder (created if missing) for <stem>.csv and <stem>.json "
+                           "(summary) per recording; replaces --out and --summary.");
+DEFINE_int32(jobs, 1, "Batch: recordings solved at once, in [1, 64].");
+DEFINE_string(format, "quaternion", "Output CSV layout: quaternion (t,qw,qx,qy,qz; what "
+                                    "evaluate_trajectory reads), euler_zyx_deg "
+                                    "(t,roll_deg,pitch_deg,yaw_deg) or rotation_matrix "
+                                    "(t,r00..r22, R_world_body row-major).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
 
 namespace orientrack {
@@ -25,65 +47,303 @@ namespace {
 
 constexpr char kTool[] = "solve_trajectory";
 
-int Run() {
-  if (FLAGS_imu.empty()) return FailFlag(kTool, "imu", "", "is required");
-  if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
-  if (!IsSensorChoice(FLAGS_sensor)) {
-    return FailFlag(kTool, "sensor", FLAGS_sensor, std::string("must be ") + kSensorChoices);
-  }
-  EstimatorOptions options;  // flags checked before any file is read, then per sensor below
-  if (const int status = EstimatorOptionsFromFlags(kTool, "", &options); status != 0) return status;
+// Where one recording's results go.
+struct RecordingOutputs {
+  std::string trajectory_csv;
+  std::string summary_json;  // "" for none
+  TrajectoryCsvFormat format = TrajectoryCsvFormat::kQuaternion;
+};
 
-  std::string error;
+// What one solve did, for the progress lines and warnings.
+struct SolvedRecording {
+  size_t samples = 0;
+  double duration_s = 0.0;
+  std::string sensor;
+  double static_period_s = 0.0;
+  EstimatorResult result;
+};
+
+// The flags' estimator options for each sensor a recording may turn out to be, read once on the
+// main thread (gflags is not read from the batch's worker threads).
+class OptionsBySensor {
+ public:
+  OptionsBySensor() {
+    for (const char* sensor : {"ece276a", "si", "broad", ""}) {
+      Entry entry{sensor, EstimatorOptions(), ""};
+      if (!EstimatorOptionsFromFlags(sensor, &entry.options, &entry.flag_error) &&
+          entry.flag_error.empty()) {
+        entry.flag_error = "invalid options";
+      }
+      entries_.push_back(entry);
+    }
+  }
+  // False with *flag_error ("--flag=value: rule") when the flags do not suit this sensor.
+  bool Get(const std::string& sensor, EstimatorOptions* options, std::string* flag_error) const {
+    for (const Entry& entry : entries_) {
+      if (entry.sensor == sensor || entry.sensor.empty()) {
+        *options = entry.options;
+        *flag_error = entry.flag_error;
+        return entry.flag_error.empty();
+      }
+    }
+    return false;  // not reached: the "" entry matches every sensor
+  }
+
+ private:
+  struct Entry {
+    std::string sensor;
+    EstimatorOptions options;
+    std::string flag_error;
+  };
+  std::vector<Entry> entries_;
+};
+
+// Solves one recording: loads imu_path, solves with the flags' options for its sensor, writes
+// the outputs. Returns 0, or the exit status with *error set to one line naming the file
+// (kExitBadFlags when a flag does not suit this sensor, kExitInterrupted on Ctrl-C).
+int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_by_sensor,
+                   const RecordingOutputs& outputs, const ProgressCallback& progress,
+                   SolvedRecording* solved, std::string* error) {
   ImuRecording imu;
   CalibrationReport calibration;
-  if (!LoadImu(FLAGS_imu, FLAGS_sensor, StaticDetectorOptions(), &imu, &calibration, &error)) {
-    return Fail(kTool, error);
+  if (!LoadImu(imu_path, FLAGS_sensor, StaticDetectorOptions(), &imu, &calibration, error)) {
+    return kExitBadInput;
   }
-  if (const int status = EstimatorOptionsFromFlags(kTool, calibration.sensor, &options); status != 0) {
+  EstimatorOptions options;
+  if (!options_by_sensor.Get(calibration.sensor, &options, error)) {
+    *error = *error + " (sensor " + calibration.sensor + ", " + imu_path + ")";
+    return kExitBadFlags;
+  }
+  solved->samples = imu.size();
+  solved->duration_s = imu.timestamp_s.back() - imu.timestamp_s.front();
+  solved->sensor = calibration.sensor;
+  solved->static_period_s = calibration.static_period.duration_s;
+  options.cancelled = InterruptRequested;
+  EstimatorResult& result = solved->result;
+  if (!EstimateTrajectory(imu, options, &result, error, progress)) {
+    if (InterruptRequested()) {
+      *error = "interrupted";
+      return kExitInterrupted;
+    }
+    *error = imu_path + ": " + *error;
+    return kExitBadInput;
+  }
+  if (!WriteTrajectoryCsv(outputs.trajectory_csv, result.trajectory, outputs.format, error)) {
+    return kExitBadInput;
+  }
+  if (!outputs.summary_json.empty()) {
+    const SolveSummary summary = MakeSolveSummary(imu, calibration, result);
+    if (!WriteFileAtomically(outputs.summary_json,
+                             JsonToText(ToJson(summary), /*one_line=*/false) + "\n", error)) {
+      return kExitBadInput;
+    }
+  }
+  return 0;
+}
+
+// The not-converged warnings of one solve, "" when it converged.
+std::string ConvergenceWarning(const EstimatorResult& result) {
+  if (result.hit_iteration_limit) {
+    return "not converged: " + result.termination + "; raise --max_num_iterations";
+  }
+  if (!(result.final_cost <= result.initial_cost)) {
+    char text[256];
+    std::snprintf(text, sizeof(text),
+                  "not converged: the cost rose from %.6e to %.6e (%s, cost %s); "
+                  "the trajectory is worse than its start",
+                  result.initial_cost, result.final_cost, result.backend.c_str(),
+                  result.cost_model.c_str());
+    return text;
+  }
+  return "";
+}
+
+int RunOne(TrajectoryCsvFormat format) {
+  if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required (or --out_dir for a batch)");
+  if (const int status = CheckOutputFileFlag(kTool, "out", FLAGS_out); status != 0) return status;
+  if (const int status = CheckOutputFileFlag(kTool, "summary", FLAGS_summary); status != 0) {
     return status;
   }
-  if (!FLAGS_quiet) {
-    std::fprintf(stderr, "%s: %s: %zu samples over %.1f s, sensor %s, static period %.2f s\n",
-                 kTool, FLAGS_imu.c_str(), imu.size(),
-                 imu.timestamp_s.back() - imu.timestamp_s.front(), calibration.sensor.c_str(),
-                 calibration.static_period.duration_s);
-  }
+  const RecordingOutputs outputs{FLAGS_out, FLAGS_summary, format};
   const ProgressCallback progress = [](int iteration, double cost) {
     if (!FLAGS_quiet) std::fprintf(stderr, "%s: iteration %3d  cost %.6e\n", kTool, iteration, cost);
   };
-  options.cancelled = InterruptRequested;
-  EstimatorResult result;
-  if (!EstimateTrajectory(imu, options, &result, &error, progress)) {
-    if (InterruptRequested()) return FailInterrupted(kTool);
-    return Fail(kTool, FLAGS_imu + ": " + error);
+  SolvedRecording solved;
+  std::string error;
+  const int status = SolveRecording(FLAGS_imu, OptionsBySensor(), outputs, progress, &solved, &error);
+  if (status == kExitInterrupted) return FailInterrupted(kTool);
+  if (status != 0) {
+    std::fprintf(stderr, "%s: error: %s\n", kTool, error.c_str());
+    return status;
   }
-  if (!WriteTrajectoryCsv(FLAGS_out, result.trajectory, &error)) return Fail(kTool, error);
-  const SolveSummary summary = MakeSolveSummary(imu, calibration, result);
-  if (!FLAGS_summary.empty() &&
-      !WriteFileAtomically(FLAGS_summary, JsonToText(ToJson(summary), /*one_line=*/false) + "\n",
-                           &error)) {
-    return Fail(kTool, error);
-  }
+  const EstimatorResult& result = solved.result;
   if (!FLAGS_quiet) {
+    std::fprintf(stderr, "%s: %s: %zu samples over %.1f s, sensor %s, static period %.2f s\n",
+                 kTool, FLAGS_imu.c_str(), solved.samples, solved.duration_s,
+                 solved.sensor.c_str(), solved.static_period_s);
     std::fprintf(stderr,
                  "%s: %s: %d iterations, cost %.6e -> %.6e, %.1f ms (%.2f us/sample), wrote %s\n",
                  kTool, result.backend.c_str(), result.iterations, result.initial_cost,
                  result.final_cost, 1e3 * result.solve_time_s,
-                 1e6 * result.solve_time_s / static_cast<double>(imu.size()), FLAGS_out.c_str());
+                 1e6 * result.solve_time_s / static_cast<double>(solved.samples),
+                 FLAGS_out.c_str());
   }
-  if (result.hit_iteration_limit) {
-    std::fprintf(stderr, "%s: warning: not converged: %s; raise --max_num_iterations\n", kTool,
-                 result.termination.c_str());
+  const std::string warning = ConvergenceWarning(result);
+  if (!warning.empty()) std::fprintf(stderr, "%s: warning: %s\n", kTool, warning.c_str());
+  return 0;
+}
+
+std::string BaseName(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+// "dir/imuRaw1.p" -> "imuRaw1".
+std::string Stem(const std::string& path) {
+  const std::string name = BaseName(path);
+  const size_t dot = name.find_last_of('.');
+  return dot == std::string::npos || dot == 0 ? name : name.substr(0, dot);
+}
+
+bool IsFolder(const std::string& path) {
+  struct stat info;
+  return stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode);
+}
+
+// A folder's IMU recordings, sorted: its .p, .mat and .csv files, except the course's truth and
+// camera files (vicon*, cam*), which sit beside the IMU files.
+bool ListImuFiles(const std::string& folder, std::vector<std::string>* paths, std::string* error) {
+  DIR* dir = opendir(folder.c_str());
+  if (dir == nullptr) {
+    *error = folder + ": cannot list the folder";
+    return false;
   }
-  if (!(result.final_cost <= result.initial_cost)) {
-    std::fprintf(stderr,
-                 "%s: warning: not converged: the cost rose from %.6e to %.6e (%s, cost %s); "
-                 "the trajectory is worse than its start\n",
-                 kTool, result.initial_cost, result.final_cost, result.backend.c_str(),
-                 result.cost_model.c_str());
+  while (const dirent* entry = readdir(dir)) {
+    const std::string name = entry->d_name;
+    if (name.empty() || name[0] == '.') continue;
+    if (!HasExtension(name, ".p") && !HasExtension(name, ".mat") && !HasExtension(name, ".csv")) {
+      continue;
+    }
+    if (name.rfind("vicon", 0) == 0 || name.rfind("cam", 0) == 0) continue;
+    const std::string path = (folder.back() == '/' ? folder : folder + "/") + name;
+    if (!IsFolder(path)) paths->push_back(path);
+  }
+  closedir(dir);
+  std::sort(paths->begin(), paths->end());
+  return true;
+}
+
+int RunBatch(TrajectoryCsvFormat format) {
+  if (!FLAGS_out.empty() || !FLAGS_summary.empty()) {
+    return FailFlag(kTool, FLAGS_out.empty() ? "summary" : "out",
+                    FLAGS_out.empty() ? FLAGS_summary : FLAGS_out,
+                    "goes with one recording; --out_dir names the outputs of a batch");
+  }
+  if (FLAGS_jobs < 1 || FLAGS_jobs > 64) {
+    return FailFlag(kTool, "jobs", std::to_string(FLAGS_jobs), "must be in [1, 64]");
+  }
+  if (const int status =
+          CheckOutputFolderFlag(kTool, "out_dir", FLAGS_out_dir, /*create_parents=*/true);
+      status != 0) {
+    return status;
+  }
+  std::vector<std::string> inputs;
+  std::string error;
+  if (IsFolder(FLAGS_imu)) {
+    if (!ListImuFiles(FLAGS_imu, &inputs, &error)) return Fail(kTool, error);
+    if (inputs.empty()) {
+      return Fail(kTool, FLAGS_imu + ": no IMU recording (.p, .mat, .csv) in the folder");
+    }
+  } else {
+    inputs = SplitCommaList(FLAGS_imu);
+    for (const std::string& input : inputs) {
+      if (input.empty()) return FailFlag(kTool, "imu", FLAGS_imu, "empty entry in the list");
+    }
+  }
+  std::vector<std::string> stems;
+  for (const std::string& input : inputs) {
+    const std::string stem = Stem(input);
+    if (std::find(stems.begin(), stems.end(), stem) != stems.end()) {
+      return FailFlag(kTool, "imu", FLAGS_imu,
+                      "two recordings named '" + stem + "' would write the same outputs");
+    }
+    stems.push_back(stem);
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(FLAGS_out_dir, ec);
+  if (ec) return Fail(kTool, FLAGS_out_dir + ": cannot create the folder: " + ec.message());
+  const std::string dir = FLAGS_out_dir.back() == '/' ? FLAGS_out_dir : FLAGS_out_dir + "/";
+
+  const OptionsBySensor options_by_sensor;
+  std::mutex print;
+  std::atomic<size_t> next{0};
+  std::atomic<int> failures{0};
+  std::atomic<bool> interrupted{false};
+  auto worker = [&] {
+    for (size_t i = next++; i < inputs.size() && !InterruptRequested(); i = next++) {
+      const RecordingOutputs outputs{dir + stems[i] + ".csv", dir + stems[i] + ".json", format};
+      SolvedRecording solved;
+      std::string one_error;
+      const int status =
+          SolveRecording(inputs[i], options_by_sensor, outputs, nullptr, &solved, &one_error);
+      const std::lock_guard<std::mutex> lock(print);
+      if (status == kExitInterrupted) {
+        interrupted = true;
+        continue;
+      }
+      if (status != 0) {
+        ++failures;
+        std::fprintf(stderr, "%s: error: %s\n", kTool, one_error.c_str());
+        continue;
+      }
+      const EstimatorResult& result = solved.result;
+      const std::string warning = ConvergenceWarning(result);
+      if (!FLAGS_quiet || !warning.empty()) {
+        std::fprintf(stderr,
+                     "%s: [%zu/%zu] %s: %zu samples, sensor %s, %s %d iterations, cost %.6e -> "
+                     "%.6e, %.1f ms, wrote %s%s%s\n",
+                     kTool, i + 1, inputs.size(), inputs[i].c_str(), solved.samples,
+                     solved.sensor.c_str(), result.backend.c_str(), result.iterations,
+                     result.initial_cost, result.final_cost, 1e3 * result.solve_time_s,
+                     outputs.trajectory_csv.c_str(), warning.empty() ? "" : "; warning: ",
+                     warning.c_str());
+      }
+    }
+  };
+  const int jobs = std::min<int>(FLAGS_jobs, static_cast<int>(inputs.size()));
+  std::vector<std::thread> threads;
+  for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
+  worker();
+  for (std::thread& thread : threads) thread.join();
+  if (interrupted || InterruptRequested()) return FailInterrupted(kTool);
+  if (failures > 0) {
+    std::fprintf(stderr, "%s: %d of %zu recordings failed\n", kTool, failures.load(),
+                 inputs.size());
+    return kExitBadInput;
   }
   return 0;
+}
+
+int Run() {
+  if (FLAGS_imu.empty()) return FailFlag(kTool, "imu", "", "is required");
+  if (!IsSensorChoice(FLAGS_sensor)) {
+    return FailFlag(kTool, "sensor", FLAGS_sensor, std::string("must be ") + kSensorChoices);
+  }
+  TrajectoryCsvFormat format;
+  if (!ParseTrajectoryCsvFormat(FLAGS_format, &format)) {
+    return FailFlag(kTool, "format", FLAGS_format,
+                    "must be quaternion, euler_zyx_deg or rotation_matrix");
+  }
+  EstimatorOptions options;  // flags checked before any file is read, then per sensor
+  if (const int status = EstimatorOptionsFromFlags(kTool, "", &options); status != 0) return status;
+  const bool batch = !FLAGS_out_dir.empty();
+  if (!batch && FLAGS_imu.find(',') != std::string::npos) {
+    return FailFlag(kTool, "imu", FLAGS_imu, "a list of recordings needs --out_dir");
+  }
+  if (!batch && IsFolder(FLAGS_imu)) {
+    return FailFlag(kTool, "imu", FLAGS_imu, "a folder of recordings needs --out_dir");
+  }
+  return batch ? RunBatch(format) : RunOne(format);
 }
 
 }  // namespace
@@ -93,7 +353,9 @@ int main(int argc, char** argv) {
   orientrack::ParseToolFlags(
       "solve_trajectory",
       "solve_trajectory --imu=imuRaw1.p --out=traj.csv [--summary=summary.json] "
-      "[--backend=ceres_lm] [--flagfile=run.flags]\n"
+      "[--format=quaternion|euler_zyx_deg|rotation_matrix] [--backend=ceres_lm] "
+      "[--flagfile=run.flags]\n"
+      "  solve_trajectory --imu=FOLDER|a.p,b.p --out_dir=DIR [--jobs=N]   (DIR/<stem>.csv, .json)\n"
       "Batch orientation estimate (world <- body, Hamilton, w first) at every IMU sample.",
       "/tools/", &argc, &argv);
   return orientrack::RunTool("solve_trajectory", [] { return orientrack::Run(); });

@@ -18,11 +18,12 @@
 #include "tools/camera_flags.h"
 #include "tools/cli.h"
 #include "tools/interrupt.h"
+#include "tools/output_paths.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(cam, "", "camera frames: camN.p, or a folder of images with timestamps.csv");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
-DEFINE_string(out, "", "output panorama PNG (RGBA, written atomically)");
+DEFINE_string(out, "", "output panorama PNG (RGBA, written atomically); must end in .png");
 DEFINE_int32(width_px, 1920, "panorama width [px], even, in [8, 65536]");
 DEFINE_string(projection, "equirectangular", "equirectangular or cylindrical");
 DEFINE_double(cylindrical_max_elevation_deg, 60.0, "cylindrical extent: +-this elevation [deg]");
@@ -40,6 +41,13 @@ int Run() {
   if (FLAGS_cam.empty()) return FailFlag(kTool, "cam", "", "is required");
   if (FLAGS_trajectory.empty()) return FailFlag(kTool, "trajectory", "", "is required");
   if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
+  if (!HasExtension(FLAGS_out, ".png")) {
+    return FailFlag(kTool, "out", FLAGS_out, "must end in .png (the panorama is written as PNG)");
+  }
+  if (const int status = CheckOutputFileFlag(kTool, "out", FLAGS_out); status != 0) return status;
+  if (const int status = CheckOutputFileFlag(kTool, "summary", FLAGS_summary); status != 0) {
+    return status;
+  }
   stitch::StitchOptions options;
   if (!stitch::ParsePanoramaProjection(FLAGS_projection, &options.projection)) {
     return FailFlag(kTool, "projection", FLAGS_projection, "must be equirectangular or cylindrical");
