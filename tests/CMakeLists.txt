@@ -49,3 +49,5 @@ orientrack_test(output_paths_test orientrack_tools)
 add_test(NAME tools_bad_input_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_bad_input_test.sh ${CMAKE_BINARY_DIR}/bin
                  ${ORIENTRACK_SHARED_DATA_DIR})
+add_test(NAME tools_behaviour_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_behaviour_test.sh ${CMAKE_BINARY_DIR}/bin)

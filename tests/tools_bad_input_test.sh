@@ -295,12 +295,13 @@ for f in "$corpus/world_empty.jpg" "$corpus/world_text.jpg" "$corpus/world_squar
     --out="$out/cam.p"
 done
 
-# Outputs that cannot be written: exit 1 naming the path, nothing left.
-check_fails_after_run solve_trajectory 1 "no_such_dir" -- --imu="$gen/imu_valid.csv" \
+# Outputs that cannot be written: checked before the work, exit 2 naming the path, nothing left
+# (tools_behaviour_test.sh has the other cases).
+check_fails solve_trajectory 2 "no_such_dir" -- --imu="$gen/imu_valid.csv" \
   --out="$out/no_such_dir/traj.csv"
-check_fails_after_run evaluate_trajectory 1 "no_such_dir" -- --trajectory="$truth_ok" \
+check_fails evaluate_trajectory 2 "no_such_dir" -- --trajectory="$truth_ok" \
   --truth="$truth_ok" --json_out="$out/no_such_dir/scores.json"
-check_fails_after_run stitch_panorama 1 "no_such_dir" -- --cam="$cam_ok" --trajectory="$traj_ok" \
+check_fails stitch_panorama 2 "no_such_dir" -- --cam="$cam_ok" --trajectory="$traj_ok" \
   --width_px=256 --out="$out/no_such_dir/pano.png"
 
 # Bad flags (with good inputs): exit 2, naming the flag.

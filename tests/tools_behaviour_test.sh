@@ -1,0 +1,191 @@
+#!/usr/bin/env bash
+# What a user expects of the tools, beyond bad inputs (tools_bad_input_test.sh):
+#   --version / --helpshort / --help exit 0; help texts match the README and the code;
+#   solve_trajectory --format=...; evaluate_trajectory refuses non-quaternion CSV and reads CSV
+#   truth; outputs that cannot be written fail at once (exit 2, naming the flag, before any input
+#   is read); stitch_panorama refuses a non-PNG --out; the batch form of solve_trajectory.
+#
+#   bash tests/tools_behaviour_test.sh BIN_DIR
+# Prints one line per case; exits 1 if any case fails.
+set -uo pipefail
+
+if [[ $# -lt 1 ]]; then
+  echo "usage: $0 BIN_DIR" >&2
+  exit 2
+fi
+bin=$1
+tests_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+source_dir=$(dirname "$tests_dir")
+work=$(mktemp -d "${TMPDIR:-/tmp}/tools_behaviour_test.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+imu_ok=$source_dir/data/imuRaw1.p
+truth_ok=$source_dir/data/viconRot1.p
+traj_ok=$tests_dir/bad_inputs/traj_identity.csv
+missing_input=$work/no_such_input.p  # shows that a check came before any input was read
+
+passed=0
+failed=0
+check() {  # check LABEL CONDITION_STATUS DETAIL
+  if [[ $2 == 0 ]]; then
+    passed=$((passed + 1))
+    printf 'OK   %s\n' "$1"
+  else
+    failed=$((failed + 1))
+    printf 'FAIL %s: %s\n' "$1" "$3"
+  fi
+}
+
+# run TOOL ARGS...: sets status, out (stdout), err (stderr).
+run() {
+  local tool=$1
+  shift
+  timeout -k 2 120 "$bin/$tool" "$@" >"$work/stdout" 2>"$work/stderr"
+  status=$?
+  out=$(<"$work/stdout")
+  err=$(<"$work/stderr")
+}
+
+tools=(calibrate_imu solve_trajectory evaluate_trajectory render_camera_frames stitch_panorama)
+
+# --version, --helpshort, --help.
+for tool in "${tools[@]}"; do
+  run "$tool" --version
+  [[ $status == 0 && $out == "$tool 0.1.0" ]]
+  check "$tool --version" $? "exit $status, stdout '$out'"
+  for flag in --helpshort --help -help; do
+    run "$tool" "$flag"
+    [[ $status == 0 && $out == *"$tool"* && $out == *"-"* ]]
+    check "$tool $flag" $? "exit $status, stdout '${out:0:120}'"
+  done
+done
+
+# The camera flags are shared: both tools list them with one default.
+for tool in render_camera_frames stitch_panorama; do
+  run "$tool" --help
+  [[ $out == *"-hfov_deg"*"default: 60"* && $out == *"-camera_model"* && $out == *"-focal_length_px"* ]]
+  check "$tool --help lists the camera flags" $? "${out:0:200}"
+done
+
+# Help texts against README and code.
+run calibrate_imu --help
+[[ $out == *broad* ]]
+check "calibrate_imu --help names --sensor=broad" $? "${out:0:200}"
+run evaluate_trajectory --help
+[[ $out == *"-truth"*"CSV"* ]]
+check "evaluate_trajectory --help says --truth takes a CSV" $? "${out:0:200}"
+run render_camera_frames --help
+noise_default=$(grep -A1 -- '-noise_std' <<<"$out" | grep -o 'default: [0-9.]*' | head -1)
+noise_default=${noise_default#default: }
+readme_noise=$(grep -o 'render_camera_frames .*--noise_std=[0-9.]*' "$source_dir/README.md" |
+  grep -o 'noise_std=[0-9.]*' | head -1)
+[[ -n $noise_default && ${readme_noise#noise_std=} == "$noise_default" ]]
+check "README's render_camera_frames --noise_std is the default ($noise_default)" $? \
+  "README '$readme_noise', --help '$noise_default'"
+run solve_trajectory --help
+[[ $out == *"-format"* && $out == *"-out_dir"* && $out == *"-jobs"* ]]
+check "solve_trajectory --help lists --format, --out_dir, --jobs" $? "${out:0:200}"
+
+# CSV truth.
+run evaluate_trajectory --trajectory="$traj_ok" --truth="$traj_ok"
+[[ $status == 0 && $out == *'"total_deg":0'* ]]
+check "evaluate_trajectory --truth=CSV" $? "exit $status: $out $err"
+
+# --format: headers, and evaluate_trajectory refuses the non-quaternion layouts.
+declare -A headers=([quaternion]="t,qw,qx,qy,qz" [euler_zyx_deg]="t,roll_deg,pitch_deg,yaw_deg"
+  [rotation_matrix]="t,r00,r01,r02,r10,r11,r12,r20,r21,r22")
+for format in quaternion euler_zyx_deg rotation_matrix; do
+  run solve_trajectory --imu="$imu_ok" --out="$work/$format.csv" --format="$format" --quiet
+  header=$(head -1 "$work/$format.csv" 2>/dev/null)
+  rows=$(($(wc -l <"$work/$format.csv" 2>/dev/null || echo 1) - 1))
+  [[ $status == 0 && $header == "${headers[$format]}" && $rows -gt 1000 ]]
+  check "solve_trajectory --format=$format" $? "exit $status, header '$header', $rows rows: $err"
+done
+if [[ -f $work/quaternion.csv ]]; then
+  run evaluate_trajectory --trajectory="$work/quaternion.csv" --truth="$truth_ok"
+  [[ $status == 0 && $out == *total_deg* ]]
+  check "evaluate_trajectory reads --format=quaternion" $? "exit $status: $err"
+fi
+for format in euler_zyx_deg rotation_matrix; do
+  run evaluate_trajectory --trajectory="$work/$format.csv" --truth="$truth_ok"
+  mapfile -t lines <<<"$err"
+  [[ $status == 1 && ${#lines[@]} == 1 && $err == *"$format layout"* && $err == *quaternion* ]]
+  check "evaluate_trajectory refuses --format=$format" $? "exit $status: $err"
+done
+run solve_trajectory --imu="$imu_ok" --out="$work/x.csv" --format=euler
+[[ $status == 2 && $err == *"--format=euler"* ]]
+check "solve_trajectory --format=euler is a bad flag" $? "exit $status: $err"
+
+# Outputs checked before the work: exit 2 naming the flag, the (missing) input never read.
+mkdir -p "$work/a_folder"
+: >"$work/a_file"
+# expect_bad_output LABEL FLAG TOOL ARGS...
+expect_bad_output() {
+  local label=$1 flag=$2
+  shift 2
+  run "$@"
+  mapfile -t lines <<<"$err"
+  [[ $status == 2 && ${#lines[@]} == 1 && $err == *"--$flag="* && $err != *no_such_input* ]]
+  check "$label" $? "exit $status: $err"
+}
+expect_bad_output "solve_trajectory --out=FOLDER" out solve_trajectory --imu="$missing_input" \
+  --out="$work/a_folder"
+expect_bad_output "solve_trajectory --out in a missing folder" out solve_trajectory \
+  --imu="$missing_input" --out="$work/missing/traj.csv"
+expect_bad_output "solve_trajectory --out under a file" out solve_trajectory \
+  --imu="$missing_input" --out="$work/a_file/traj.csv"
+expect_bad_output "solve_trajectory --summary in a missing folder" summary solve_trajectory \
+  --imu="$missing_input" --out="$work/t.csv" --summary="$work/missing/s.json"
+expect_bad_output "solve_trajectory --out_dir under a file" out_dir solve_trajectory \
+  --imu="$missing_input" --out_dir="$work/a_file/batch"
+expect_bad_output "evaluate_trajectory --plots_dir under a file" plots_dir evaluate_trajectory \
+  --trajectory="$missing_input" --truth="$missing_input" --plots_dir="$work/a_file/plots"
+expect_bad_output "evaluate_trajectory --json_out=FOLDER" json_out evaluate_trajectory \
+  --trajectory="$missing_input" --truth="$missing_input" --json_out="$work/a_folder"
+expect_bad_output "stitch_panorama --out in a missing folder" out stitch_panorama \
+  --cam="$missing_input" --trajectory="$missing_input" --out="$work/missing/p.png"
+expect_bad_output "stitch_panorama --out=x.jpg" out stitch_panorama --cam="$missing_input" \
+  --trajectory="$missing_input" --out="$work/p.jpg"
+expect_bad_output "stitch_panorama --summary=FOLDER" summary stitch_panorama \
+  --cam="$missing_input" --trajectory="$missing_input" --out="$work/p.png" \
+  --summary="$work/a_folder"
+expect_bad_output "render_camera_frames --out in a missing folder" out render_camera_frames \
+  --world="$missing_input" --trajectory="$missing_input" --out="$work/missing/cam.p"
+[[ -z $(ls -A "$work/a_folder") ]]
+check "nothing written by the refused runs" $? "$(ls -A "$work/a_folder")"
+
+# Batch: a folder with two good recordings, one bad one and a VICON file (not an IMU file).
+batch_in=$work/batch_in
+mkdir -p "$batch_in"
+cp "$imu_ok" "$batch_in/a.p"
+cp "$imu_ok" "$batch_in/b.p"
+echo "not a pickle" >"$batch_in/c_bad.p"
+cp "$truth_ok" "$batch_in/viconRot1.p"
+run solve_trajectory --imu="$batch_in" --out_dir="$work/batch_out" --jobs=2
+mapfile -t lines <<<"$err"
+progress=0 errors=0
+for line in "${lines[@]}"; do
+  [[ $line == "solve_trajectory: ["*"/3] "* ]] && progress=$((progress + 1))
+  [[ $line == "solve_trajectory: error: "* ]] && errors=$((errors + 1))
+done
+[[ $status == 1 && $progress == 2 && $errors == 1 && $err == *"error: "*c_bad.p* &&
+  -s $work/batch_out/a.csv && -s $work/batch_out/a.json && -s $work/batch_out/b.csv &&
+  -s $work/batch_out/b.json && ! -e $work/batch_out/c_bad.csv && ! -e $work/batch_out/viconRot1.csv ]]
+check "solve_trajectory --imu=FOLDER --out_dir --jobs=2 (one bad file)" $? \
+  "exit $status, $progress progress and $errors error lines: $err; out: $(ls "$work/batch_out" 2>&1 | tr '\n' ' ')"
+if [[ -f $work/batch_out/a.csv && -f $work/quaternion.csv ]]; then
+  cmp -s "$work/batch_out/a.csv" "$work/quaternion.csv"
+  check "batch output equals the single-recording output" $? "a.csv differs from --out's file"
+fi
+run solve_trajectory --imu="$batch_in/a.p,$batch_in/b.p" --out_dir="$work/list_out/new" \
+  --format=euler_zyx_deg --quiet
+[[ $status == 0 && -z $err && $(head -1 "$work/list_out/new/b.csv" 2>/dev/null) == t,roll_deg* ]]
+check "solve_trajectory --imu=a.p,b.p --out_dir (created) --quiet --format" $? "exit $status: $err"
+run solve_trajectory --imu="$batch_in/a.p,$batch_in/b.p" --out="$work/t.csv"
+[[ $status == 2 && $err == *"--imu="*"--out_dir"* ]]
+check "solve_trajectory --imu=LIST without --out_dir" $? "exit $status: $err"
+run solve_trajectory --imu="$batch_in/a.p,$work/other/a.p" --out_dir="$work/dup"
+[[ $status == 2 && $err == *"'a'"* ]]
+check "solve_trajectory batch refuses two recordings with one stem" $? "exit $status: $err"
+
+echo "tools_behaviour_test: $passed passed, $failed failed"
+[[ $failed -eq 0 ]]
