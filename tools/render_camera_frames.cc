@@ -101,7 +101,7 @@ int Run() {
   summary["world"] = FLAGS_world;
   summary["trajectory"] = FLAGS_trajectory;
   summary["out"] = FLAGS_out;
-  summary["format"] = folder ? "png_folder" : "pickle";
+  summary["format"] = out_folder ? "png_folder" : "pickle";
   summary["frames"] = report.frames;
   summary["rate_hz"] = options.rate_hz;
   summary["noise_std"] = options.noise_std;

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -98,11 +99,17 @@ class OptionsBySensor {
   std::vector<Entry> entries_;
 };
 
+// What a solve reports while it runs (either may be empty).
+struct SolveCallbacks {
+  std::function<void(const SolvedRecording&)> loaded;  // the recording is read and calibrated
+  ProgressCallback progress;                           // after each solver iteration
+};
+
 // Solves one recording: loads imu_path, solves with the flags' options for its sensor, writes
 // the outputs. Returns 0, or the exit status with *error set to one line naming the file
 // (kExitBadFlags when a flag does not suit this sensor, kExitInterrupted on Ctrl-C).
 int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_by_sensor,
-                   const RecordingOutputs& outputs, const ProgressCallback& progress,
+                   const RecordingOutputs& outputs, const SolveCallbacks& callbacks,
                    SolvedRecording* solved, std::string* error) {
   ImuRecording imu;
   CalibrationReport calibration;
@@ -118,9 +125,10 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
   solved->duration_s = imu.timestamp_s.back() - imu.timestamp_s.front();
   solved->sensor = calibration.sensor;
   solved->static_period_s = calibration.static_period.duration_s;
+  if (callbacks.loaded) callbacks.loaded(*solved);
   options.cancelled = InterruptRequested;
   EstimatorResult& result = solved->result;
-  if (!EstimateTrajectory(imu, options, &result, error, progress)) {
+  if (!EstimateTrajectory(imu, options, &result, error, callbacks.progress)) {
     if (InterruptRequested()) {
       *error = "interrupted";
       return kExitInterrupted;
@@ -165,12 +173,20 @@ int RunOne(TrajectoryCsvFormat format) {
     return status;
   }
   const RecordingOutputs outputs{FLAGS_out, FLAGS_summary, format};
-  const ProgressCallback progress = [](int iteration, double cost) {
-    if (!FLAGS_quiet) std::fprintf(stderr, "%s: iteration %3d  cost %.6e\n", kTool, iteration, cost);
-  };
+  SolveCallbacks callbacks;
+  if (!FLAGS_quiet) {
+    callbacks.loaded = [](const SolvedRecording& solved) {
+      std::fprintf(stderr, "%s: %s: %zu samples over %.1f s, sensor %s, static period %.2f s\n",
+                   kTool, FLAGS_imu.c_str(), solved.samples, solved.duration_s,
+                   solved.sensor.c_str(), solved.static_period_s);
+    };
+    callbacks.progress = [](int iteration, double cost) {
+      std::fprintf(stderr, "%s: iteration %3d  cost %.6e\n", kTool, iteration, cost);
+    };
+  }
   SolvedRecording solved;
   std::string error;
-  const int status = SolveRecording(FLAGS_imu, OptionsBySensor(), outputs, progress, &solved, &error);
+  const int status = SolveRecording(FLAGS_imu, OptionsBySensor(), outputs, callbacks, &solved, &error);
   if (status == kExitInterrupted) return FailInterrupted(kTool);
   if (status != 0) {
     std::fprintf(stderr, "%s: error: %s\n", kTool, error.c_str());
@@ -178,9 +194,6 @@ int RunOne(TrajectoryCsvFormat format) {
   }
   const EstimatorResult& result = solved.result;
   if (!FLAGS_quiet) {
-    std::fprintf(stderr, "%s: %s: %zu samples over %.1f s, sensor %s, static period %.2f s\n",
-                 kTool, FLAGS_imu.c_str(), solved.samples, solved.duration_s,
-                 solved.sensor.c_str(), solved.static_period_s);
     std::fprintf(stderr,
                  "%s: %s: %d iterations, cost %.6e -> %.6e, %.1f ms (%.2f us/sample), wrote %s\n",
                  kTool, result.backend.c_str(), result.iterations, result.initial_cost,
@@ -285,7 +298,7 @@ int RunBatch(TrajectoryCsvFormat format) {
       SolvedRecording solved;
       std::string one_error;
       const int status =
-          SolveRecording(inputs[i], options_by_sensor, outputs, nullptr, &solved, &one_error);
+          SolveRecording(inputs[i], options_by_sensor, outputs, SolveCallbacks(), &solved, &one_error);
       const std::lock_guard<std::mutex> lock(print);
       if (status == kExitInterrupted) {
         interrupted = true;
