@@ -36,8 +36,7 @@ struct RollPitchYawSeries {
 
 // One solver's cost per iteration (iteration 0 = the initial cost).
 struct CostSeries {
-  std::string label;      // legend entry, e.g. the back-end's name
-  std::string recording;  // the solved recording's name, e.g. "imuRaw1.p" (for the title)
+  std::string label;  // legend entry, e.g. the back-end's name
   std::vector<double> costs;
 };
 

@@ -40,8 +40,8 @@ TEST(PlotCostPerIteration, DrawsBackEndsWithDifferentCostScales) {
   char pattern[] = "/tmp/plots_test.XXXXXX";
   ASSERT_NE(mkdtemp(pattern), nullptr);
   const std::string png = std::string(pattern) + "/cost.png";
-  CostSeries weighted{"ceres_lm (cost weighted)", "imuRaw1.p", {4.0e6, 1.0e5, 9.0e4}};
-  CostSeries report{"pgd (cost report)", "imuRaw1.p", {12.0, 3.0, 2.5, 2.4}};
+  CostSeries weighted{"ceres_lm (cost weighted)", {4.0e6, 1.0e5, 9.0e4}};
+  CostSeries report{"pgd (cost report)", {12.0, 3.0, 2.5, 2.4}};
   PlotOptions options;
   options.title = "imuRaw1.p: cost per iteration";
   std::string error;

@@ -100,7 +100,9 @@ bool ReadFlags(Flags* flags, int* exit_status) {
   return true;
 }
 
-bool ReadCostSeries(const std::string& path, CostSeries* series, std::string* error) {
+// One summary's costs, and the name of the recording it solved (for the plot's title).
+bool ReadCostSeries(const std::string& path, CostSeries* series, std::string* recording,
+                    std::string* error) {
   nlohmann::ordered_json json;
   if (!ReadJsonObjectFile(path, &json, error)) return false;
   SolveSummary summary;
@@ -115,7 +117,7 @@ bool ReadCostSeries(const std::string& path, CostSeries* series, std::string* er
   }
   series->costs = std::move(summary.iteration_costs);
   series->label = summary.backend + " (cost " + summary.cost_model + ")";
-  series->recording = std::filesystem::path(summary.imu).filename().string();
+  *recording = std::filesystem::path(summary.imu).filename().string();
   return true;
 }
 
@@ -142,7 +144,8 @@ RollPitchYawSeries TruthRpy(const std::string& label, const GroundTruth& truth) 
 
 bool WritePlots(const Flags& flags, const Trajectory& estimate, const GroundTruth& truth,
                 const ErrorSeries& errors, const ErrorFigures& figures,
-                const std::vector<CostSeries>& costs, std::string* error) {
+                const std::vector<CostSeries>& costs, const std::vector<std::string>& recordings,
+                std::string* error) {
   std::error_code ec;
   std::filesystem::create_directories(flags.plots_dir, ec);
   if (ec || !std::filesystem::is_directory(flags.plots_dir)) {
@@ -177,14 +180,14 @@ bool WritePlots(const Flags& flags, const Trajectory& estimate, const GroundTrut
   }
 
   if (!costs.empty()) {
-    std::string recordings;
-    for (const CostSeries& series : costs) {
-      const std::string name = series.recording.empty() ? "?" : series.recording;
-      if (recordings.find(name) == std::string::npos) {
-        recordings += (recordings.empty() ? "" : ", ") + name;
-      }
+    std::vector<std::string> names;
+    for (const std::string& recording : recordings) {
+      const std::string name = recording.empty() ? "?" : recording;
+      if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
     }
-    options.title = recordings + ": cost per iteration, relative to each back-end's initial cost";
+    std::string title;
+    for (const std::string& name : names) title += (title.empty() ? "" : ", ") + name;
+    options.title = title + ": cost per iteration, relative to each back-end's initial cost";
     if (!PlotCostPerIteration(costs, options, dir + "cost.png", error)) return false;
   }
   return true;
@@ -198,8 +201,11 @@ int Run(const Flags& flags) {
   if (!LoadGroundTruth(flags.truth, &truth, &error)) return Fail(kToolName, error);
   // Every input is read before anything is written: a bad summary leaves no plots behind.
   std::vector<CostSeries> costs(flags.summaries.size());
+  std::vector<std::string> recordings(flags.summaries.size());
   for (size_t k = 0; k < flags.summaries.size(); ++k) {
-    if (!ReadCostSeries(flags.summaries[k], &costs[k], &error)) return Fail(kToolName, error);
+    if (!ReadCostSeries(flags.summaries[k], &costs[k], &recordings[k], &error)) {
+      return Fail(kToolName, error);
+    }
   }
   if (truth.valid.size() != truth.size()) {
     return Fail(kToolName, flags.truth + ": ground truth has " + std::to_string(truth.size()) +
@@ -227,7 +233,7 @@ int Run(const Flags& flags) {
   const std::string line = JsonToText(scores, /*one_line=*/true) + "\n";
 
   if (!flags.plots_dir.empty() &&
-      !WritePlots(flags, estimate, truth, errors, figures, costs, &error)) {
+      !WritePlots(flags, estimate, truth, errors, figures, costs, recordings, &error)) {
     return Fail(kToolName, error);
   }
   if (!flags.json_out.empty() && !WriteFileAtomically(flags.json_out, line, &error)) {
