@@ -1,5 +1,5 @@
 // render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10]
-//   [--noise_std=1.5] [--seed=1]
+//   [--noise_std=0] [--seed=1]
 // Simulates the course's camera along a trajectory from an equirectangular photograph. --out
 // ending in '/' or naming an existing folder gets PNG frames plus timestamps.csv instead.
 #include <sys/stat.h>
@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
   orientrack::ParseToolFlags(
       "render_camera_frames",
       "render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10] "
-      "[--noise_std=1.5] [--seed=1]",
-      "/render_camera_frames.cc", &argc, &argv);
+      "[--noise_std=0] [--seed=1] [--camera_model=equiangular|pinhole] [--hfov_deg=60]",
+      "/tools/", &argc, &argv);
   return orientrack::RunTool("render_camera_frames", [] { return orientrack::Run(); });
 }

@@ -142,6 +142,6 @@ int main(int argc, char** argv) {
       "stitch_panorama --cam=camN.p --trajectory=PATH --out=pano.png [--width_px=1920] "
       "[--projection=equirectangular|cylindrical] [--blend=average|feather|multiband] "
       "[--summary=stitch.json]",
-      "/stitch_panorama.cc", &argc, &argv);
+      "/tools/", &argc, &argv);
   return orientrack::RunTool("stitch_panorama", [] { return orientrack::Run(); });
 }
