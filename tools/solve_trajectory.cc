@@ -353,8 +353,8 @@ int Run() {
   if (!batch && FLAGS_imu.find(',') != std::string::npos) {
     return FailFlag(kTool, "imu", FLAGS_imu, "a list of recordings needs --out_dir");
   }
-  if (!batch && IsFolder(FLAGS_imu)) {
-    return FailFlag(kTool, "imu", FLAGS_imu, "a folder of recordings needs --out_dir");
+  if (!batch && IsFolder(FLAGS_imu)) {  // exit 1, as for any unreadable input file
+    return Fail(kTool, FLAGS_imu + ": is a folder (a folder of recordings needs --out_dir)");
   }
   return batch ? RunBatch(format) : RunOne(format);
 }
