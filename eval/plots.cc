@@ -391,6 +391,8 @@ bool PlotErrorOverTime(const std::vector<double>& timestamp_s,
   if (!options.title.empty()) script += "set title " + GnuplotQuote(options.title) + "\n";
   script += TimeLabel(options);
   script += "set ylabel 'orientation error [deg]'\n";
+  // Below the plot: the legend's words (the heading error's sign) would squeeze it from the side.
+  script += "set key outside below maxrows 1\nset bmargin 6\n";
   const std::string data = GnuplotQuote(data_path);
   script += "plot " + data +
             " using 1:2 with lines lw 1.5 title 'total (heading offset removed)', " + data +
