@@ -162,8 +162,8 @@ bool SensorDescription::IsValid(std::string* error) const {
     return FailOption(type, "vref_mv", vref_mv, "must be > 0", error);
   }
   if (!(accel_sensitivity_mv_per_g > 0.0) || !std::isfinite(accel_sensitivity_mv_per_g)) {
-    return FailOption(type, "accel_sensitivity_mv_per_g", accel_sensitivity_mv_per_g,
-                      "must be > 0", error);
+    return FailOption(type, "accel_sensitivity_mv_per_g", accel_sensitivity_mv_per_g, "must be > 0",
+                      error);
   }
   if (!(gyro_sensitivity_mv_per_deg_s > 0.0) || !std::isfinite(gyro_sensitivity_mv_per_deg_s)) {
     return FailOption(type, "gyro_sensitivity_mv_per_deg_s", gyro_sensitivity_mv_per_deg_s,

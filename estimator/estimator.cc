@@ -286,10 +286,9 @@ class TrajectoryProblem {
     if (report_cost || !options.estimate_gyro_bias) {
       for (auto& b : bias_) problem_.SetParameterBlockConstant(b.data());
     } else {
-      problem_.AddResidualBlock(
-          DiagonalPriorResidual<3>::Create(
-              Eigen::Vector3d::Constant(1.0 / options.bias_prior_sigma_rad_s)),
-          nullptr, bias_[0].data());
+      problem_.AddResidualBlock(DiagonalPriorResidual<3>::Create(Eigen::Vector3d::Constant(
+                                    1.0 / options.bias_prior_sigma_rad_s)),
+                                nullptr, bias_[0].data());
       const double knot_s = options.bias_knot_spacing_s;
       for (int j = 0; j + 1 < num_knots; ++j) {
         const double sqrt_info = 1.0 / (options.bias_random_walk_rad_s_sqrt_s * std::sqrt(knot_s));

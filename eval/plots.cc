@@ -150,10 +150,10 @@ bool ValidateOptions(const PlotOptions& options, std::string* error) {
   for (const auto& [name, value] : {std::pair<const char*, int>{"width_px", options.width_px},
                                     std::pair<const char*, int>{"height_px", options.height_px}}) {
     if (value < kMinSizePx || value > kMaxSizePx) {
-      return FailOption("PlotOptions", name, value,
-                        "must be in [" + std::to_string(kMinSizePx) + ", " +
-                            std::to_string(kMaxSizePx) + "]",
-                        error);
+      return FailOption(
+          "PlotOptions", name, value,
+          "must be in [" + std::to_string(kMinSizePx) + ", " + std::to_string(kMaxSizePx) + "]",
+          error);
     }
   }
   if (options.gnuplot_binary.empty()) {
@@ -221,8 +221,7 @@ double TimeOrigin(const PlotOptions& options, double earliest_s) {
 }
 
 std::string TimeLabel(const PlotOptions& options) {
-  return "set xlabel " + GnuplotQuote("time since the " + options.time_origin_name + " [s]") +
-         "\n";
+  return "set xlabel " + GnuplotQuote("time since the " + options.time_origin_name + " [s]") + "\n";
 }
 
 // Rows "t value...", a blank line (gnuplot: lift the pen) at time gaps and, for the columns in
@@ -411,8 +410,8 @@ bool PlotCostPerIteration(const std::vector<CostSeries>& series, const PlotOptio
   std::vector<std::pair<std::string, std::string>> files;
   for (size_t s = 0; s < series.size(); ++s) {
     const std::vector<double>& costs = series[s].costs;
-    const auto first = std::find_if(costs.begin(), costs.end(),
-                                    [](double cost) { return std::isfinite(cost); });
+    const auto first =
+        std::find_if(costs.begin(), costs.end(), [](double cost) { return std::isfinite(cost); });
     if (first == costs.end()) continue;
     const double initial = *first;
     const double scale = initial > 0.0 ? 1.0 / initial : 1.0;
@@ -426,8 +425,8 @@ bool PlotCostPerIteration(const std::vector<CostSeries>& series, const PlotOptio
     const std::string path = folder.path() + "/cost" + std::to_string(s) + ".dat";
     if (!WriteTextFile(path, text, error)) return false;
     char initial_text[64];
-    std::snprintf(initial_text, sizeof(initial_text), initial > 0.0 ? " (initial %.3e)" :
-                  " (initial %.3e, not scaled)", initial);
+    std::snprintf(initial_text, sizeof(initial_text),
+                  initial > 0.0 ? " (initial %.3e)" : " (initial %.3e, not scaled)", initial);
     files.emplace_back(path, series[s].label + initial_text);
   }
   if (files.empty()) {

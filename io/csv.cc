@@ -33,7 +33,6 @@ constexpr FormatName kFormatNames[] = {
     {TrajectoryCsvFormat::kRotationMatrix, "rotation_matrix",
      "t,r00,r01,r02,r10,r11,r12,r20,r21,r22"}};
 
-
 // One field of a line: its text (whitespace trimmed) and its 1-based character column.
 struct Field {
   std::string text;

@@ -266,8 +266,8 @@ TEST(TrajectoryCsv, RefusesOtherLayoutsNamingTheFormat) {
        {TrajectoryCsvFormat::kEulerZyxDeg, TrajectoryCsvFormat::kRotationMatrix}) {
     Trajectory read;
     std::string error;
-    EXPECT_FALSE(ParseTrajectoryCsv(TrajectoryCsvText(QuarterTurnTrajectory(), format),
-                                    "out.csv", &read, &error));
+    EXPECT_FALSE(ParseTrajectoryCsv(TrajectoryCsvText(QuarterTurnTrajectory(), format), "out.csv",
+                                    &read, &error));
     EXPECT_THAT(error, HasSubstr(std::string("out.csv: a trajectory in the ") +
                                  TrajectoryCsvFormatName(format) + " layout"));
     EXPECT_THAT(error, HasSubstr("--format=quaternion"));

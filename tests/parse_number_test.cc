@@ -48,8 +48,8 @@ TEST(ParseDouble, DecimalCommaLocaleDoesNotChangeResults) {
   const char* previous = std::setlocale(LC_NUMERIC, nullptr);
   const std::string saved = previous != nullptr ? previous : "C";
   const char* installed = nullptr;
-  for (const char* name : {"de_DE.UTF-8", "de_DE.utf8", "de_DE", "fr_FR.UTF-8", "fr_FR.utf8",
-                           "fr_FR"}) {
+  for (const char* name :
+       {"de_DE.UTF-8", "de_DE.utf8", "de_DE", "fr_FR.UTF-8", "fr_FR.utf8", "fr_FR"}) {
     if (std::setlocale(LC_NUMERIC, name) != nullptr) {
       installed = name;
       break;

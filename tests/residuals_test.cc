@@ -319,8 +319,8 @@ TEST(DiagonalPriorResidual, SubtractsTheMeanBeforeWeighing) {
   double* parameters[] = {b.data()};
   Eigen::Vector3d residual;
   ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
-  EXPECT_NEAR(residual[0], 1.0, 1e-12);   // 100 * (0.02 - 0.01)
-  EXPECT_NEAR(residual[1], 0.2, 1e-12);   // 200 * 0.001
+  EXPECT_NEAR(residual[0], 1.0, 1e-12);  // 100 * (0.02 - 0.01)
+  EXPECT_NEAR(residual[1], 0.2, 1e-12);  // 200 * 0.001
   EXPECT_NEAR(residual[2], 0.0, 1e-12);
 }
 

@@ -22,8 +22,8 @@ std::string OutputFolderProblem(const std::string& path, bool create_parents);
 // path (an optional output not asked for) passes.
 [[nodiscard]] int CheckOutputFileFlag(const char* tool, const char* flag, const std::string& path);
 // The same for a folder (OutputFolderProblem).
-[[nodiscard]] int CheckOutputFolderFlag(const char* tool, const char* flag,
-                                        const std::string& path, bool create_parents);
+[[nodiscard]] int CheckOutputFolderFlag(const char* tool, const char* flag, const std::string& path,
+                                        bool create_parents);
 
 // True when `path` ends in `extension` (".png"), ignoring case.
 bool HasExtension(const std::string& path, const std::string& extension);

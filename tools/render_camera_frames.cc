@@ -46,9 +46,9 @@ int Run() {
   if (FLAGS_trajectory.empty()) return FailFlag(kTool, "trajectory", "", "is required");
   if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
   const bool out_folder = FLAGS_out.back() == '/' || IsDirectory(FLAGS_out);
-  if (const int status = out_folder
-                             ? CheckOutputFolderFlag(kTool, "out", FLAGS_out, /*create_parents=*/false)
-                             : CheckOutputFileFlag(kTool, "out", FLAGS_out);
+  if (const int status =
+          out_folder ? CheckOutputFolderFlag(kTool, "out", FLAGS_out, /*create_parents=*/false)
+                     : CheckOutputFileFlag(kTool, "out", FLAGS_out);
       status != 0) {
     return status;
   }
@@ -94,7 +94,7 @@ int Run() {
   }
   if (InterruptRequested()) return FailInterrupted(kTool);
   if (out_folder ? !WriteCameraFolder(FLAGS_out, camera, &error)
-             : !WriteCameraPickle(FLAGS_out, camera, &error)) {
+                 : !WriteCameraPickle(FLAGS_out, camera, &error)) {
     return Fail(kTool, error);
   }
   nlohmann::ordered_json summary;

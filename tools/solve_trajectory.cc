@@ -27,20 +27,23 @@
 #include "tools/output_paths.h"
 #include "tools/tool_flags.h"
 
-DEFINE_string(imu, "", "IMU recording: imuRawN.p / .mat (raw counts), a BROAD trial .mat, or a CSV "
-                       "with header t,gx,gy,gz,ax,ay,az (s, rad/s, m/s^2). Batch (with --out_dir): "
-                       "a folder (its .p, .mat and .csv files, sorted, except vicon* and cam* "
-                       "files) or a comma-separated list. Required.");
+DEFINE_string(imu, "",
+              "IMU recording: imuRawN.p / .mat (raw counts), a BROAD trial .mat, or a CSV "
+              "with header t,gx,gy,gz,ax,ay,az (s, rad/s, m/s^2). Batch (with --out_dir): "
+              "a folder (its .p, .mat and .csv files, sorted, except vicon* and cam* "
+              "files) or a comma-separated list. Required.");
 DEFINE_string(sensor, "auto", "Sensor: auto (from the file), ece276a (course raw counts), si (rad/s, m/s^2), broad (si with the BROAD IMU latency).");
 DEFINE_string(out, "", "Output trajectory CSV (layout: --format). Required for one recording.");
 DEFINE_string(summary, "", "Optional summary JSON (iterations, costs, timing, biases).");
-DEFINE_string(out_dir, "", "Batch: folder (created if missing) for <stem>.csv and <stem>.json "
-                           "(summary) per recording; replaces --out and --summary.");
+DEFINE_string(out_dir, "",
+              "Batch: folder (created if missing) for <stem>.csv and <stem>.json "
+              "(summary) per recording; replaces --out and --summary.");
 DEFINE_int32(jobs, 1, "Batch: recordings solved at once, in [1, 64].");
-DEFINE_string(format, "quaternion", "Output CSV layout: quaternion (t,qw,qx,qy,qz; what "
-                                    "evaluate_trajectory reads), euler_zyx_deg "
-                                    "(t,roll_deg,pitch_deg,yaw_deg) or rotation_matrix "
-                                    "(t,r00..r22, R_world_body row-major).");
+DEFINE_string(format, "quaternion",
+              "Output CSV layout: quaternion (t,qw,qx,qy,qz; what "
+              "evaluate_trajectory reads), euler_zyx_deg "
+              "(t,roll_deg,pitch_deg,yaw_deg) or rotation_matrix "
+              "(t,r00..r22, R_world_body row-major).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
 
 namespace orientrack {
@@ -167,7 +170,8 @@ std::string ConvergenceWarning(const EstimatorResult& result) {
 }
 
 int RunOne(TrajectoryCsvFormat format) {
-  if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required (or --out_dir for a batch)");
+  if (FLAGS_out.empty())
+    return FailFlag(kTool, "out", "", "is required (or --out_dir for a batch)");
   if (const int status = CheckOutputFileFlag(kTool, "out", FLAGS_out); status != 0) return status;
   if (const int status = CheckOutputFileFlag(kTool, "summary", FLAGS_summary); status != 0) {
     return status;
@@ -186,7 +190,8 @@ int RunOne(TrajectoryCsvFormat format) {
   }
   SolvedRecording solved;
   std::string error;
-  const int status = SolveRecording(FLAGS_imu, OptionsBySensor(), outputs, callbacks, &solved, &error);
+  const int status =
+      SolveRecording(FLAGS_imu, OptionsBySensor(), outputs, callbacks, &solved, &error);
   if (status == kExitInterrupted) return FailInterrupted(kTool);
   if (status != 0) {
     std::fprintf(stderr, "%s: error: %s\n", kTool, error.c_str());
@@ -194,12 +199,11 @@ int RunOne(TrajectoryCsvFormat format) {
   }
   const EstimatorResult& result = solved.result;
   if (!FLAGS_quiet) {
-    std::fprintf(stderr,
-                 "%s: %s: %d iterations, cost %.6e -> %.6e, %.1f ms (%.2f us/sample), wrote %s\n",
-                 kTool, result.backend.c_str(), result.iterations, result.initial_cost,
-                 result.final_cost, 1e3 * result.solve_time_s,
-                 1e6 * result.solve_time_s / static_cast<double>(solved.samples),
-                 FLAGS_out.c_str());
+    std::fprintf(
+        stderr, "%s: %s: %d iterations, cost %.6e -> %.6e, %.1f ms (%.2f us/sample), wrote %s\n",
+        kTool, result.backend.c_str(), result.iterations, result.initial_cost, result.final_cost,
+        1e3 * result.solve_time_s, 1e6 * result.solve_time_s / static_cast<double>(solved.samples),
+        FLAGS_out.c_str());
   }
   const std::string warning = ConvergenceWarning(result);
   if (!warning.empty()) std::fprintf(stderr, "%s: warning: %s\n", kTool, warning.c_str());
@@ -297,8 +301,8 @@ int RunBatch(TrajectoryCsvFormat format) {
       const RecordingOutputs outputs{dir + stems[i] + ".csv", dir + stems[i] + ".json", format};
       SolvedRecording solved;
       std::string one_error;
-      const int status =
-          SolveRecording(inputs[i], options_by_sensor, outputs, SolveCallbacks(), &solved, &one_error);
+      const int status = SolveRecording(inputs[i], options_by_sensor, outputs, SolveCallbacks(),
+                                        &solved, &one_error);
       const std::lock_guard<std::mutex> lock(print);
       if (status == kExitInterrupted) {
         interrupted = true;
@@ -318,8 +322,8 @@ int RunBatch(TrajectoryCsvFormat format) {
                      kTool, i + 1, inputs.size(), inputs[i].c_str(), solved.samples,
                      solved.sensor.c_str(), result.backend.c_str(), result.iterations,
                      result.initial_cost, result.final_cost, 1e3 * result.solve_time_s,
-                     outputs.trajectory_csv.c_str(), warning.empty() ? "" : "; warning: ",
-                     warning.c_str());
+                     outputs.trajectory_csv.c_str(),
+                     warning.empty() ? "" : "; warning: ", warning.c_str());
       }
     }
   };
