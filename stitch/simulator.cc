@@ -9,10 +9,12 @@
 #include <thread>
 #include <vector>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/camera_frames.h"
+#include "core/option_error.h"
 #include "core/units.h"
 #include "stitch/fast_math.h"
 
@@ -22,10 +24,7 @@ namespace {
 constexpr int kFramesPerBatch = 16;
 
 bool OptionFail(const std::string& field, double value, const char* rule, std::string* error) {
-  std::ostringstream message;
-  message << "RenderOptions::" << field << " = " << value << ": " << rule;
-  *error = message.str();
-  return false;
+  return FailOption("RenderOptions", field, value, rule, error);
 }
 
 // Counter-based noise: the same (seed, frame, sample) always gives the same value, whatever the
@@ -311,14 +310,16 @@ bool RenderImpl(const cv::Mat& world_rgb, const Trajectory& trajectory,
       subviews_total += num_views;
       camera_recording->timestamp_s[k] = t_s + options.time_offset_s;
       const uint64_t noise_key = SplitMix64(options.seed * 0x100000001B3ull + static_cast<uint64_t>(k));
-      std::vector<std::thread> workers;
-      auto work = [&](int t) {
-        RenderRows(camera, tables, s, views_R_world_camera, world, options.noise_std, noise_key,
-                   rows * t / num_threads, rows * (t + 1) / num_threads, buffers[j].data());
-      };
-      for (int t = 1; t < num_threads; ++t) workers.emplace_back(work, t);
-      work(0);
-      for (std::thread& worker : workers) worker.join();
+      // Row stripes on OpenCV's thread pool; the noise is keyed by pixel, so the frame does not
+      // depend on how the stripes are scheduled.
+      cv::parallel_for_(
+          cv::Range(0, num_threads),
+          [&](const cv::Range& range) {
+            RenderRows(camera, tables, s, views_R_world_camera, world, options.noise_std, noise_key,
+                       rows * range.start / num_threads, rows * range.end / num_threads,
+                       buffers[j].data());
+          },
+          num_threads);
       if (options.progress) options.progress(k + 1, num_frames);
     }
     std::vector<const uint8_t*> sources(count);

@@ -20,9 +20,11 @@ orientrack_test(atomic_file_test orientrack_core)
 orientrack_test(nd_array_test orientrack_core)
 orientrack_test(static_detector_test orientrack_core)
 orientrack_test(calibration_test orientrack_core orientrack_io)
+orientrack_test(option_error_test orientrack_core)
 # io
 orientrack_test(bad_inputs_test orientrack_io)
 orientrack_test(csv_test orientrack_io)
+orientrack_test(parse_number_test orientrack_io)
 orientrack_test(json_test orientrack_io)
 orientrack_test(load_test orientrack_io)
 orientrack_test(mat_file_test orientrack_io)
@@ -35,6 +37,7 @@ orientrack_test(estimator_test orientrack_estimator)
 orientrack_test(solve_summary_test orientrack_estimator orientrack_io)
 orientrack_test(metrics_test orientrack_eval)
 orientrack_test(any_log_test orientrack_estimator orientrack_eval orientrack_io)
+orientrack_test(plots_test orientrack_eval)
 # stitch
 orientrack_test(camera_model_test orientrack_stitch)
 orientrack_test(panorama_test orientrack_stitch)
@@ -44,8 +47,11 @@ orientrack_test(rotation_ransac_test orientrack_vision)
 orientrack_test(feature_tracks_test orientrack_vision orientrack_io)
 # tools
 orientrack_test(interrupt_test orientrack_tools)
+orientrack_test(output_paths_test orientrack_tools)
 
 # Shell-level tests of the tools (exit codes, messages, no partial outputs).
 add_test(NAME tools_bad_input_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_bad_input_test.sh ${CMAKE_BINARY_DIR}/bin
                  ${ORIENTRACK_SHARED_DATA_DIR})
+add_test(NAME tools_behaviour_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_behaviour_test.sh ${CMAKE_BINARY_DIR}/bin)

@@ -27,6 +27,7 @@
 #include "io/json.h"
 #include "io/load.h"
 #include "tools/cli.h"
+#include "tools/output_paths.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(trajectory, "",
@@ -34,7 +35,8 @@ DEFINE_string(trajectory, "",
               "ground-truth file (its valid samples). Required.");
 DEFINE_string(truth, "",
               "Ground truth: viconRotN.p / viconRotN.mat (scored at its timestamps, estimate "
-              "slerped there) or a BROAD trial .mat (scored on its movement mask). Required.");
+              "slerped there), a BROAD trial .mat (scored on its movement mask), or a trajectory "
+              "CSV t,qw,qx,qy,qz. Required.");
 DEFINE_string(plots_dir, "",
               "If set, write rpy.png (roll/pitch/yaw of estimate and truth), error.png (errors "
               "over time) and, with --summary, cost.png into this folder (created if missing).");
@@ -67,7 +69,18 @@ bool ReadFlags(Flags* flags, int* exit_status) {
     return bad("trajectory", "", "is required (the estimated trajectory CSV)");
   }
   if (FLAGS_truth.empty()) {
-    return bad("truth", "", "is required (viconRotN.p/.mat or a BROAD trial .mat)");
+    return bad("truth", "",
+               "is required (viconRotN.p/.mat, a BROAD trial .mat or a trajectory CSV)");
+  }
+  if (const int status =
+          CheckOutputFolderFlag(kToolName, "plots_dir", FLAGS_plots_dir, /*create_parents=*/true);
+      status != 0) {
+    *exit_status = status;
+    return false;
+  }
+  if (const int status = CheckOutputFileFlag(kToolName, "json_out", FLAGS_json_out); status != 0) {
+    *exit_status = status;
+    return false;
   }
   flags->trajectory = FLAGS_trajectory;
   flags->truth = FLAGS_truth;
@@ -87,7 +100,9 @@ bool ReadFlags(Flags* flags, int* exit_status) {
   return true;
 }
 
-bool ReadCostSeries(const std::string& path, CostSeries* series, std::string* error) {
+// One summary's costs, and the name of the recording it solved (for the plot's title).
+bool ReadCostSeries(const std::string& path, CostSeries* series, std::string* recording,
+                    std::string* error) {
   nlohmann::ordered_json json;
   if (!ReadJsonObjectFile(path, &json, error)) return false;
   SolveSummary summary;
@@ -101,7 +116,8 @@ bool ReadCostSeries(const std::string& path, CostSeries* series, std::string* er
     return false;
   }
   series->costs = std::move(summary.iteration_costs);
-  series->label = summary.backend;
+  series->label = summary.backend + " (cost " + summary.cost_model + ")";
+  *recording = std::filesystem::path(summary.imu).filename().string();
   return true;
 }
 
@@ -128,7 +144,8 @@ RollPitchYawSeries TruthRpy(const std::string& label, const GroundTruth& truth) 
 
 bool WritePlots(const Flags& flags, const Trajectory& estimate, const GroundTruth& truth,
                 const ErrorSeries& errors, const ErrorFigures& figures,
-                const std::vector<CostSeries>& costs, std::string* error) {
+                const std::vector<CostSeries>& costs, const std::vector<std::string>& recordings,
+                std::string* error) {
   std::error_code ec;
   std::filesystem::create_directories(flags.plots_dir, ec);
   if (ec || !std::filesystem::is_directory(flags.plots_dir)) {
@@ -141,6 +158,10 @@ bool WritePlots(const Flags& flags, const Trajectory& estimate, const GroundTrut
   const std::string dir = flags.plots_dir + "/";
 
   PlotOptions options;
+  // One time origin for every plot: the estimate's first row, i.e. the first IMU sample of a
+  // solve_trajectory output (it has one row per IMU sample).
+  options.time_origin_s = estimate.timestamp_s.front();
+  options.time_origin_name = "first IMU sample";
   options.title = trajectory_name + " vs " + truth_name + ": roll, pitch, yaw (ZYX)";
   if (!PlotRollPitchYaw({TruthRpy("truth", truth), TrajectoryRpy("estimate", estimate)}, options,
                         dir + "rpy.png", error)) {
@@ -159,7 +180,14 @@ bool WritePlots(const Flags& flags, const Trajectory& estimate, const GroundTrut
   }
 
   if (!costs.empty()) {
-    options.title = "cost per iteration";
+    std::vector<std::string> names;
+    for (const std::string& recording : recordings) {
+      const std::string name = recording.empty() ? "?" : recording;
+      if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+    }
+    std::string title;
+    for (const std::string& name : names) title += (title.empty() ? "" : ", ") + name;
+    options.title = title + ": cost per iteration, relative to each back-end's initial cost";
     if (!PlotCostPerIteration(costs, options, dir + "cost.png", error)) return false;
   }
   return true;
@@ -173,8 +201,11 @@ int Run(const Flags& flags) {
   if (!LoadGroundTruth(flags.truth, &truth, &error)) return Fail(kToolName, error);
   // Every input is read before anything is written: a bad summary leaves no plots behind.
   std::vector<CostSeries> costs(flags.summaries.size());
+  std::vector<std::string> recordings(flags.summaries.size());
   for (size_t k = 0; k < flags.summaries.size(); ++k) {
-    if (!ReadCostSeries(flags.summaries[k], &costs[k], &error)) return Fail(kToolName, error);
+    if (!ReadCostSeries(flags.summaries[k], &costs[k], &recordings[k], &error)) {
+      return Fail(kToolName, error);
+    }
   }
   if (truth.valid.size() != truth.size()) {
     return Fail(kToolName, flags.truth + ": ground truth has " + std::to_string(truth.size()) +
@@ -202,7 +233,7 @@ int Run(const Flags& flags) {
   const std::string line = JsonToText(scores, /*one_line=*/true) + "\n";
 
   if (!flags.plots_dir.empty() &&
-      !WritePlots(flags, estimate, truth, errors, figures, costs, &error)) {
+      !WritePlots(flags, estimate, truth, errors, figures, costs, recordings, &error)) {
     return Fail(kToolName, error);
   }
   if (!flags.json_out.empty() && !WriteFileAtomically(flags.json_out, line, &error)) {

@@ -18,8 +18,10 @@
 #include "io/json.h"
 #include "io/load.h"
 #include "stitch/simulator.h"
+#include "tools/camera_flags.h"
 #include "tools/cli.h"
 #include "tools/interrupt.h"
+#include "tools/output_paths.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(world, "", "equirectangular world photograph (2:1)");
@@ -31,12 +33,8 @@ DEFINE_double(rate_hz, 10.0, "frame rate [Hz]");
 DEFINE_double(noise_std, 0.0, "Gaussian pixel noise, standard deviation [8-bit levels]");
 DEFINE_uint64(seed, 1, "noise seed");
 DEFINE_int32(supersampling, 0, "samples per pixel per axis, 0 = automatic");
-DEFINE_string(camera_model, "equiangular", "equiangular (the course's camera) or pinhole");
 DEFINE_int32(rows, 240, "frame height [px]");
 DEFINE_int32(cols, 320, "frame width [px]");
-DEFINE_double(hfov_deg, 60.0, "horizontal field of view [deg]");
-DEFINE_double(vfov_deg, 45.0, "vertical field of view [deg] (equiangular)");
-DEFINE_double(focal_length_px, 0.0, "pinhole focal length [px]; 0: from --hfov_deg");
 DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
 DEFINE_string(camera_rotation_deg, "0,0,0",
               "rig rotation R_body_camera as a rotation vector rx,ry,rz [deg] in the body frame "
@@ -78,15 +76,19 @@ int Run() {
   if (FLAGS_world.empty()) return FailFlag(kTool, "world", "", "is required");
   if (FLAGS_trajectory.empty()) return FailFlag(kTool, "trajectory", "", "is required");
   if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
+  const bool out_folder = FLAGS_out.back() == '/' || IsDirectory(FLAGS_out);
+  if (const int status =
+          out_folder ? CheckOutputFolderFlag(kTool, "out", FLAGS_out, /*create_parents=*/false)
+                     : CheckOutputFileFlag(kTool, "out", FLAGS_out);
+      status != 0) {
+    return status;
+  }
   stitch::RenderOptions options;
-  if (!stitch::ParseCameraProjection(FLAGS_camera_model, &options.camera.projection)) {
-    return FailFlag(kTool, "camera_model", FLAGS_camera_model, "must be equiangular or pinhole");
+  if (const int status = CameraModelOptionsFromFlags(kTool, &options.camera); status != 0) {
+    return status;
   }
   options.camera.rows = FLAGS_rows;
   options.camera.cols = FLAGS_cols;
-  options.camera.hfov_deg = FLAGS_hfov_deg;
-  options.camera.vfov_deg = FLAGS_vfov_deg;
-  options.camera.focal_length_px = FLAGS_focal_length_px;
   options.rate_hz = FLAGS_rate_hz;
   options.noise_std = FLAGS_noise_std;
   options.seed = FLAGS_seed;
@@ -134,16 +136,15 @@ int Run() {
     return Fail(kTool, FLAGS_world + ": " + error);
   }
   if (InterruptRequested()) return FailInterrupted(kTool);
-  const bool folder = FLAGS_out.back() == '/' || IsDirectory(FLAGS_out);
-  if (folder ? !WriteCameraFolder(FLAGS_out, camera, &error)
-             : !WriteCameraPickle(FLAGS_out, camera, &error)) {
+  if (out_folder ? !WriteCameraFolder(FLAGS_out, camera, &error)
+                 : !WriteCameraPickle(FLAGS_out, camera, &error)) {
     return Fail(kTool, error);
   }
   nlohmann::ordered_json summary;
   summary["world"] = FLAGS_world;
   summary["trajectory"] = FLAGS_trajectory;
   summary["out"] = FLAGS_out;
-  summary["format"] = folder ? "png_folder" : "pickle";
+  summary["format"] = out_folder ? "png_folder" : "pickle";
   summary["frames"] = report.frames;
   summary["rate_hz"] = options.rate_hz;
   summary["noise_std"] = options.noise_std;
@@ -168,7 +169,7 @@ int main(int argc, char** argv) {
       "render_camera_frames",
       "render_camera_frames --world=PHOTO --trajectory=PATH --out=camN.p [--rate_hz=10] "
       "[--noise_std=0] [--seed=1] [--camera_rotation_deg=0,0,0] [--time_offset_s=0] "
-      "[--exposure_s=0]",
-      "/render_camera_frames.cc", &argc, &argv);
+      "[--exposure_s=0] [--camera_model=equiangular|pinhole] [--hfov_deg=60]",
+      "/tools/", &argc, &argv);
   return orientrack::RunTool("render_camera_frames", [] { return orientrack::Run(); });
 }

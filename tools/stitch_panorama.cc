@@ -15,22 +15,20 @@
 #include "io/load.h"
 #include "stitch/camera_frames.h"
 #include "stitch/stitcher.h"
+#include "tools/camera_flags.h"
 #include "tools/cli.h"
 #include "tools/interrupt.h"
+#include "tools/output_paths.h"
 #include "tools/tool_flags.h"
 
 DEFINE_string(cam, "", "camera frames: camN.p, or a folder of images with timestamps.csv");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
-DEFINE_string(out, "", "output panorama PNG (RGBA, written atomically)");
+DEFINE_string(out, "", "output panorama PNG (RGBA, written atomically); must end in .png");
 DEFINE_int32(width_px, 1920, "panorama width [px], even, in [8, 65536]");
 DEFINE_string(projection, "equirectangular", "equirectangular or cylindrical");
 DEFINE_double(cylindrical_max_elevation_deg, 60.0, "cylindrical extent: +-this elevation [deg]");
 DEFINE_string(blend, "feather", "average, feather or multiband");
 DEFINE_int32(multiband_num_bands, 5, "pyramid levels for --blend=multiband, in [1, 10]");
-DEFINE_string(camera_model, "equiangular", "equiangular (the course's camera) or pinhole");
-DEFINE_double(hfov_deg, 60.0, "camera horizontal field of view [deg]");
-DEFINE_double(vfov_deg, 45.0, "camera vertical field of view [deg] (equiangular)");
-DEFINE_double(focal_length_px, 0.0, "pinhole focal length [px]; 0: from --hfov_deg");
 DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
 DEFINE_string(summary, "", "optional JSON summary file");
 
@@ -43,6 +41,13 @@ int Run() {
   if (FLAGS_cam.empty()) return FailFlag(kTool, "cam", "", "is required");
   if (FLAGS_trajectory.empty()) return FailFlag(kTool, "trajectory", "", "is required");
   if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
+  if (!HasExtension(FLAGS_out, ".png")) {
+    return FailFlag(kTool, "out", FLAGS_out, "must end in .png (the panorama is written as PNG)");
+  }
+  if (const int status = CheckOutputFileFlag(kTool, "out", FLAGS_out); status != 0) return status;
+  if (const int status = CheckOutputFileFlag(kTool, "summary", FLAGS_summary); status != 0) {
+    return status;
+  }
   stitch::StitchOptions options;
   if (!stitch::ParsePanoramaProjection(FLAGS_projection, &options.projection)) {
     return FailFlag(kTool, "projection", FLAGS_projection, "must be equirectangular or cylindrical");
@@ -50,12 +55,9 @@ int Run() {
   if (!stitch::ParseBlendMode(FLAGS_blend, &options.blend)) {
     return FailFlag(kTool, "blend", FLAGS_blend, "must be average, feather or multiband");
   }
-  if (!stitch::ParseCameraProjection(FLAGS_camera_model, &options.camera.projection)) {
-    return FailFlag(kTool, "camera_model", FLAGS_camera_model, "must be equiangular or pinhole");
+  if (const int status = CameraModelOptionsFromFlags(kTool, &options.camera); status != 0) {
+    return status;
   }
-  options.camera.hfov_deg = FLAGS_hfov_deg;
-  options.camera.vfov_deg = FLAGS_vfov_deg;
-  options.camera.focal_length_px = FLAGS_focal_length_px;
   options.width_px = FLAGS_width_px;
   options.cylindrical_max_elevation_deg = FLAGS_cylindrical_max_elevation_deg;
   options.multiband_num_bands = FLAGS_multiband_num_bands;
@@ -140,6 +142,6 @@ int main(int argc, char** argv) {
       "stitch_panorama --cam=camN.p --trajectory=PATH --out=pano.png [--width_px=1920] "
       "[--projection=equirectangular|cylindrical] [--blend=average|feather|multiband] "
       "[--summary=stitch.json]",
-      "/stitch_panorama.cc", &argc, &argv);
+      "/tools/", &argc, &argv);
   return orientrack::RunTool("stitch_panorama", [] { return orientrack::Run(); });
 }
