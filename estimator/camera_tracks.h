@@ -48,8 +48,8 @@ struct CameraRigOptions {
   // robust loss only down-weights). Default 5.
   double outlier_sigmas = 5.0;
   // Solves with the camera terms, each re-anchored at the last solve's time offset, biases and
-  // gyro errors, with outliers dropped in between. In [1, 10]. Default 3.
-  int relinearisations = 3;
+  // gyro errors, with outliers dropped in between. In [1, 10]. Default 2.
+  int relinearisations = 2;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 

@@ -442,7 +442,9 @@ struct PreparedImu {
   size_t num_dropouts = 0;
 };
 
-void Prepare(const ImuRecording& imu, const EstimatorOptions& options, PreparedImu* prepared) {
+// node_samples: samples that must be nodes (the camera's capture instants), may be empty.
+void Prepare(const ImuRecording& imu, const EstimatorOptions& options, PreparedImu* prepared,
+             const std::vector<size_t>& node_samples = {}) {
   // Gyro dropouts: the frozen rate is replaced by zero, and the segments there get the gap
   // treatment (their motion term relaxed by gap_rate_sigma_rad_s over their duration).
   std::vector<SampleRange> dropouts;
@@ -462,7 +464,9 @@ void Prepare(const ImuRecording& imu, const EstimatorOptions& options, PreparedI
   const ImuRecording& data = *prepared->data;
 
   std::vector<NodeSegment>& nodes = prepared->nodes;
-  nodes = MakeNodeSegments(data, options, dropouts);
+  std::vector<SampleRange> breaks = dropouts;
+  for (const size_t i : node_samples) breaks.push_back({i, i});
+  nodes = MakeNodeSegments(data, options, breaks);
   int& num_knots = prepared->num_knots;
   num_knots = 1;
   for (const NodeSegment& node : nodes) num_knots = std::max(num_knots, node.bias_knot + 1);
@@ -500,7 +504,13 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   // (measured on BROAD trial 18: 1.9 vs 4.6 ms per iteration).
   solver_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   if (landmark_ordering) {
-    solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+    // Track directions eliminated first; the reduced system couples every pair of frames that
+    // share a track (loops make it dense), so it is solved by conjugate gradients rather than
+    // factorised. Measured on course recording 1 with 555 frames (loaded 2-core machine): joint
+    // solve 8.8 s with ITERATIVE_SCHUR + SCHUR_JACOBI, 25 s with SPARSE_NORMAL_CHOLESKY, 57 s
+    // with SPARSE_SCHUR; camera error 0.059 / 0.047 / 0.047 deg.
+    solver_options.linear_solver_type = ceres::ITERATIVE_SCHUR;
+    solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
     solver_options.linear_solver_ordering = landmark_ordering;
   }
   solver_options.max_num_iterations = options.max_num_iterations;
@@ -774,69 +784,80 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
   result->backend = BackendName(options.backend);
   result->cost_model = CostModelName(options.cost_model);
 
-  PreparedImu prepared;
-  Prepare(imu, options, &prepared);
-  const ImuRecording& data = *prepared.data;
-  const std::vector<NodeSegment>& nodes = prepared.nodes;
-  result->gyro_dropouts = prepared.num_dropouts;
-  result->nodes = nodes.size();
-  result->rest_periods = prepared.rests.size();
-  result->bias_knot_spacing_s = options.bias_knot_spacing_s;
-  if (nodes.size() < 2) {
-    *error = "camera terms need at least two trajectory nodes";
-    return false;
-  }
-
-  // Start from the IMU-only solution.
-  std::vector<Eigen::Quaterniond> q_nodes(nodes.size());
-  for (size_t k = 0; k < nodes.size(); ++k) {
-    q_nodes[k] = imu_only.trajectory.q_world_body[nodes[k].begin];
-  }
+  // The capture instants become nodes (the camera orientation is then a node's, not the gyro
+  // integrated across part of a segment, whose scale errors the vision would otherwise absorb);
+  // re-made every round as the time offset moves.
+  auto capture_samples = [&imu, &tracks](double time_offset_s) {
+    std::vector<size_t> samples;
+    const auto& t = imu.timestamp_s;
+    for (const double t_frame : tracks.frame_timestamp_s) {
+      const double t_capture = t_frame - time_offset_s;
+      if (!(t_capture > t.front() && t_capture < t.back())) continue;
+      const size_t after = static_cast<size_t>(std::lower_bound(t.begin(), t.end(), t_capture) -
+                                               t.begin());
+      samples.push_back(after > 0 && t_capture - t[after - 1] < t[after] - t_capture ? after - 1
+                                                                                      : after);
+    }
+    return samples;
+  };
+  Trajectory body = imu_only.trajectory;  // the current estimate at every sample
   std::vector<Eigen::Vector3d> bias = imu_only.gyro_bias_knots_rad_s;
-  bias.resize(prepared.num_knots, bias.empty() ? Eigen::Vector3d::Zero() : bias.back());
   Eigen::Matrix<double, 9, 1> theta = imu_only.gyro_error_theta;
-
   CameraState state;
   Eigen::Map<Eigen::Quaterniond>(state.q_body_camera.data()) =
       Exp<double>(rig.camera_rotation_prior_rad);
   state.landmarks.assign(tracks.num_tracks, {0.0, 0.0, 0.0});
-  state.landmark_valid.assign(tracks.num_tracks, 0);
   state.observation_active.assign(tracks.observations.size(), 1);
-  {
-    // Track directions from the IMU-only camera orientations: the mean world ray.
-    const FrameAnchors anchors = AnchorFrames(data, nodes, bias, GyroErrorMatrix(theta), tracks,
-                                              state.time_offset_s);
-    std::vector<Eigen::Vector3d> sum(tracks.num_tracks, Eigen::Vector3d::Zero());
-    const Eigen::Quaterniond q_bc = QuaternionOf(state.q_body_camera);
-    for (const TrackObservation& o : tracks.observations) {
-      const long k = anchors.node[o.frame];
-      if (k < 0) continue;
-      const Eigen::Quaterniond q_wc =
-          BodyOrientationAt(anchors.anchor[o.frame], q_nodes[k], q_nodes[k + 1]) * q_bc;
-      sum[o.track] += q_wc * o.bearing_camera.normalized();
-    }
-    for (int t = 0; t < tracks.num_tracks; ++t) {
-      if (sum[t].norm() > 1e-9) {
-        Eigen::Map<Eigen::Vector3d>(state.landmarks[t].data()) = sum[t].normalized();
-      }
-    }
-  }
 
   RightQuaternionManifold quaternion_manifold;
   ceres::SphereManifold<3> sphere_manifold;
   const double sqrt_info = 1.0 / tracks.bearing_sigma_rad;
   result->iteration_costs.clear();
   int iterations = 0;
+  std::unique_ptr<PreparedImu> prepared;
+  std::vector<Eigen::Quaterniond> q_nodes;
   for (int round = 0; round < rig.relinearisations; ++round) {
+    prepared = std::make_unique<PreparedImu>();
+    Prepare(imu, options, prepared.get(), capture_samples(state.time_offset_s));
+    const ImuRecording& data = *prepared->data;
+    const std::vector<NodeSegment>& nodes = prepared->nodes;
+    result->gyro_dropouts = prepared->num_dropouts;
+    result->nodes = nodes.size();
+    result->rest_periods = prepared->rests.size();
+    result->bias_knot_spacing_s = options.bias_knot_spacing_s;
+    if (nodes.size() < 2) {
+      *error = "camera terms need at least two trajectory nodes";
+      return false;
+    }
+    q_nodes.assign(nodes.size(), Eigen::Quaterniond::Identity());
+    for (size_t k = 0; k < nodes.size(); ++k) q_nodes[k] = body.q_world_body[nodes[k].begin];
+    bias.resize(prepared->num_knots, bias.empty() ? Eigen::Vector3d::Zero() : bias.back());
     const FrameAnchors anchors = AnchorFrames(data, nodes, bias, GyroErrorMatrix(theta), tracks,
                                               state.time_offset_s);
+    if (round == 0) {
+      // Track directions from the IMU-only camera orientations: the mean world ray.
+      std::vector<Eigen::Vector3d> sum(tracks.num_tracks, Eigen::Vector3d::Zero());
+      const Eigen::Quaterniond q_bc = QuaternionOf(state.q_body_camera);
+      for (const TrackObservation& o : tracks.observations) {
+        const long k = anchors.node[o.frame];
+        if (k < 0) continue;
+        const Eigen::Quaterniond q_wc =
+            BodyOrientationAt(anchors.anchor[o.frame], q_nodes[k], q_nodes[k + 1]) * q_bc;
+        sum[o.track] += q_wc * o.bearing_camera.normalized();
+      }
+      for (int t = 0; t < tracks.num_tracks; ++t) {
+        if (sum[t].norm() > 1e-9) {
+          Eigen::Map<Eigen::Vector3d>(state.landmarks[t].data()) = sum[t].normalized();
+        }
+      }
+    }
     // Tracks with at least two active observations in anchored frames.
     std::vector<int> count(tracks.num_tracks, 0);
     for (size_t i = 0; i < tracks.observations.size(); ++i) {
       const TrackObservation& o = tracks.observations[i];
       if (state.observation_active[i] && anchors.node[o.frame] >= 0) ++count[o.track];
     }
-    TrajectoryProblem problem(options, nodes, prepared.rests, data, prepared.num_knots, q_nodes,
+    TrajectoryProblem problem(options, nodes, prepared->rests, data, prepared->num_knots, q_nodes,
                               /*use_manifold=*/true);
     problem.WarmStart(bias, theta);
     ceres::Problem& p = problem.problem();
@@ -893,6 +914,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     q_nodes = problem.Nodes();
     bias = problem.bias();
     theta = problem.GyroErrorTheta();
+    body = InterpolateSamples(data, nodes, q_nodes, bias, GyroErrorMatrix(theta));
     result->accel_bias_g = problem.AccelError().head<3>();
     result->accel_scale_error = problem.AccelError().tail<3>();
     camera->time_offset_history_s.push_back(state.time_offset_s);
@@ -938,7 +960,9 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
   result->gyro_bias_knots_rad_s = bias;
   result->gyro_error_matrix = m;
   result->gyro_error_theta = theta;
-  result->trajectory = InterpolateSamples(data, nodes, q_nodes, bias, m);
+  const ImuRecording& data = *prepared->data;
+  const std::vector<NodeSegment>& nodes = prepared->nodes;
+  result->trajectory = body;
 
   camera->q_body_camera = QuaternionOf(state.q_body_camera);
   camera->time_offset_s = state.time_offset_s;

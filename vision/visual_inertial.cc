@@ -1,8 +1,10 @@
 #include "vision/visual_inertial.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <thread>
 
 #include "core/quaternion.h"
 #include "core/units.h"
@@ -33,6 +35,36 @@ Trajectory PredictCamera(const Trajectory& body, const CameraRecording& camera,
   return predicted;
 }
 
+// Whole tracks, longest first, each joining while some frame it is seen in has fewer than
+// min_per_frame observations: every frame keeps about that many, and the tracks kept are the
+// long ones (they tie the most frames together). Track ids are renumbered densely.
+CameraTracks SelectTracks(const FeatureTracks& tracks, int min_per_frame,
+                          const std::vector<double>& frame_timestamp_s, double bearing_sigma_rad) {
+  std::vector<std::vector<const BearingObservation*>> by_track(tracks.num_tracks);
+  for (const BearingObservation& o : tracks.observations) by_track[o.track].push_back(&o);
+  std::vector<int> order(tracks.num_tracks);
+  for (int t = 0; t < tracks.num_tracks; ++t) order[t] = t;
+  std::stable_sort(order.begin(), order.end(), [&by_track](int a, int b) {
+    return by_track[a].size() > by_track[b].size();
+  });
+  std::vector<int> per_frame(frame_timestamp_s.size(), 0);
+  CameraTracks out;
+  out.frame_timestamp_s = frame_timestamp_s;
+  out.bearing_sigma_rad = bearing_sigma_rad;
+  for (const int t : order) {
+    if (by_track[t].size() < 2) continue;
+    bool needed = false;
+    for (const BearingObservation* o : by_track[t]) needed = needed || per_frame[o->frame] < min_per_frame;
+    if (!needed) continue;
+    for (const BearingObservation* o : by_track[t]) {
+      ++per_frame[o->frame];
+      out.observations.push_back({o->frame, out.num_tracks, o->bearing_camera});
+    }
+    ++out.num_tracks;
+  }
+  return out;
+}
+
 }  // namespace
 
 bool VisualInertialOptions::IsValid(std::string* error) const {
@@ -47,6 +79,9 @@ bool VisualInertialOptions::IsValid(std::string* error) const {
     return fail("feature_sigma_px", feature_sigma_px, "must be > 0");
   }
   if (min_frame_pairs < 1) return fail("min_frame_pairs", min_frame_pairs, "must be >= 1");
+  if (observations_per_frame < 1) {
+    return fail("observations_per_frame", observations_per_frame, "must be >= 1");
+  }
   if (!(max_prior_sigmas > 0) || !std::isfinite(max_prior_sigmas)) {
     return fail("max_prior_sigmas", max_prior_sigmas, "must be > 0");
   }
@@ -163,18 +198,20 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     return skip(reason.str());
   }
 
-  CameraTracks camera_tracks;
-  camera_tracks.frame_timestamp_s = predicted.timestamp_s;
-  camera_tracks.num_tracks = tracks.num_tracks;
-  camera_tracks.bearing_sigma_rad = vio.feature_sigma_px * model.PixelAngleRad();
-  camera_tracks.observations.reserve(tracks.observations.size());
-  for (const BearingObservation& o : tracks.observations) {
-    camera_tracks.observations.push_back({o.frame, o.track, o.bearing_camera});
+  const CameraTracks camera_tracks =
+      SelectTracks(tracks, vio.observations_per_frame, predicted.timestamp_s,
+                   vio.feature_sigma_px * model.PixelAngleRad());
+  report->tracks = camera_tracks.num_tracks;
+  // The joint solve's Jacobians and Schur complement parallelise well: all cores unless the
+  // caller asked for more than one thread.
+  EstimatorOptions joint_options = options;
+  if (joint_options.num_threads <= 1) {
+    joint_options.num_threads = std::max(1u, std::thread::hardware_concurrency());
   }
   EstimatorResult joint;
   CameraSolution solution;
   const auto solve_start = Clock::now();
-  if (!EstimateTrajectoryWithCamera(imu, camera_tracks, vio.rig, options, imu_only, &joint,
+  if (!EstimateTrajectoryWithCamera(imu, camera_tracks, vio.rig, joint_options, imu_only, &joint,
                                     &solution, error, on_iteration)) {
     return false;
   }

@@ -30,6 +30,10 @@ struct VisualInertialOptions {
   // Standard deviation of a feature's position [px], > 0; times the camera's pixel angle it is
   // the bearing sigma. Default 0.7.
   double feature_sigma_px = 0.7;
+  // Tracks join the solve longest first while a frame they are seen in has fewer observations
+  // than this (the solve's cost grows with the observations; a frame needs a few dozen). >= 1.
+  // Default 40.
+  int observations_per_frame = 40;
   // Fewer verified frame pairs than this: vision is not used. >= 1. Default 3.
   int min_frame_pairs = 3;
   // The solution is refused (IMU-only kept) when R_body_camera or the time offset ends further
