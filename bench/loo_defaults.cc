@@ -6,7 +6,11 @@
 //   build/bin/loo_defaults [--datasets=ece,broad] [--candidates="name:field=value,...;..."]
 //
 // A candidate overrides fields of EstimatorOptions::ForSensor(sensor of the recording); fields
-// it does not name keep that default. The selection criterion is the mean total error (degrees
+// it does not name keep that default. The key latency_s (seconds) replaces the sensor preset's
+// SensorDescription::latency_s: the loaded timestamps are shifted by (preset - candidate), so
+// that the IMU is read as lagging its truth by latency_s, e.g.
+//   --datasets=ece --candidates="0ms:latency_s=0;10ms:latency_s=0.01;..." The selection criterion
+//   is the mean total error (degrees
 // RMSE, heading offset removed), as the README's tables report it.
 #include <algorithm>
 #include <cmath>
@@ -18,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "core/calibration.h"
 #include "estimator/estimator.h"
 #include "eval/metrics.h"
 #include "io/load.h"
@@ -45,7 +50,8 @@ DEFINE_string(candidates,
               "all_0.05_0.05_0.02:gyro_scale_prior_sigma=0.05,"
               "gyro_misalignment_prior_sigma_rad=0.05,gyro_rotation_prior_sigma_rad=0.02",
               "Semicolon-separated candidates, simplest first, each name:field=value,... (fields: "
-              "kFields in bench/loo_defaults.cc). The one-standard-error rule picks the first "
+              "kFields in bench/loo_defaults.cc, and latency_s, the sensor latency in s). The "
+              "one-standard-error rule picks the first "
               "candidate within one standard error of the best mean.");
 DEFINE_bool(per_recording, true, "Print the error of every candidate on every recording.");
 
@@ -70,9 +76,14 @@ const std::map<std::string, double EstimatorOptions::*> kFields = {
     {"accel_scale_prior_sigma", &EstimatorOptions::accel_scale_prior_sigma},
 };
 
+// The pseudo-field of a candidate that sets the sensor latency instead of an option.
+constexpr char kLatencyField[] = "latency_s";
+
 struct Candidate {
   std::string name;
   std::vector<std::pair<double EstimatorOptions::*, double>> settings;
+  bool sets_latency = false;
+  double latency_s = 0.0;  // SensorDescription::latency_s to use, when sets_latency
 };
 
 std::vector<std::string> Split(const std::string& text, char separator) {
@@ -98,7 +109,7 @@ bool ParseCandidates(const std::string& text, std::vector<Candidate>* candidates
         const size_t equals = setting.find('=');
         const std::string field = setting.substr(0, equals);
         const auto found = kFields.find(field);
-        if (equals == std::string::npos || found == kFields.end()) {
+        if (equals == std::string::npos || (found == kFields.end() && field != kLatencyField)) {
           *error = "candidate '" + candidate.name + "': '" + setting +
                    "' is not field=value with a known field";
           return false;
@@ -110,7 +121,12 @@ bool ParseCandidates(const std::string& text, std::vector<Candidate>* candidates
           *error = "candidate '" + candidate.name + "': '" + value + "' is not a number";
           return false;
         }
-        candidate.settings.emplace_back(found->second, number);
+        if (field == kLatencyField) {
+          candidate.sets_latency = true;
+          candidate.latency_s = number;
+        } else {
+          candidate.settings.emplace_back(found->second, number);
+        }
       }
     }
     candidates->push_back(candidate);
@@ -215,6 +231,29 @@ size_t OneSeCandidate(const std::vector<std::vector<Score>>& errors,
   return best;
 }
 
+// The paired one-standard-error rule: the first (simplest) candidate whose per-recording excess
+// over the best candidate has a mean within one standard error of that excess. Recordings differ
+// from each other far more than candidates differ on one recording (ECE totals 1-10 deg), so the
+// unpaired rule above keeps the simplest candidate even when another is better on every recording;
+// pairing by recording measures only the difference between candidates.
+size_t PairedOneSeCandidate(const std::vector<std::vector<Score>>& errors,
+                            const std::vector<size_t>& rows) {
+  const size_t best = BestCandidate(errors, rows);
+  const double n = static_cast<double>(rows.size());
+  for (size_t c = 0; c < errors.size(); ++c) {
+    double sum = 0.0, sum_sq = 0.0;
+    for (size_t r : rows) {
+      const double excess = errors[c][r].total_deg - errors[best][r].total_deg;
+      sum += excess;
+      sum_sq += excess * excess;
+    }
+    const double mean = sum / n;
+    const double variance = n > 1 ? std::max(0.0, (sum_sq - n * mean * mean) / (n - 1)) : 0.0;
+    if (mean <= std::sqrt(variance / n)) return c;
+  }
+  return best;
+}
+
 int Run() {
   std::string error;
   std::vector<Candidate> candidates;
@@ -225,8 +264,7 @@ int Run() {
   if (!LoadRecordings(&recordings, &error)) return Fail(kTool, error);
 
   // errors[c][r]: candidate c on recording r.
-  std::vector<std::vector<Score>> errors(candidates.size(),
-                                         std::vector<Score>(recordings.size()));
+  std::vector<std::vector<Score>> errors(candidates.size(), std::vector<Score>(recordings.size()));
   for (size_t r = 0; r < recordings.size(); ++r) {
     const Recording& recording = recordings[r];
     for (size_t c = 0; c < candidates.size(); ++c) {
@@ -234,9 +272,20 @@ int Run() {
           recording.calibration.sensor, recording.calibration.static_period.found);
       for (const auto& [field, value] : candidates[c].settings) options.*field = value;
       if (!options.IsValid(&error)) return FailFlag(kTool, "candidates", candidates[c].name, error);
+      ImuRecording shifted;
+      const ImuRecording* imu = &recording.imu;
+      if (candidates[c].sets_latency) {
+        SensorDescription preset;
+        if (!SensorPreset(recording.calibration.sensor, &preset)) {
+          return Fail(kTool, recording.name + ": no preset '" + recording.calibration.sensor + "'");
+        }
+        shifted = recording.imu;
+        for (double& t : shifted.timestamp_s) t += preset.latency_s - candidates[c].latency_s;
+        imu = &shifted;
+      }
       EstimatorResult result;
       ErrorFigures figures;
-      if (!EstimateTrajectory(recording.imu, options, &result, &error) ||
+      if (!EstimateTrajectory(*imu, options, &result, &error) ||
           !EvaluateTrajectory(result.trajectory, recording.truth, &figures, &error)) {
         return Fail(kTool, recording.name + ": " + candidates[c].name + ": " + error);
       }
@@ -278,7 +327,8 @@ int Run() {
                 "worst recording (total)");
     using Chooser = size_t (*)(const std::vector<std::vector<Score>>&, const std::vector<size_t>&);
     const std::pair<const char*, Chooser> rules[] = {{"best mean", &BestCandidate},
-                                                     {"one-SE rule", &OneSeCandidate}};
+                                                     {"one-SE rule", &OneSeCandidate},
+                                                     {"paired one-SE", &PairedOneSeCandidate}};
     for (const auto& [rule, choose] : rules) {
       // In sample: one candidate chosen on all recordings, scored on them.
       const size_t chosen = choose(errors, rows);
