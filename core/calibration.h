@@ -55,9 +55,12 @@ struct SensorDescription {
   // True for "si": the accel rows are already m/s^2 and the gyro rows rad/s; no ADC scaling and
   // no count biases (only the static-mean gyro is removed).
   bool si_units = false;
-  // How long the samples lag their timestamps (the sensor's internal filter delay) [s]. Loading
-  // subtracts it from every timestamp. "broad": 2.5 ms, chosen on four BROAD trials (02, 07, 16, 25)
-  // against their optical truth and kept for all; 0 for the others.
+  // How long the samples lag their timestamps on the ground truth's clock (a filter delay, or a
+  // logger that stamps late) [s]; negative when the samples lead them. Loading subtracts it from
+  // every timestamp. Chosen by leave-one-recording-out (bench/loo_defaults, latency_s candidates):
+  // "broad" 2.5 ms (the best mean in all 14 folds); "ece276a" -10 ms (the course logger's stamps
+  // are 10 ms early against VICON; the best mean in 7 of 9 folds, -12.5 ms in the other 2);
+  // 0 for "si".
   double latency_s = 0.0;
 
   double AccelScaleGPerCount() const;    // vref / (2^bits - 1) / accel sensitivity

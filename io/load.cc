@@ -402,7 +402,9 @@ bool LoadImu(const std::string& path, const std::string& sensor_name,
       *error = "unknown sensor '" + preset + "'";
       return false;
     }
-    return CalibrateRawImu(raw, sensor, static_options, imu, report, error);
+    if (!CalibrateRawImu(raw, sensor, static_options, imu, report, error)) return false;
+    for (double& t : imu->timestamp_s) t -= sensor.latency_s;  // SensorDescription::latency_s
+    return true;
   }
   if (arrays.count("imu_gyr") > 0 || arrays.count("imu_acc") > 0) {
     if (!require_si("a BROAD trial")) return false;

@@ -23,7 +23,6 @@ using ::orientrack::testing::TempPath;
 using ::orientrack::testing::WriteBytes;
 using ::testing::HasSubstr;
 
-
 // A C-order array from doubles converted to `dtype`.
 NdArray MakeArray(DType dtype, std::vector<int64_t> shape, const std::vector<double>& values) {
   NdArray array;
@@ -131,6 +130,25 @@ TEST(LoadImu, AutoPicksEce276aForRawCountsInEitherFormat) {
     EXPECT_NEAR(imu.accel_g[10].z(), 1.0, 0.05) << file;
     EXPECT_NEAR(imu.gyro_rad_s[10].norm(), 0.0, 0.05) << file;
   }
+}
+
+TEST(LoadImu, CourseRecordingTimestampsAreShiftedByThePresetLatency) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  const std::string path = SharedDataPath("ece276a/imuRaw1.p");
+  std::string error;
+  RawImuRecording raw;
+  ASSERT_TRUE(LoadRawImu(path, &raw, &error)) << error;
+  ImuRecording imu;
+  CalibrationReport report;
+  ASSERT_TRUE(LoadImu(path, "auto", StaticDetectorOptions(), &imu, &report, &error)) << error;
+  EXPECT_EQ(report.sensor, "ece276a");
+  SensorDescription ece;
+  ASSERT_TRUE(SensorPreset("ece276a", &ece));
+  EXPECT_LT(ece.latency_s, 0.0);  // the course IMU's samples lead their stamps against VICON
+  ASSERT_EQ(imu.size(), raw.timestamp_s.size());  // recording 1 has no duplicated samples
+  constexpr double kToleranceS = 1e-9;
+  EXPECT_NEAR(imu.timestamp_s.front(), raw.timestamp_s.front() - ece.latency_s, kToleranceS);
+  EXPECT_NEAR(imu.timestamp_s.back(), raw.timestamp_s.back() - ece.latency_s, kToleranceS);
 }
 
 TEST(LoadImu, BroadTrialUsesSamplingRateAndSiUnits) {
