@@ -23,7 +23,7 @@
 
 DEFINE_string(imu, "", "IMU recording: imuRawN.p / .mat (raw counts), a BROAD trial .mat, or a CSV "
                        "with header t,gx,gy,gz,ax,ay,az (s, rad/s, m/s^2). Required.");
-DEFINE_string(sensor, "auto", "Sensor: auto (from the file), ece276a (course raw counts), si (rad/s, m/s^2), broad (si with the BROAD IMU latency).");
+DEFINE_string(sensor, "auto", "Sensor: auto (from the file), ece276a (course raw counts; timestamps shifted by its latency, SensorDescription::latency_s), si (rad/s, m/s^2), broad (si with the BROAD IMU latency).");
 DEFINE_string(out, "", "Output trajectory CSV (t,qw,qx,qy,qz; world <- body). Required.");
 DEFINE_string(summary, "", "Optional summary JSON (iterations, costs, timing, biases).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
