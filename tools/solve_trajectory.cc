@@ -40,7 +40,7 @@ DEFINE_string(imu, "",
               "with header t,gx,gy,gz,ax,ay,az (s, rad/s, m/s^2). Batch (with --out_dir): "
               "a folder (its .p, .mat and .csv files, sorted, except vicon* and cam* "
               "files) or a comma-separated list. Required.");
-DEFINE_string(sensor, "auto", "Sensor: auto (from the file), ece276a (course raw counts), si (rad/s, m/s^2), broad (si with the BROAD IMU latency).");
+DEFINE_string(sensor, "auto", "Sensor: auto (from the file), ece276a (course raw counts; timestamps shifted by its latency, SensorDescription::latency_s), si (rad/s, m/s^2), broad (si with the BROAD IMU latency).");
 DEFINE_string(out, "", "Output trajectory CSV (layout: --format). Required for one recording.");
 DEFINE_string(summary, "", "Optional summary JSON (iterations, costs, timing, biases).");
 DEFINE_string(out_dir, "",
