@@ -45,6 +45,7 @@ orientrack_test(camera_simulator_test orientrack_stitch orientrack_io)
 # vision
 orientrack_test(rotation_ransac_test orientrack_vision)
 orientrack_test(feature_tracks_test orientrack_vision orientrack_io)
+orientrack_test(visual_inertial_test orientrack_vision orientrack_io)
 # tools
 orientrack_test(interrupt_test orientrack_tools)
 orientrack_test(output_paths_test orientrack_tools)
@@ -55,3 +56,5 @@ add_test(NAME tools_bad_input_test
                  ${ORIENTRACK_SHARED_DATA_DIR})
 add_test(NAME tools_behaviour_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_behaviour_test.sh ${CMAKE_BINARY_DIR}/bin)
+add_test(NAME vision_tools_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vision_tools_test.sh ${CMAKE_BINARY_DIR}/bin)

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -162,6 +163,14 @@ struct SolveCallbacks {
 int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_by_sensor,
                    const RecordingOutputs& outputs, const SolveCallbacks& callbacks,
                    const CameraInputs* camera, SolvedRecording* solved, std::string* error) {
+  // The camera file first: a bad one is reported before the IMU is read and solved.
+  CameraRecording frames;
+  std::optional<stitch::CameraModel> model;
+  if (camera != nullptr) {
+    if (!LoadCameraFrames(camera->path, &frames, error)) return kExitBadInput;
+    model.emplace(camera->model);
+    if (!stitch::ValidateCameraRecording(frames, *model, error)) return kExitBadInput;
+  }
   ImuRecording imu;
   CalibrationReport calibration;
   if (!LoadImu(imu_path, FLAGS_sensor, StaticDetectorOptions(), &imu, &calibration, error)) {
@@ -190,11 +199,7 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
       return kExitBadInput;
     }
   } else {
-    CameraRecording frames;
-    if (!LoadCameraFrames(camera->path, &frames, error)) return kExitBadInput;
-    const stitch::CameraModel model(camera->model);
-    if (!stitch::ValidateCameraRecording(frames, model, error)) return kExitBadInput;
-    if (!vision::SolveVisualInertial(imu, frames, model, options, camera->vio, &result,
+    if (!vision::SolveVisualInertial(imu, frames, *model, options, camera->vio, &result,
                                      &solved->camera, &solved->vision, error,
                                      callbacks.progress)) {
       if (InterruptRequested()) {

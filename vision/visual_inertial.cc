@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 
 #include "core/quaternion.h"
@@ -123,9 +124,10 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   }
   if (inside.size() < 2) {
     std::ostringstream reason;
-    reason << "the camera's timestamps (" << camera.timestamp_s.front() << " to "
+    reason << std::fixed << std::setprecision(3) << "the camera's timestamps (" << camera.timestamp_s.front() << " to "
            << camera.timestamp_s.back() << " s) do not overlap the IMU recording ("
-           << imu.timestamp_s.front() << " to " << imu.timestamp_s.back() << " s)";
+           << imu.timestamp_s.front() << " to " << imu.timestamp_s.back()
+           << " s): frames of another recording, or on another clock?";
     return skip(reason.str());
   }
 

@@ -1,0 +1,260 @@
+#include "vision/visual_inertial.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "core/quaternion.h"
+#include "core/units.h"
+#include "io/load.h"
+#include "stitch/simulator.h"
+#include "tests/test_data.h"
+
+namespace orientrack::vision {
+namespace {
+
+// A camera rig: R_body_camera as a rotation vector, and the camera clock minus the trajectory's
+// (a frame is stamped capture instant + offset).
+struct Rig {
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
+  double time_offset_s = 0.0;
+};
+// The rig under test: the camera turned 2 deg against the body, its clock 30 ms ahead.
+const Rig kRig{Eigen::Vector3d(1.2, -1.0, 1.2), 0.030};  // |r| = 1.98 deg
+constexpr double kTimeOffsetToleranceS = 0.005;
+constexpr double kRigToleranceDeg = 0.25;  // measured 0.15
+// "Not worse than IMU-only" allows this much [deg] (a fallback reproduces the prediction exactly).
+constexpr double kNotWorseMarginDeg = 0.01;
+// The window of recording 1 the frames cover (seconds after its first VICON sample) and the IMU
+// kept around it (the whole static start, so that the biases come from the same rest).
+constexpr double kWindowStartS = 8.0;  // after the 7.8 s rest
+constexpr double kWindowEndS = 16.0;
+constexpr double kImuEndS = 18.0;
+
+const stitch::CameraModel& CourseCamera() {
+  static const stitch::CameraModel model{stitch::CameraModelOptions()};
+  return model;
+}
+
+// Rotation RMS [deg] between two orientation sequences after removing the one constant world
+// rotation R that best maps `estimate` onto `truth` (R q_est ~ q_truth; the quaternion mean of
+// q_truth q_est^-1: the dominant eigenvector of sum q q^T, which handles the double cover).
+double AlignedRmsDeg(const QuaternionVector& estimate, const QuaternionVector& truth) {
+  Eigen::Matrix4d scatter = Eigen::Matrix4d::Zero();
+  for (size_t k = 0; k < estimate.size(); ++k) {
+    const Eigen::Vector4d q = (truth[k] * estimate[k].conjugate()).coeffs();
+    scatter += q * q.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eigen(scatter);
+  const Eigen::Vector4d mean = eigen.eigenvectors().col(3);
+  const Eigen::Quaterniond align(mean[3], mean[0], mean[1], mean[2]);
+  double sum_sq = 0.0;
+  for (size_t k = 0; k < estimate.size(); ++k) {
+    const double angle_rad =
+        Eigen::AngleAxisd((truth[k].conjugate() * align * estimate[k]).normalized()).angle();
+    sum_sq += angle_rad * angle_rad;
+  }
+  return std::sqrt(sum_sq / estimate.size()) / kDegToRad;
+}
+
+struct Scene {
+  ImuRecording imu;
+  EstimatorOptions options;
+  Trajectory vicon;
+  Rig rig;
+  CameraRecording camera;
+};
+
+// Recording 1's IMU up to kImuEndS and 8 s of its VICON motion rendered from `world` (4 Hz,
+// pixel noise 1.5 levels) with `rig`. False with *error when a shared file is missing.
+bool MakeScene(const cv::Mat& world, const Rig& rig, Scene* scene, std::string* error) {
+  CalibrationReport calibration;
+  Trajectory vicon;
+  if (!LoadImu(testing::SharedDataPath("ece276a/imuRaw1.p"), "auto", StaticDetectorOptions(),
+               &scene->imu, &calibration, error) ||
+      !LoadTrajectory(testing::SharedDataPath("ece276a/viconRot1.p"), &vicon, error)) {
+    return false;
+  }
+  const double t0_s = vicon.timestamp_s.front();
+  ImuRecording& imu = scene->imu;
+  size_t keep = 0;
+  while (keep < imu.size() && imu.timestamp_s[keep] <= t0_s + kImuEndS) ++keep;
+  imu.timestamp_s.resize(keep);
+  imu.gyro_rad_s.resize(keep);
+  imu.accel_g.resize(keep);
+  scene->options = EstimatorOptions::ForSensor(calibration.sensor, calibration.static_period.found);
+  scene->vicon = vicon;
+  scene->rig = rig;
+  Trajectory piece;
+  for (size_t k = 0; k < vicon.size(); ++k) {
+    if (vicon.timestamp_s[k] >= t0_s + kWindowStartS && vicon.timestamp_s[k] <= t0_s + kWindowEndS) {
+      piece.timestamp_s.push_back(vicon.timestamp_s[k]);
+      piece.q_world_body.push_back(vicon.q_world_body[k]);
+    }
+  }
+  stitch::RenderOptions render;
+  render.rate_hz = 4.0;
+  render.noise_std = 1.5;
+  render.camera_rotation_deg = rig.rotation_deg;
+  render.time_offset_s = rig.time_offset_s;
+  stitch::RenderReport report;
+  return stitch::RenderCameraFrames(world, piece, render, &scene->camera, &report, error);
+}
+
+// The true camera orientation at each of `camera`'s frames: R_world_body(t - offset) R_body_camera,
+// R_world_body from VICON.
+QuaternionVector TrueCamera(const Trajectory& vicon, const Rig& rig, const Trajectory& camera) {
+  const Eigen::Quaterniond q_body_camera = Exp<double>(kDegToRad * rig.rotation_deg);
+  QuaternionVector truth;
+  for (const double t_s : camera.timestamp_s) {
+    Eigen::Quaterniond q_world_body = Eigen::Quaterniond::Identity();
+    EXPECT_TRUE(vicon.Interpolate(t_s - rig.time_offset_s, &q_world_body)) << t_s;
+    truth.push_back(q_world_body * q_body_camera);
+  }
+  return truth;
+}
+
+// The camera trajectory's RMS error against the truth after one world rotation, and the same for
+// the IMU-only prediction of the camera at the same frames: the IMU-only body trajectory at the
+// file timestamps (offset 0) times the prior rig (identity), which the front end starts from.
+void CameraErrors(const Scene& scene, const CameraSolution& solution, double* vision_rms_deg,
+                  double* imu_rms_deg) {
+  EstimatorResult imu_only;
+  std::string error;
+  ASSERT_TRUE(EstimateTrajectory(scene.imu, scene.options, &imu_only, &error)) << error;
+  ASSERT_GT(solution.camera_trajectory.size(), 10u);
+  QuaternionVector predicted;
+  for (const double t_s : solution.camera_trajectory.timestamp_s) {
+    Eigen::Quaterniond q_world_body;
+    ASSERT_TRUE(imu_only.trajectory.Interpolate(t_s, &q_world_body));
+    predicted.push_back(q_world_body);
+  }
+  const QuaternionVector truth = TrueCamera(scene.vicon, scene.rig, solution.camera_trajectory);
+  *vision_rms_deg = AlignedRmsDeg(solution.camera_trajectory.q_world_body, truth);
+  *imu_rms_deg = AlignedRmsDeg(predicted, truth);
+}
+
+// VICON's body axes and clock are not exactly the IMU's (a fixed rotation of a few degrees, an
+// offset of tens of ms), and the solve estimates the camera against the IMU. So the rig is
+// checked differentially: the same motion rendered with no rig and with kRig; the estimates'
+// difference is kRig's.
+TEST(SolveVisualInertial, RecoversRigTimeOffsetAndBeatsImuOnlyOnViconMotion) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  std::string error;
+  cv::Mat world;
+  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
+                                     &world, &error))
+      << error;
+  Scene scenes[2];
+  CameraSolution solutions[2];
+  VisualInertialReport reports[2];
+  for (int k = 0; k < 2; ++k) {
+    SCOPED_TRACE(k);
+    ASSERT_TRUE(MakeScene(world, k == 0 ? Rig() : kRig, &scenes[k], &error)) << error;
+    ASSERT_GE(scenes[k].camera.NumFrames(), 30);
+    EstimatorResult result;
+    ASSERT_TRUE(SolveVisualInertial(scenes[k].imu, scenes[k].camera, CourseCamera(),
+                                    scenes[k].options, VisualInertialOptions(), &result,
+                                    &solutions[k], &reports[k], &error))
+        << error;
+    const VisualInertialReport& report = reports[k];
+    ASSERT_TRUE(report.vision_used) << report.vision_skipped_reason;
+    EXPECT_TRUE(report.vision_skipped_reason.empty());
+    EXPECT_EQ(report.camera_time_offset_s, solutions[k].time_offset_s);
+    EXPECT_GE(report.frames_used, scenes[k].camera.NumFrames() - 2);
+    EXPECT_EQ(solutions[k].camera_trajectory.size(), static_cast<size_t>(report.frames_used));
+    EXPECT_GT(report.frame_pairs, 0);
+    EXPECT_LT(report.reprojection_rms_px, 2.0);
+  }
+  const double offset_s = solutions[1].time_offset_s - solutions[0].time_offset_s;
+  EXPECT_NEAR(offset_s, kRig.time_offset_s, kTimeOffsetToleranceS);
+  const Eigen::Quaterniond q_rig = solutions[0].q_body_camera.conjugate() * solutions[1].q_body_camera;
+  const double rig_error_deg =
+      Log<double>(Exp<double>(kDegToRad * kRig.rotation_deg).conjugate() * q_rig).norm() /
+      kDegToRad;
+  EXPECT_LT(rig_error_deg, kRigToleranceDeg);
+
+  double vision_rms_deg = 0.0, imu_rms_deg = 0.0;
+  ASSERT_NO_FATAL_FAILURE(CameraErrors(scenes[1], solutions[1], &vision_rms_deg, &imu_rms_deg));
+  EXPECT_LT(vision_rms_deg, imu_rms_deg);
+  // The figures, for whoever reads the log.
+  std::printf("VICON vs IMU: rotation %.3f deg, clock %.1f ms. Rig: rotation error %.3f deg, "
+              "offset %.1f ms (true %.1f). Camera RMS after one world rotation: vision %.3f deg, "
+              "IMU-only %.3f deg; %d frames, %d pairs\n",
+              Log<double>(solutions[0].q_body_camera).norm() / kDegToRad,
+              1e3 * solutions[0].time_offset_s, rig_error_deg, 1e3 * offset_s,
+              1e3 * kRig.time_offset_s, vision_rms_deg, imu_rms_deg, reports[1].frames_used,
+              reports[1].frame_pairs);
+}
+
+// A world with no texture: no features anywhere, the IMU-only answer stands, with the reason.
+TEST(SolveVisualInertial, UniformWorldKeepsImuOnlyResultWithReason) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  for (const int level : {128, 0}) {  // grey, then black
+    SCOPED_TRACE(level);
+    const cv::Mat world(512, 1024, CV_8UC3, cv::Scalar(level, level, level));
+    Scene scene;
+    std::string error;
+    ASSERT_TRUE(MakeScene(world, kRig, &scene, &error)) << error;
+    EstimatorResult result;
+    CameraSolution solution;
+    VisualInertialReport report;
+    ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, CourseCamera(), scene.options,
+                                    VisualInertialOptions(), &result, &solution, &report, &error))
+        << error;
+    EXPECT_FALSE(report.vision_used);
+    EXPECT_EQ(report.vision_skipped_reason,
+              "no features in any frame (no texture, or black frames)");
+    EXPECT_EQ(report.features_per_frame, 0.0);
+    // The result is the IMU-only solve's, and the camera trajectory its prediction at every frame.
+    EstimatorResult imu_only;
+    ASSERT_TRUE(EstimateTrajectory(scene.imu, scene.options, &imu_only, &error)) << error;
+    ASSERT_EQ(result.trajectory.size(), imu_only.trajectory.size());
+    for (size_t k = 0; k < result.trajectory.size(); k += 97) {
+      EXPECT_LT(result.trajectory.q_world_body[k].angularDistance(
+                    imu_only.trajectory.q_world_body[k]),
+                1e-6);
+    }
+    EXPECT_EQ(solution.camera_trajectory.size(), static_cast<size_t>(scene.camera.NumFrames()));
+    EXPECT_EQ(ToJson(report)["vision_used"], false);
+  }
+}
+
+// A checkerboard: every corner looks like every other one, so guided matching finds false
+// matches within its window. Whether vision is used or refused, the camera trajectory must not
+// be worse than the IMU-only prediction.
+TEST(SolveVisualInertial, RepetitiveTextureIsNeverWorseThanImuOnly) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  cv::Mat world(512, 1024, CV_8UC3);
+  for (int r = 0; r < world.rows; ++r) {
+    for (int c = 0; c < world.cols; ++c) {
+      const uchar level = ((r / 16 + c / 16) % 2 == 0) ? 215 : 40;  // 5.6 deg squares
+      world.at<cv::Vec3b>(r, c) = cv::Vec3b(level, level, level);
+    }
+  }
+  Scene scene;
+  std::string error;
+  ASSERT_TRUE(MakeScene(world, kRig, &scene, &error)) << error;
+  EstimatorResult result;
+  CameraSolution solution;
+  VisualInertialReport report;
+  ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, CourseCamera(), scene.options,
+                                  VisualInertialOptions(), &result, &solution, &report, &error))
+      << error;
+  EXPECT_EQ(report.vision_used, report.vision_skipped_reason.empty());
+  double vision_rms_deg = 0.0, imu_rms_deg = 0.0;
+  ASSERT_NO_FATAL_FAILURE(CameraErrors(scene, solution, &vision_rms_deg, &imu_rms_deg));
+  EXPECT_LE(vision_rms_deg, imu_rms_deg + kNotWorseMarginDeg);
+  std::printf("checkerboard: vision_used %d (%s), %d pairs, inlier ratio %.2f; camera RMS %.3f "
+              "deg, IMU-only %.3f deg\n",
+              report.vision_used, report.vision_skipped_reason.c_str(), report.frame_pairs,
+              report.inlier_ratio, vision_rms_deg, imu_rms_deg);
+}
+
+}  // namespace
+}  // namespace orientrack::vision
