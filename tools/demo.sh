@@ -2,12 +2,15 @@
 # The main job end to end on the embedded default (recording 1 and one world photograph):
 # calibrate, solve, evaluate against VICON with plots, render camera frames from the photograph
 # along the VICON motion, stitch the panorama with the solved trajectory, with VICON and with
-# plain gyro integration. Usage: tools/demo.sh BIN_DIR OUT_DIR
+# plain gyro integration; then frames with a rig (the camera turned against the body, its clock
+# offset, motion blur), the vision-aided solve on them, and the panorama stitched with its camera
+# trajectory. Prints each panorama's PSNR against the photograph. Usage: tools/demo.sh BIN_DIR OUT_DIR
 set -euo pipefail
 bin=${1:?usage: demo.sh BIN_DIR OUT_DIR}
 out=${2:?usage: demo.sh BIN_DIR OUT_DIR}
 here=$(cd "$(dirname "$0")/.." && pwd)
 data=$here/data
+world=$data/indoor_kiara_2k.jpg
 mkdir -p "$out/plots"
 step() { printf '\n== %s\n' "$*"; }
 
@@ -30,7 +33,7 @@ step "evaluate against VICON (degrees RMSE; plots in $out/plots)"
   --json_out="$out/errors_gyro.json"
 
 step "render camera frames from the world photograph along the VICON motion (10 Hz)"
-"$bin/render_camera_frames" --world="$data/indoor_kiara_2k.jpg" --trajectory="$data/viconRot1.p" \
+"$bin/render_camera_frames" --world="$world" --trajectory="$data/viconRot1.p" \
   --out="$out/cam1.p" --rate_hz=10 --noise_std=1.5
 
 step "stitch: solved trajectory, VICON, gyro integration"
@@ -41,9 +44,43 @@ for which in solved vicon gyro; do
     gyro) trajectory=$out/trajectory_gyro.csv ;;
   esac
   "$bin/stitch_panorama" --cam="$out/cam1.p" --trajectory="$trajectory" \
-    --out="$out/panorama_$which.png" --summary="$out/stitch_$which.json"
+    --out="$out/panorama_$which.png" --summary="$out/stitch_$which.json" --reference="$world"
 done
 rm -f "$out/cam1.p"  # 320 MB of frames; re-render with the command above to keep them
+
+step "render frames with a rig: camera turned (2, -1.5, 1) deg, clock +35 ms, 8 ms exposure (5 Hz)"
+"$bin/render_camera_frames" --world="$world" --trajectory="$data/viconRot1.p" \
+  --out="$out/cam1_rig.p" --rate_hz=5 --noise_std=1.5 --camera_rotation_deg=2,-1.5,1 \
+  --time_offset_s=0.035 --exposure_s=0.008
+
+step "vision-aided solve: the frames join the IMU problem; the rig is estimated with it"
+"$bin/solve_trajectory" --flagfile="$data/solve_trajectory.flags" --imu="$data/imuRaw1.p" \
+  --cam="$out/cam1_rig.p" --camera_out="$out/camera_vision.csv" \
+  --out="$out/trajectory_vision.csv" --summary="$out/summary_vision.json"
+"$bin/evaluate_trajectory" --trajectory="$out/trajectory_vision.csv" --truth="$data/viconRot1.p" \
+  --json_out="$out/errors_vision.json"
+
+step "stitch the rig's frames: vision-aided camera trajectory, and the IMU-only body trajectory"
+"$bin/stitch_panorama" --cam="$out/cam1_rig.p" --trajectory="$out/camera_vision.csv" \
+  --out="$out/panorama_vision.png" --summary="$out/stitch_vision.json" --reference="$world"
+"$bin/stitch_panorama" --cam="$out/cam1_rig.p" --trajectory="$out/trajectory.csv" \
+  --out="$out/panorama_solved_rig.png" --summary="$out/stitch_solved_rig.json" --reference="$world"
+rm -f "$out/cam1_rig.p"
+
+# One JSON number by key from an indented summary file.
+json_number() { sed -n "s/^ *\"$1\": \([-0-9.eE+]*\),\{0,1\}$/\1/p" "$2" | head -n 1; }
+step "PSNR against the photograph (covered pixels, W = 1920, no alignment)"
+printf '%-24s %-32s %8s\n' panorama "frames / trajectory" PSNR_dB
+for row in "vicon:10 Hz, no rig / VICON" "solved:10 Hz, no rig / IMU-only" \
+  "gyro:10 Hz, no rig / gyro integration" "solved_rig:5 Hz, rig / IMU-only body" \
+  "vision:5 Hz, rig / vision-aided camera"; do
+  which=${row%%:*}
+  printf '%-24s %-32s %8.2f\n' "panorama_$which.png" "${row#*:}" \
+    "$(json_number psnr_db "$out/stitch_$which.json")"
+done
+printf 'vision-aided rig: R_body_camera %s deg (rendered 2, -1.5, 1), time offset %s s (rendered 0.035)\n' \
+  "$(tr -d ' \n' <"$out/summary_vision.json" | sed -n 's/.*"camera_body_rotation_deg":\[\([^]]*\)\].*/\1/p')" \
+  "$(json_number camera_time_offset_s "$out/summary_vision.json")"
 
 step "done: $out"
 ls -1 "$out" "$out/plots"

@@ -1,6 +1,6 @@
 // stitch_panorama --cam=camN.p --trajectory=PATH --out=pano.png [--width_px=1920]
 //   [--projection=equirectangular|cylindrical] [--blend=average|feather|multiband]
-//   [--summary=stitch.json]
+//   [--summary=stitch.json] [--reference=PHOTO]
 // Camera frames + an orientation trajectory (solved CSV or VICON file) -> RGBA panorama PNG.
 #include <chrono>
 #include <cstdio>
@@ -10,10 +10,13 @@
 #include <gflags/gflags.h>
 
 #include "core/atomic_file.h"
+#include "core/units.h"
 #include "io/camera_files.h"
 #include "io/json.h"
 #include "io/load.h"
 #include "stitch/camera_frames.h"
+#include "stitch/quality.h"
+#include "stitch/simulator.h"
 #include "stitch/stitcher.h"
 #include "tools/camera_flags.h"
 #include "tools/cli.h"
@@ -31,6 +34,9 @@ DEFINE_string(blend, "feather", "average, feather or multiband");
 DEFINE_int32(multiband_num_bands, 5, "pyramid levels for --blend=multiband, in [1, 10]");
 DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
 DEFINE_string(summary, "", "optional JSON summary file");
+DEFINE_string(reference, "",
+              "optional equirectangular world photograph the frames were rendered from: the "
+              "summary gets psnr_db, the PSNR of the covered pixels against it (no alignment)");
 
 namespace orientrack {
 namespace {
@@ -69,6 +75,16 @@ int Run() {
   InstallInterruptHandler();
 
   const auto read_start = std::chrono::steady_clock::now();
+  cv::Mat reference;  // in the panorama's geometry
+  if (!FLAGS_reference.empty()) {
+    cv::Mat world;
+    if (!stitch::LoadWorldImage(FLAGS_reference, &world, &error)) return Fail(kTool, error);
+    const stitch::PanoramaGeometry geometry(options.projection, options.width_px,
+                                            kDegToRad * options.cylindrical_max_elevation_deg);
+    if (!stitch::MakeReferencePanorama(world, geometry, &reference, &error)) {
+      return Fail(kTool, FLAGS_reference + ": " + error);
+    }
+  }
   CameraRecording camera;
   if (!LoadCameraFrames(FLAGS_cam, &camera, &error)) return Fail(kTool, error);
   if (camera.source.empty()) camera.source = FLAGS_cam;
@@ -104,6 +120,10 @@ int Run() {
                  kTool, static_cast<long long>(report.frames_skipped),
                  static_cast<long long>(report.frames));
   }
+  stitch::PsnrResult psnr;
+  if (!reference.empty() && !stitch::CoveredPsnr(panorama, reference, &psnr, &error)) {
+    return Fail(kTool, FLAGS_reference + ": " + error);
+  }
   if (InterruptRequested()) return FailInterrupted(kTool);
   if (!stitch::WritePanoramaPng(FLAGS_out, panorama, &error)) return Fail(kTool, error);
 
@@ -124,6 +144,11 @@ int Run() {
   summary["stitch_time_s"] = report.stitch_time_s;
   summary["megapixels_per_s"] =
       report.stitch_time_s > 0 ? report.megapixels / report.stitch_time_s : 0.0;
+  if (!reference.empty()) {
+    summary["reference"] = FLAGS_reference;
+    summary["psnr_db"] = psnr.psnr_db;
+    summary["psnr_covered_pixels"] = psnr.covered_pixels;
+  }
   const std::string line = JsonToText(summary, /*one_line=*/true);
   std::printf("%s\n", line.c_str());
   if (!FLAGS_summary.empty() &&
@@ -141,7 +166,7 @@ int main(int argc, char** argv) {
       "stitch_panorama",
       "stitch_panorama --cam=camN.p --trajectory=PATH --out=pano.png [--width_px=1920] "
       "[--projection=equirectangular|cylindrical] [--blend=average|feather|multiband] "
-      "[--summary=stitch.json]",
+      "[--summary=stitch.json] [--reference=PHOTO]",
       "/tools/", &argc, &argv);
   return orientrack::RunTool("stitch_panorama", [] { return orientrack::Run(); });
 }
