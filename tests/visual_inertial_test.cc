@@ -92,7 +92,8 @@ bool MakeScene(const cv::Mat& world, const Rig& rig, Scene* scene, std::string* 
   scene->rig = rig;
   Trajectory piece;
   for (size_t k = 0; k < vicon.size(); ++k) {
-    if (vicon.timestamp_s[k] >= t0_s + kWindowStartS && vicon.timestamp_s[k] <= t0_s + kWindowEndS) {
+    if (vicon.timestamp_s[k] >= t0_s + kWindowStartS &&
+        vicon.timestamp_s[k] <= t0_s + kWindowEndS) {
       piece.timestamp_s.push_back(vicon.timestamp_s[k]);
       piece.q_world_body.push_back(vicon.q_world_body[k]);
     }
@@ -173,7 +174,8 @@ TEST(SolveVisualInertial, RecoversRigTimeOffsetAndBeatsImuOnlyOnViconMotion) {
   }
   const double offset_s = solutions[1].time_offset_s - solutions[0].time_offset_s;
   EXPECT_NEAR(offset_s, kRig.time_offset_s, kTimeOffsetToleranceS);
-  const Eigen::Quaterniond q_rig = solutions[0].q_body_camera.conjugate() * solutions[1].q_body_camera;
+  const Eigen::Quaterniond q_rig =
+      solutions[0].q_body_camera.conjugate() * solutions[1].q_body_camera;
   const double rig_error_deg =
       Log<double>(Exp<double>(kDegToRad * kRig.rotation_deg).conjugate() * q_rig).norm() /
       kDegToRad;
@@ -183,13 +185,13 @@ TEST(SolveVisualInertial, RecoversRigTimeOffsetAndBeatsImuOnlyOnViconMotion) {
   ASSERT_NO_FATAL_FAILURE(CameraErrors(scenes[1], solutions[1], &vision_rms_deg, &imu_rms_deg));
   EXPECT_LT(vision_rms_deg, imu_rms_deg);
   // The figures, for whoever reads the log.
-  std::printf("VICON vs IMU: rotation %.3f deg, clock %.1f ms. Rig: rotation error %.3f deg, "
-              "offset %.1f ms (true %.1f). Camera RMS after one world rotation: vision %.3f deg, "
-              "IMU-only %.3f deg; %d frames, %d pairs\n",
-              Log<double>(solutions[0].q_body_camera).norm() / kDegToRad,
-              1e3 * solutions[0].time_offset_s, rig_error_deg, 1e3 * offset_s,
-              1e3 * kRig.time_offset_s, vision_rms_deg, imu_rms_deg, reports[1].frames_used,
-              reports[1].frame_pairs);
+  std::printf(
+      "VICON vs IMU: rotation %.3f deg, clock %.1f ms. Rig: rotation error %.3f deg, "
+      "offset %.1f ms (true %.1f). Camera RMS after one world rotation: vision %.3f deg, "
+      "IMU-only %.3f deg; %d frames, %d pairs\n",
+      Log<double>(solutions[0].q_body_camera).norm() / kDegToRad, 1e3 * solutions[0].time_offset_s,
+      rig_error_deg, 1e3 * offset_s, 1e3 * kRig.time_offset_s, vision_rms_deg, imu_rms_deg,
+      reports[1].frames_used, reports[1].frame_pairs);
 }
 
 // A world with no texture: no features anywhere, the IMU-only answer stands, with the reason.
@@ -216,9 +218,9 @@ TEST(SolveVisualInertial, UniformWorldKeepsImuOnlyResultWithReason) {
     ASSERT_TRUE(EstimateTrajectory(scene.imu, scene.options, &imu_only, &error)) << error;
     ASSERT_EQ(result.trajectory.size(), imu_only.trajectory.size());
     for (size_t k = 0; k < result.trajectory.size(); k += 97) {
-      EXPECT_LT(result.trajectory.q_world_body[k].angularDistance(
-                    imu_only.trajectory.q_world_body[k]),
-                1e-6);
+      EXPECT_LT(
+          result.trajectory.q_world_body[k].angularDistance(imu_only.trajectory.q_world_body[k]),
+          1e-6);
     }
     EXPECT_EQ(solution.camera_trajectory.size(), static_cast<size_t>(scene.camera.NumFrames()));
     EXPECT_EQ(ToJson(report)["vision_used"], false);
@@ -250,10 +252,11 @@ TEST(SolveVisualInertial, RepetitiveTextureIsNeverWorseThanImuOnly) {
   double vision_rms_deg = 0.0, imu_rms_deg = 0.0;
   ASSERT_NO_FATAL_FAILURE(CameraErrors(scene, solution, &vision_rms_deg, &imu_rms_deg));
   EXPECT_LE(vision_rms_deg, imu_rms_deg + kNotWorseMarginDeg);
-  std::printf("checkerboard: vision_used %d (%s), %d pairs, inlier ratio %.2f; camera RMS %.3f "
-              "deg, IMU-only %.3f deg\n",
-              report.vision_used, report.vision_skipped_reason.c_str(), report.frame_pairs,
-              report.inlier_ratio, vision_rms_deg, imu_rms_deg);
+  std::printf(
+      "checkerboard: vision_used %d (%s), %d pairs, inlier ratio %.2f; camera RMS %.3f "
+      "deg, IMU-only %.3f deg\n",
+      report.vision_used, report.vision_skipped_reason.c_str(), report.frame_pairs,
+      report.inlier_ratio, vision_rms_deg, imu_rms_deg);
 }
 
 }  // namespace

@@ -18,6 +18,8 @@
 #include <thread>
 #include <vector>
 
+#include <gflags/gflags.h>
+
 #include "core/atomic_file.h"
 #include "core/units.h"
 #include "estimator/estimator.h"
@@ -260,8 +262,9 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
   if (!vio->IsValid(&error)) {
     // CameraRigOptions / VisualInertialOptions fields in the flags' words and units.
     if (error.find("camera_rotation_sigma_rad") != std::string::npos) {
-      return FailFlag(kTool, "camera_rotation_sigma_deg",
-                      std::to_string(FLAGS_camera_rotation_sigma_deg), "must be > 0");
+      std::string value;  // as gflags prints it ("0", not "0.000000")
+      gflags::GetCommandLineOption("camera_rotation_sigma_deg", &value);
+      return FailFlag(kTool, "camera_rotation_sigma_deg", value, "must be > 0");
     }
     if (error.find("camera_rotation_prior_rad") != std::string::npos) {
       return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
