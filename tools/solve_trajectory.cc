@@ -13,9 +13,12 @@
 #include <filesystem>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <gflags/gflags.h>
 
 #include "core/atomic_file.h"
 #include "core/units.h"
@@ -162,6 +165,14 @@ struct SolveCallbacks {
 int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_by_sensor,
                    const RecordingOutputs& outputs, const SolveCallbacks& callbacks,
                    const CameraInputs* camera, SolvedRecording* solved, std::string* error) {
+  // The camera file first: a bad one is reported before the IMU is read and solved.
+  CameraRecording frames;
+  std::optional<stitch::CameraModel> model;
+  if (camera != nullptr) {
+    if (!LoadCameraFrames(camera->path, &frames, error)) return kExitBadInput;
+    model.emplace(camera->model);
+    if (!stitch::ValidateCameraRecording(frames, *model, error)) return kExitBadInput;
+  }
   ImuRecording imu;
   CalibrationReport calibration;
   if (!LoadImu(imu_path, FLAGS_sensor, StaticDetectorOptions(), &imu, &calibration, error)) {
@@ -190,11 +201,7 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
       return kExitBadInput;
     }
   } else {
-    CameraRecording frames;
-    if (!LoadCameraFrames(camera->path, &frames, error)) return kExitBadInput;
-    const stitch::CameraModel model(camera->model);
-    if (!stitch::ValidateCameraRecording(frames, model, error)) return kExitBadInput;
-    if (!vision::SolveVisualInertial(imu, frames, model, options, camera->vio, &result,
+    if (!vision::SolveVisualInertial(imu, frames, *model, options, camera->vio, &result,
                                      &solved->camera, &solved->vision, error,
                                      callbacks.progress)) {
       if (InterruptRequested()) {
@@ -255,8 +262,9 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
   if (!vio->IsValid(&error)) {
     // CameraRigOptions / VisualInertialOptions fields in the flags' words and units.
     if (error.find("camera_rotation_sigma_rad") != std::string::npos) {
-      return FailFlag(kTool, "camera_rotation_sigma_deg",
-                      std::to_string(FLAGS_camera_rotation_sigma_deg), "must be > 0");
+      std::string value;  // as gflags prints it ("0", not "0.000000")
+      gflags::GetCommandLineOption("camera_rotation_sigma_deg", &value);
+      return FailFlag(kTool, "camera_rotation_sigma_deg", value, "must be > 0");
     }
     if (error.find("camera_rotation_prior_rad") != std::string::npos) {
       return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
