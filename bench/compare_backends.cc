@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/shared_data.h"
 #include "estimator/estimator.h"
 #include "eval/metrics.h"
 #include "io/load.h"
@@ -47,14 +48,7 @@ std::vector<Case> Cases() {
       }
     } else if (dataset == "broad") {
       std::vector<std::string> trials = SplitCommaList(FLAGS_broad_trials);
-      if (trials.empty()) {
-        std::error_code ignored;
-        for (const auto& entry :
-             std::filesystem::directory_iterator(FLAGS_data_dir + "/broad", ignored)) {
-          if (entry.path().extension() == ".mat") trials.push_back(entry.path().string());
-        }
-        std::sort(trials.begin(), trials.end());
-      }
+      if (trials.empty()) trials = ListBroadTrials(FLAGS_data_dir);
       for (const std::string& path : trials) {
         const size_t slash = path.find_last_of('/');
         std::string name = path.substr(slash == std::string::npos ? 0 : slash + 1);

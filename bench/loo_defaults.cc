@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/shared_data.h"
 #include "core/calibration.h"
 #include "estimator/estimator.h"
 #include "eval/metrics.h"
@@ -156,14 +157,7 @@ bool LoadRecordings(std::vector<Recording>* recordings, std::string* error) {
                           FLAGS_data_dir + "/ece276a/viconRot" + n + ".p"}});
       }
     } else if (dataset == "broad") {
-      std::vector<std::string> trials;
-      std::error_code ignored;
-      for (const auto& entry :
-           std::filesystem::directory_iterator(FLAGS_data_dir + "/broad", ignored)) {
-        if (entry.path().extension() == ".mat") trials.push_back(entry.path().string());
-      }
-      std::sort(trials.begin(), trials.end());
-      for (const std::string& path : trials) {
+      for (const std::string& path : ListBroadTrials(FLAGS_data_dir)) {
         files.push_back({std::filesystem::path(path).stem().string(), {path, path}});
       }
     } else {
