@@ -10,3 +10,4 @@ orientrack_bench(compare_backends orientrack_io orientrack_estimator orientrack_
 orientrack_bench(stitch_bench orientrack_io orientrack_stitch)
 orientrack_bench(loo_defaults orientrack_io orientrack_estimator orientrack_eval)
 orientrack_bench(vision_frontend_bench orientrack_io orientrack_stitch orientrack_vision)
+orientrack_bench(vision_bench orientrack_io orientrack_estimator orientrack_eval orientrack_stitch orientrack_vision)

@@ -11,3 +11,6 @@ echo "== defaults by leave-one-recording-out (in-sample, leave-one-out, worst re
 echo
 echo "== stitcher: PSNR against the world photograph and Mpx/s"
 "$bin/stitch_bench"
+echo
+echo "== vision-aided orientation (issue 9): IMU-only vs camera + IMU, rig 2.7 deg, +35 ms, 8 ms blur"
+"$bin/vision_bench" --recordings=1,2,3

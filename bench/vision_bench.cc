@@ -1,0 +1,462 @@
+// Vision-aided orientation benchmark (issue 9's tables) on real motion: camera frames rendered
+// from a world photograph along each VICON recording with a rig of the issue's kind (camera turned
+// against the body, camera clock offset, motion blur, pixel noise), then the IMU-only solve
+// (EstimateTrajectory) and the vision-aided one (vision::SolveVisualInertial, default options)
+// scored against the truth.
+//
+//   vision_bench [--recordings=1,2,3|all] [--photos=indoor_kiara_2k.jpg,...]
+//                [--camera_rotation_deg=2,-1.5,1] [--time_offset_s=0.035] [--exposure_s=0.008]
+//                [--noise_std=1.5] [--rate_hz=10] [--cache_dir=DIR]
+//
+// Per photo three tables, one row per recording plus the mean of the rows:
+//  A. accuracy [deg RMS]. Camera: each frame's estimated world <- camera against the truth
+//     R_world_body(t_file - offset) * R_body_camera (VICON, true rig), raw and after the best
+//     constant world rotation (the chordal mean of the world-frame errors R_est R_true^T). For
+//     IMU-only the prediction is the IMU-only trajectory at t_file times the prior rig (identity).
+//     Body: the trajectory against VICON with eval's figures (total and heading after the
+//     constant heading offset, inclination), and after the best constant world rotation.
+//  B. rig and panorama: extrinsic error angle(R_body_camera est vs true) [deg], the estimated
+//     time offset and its error against the rendered offset [ms] (the real IMU lags its VICON by
+//     about 30 ms, so the offset the IMU clock sees is not the rendered one); PSNR [dB] of
+//     stitch::StitchPanorama with the camera trajectory against the photo (CoveredPsnr), raw and
+//     with the camera trajectory turned by the inverse of its best constant world rotation (the
+//     issue scores after the best constant rotation of the whole panorama), for IMU-only, vision
+//     and the true camera trajectory (the ceiling).
+//  C. front end and time: frames, used, dropped, verified pairs, loop pairs, tracks, whether
+//     vision was used, stage times [s] (features, matching, joint solve, IMU-only solve) and the
+//     end-to-end SolveVisualInertial wall and CPU time (reading and rendering excluded).
+#include <gflags/gflags.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/SVD>
+
+#include "core/quaternion.h"
+#include "core/units.h"
+#include "estimator/estimator.h"
+#include "eval/metrics.h"
+#include "io/camera_files.h"
+#include "io/load.h"
+#include "stitch/camera_frames.h"
+#include "stitch/quality.h"
+#include "stitch/simulator.h"
+#include "stitch/stitcher.h"
+#include "tools/cli.h"
+#include "tools/tool_flags.h"
+#include "vision/visual_inertial.h"
+
+DEFINE_string(data_dir, ORIENTRACK_SHARED_DATA_DIR, "shared data folder");
+DEFINE_string(photos, "indoor_kiara_2k.jpg", "comma-separated photographs in panorama/");
+DEFINE_string(recordings, "1,2,3",
+              "comma-separated course recording numbers (imuRawN.p + viconRotN.p), or 'all' (1-9)");
+DEFINE_string(camera_rotation_deg, "2.0,-1.5,1.0",
+              "true R_body_camera of the rendered rig, rotation vector rx,ry,rz [deg]");
+DEFINE_double(time_offset_s, 0.035, "rendered camera clock minus VICON clock [s]");
+DEFINE_double(exposure_s, 0.008, "rendered exposure (motion blur) [s]");
+DEFINE_double(noise_std, 1.5, "rendered pixel noise [8-bit levels]");
+DEFINE_double(rate_hz, 10.0, "camera frame rate [Hz]");
+DEFINE_int32(width_px, 1920, "panorama width for the PSNR [px]");
+DEFINE_int32(num_threads, 0, "threads for rendering, the front end and stitching (0 = all)");
+DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames between runs");
+
+namespace orientrack {
+namespace {
+
+constexpr char kTool[] = "vision_bench";
+
+bool Exists(const std::string& path) {
+  struct stat info;
+  return stat(path.c_str(), &info) == 0;
+}
+
+// RMS angle of estimate against truth, raw and after the best constant world rotation A
+// (R_est ~ A R_true): A is the chordal mean of the world-frame errors R_est R_true^T, the
+// rotation nearest (Frobenius) to their sum.
+struct AlignedError {
+  double raw_rms_deg = NAN;
+  double aligned_rms_deg = NAN;
+  Eigen::Quaterniond q_alignment = Eigen::Quaterniond::Identity();  // A
+  size_t samples = 0;
+};
+
+AlignedError ScoreAligned(const QuaternionVector& estimate, const QuaternionVector& truth) {
+  AlignedError result;
+  result.samples = estimate.size();
+  if (estimate.empty()) return result;
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  double raw_sq = 0.0;
+  for (size_t k = 0; k < estimate.size(); ++k) {
+    sum += (estimate[k] * truth[k].conjugate()).toRotationMatrix();
+    raw_sq += std::pow(AngleBetween(truth[k], estimate[k]), 2);
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  result.q_alignment =
+      Eigen::Quaterniond(Eigen::Matrix3d(svd.matrixU() * d * svd.matrixV().transpose()))
+          .normalized();
+  double aligned_sq = 0.0;
+  for (size_t k = 0; k < estimate.size(); ++k) {
+    aligned_sq += std::pow(AngleBetween(truth[k], result.q_alignment.conjugate() * estimate[k]), 2);
+  }
+  const double n = static_cast<double>(estimate.size());
+  result.raw_rms_deg = std::sqrt(raw_sq / n) / kDegToRad;
+  result.aligned_rms_deg = std::sqrt(aligned_sq / n) / kDegToRad;
+  return result;
+}
+
+// Estimate slerped at each truth sample inside its span.
+AlignedError ScoreTrajectory(const Trajectory& estimate, const Trajectory& truth) {
+  QuaternionVector est, tru;
+  for (size_t k = 0; k < truth.size(); ++k) {
+    Eigen::Quaterniond q;
+    if (!estimate.Interpolate(truth.timestamp_s[k], &q)) continue;
+    est.push_back(q);
+    tru.push_back(truth.q_world_body[k]);
+  }
+  return ScoreAligned(est, tru);
+}
+
+// `trajectory` turned by A^-1 in the world: what the best constant rotation of the panorama does.
+Trajectory Unaligned(const Trajectory& trajectory, const Eigen::Quaterniond& q_alignment) {
+  Trajectory out = trajectory;
+  for (Eigen::Quaterniond& q : out.q_world_body) q = (q_alignment.conjugate() * q).normalized();
+  return out;
+}
+
+struct Row {
+  std::string recording;
+  // A
+  AlignedError camera_imu, camera_vision;
+  ErrorFigures body_imu, body_vision;
+  AlignedError body_imu_world, body_vision_world;
+  // B
+  double extrinsic_error_deg = NAN;
+  double time_offset_ms = NAN;
+  double time_offset_error_ms = NAN;
+  double psnr_imu_db = NAN, psnr_imu_aligned_db = NAN;
+  double psnr_vision_db = NAN, psnr_vision_aligned_db = NAN;
+  double psnr_truth_db = NAN;
+  // C
+  vision::VisualInertialReport report;
+  double end_to_end_s = NAN, end_to_end_cpu_s = NAN, render_s = NAN;
+};
+
+bool Psnr(const CameraRecording& camera, const Trajectory& camera_trajectory,
+          const cv::Mat& reference, double* psnr_db, std::string* error) {
+  stitch::StitchOptions options;
+  options.width_px = FLAGS_width_px;
+  options.num_threads = FLAGS_num_threads;
+  cv::Mat panorama;
+  stitch::StitchReport report;
+  if (!stitch::StitchPanorama(camera, camera_trajectory, options, &panorama, &report, error)) {
+    return false;
+  }
+  stitch::PsnrResult psnr;
+  if (!stitch::CoveredPsnr(panorama, reference, &psnr, error)) return false;
+  *psnr_db = psnr.psnr_db;
+  return true;
+}
+
+bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::string& recording,
+                  const Trajectory& vicon, const stitch::RenderOptions& render,
+                  CameraRecording* camera, double* render_s, std::string* error) {
+  char key[256];
+  std::snprintf(key, sizeof(key), "/%s_%s_r%.3f,%.3f,%.3f_o%.4f_e%.4f_n%.2f_%.1fHz.p",
+                photo.c_str(), recording.c_str(), render.camera_rotation_deg.x(),
+                render.camera_rotation_deg.y(), render.camera_rotation_deg.z(),
+                render.time_offset_s, render.exposure_s, render.noise_std, render.rate_hz);
+  const std::string cached = FLAGS_cache_dir.empty() ? std::string() : FLAGS_cache_dir + key;
+  *render_s = 0.0;
+  if (!cached.empty() && Exists(cached)) return LoadCameraFrames(cached, camera, error);
+  stitch::RenderReport report;
+  if (!stitch::RenderCameraFrames(world, vicon, render, camera, &report, error)) return false;
+  *render_s = report.render_time_s;
+  camera->source = "rendered from " + photo + " along viconRot" + recording;
+  return cached.empty() || WriteCameraPickle(cached, *camera, error);
+}
+
+bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::string& photo,
+                  const std::string& recording, const stitch::RenderOptions& render, Row* row,
+                  std::string* error) {
+  row->recording = recording;
+  const std::string ece = FLAGS_data_dir + "/ece276a/";
+  Trajectory vicon;  // valid samples only
+  GroundTruth truth;
+  if (!LoadTrajectory(ece + "viconRot" + recording + ".p", &vicon, error) ||
+      !LoadGroundTruth(ece + "viconRot" + recording + ".p", &truth, error)) {
+    return false;
+  }
+  ImuRecording imu;
+  CalibrationReport calibration;
+  if (!LoadImu(ece + "imuRaw" + recording + ".p", "ece276a", StaticDetectorOptions(), &imu,
+               &calibration, error)) {
+    return false;
+  }
+  CameraRecording camera;
+  if (!RenderOrLoad(world, photo, recording, vicon, render, &camera, &row->render_s, error)) {
+    return false;
+  }
+  const stitch::CameraModel model{stitch::CameraModelOptions()};
+  if (!stitch::ValidateCameraRecording(camera, model, error)) return false;
+
+  // The truth camera trajectory at the frames' file timestamps.
+  const Eigen::Quaterniond q_body_camera_true =
+      Exp<double>(Eigen::Vector3d(kDegToRad * render.camera_rotation_deg));
+  Trajectory camera_truth;
+  for (const double t_file_s : camera.timestamp_s) {
+    Eigen::Quaterniond q_world_body;
+    if (!vicon.Interpolate(t_file_s - render.time_offset_s, &q_world_body)) continue;
+    camera_truth.timestamp_s.push_back(t_file_s);
+    camera_truth.q_world_body.push_back((q_world_body * q_body_camera_true).normalized());
+  }
+
+  const EstimatorOptions options = EstimatorOptions::ForSensor("ece276a",
+                                                               calibration.static_period.found);
+  EstimatorResult imu_only;
+  if (!EstimateTrajectory(imu, options, &imu_only, error)) return false;
+  vision::VisualInertialOptions vio;
+  vio.front_end.num_threads = FLAGS_num_threads;
+  EstimatorResult joint;
+  CameraSolution solution;
+  const auto wall_start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
+  if (!vision::SolveVisualInertial(imu, camera, model, options, vio, &joint, &solution,
+                                   &row->report, error)) {
+    return false;
+  }
+  row->end_to_end_cpu_s = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  row->end_to_end_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+
+  // (a) camera trajectories. IMU-only: its trajectory at t_file, prior rig (identity).
+  Trajectory camera_imu;
+  for (const double t_file_s : camera.timestamp_s) {
+    Eigen::Quaterniond q;
+    if (!imu_only.trajectory.Interpolate(t_file_s, &q)) continue;
+    camera_imu.timestamp_s.push_back(t_file_s);
+    camera_imu.q_world_body.push_back(
+        (q * Exp<double>(vio.rig.camera_rotation_prior_rad)).normalized());
+  }
+  row->camera_imu = ScoreTrajectory(camera_imu, camera_truth);
+  row->camera_vision = ScoreTrajectory(solution.camera_trajectory, camera_truth);
+
+  // (b) body trajectories against VICON.
+  if (!EvaluateTrajectory(imu_only.trajectory, truth, &row->body_imu, error) ||
+      !EvaluateTrajectory(joint.trajectory, truth, &row->body_vision, error)) {
+    return false;
+  }
+  row->body_imu_world = ScoreTrajectory(imu_only.trajectory, vicon);
+  row->body_vision_world = ScoreTrajectory(joint.trajectory, vicon);
+
+  // (c) rig.
+  row->extrinsic_error_deg = AngleBetween(solution.q_body_camera, q_body_camera_true) / kDegToRad;
+  row->time_offset_ms = 1e3 * solution.time_offset_s;
+  row->time_offset_error_ms = 1e3 * (solution.time_offset_s - render.time_offset_s);
+
+  // (d) panoramas.
+  if (!Psnr(camera, camera_imu, reference, &row->psnr_imu_db, error) ||
+      !Psnr(camera, Unaligned(camera_imu, row->camera_imu.q_alignment), reference,
+            &row->psnr_imu_aligned_db, error) ||
+      !Psnr(camera, solution.camera_trajectory, reference, &row->psnr_vision_db, error) ||
+      !Psnr(camera, Unaligned(solution.camera_trajectory, row->camera_vision.q_alignment),
+            reference, &row->psnr_vision_aligned_db, error) ||
+      !Psnr(camera, camera_truth, reference, &row->psnr_truth_db, error)) {
+    return false;
+  }
+  return true;
+}
+
+// Mean of the rows, as a row (NaNs where a field is not averaged).
+Row MeanRow(const std::vector<Row>& rows) {
+  Row mean;
+  mean.recording = "mean";
+  const double n = static_cast<double>(rows.size());
+  auto avg = [&](auto field) {
+    double sum = 0.0;
+    for (const Row& row : rows) sum += field(row);
+    return sum / n;
+  };
+  mean.camera_imu.raw_rms_deg = avg([](const Row& r) { return r.camera_imu.raw_rms_deg; });
+  mean.camera_imu.aligned_rms_deg = avg([](const Row& r) { return r.camera_imu.aligned_rms_deg; });
+  mean.camera_vision.raw_rms_deg = avg([](const Row& r) { return r.camera_vision.raw_rms_deg; });
+  mean.camera_vision.aligned_rms_deg =
+      avg([](const Row& r) { return r.camera_vision.aligned_rms_deg; });
+  for (auto [out, in] : {std::pair{&mean.body_imu, &Row::body_imu},
+                         std::pair{&mean.body_vision, &Row::body_vision}}) {
+    out->total_deg = avg([in = in](const Row& r) { return (r.*in).total_deg; });
+    out->inclination_deg = avg([in = in](const Row& r) { return (r.*in).inclination_deg; });
+    out->heading_deg = avg([in = in](const Row& r) { return (r.*in).heading_deg; });
+    out->raw_total_deg = avg([in = in](const Row& r) { return (r.*in).raw_total_deg; });
+  }
+  mean.body_imu_world.aligned_rms_deg =
+      avg([](const Row& r) { return r.body_imu_world.aligned_rms_deg; });
+  mean.body_vision_world.aligned_rms_deg =
+      avg([](const Row& r) { return r.body_vision_world.aligned_rms_deg; });
+  mean.extrinsic_error_deg = avg([](const Row& r) { return r.extrinsic_error_deg; });
+  mean.time_offset_ms = avg([](const Row& r) { return r.time_offset_ms; });
+  mean.time_offset_error_ms = avg([](const Row& r) { return std::abs(r.time_offset_error_ms); });
+  mean.psnr_imu_db = avg([](const Row& r) { return r.psnr_imu_db; });
+  mean.psnr_imu_aligned_db = avg([](const Row& r) { return r.psnr_imu_aligned_db; });
+  mean.psnr_vision_db = avg([](const Row& r) { return r.psnr_vision_db; });
+  mean.psnr_vision_aligned_db = avg([](const Row& r) { return r.psnr_vision_aligned_db; });
+  mean.psnr_truth_db = avg([](const Row& r) { return r.psnr_truth_db; });
+  vision::VisualInertialReport& m = mean.report;
+  m.frames = static_cast<int>(std::lround(avg([](const Row& r) { return r.report.frames; })));
+  m.frames_used =
+      static_cast<int>(std::lround(avg([](const Row& r) { return r.report.frames_used; })));
+  m.frame_pairs =
+      static_cast<int>(std::lround(avg([](const Row& r) { return r.report.frame_pairs; })));
+  m.loop_pairs =
+      static_cast<int>(std::lround(avg([](const Row& r) { return r.report.loop_pairs; })));
+  m.tracks = static_cast<int>(std::lround(avg([](const Row& r) { return r.report.tracks; })));
+  m.features_per_frame = avg([](const Row& r) { return r.report.features_per_frame; });
+  m.reprojection_rms_px = avg([](const Row& r) { return r.report.reprojection_rms_px; });
+  m.vision_features_s = avg([](const Row& r) { return r.report.vision_features_s; });
+  m.vision_matching_s = avg([](const Row& r) { return r.report.vision_matching_s; });
+  m.solve_time_s = avg([](const Row& r) { return r.report.solve_time_s; });
+  m.imu_only_solve_time_s = avg([](const Row& r) { return r.report.imu_only_solve_time_s; });
+  mean.end_to_end_s = avg([](const Row& r) { return r.end_to_end_s; });
+  mean.end_to_end_cpu_s = avg([](const Row& r) { return r.end_to_end_cpu_s; });
+  mean.render_s = avg([](const Row& r) { return r.render_s; });
+  return mean;
+}
+
+size_t Dropped(const Row& row) {
+  return row.recording == "mean"
+             ? static_cast<size_t>(std::max(0, row.report.frames - row.report.frames_used))
+             : row.report.frames_dropped.size();
+}
+
+void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
+  std::vector<Row> all = rows;
+  all.push_back(MeanRow(rows));
+  std::printf("\n== %s: A. accuracy [deg RMS] (cam: vs R_world_body(t - offset) R_body_camera; "
+              "body: vs VICON; _w: after the best constant world rotation)\n",
+              photo.c_str());
+  std::printf("%-5s | %8s %8s %8s %8s | %8s %8s %8s %8s | %8s %8s %8s %8s\n", "rec", "camI_raw",
+              "camI_w", "camV_raw", "camV_w", "bodyI_tot", "bodyI_inc", "bodyI_hdg", "bodyI_w",
+              "bodyV_tot", "bodyV_inc", "bodyV_hdg", "bodyV_w");
+  for (const Row& r : all) {
+    std::printf("%-5s | %8.3f %8.3f %8.3f %8.3f | %9.3f %9.3f %9.3f %7.3f | %9.3f %9.3f %9.3f "
+                "%7.3f\n",
+                r.recording.c_str(), r.camera_imu.raw_rms_deg, r.camera_imu.aligned_rms_deg,
+                r.camera_vision.raw_rms_deg, r.camera_vision.aligned_rms_deg, r.body_imu.total_deg,
+                r.body_imu.inclination_deg, r.body_imu.heading_deg,
+                r.body_imu_world.aligned_rms_deg, r.body_vision.total_deg,
+                r.body_vision.inclination_deg, r.body_vision.heading_deg,
+                r.body_vision_world.aligned_rms_deg);
+  }
+  std::printf("\n== %s: B. rig and panorama (offset: estimated, rendered %.1f ms; PSNR [dB] at "
+              "W = %d, _w: camera trajectory turned by its best constant world rotation; mean row of "
+              "off_err_ms: mean |error|)\n",
+              photo.c_str(), 1e3 * FLAGS_time_offset_s, FLAGS_width_px);
+  std::printf("%-5s | %8s %9s %9s | %8s %8s %8s %8s %8s\n", "rec", "extr_deg", "offset_ms",
+              "off_err_ms", "psnrI", "psnrI_w", "psnrV", "psnrV_w", "psnrTrue");
+  for (const Row& r : all) {
+    std::printf("%-5s | %8.3f %9.2f %10.2f | %8.2f %8.2f %8.2f %8.2f %8.2f\n", r.recording.c_str(),
+                r.extrinsic_error_deg, r.time_offset_ms, r.time_offset_error_ms, r.psnr_imu_db,
+                r.psnr_imu_aligned_db, r.psnr_vision_db, r.psnr_vision_aligned_db,
+                r.psnr_truth_db);
+  }
+  std::printf("\n== %s: C. front end and time [s] (e2e: SolveVisualInertial wall / CPU of all "
+              "threads, reading and rendering excluded)\n",
+              photo.c_str());
+  std::printf("%-5s | %6s %5s %5s %6s %5s %6s %7s %6s %4s | %7s %7s %7s %7s %7s %7s | %8s\n",
+              "rec", "frames", "used", "drop", "pairs", "loops", "tracks", "feat/fr", "rms_px",
+              "vis", "feat_s", "match_s", "joint_s", "imu_s", "e2e_s", "e2e_cpu", "render_s");
+  for (const Row& r : all) {
+    const vision::VisualInertialReport& v = r.report;
+    std::printf("%-5s | %6d %5d %5zu %6d %5d %6d %7.1f %6.3f %4s | %7.3f %7.3f %7.3f %7.3f %7.3f "
+                "%7.3f | %8.2f\n",
+                r.recording.c_str(), v.frames, v.frames_used, Dropped(r), v.frame_pairs,
+                v.loop_pairs, v.tracks, v.features_per_frame, v.reprojection_rms_px,
+                r.recording == "mean" ? "-" : (v.vision_used ? "yes" : "NO"),
+                v.vision_features_s, v.vision_matching_s, v.solve_time_s, v.imu_only_solve_time_s,
+                r.end_to_end_s, r.end_to_end_cpu_s, r.render_s);
+  }
+  for (const Row& r : rows) {
+    if (!r.report.vision_used) {
+      std::printf("  recording %s: vision not used: %s\n", r.recording.c_str(),
+                  r.report.vision_skipped_reason.c_str());
+    }
+  }
+  std::fflush(stdout);
+}
+
+int Run() {
+  stitch::RenderOptions render;
+  render.rate_hz = FLAGS_rate_hz;
+  render.noise_std = FLAGS_noise_std;
+  render.time_offset_s = FLAGS_time_offset_s;
+  render.exposure_s = FLAGS_exposure_s;
+  render.num_threads = FLAGS_num_threads;
+  const std::vector<std::string> rotation = SplitCommaList(FLAGS_camera_rotation_deg);
+  if (rotation.size() != 3) {
+    return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
+                    "must be three numbers rx,ry,rz");
+  }
+  for (int i = 0; i < 3; ++i) {
+    char* end = nullptr;
+    render.camera_rotation_deg[i] = std::strtod(rotation[i].c_str(), &end);
+    if (end == rotation[i].c_str() || *end != '\0') {
+      return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
+                      "must be three numbers rx,ry,rz");
+    }
+  }
+  std::string error;
+  if (!render.IsValid(&error)) return FailOptions(kTool, error);
+  const std::vector<std::string> recordings =
+      FLAGS_recordings == "all"
+          ? std::vector<std::string>{"1", "2", "3", "4", "5", "6", "7", "8", "9"}
+          : SplitCommaList(FLAGS_recordings);
+  std::printf("vision_bench: rig R_body_camera (%.2f, %.2f, %.2f) deg (%.2f deg), offset %+.1f ms, "
+              "exposure %.1f ms, noise %.2f levels, %.1f Hz; default VisualInertialOptions\n",
+              render.camera_rotation_deg.x(), render.camera_rotation_deg.y(),
+              render.camera_rotation_deg.z(), render.camera_rotation_deg.norm(),
+              1e3 * render.time_offset_s, 1e3 * render.exposure_s, render.noise_std,
+              render.rate_hz);
+  const stitch::PanoramaGeometry geometry(stitch::PanoramaProjection::kEquirectangular,
+                                          FLAGS_width_px, 0);
+  for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
+    cv::Mat world, reference;
+    if (!stitch::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error) ||
+        !stitch::MakeReferencePanorama(world, geometry, &reference, &error)) {
+      return Fail(kTool, error);
+    }
+    std::vector<Row> rows;
+    for (const std::string& recording : recordings) {
+      Row row;
+      if (!RunRecording(world, reference, photo, recording, render, &row, &error)) {
+        return Fail(kTool, photo + ", recording " + recording + ": " + error);
+      }
+      std::fprintf(stderr, "%s: %s recording %s: camera %.3f -> %.3f deg (world-aligned), "
+                   "PSNR %.2f -> %.2f dB, e2e %.2f s\n",
+                   kTool, photo.c_str(), recording.c_str(), row.camera_imu.aligned_rms_deg,
+                   row.camera_vision.aligned_rms_deg, row.psnr_imu_aligned_db,
+                   row.psnr_vision_aligned_db, row.end_to_end_s);
+      rows.push_back(std::move(row));
+    }
+    PrintTables(photo, rows);
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace orientrack
+
+int main(int argc, char** argv) {
+  orientrack::ParseToolFlags("vision_bench",
+                             "vision_bench [--recordings=1,2,3|all] [--photos=...] [--cache_dir=DIR]",
+                             "/bench/", &argc, &argv);
+  return orientrack::RunTool("vision_bench", [] { return orientrack::Run(); });
+}
