@@ -14,10 +14,14 @@
 //     constant world rotation (the chordal mean of the world-frame errors R_est R_true^T). For
 //     IMU-only the prediction is the IMU-only trajectory at t_file times the prior rig (identity).
 //     Body: the trajectory against VICON with eval's figures (total and heading after the
-//     constant heading offset, inclination), and after the best constant world rotation.
-//  B. rig and panorama: extrinsic error angle(R_body_camera est vs true) [deg], the estimated
-//     time offset and its error against the rendered offset [ms] (the real IMU lags its VICON by
-//     about 30 ms, so the offset the IMU clock sees is not the rendered one); PSNR [dB] of
+//     constant heading offset, inclination), after the best constant world rotation, and after
+//     the IMU's clock lag plus constant world and body rotations (R_est ~ A R_vicon B: the real
+//     IMU sits about 1 deg off its VICON body frame, which no world rotation removes).
+//  B. rig and panorama: extrinsic error angle(R_body_camera est vs true) [deg], also after the
+//     IMU's mounting B (the camera is rendered against the VICON body, the solve sees the IMU's:
+//     B R_body_camera_est ~ R_body_camera_true); the estimated time offset and its error against
+//     the rendered offset [ms], and against the rendered offset minus the IMU's clock lag (the
+//     real IMU lags its VICON by about 30 ms; measured on the IMU-only solve); PSNR [dB] of
 //     stitch::StitchPanorama with the camera trajectory against the photo (CoveredPsnr), raw and
 //     with the camera trajectory turned by the inverse of its best constant world rotation (the
 //     issue scores after the best constant rotation of the whole panorama), for IMU-only, vision
@@ -34,6 +38,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -133,21 +138,86 @@ Trajectory Unaligned(const Trajectory& trajectory, const Eigen::Quaterniond& q_a
   return out;
 }
 
+// Best constant rotations on both sides, R_est ~ A R_true B, by alternating chordal means (each
+// step is the exact minimiser of sum |A R_true B - R_est|_F^2 over one of them). B is a
+// body-side constant such as the IMU's mounting against the VICON markers, which no world
+// rotation removes. Returns the RMS angle after both; *q_body_alignment = B.
+double ScoreTwoSided(const QuaternionVector& estimate, const QuaternionVector& truth,
+                     Eigen::Quaterniond* q_body_alignment) {
+  auto nearest_rotation = [](const Eigen::Matrix3d& m) {
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+    d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+    return Eigen::Matrix3d(svd.matrixU() * d * svd.matrixV().transpose());
+  };
+  Eigen::Matrix3d A = Eigen::Matrix3d::Identity(), B = Eigen::Matrix3d::Identity();
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    Eigen::Matrix3d sum_a = Eigen::Matrix3d::Zero(), sum_b = Eigen::Matrix3d::Zero();
+    for (size_t k = 0; k < estimate.size(); ++k) {
+      sum_a += estimate[k].toRotationMatrix() * B.transpose() * truth[k].toRotationMatrix().transpose();
+    }
+    A = nearest_rotation(sum_a);
+    for (size_t k = 0; k < estimate.size(); ++k) {
+      sum_b += truth[k].toRotationMatrix().transpose() * A.transpose() * estimate[k].toRotationMatrix();
+    }
+    B = nearest_rotation(sum_b);
+  }
+  const Eigen::Quaterniond qa(A), qb(B);
+  double sq = 0.0;
+  for (size_t k = 0; k < estimate.size(); ++k) {
+    sq += std::pow(AngleBetween(qa * truth[k] * qb, estimate[k]), 2);
+  }
+  *q_body_alignment = qb.normalized();
+  return estimate.empty() ? NAN : std::sqrt(sq / estimate.size()) / kDegToRad;
+}
+
+// truth with every timestamp moved by shift_s.
+Trajectory Shifted(const Trajectory& truth, double shift_s) {
+  Trajectory out = truth;
+  for (double& t : out.timestamp_s) t += shift_s;
+  return out;
+}
+
+// The IMU clock minus the VICON clock for the same instant [s]: the shift of the VICON
+// timestamps that minimises the IMU-only trajectory's error after the best constant world
+// rotation (1 ms grid over +-150 ms, then 0.1 ms around the best).
+double MeasureImuLag(const Trajectory& imu_only, const Trajectory& vicon) {
+  double best_s = 0.0, best_rms = 1e30;
+  auto try_shift = [&](double shift_s) {
+    const double rms = ScoreTrajectory(imu_only, Shifted(vicon, shift_s)).aligned_rms_deg;
+    if (rms < best_rms) {
+      best_rms = rms;
+      best_s = shift_s;
+    }
+  };
+  for (int ms = -150; ms <= 150; ++ms) try_shift(1e-3 * ms);
+  const double coarse_s = best_s;
+  for (int tenth = -10; tenth <= 10; ++tenth) try_shift(coarse_s + 1e-4 * tenth);
+  return best_s;
+}
+
 struct Row {
   std::string recording;
   // A
   AlignedError camera_imu, camera_vision;
   ErrorFigures body_imu, body_vision;
   AlignedError body_imu_world, body_vision_world;
+  // After the IMU's clock lag, a constant world and a constant body rotation.
+  double body_imu_two_sided_deg = NAN, body_vision_two_sided_deg = NAN;
   // B
   double extrinsic_error_deg = NAN;
   double time_offset_ms = NAN;
   double time_offset_error_ms = NAN;
+  double imu_lag_ms = NAN;                   // IMU clock minus VICON clock (MeasureImuLag)
+  double time_offset_error_imu_clock_ms = NAN;  // against rendered offset - lag
+  double body_mount_deg = NAN;               // angle of B (vision body vs VICON)
+  double extrinsic_error_mount_deg = NAN;    // angle(B R_body_camera_est, true)
   double psnr_imu_db = NAN, psnr_imu_aligned_db = NAN;
   double psnr_vision_db = NAN, psnr_vision_aligned_db = NAN;
   double psnr_truth_db = NAN;
   // C
   vision::VisualInertialReport report;
+  double frames_dropped = 0.0;  // report.frames_dropped.size(); a mean in the mean row
   double end_to_end_s = NAN, end_to_end_cpu_s = NAN, render_s = NAN;
 };
 
@@ -234,6 +304,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
                                    &row->report, error)) {
     return false;
   }
+  row->frames_dropped = static_cast<double>(row->report.frames_dropped.size());
   row->end_to_end_cpu_s = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   row->end_to_end_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -258,10 +329,41 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   row->body_imu_world = ScoreTrajectory(imu_only.trajectory, vicon);
   row->body_vision_world = ScoreTrajectory(joint.trajectory, vicon);
 
+  // The real IMU's clock lag and mounting against its VICON: with R_body_est ~ A R_vicon B and the
+  // camera right, B R_body_camera_est ~ R_body_camera_true, and the camera's offset on the IMU
+  // clock is the rendered one minus the lag.
+  const double lag_s = MeasureImuLag(imu_only.trajectory, vicon);
+  row->imu_lag_ms = 1e3 * lag_s;
+  const Trajectory vicon_on_imu_clock = Shifted(vicon, lag_s);
+  auto matched = [&](const Trajectory& estimate, QuaternionVector* est, QuaternionVector* tru) {
+    for (size_t k = 0; k < vicon_on_imu_clock.size(); ++k) {
+      Eigen::Quaterniond q;
+      if (!estimate.Interpolate(vicon_on_imu_clock.timestamp_s[k], &q)) continue;
+      est->push_back(q);
+      tru->push_back(vicon_on_imu_clock.q_world_body[k]);
+    }
+  };
+  Eigen::Quaterniond q_mount_imu, q_mount_vision;
+  {
+    QuaternionVector est, tru;
+    matched(imu_only.trajectory, &est, &tru);
+    row->body_imu_two_sided_deg = ScoreTwoSided(est, tru, &q_mount_imu);
+  }
+  {
+    QuaternionVector est, tru;
+    matched(joint.trajectory, &est, &tru);
+    row->body_vision_two_sided_deg = ScoreTwoSided(est, tru, &q_mount_vision);
+  }
+  row->body_mount_deg = Log<double>(q_mount_vision).norm() / kDegToRad;
+
   // (c) rig.
   row->extrinsic_error_deg = AngleBetween(solution.q_body_camera, q_body_camera_true) / kDegToRad;
+  row->extrinsic_error_mount_deg =
+      AngleBetween(q_mount_vision * solution.q_body_camera, q_body_camera_true) / kDegToRad;
   row->time_offset_ms = 1e3 * solution.time_offset_s;
   row->time_offset_error_ms = 1e3 * (solution.time_offset_s - render.time_offset_s);
+  row->time_offset_error_imu_clock_ms =
+      1e3 * (solution.time_offset_s - (render.time_offset_s - lag_s));
 
   // (d) panoramas.
   if (!Psnr(camera, camera_imu, reference, &row->psnr_imu_db, error) ||
@@ -302,6 +404,13 @@ Row MeanRow(const std::vector<Row>& rows) {
       avg([](const Row& r) { return r.body_imu_world.aligned_rms_deg; });
   mean.body_vision_world.aligned_rms_deg =
       avg([](const Row& r) { return r.body_vision_world.aligned_rms_deg; });
+  mean.body_imu_two_sided_deg = avg([](const Row& r) { return r.body_imu_two_sided_deg; });
+  mean.body_vision_two_sided_deg = avg([](const Row& r) { return r.body_vision_two_sided_deg; });
+  mean.imu_lag_ms = avg([](const Row& r) { return r.imu_lag_ms; });
+  mean.time_offset_error_imu_clock_ms =
+      avg([](const Row& r) { return std::abs(r.time_offset_error_imu_clock_ms); });
+  mean.body_mount_deg = avg([](const Row& r) { return r.body_mount_deg; });
+  mean.extrinsic_error_mount_deg = avg([](const Row& r) { return r.extrinsic_error_mount_deg; });
   mean.extrinsic_error_deg = avg([](const Row& r) { return r.extrinsic_error_deg; });
   mean.time_offset_ms = avg([](const Row& r) { return r.time_offset_ms; });
   mean.time_offset_error_ms = avg([](const Row& r) { return std::abs(r.time_offset_error_ms); });
@@ -325,46 +434,51 @@ Row MeanRow(const std::vector<Row>& rows) {
   m.vision_matching_s = avg([](const Row& r) { return r.report.vision_matching_s; });
   m.solve_time_s = avg([](const Row& r) { return r.report.solve_time_s; });
   m.imu_only_solve_time_s = avg([](const Row& r) { return r.report.imu_only_solve_time_s; });
+  mean.frames_dropped = avg([](const Row& r) { return r.frames_dropped; });
   mean.end_to_end_s = avg([](const Row& r) { return r.end_to_end_s; });
   mean.end_to_end_cpu_s = avg([](const Row& r) { return r.end_to_end_cpu_s; });
   mean.render_s = avg([](const Row& r) { return r.render_s; });
   return mean;
 }
 
-size_t Dropped(const Row& row) {
-  return row.recording == "mean"
-             ? static_cast<size_t>(std::max(0, row.report.frames - row.report.frames_used))
-             : row.report.frames_dropped.size();
-}
 
 void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
   std::vector<Row> all = rows;
   all.push_back(MeanRow(rows));
   std::printf("\n== %s: A. accuracy [deg RMS] (cam: vs R_world_body(t - offset) R_body_camera; "
-              "body: vs VICON; _w: after the best constant world rotation)\n",
+              "body: vs VICON, tot/inc/hdg as evaluate_trajectory; _w: after the best constant "
+              "world rotation; _wb: after the IMU's clock lag and constant world and body "
+              "rotations)\n",
               photo.c_str());
-  std::printf("%-5s | %8s %8s %8s %8s | %8s %8s %8s %8s | %8s %8s %8s %8s\n", "rec", "camI_raw",
-              "camI_w", "camV_raw", "camV_w", "bodyI_tot", "bodyI_inc", "bodyI_hdg", "bodyI_w",
-              "bodyV_tot", "bodyV_inc", "bodyV_hdg", "bodyV_w");
+  std::printf("%-5s | %8s %8s %8s %8s | %9s %9s %9s %8s %8s | %9s %9s %9s %8s %8s\n", "rec",
+              "camI_raw", "camI_w", "camV_raw", "camV_w", "bodyI_tot", "bodyI_inc", "bodyI_hdg",
+              "bodyI_w", "bodyI_wb", "bodyV_tot", "bodyV_inc", "bodyV_hdg", "bodyV_w", "bodyV_wb");
   for (const Row& r : all) {
-    std::printf("%-5s | %8.3f %8.3f %8.3f %8.3f | %9.3f %9.3f %9.3f %7.3f | %9.3f %9.3f %9.3f "
-                "%7.3f\n",
+    std::printf("%-5s | %8.3f %8.3f %8.3f %8.3f | %9.3f %9.3f %9.3f %8.3f %8.3f | %9.3f %9.3f "
+                "%9.3f %8.3f %8.3f\n",
                 r.recording.c_str(), r.camera_imu.raw_rms_deg, r.camera_imu.aligned_rms_deg,
                 r.camera_vision.raw_rms_deg, r.camera_vision.aligned_rms_deg, r.body_imu.total_deg,
                 r.body_imu.inclination_deg, r.body_imu.heading_deg,
-                r.body_imu_world.aligned_rms_deg, r.body_vision.total_deg,
-                r.body_vision.inclination_deg, r.body_vision.heading_deg,
-                r.body_vision_world.aligned_rms_deg);
+                r.body_imu_world.aligned_rms_deg, r.body_imu_two_sided_deg,
+                r.body_vision.total_deg, r.body_vision.inclination_deg, r.body_vision.heading_deg,
+                r.body_vision_world.aligned_rms_deg, r.body_vision_two_sided_deg);
   }
-  std::printf("\n== %s: B. rig and panorama (offset: estimated, rendered %.1f ms; PSNR [dB] at "
-              "W = %d, _w: camera trajectory turned by its best constant world rotation; mean row of "
-              "off_err_ms: mean |error|)\n",
+  std::printf("\n== %s: B. rig and panorama. extr: angle(R_body_camera est, true); extr_mnt: "
+              "after the IMU's mounting B (R_body_est ~ A R_vicon B; mount = angle B). offset: "
+              "estimated [ms], rendered %.1f ms on the VICON clock; lag: IMU clock minus VICON "
+              "clock measured on the IMU-only solve; err_imu: against rendered - lag (mean row: "
+              "mean |error|). PSNR [dB] at W = %d; _w: camera trajectory turned by its best "
+              "constant world rotation\n",
               photo.c_str(), 1e3 * FLAGS_time_offset_s, FLAGS_width_px);
-  std::printf("%-5s | %8s %9s %9s | %8s %8s %8s %8s %8s\n", "rec", "extr_deg", "offset_ms",
-              "off_err_ms", "psnrI", "psnrI_w", "psnrV", "psnrV_w", "psnrTrue");
+  std::printf("%-5s | %8s %8s %8s | %9s %8s %8s %8s | %8s %8s %8s %8s %8s\n", "rec", "extr_deg",
+              "mount", "extr_mnt", "offset_ms", "lag_ms", "err_ms", "err_imu", "psnrI", "psnrI_w",
+              "psnrV", "psnrV_w", "psnrTrue");
   for (const Row& r : all) {
-    std::printf("%-5s | %8.3f %9.2f %10.2f | %8.2f %8.2f %8.2f %8.2f %8.2f\n", r.recording.c_str(),
-                r.extrinsic_error_deg, r.time_offset_ms, r.time_offset_error_ms, r.psnr_imu_db,
+    std::printf("%-5s | %8.3f %8.3f %8.3f | %9.2f %8.2f %8.2f %8.2f | %8.2f %8.2f %8.2f %8.2f "
+                "%8.2f\n",
+                r.recording.c_str(), r.extrinsic_error_deg, r.body_mount_deg,
+                r.extrinsic_error_mount_deg, r.time_offset_ms, r.imu_lag_ms,
+                r.time_offset_error_ms, r.time_offset_error_imu_clock_ms, r.psnr_imu_db,
                 r.psnr_imu_aligned_db, r.psnr_vision_db, r.psnr_vision_aligned_db,
                 r.psnr_truth_db);
   }
@@ -376,15 +490,21 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
               "vis", "feat_s", "match_s", "joint_s", "imu_s", "e2e_s", "e2e_cpu", "render_s");
   for (const Row& r : all) {
     const vision::VisualInertialReport& v = r.report;
-    std::printf("%-5s | %6d %5d %5zu %6d %5d %6d %7.1f %6.3f %4s | %7.3f %7.3f %7.3f %7.3f %7.3f "
+    std::printf("%-5s | %6d %5d %5.0f %6d %5d %6d %7.1f %6.3f %4s | %7.3f %7.3f %7.3f %7.3f %7.3f "
                 "%7.3f | %8.2f\n",
-                r.recording.c_str(), v.frames, v.frames_used, Dropped(r), v.frame_pairs,
+                r.recording.c_str(), v.frames, v.frames_used, r.frames_dropped, v.frame_pairs,
                 v.loop_pairs, v.tracks, v.features_per_frame, v.reprojection_rms_px,
                 r.recording == "mean" ? "-" : (v.vision_used ? "yes" : "NO"),
                 v.vision_features_s, v.vision_matching_s, v.solve_time_s, v.imu_only_solve_time_s,
                 r.end_to_end_s, r.end_to_end_cpu_s, r.render_s);
   }
   for (const Row& r : rows) {
+    std::map<std::string, int> reasons;
+    for (const auto& [frame, reason] : r.report.frames_dropped) ++reasons[reason];
+    for (const auto& [reason, count] : reasons) {
+      std::printf("  recording %s: %d frame(s) dropped: %s\n", r.recording.c_str(), count,
+                  reason.c_str());
+    }
     if (!r.report.vision_used) {
       std::printf("  recording %s: vision not used: %s\n", r.recording.c_str(),
                   r.report.vision_skipped_reason.c_str());
