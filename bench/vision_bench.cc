@@ -154,11 +154,13 @@ double ScoreTwoSided(const QuaternionVector& estimate, const QuaternionVector& t
   for (int iteration = 0; iteration < 20; ++iteration) {
     Eigen::Matrix3d sum_a = Eigen::Matrix3d::Zero(), sum_b = Eigen::Matrix3d::Zero();
     for (size_t k = 0; k < estimate.size(); ++k) {
-      sum_a += estimate[k].toRotationMatrix() * B.transpose() * truth[k].toRotationMatrix().transpose();
+      sum_a +=
+          estimate[k].toRotationMatrix() * B.transpose() * truth[k].toRotationMatrix().transpose();
     }
     A = nearest_rotation(sum_a);
     for (size_t k = 0; k < estimate.size(); ++k) {
-      sum_b += truth[k].toRotationMatrix().transpose() * A.transpose() * estimate[k].toRotationMatrix();
+      sum_b +=
+          truth[k].toRotationMatrix().transpose() * A.transpose() * estimate[k].toRotationMatrix();
     }
     B = nearest_rotation(sum_b);
   }
@@ -208,10 +210,12 @@ struct Row {
   double extrinsic_error_deg = NAN;
   double time_offset_ms = NAN;
   double time_offset_error_ms = NAN;
-  double imu_lag_ms = NAN;                   // IMU clock minus VICON clock (MeasureImuLag)
+  double imu_lag_ms = NAN;                      // IMU clock minus VICON clock (MeasureImuLag)
   double time_offset_error_imu_clock_ms = NAN;  // against rendered offset - lag
-  double body_mount_deg = NAN;               // angle of B (vision body vs VICON)
-  double extrinsic_error_mount_deg = NAN;    // angle(B R_body_camera_est, true)
+  double body_mount_imu_deg = NAN;  // the same for the IMU-only body
+  Eigen::Vector3d body_mount_rotation_deg = Eigen::Vector3d::Constant(NAN);  // Log(B), vision
+  double body_mount_deg = NAN;                  // angle of B (vision body vs VICON)
+  double extrinsic_error_mount_deg = NAN;       // angle(B R_body_camera_est, true)
   double psnr_imu_db = NAN, psnr_imu_aligned_db = NAN;
   double psnr_vision_db = NAN, psnr_vision_aligned_db = NAN;
   double psnr_truth_db = NAN;
@@ -290,8 +294,8 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
     camera_truth.q_world_body.push_back((q_world_body * q_body_camera_true).normalized());
   }
 
-  const EstimatorOptions options = EstimatorOptions::ForSensor("ece276a",
-                                                               calibration.static_period.found);
+  const EstimatorOptions options =
+      EstimatorOptions::ForSensor("ece276a", calibration.static_period.found);
   EstimatorResult imu_only;
   if (!EstimateTrajectory(imu, options, &imu_only, error)) return false;
   vision::VisualInertialOptions vio;
@@ -355,6 +359,8 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
     row->body_vision_two_sided_deg = ScoreTwoSided(est, tru, &q_mount_vision);
   }
   row->body_mount_deg = Log<double>(q_mount_vision).norm() / kDegToRad;
+  row->body_mount_imu_deg = Log<double>(q_mount_imu).norm() / kDegToRad;
+  row->body_mount_rotation_deg = Log<double>(q_mount_vision) / kDegToRad;
 
   // (c) rig.
   row->extrinsic_error_deg = AngleBetween(solution.q_body_camera, q_body_camera_true) / kDegToRad;
@@ -410,6 +416,7 @@ Row MeanRow(const std::vector<Row>& rows) {
   mean.time_offset_error_imu_clock_ms =
       avg([](const Row& r) { return std::abs(r.time_offset_error_imu_clock_ms); });
   mean.body_mount_deg = avg([](const Row& r) { return r.body_mount_deg; });
+  mean.body_mount_imu_deg = avg([](const Row& r) { return r.body_mount_imu_deg; });
   mean.extrinsic_error_mount_deg = avg([](const Row& r) { return r.extrinsic_error_mount_deg; });
   mean.extrinsic_error_deg = avg([](const Row& r) { return r.extrinsic_error_deg; });
   mean.time_offset_ms = avg([](const Row& r) { return r.time_offset_ms; });
@@ -441,62 +448,71 @@ Row MeanRow(const std::vector<Row>& rows) {
   return mean;
 }
 
-
 void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
   std::vector<Row> all = rows;
   all.push_back(MeanRow(rows));
-  std::printf("\n== %s: A. accuracy [deg RMS] (cam: vs R_world_body(t - offset) R_body_camera; "
-              "body: vs VICON, tot/inc/hdg as evaluate_trajectory; _w: after the best constant "
-              "world rotation; _wb: after the IMU's clock lag and constant world and body "
-              "rotations)\n",
-              photo.c_str());
+  std::printf(
+      "\n== %s: A. accuracy [deg RMS] (cam: vs R_world_body(t - offset) R_body_camera; "
+      "body: vs VICON, tot/inc/hdg as evaluate_trajectory; _w: after the best constant "
+      "world rotation; _wb: after the IMU's clock lag and constant world and body "
+      "rotations)\n",
+      photo.c_str());
   std::printf("%-5s | %8s %8s %8s %8s | %9s %9s %9s %8s %8s | %9s %9s %9s %8s %8s\n", "rec",
               "camI_raw", "camI_w", "camV_raw", "camV_w", "bodyI_tot", "bodyI_inc", "bodyI_hdg",
               "bodyI_w", "bodyI_wb", "bodyV_tot", "bodyV_inc", "bodyV_hdg", "bodyV_w", "bodyV_wb");
   for (const Row& r : all) {
-    std::printf("%-5s | %8.3f %8.3f %8.3f %8.3f | %9.3f %9.3f %9.3f %8.3f %8.3f | %9.3f %9.3f "
-                "%9.3f %8.3f %8.3f\n",
-                r.recording.c_str(), r.camera_imu.raw_rms_deg, r.camera_imu.aligned_rms_deg,
-                r.camera_vision.raw_rms_deg, r.camera_vision.aligned_rms_deg, r.body_imu.total_deg,
-                r.body_imu.inclination_deg, r.body_imu.heading_deg,
-                r.body_imu_world.aligned_rms_deg, r.body_imu_two_sided_deg,
-                r.body_vision.total_deg, r.body_vision.inclination_deg, r.body_vision.heading_deg,
-                r.body_vision_world.aligned_rms_deg, r.body_vision_two_sided_deg);
+    std::printf(
+        "%-5s | %8.3f %8.3f %8.3f %8.3f | %9.3f %9.3f %9.3f %8.3f %8.3f | %9.3f %9.3f "
+        "%9.3f %8.3f %8.3f\n",
+        r.recording.c_str(), r.camera_imu.raw_rms_deg, r.camera_imu.aligned_rms_deg,
+        r.camera_vision.raw_rms_deg, r.camera_vision.aligned_rms_deg, r.body_imu.total_deg,
+        r.body_imu.inclination_deg, r.body_imu.heading_deg, r.body_imu_world.aligned_rms_deg,
+        r.body_imu_two_sided_deg, r.body_vision.total_deg, r.body_vision.inclination_deg,
+        r.body_vision.heading_deg, r.body_vision_world.aligned_rms_deg,
+        r.body_vision_two_sided_deg);
   }
-  std::printf("\n== %s: B. rig and panorama. extr: angle(R_body_camera est, true); extr_mnt: "
-              "after the IMU's mounting B (R_body_est ~ A R_vicon B; mount = angle B). offset: "
-              "estimated [ms], rendered %.1f ms on the VICON clock; lag: IMU clock minus VICON "
-              "clock measured on the IMU-only solve; err_imu: against rendered - lag (mean row: "
-              "mean |error|). PSNR [dB] at W = %d; _w: camera trajectory turned by its best "
-              "constant world rotation\n",
-              photo.c_str(), 1e3 * FLAGS_time_offset_s, FLAGS_width_px);
-  std::printf("%-5s | %8s %8s %8s | %9s %8s %8s %8s | %8s %8s %8s %8s %8s\n", "rec", "extr_deg",
-              "mount", "extr_mnt", "offset_ms", "lag_ms", "err_ms", "err_imu", "psnrI", "psnrI_w",
-              "psnrV", "psnrV_w", "psnrTrue");
+  std::printf(
+      "\n== %s: B. rig and panorama. extr: angle(R_body_camera est, true); extr_mnt: "
+      "after the IMU's mounting B (R_body_est ~ A R_vicon B; mountI / mountV = angle B for "
+      "the IMU-only / vision body). offset: "
+      "estimated [ms], rendered %.1f ms on the VICON clock; lag: IMU clock minus VICON "
+      "clock measured on the IMU-only solve; err_imu: against rendered - lag (mean row: "
+      "mean |error|). PSNR [dB] at W = %d; _w: camera trajectory turned by its best "
+      "constant world rotation\n",
+      photo.c_str(), 1e3 * FLAGS_time_offset_s, FLAGS_width_px);
+  std::printf("%-5s | %8s %7s %7s %-20s %8s | %9s %8s %8s %8s | %8s %8s %8s %8s %8s\n", "rec",
+              "extr_deg", "mountI", "mountV", "mountV_rotvec_deg", "extr_mnt", "offset_ms",
+              "lag_ms", "err_ms", "err_imu", "psnrI", "psnrI_w", "psnrV", "psnrV_w", "psnrTrue");
   for (const Row& r : all) {
-    std::printf("%-5s | %8.3f %8.3f %8.3f | %9.2f %8.2f %8.2f %8.2f | %8.2f %8.2f %8.2f %8.2f "
-                "%8.2f\n",
-                r.recording.c_str(), r.extrinsic_error_deg, r.body_mount_deg,
-                r.extrinsic_error_mount_deg, r.time_offset_ms, r.imu_lag_ms,
-                r.time_offset_error_ms, r.time_offset_error_imu_clock_ms, r.psnr_imu_db,
-                r.psnr_imu_aligned_db, r.psnr_vision_db, r.psnr_vision_aligned_db,
-                r.psnr_truth_db);
+    char rotvec[64];
+    std::snprintf(rotvec, sizeof(rotvec), "(%.2f,%.2f,%.2f)", r.body_mount_rotation_deg.x(),
+                  r.body_mount_rotation_deg.y(), r.body_mount_rotation_deg.z());
+    std::printf(
+        "%-5s | %8.3f %7.3f %7.3f %-20s %8.3f | %9.2f %8.2f %8.2f %8.2f | %8.2f %8.2f %8.2f "
+        "%8.2f %8.2f\n",
+        r.recording.c_str(), r.extrinsic_error_deg, r.body_mount_imu_deg, r.body_mount_deg,
+        r.recording == "mean" ? "-" : rotvec, r.extrinsic_error_mount_deg,
+        r.time_offset_ms, r.imu_lag_ms, r.time_offset_error_ms, r.time_offset_error_imu_clock_ms,
+        r.psnr_imu_db, r.psnr_imu_aligned_db, r.psnr_vision_db, r.psnr_vision_aligned_db,
+        r.psnr_truth_db);
   }
-  std::printf("\n== %s: C. front end and time [s] (e2e: SolveVisualInertial wall / CPU of all "
-              "threads, reading and rendering excluded)\n",
-              photo.c_str());
-  std::printf("%-5s | %6s %5s %5s %6s %5s %6s %7s %6s %4s | %7s %7s %7s %7s %7s %7s | %8s\n",
-              "rec", "frames", "used", "drop", "pairs", "loops", "tracks", "feat/fr", "rms_px",
-              "vis", "feat_s", "match_s", "joint_s", "imu_s", "e2e_s", "e2e_cpu", "render_s");
+  std::printf(
+      "\n== %s: C. front end and time [s] (e2e: SolveVisualInertial wall / CPU of all "
+      "threads, reading and rendering excluded)\n",
+      photo.c_str());
+  std::printf("%-5s | %6s %5s %5s %6s %5s %6s %7s %6s %4s | %7s %7s %7s %7s %7s %7s | %8s\n", "rec",
+              "frames", "used", "drop", "pairs", "loops", "tracks", "feat/fr", "rms_px", "vis",
+              "feat_s", "match_s", "joint_s", "imu_s", "e2e_s", "e2e_cpu", "render_s");
   for (const Row& r : all) {
     const vision::VisualInertialReport& v = r.report;
-    std::printf("%-5s | %6d %5d %5.0f %6d %5d %6d %7.1f %6.3f %4s | %7.3f %7.3f %7.3f %7.3f %7.3f "
-                "%7.3f | %8.2f\n",
-                r.recording.c_str(), v.frames, v.frames_used, r.frames_dropped, v.frame_pairs,
-                v.loop_pairs, v.tracks, v.features_per_frame, v.reprojection_rms_px,
-                r.recording == "mean" ? "-" : (v.vision_used ? "yes" : "NO"),
-                v.vision_features_s, v.vision_matching_s, v.solve_time_s, v.imu_only_solve_time_s,
-                r.end_to_end_s, r.end_to_end_cpu_s, r.render_s);
+    std::printf(
+        "%-5s | %6d %5d %5.0f %6d %5d %6d %7.1f %6.3f %4s | %7.3f %7.3f %7.3f %7.3f %7.3f "
+        "%7.3f | %8.2f\n",
+        r.recording.c_str(), v.frames, v.frames_used, r.frames_dropped, v.frame_pairs, v.loop_pairs,
+        v.tracks, v.features_per_frame, v.reprojection_rms_px,
+        r.recording == "mean" ? "-" : (v.vision_used ? "yes" : "NO"), v.vision_features_s,
+        v.vision_matching_s, v.solve_time_s, v.imu_only_solve_time_s, r.end_to_end_s,
+        r.end_to_end_cpu_s, r.render_s);
   }
   for (const Row& r : rows) {
     std::map<std::string, int> reasons;
@@ -539,12 +555,12 @@ int Run() {
       FLAGS_recordings == "all"
           ? std::vector<std::string>{"1", "2", "3", "4", "5", "6", "7", "8", "9"}
           : SplitCommaList(FLAGS_recordings);
-  std::printf("vision_bench: rig R_body_camera (%.2f, %.2f, %.2f) deg (%.2f deg), offset %+.1f ms, "
-              "exposure %.1f ms, noise %.2f levels, %.1f Hz; default VisualInertialOptions\n",
-              render.camera_rotation_deg.x(), render.camera_rotation_deg.y(),
-              render.camera_rotation_deg.z(), render.camera_rotation_deg.norm(),
-              1e3 * render.time_offset_s, 1e3 * render.exposure_s, render.noise_std,
-              render.rate_hz);
+  std::printf(
+      "vision_bench: rig R_body_camera (%.2f, %.2f, %.2f) deg (%.2f deg), offset %+.1f ms, "
+      "exposure %.1f ms, noise %.2f levels, %.1f Hz; default VisualInertialOptions\n",
+      render.camera_rotation_deg.x(), render.camera_rotation_deg.y(),
+      render.camera_rotation_deg.z(), render.camera_rotation_deg.norm(), 1e3 * render.time_offset_s,
+      1e3 * render.exposure_s, render.noise_std, render.rate_hz);
   const stitch::PanoramaGeometry geometry(stitch::PanoramaProjection::kEquirectangular,
                                           FLAGS_width_px, 0);
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
@@ -559,7 +575,8 @@ int Run() {
       if (!RunRecording(world, reference, photo, recording, render, &row, &error)) {
         return Fail(kTool, photo + ", recording " + recording + ": " + error);
       }
-      std::fprintf(stderr, "%s: %s recording %s: camera %.3f -> %.3f deg (world-aligned), "
+      std::fprintf(stderr,
+                   "%s: %s recording %s: camera %.3f -> %.3f deg (world-aligned), "
                    "PSNR %.2f -> %.2f dB, e2e %.2f s\n",
                    kTool, photo.c_str(), recording.c_str(), row.camera_imu.aligned_rms_deg,
                    row.camera_vision.aligned_rms_deg, row.psnr_imu_aligned_db,
@@ -575,8 +592,8 @@ int Run() {
 }  // namespace orientrack
 
 int main(int argc, char** argv) {
-  orientrack::ParseToolFlags("vision_bench",
-                             "vision_bench [--recordings=1,2,3|all] [--photos=...] [--cache_dir=DIR]",
-                             "/bench/", &argc, &argv);
+  orientrack::ParseToolFlags(
+      "vision_bench", "vision_bench [--recordings=1,2,3|all] [--photos=...] [--cache_dir=DIR]",
+      "/bench/", &argc, &argv);
   return orientrack::RunTool("vision_bench", [] { return orientrack::Run(); });
 }
