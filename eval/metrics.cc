@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <Eigen/Eigenvalues>
+
 #include "core/quaternion.h"
 #include "core/units.h"
 
@@ -153,7 +155,22 @@ bool EvaluateTrajectory(const Trajectory& estimate, const GroundTruth& truth, Er
       series->truth_rpy_deg.push_back(RollPitchYaw(sample.q_gt) * kRadToDeg);
     }
   }
+  // The constant world rotation: the unit quaternion maximising sum (w . e_i)^2, i.e. the
+  // eigenvector of sum e_i e_i^T with the largest eigenvalue (sign-free: handles q and -q).
+  Eigen::Matrix4d outer = Eigen::Matrix4d::Zero();
+  for (const Sample& sample : samples) outer += sample.e_world.coeffs() * sample.e_world.coeffs().transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eigen(outer);
+  Eigen::Quaterniond world;
+  world.coeffs() = eigen.eigenvectors().col(3);
+  world.normalize();
+  double aligned_sq = 0.0;
+  for (const Sample& sample : samples) {
+    const double rad = Log<double>(world.conjugate() * sample.e_world).norm();
+    aligned_sq += rad * rad;
+  }
   const size_t n = samples.size();
+  figures->aligned_total_deg = Rms(aligned_sq, n) * kRadToDeg;
+  figures->world_alignment = world;
   figures->raw_total_deg = Rms(raw_sq, n) * kRadToDeg;
   figures->total_deg = Rms(total_sq, n) * kRadToDeg;
   figures->inclination_deg = Rms(inclination_sq, n) * kRadToDeg;

@@ -25,6 +25,11 @@ struct ErrorFigures {
   double inclination_deg = 0.0;
   double heading_deg = 0.0;
   double heading_offset_deg = 0.0;  // the constant removed
+  // The whole error after removing one constant world rotation W (not only its heading): how
+  // well the estimate's shape matches, whatever its world frame (a panorama turned as a whole
+  // is not ghosted). W is the chordal mean of e = q_est * q_gt^-1: W^-1 * q_est ~ q_gt.
+  double aligned_total_deg = 0.0;
+  Eigen::Quaterniond world_alignment = Eigen::Quaterniond::Identity();  // W
   size_t samples = 0;               // scored truth samples
 };
 

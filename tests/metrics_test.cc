@@ -114,6 +114,19 @@ TEST(EvaluateTrajectory, ConstantTiltIsInclinationAndTotal) {
   EXPECT_NEAR(figures.heading_offset_deg, 0.0, kToleranceDeg);
 }
 
+TEST(EvaluateTrajectory, OneConstantWorldRotationIsRemovedFromTheAlignedTotal) {
+  const GroundTruth truth = MakeTruth(500);
+  const Trajectory tilted = MakeEstimate(truth, [](size_t) { return RotX(5.0) * RotZ(20.0); });
+  const ErrorFigures constant = Evaluate(tilted, truth);
+  EXPECT_NEAR(constant.total_deg, 5.0, kToleranceDeg);
+  EXPECT_NEAR(constant.aligned_total_deg, 0.0, 1e-6);
+  EXPECT_NEAR(AngleBetween(constant.world_alignment, RotX(5.0) * RotZ(20.0)), 0.0, 1e-9);
+  // On top of it, +-1 deg about x that alternates: only that is left.
+  const Trajectory wobbling = MakeEstimate(
+      truth, [](size_t i) { return RotX(5.0) * RotZ(20.0) * RotX(i % 2 == 0 ? 1.0 : -1.0); });
+  EXPECT_NEAR(Evaluate(wobbling, truth).aligned_total_deg, 1.0, kToleranceDeg);
+}
+
 TEST(EvaluateTrajectory, TiltAndHeadingTogetherSeparate) {
   // e = Rz(40) * Rx(5): heading 40 (all offset), tilt 5.
   const GroundTruth truth = MakeTruth(300);

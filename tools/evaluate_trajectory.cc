@@ -24,6 +24,7 @@
 #include "estimator/solve_summary.h"
 #include "eval/metrics.h"
 #include "eval/plots.h"
+#include "io/csv.h"
 #include "io/json.h"
 #include "io/load.h"
 #include "tools/cli.h"
@@ -45,6 +46,10 @@ DEFINE_string(summary, "",
               "\"iteration_costs\", labelled by \"backend\"), overlaid in cost.png. Needs "
               "--plots_dir.");
 DEFINE_string(json_out, "", "If set, also write the JSON scores to this file (atomically).");
+DEFINE_string(aligned_out, "",
+              "If set, write the trajectory turned by the constant world rotation that best "
+              "aligns it with the truth (aligned_total_deg) as a CSV t,qw,qx,qy,qz: stitched, "
+              "it is the panorama after its best constant rotation.");
 
 namespace orientrack {
 namespace {
@@ -57,6 +62,7 @@ struct Flags {
   std::string plots_dir;
   std::vector<std::string> summaries;
   std::string json_out;
+  std::string aligned_out;
 };
 
 // The one place flags are read. False after printing the error (exit status 2).
@@ -82,6 +88,12 @@ bool ReadFlags(Flags* flags, int* exit_status) {
     *exit_status = status;
     return false;
   }
+  if (const int status = CheckOutputFileFlag(kToolName, "aligned_out", FLAGS_aligned_out);
+      status != 0) {
+    *exit_status = status;
+    return false;
+  }
+  flags->aligned_out = FLAGS_aligned_out;
   flags->trajectory = FLAGS_trajectory;
   flags->truth = FLAGS_truth;
   flags->plots_dir = FLAGS_plots_dir;
@@ -228,6 +240,7 @@ int Run(const Flags& flags) {
   scores["inclination_deg"] = figures.inclination_deg;
   scores["heading_deg"] = figures.heading_deg;
   scores["heading_offset_deg"] = figures.heading_offset_deg;
+  scores["aligned_total_deg"] = figures.aligned_total_deg;
   scores["samples"] = figures.samples;
   scores["truth_invalid"] = truth_invalid;
   const std::string line = JsonToText(scores, /*one_line=*/true) + "\n";
@@ -238,6 +251,13 @@ int Run(const Flags& flags) {
   }
   if (!flags.json_out.empty() && !WriteFileAtomically(flags.json_out, line, &error)) {
     return Fail(kToolName, error);
+  }
+  if (!flags.aligned_out.empty()) {
+    Trajectory aligned = estimate;
+    for (Eigen::Quaterniond& q : aligned.q_world_body) {
+      q = (figures.world_alignment.conjugate() * q).normalized();
+    }
+    if (!WriteTrajectoryCsv(flags.aligned_out, aligned, &error)) return Fail(kToolName, error);
   }
   std::cout << line << std::flush;
   return std::cout ? 0 : Fail(kToolName, "cannot write to stdout");
@@ -251,9 +271,10 @@ int main(int argc, char** argv) {
       orientrack::kToolName,
       "scores an orientation trajectory against ground truth.\n"
       "  evaluate_trajectory --trajectory=traj.csv --truth=viconRot1.p [--plots_dir=DIR]\n"
-      "      [--summary=a.json,b.json] [--json_out=scores.json]\n"
+      "      [--summary=a.json,b.json] [--json_out=scores.json] [--aligned_out=aligned.csv]\n"
       "Prints one JSON line: raw_total_deg (no alignment), total_deg, inclination_deg,\n"
-      "heading_deg (after removing one constant heading offset, heading_offset_deg), samples,\n"
+      "heading_deg (after removing one constant heading offset, heading_offset_deg),\n"
+      "aligned_total_deg (after removing one constant world rotation), samples,\n"
       "truth_invalid. RMSE in degrees. Exit status: 0 ok, 1 bad input file, 2 bad flags.",
       "/evaluate_trajectory.cc", &argc, &argv);
   orientrack::Flags flags;
