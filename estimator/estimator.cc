@@ -693,7 +693,6 @@ struct CameraState {
   std::array<double, 4> q_body_camera{0, 0, 0, 1};  // xyzw
   double time_offset_s = 0.0;
   std::vector<std::array<double, 3>> landmarks;
-  std::vector<uint8_t> landmark_valid;
   std::vector<uint8_t> observation_active;
 };
 

@@ -1,5 +1,5 @@
 // Prior on a rotation (the camera's mounting, R_body_camera) around a given mean:
-//   r = sqrt_info * Log(q_prior^-1 * q)          rotation vector in the rotated frame [rad] x [1/rad]
+//   r = sqrt_info * Log(q_prior^-1 * q)     rotation vector in the rotated frame, over sigma [1]
 // Parameter block: q (4, xyzw).
 #ifndef ORIENTRACK_RESIDUALS_ROTATION_PRIOR_RESIDUAL_H_
 #define ORIENTRACK_RESIDUALS_ROTATION_PRIOR_RESIDUAL_H_

@@ -45,9 +45,8 @@ CameraTracks SelectTracks(const FeatureTracks& tracks, int min_per_frame,
   for (const BearingObservation& o : tracks.observations) by_track[o.track].push_back(&o);
   std::vector<int> order(tracks.num_tracks);
   for (int t = 0; t < tracks.num_tracks; ++t) order[t] = t;
-  std::stable_sort(order.begin(), order.end(), [&by_track](int a, int b) {
-    return by_track[a].size() > by_track[b].size();
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&by_track](int a, int b) { return by_track[a].size() > by_track[b].size(); });
   std::vector<int> per_frame(frame_timestamp_s.size(), 0);
   CameraTracks out;
   out.frame_timestamp_s = frame_timestamp_s;
@@ -55,7 +54,8 @@ CameraTracks SelectTracks(const FeatureTracks& tracks, int min_per_frame,
   for (const int t : order) {
     if (by_track[t].size() < 2) continue;
     bool needed = false;
-    for (const BearingObservation* o : by_track[t]) needed = needed || per_frame[o->frame] < min_per_frame;
+    for (const BearingObservation* o : by_track[t])
+      needed = needed || per_frame[o->frame] < min_per_frame;
     if (!needed) continue;
     for (const BearingObservation* o : by_track[t]) {
       ++per_frame[o->frame];
@@ -159,10 +159,10 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   }
   if (inside.size() < 2) {
     std::ostringstream reason;
-    reason << std::fixed << std::setprecision(3) << "the camera's timestamps (" << camera.timestamp_s.front() << " to "
-           << camera.timestamp_s.back() << " s) do not overlap the IMU recording ("
-           << imu.timestamp_s.front() << " to " << imu.timestamp_s.back()
-           << " s): frames of another recording, or on another clock?";
+    reason << std::fixed << std::setprecision(3) << "the camera's timestamps ("
+           << camera.timestamp_s.front() << " to " << camera.timestamp_s.back()
+           << " s) do not overlap the IMU recording (" << imu.timestamp_s.front() << " to "
+           << imu.timestamp_s.back() << " s): frames of another recording, or on another clock?";
     return skip(reason.str());
   }
 
@@ -223,16 +223,17 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   report->reprojection_rms_px = solution.bearing_rms_rad / model.PixelAngleRad();
 
   // A solution that contradicts its own priors is a wrong association, not a better answer.
-  const double rig_sigmas = Log<double>(q_body_camera_prior.conjugate() * solution.q_body_camera)
-                                .norm() / vio.rig.camera_rotation_sigma_rad;
+  const double rig_sigmas =
+      Log<double>(q_body_camera_prior.conjugate() * solution.q_body_camera).norm() /
+      vio.rig.camera_rotation_sigma_rad;
   const double offset_sigmas = std::abs(solution.time_offset_s) / vio.rig.time_offset_sigma_s;
   const double bearing_sigmas = report->reprojection_rms_px / vio.feature_sigma_px;
   if (rig_sigmas > vio.max_prior_sigmas || offset_sigmas > vio.max_prior_sigmas ||
       bearing_sigmas > vio.max_prior_sigmas || solution.frames_used.empty()) {
     std::ostringstream reason;
     reason << "the vision solution contradicts its priors (camera rotation " << rig_sigmas
-           << " sigmas, time offset " << offset_sigmas << " sigmas, bearing RMS "
-           << bearing_sigmas << " sigmas): IMU-only result kept";
+           << " sigmas, time offset " << offset_sigmas << " sigmas, bearing RMS " << bearing_sigmas
+           << " sigmas): IMU-only result kept";
     return skip(reason.str());
   }
 
