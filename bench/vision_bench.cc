@@ -536,18 +536,9 @@ int Run() {
   render.time_offset_s = FLAGS_time_offset_s;
   render.exposure_s = FLAGS_exposure_s;
   render.num_threads = FLAGS_num_threads;
-  const std::vector<std::string> rotation = SplitCommaList(FLAGS_camera_rotation_deg);
-  if (rotation.size() != 3) {
+  if (!ParseVector3(FLAGS_camera_rotation_deg, &render.camera_rotation_deg)) {
     return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
-                    "must be three numbers rx,ry,rz");
-  }
-  for (int i = 0; i < 3; ++i) {
-    char* end = nullptr;
-    render.camera_rotation_deg[i] = std::strtod(rotation[i].c_str(), &end);
-    if (end == rotation[i].c_str() || *end != '\0') {
-      return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
-                      "must be three numbers rx,ry,rz");
-    }
+                    "must be three finite numbers rx,ry,rz");
   }
   std::string error;
   if (!render.IsValid(&error)) return FailOptions(kTool, error);

@@ -7,6 +7,10 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
+#include "io/parse_number.h"
+
 namespace orientrack {
 
 constexpr int kExitBadInput = 1;
@@ -61,6 +65,16 @@ inline std::vector<std::string> SplitCommaList(const std::string& text) {
     if (comma == std::string::npos) return parts;
     start = comma + 1;
   }
+}
+
+// "rx,ry,rz" -> three finite numbers (locale-independent, io/parse_number.h); false otherwise.
+inline bool ParseVector3(const std::string& text, Eigen::Vector3d* vector) {
+  const std::vector<std::string> parts = SplitCommaList(text);
+  if (parts.size() != 3) return false;
+  for (int i = 0; i < 3; ++i) {
+    if (ParseDouble(parts[i], &(*vector)[i]) != NumberParse::kOk) return false;
+  }
+  return true;
 }
 
 }  // namespace orientrack

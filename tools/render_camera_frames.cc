@@ -60,18 +60,6 @@ bool IsDirectory(const std::string& path) {
   return stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode);
 }
 
-// "rx,ry,rz": three finite numbers.
-bool ParseVector3(const std::string& text, Eigen::Vector3d* vector) {
-  const std::vector<std::string> parts = SplitCommaList(text);
-  if (parts.size() != 3) return false;
-  for (int i = 0; i < 3; ++i) {
-    char* end = nullptr;
-    (*vector)[i] = std::strtod(parts[i].c_str(), &end);
-    if (parts[i].empty() || *end != '\0' || !std::isfinite((*vector)[i])) return false;
-  }
-  return true;
-}
-
 int Run() {
   if (FLAGS_world.empty()) return FailFlag(kTool, "world", "", "is required");
   if (FLAGS_trajectory.empty()) return FailFlag(kTool, "trajectory", "", "is required");

@@ -243,15 +243,8 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
                            stitch::CameraModelOptions* camera) {
   if (const int status = CameraModelOptionsFromFlags(kTool, camera); status != 0) return status;
   std::string error;
-  const std::vector<std::string> parts = SplitCommaList(FLAGS_camera_rotation_deg);
   Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
-  bool ok = parts.size() == 3;
-  for (size_t k = 0; ok && k < 3; ++k) {
-    char* end = nullptr;
-    rotation_deg[k] = std::strtod(parts[k].c_str(), &end);
-    ok = !parts[k].empty() && end != nullptr && *end == '\0' && std::isfinite(rotation_deg[k]);
-  }
-  if (!ok) {
+  if (!ParseVector3(FLAGS_camera_rotation_deg, &rotation_deg)) {
     return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
                     "must be three finite numbers rx,ry,rz [deg]");
   }
