@@ -45,6 +45,7 @@
 
 #include <Eigen/SVD>
 
+#include "core/camera_frames.h"
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "estimator/estimator.h"
@@ -72,6 +73,9 @@ DEFINE_double(rate_hz, 10.0, "camera frame rate [Hz]");
 DEFINE_int32(width_px, 1920, "panorama width for the PSNR [px]");
 DEFINE_int32(num_threads, 0, "threads for rendering, the front end and stitching (0 = all)");
 DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames between runs");
+DEFINE_string(dump_dir, "",
+              "optional folder: frames_<rec>.csv with each frame's camera error (IMU-only, "
+              "vision, after each one's world alignment) and the true angular rate");
 
 namespace orientrack {
 namespace {
@@ -198,6 +202,31 @@ double MeasureImuLag(const Trajectory& imu_only, const Trajectory& vicon) {
   return best_s;
 }
 
+// One line per truth frame: t, error of each estimate after its world alignment [deg], the true
+// rotation since the previous frame [deg].
+void DumpFrames(const std::string& path, const Trajectory& truth, const Trajectory& imu,
+                const Eigen::Quaterniond& imu_alignment, const Trajectory& vision,
+                const Eigen::Quaterniond& vision_alignment) {
+  std::FILE* file = std::fopen(path.c_str(), "w");
+  if (file == nullptr) return;
+  std::fprintf(file, "t,err_imu_deg,err_vision_deg,true_step_deg\n");
+  for (size_t k = 0; k < truth.size(); ++k) {
+    const double t = truth.timestamp_s[k];
+    Eigen::Quaterniond qi, qv;
+    const double ei = imu.Interpolate(t, &qi)
+                          ? AngleBetween(truth.q_world_body[k], imu_alignment.conjugate() * qi)
+                          : NAN;
+    const double ev = vision.Interpolate(t, &qv)
+                          ? AngleBetween(truth.q_world_body[k], vision_alignment.conjugate() * qv)
+                          : NAN;
+    const double step =
+        k == 0 ? 0.0 : AngleBetween(truth.q_world_body[k - 1], truth.q_world_body[k]);
+    std::fprintf(file, "%.4f,%.4f,%.4f,%.3f\n", t, ei * kRadToDeg, ev * kRadToDeg,
+                 step * kRadToDeg);
+  }
+  std::fclose(file);
+}
+
 struct Row {
   std::string recording;
   // A
@@ -222,6 +251,7 @@ struct Row {
   // C
   vision::VisualInertialReport report;
   double frames_dropped = 0.0;  // report.frames_dropped.size(); a mean in the mean row
+  int64_t frames_untrusted_truth = 0;  // rendered, but not used: VICON gap or flip (see above)
   double end_to_end_s = NAN, end_to_end_cpu_s = NAN, render_s = NAN;
 };
 
@@ -259,6 +289,59 @@ bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::str
   return cached.empty() || WriteCameraPickle(cached, *camera, error);
 }
 
+// The spans of the VICON trajectory (valid samples only) that can be trusted as what a camera
+// saw: split where samples are missing (an interval over 30 ms: invalid samples were skipped) or
+// where one sample turns more than 8 deg (800 deg/s, twice the course gyro's range: a marker
+// flip), and without the pieces shorter than 1 s (the flipped stretch between two jumps).
+// Frames rendered from a slerp across a gap or from a flipped pose show motion that no camera
+// and no IMU saw; the bench neither renders nor scores them.
+std::vector<std::pair<double, double>> TrustedTruthSpans(const Trajectory& vicon) {
+  constexpr double kMaxIntervalS = 0.03, kMaxStepRad = 8.0 * kDegToRad, kMinSpanS = 1.0;
+  std::vector<std::pair<double, double>> spans;
+  size_t first = 0;
+  for (size_t k = 1; k <= vicon.size(); ++k) {
+    const bool split =
+        k == vicon.size() ||
+        vicon.timestamp_s[k] - vicon.timestamp_s[k - 1] > kMaxIntervalS ||
+        AngleBetween(vicon.q_world_body[k - 1], vicon.q_world_body[k]) > kMaxStepRad;
+    if (!split) continue;
+    if (vicon.timestamp_s[k - 1] - vicon.timestamp_s[first] >= kMinSpanS) {
+      spans.emplace_back(vicon.timestamp_s[first], vicon.timestamp_s[k - 1]);
+    }
+    first = k;
+  }
+  return spans;
+}
+
+// The frames whose exposure (capture instant t_file - offset, back by the exposure) lies inside
+// a trusted span, as a new recording; *kept_frames counts them.
+CameraRecording TrustedFrames(const CameraRecording& camera,
+                              const std::vector<std::pair<double, double>>& spans,
+                              const stitch::RenderOptions& render) {
+  std::vector<int64_t> keep;
+  for (int64_t k = 0; k < camera.NumFrames(); ++k) {
+    const double end_s = camera.timestamp_s[k] - render.time_offset_s;
+    const double begin_s = end_s - render.exposure_s;
+    for (const auto& [span_begin, span_end] : spans) {
+      if (begin_s >= span_begin && end_s <= span_end) {
+        keep.push_back(k);
+        break;
+      }
+    }
+  }
+  const int rows = static_cast<int>(camera.frames.shape[0]);
+  const int cols = static_cast<int>(camera.frames.shape[1]);
+  CameraRecording out = MakeCameraRecording(rows, cols, static_cast<int64_t>(keep.size()));
+  out.source = camera.source;
+  std::vector<uint8_t> buffer(static_cast<size_t>(rows) * cols * 3);
+  for (size_t n = 0; n < keep.size(); ++n) {
+    ExtractFrames(camera.frames, keep[n], {buffer.data()}, 0, rows);
+    StoreFrames({buffer.data()}, static_cast<int64_t>(n), 0, rows, &out.frames);
+    out.timestamp_s[n] = camera.timestamp_s[keep[n]];
+  }
+  return out;
+}
+
 bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::string& photo,
                   const std::string& recording, const stitch::RenderOptions& render, Row* row,
                   std::string* error) {
@@ -276,10 +359,12 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
                &calibration, error)) {
     return false;
   }
-  CameraRecording camera;
-  if (!RenderOrLoad(world, photo, recording, vicon, render, &camera, &row->render_s, error)) {
+  CameraRecording rendered;
+  if (!RenderOrLoad(world, photo, recording, vicon, render, &rendered, &row->render_s, error)) {
     return false;
   }
+  const CameraRecording camera = TrustedFrames(rendered, TrustedTruthSpans(vicon), render);
+  row->frames_untrusted_truth = rendered.NumFrames() - camera.NumFrames();
   const stitch::CameraModel model{stitch::CameraModelOptions()};
   if (!stitch::ValidateCameraRecording(camera, model, error)) return false;
 
@@ -324,6 +409,11 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   }
   row->camera_imu = ScoreTrajectory(camera_imu, camera_truth);
   row->camera_vision = ScoreTrajectory(solution.camera_trajectory, camera_truth);
+  if (!FLAGS_dump_dir.empty()) {
+    DumpFrames(FLAGS_dump_dir + "/frames_" + recording + ".csv", camera_truth, camera_imu,
+               row->camera_imu.q_alignment, solution.camera_trajectory,
+               row->camera_vision.q_alignment);
+  }
 
   // (b) body trajectories against VICON.
   if (!EvaluateTrajectory(imu_only.trajectory, truth, &row->body_imu, error) ||
@@ -520,6 +610,10 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
     for (const auto& [reason, count] : reasons) {
       std::printf("  recording %s: %d frame(s) dropped: %s\n", r.recording.c_str(), count,
                   reason.c_str());
+    }
+    if (r.frames_untrusted_truth > 0) {
+      std::printf("  recording %s: %lld rendered frame(s) left out: VICON gap or flip\n",
+                  r.recording.c_str(), static_cast<long long>(r.frames_untrusted_truth));
     }
     if (!r.report.vision_used) {
       std::printf("  recording %s: vision not used: %s\n", r.recording.c_str(),

@@ -440,7 +440,36 @@ struct PreparedImu {
   std::vector<RestPeriod> rests;
   int num_knots = 1;
   size_t num_dropouts = 0;
+  std::vector<std::pair<double, double>> blind_intervals_s;  // EstimatorResult's
 };
+
+// Dropouts (the interval before their first sample through their last) and sample gaps as
+// sorted, merged time intervals.
+std::vector<std::pair<double, double>> BlindIntervals(const ImuRecording& imu,
+                                                      const EstimatorOptions& options,
+                                                      const std::vector<SampleRange>& dropouts) {
+  std::vector<std::pair<double, double>> intervals;
+  for (const SampleRange& dropout : dropouts) {
+    if (dropout.end <= dropout.begin) continue;
+    intervals.emplace_back(imu.timestamp_s[dropout.begin > 0 ? dropout.begin - 1 : 0],
+                           imu.timestamp_s[dropout.end - 1]);
+  }
+  for (size_t i = 0; i + 1 < imu.size(); ++i) {
+    if (imu.timestamp_s[i + 1] - imu.timestamp_s[i] > options.max_gap_s) {
+      intervals.emplace_back(imu.timestamp_s[i], imu.timestamp_s[i + 1]);
+    }
+  }
+  std::sort(intervals.begin(), intervals.end());
+  std::vector<std::pair<double, double>> merged;
+  for (const auto& interval : intervals) {
+    if (!merged.empty() && interval.first <= merged.back().second) {
+      merged.back().second = std::max(merged.back().second, interval.second);
+    } else {
+      merged.push_back(interval);
+    }
+  }
+  return merged;
+}
 
 // node_samples: samples that must be nodes (the camera's capture instants), may be empty.
 void Prepare(const ImuRecording& imu, const EstimatorOptions& options, PreparedImu* prepared,
@@ -461,6 +490,7 @@ void Prepare(const ImuRecording& imu, const EstimatorOptions& options, PreparedI
   }
   prepared->data = dropouts.empty() ? &imu : &prepared->repaired;
   prepared->num_dropouts = dropouts.size();
+  prepared->blind_intervals_s = BlindIntervals(imu, options, dropouts);
   const ImuRecording& data = *prepared->data;
 
   std::vector<NodeSegment>& nodes = prepared->nodes;
@@ -622,6 +652,7 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   const std::vector<RestPeriod>& rests = prepared.rests;
   const int num_knots = prepared.num_knots;
   result->gyro_dropouts = prepared.num_dropouts;
+  result->blind_intervals_s = prepared.blind_intervals_s;
   result->nodes = nodes.size();
   result->rest_periods = rests.size();
   result->bias_knot_spacing_s = options.bias_knot_spacing_s;
@@ -821,6 +852,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     const ImuRecording& data = *prepared->data;
     const std::vector<NodeSegment>& nodes = prepared->nodes;
     result->gyro_dropouts = prepared->num_dropouts;
+    result->blind_intervals_s = prepared->blind_intervals_s;
     result->nodes = nodes.size();
     result->rest_periods = prepared->rests.size();
     result->bias_knot_spacing_s = options.bias_knot_spacing_s;

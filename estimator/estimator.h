@@ -17,6 +17,7 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -50,6 +51,10 @@ struct EstimatorResult {
   size_t nodes = 0;
   size_t rest_periods = 0;
   size_t gyro_dropouts = 0;               // frozen-gyro stretches treated as gaps
+  // Where the gyro did not see the motion, as (begin, end) IMU times [s]: its dropouts and the
+  // sample gaps over max_gap_s. Across them the trajectory is a guess (the motion term relaxed),
+  // so a camera's relative orientation prior there is unknown. Sorted, disjoint.
+  std::vector<std::pair<double, double>> blind_intervals_s;
   std::string termination;                // the solver's reason for stopping, in words
   // Ceres stopped at max_num_iterations before a convergence test passed (NO_CONVERGENCE). pgd
   // runs its fixed pgd_iterations by design and gyro solves nothing: false for both.

@@ -187,11 +187,13 @@ TEST(DetectGyroDropouts, FindsAFrozenGyroAndNotASteadyTurn) {
   EXPECT_EQ(dropouts[0].end, 1000u);
   // The estimate bridges the dropout: tilt stays much closer to the truth than when the frozen
   // rate is believed (heading there is lost either way).
+  std::vector<std::pair<double, double>> blind_s;
   auto worst_tilt_deg = [&](const EstimatorOptions& o, size_t* dropouts_used) {
     EstimatorResult result;
     std::string error;
     EXPECT_TRUE(EstimateTrajectory(s.imu, o, &result, &error)) << error;
     *dropouts_used = result.gyro_dropouts;
+    blind_s = result.blind_intervals_s;
     double worst = 0.0;
     for (size_t i = 0; i < s.imu.size(); ++i) {
       const Eigen::Vector3d up_est =
@@ -205,9 +207,14 @@ TEST(DetectGyroDropouts, FindsAFrozenGyroAndNotASteadyTurn) {
   size_t used = 0;
   const double handled_deg = worst_tilt_deg(options, &used);
   EXPECT_EQ(used, 1u);
+  // Where the gyro was blind: from the sample before the first frozen one to the last.
+  ASSERT_EQ(blind_s.size(), 1u);
+  EXPECT_DOUBLE_EQ(blind_s[0].first, s.imu.timestamp_s[799]);
+  EXPECT_DOUBLE_EQ(blind_s[0].second, s.imu.timestamp_s[999]);
   options.detect_gyro_dropouts = false;
   const double believed_deg = worst_tilt_deg(options, &used);
   EXPECT_EQ(used, 0u);
+  EXPECT_TRUE(blind_s.empty());
   EXPECT_LT(handled_deg, 10.0);
   EXPECT_LT(2.0 * handled_deg, believed_deg);
 }

@@ -288,6 +288,58 @@ TEST(BuildFeatureTracks, WrongPriorOnOneFrameGivesNoWrongPairs) {
   EXPECT_GE(tracks.frame_pairs, 50);  // the others still match
 }
 
+// Where the IMU was blind (a gyro dropout), its priors are a smooth guess: here frames 15-25
+// carry a 25 deg swing the priors do not have. Told where the priors break, the front end
+// matches those frames without the window and still finds only right pairs.
+TEST(BuildFeatureTracks, FramesWherePriorsBreakAreMatchedWithoutThem) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  const RenderedScene& scene = ViconScene();
+  ASSERT_GE(scene.frames.size(), 40u);
+  QuaternionVector priors = Priors(scene);
+  std::vector<int> segment(priors.size(), 0);
+  constexpr int kFirst = 15, kLast = 25;
+  for (int k = kFirst; k <= kLast; ++k) {
+    const double swing_deg = 25.0 * std::sin(kPi * (k - kFirst + 1) / (kLast - kFirst + 2));
+    priors[k] = Eigen::Quaterniond(Eigen::AngleAxisd(swing_deg * kDegToRad,
+                                                     Eigen::Vector3d::UnitZ())) *
+                priors[k];
+    segment[k] = k - kFirst + 1;  // each frame in the blind stretch its own segment
+  }
+  for (size_t k = kLast + 1; k < segment.size(); ++k) segment[k] = kLast - kFirst + 2;
+  std::string error;
+  FeatureTracks guided, told;
+  ASSERT_TRUE(
+      BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(), &guided, &error))
+      << error;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, segment, FrontEndOptions(),
+                                 &told, &error))
+      << error;
+  auto dropped_in_stretch = [](const FeatureTracks& tracks) {
+    int dropped = 0;
+    for (const auto& [frame, reason] : tracks.frames_dropped) {
+      dropped += frame >= kFirst && frame <= kLast ? 1 : 0;
+    }
+    return dropped;
+  };
+  // Verified pairs with one frame in the stretch and one outside it.
+  auto pairs_across = [](const FeatureTracks& tracks) {
+    int across = 0;
+    for (const VerifiedPair& pair : tracks.pairs) {
+      const bool a_in = pair.frame_a >= kFirst && pair.frame_a <= kLast;
+      const bool b_in = pair.frame_b >= kFirst && pair.frame_b <= kLast;
+      across += a_in != b_in ? 1 : 0;
+    }
+    return across;
+  };
+  // The windows miss where the priors are wrong: the stretch is cut off from the rest.
+  EXPECT_EQ(pairs_across(guided), 0);
+  EXPECT_EQ(dropped_in_stretch(told), 0);
+  EXPECT_GE(pairs_across(told), 2);
+  ExpectEveryPairAccurate(told, scene.truth);
+  ExpectConsistentTracks(told);
+  EXPECT_GT(told.frame_pairs, guided.frame_pairs);
+}
+
 TEST(BuildFeatureTracks, RepetitiveTextureGivesNoWrongPairs) {
   // A checkerboard of 3 deg squares (16 px of the course camera; the same corner repeats every
   // 4.2 deg, 23 px, inside the 24 px search window), priors off by +-0.5 deg alternately: every
@@ -326,6 +378,17 @@ TEST(BuildFeatureTracks, RepetitiveTextureGivesNoWrongPairs) {
   RecordProperty("verified_pairs", tracks.frame_pairs);
   ExpectEveryPairAccurate(tracks, scene.truth);
   ExpectConsistentTracks(tracks);
+  // Without any prior (every frame its own segment: matched against every feature), the
+  // look-alikes are everywhere; still no wrong pair.
+  std::vector<int> segment(priors.size());
+  for (size_t k = 0; k < segment.size(); ++k) segment[k] = static_cast<int>(k);
+  FeatureTracks unguided;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, segment,
+                                 FrontEndOptions(), &unguided, &error))
+      << error;
+  RecordProperty("verified_pairs_unguided", unguided.frame_pairs);
+  ExpectEveryPairAccurate(unguided, scene.truth);
+  ExpectConsistentTracks(unguided);
 }
 
 TEST(BuildFeatureTracks, RejectsWrongFrameSizeAndCountNamingThem) {

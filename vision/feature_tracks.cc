@@ -89,11 +89,12 @@ double MatchFraction(const detail::FrameFeatures& a, const detail::FrameFeatures
   return expected > 0 ? std::min(1.0, static_cast<double>(inliers) / expected) : 0.0;
 }
 
-// Guided matching with the prior, RANSAC, matching again around the RANSAC rotation, RANSAC.
+// Guided matching with the prior (or, with prior_known false, against every feature), RANSAC,
+// matching again around the RANSAC rotation, RANSAC.
 PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid& grid_a,
                       const detail::FrameFeatures& b, const Eigen::Matrix3d& R_a_b_prior,
-                      const stitch::CameraModel& model, const FrontEndOptions& options,
-                      uint64_t seed) {
+                      bool prior_known, const stitch::CameraModel& model,
+                      const FrontEndOptions& options, uint64_t seed) {
   PairResult result;
   RotationRansacOptions ransac;
   ransac.threshold_rad = options.ransac_threshold_px * model.PixelAngleRad();
@@ -110,7 +111,11 @@ PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid&
   const double max_prior_deviation_rad = options.max_prior_deviation_deg * kDegToRad;
   std::vector<std::pair<int, int>> matches;
   for (int stage = 0; stage < 2; ++stage) {
-    detail::MatchGuided(a, grid_a, b, R_a_b, model, match, &matches);
+    if (stage == 0 && !prior_known) {
+      detail::MatchUnguided(a, b, match, &matches);
+    } else {
+      detail::MatchGuided(a, grid_a, b, R_a_b, model, match, &matches);
+    }
     result.candidates = static_cast<int>(matches.size());
     result.inliers = 0;
     if (static_cast<int>(matches.size()) < options.min_inliers) return result;
@@ -129,7 +134,8 @@ PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid&
     R_a_b = estimate.R_a_b;
     // A rotation further from the prior than the prior can be wrong is a chance set (e.g.
     // repetitive texture shifted by a period), not the match the window was searched for.
-    if (Eigen::AngleAxisd(R_a_b_prior.transpose() * R_a_b).angle() > max_prior_deviation_rad) {
+    if (prior_known &&
+        Eigen::AngleAxisd(R_a_b_prior.transpose() * R_a_b).angle() > max_prior_deviation_rad) {
       result.inliers = 0;
       return result;
     }
@@ -173,12 +179,29 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
                         const QuaternionVector& q_world_camera_prior,
                         const FrontEndOptions& options, FeatureTracks* tracks, std::string* error,
                         const CancelledCallback& cancelled) {
+  return BuildFeatureTracks(frames, model, q_world_camera_prior, std::vector<int>(), options,
+                            tracks, error, cancelled);
+}
+
+bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::CameraModel& model,
+                        const QuaternionVector& q_world_camera_prior,
+                        const std::vector<int>& prior_segment, const FrontEndOptions& options,
+                        FeatureTracks* tracks, std::string* error,
+                        const CancelledCallback& cancelled) {
   if (!options.IsValid(error)) return false;
   if (frames.size() != q_world_camera_prior.size()) {
     return Fail("BuildFeatureTracks: " + std::to_string(frames.size()) + " frames but " +
                     std::to_string(q_world_camera_prior.size()) + " orientation priors",
                 error);
   }
+  if (!prior_segment.empty() && prior_segment.size() != frames.size()) {
+    return Fail("BuildFeatureTracks: " + std::to_string(frames.size()) + " frames but " +
+                    std::to_string(prior_segment.size()) + " prior segment ids",
+                error);
+  }
+  auto same_segment = [&prior_segment](int i, int j) {
+    return prior_segment.empty() || prior_segment[i] == prior_segment[j];
+  };
   const int num_frames = static_cast<int>(frames.size());
   std::vector<Eigen::Matrix3d> R_world_camera(num_frames);
   for (int k = 0; k < num_frames; ++k) {
@@ -227,6 +250,16 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
   for (int k = 0; k < num_frames; ++k)
     grids.emplace_back(features[k], model.rows(), model.cols(), kGridCellPx);
   std::vector<std::pair<int, int>> pairs = detail::SelectFramePairs(R_world_camera, model, options);
+  // Across a break in the priors their overlap says nothing: the next frames are always tried.
+  if (!prior_segment.empty()) {
+    for (int i = 0; i < num_frames; ++i) {
+      for (int j = i + 1; j < num_frames && j <= i + options.near_pairs; ++j) {
+        if (!same_segment(i, j)) pairs.emplace_back(i, j);
+      }
+    }
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  }
   pairs.erase(
       std::remove_if(pairs.begin(), pairs.end(),
                      [&](const std::pair<int, int>& p) {
@@ -239,7 +272,8 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
       ParallelFor(static_cast<int>(pairs.size()), num_threads, cancelled, [&](int p) {
         const auto [i, j] = pairs[p];
         results[p] = VerifyPair(features[i], grids[i], features[j],
-                                R_world_camera[i].transpose() * R_world_camera[j], model, options,
+                                R_world_camera[i].transpose() * R_world_camera[j],
+                                same_segment(i, j), model, options,
                                 options.ransac_seed + static_cast<uint64_t>(p));
       });
   if (!matched) return Fail("interrupted", error);

@@ -77,6 +77,19 @@ struct FeatureTracks {
                                       const FrontEndOptions& options, FeatureTracks* tracks,
                                       std::string* error, const CancelledCallback& cancelled = {});
 
+// The same, with the priors' reliability: prior_segment[k] (one per frame, or empty for one
+// segment) groups frames whose relative priors hold; between frames of different segments (e.g.
+// on either side of a gyro dropout, where the IMU did not see the motion) the relative prior is
+// unknown: such pairs are matched against every feature instead of in a window, without the
+// prior-deviation test, and the next near_pairs frames are tried whatever their predicted
+// overlap.
+[[nodiscard]] bool BuildFeatureTracks(const std::vector<cv::Mat>& frames,
+                                      const stitch::CameraModel& model,
+                                      const QuaternionVector& q_world_camera_prior,
+                                      const std::vector<int>& prior_segment,
+                                      const FrontEndOptions& options, FeatureTracks* tracks,
+                                      std::string* error, const CancelledCallback& cancelled = {});
+
 // The frames of a camera recording as RGB cv::Mat (CV_8UC3, each its own buffer), checked against
 // the model (stitch::ValidateCameraRecording).
 [[nodiscard]] bool FramesFromRecording(const CameraRecording& camera,

@@ -60,25 +60,22 @@ void FeatureGrid::Query(double row, double col, double radius_px, std::vector<in
   }
 }
 
-void MatchGuided(const FrameFeatures& a, const FeatureGrid& grid_a, const FrameFeatures& b,
-                 const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model,
-                 const GuidedMatchOptions& options, std::vector<std::pair<int, int>>* matches) {
+namespace {
+
+// Matches each feature j of b to its descriptor-nearest candidate of a (candidates(j, &list)
+// fills the indices of a to try; false skips j), with the distance, ratio and margin tests; each
+// feature of a keeps only its closest b. Output ordered by index in b.
+template <typename Candidates>
+void MatchAmong(const FrameFeatures& a, const FrameFeatures& b, const GuidedMatchOptions& options,
+                Candidates candidates, std::vector<std::pair<int, int>>* matches) {
   matches->clear();
   if (a.size() == 0 || b.size() == 0) return;
   // best_b_for_a[i]: (distance, index in b) of the closest b that chose feature i of a.
   std::vector<std::pair<int, int>> best_b_for_a(a.size(), {INT_MAX, -1});
   std::vector<int> window;
   for (size_t j = 0; j < b.size(); ++j) {
-    double row = 0.0, col = 0.0;
-    const Eigen::Vector3d ray_a = R_a_b * b.bearing_camera[j];
-    if (ray_a.x() <= 0.0) continue;  // behind camera a
-    (void)model.RayToPixel(ray_a, &row, &col);
-    if (row < -options.radius_px || row > model.rows() + options.radius_px ||
-        col < -options.radius_px || col > model.cols() + options.radius_px) {
-      continue;
-    }
     window.clear();
-    grid_a.Query(row, col, options.radius_px, &window);
+    if (!candidates(j, &window)) continue;
     int best = INT_MAX, second = INT_MAX, best_index = -1;
     const unsigned char* descriptor_b = b.descriptors.ptr<unsigned char>(static_cast<int>(j));
     for (const int i : window) {
@@ -108,6 +105,41 @@ void MatchGuided(const FrameFeatures& a, const FeatureGrid& grid_a, const FrameF
             [](const std::pair<int, int>& x, const std::pair<int, int>& y) {
               return x.second < y.second;
             });
+}
+
+}  // namespace
+
+void MatchGuided(const FrameFeatures& a, const FeatureGrid& grid_a, const FrameFeatures& b,
+                 const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model,
+                 const GuidedMatchOptions& options, std::vector<std::pair<int, int>>* matches) {
+  MatchAmong(
+      a, b, options,
+      [&](size_t j, std::vector<int>* window) {
+        double row = 0.0, col = 0.0;
+        const Eigen::Vector3d ray_a = R_a_b * b.bearing_camera[j];
+        if (ray_a.x() <= 0.0) return false;  // behind camera a
+        (void)model.RayToPixel(ray_a, &row, &col);
+        if (row < -options.radius_px || row > model.rows() + options.radius_px ||
+            col < -options.radius_px || col > model.cols() + options.radius_px) {
+          return false;
+        }
+        grid_a.Query(row, col, options.radius_px, window);
+        return true;
+      },
+      matches);
+}
+
+void MatchUnguided(const FrameFeatures& a, const FrameFeatures& b,
+                   const GuidedMatchOptions& options, std::vector<std::pair<int, int>>* matches) {
+  std::vector<int> all(a.size());
+  for (size_t i = 0; i < a.size(); ++i) all[i] = static_cast<int>(i);
+  MatchAmong(
+      a, b, options,
+      [&all](size_t, std::vector<int>* window) {
+        *window = all;
+        return true;
+      },
+      matches);
 }
 
 }  // namespace orientrack::vision::detail

@@ -43,6 +43,11 @@ void MatchGuided(const FrameFeatures& a, const FeatureGrid& grid_a, const FrameF
                  const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model,
                  const GuidedMatchOptions& options, std::vector<std::pair<int, int>>* matches);
 
+// The same tests without a prediction: each feature of b against every feature of a (for frame
+// pairs whose relative orientation the priors do not know, e.g. across a gyro dropout).
+void MatchUnguided(const FrameFeatures& a, const FrameFeatures& b,
+                   const GuidedMatchOptions& options, std::vector<std::pair<int, int>>* matches);
+
 // Hamming distance of two 32-byte ORB descriptors.
 int HammingDistance32(const unsigned char* x, const unsigned char* y);
 

@@ -66,6 +66,25 @@ CameraTracks SelectTracks(const FeatureTracks& tracks, int min_per_frame,
   return out;
 }
 
+// Frames on the same side of every interval where the IMU was blind share a segment id: a frame
+// starts a new segment when a blind interval meets [t_previous - margin, t + margin] (margin: the
+// camera clock's uncertainty against the IMU's).
+std::vector<int> PriorSegments(const std::vector<double>& frame_timestamp_s,
+                               const std::vector<std::pair<double, double>>& blind_intervals_s,
+                               double margin_s) {
+  std::vector<int> segment(frame_timestamp_s.size(), 0);
+  for (size_t k = 1; k < frame_timestamp_s.size(); ++k) {
+    const double begin_s = frame_timestamp_s[k - 1] - margin_s;
+    const double end_s = frame_timestamp_s[k] + margin_s;
+    bool blind = false;
+    for (const auto& [blind_begin_s, blind_end_s] : blind_intervals_s) {
+      blind = blind || (blind_begin_s <= end_s && blind_end_s >= begin_s);
+    }
+    segment[k] = segment[k - 1] + (blind ? 1 : 0);
+  }
+  return segment;
+}
+
 }  // namespace
 
 bool VisualInertialOptions::IsValid(std::string* error) const {
@@ -169,8 +188,10 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   std::vector<cv::Mat> frames;
   for (const int j : inside) frames.push_back(all_frames[j]);
   FeatureTracks tracks;
-  if (!BuildFeatureTracks(frames, model, predicted.q_world_body, vio.front_end, &tracks, error,
-                          options.cancelled)) {
+  const std::vector<int> prior_segment = PriorSegments(
+      predicted.timestamp_s, imu_only.blind_intervals_s, vio.rig.time_offset_sigma_s);
+  if (!BuildFeatureTracks(frames, model, predicted.q_world_body, prior_segment, vio.front_end,
+                          &tracks, error, options.cancelled)) {
     if (IsCancelled(options.cancelled)) *error = "interrupted";
     return false;
   }
