@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <iterator>
+#include <string>
+#include <utility>
 
 #include "core/quaternion.h"
 
@@ -27,6 +29,36 @@ bool Trajectory::Interpolate(double t_s, Eigen::Quaterniond* q_world_body_at_t) 
   const double fraction = span_s > 0.0 ? (t_s - timestamp_s[lower]) / span_s : 0.0;
   *q_world_body_at_t = Slerp(q_world_body[lower], q_world_body[upper], fraction);
   return true;
+}
+
+bool TrajectoryFromGroundTruth(const GroundTruth& truth, Trajectory* trajectory,
+                               std::string* error) {
+  Trajectory result;
+  const size_t n = std::min({truth.size(), truth.q_world_body.size(), truth.valid.size()});
+  for (size_t k = 0; k < n; ++k) {
+    if (!truth.valid[k]) continue;
+    // Interpolation needs strictly increasing time: a repeated timestamp keeps its first sample.
+    if (!result.timestamp_s.empty() && truth.timestamp_s[k] <= result.timestamp_s.back()) continue;
+    result.timestamp_s.push_back(truth.timestamp_s[k]);
+    result.q_world_body.push_back(truth.q_world_body[k]);
+  }
+  if (result.timestamp_s.empty()) {
+    *error = truth.source + ": no valid samples (all " + std::to_string(truth.size()) +
+             " are invalid)";
+    return false;
+  }
+  *trajectory = std::move(result);
+  return true;
+}
+
+GroundTruth GroundTruthFromTrajectory(const Trajectory& trajectory, const std::string& source) {
+  GroundTruth truth;
+  truth.source = source;
+  truth.timestamp_s = trajectory.timestamp_s;
+  truth.q_world_body = trajectory.q_world_body;
+  truth.valid.assign(trajectory.size(), 1);
+  truth.scored = truth.valid;
+  return truth;
 }
 
 }  // namespace orientrack

@@ -54,6 +54,15 @@ struct Trajectory {
   bool Interpolate(double t_s, Eigen::Quaterniond* q_world_body_at_t) const;
 };
 
+// A ground truth as a trajectory: its valid samples; of samples with the same timestamp the first
+// (interpolation needs strictly increasing time). False with *error = "SOURCE: no valid samples
+// (all N are invalid)" when none is valid. What LoadTrajectory gives for a ground-truth file.
+[[nodiscard]] bool TrajectoryFromGroundTruth(const GroundTruth& truth, Trajectory* trajectory,
+                                             std::string* error);
+// A trajectory as ground truth: every sample valid and scored (what LoadGroundTruth gives for a
+// trajectory CSV). `source` names it in messages.
+GroundTruth GroundTruthFromTrajectory(const Trajectory& trajectory, const std::string& source);
+
 // Camera frames as the course stores them: uint8 (rows, cols, 3, K), RGB.
 struct CameraRecording {
   NdArray frames;                   // dtype u1, shape (rows, cols, 3, K)

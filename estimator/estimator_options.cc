@@ -1,17 +1,19 @@
 #include "estimator/estimator_options.h"
 
 #include <cmath>
+#include <cstdio>
+#include <limits>
 
 #include "core/option_error.h"
 
 namespace orientrack {
 namespace {
 
-struct BackendName {
+struct BackendEntry {
   Backend backend;
   const char* name;
 };
-constexpr BackendName kBackendNames[] = {{Backend::kCeresLm, "ceres_lm"},
+constexpr BackendEntry kBackendNames[] = {{Backend::kCeresLm, "ceres_lm"},
                                          {Backend::kCeresDogleg, "ceres_dogleg"},
                                          {Backend::kPgd, "pgd"},
                                          {Backend::kGyro, "gyro"}};
@@ -139,6 +141,221 @@ bool EstimatorOptions::IsValid(std::string* error) const {
     return Fails("num_threads", num_threads, "must be in [1, 256]", error);
   }
   return true;
+}
+
+namespace {
+
+// One settable field: its name and type, and where it lives (exactly one member pointer is set,
+// none for the kString fields, which are enums).
+struct FieldEntry {
+  const char* name;
+  OptionType type;
+  double EstimatorOptions::*double_member;
+  int EstimatorOptions::*int_member;
+  bool EstimatorOptions::*bool_member;
+};
+
+constexpr FieldEntry Double(const char* name, double EstimatorOptions::*member) {
+  return {name, OptionType::kDouble, member, nullptr, nullptr};
+}
+constexpr FieldEntry Int(const char* name, int EstimatorOptions::*member) {
+  return {name, OptionType::kInt, nullptr, member, nullptr};
+}
+constexpr FieldEntry Bool(const char* name, bool EstimatorOptions::*member) {
+  return {name, OptionType::kBool, nullptr, nullptr, member};
+}
+constexpr FieldEntry String(const char* name) {
+  return {name, OptionType::kString, nullptr, nullptr, nullptr};
+}
+
+// In the declaration order of EstimatorOptions.
+const FieldEntry kFields[] = {
+    String("backend"),
+    String("cost_model"),
+    Double("node_spacing_s", &EstimatorOptions::node_spacing_s),
+    Double("gyro_noise_rad_s_sqrt_hz", &EstimatorOptions::gyro_noise_rad_s_sqrt_hz),
+    Double("accel_noise_rad_sqrt_s", &EstimatorOptions::accel_noise_rad_sqrt_s),
+    String("accel_model"),
+    Double("accel_noise_m_s2_sqrt_hz", &EstimatorOptions::accel_noise_m_s2_sqrt_hz),
+    Double("velocity_sigma_m_s", &EstimatorOptions::velocity_sigma_m_s),
+    Double("velocity_correlation_s", &EstimatorOptions::velocity_correlation_s),
+    Double("rest_velocity_sigma_m_s", &EstimatorOptions::rest_velocity_sigma_m_s),
+    Double("accel_magnitude_tolerance_g", &EstimatorOptions::accel_magnitude_tolerance_g),
+    Bool("estimate_gyro_bias", &EstimatorOptions::estimate_gyro_bias),
+    Double("bias_knot_spacing_s", &EstimatorOptions::bias_knot_spacing_s),
+    Double("bias_prior_sigma_rad_s", &EstimatorOptions::bias_prior_sigma_rad_s),
+    Double("no_rest_bias_prior_sigma_rad_s", &EstimatorOptions::no_rest_bias_prior_sigma_rad_s),
+    Double("bias_random_walk_rad_s_sqrt_s", &EstimatorOptions::bias_random_walk_rad_s_sqrt_s),
+    Double("gyro_scale_prior_sigma", &EstimatorOptions::gyro_scale_prior_sigma),
+    Double("gyro_misalignment_prior_sigma_rad",
+           &EstimatorOptions::gyro_misalignment_prior_sigma_rad),
+    Double("gyro_rotation_prior_sigma_rad", &EstimatorOptions::gyro_rotation_prior_sigma_rad),
+    Double("accel_bias_prior_sigma_g", &EstimatorOptions::accel_bias_prior_sigma_g),
+    Double("accel_scale_prior_sigma", &EstimatorOptions::accel_scale_prior_sigma),
+    Bool("use_rest_periods", &EstimatorOptions::use_rest_periods),
+    Double("rest_min_duration_s", &EstimatorOptions::rest_min_duration_s),
+    Double("rest_max_gyro_rad_s", &EstimatorOptions::rest_max_gyro_rad_s),
+    Double("rest_max_accel_g", &EstimatorOptions::rest_max_accel_g),
+    Double("rest_bias_sigma_rad_s", &EstimatorOptions::rest_bias_sigma_rad_s),
+    Bool("detect_gyro_dropouts", &EstimatorOptions::detect_gyro_dropouts),
+    Double("gyro_dropout_min_s", &EstimatorOptions::gyro_dropout_min_s),
+    Double("gyro_dropout_tolerance_rad_s", &EstimatorOptions::gyro_dropout_tolerance_rad_s),
+    Double("gyro_dropout_min_rate_rad_s", &EstimatorOptions::gyro_dropout_min_rate_rad_s),
+    Double("gyro_dropout_accel_g", &EstimatorOptions::gyro_dropout_accel_g),
+    Double("gyro_dropout_mismatch_rad", &EstimatorOptions::gyro_dropout_mismatch_rad),
+    Double("max_gap_s", &EstimatorOptions::max_gap_s),
+    Double("gap_rate_sigma_rad_s", &EstimatorOptions::gap_rate_sigma_rad_s),
+    Bool("analytic_jacobians", &EstimatorOptions::analytic_jacobians),
+    Int("max_num_iterations", &EstimatorOptions::max_num_iterations),
+    Double("initial_trust_region_radius", &EstimatorOptions::initial_trust_region_radius),
+    Double("orientation_tolerance_rad", &EstimatorOptions::orientation_tolerance_rad),
+    Double("function_tolerance", &EstimatorOptions::function_tolerance),
+    Int("num_threads", &EstimatorOptions::num_threads),
+    Int("pgd_iterations", &EstimatorOptions::pgd_iterations),
+    Double("pgd_step", &EstimatorOptions::pgd_step),
+};
+
+const FieldEntry* FindField(const std::string& name) {
+  for (const FieldEntry& field : kFields) {
+    if (name == field.name) return &field;
+  }
+  return nullptr;
+}
+
+// The value as the message shows it: numbers as %g, strings as given for a string field and
+// quoted for any other.
+std::string ValueText(const OptionValue& value, bool quote_strings) {
+  if (const bool* b = std::get_if<bool>(&value)) return *b ? "true" : "false";
+  if (const int64_t* i = std::get_if<int64_t>(&value)) return std::to_string(*i);
+  if (const double* d = std::get_if<double>(&value)) {
+    char number[32];
+    std::snprintf(number, sizeof(number), "%g", *d);
+    return number;
+  }
+  const std::string& text = std::get<std::string>(value);
+  return quote_strings ? "'" + text + "'" : text;
+}
+
+bool FailValue(const FieldEntry& field, const OptionValue& value, const std::string& rule,
+               std::string* error) {
+  *error = std::string("EstimatorOptions::") + field.name + " = " +
+           ValueText(value, field.type != OptionType::kString) + ": " + rule;
+  return false;
+}
+
+bool SetField(const FieldEntry& field, const OptionValue& value, EstimatorOptions* options,
+              std::string* error) {
+  const std::string name = field.name;
+  switch (field.type) {
+    case OptionType::kString: {
+      const std::string* text = std::get_if<std::string>(&value);
+      if (name == "backend") {
+        if (text == nullptr || !ParseBackend(*text, &options->backend)) {
+          return FailValue(field, value, "must be ceres_lm, ceres_dogleg, pgd or gyro", error);
+        }
+      } else if (name == "cost_model") {
+        if (text == nullptr || !ParseCostModel(*text, &options->cost_model)) {
+          return FailValue(field, value, "must be weighted or report (alias seed)", error);
+        }
+      } else if (text == nullptr || !ParseAccelModel(*text, &options->accel_model)) {
+        return FailValue(field, value, "must be velocity or direction", error);
+      }
+      return true;
+    }
+    case OptionType::kBool: {
+      const bool* b = std::get_if<bool>(&value);
+      if (b == nullptr) return FailValue(field, value, "must be true or false", error);
+      options->*field.bool_member = *b;
+      return true;
+    }
+    case OptionType::kInt: {
+      const int64_t* i = std::get_if<int64_t>(&value);
+      if (i == nullptr) return FailValue(field, value, "must be an integer", error);
+      if (*i < std::numeric_limits<int>::min() || *i > std::numeric_limits<int>::max()) {
+        return FailValue(field, value, "is out of range", error);
+      }
+      options->*field.int_member = static_cast<int>(*i);
+      return true;
+    }
+    case OptionType::kDouble: {
+      if (const double* d = std::get_if<double>(&value)) {
+        options->*field.double_member = *d;
+      } else if (const int64_t* i = std::get_if<int64_t>(&value)) {
+        options->*field.double_member = static_cast<double>(*i);
+      } else {
+        return FailValue(field, value, "must be a number", error);
+      }
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+const std::vector<OptionField>& EstimatorOptionFields() {
+  static const std::vector<OptionField>* fields = [] {
+    auto* list = new std::vector<OptionField>();
+    for (const FieldEntry& field : kFields) list->push_back({field.name, field.type});
+    return list;
+  }();
+  return *fields;
+}
+
+bool MakeEstimatorOptions(const std::string& sensor_name, bool rest_found,
+                          const NamedOptionValues& values, EstimatorOptions* options,
+                          std::string* error) {
+  EstimatorOptions result = EstimatorOptions::ForSensor(sensor_name, rest_found);
+  const OptionValue* bias_prior = nullptr;
+  bool cost_model_given = false;
+  for (const auto& [name, value] : values) {
+    const FieldEntry* field = FindField(name);
+    if (field == nullptr) {
+      *error = "EstimatorOptions has no field '" + name + "'";
+      return false;
+    }
+    if (name == "bias_prior_sigma_rad_s") {  // applied last: it wins over the no-rest rule
+      bias_prior = &value;
+      continue;
+    }
+    if (name == "cost_model") cost_model_given = true;
+    if (!SetField(*field, value, &result, error)) return false;
+  }
+  if (!rest_found) result.bias_prior_sigma_rad_s = result.no_rest_bias_prior_sigma_rad_s;
+  if (bias_prior != nullptr &&
+      !SetField(*FindField("bias_prior_sigma_rad_s"), *bias_prior, &result, error)) {
+    return false;
+  }
+  if (!cost_model_given) {
+    result.cost_model = result.backend == Backend::kPgd ? CostModel::kReport : CostModel::kWeighted;
+  }
+  if (!result.IsValid(error)) return false;
+  *options = std::move(result);
+  return true;
+}
+
+NamedOptionValues EstimatorOptionValues(const EstimatorOptions& options) {
+  NamedOptionValues values;
+  for (const FieldEntry& field : kFields) {
+    const std::string name = field.name;
+    switch (field.type) {
+      case OptionType::kString:
+        values.emplace_back(name, std::string(name == "backend"      ? BackendName(options.backend)
+                                              : name == "cost_model" ? CostModelName(options.cost_model)
+                                                                     : AccelModelName(options.accel_model)));
+        break;
+      case OptionType::kBool:
+        values.emplace_back(name, options.*field.bool_member);
+        break;
+      case OptionType::kInt:
+        values.emplace_back(name, static_cast<int64_t>(options.*field.int_member));
+        break;
+      case OptionType::kDouble:
+        values.emplace_back(name, options.*field.double_member);
+        break;
+    }
+  }
+  return values;
 }
 
 }  // namespace orientrack

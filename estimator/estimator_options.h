@@ -3,7 +3,11 @@
 #ifndef ORIENTRACK_ESTIMATOR_ESTIMATOR_OPTIONS_H_
 #define ORIENTRACK_ESTIMATOR_ESTIMATOR_OPTIONS_H_
 
+#include <cstdint>
 #include <string>
+#include <utility>
+#include <variant>
+#include <vector>
 
 #include "core/cancellation.h"
 
@@ -181,6 +185,37 @@ struct EstimatorOptions {
   // On failure sets *error, e.g. "EstimatorOptions::node_spacing_s = -1: must be >= 0".
   bool IsValid(std::string* error) const;
 };
+
+// EstimatorOptions by field name, as solve_trajectory's flags (tools/estimator_flags.h) and the
+// Python package's solve() keywords set them: one rule for both, so that the same names give the
+// same options.
+enum class OptionType { kBool, kInt, kDouble, kString };
+struct OptionField {
+  const char* name;
+  OptionType type;
+};
+// Every field a caller may set (all but `cancelled`), in declaration order. kString fields:
+// backend (BackendName), cost_model (CostModelName), accel_model (AccelModelName).
+const std::vector<OptionField>& EstimatorOptionFields();
+
+// A value given for a field. A kDouble field takes an integer too; nothing else converts.
+using OptionValue = std::variant<bool, int64_t, double, std::string>;
+using NamedOptionValues = std::vector<std::pair<std::string, OptionValue>>;
+
+// The options a solve of a recording uses: EstimatorOptions::ForSensor(sensor_name, rest_found),
+// then `values` in order (a repeated name: the last wins). Two fields depend on others unless
+// given themselves: without a rest (rest_found = false) bias_prior_sigma_rad_s is
+// no_rest_bias_prior_sigma_rad_s (as given); cost_model is report for backend pgd, weighted
+// otherwise. The result must pass IsValid. False with *error in IsValid's form
+// "EstimatorOptions::field = value: rule", e.g. "EstimatorOptions::backend = nope: must be
+// ceres_lm, ceres_dogleg, pgd or gyro", "EstimatorOptions::max_num_iterations = 2.5: must be an
+// integer", or "EstimatorOptions has no field 'nodes'".
+[[nodiscard]] bool MakeEstimatorOptions(const std::string& sensor_name, bool rest_found,
+                                        const NamedOptionValues& values, EstimatorOptions* options,
+                                        std::string* error);
+
+// Every field of EstimatorOptionFields() with its value in `options` (strings by name).
+NamedOptionValues EstimatorOptionValues(const EstimatorOptions& options);
 
 }  // namespace orientrack
 

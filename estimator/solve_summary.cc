@@ -1,6 +1,7 @@
 #include "estimator/solve_summary.h"
 
 #include <cmath>
+#include <cstdio>
 #include <utility>
 
 #include "core/json_fields.h"
@@ -80,6 +81,22 @@ Eigen::Vector3d SolveSummary::MeanGyroBiasRadS() const {
 bool IsConverged(const EstimatorResult& result) {
   // Written as "not above" so that a NaN cost does not count as converged.
   return !result.hit_iteration_limit && result.final_cost <= result.initial_cost;
+}
+
+std::string ConvergenceWarning(const EstimatorResult& result, const std::string& iterations_option) {
+  if (result.hit_iteration_limit) {
+    return "not converged: " + result.termination + "; raise " + iterations_option;
+  }
+  if (!(result.final_cost <= result.initial_cost)) {
+    char text[256];
+    std::snprintf(text, sizeof(text),
+                  "not converged: the cost rose from %.6e to %.6e (%s, cost %s); "
+                  "the trajectory is worse than its start",
+                  result.initial_cost, result.final_cost, result.backend.c_str(),
+                  result.cost_model.c_str());
+    return text;
+  }
+  return "";
 }
 
 SolveSummary MakeSolveSummary(const ImuRecording& imu, const CalibrationReport& calibration,

@@ -62,6 +62,12 @@ struct SolveSummary {
 
 // Whether a result counts as converged (SolveSummary::converged).
 bool IsConverged(const EstimatorResult& result);
+// Why a result does not count as converged, in one line; "" when it does. `iterations_option`
+// is how the caller names max_num_iterations ("--max_num_iterations" for a tool), e.g.
+// "not converged: NO_CONVERGENCE ...; raise --max_num_iterations" or "not converged: the cost
+// rose from 1.000000e+00 to 2.000000e+00 (pgd, cost weighted); the trajectory is worse than its
+// start".
+std::string ConvergenceWarning(const EstimatorResult& result, const std::string& iterations_option);
 
 SolveSummary MakeSolveSummary(const ImuRecording& imu, const CalibrationReport& calibration,
                               const EstimatorResult& result);

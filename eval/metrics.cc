@@ -180,4 +180,19 @@ bool EvaluateTrajectory(const Trajectory& estimate, const GroundTruth& truth, Er
   return true;
 }
 
+nlohmann::ordered_json ScoresToJson(const ErrorFigures& figures, const GroundTruth& truth) {
+  size_t truth_invalid = 0;
+  for (uint8_t valid : truth.valid) truth_invalid += valid ? 0 : 1;
+  nlohmann::ordered_json scores;
+  scores["raw_total_deg"] = figures.raw_total_deg;
+  scores["total_deg"] = figures.total_deg;
+  scores["inclination_deg"] = figures.inclination_deg;
+  scores["heading_deg"] = figures.heading_deg;
+  scores["heading_offset_deg"] = figures.heading_offset_deg;
+  scores["aligned_total_deg"] = figures.aligned_total_deg;
+  scores["samples"] = figures.samples;
+  scores["truth_invalid"] = truth_invalid;
+  return scores;
+}
+
 }  // namespace orientrack

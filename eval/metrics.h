@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/recordings.h"
 
 namespace orientrack {
@@ -47,6 +49,11 @@ struct ErrorSeries {
 [[nodiscard]] bool EvaluateTrajectory(const Trajectory& estimate, const GroundTruth& truth,
                                       ErrorFigures* figures, std::string* error,
                                       ErrorSeries* series = nullptr);
+
+// The scores as evaluate_trajectory prints them (and the Python package's evaluate() returns them),
+// in this order: raw_total_deg, total_deg, inclination_deg, heading_deg, heading_offset_deg,
+// aligned_total_deg, samples, truth_invalid (truth samples that are not valid).
+nlohmann::ordered_json ScoresToJson(const ErrorFigures& figures, const GroundTruth& truth);
 
 }  // namespace orientrack
 

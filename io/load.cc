@@ -433,13 +433,7 @@ bool LoadGroundTruth(const std::string& path, GroundTruth* truth, std::string* e
   if (format == FileFormat::kCsv) {
     Trajectory trajectory;
     if (!ReadTrajectoryCsv(path, &trajectory, error)) return false;
-    GroundTruth result;
-    result.source = path;
-    result.timestamp_s = trajectory.timestamp_s;
-    result.q_world_body = trajectory.q_world_body;
-    result.valid.assign(trajectory.size(), 1);
-    result.scored = result.valid;
-    *truth = std::move(result);
+    *truth = GroundTruthFromTrajectory(trajectory, path);
     return true;
   }
   ArrayDict arrays;
@@ -459,20 +453,7 @@ bool LoadTrajectory(const std::string& path, Trajectory* trajectory, std::string
   if (format == FileFormat::kCsv) return ReadTrajectoryCsv(path, trajectory, error);
   GroundTruth truth;
   if (!LoadGroundTruth(path, &truth, error)) return false;
-  Trajectory result;
-  for (size_t k = 0; k < truth.size(); ++k) {
-    if (!truth.valid[k]) continue;
-    // Interpolation needs strictly increasing time: a repeated timestamp keeps its first sample.
-    if (!result.timestamp_s.empty() && truth.timestamp_s[k] <= result.timestamp_s.back()) continue;
-    result.timestamp_s.push_back(truth.timestamp_s[k]);
-    result.q_world_body.push_back(truth.q_world_body[k]);
-  }
-  if (result.timestamp_s.empty()) {
-    *error = path + ": no valid samples (all " + std::to_string(truth.size()) + " are invalid)";
-    return false;
-  }
-  *trajectory = std::move(result);
-  return true;
+  return TrajectoryFromGroundTruth(truth, trajectory, error);
 }
 
 bool LoadCameraPickle(const std::string& path, CameraRecording* camera, std::string* error) {

@@ -382,6 +382,22 @@ bool RenderOptions::IsValid(std::string* error) const {
   return true;
 }
 
+bool CheckWorldImage(const cv::Mat& world_rgb, const std::string& name, std::string* error) {
+  if (world_rgb.type() != CV_8UC3) {
+    *error = name + ": expected an 8-bit 3-channel (RGB) image";
+    return false;
+  }
+  const double aspect = world_rgb.rows > 0 ? static_cast<double>(world_rgb.cols) / world_rgb.rows : 0;
+  if (aspect < 1.9 || aspect > 2.1 || world_rgb.rows < 2) {
+    std::ostringstream message;
+    message << name << ": " << world_rgb.cols << " x " << world_rgb.rows
+            << " is not an equirectangular (2:1) world image";
+    *error = message.str();
+    return false;
+  }
+  return true;
+}
+
 bool LoadWorldImage(const std::string& path, cv::Mat* world_rgb, std::string* error) {
   struct stat info;
   if (stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) {
@@ -395,14 +411,7 @@ bool LoadWorldImage(const std::string& path, cv::Mat* world_rgb, std::string* er
       *error = path + ": cannot read image (missing, unreadable or not an image)";
       return false;
     }
-    const double aspect = static_cast<double>(bgr.cols) / bgr.rows;
-    if (aspect < 1.9 || aspect > 2.1 || bgr.rows < 2) {
-      std::ostringstream message;
-      message << path << ": " << bgr.cols << " x " << bgr.rows
-              << " is not an equirectangular (2:1) world image";
-      *error = message.str();
-      return false;
-    }
+    if (!CheckWorldImage(bgr, path, error)) return false;
     cv::cvtColor(bgr, *world_rgb, cv::COLOR_BGR2RGB);
     return true;
   } catch (const cv::Exception& e) {

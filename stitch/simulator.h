@@ -78,6 +78,11 @@ struct RenderReport {
 // name the file: unreadable, empty, or not roughly 2:1.
 [[nodiscard]] bool LoadWorldImage(const std::string& path, cv::Mat* world_rgb,
                                   std::string* error);
+// The same checks for an image already in memory (the Python package's arrays): CV_8UC3, at
+// least 2 rows, width / height in [1.9, 2.1]. `name` starts the message, e.g.
+// "world.jpg: 4 x 4 is not an equirectangular (2:1) world image".
+[[nodiscard]] bool CheckWorldImage(const cv::Mat& world_rgb, const std::string& name,
+                                   std::string* error);
 
 // world_rgb: CV_8UC3 RGB, 2:1 equirectangular. The output holds uint8 (rows, cols, 3, K) RGB
 // frames in C order (the course's layout) and their timestamps. Fails (with *error) on invalid

@@ -64,59 +64,54 @@ namespace orientrack {
                                                     EstimatorOptions* options,
                                                     std::string* flag_error,
                                                     bool rest_found = true) {
-  *options = EstimatorOptions::ForSensor(sensor_name, rest_found);
-#define ORIENTRACK_FLAG_OVERRIDES(field) \
-  if (!gflags::GetCommandLineFlagInfoOrDie(#field).is_default) options->field = FLAGS_##field
-  if (!ParseBackend(FLAGS_backend, &options->backend)) {
-    *flag_error = "--backend=" + FLAGS_backend + ": must be ceres_lm, ceres_dogleg, pgd or gyro";
-    return false;
-  }
-  const std::string cost =
-      !FLAGS_cost.empty() ? FLAGS_cost : (options->backend == Backend::kPgd ? "report" : "weighted");
-  if (!ParseCostModel(cost, &options->cost_model)) {
-    *flag_error = "--cost=" + FLAGS_cost + ": must be weighted or report (alias seed)";
-    return false;
-  }
-  if (!ParseAccelModel(FLAGS_accel_model, &options->accel_model)) {
-    *flag_error = "--accel_model=" + FLAGS_accel_model + ": must be velocity or direction";
-    return false;
-  }
-  ORIENTRACK_FLAG_OVERRIDES(accel_noise_m_s2_sqrt_hz);
-  ORIENTRACK_FLAG_OVERRIDES(velocity_sigma_m_s);
-  ORIENTRACK_FLAG_OVERRIDES(velocity_correlation_s);
-  ORIENTRACK_FLAG_OVERRIDES(rest_velocity_sigma_m_s);
-  ORIENTRACK_FLAG_OVERRIDES(node_spacing_s);
-  ORIENTRACK_FLAG_OVERRIDES(gyro_noise_rad_s_sqrt_hz);
-  ORIENTRACK_FLAG_OVERRIDES(accel_noise_rad_sqrt_s);
-  ORIENTRACK_FLAG_OVERRIDES(accel_magnitude_tolerance_g);
-  ORIENTRACK_FLAG_OVERRIDES(estimate_gyro_bias);
-  ORIENTRACK_FLAG_OVERRIDES(bias_knot_spacing_s);
-  ORIENTRACK_FLAG_OVERRIDES(no_rest_bias_prior_sigma_rad_s);
-  if (!rest_found) options->bias_prior_sigma_rad_s = options->no_rest_bias_prior_sigma_rad_s;
-  ORIENTRACK_FLAG_OVERRIDES(bias_prior_sigma_rad_s);
-  ORIENTRACK_FLAG_OVERRIDES(bias_random_walk_rad_s_sqrt_s);
-  ORIENTRACK_FLAG_OVERRIDES(use_rest_periods);
-  ORIENTRACK_FLAG_OVERRIDES(analytic_jacobians);
-  ORIENTRACK_FLAG_OVERRIDES(gyro_scale_prior_sigma);
-  ORIENTRACK_FLAG_OVERRIDES(gyro_misalignment_prior_sigma_rad);
-  ORIENTRACK_FLAG_OVERRIDES(gyro_rotation_prior_sigma_rad);
-  ORIENTRACK_FLAG_OVERRIDES(accel_bias_prior_sigma_g);
-  ORIENTRACK_FLAG_OVERRIDES(accel_scale_prior_sigma);
-  ORIENTRACK_FLAG_OVERRIDES(rest_min_duration_s);
-  ORIENTRACK_FLAG_OVERRIDES(rest_bias_sigma_rad_s);
-  ORIENTRACK_FLAG_OVERRIDES(max_gap_s);
-  ORIENTRACK_FLAG_OVERRIDES(detect_gyro_dropouts);
-  ORIENTRACK_FLAG_OVERRIDES(max_num_iterations);
-  ORIENTRACK_FLAG_OVERRIDES(function_tolerance);
-  ORIENTRACK_FLAG_OVERRIDES(orientation_tolerance_rad);
-  ORIENTRACK_FLAG_OVERRIDES(initial_trust_region_radius);
-  ORIENTRACK_FLAG_OVERRIDES(num_threads);
-  ORIENTRACK_FLAG_OVERRIDES(pgd_iterations);
-  ORIENTRACK_FLAG_OVERRIDES(pgd_step);
+  // The flags given, as EstimatorOptions fields by name (MakeEstimatorOptions: the same rule as
+  // the Python package's keywords). --cost is cost_model's flag; "" (its default) = by backend.
+  NamedOptionValues values;
+  auto given = [](const char* flag) { return !gflags::GetCommandLineFlagInfoOrDie(flag).is_default; };
+  values.emplace_back("backend", FLAGS_backend);
+  if (!FLAGS_cost.empty()) values.emplace_back("cost_model", FLAGS_cost);
+  values.emplace_back("accel_model", FLAGS_accel_model);
+#define ORIENTRACK_FLAG_OVERRIDES(field, type) \
+  if (given(#field)) values.emplace_back(#field, static_cast<type>(FLAGS_##field))
+  ORIENTRACK_FLAG_OVERRIDES(accel_noise_m_s2_sqrt_hz, double);
+  ORIENTRACK_FLAG_OVERRIDES(velocity_sigma_m_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(velocity_correlation_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(rest_velocity_sigma_m_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(node_spacing_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_noise_rad_s_sqrt_hz, double);
+  ORIENTRACK_FLAG_OVERRIDES(accel_noise_rad_sqrt_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(accel_magnitude_tolerance_g, double);
+  ORIENTRACK_FLAG_OVERRIDES(estimate_gyro_bias, bool);
+  ORIENTRACK_FLAG_OVERRIDES(bias_knot_spacing_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(no_rest_bias_prior_sigma_rad_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(bias_prior_sigma_rad_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(bias_random_walk_rad_s_sqrt_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(use_rest_periods, bool);
+  ORIENTRACK_FLAG_OVERRIDES(analytic_jacobians, bool);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_scale_prior_sigma, double);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_misalignment_prior_sigma_rad, double);
+  ORIENTRACK_FLAG_OVERRIDES(gyro_rotation_prior_sigma_rad, double);
+  ORIENTRACK_FLAG_OVERRIDES(accel_bias_prior_sigma_g, double);
+  ORIENTRACK_FLAG_OVERRIDES(accel_scale_prior_sigma, double);
+  ORIENTRACK_FLAG_OVERRIDES(rest_min_duration_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(rest_bias_sigma_rad_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(max_gap_s, double);
+  ORIENTRACK_FLAG_OVERRIDES(detect_gyro_dropouts, bool);
+  ORIENTRACK_FLAG_OVERRIDES(max_num_iterations, int64_t);
+  ORIENTRACK_FLAG_OVERRIDES(function_tolerance, double);
+  ORIENTRACK_FLAG_OVERRIDES(orientation_tolerance_rad, double);
+  ORIENTRACK_FLAG_OVERRIDES(initial_trust_region_radius, double);
+  ORIENTRACK_FLAG_OVERRIDES(num_threads, int64_t);
+  ORIENTRACK_FLAG_OVERRIDES(pgd_iterations, int64_t);
+  ORIENTRACK_FLAG_OVERRIDES(pgd_step, double);
 #undef ORIENTRACK_FLAG_OVERRIDES
   std::string error;
-  if (!options->IsValid(&error)) {
+  if (!MakeEstimatorOptions(sensor_name, rest_found, values, options, &error)) {
     *flag_error = OptionErrorAsFlag(error);
+    const std::string cost_model = "--cost_model=";  // the field's flag is --cost
+    if (flag_error->compare(0, cost_model.size(), cost_model) == 0) {
+      *flag_error = "--cost=" + flag_error->substr(cost_model.size());
+    }
     return false;
   }
   return true;

@@ -223,13 +223,7 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
   if (!outputs.summary_json.empty()) {
     const SolveSummary summary = MakeSolveSummary(imu, calibration, result);
     nlohmann::ordered_json json = ToJson(summary);
-    if (camera != nullptr) {
-      json["cam"] = camera->path;
-      const nlohmann::ordered_json vision_json = ToJson(solved->vision);
-      for (const auto& [key, value] : vision_json.items()) {
-        json[key == "solve_time_s" ? "vision_solve_time_s" : key] = value;
-      }
-    }
+    if (camera != nullptr) vision::AddToSolveSummary(solved->vision, camera->path, &json);
     if (!WriteFileAtomically(outputs.summary_json, JsonToText(json, /*one_line=*/false) + "\n",
                              error)) {
       return kExitBadInput;
@@ -266,23 +260,6 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
     return FailOptions(kTool, error);
   }
   return 0;
-}
-
-// The not-converged warnings of one solve, "" when it converged.
-std::string ConvergenceWarning(const EstimatorResult& result) {
-  if (result.hit_iteration_limit) {
-    return "not converged: " + result.termination + "; raise --max_num_iterations";
-  }
-  if (!(result.final_cost <= result.initial_cost)) {
-    char text[256];
-    std::snprintf(text, sizeof(text),
-                  "not converged: the cost rose from %.6e to %.6e (%s, cost %s); "
-                  "the trajectory is worse than its start",
-                  result.initial_cost, result.final_cost, result.backend.c_str(),
-                  result.cost_model.c_str());
-    return text;
-  }
-  return "";
 }
 
 int RunOne(TrajectoryCsvFormat format) {
@@ -351,7 +328,7 @@ int RunOne(TrajectoryCsvFormat format) {
         1e3 * result.solve_time_s, 1e6 * result.solve_time_s / static_cast<double>(solved.samples),
         FLAGS_out.c_str());
   }
-  const std::string warning = ConvergenceWarning(result);
+  const std::string warning = ConvergenceWarning(result, "--max_num_iterations");
   if (!warning.empty()) std::fprintf(stderr, "%s: warning: %s\n", kTool, warning.c_str());
   return 0;
 }
@@ -460,7 +437,7 @@ int RunBatch(TrajectoryCsvFormat format) {
         continue;
       }
       const EstimatorResult& result = solved.result;
-      const std::string warning = ConvergenceWarning(result);
+      const std::string warning = ConvergenceWarning(result, "--max_num_iterations");
       if (!FLAGS_quiet || !warning.empty()) {
         std::fprintf(stderr,
                      "%s: [%zu/%zu] %s: %zu samples, sensor %s, %s %d iterations, cost %.6e -> "

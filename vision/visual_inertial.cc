@@ -119,6 +119,15 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
   return json;
 }
 
+void AddToSolveSummary(const VisualInertialReport& report, const std::string& camera_source,
+                       nlohmann::ordered_json* summary) {
+  (*summary)["cam"] = camera_source;
+  const nlohmann::ordered_json vision_json = ToJson(report);
+  for (const auto& [key, value] : vision_json.items()) {
+    (*summary)[key == "solve_time_s" ? "vision_solve_time_s" : key] = value;
+  }
+}
+
 bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
                          const stitch::CameraModel& model, const EstimatorOptions& options,
                          const VisualInertialOptions& vio, EstimatorResult* result,

@@ -70,6 +70,12 @@ struct VisualInertialReport {
 // reprojection_rms_px, vision_used, vision_skipped_reason and the stage times.
 nlohmann::ordered_json ToJson(const VisualInertialReport& report);
 
+// A vision-aided solve's summary.json (solve_trajectory --cam --summary, the Python package's
+// Solution.summary): the IMU solve's keys (ToJson of the SolveSummary), then "cam" (the camera
+// file), then ToJson(report) with its solve_time_s named vision_solve_time_s.
+void AddToSolveSummary(const VisualInertialReport& report, const std::string& camera_source,
+                       nlohmann::ordered_json* summary);
+
 // camera: frames validated against `model`; its timestamps on the camera clock. On success
 // *result is the body trajectory (vision-aided where report->vision_used), *camera the rig and
 // camera trajectory (with vision off: the IMU-only trajectory at the frames, prior rig). False
