@@ -16,6 +16,19 @@ option(ORIENTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSan
 option(ORIENTRACK_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
 option(ORIENTRACK_BUILD_TESTS "Build the GoogleTest suite in tests/" ON)
 option(ORIENTRACK_BUILD_BENCH "Build the benchmarks in bench/" ON)
+# The Python package (python/): off by default under the sanitizers and fuzzing (an instrumented
+# extension module would need the sanitizer runtime preloaded into the interpreter).
+if(ORIENTRACK_SANITIZE OR ORIENTRACK_FUZZ)
+  set(ORIENTRACK_PYTHON_DEFAULT OFF)
+else()
+  set(ORIENTRACK_PYTHON_DEFAULT ON)
+endif()
+option(ORIENTRACK_BUILD_PYTHON "Build the Python package in python/ (needs pybind11-dev, python3-dev)"
+       ${ORIENTRACK_PYTHON_DEFAULT})
+# The extension module links the static libraries: they must be position-independent.
+if(ORIENTRACK_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 if(ORIENTRACK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -79,4 +92,7 @@ if(ORIENTRACK_BUILD_TESTS)
 endif()
 if(ORIENTRACK_FUZZ)
   add_subdirectory(fuzz)
+endif()
+if(ORIENTRACK_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()

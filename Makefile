@@ -4,7 +4,7 @@ JOBS ?= 2
 OUT ?= out/demo
 PACKAGES := cmake g++ make pkg-config libceres-dev libeigen3-dev libgoogle-glog-dev libgflags-dev \
             libopencv-dev libgtest-dev libgmock-dev libmatio-dev gnuplot-nox \
-            nlohmann-json3-dev
+            nlohmann-json3-dev pybind11-dev python3-dev python3-numpy python3-pytest
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: deps build test demo bench fuzz sanitize clean
@@ -20,8 +20,11 @@ deps:
 	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing >/dev/null; \
 	fi
 
+# The Python package is built for Debian's interpreter (the one python3-numpy is for).
+PYTHON ?= /usr/bin/python3
+
 $(BUILD_DIR)/CMakeCache.txt: | deps
-	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(if $(wildcard $(PYTHON)),-DPython3_EXECUTABLE=$(PYTHON))
 
 build: deps $(BUILD_DIR)/CMakeCache.txt
 	cmake --build $(BUILD_DIR) -j$(JOBS)
@@ -37,7 +40,8 @@ bench: build
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build and test run (CI runs it too).
 sanitize: deps
-	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -DNDEBUG" -DORIENTRACK_SANITIZE=ON -DORIENTRACK_BUILD_BENCH=OFF
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -DNDEBUG" -DORIENTRACK_SANITIZE=ON -DORIENTRACK_BUILD_BENCH=OFF \
+	  -DORIENTRACK_BUILD_PYTHON=OFF
 	cmake --build build-asan -j$(JOBS)
 	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j$(JOBS)
 
@@ -53,7 +57,7 @@ fuzz: deps
 	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing >/dev/null; \
 	fi
 	CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS=-O1 -DORIENTRACK_FUZZ=ON \
-	  -DORIENTRACK_BUILD_TESTS=OFF -DORIENTRACK_BUILD_BENCH=OFF
+	  -DORIENTRACK_BUILD_TESTS=OFF -DORIENTRACK_BUILD_BENCH=OFF -DORIENTRACK_BUILD_PYTHON=OFF
 	cmake --build build-fuzz -j$(JOBS) --target pickle_fuzzer csv_fuzzer json_fuzzer
 	bash fuzz/run.sh build-fuzz/bin $(FUZZ_SECONDS)
 

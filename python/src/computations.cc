@@ -1,0 +1,458 @@
+// _orientrack: solve, evaluate, stitch, render. Each runs the library call the tool runs
+// (solve_trajectory, evaluate_trajectory, stitch_panorama, render_camera_frames) with the GIL
+// released and Ctrl-C wired to the call's CancelledCallback.
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <pybind11/stl.h>
+
+#include "core/units.h"
+#include "estimator/estimator.h"
+#include "estimator/estimator_options.h"
+#include "estimator/solve_summary.h"
+#include "eval/metrics.h"
+#include "io/json.h"
+#include "python/src/bindings.h"
+#include "stitch/camera_frames.h"
+#include "stitch/camera_model.h"
+#include "stitch/panorama_geometry.h"
+#include "stitch/quality.h"
+#include "stitch/simulator.h"
+#include "stitch/stitcher.h"
+#include "vision/visual_inertial.h"
+
+namespace orientrack::python {
+namespace {
+
+std::string Number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%g", value);
+  return text;
+}
+
+std::string Vector3Text(const std::array<double, 3>& v) {
+  return Number(v[0]) + "," + Number(v[1]) + "," + Number(v[2]);
+}
+
+// The camera model keywords (the tools' --camera_model, --hfov_deg, --vfov_deg,
+// --focal_length_px); rows and cols are the frames'.
+stitch::CameraModelOptions CameraModelFromKeywords(const std::string& camera_model, double hfov_deg,
+                                                   double vfov_deg, double focal_length_px,
+                                                   int64_t rows, int64_t cols) {
+  stitch::CameraModelOptions options;
+  if (!stitch::ParseCameraProjection(camera_model, &options.projection)) {
+    ThrowValueError("camera_model=" + camera_model + ": must be equiangular or pinhole");
+  }
+  if (rows < 1 || cols < 1 || rows > (1 << 20) || cols > (1 << 20)) {
+    ThrowValueError("rows, cols = " + std::to_string(rows) + ", " + std::to_string(cols) +
+                    ": out of range");
+  }
+  options.rows = static_cast<int>(rows);
+  options.cols = static_cast<int>(cols);
+  options.hfov_deg = hfov_deg;
+  options.vfov_deg = vfov_deg;
+  options.focal_length_px = focal_length_px;
+  std::string error;
+  if (!options.IsValid(&error)) ThrowValueError(OptionErrorAsKeyword(error));
+  return options;
+}
+
+// The rig keywords in solve_trajectory's units (its --camera_rotation_deg,
+// --camera_rotation_sigma_deg, --time_offset_sigma_s, --feature_sigma_px).
+vision::VisualInertialOptions RigFromKeywords(const std::array<double, 3>& camera_rotation_deg,
+                                              double camera_rotation_sigma_deg,
+                                              double time_offset_sigma_s,
+                                              double feature_sigma_px) {
+  vision::VisualInertialOptions vio;
+  const Eigen::Vector3d rotation_deg(camera_rotation_deg[0], camera_rotation_deg[1],
+                                     camera_rotation_deg[2]);
+  if (!rotation_deg.allFinite()) {
+    ThrowValueError("camera_rotation_deg=" + Vector3Text(camera_rotation_deg) +
+                    ": must be three finite numbers rx,ry,rz [deg]");
+  }
+  vio.rig.camera_rotation_prior_rad = kDegToRad * rotation_deg;
+  vio.rig.camera_rotation_sigma_rad = kDegToRad * camera_rotation_sigma_deg;
+  vio.rig.time_offset_sigma_s = time_offset_sigma_s;
+  vio.feature_sigma_px = feature_sigma_px;
+  std::string error;
+  if (!vio.IsValid(&error)) {
+    // The fields given in degrees, in the keywords' words and units.
+    if (error.find("camera_rotation_sigma_rad") != std::string::npos) {
+      ThrowValueError("camera_rotation_sigma_deg=" + Number(camera_rotation_sigma_deg) +
+                      ": must be > 0");
+    }
+    if (error.find("camera_rotation_prior_rad") != std::string::npos) {
+      ThrowValueError("camera_rotation_deg=" + Vector3Text(camera_rotation_deg) +
+                      ": the rotation must be below 180 deg");
+    }
+    ThrowValueError(OptionErrorAsKeyword(error));
+  }
+  return vio;
+}
+
+PyTrajectory WrapTrajectory(Trajectory trajectory, std::string source) {
+  return PyTrajectory{std::move(trajectory), std::move(source)};
+}
+
+py::array_t<double> QuaternionToNumpy(const Eigen::Quaterniond& q) {
+  py::array_t<double> array(4);
+  const double wxyz[4] = {q.w(), q.x(), q.y(), q.z()};
+  for (int i = 0; i < 4; ++i) array.mutable_at(i) = wxyz[i];
+  return array;
+}
+
+py::object OptionValueToPython(const OptionValue& value) {
+  if (const bool* b = std::get_if<bool>(&value)) return py::bool_(*b);
+  if (const int64_t* i = std::get_if<int64_t>(&value)) return py::int_(*i);
+  if (const double* d = std::get_if<double>(&value)) return py::float_(*d);
+  return py::str(std::get<std::string>(value));
+}
+
+py::list OptionValuesToPython(const NamedOptionValues& values) {
+  py::list list;
+  for (const auto& [name, value] : values) list.append(py::make_tuple(name, OptionValueToPython(value)));
+  return list;
+}
+
+const char* OptionTypeName(OptionType type) {
+  switch (type) {
+    case OptionType::kBool:
+      return "bool";
+    case OptionType::kInt:
+      return "int";
+    case OptionType::kDouble:
+      return "float";
+    case OptionType::kString:
+      return "str";
+  }
+  return "?";
+}
+
+// ------------------------------------------------------------------------------------------------
+// solve: solve_trajectory's SolveRecording, from a loaded recording.
+
+py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
+               const PyCamera* camera, const std::string& camera_model, double hfov_deg,
+               double vfov_deg, double focal_length_px,
+               const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
+               double time_offset_sigma_s, double feature_sigma_px) {
+  std::string error;
+  EstimatorOptions options;
+  if (!MakeEstimatorOptions(recording.calibration.sensor, recording.calibration.static_period.found,
+                            values, &options, &error)) {
+    ThrowValueError(OptionErrorAsKeyword(error));
+  }
+  std::optional<stitch::CameraModel> model;
+  vision::VisualInertialOptions vio;
+  if (camera != nullptr) {
+    model.emplace(CameraModelFromKeywords(camera_model, hfov_deg, vfov_deg, focal_length_px,
+                                          camera->camera.frames.shape[0],
+                                          camera->camera.frames.shape[1]));
+    if (!stitch::ValidateCameraRecording(camera->camera, *model, &error)) ThrowValueError(error);
+    vio = RigFromKeywords(camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
+                          feature_sigma_px);
+  }
+  Interruptible interrupt;
+  options.cancelled = interrupt.Callback();
+  EstimatorResult result;
+  CameraSolution camera_solution;
+  vision::VisualInertialReport report;
+  bool ok;
+  {
+    py::gil_scoped_release release;
+    ok = camera == nullptr
+             ? EstimateTrajectory(recording.imu, options, &result, &error)
+             : vision::SolveVisualInertial(recording.imu, camera->camera, *model, options, vio,
+                                           &result, &camera_solution, &report, &error);
+  }
+  interrupt.RethrowIfInterrupted();
+  if (!ok) {
+    const std::string inputs =
+        recording.imu.source + (camera != nullptr ? " + " + camera->camera.source : "");
+    PyErr_SetString(PyExc_RuntimeError, (inputs + ": " + error).c_str());
+    throw py::error_already_set();
+  }
+  nlohmann::ordered_json summary = ToJson(MakeSolveSummary(recording.imu, recording.calibration, result));
+  if (camera != nullptr) vision::AddToSolveSummary(report, camera->camera.source, &summary);
+
+  py::dict out;
+  out["summary_json"] = JsonToText(summary, /*one_line=*/true);
+  out["warning"] = ConvergenceWarning(result, "max_num_iterations");
+  out["options"] = OptionValuesToPython(EstimatorOptionValues(options));
+  if (camera != nullptr) {
+    out["camera_trajectory"] = WrapTrajectory(std::move(camera_solution.camera_trajectory),
+                                              "camera of " + recording.imu.source);
+    out["q_body_camera_wxyz"] = QuaternionToNumpy(camera_solution.q_body_camera);
+    out["camera_time_offset_s"] = camera_solution.time_offset_s;
+    out["vision_skipped_reason"] = report.vision_used ? "" : report.vision_skipped_reason;
+  }
+  out["trajectory"] = WrapTrajectory(std::move(result.trajectory), "solve of " + recording.imu.source);
+  return out;
+}
+
+// ------------------------------------------------------------------------------------------------
+// evaluate: evaluate_trajectory's scores (and the series its plots draw).
+
+py::tuple Evaluate(const PyTrajectory& estimate, const PyTruth& truth, bool with_series) {
+  ErrorFigures figures;
+  ErrorSeries series;
+  std::string error;
+  bool ok;
+  {
+    py::gil_scoped_release release;
+    ok = EvaluateTrajectory(estimate.trajectory, truth.truth, &figures, &error,
+                            with_series ? &series : nullptr);
+  }
+  if (!ok) ThrowValueError(error);
+  const std::string scores = JsonToText(ScoresToJson(figures, truth.truth), /*one_line=*/true);
+  if (!with_series) return py::make_tuple(scores, py::none());
+  py::dict arrays;
+  arrays["t"] = VectorToNumpy(series.timestamp_s);
+  arrays["total_error_deg"] = VectorToNumpy(series.total_error_deg);
+  arrays["inclination_error_deg"] = VectorToNumpy(series.inclination_error_deg);
+  arrays["heading_error_deg"] = VectorToNumpy(series.heading_error_deg);
+  arrays["estimate_rpy_deg"] = Vector3ToNumpy(series.estimate_rpy_deg);
+  arrays["truth_rpy_deg"] = Vector3ToNumpy(series.truth_rpy_deg);
+  return py::make_tuple(scores, arrays);
+}
+
+// ------------------------------------------------------------------------------------------------
+// stitch: stitch_panorama.
+
+py::array_t<uint8_t> MatToNumpy4(const cv::Mat& mat) {
+  py::array_t<uint8_t> array({static_cast<py::ssize_t>(mat.rows), static_cast<py::ssize_t>(mat.cols),
+                              static_cast<py::ssize_t>(mat.channels())});
+  const size_t row_bytes = static_cast<size_t>(mat.cols) * mat.elemSize();
+  for (int r = 0; r < mat.rows; ++r) {
+    std::memcpy(array.mutable_data() + r * row_bytes, mat.ptr(r), row_bytes);
+  }
+  return array;
+}
+
+stitch::PanoramaProjection ParseProjection(const std::string& projection) {
+  stitch::PanoramaProjection result;
+  if (!stitch::ParsePanoramaProjection(projection, &result)) {
+    ThrowValueError("projection=" + projection + ": must be equirectangular or cylindrical");
+  }
+  return result;
+}
+
+py::tuple Stitch(const PyCamera& camera, const PyTrajectory& trajectory, int width_px,
+                 const std::string& projection, const std::string& blend,
+                 double cylindrical_max_elevation_deg, int multiband_num_bands, int num_threads,
+                 const std::string& camera_model, double hfov_deg, double vfov_deg,
+                 double focal_length_px) {
+  stitch::StitchOptions options;
+  options.projection = ParseProjection(projection);
+  if (!stitch::ParseBlendMode(blend, &options.blend)) {
+    ThrowValueError("blend=" + blend + ": must be average, feather or multiband");
+  }
+  options.camera = CameraModelFromKeywords(camera_model, hfov_deg, vfov_deg, focal_length_px,
+                                           camera.camera.frames.shape[0],
+                                           camera.camera.frames.shape[1]);
+  options.width_px = width_px;
+  options.cylindrical_max_elevation_deg = cylindrical_max_elevation_deg;
+  options.multiband_num_bands = multiband_num_bands;
+  options.num_threads = num_threads;
+  std::string error;
+  if (!options.IsValid(&error)) ThrowValueError(OptionErrorAsKeyword(error));
+  if (!stitch::ValidateCameraRecording(camera.camera, stitch::CameraModel(options.camera), &error)) {
+    ThrowValueError(error);
+  }
+  Interruptible interrupt;
+  options.cancelled = interrupt.Callback();
+  cv::Mat panorama;
+  stitch::StitchReport report;
+  bool ok;
+  {
+    py::gil_scoped_release release;
+    ok = stitch::StitchPanorama(camera.camera, trajectory.trajectory, options, &panorama, &report,
+                                &error);
+  }
+  interrupt.RethrowIfInterrupted();
+  if (!ok) {
+    // As stitch_panorama: errors about the recording already name it.
+    const std::string& source = camera.camera.source;
+    ThrowValueError(error.rfind(source, 0) == 0 ? error : source + ": " + error);
+  }
+  py::dict summary;
+  summary["width_px"] = report.width_px;
+  summary["height_px"] = report.height_px;
+  summary["frames"] = report.frames;
+  summary["frames_used"] = report.frames_used;
+  summary["frames_skipped"] = report.frames_skipped;
+  summary["skipped_frames"] = report.skipped_frames;
+  summary["megapixels"] = report.megapixels;
+  summary["covered_fraction"] = report.covered_fraction;
+  summary["stitch_time_s"] = report.stitch_time_s;
+  return py::make_tuple(MatToNumpy4(panorama), summary);
+}
+
+// A (H, W, C) uint8 array as a cv::Mat over its buffer (no copy; valid while the array lives).
+cv::Mat MatOver(const py::array_t<uint8_t, py::array::c_style>& image, int channels,
+                const std::string& what) {
+  if (image.ndim() != 3 || image.shape(2) != channels || image.shape(0) < 1 || image.shape(1) < 1) {
+    ThrowValueError(what + ": expected a uint8 array (rows, cols, " + std::to_string(channels) + ")");
+  }
+  return cv::Mat(static_cast<int>(image.shape(0)), static_cast<int>(image.shape(1)),
+                 CV_MAKETYPE(CV_8U, channels), const_cast<uint8_t*>(image.data()));
+}
+
+py::dict CoveredPsnr(const py::array_t<uint8_t, py::array::c_style>& panorama_rgba,
+                     const py::array_t<uint8_t, py::array::c_style>& world_rgb,
+                     const std::string& projection, double cylindrical_max_elevation_deg,
+                     const std::string& world_name) {
+  const cv::Mat panorama = MatOver(panorama_rgba, 4, "panorama");
+  const cv::Mat world = MatOver(world_rgb, 3, world_name);
+  stitch::StitchOptions geometry_options;  // the checks PanoramaGeometry needs
+  geometry_options.projection = ParseProjection(projection);
+  geometry_options.width_px = panorama.cols;
+  geometry_options.cylindrical_max_elevation_deg = cylindrical_max_elevation_deg;
+  std::string error;
+  if (!geometry_options.IsValid(&error)) ThrowValueError("panorama: " + OptionErrorAsKeyword(error));
+  if (!stitch::CheckWorldImage(world, world_name, &error)) ThrowValueError(error);
+  const stitch::PanoramaGeometry geometry(geometry_options.projection, panorama.cols,
+                                          kDegToRad * cylindrical_max_elevation_deg);
+  if (geometry.height_px() != panorama.rows) {
+    ThrowValueError("panorama: " + std::to_string(panorama.cols) + " x " +
+                    std::to_string(panorama.rows) + " is not a " + projection +
+                    " panorama (expected a height of " + std::to_string(geometry.height_px()) +
+                    " px)");
+  }
+  cv::Mat reference;
+  stitch::PsnrResult psnr;
+  bool ok;
+  {
+    py::gil_scoped_release release;
+    ok = stitch::MakeReferencePanorama(world, geometry, &reference, &error) &&
+         stitch::CoveredPsnr(panorama, reference, &psnr, &error);
+  }
+  if (!ok) ThrowValueError(world_name + ": " + error);
+  py::dict result;
+  result["psnr_db"] = psnr.psnr_db;
+  result["mse"] = psnr.mse;
+  result["covered_pixels"] = psnr.covered_pixels;
+  return result;
+}
+
+// ------------------------------------------------------------------------------------------------
+// render_camera_frames.
+
+py::tuple Render(const py::array_t<uint8_t, py::array::c_style>& world_rgb,
+                 const PyTrajectory& trajectory, const std::string& world_name, double rate_hz,
+                 double noise_std, uint64_t seed, int supersampling, int64_t rows, int64_t cols,
+                 int num_threads, const std::array<double, 3>& camera_rotation_deg,
+                 double time_offset_s, double exposure_s, int exposure_subviews,
+                 const std::string& camera_model, double hfov_deg, double vfov_deg,
+                 double focal_length_px) {
+  const cv::Mat world = MatOver(world_rgb, 3, world_name);
+  std::string error;
+  if (!stitch::CheckWorldImage(world, world_name, &error)) ThrowValueError(error);
+  stitch::RenderOptions options;
+  options.camera =
+      CameraModelFromKeywords(camera_model, hfov_deg, vfov_deg, focal_length_px, rows, cols);
+  options.rate_hz = rate_hz;
+  options.noise_std = noise_std;
+  options.seed = seed;
+  options.supersampling = supersampling;
+  options.num_threads = num_threads;
+  options.camera_rotation_deg =
+      Eigen::Vector3d(camera_rotation_deg[0], camera_rotation_deg[1], camera_rotation_deg[2]);
+  if (!options.camera_rotation_deg.allFinite()) {
+    ThrowValueError("camera_rotation_deg=" + Vector3Text(camera_rotation_deg) +
+                    ": must be three finite numbers rx,ry,rz [deg]");
+  }
+  options.time_offset_s = time_offset_s;
+  options.exposure_s = exposure_s;
+  options.exposure_subviews = exposure_subviews;
+  if (!options.IsValid(&error)) ThrowValueError(OptionErrorAsKeyword(error));
+  Interruptible interrupt;
+  options.cancelled = interrupt.Callback();
+  PyCamera camera;
+  stitch::RenderReport report;
+  bool ok;
+  {
+    py::gil_scoped_release release;
+    ok = stitch::RenderCameraFrames(world, trajectory.trajectory, options, &camera.camera, &report,
+                                    &error);
+  }
+  interrupt.RethrowIfInterrupted();
+  if (!ok) {
+    // As render_camera_frames: "trajectory: ..." is about the trajectory.
+    const std::string kTrajectoryPrefix = "trajectory: ";
+    if (error.compare(0, kTrajectoryPrefix.size(), kTrajectoryPrefix) == 0) {
+      ThrowValueError(trajectory.source + ": " + error.substr(kTrajectoryPrefix.size()));
+    }
+    ThrowValueError(world_name + ": " + error);
+  }
+  camera.camera.source = "render of " + world_name;
+  py::dict summary;
+  summary["frames"] = report.frames;
+  summary["supersampling"] = report.supersampling;
+  summary["world_width_px"] = report.world_width_px;
+  summary["render_time_s"] = report.render_time_s;
+  summary["max_subviews"] = report.max_subviews;
+  summary["mean_subviews"] = report.mean_subviews;
+  summary["frames_at_subview_cap"] = report.frames_at_subview_cap;
+  return py::make_tuple(std::move(camera), summary);
+}
+
+}  // namespace
+
+void RegisterComputations(py::module_& m) {
+  m.def(
+      "estimator_option_fields",
+      [] {
+        py::list list;
+        for (const OptionField& field : EstimatorOptionFields()) {
+          list.append(py::make_tuple(field.name, OptionTypeName(field.type)));
+        }
+        return list;
+      },
+      "(name, type) of every EstimatorOptions field solve() takes as a keyword.");
+  m.def(
+      "estimator_option_defaults",
+      [](const std::string& sensor, bool rest_found) {
+        EstimatorOptions options;
+        std::string error;
+        if (!MakeEstimatorOptions(sensor, rest_found, {}, &options, &error)) ThrowValueError(error);
+        return OptionValuesToPython(EstimatorOptionValues(options));
+      },
+      py::arg("sensor"), py::arg("rest_found"));
+  m.def(
+      "solve",
+      [](const PyRecording& recording, const NamedOptionValues& values, const PyCamera* camera,
+         const std::string& camera_model, double hfov_deg, double vfov_deg, double focal_length_px,
+         const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
+         double time_offset_sigma_s, double feature_sigma_px) {
+        return Solve(recording, values, camera, camera_model, hfov_deg, vfov_deg, focal_length_px,
+                     camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
+                     feature_sigma_px);
+      },
+      py::arg("recording"), py::arg("options"), py::arg("camera").none(true),
+      py::arg("camera_model"), py::arg("hfov_deg"), py::arg("vfov_deg"), py::arg("focal_length_px"),
+      py::arg("camera_rotation_deg"), py::arg("camera_rotation_sigma_deg"),
+      py::arg("time_offset_sigma_s"), py::arg("feature_sigma_px"));
+  m.def("evaluate", &Evaluate, py::arg("estimate"), py::arg("truth"), py::arg("series"));
+  m.def("stitch", &Stitch, py::arg("camera"), py::arg("trajectory"), py::arg("width_px"),
+        py::arg("projection"), py::arg("blend"), py::arg("cylindrical_max_elevation_deg"),
+        py::arg("multiband_num_bands"), py::arg("num_threads"), py::arg("camera_model"),
+        py::arg("hfov_deg"), py::arg("vfov_deg"), py::arg("focal_length_px"));
+  m.def("covered_psnr", &CoveredPsnr, py::arg("panorama_rgba"), py::arg("world_rgb"),
+        py::arg("projection"), py::arg("cylindrical_max_elevation_deg"), py::arg("world_name"));
+  m.def("render_camera_frames", &Render, py::arg("world_rgb"), py::arg("trajectory"),
+        py::arg("world_name"), py::arg("rate_hz"), py::arg("noise_std"), py::arg("seed"),
+        py::arg("supersampling"), py::arg("rows"), py::arg("cols"), py::arg("num_threads"),
+        py::arg("camera_rotation_deg"), py::arg("time_offset_s"), py::arg("exposure_s"),
+        py::arg("exposure_subviews"), py::arg("camera_model"), py::arg("hfov_deg"),
+        py::arg("vfov_deg"), py::arg("focal_length_px"));
+}
+
+}  // namespace orientrack::python

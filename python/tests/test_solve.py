@@ -1,0 +1,137 @@
+"""solve() and evaluate() give what solve_trajectory and evaluate_trajectory give."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+import orientrack
+from conftest import angle_between_rad, run_tool
+
+# Keys of summary.json that are wall times, not results.
+TIMING_KEYS = {"solve_time_s", "us_per_sample", "iteration_time_s"}
+
+
+def cli_solve(tmp_path, imu_path, *flags):
+    out, summary = tmp_path / "traj.csv", tmp_path / "summary.json"
+    run_tool("solve_trajectory", f"--imu={imu_path}", f"--out={out}", f"--summary={summary}", "--quiet", *flags)
+    return orientrack.load_trajectory(out), json.loads(summary.read_text()), out
+
+
+@pytest.mark.parametrize(
+    "flags, keywords",
+    [
+        ((), {}),
+        (("--backend=ceres_dogleg", "--node_spacing_s=0.1", "--bias_knot_spacing_s=5"),
+         {"backend": "ceres_dogleg", "node_spacing_s": 0.1, "bias_knot_spacing_s": 5}),
+        (("--backend=pgd", "--pgd_iterations=5"), {"backend": "pgd", "pgd_iterations": 5}),
+        (("--accel_model=direction", "--estimate_gyro_bias=false", "--max_num_iterations=20"),
+         {"accel_model": "direction", "estimate_gyro_bias": False, "max_num_iterations": 20}),
+    ],
+    ids=["defaults", "dogleg", "pgd", "direction"],
+)
+def test_solve_equals_the_cli(tmp_path, imu1_path, flags, keywords):
+    cli_trajectory, cli_summary, _ = cli_solve(tmp_path, imu1_path, *flags)
+    solution = orientrack.solve(imu1_path, **keywords)
+    assert solution.q_wxyz.shape == cli_trajectory.q_wxyz.shape
+    # The CLI's CSV holds 9 decimals: times within 1e-6 s (Unix seconds), angles within 1e-6 rad.
+    assert np.max(np.abs(solution.t - cli_trajectory.t)) < 1e-6
+    assert np.max(angle_between_rad(solution.q_wxyz, cli_trajectory.q_wxyz)) <= 1e-6
+    # The same summary.json: keys in the same order, every result equal.
+    assert list(solution.summary) == list(cli_summary)
+    for key, value in cli_summary.items():
+        if key not in TIMING_KEYS:
+            assert solution.summary[key] == value, key
+    assert solution.summary["iterations"] > 0
+
+
+def test_evaluate_equals_the_cli(tmp_path, imu1_path, vicon1_path):
+    _, _, csv = cli_solve(tmp_path, imu1_path)
+    cli_scores = json.loads(run_tool("evaluate_trajectory", f"--trajectory={csv}", f"--truth={vicon1_path}"))
+    truth = orientrack.load_truth(vicon1_path)
+    # The same trajectory file: the same figures, exactly.
+    assert orientrack.evaluate(orientrack.load_trajectory(csv), truth) == cli_scores
+    assert orientrack.evaluate(str(csv), str(vicon1_path)) == cli_scores
+    # The in-memory solution (not rounded to the CSV's 9 decimals): within 1e-6 deg.
+    scores = orientrack.evaluate(orientrack.solve(imu1_path), truth)
+    assert list(scores) == list(cli_scores)
+    for key in ("samples", "truth_invalid"):
+        assert scores[key] == cli_scores[key]
+    for key, value in cli_scores.items():
+        assert scores[key] == pytest.approx(value, abs=1e-6), key
+    assert 0 < scores["total_deg"] < 5  # the README's figure for recording 1 is about 1 deg
+
+
+def test_evaluate_series_and_truth_forms(recording1, vicon1_path):
+    solution = orientrack.solve(recording1)
+    truth = orientrack.load_truth(vicon1_path)
+    scores, series = orientrack.evaluate(solution, truth, series=True)
+    n = scores["samples"]
+    for key in ("t", "total_error_deg", "inclination_error_deg", "heading_error_deg"):
+        assert series[key].shape == (n,) and series[key].dtype == np.float64
+    assert series["estimate_rpy_deg"].shape == (n, 3) and series["truth_rpy_deg"].shape == (n, 3)
+    assert np.sqrt(np.mean(series["total_error_deg"] ** 2)) == pytest.approx(scores["total_deg"], rel=1e-9)
+    # The truth as a trajectory (its valid samples, all scored) scores the same here: recording 1
+    # has no invalid sample.
+    assert scores["truth_invalid"] == 0
+    as_trajectory = orientrack.evaluate((solution.t, solution.q_wxyz), (truth.t, truth.q_wxyz))
+    assert as_trajectory["total_deg"] == pytest.approx(scores["total_deg"], abs=1e-12)
+    # An estimate scored against itself has no error.
+    self_scores = orientrack.evaluate(solution, solution)
+    assert self_scores["raw_total_deg"] < 1e-6 and self_scores["samples"] == len(solution)
+
+
+def test_evaluate_without_overlap_raises(recording1, vicon1_path):
+    solution = orientrack.solve(recording1)
+    shifted = (solution.t + 1e4, solution.q_wxyz)
+    with pytest.raises(ValueError, match="time span"):
+        orientrack.evaluate(shifted, orientrack.load_truth(vicon1_path))
+
+
+def test_options_are_the_sensors_defaults_plus_the_keywords(recording1):
+    generic = orientrack.estimator_options()
+    ece = orientrack.estimator_options("ece276a")
+    assert set(generic) == set(ece) and len(generic) >= 40
+    assert generic["backend"] == "ceres_lm" and generic["node_spacing_s"] == 0.2
+    assert ece["gyro_scale_prior_sigma"] == 0.05 and generic["gyro_scale_prior_sigma"] == 0.003
+    no_rest = orientrack.estimator_options(rest_found=False)
+    assert no_rest["bias_prior_sigma_rad_s"] == generic["no_rest_bias_prior_sigma_rad_s"]
+    solution = orientrack.solve(recording1, node_spacing_s=0.25, max_num_iterations=30)
+    assert recording1.sensor == "ece276a"
+    assert solution.options == dict(ece, node_spacing_s=0.25, max_num_iterations=30)
+    assert orientrack.solve(recording1, backend="pgd", pgd_iterations=1).options["cost_model"] == "report"
+
+
+def test_not_converged_warns_as_the_cli(recording1):
+    with pytest.warns(RuntimeWarning, match="not converged: .*raise max_num_iterations"):
+        solution = orientrack.solve(recording1, max_num_iterations=1)
+    assert solution.summary["converged"] is False
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert orientrack.solve(recording1).summary["converged"] is True
+
+
+def test_vision_aided_solve_on_rendered_frames(recording1, vicon1_path, world_path):
+    # 20 s of recording 1 and camera frames rendered at 3 Hz along its VICON truth.
+    n = 2000
+    imu = orientrack.Recording.from_arrays(recording1.t[:n], recording1.gyro_rad_s[:n],
+                                           recording1.accel_m_s2[:n], source="imuRaw1 (20 s)")
+    truth = orientrack.load_truth(vicon1_path)
+    keep = truth.valid & (truth.t <= imu.t[-1])
+    camera = orientrack.render_camera_frames(world_path, (truth.t[keep], truth.q_wxyz[keep]), rate_hz=3)
+    imu_only = orientrack.solve(imu)
+    with_camera = orientrack.solve(imu, camera=camera, camera_rotation_sigma_deg=5.0)
+    summary = with_camera.summary
+    assert summary["vision_used"] is True, summary["vision_skipped_reason"]
+    assert summary["cam"] == camera.source and summary["frames"] == len(camera)
+    assert "vision_solve_time_s" in summary and summary["frames_used"] >= len(camera) - 2
+    cam_t = with_camera.camera_trajectory.t
+    assert len(cam_t) == summary["frames_used"] and np.all(np.isin(cam_t, camera.t))
+    assert with_camera.q_body_camera_wxyz.shape == (4,)
+    # Rendered with the camera on the body: the rig rotation stays within a few degrees of none.
+    assert np.linalg.norm(summary["camera_body_rotation_deg"]) < 3.0
+    assert abs(with_camera.camera_time_offset_s) < 0.05
+    # The frames make the solve better than the IMU's alone.
+    assert orientrack.evaluate(with_camera, truth)["total_deg"] < orientrack.evaluate(imu_only, truth)["total_deg"]
+    assert imu_only.camera_trajectory is None
