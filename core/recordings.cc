@@ -43,8 +43,8 @@ bool TrajectoryFromGroundTruth(const GroundTruth& truth, Trajectory* trajectory,
     result.q_world_body.push_back(truth.q_world_body[k]);
   }
   if (result.timestamp_s.empty()) {
-    *error = truth.source + ": no valid samples (all " + std::to_string(truth.size()) +
-             " are invalid)";
+    *error =
+        truth.source + ": no valid samples (all " + std::to_string(truth.size()) + " are invalid)";
     return false;
   }
   *trajectory = std::move(result);

@@ -14,9 +14,9 @@ struct BackendEntry {
   const char* name;
 };
 constexpr BackendEntry kBackendNames[] = {{Backend::kCeresLm, "ceres_lm"},
-                                         {Backend::kCeresDogleg, "ceres_dogleg"},
-                                         {Backend::kPgd, "pgd"},
-                                         {Backend::kGyro, "gyro"}};
+                                          {Backend::kCeresDogleg, "ceres_dogleg"},
+                                          {Backend::kPgd, "pgd"},
+                                          {Backend::kGyro, "gyro"}};
 
 bool Fails(const char* field, double value, const char* rule, std::string* error) {
   return FailOption("EstimatorOptions", field, value, rule, error);
@@ -340,9 +340,10 @@ NamedOptionValues EstimatorOptionValues(const EstimatorOptions& options) {
     const std::string name = field.name;
     switch (field.type) {
       case OptionType::kString:
-        values.emplace_back(name, std::string(name == "backend"      ? BackendName(options.backend)
-                                              : name == "cost_model" ? CostModelName(options.cost_model)
-                                                                     : AccelModelName(options.accel_model)));
+        values.emplace_back(
+            name, std::string(name == "backend"      ? BackendName(options.backend)
+                              : name == "cost_model" ? CostModelName(options.cost_model)
+                                                     : AccelModelName(options.accel_model)));
         break;
       case OptionType::kBool:
         values.emplace_back(name, options.*field.bool_member);

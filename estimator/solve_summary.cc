@@ -83,7 +83,8 @@ bool IsConverged(const EstimatorResult& result) {
   return !result.hit_iteration_limit && result.final_cost <= result.initial_cost;
 }
 
-std::string ConvergenceWarning(const EstimatorResult& result, const std::string& iterations_option) {
+std::string ConvergenceWarning(const EstimatorResult& result,
+                               const std::string& iterations_option) {
   if (result.hit_iteration_limit) {
     return "not converged: " + result.termination + "; raise " + iterations_option;
   }

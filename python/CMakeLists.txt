@@ -22,7 +22,9 @@ message(STATUS "orientrack Python package: for ${Python3_EXECUTABLE} (${Python3_
 
 set(ORIENTRACK_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/orientrack)
 
-# Two translation units: pybind11 compiles slowly.
+# Two translation units: pybind11 compiles slowly. No link-time optimisation (pybind11's default
+# in Release): the work is in the libraries, and it only lengthens the link.
+set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_orientrack MODULE src/module.cc src/computations.cc)
 target_compile_options(_orientrack PRIVATE ${ORIENTRACK_WARNINGS})
 target_link_libraries(_orientrack PRIVATE orientrack_io orientrack_estimator orientrack_eval

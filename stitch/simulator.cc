@@ -387,7 +387,8 @@ bool CheckWorldImage(const cv::Mat& world_rgb, const std::string& name, std::str
     *error = name + ": expected an 8-bit 3-channel (RGB) image";
     return false;
   }
-  const double aspect = world_rgb.rows > 0 ? static_cast<double>(world_rgb.cols) / world_rgb.rows : 0;
+  const double aspect =
+      world_rgb.rows > 0 ? static_cast<double>(world_rgb.cols) / world_rgb.rows : 0;
   if (aspect < 1.9 || aspect > 2.1 || world_rgb.rows < 2) {
     std::ostringstream message;
     message << name << ": " << world_rgb.cols << " x " << world_rgb.rows

@@ -67,7 +67,9 @@ namespace orientrack {
   // The flags given, as EstimatorOptions fields by name (MakeEstimatorOptions: the same rule as
   // the Python package's keywords). --cost is cost_model's flag; "" (its default) = by backend.
   NamedOptionValues values;
-  auto given = [](const char* flag) { return !gflags::GetCommandLineFlagInfoOrDie(flag).is_default; };
+  auto given = [](const char* flag) {
+    return !gflags::GetCommandLineFlagInfoOrDie(flag).is_default;
+  };
   values.emplace_back("backend", FLAGS_backend);
   if (!FLAGS_cost.empty()) values.emplace_back("cost_model", FLAGS_cost);
   values.emplace_back("accel_model", FLAGS_accel_model);

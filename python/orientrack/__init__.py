@@ -26,7 +26,6 @@ the GIL released.
 """
 
 import difflib
-import json
 import numbers
 import os
 import warnings
@@ -215,15 +214,18 @@ class Solution:
     With a camera: camera_trajectory (Trajectory, one row per frame used, t = the frame's timestamp,
     q = world <- camera), q_body_camera_wxyz (4,) (R_body_camera), camera_time_offset_s (camera
     clock minus IMU clock [s]); else these are None.
+    library_call_s: wall time of the library call (EstimateTrajectory or SolveVisualInertial) [s];
+    summary["solve_time_s"] is the part the library times itself.
     """
 
     def __init__(self, raw):
         self.trajectory = raw["trajectory"]
-        self.summary = json.loads(raw["summary_json"])
+        self.summary = raw["summary"]
         self.options = dict(raw["options"])
         self.camera_trajectory = raw.get("camera_trajectory")
         self.q_body_camera_wxyz = raw.get("q_body_camera_wxyz")
         self.camera_time_offset_s = raw.get("camera_time_offset_s")
+        self.library_call_s = raw["library_call_s"]
 
     @property
     def t(self):
@@ -470,7 +472,6 @@ def evaluate(estimate, truth, series=False):
     elif not isinstance(truth, Truth):
         truth = Truth._from_trajectory(_as_trajectory(truth, "truth"))
     scores, arrays = _ext.evaluate(estimate, truth, bool(series))
-    scores = json.loads(scores)
     return (scores, arrays) if series else scores
 
 

@@ -2,6 +2,7 @@
 // (solve_trajectory, evaluate_trajectory, stitch_panorama, render_camera_frames) with the GIL
 // released and Ctrl-C wired to the call's CancelledCallback.
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -18,7 +19,6 @@
 #include "estimator/estimator_options.h"
 #include "estimator/solve_summary.h"
 #include "eval/metrics.h"
-#include "io/json.h"
 #include "python/src/bindings.h"
 #include "stitch/camera_frames.h"
 #include "stitch/camera_model.h"
@@ -68,8 +68,7 @@ stitch::CameraModelOptions CameraModelFromKeywords(const std::string& camera_mod
 // --camera_rotation_sigma_deg, --time_offset_sigma_s, --feature_sigma_px).
 vision::VisualInertialOptions RigFromKeywords(const std::array<double, 3>& camera_rotation_deg,
                                               double camera_rotation_sigma_deg,
-                                              double time_offset_sigma_s,
-                                              double feature_sigma_px) {
+                                              double time_offset_sigma_s, double feature_sigma_px) {
   vision::VisualInertialOptions vio;
   const Eigen::Vector3d rotation_deg(camera_rotation_deg[0], camera_rotation_deg[1],
                                      camera_rotation_deg[2]);
@@ -117,8 +116,40 @@ py::object OptionValueToPython(const OptionValue& value) {
 
 py::list OptionValuesToPython(const NamedOptionValues& values) {
   py::list list;
-  for (const auto& [name, value] : values) list.append(py::make_tuple(name, OptionValueToPython(value)));
+  for (const auto& [name, value] : values)
+    list.append(py::make_tuple(name, OptionValueToPython(value)));
   return list;
+}
+
+// The library's JSON (summary.json's content) as Python objects, without a text round trip.
+// Non-finite numbers become None, as JsonToText writes them null.
+py::object JsonToPython(const nlohmann::ordered_json& json) {
+  switch (json.type()) {
+    case nlohmann::ordered_json::value_t::object: {
+      py::dict dict;
+      for (const auto& [key, value] : json.items()) dict[py::str(key)] = JsonToPython(value);
+      return std::move(dict);
+    }
+    case nlohmann::ordered_json::value_t::array: {
+      py::list list(json.size());
+      for (size_t i = 0; i < json.size(); ++i) list[i] = JsonToPython(json[i]);
+      return std::move(list);
+    }
+    case nlohmann::ordered_json::value_t::string:
+      return py::str(json.get_ref<const std::string&>());
+    case nlohmann::ordered_json::value_t::boolean:
+      return py::bool_(json.get<bool>());
+    case nlohmann::ordered_json::value_t::number_integer:
+      return py::int_(json.get<int64_t>());
+    case nlohmann::ordered_json::value_t::number_unsigned:
+      return py::int_(json.get<uint64_t>());
+    case nlohmann::ordered_json::value_t::number_float: {
+      const double value = json.get<double>();
+      return std::isfinite(value) ? py::object(py::float_(value)) : py::object(py::none());
+    }
+    default:
+      return py::none();
+  }
 }
 
 const char* OptionTypeName(OptionType type) {
@@ -165,6 +196,7 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
   CameraSolution camera_solution;
   vision::VisualInertialReport report;
   bool ok;
+  const auto call_start = std::chrono::steady_clock::now();
   {
     py::gil_scoped_release release;
     ok = camera == nullptr
@@ -172,6 +204,8 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
              : vision::SolveVisualInertial(recording.imu, camera->camera, *model, options, vio,
                                            &result, &camera_solution, &report, &error);
   }
+  const double call_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - call_start).count();
   interrupt.RethrowIfInterrupted();
   if (!ok) {
     const std::string inputs =
@@ -179,11 +213,13 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
     PyErr_SetString(PyExc_RuntimeError, (inputs + ": " + error).c_str());
     throw py::error_already_set();
   }
-  nlohmann::ordered_json summary = ToJson(MakeSolveSummary(recording.imu, recording.calibration, result));
+  nlohmann::ordered_json summary =
+      ToJson(MakeSolveSummary(recording.imu, recording.calibration, result));
   if (camera != nullptr) vision::AddToSolveSummary(report, camera->camera.source, &summary);
 
   py::dict out;
-  out["summary_json"] = JsonToText(summary, /*one_line=*/true);
+  out["summary"] = JsonToPython(summary);
+  out["library_call_s"] = call_s;
   out["warning"] = ConvergenceWarning(result, "max_num_iterations");
   out["options"] = OptionValuesToPython(EstimatorOptionValues(options));
   if (camera != nullptr) {
@@ -193,7 +229,8 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
     out["camera_time_offset_s"] = camera_solution.time_offset_s;
     out["vision_skipped_reason"] = report.vision_used ? "" : report.vision_skipped_reason;
   }
-  out["trajectory"] = WrapTrajectory(std::move(result.trajectory), "solve of " + recording.imu.source);
+  out["trajectory"] =
+      WrapTrajectory(std::move(result.trajectory), "solve of " + recording.imu.source);
   return out;
 }
 
@@ -211,7 +248,7 @@ py::tuple Evaluate(const PyTrajectory& estimate, const PyTruth& truth, bool with
                             with_series ? &series : nullptr);
   }
   if (!ok) ThrowValueError(error);
-  const std::string scores = JsonToText(ScoresToJson(figures, truth.truth), /*one_line=*/true);
+  const py::object scores = JsonToPython(ScoresToJson(figures, truth.truth));
   if (!with_series) return py::make_tuple(scores, py::none());
   py::dict arrays;
   arrays["t"] = VectorToNumpy(series.timestamp_s);
@@ -227,7 +264,8 @@ py::tuple Evaluate(const PyTrajectory& estimate, const PyTruth& truth, bool with
 // stitch: stitch_panorama.
 
 py::array_t<uint8_t> MatToNumpy4(const cv::Mat& mat) {
-  py::array_t<uint8_t> array({static_cast<py::ssize_t>(mat.rows), static_cast<py::ssize_t>(mat.cols),
+  py::array_t<uint8_t> array({static_cast<py::ssize_t>(mat.rows),
+                              static_cast<py::ssize_t>(mat.cols),
                               static_cast<py::ssize_t>(mat.channels())});
   const size_t row_bytes = static_cast<size_t>(mat.cols) * mat.elemSize();
   for (int r = 0; r < mat.rows; ++r) {
@@ -254,16 +292,17 @@ py::tuple Stitch(const PyCamera& camera, const PyTrajectory& trajectory, int wid
   if (!stitch::ParseBlendMode(blend, &options.blend)) {
     ThrowValueError("blend=" + blend + ": must be average, feather or multiband");
   }
-  options.camera = CameraModelFromKeywords(camera_model, hfov_deg, vfov_deg, focal_length_px,
-                                           camera.camera.frames.shape[0],
-                                           camera.camera.frames.shape[1]);
+  options.camera =
+      CameraModelFromKeywords(camera_model, hfov_deg, vfov_deg, focal_length_px,
+                              camera.camera.frames.shape[0], camera.camera.frames.shape[1]);
   options.width_px = width_px;
   options.cylindrical_max_elevation_deg = cylindrical_max_elevation_deg;
   options.multiband_num_bands = multiband_num_bands;
   options.num_threads = num_threads;
   std::string error;
   if (!options.IsValid(&error)) ThrowValueError(OptionErrorAsKeyword(error));
-  if (!stitch::ValidateCameraRecording(camera.camera, stitch::CameraModel(options.camera), &error)) {
+  if (!stitch::ValidateCameraRecording(camera.camera, stitch::CameraModel(options.camera),
+                                       &error)) {
     ThrowValueError(error);
   }
   Interruptible interrupt;
@@ -299,7 +338,8 @@ py::tuple Stitch(const PyCamera& camera, const PyTrajectory& trajectory, int wid
 cv::Mat MatOver(const py::array_t<uint8_t, py::array::c_style>& image, int channels,
                 const std::string& what) {
   if (image.ndim() != 3 || image.shape(2) != channels || image.shape(0) < 1 || image.shape(1) < 1) {
-    ThrowValueError(what + ": expected a uint8 array (rows, cols, " + std::to_string(channels) + ")");
+    ThrowValueError(what + ": expected a uint8 array (rows, cols, " + std::to_string(channels) +
+                    ")");
   }
   return cv::Mat(static_cast<int>(image.shape(0)), static_cast<int>(image.shape(1)),
                  CV_MAKETYPE(CV_8U, channels), const_cast<uint8_t*>(image.data()));
@@ -316,7 +356,8 @@ py::dict CoveredPsnr(const py::array_t<uint8_t, py::array::c_style>& panorama_rg
   geometry_options.width_px = panorama.cols;
   geometry_options.cylindrical_max_elevation_deg = cylindrical_max_elevation_deg;
   std::string error;
-  if (!geometry_options.IsValid(&error)) ThrowValueError("panorama: " + OptionErrorAsKeyword(error));
+  if (!geometry_options.IsValid(&error))
+    ThrowValueError("panorama: " + OptionErrorAsKeyword(error));
   if (!stitch::CheckWorldImage(world, world_name, &error)) ThrowValueError(error);
   const stitch::PanoramaGeometry geometry(geometry_options.projection, panorama.cols,
                                           kDegToRad * cylindrical_max_elevation_deg);

@@ -60,7 +60,8 @@ std::string OptionErrorAsKeyword(const std::string& message) {
 
 py::array_t<double> VectorToNumpy(const std::vector<double>& values) {
   py::array_t<double> array(static_cast<py::ssize_t>(values.size()));
-  if (!values.empty()) std::memcpy(array.mutable_data(), values.data(), values.size() * sizeof(double));
+  if (!values.empty())
+    std::memcpy(array.mutable_data(), values.data(), values.size() * sizeof(double));
   return array;
 }
 
@@ -114,7 +115,8 @@ Vector3Vector NumpyToVector3(const py::array_t<double>& array, size_t expected_r
   }
   const auto in = array.unchecked<2>();
   Vector3Vector values(expected_rows);
-  for (size_t k = 0; k < expected_rows; ++k) values[k] = Eigen::Vector3d(in(k, 0), in(k, 1), in(k, 2));
+  for (size_t k = 0; k < expected_rows; ++k)
+    values[k] = Eigen::Vector3d(in(k, 0), in(k, 1), in(k, 2));
   return values;
 }
 
@@ -254,8 +256,8 @@ py::array CameraFramesView(py::object self) {
   } else {  // offset = ((r * cols + c) * 3 + ch) * K + k
     strides = {1, cols * 3 * k, 3 * k, k};
   }
-  py::array view(py::dtype("uint8"), {k, rows, cols, py::ssize_t{3}}, strides,
-                 frames.bytes.data(), self);
+  py::array view(py::dtype("uint8"), {k, rows, cols, py::ssize_t{3}}, strides, frames.bytes.data(),
+                 self);
   view.attr("setflags")(py::arg("write") = false);
   return view;
 }
@@ -269,8 +271,8 @@ PyCamera CameraFromHwck(const py::array_t<uint8_t, py::array::c_style>& frames_h
   const std::vector<double> timestamps = NumpyToVector(t, source + ": t");
   const int64_t k = frames_hwck.shape(3);
   if (static_cast<int64_t>(timestamps.size()) != k) {
-    ThrowValueError(source + ": t: expected " + std::to_string(k) + " timestamps (one per frame), got " +
-                    std::to_string(timestamps.size()));
+    ThrowValueError(source + ": t: expected " + std::to_string(k) +
+                    " timestamps (one per frame), got " + std::to_string(timestamps.size()));
   }
   for (size_t j = 0; j < timestamps.size(); ++j) {
     if (!std::isfinite(timestamps[j])) {
@@ -280,7 +282,8 @@ PyCamera CameraFromHwck(const py::array_t<uint8_t, py::array::c_style>& frames_h
   PyCamera holder;
   holder.camera = MakeCameraRecording(static_cast<int>(frames_hwck.shape(0)),
                                       static_cast<int>(frames_hwck.shape(1)), k);
-  std::memcpy(holder.camera.frames.bytes.data(), frames_hwck.data(), holder.camera.frames.bytes.size());
+  std::memcpy(holder.camera.frames.bytes.data(), frames_hwck.data(),
+              holder.camera.frames.bytes.size());
   holder.camera.timestamp_s = timestamps;
   holder.camera.source = source;
   return holder;
@@ -288,7 +291,8 @@ PyCamera CameraFromHwck(const py::array_t<uint8_t, py::array::c_style>& frames_h
 
 py::array_t<uint8_t> MatToNumpy(const cv::Mat& mat) {
   const cv::Mat continuous = mat.isContinuous() ? mat : mat.clone();
-  py::array_t<uint8_t> array({static_cast<py::ssize_t>(mat.rows), static_cast<py::ssize_t>(mat.cols),
+  py::array_t<uint8_t> array({static_cast<py::ssize_t>(mat.rows),
+                              static_cast<py::ssize_t>(mat.cols),
                               static_cast<py::ssize_t>(mat.channels())});
   std::memcpy(array.mutable_data(), continuous.data, continuous.total() * continuous.elemSize());
   return array;
@@ -326,9 +330,10 @@ void RegisterTypesAndIo(py::module_& m) {
           },
           py::arg("t"), py::arg("gyro_rad_s"), py::arg("accel_m_s2"), py::arg("source"))
       .def("__len__", [](const PyRecording& r) { return r.imu.size(); })
-      .def_property_readonly("t", [](const PyRecording& r) { return VectorToNumpy(r.imu.timestamp_s); },
-                             "Timestamps (N,) [s], strictly increasing (the sensor preset's "
-                             "latency subtracted).")
+      .def_property_readonly(
+          "t", [](const PyRecording& r) { return VectorToNumpy(r.imu.timestamp_s); },
+          "Timestamps (N,) [s], strictly increasing (the sensor preset's "
+          "latency subtracted).")
       .def_property_readonly(
           "gyro_rad_s", [](const PyRecording& r) { return Vector3ToNumpy(r.imu.gyro_rad_s); },
           "Angular rate (N, 3) in the body frame [rad/s], the zero-rate level removed.")
@@ -339,10 +344,12 @@ void RegisterTypesAndIo(py::module_& m) {
       .def_property_readonly(
           "accel_g", [](const PyRecording& r) { return Vector3ToNumpy(r.imu.accel_g); },
           "Specific force (N, 3) in the body frame [g].")
-      .def_property_readonly("source", [](const PyRecording& r) { return r.imu.source; },
-                             "The file it was read from (or from_arrays' source).")
-      .def_property_readonly("sensor", [](const PyRecording& r) { return r.calibration.sensor; },
-                             "Calibration preset used: ece276a, si or broad.")
+      .def_property_readonly(
+          "source", [](const PyRecording& r) { return r.imu.source; },
+          "The file it was read from (or from_arrays' source).")
+      .def_property_readonly(
+          "sensor", [](const PyRecording& r) { return r.calibration.sensor; },
+          "Calibration preset used: ece276a, si or broad.")
       .def_property_readonly(
           "rest_found", [](const PyRecording& r) { return r.calibration.static_period.found; },
           "Whether a rest was found to measure the gyro's zero-rate level on.")
@@ -364,18 +371,22 @@ void RegisterTypesAndIo(py::module_& m) {
           "gravity_imu_g",
           [](const PyRecording& r) { return Vec3ToNumpy(r.calibration.gravity_imu_g); },
           "(3,): mean accelerometer over the rest, body frame [g].")
-      .def_property_readonly("samples_in", [](const PyRecording& r) { return r.calibration.samples_in; },
-                             "Samples in the input, before duplicates were dropped.")
-      .def_property_readonly("duplicates_dropped",
-                             [](const PyRecording& r) { return r.calibration.duplicates_dropped; },
-                             "Samples dropped for repeating the previous timestamp.")
-      .def_property_readonly("gaps", [](const PyRecording& r) { return r.calibration.gaps; },
-                             "Intervals longer than 5 median intervals.")
-      .def_property_readonly("max_gap_s", [](const PyRecording& r) { return r.calibration.max_gap_s; },
-                             "Longest interval between samples [s].")
-      .def_property_readonly("median_dt_s",
-                             [](const PyRecording& r) { return r.calibration.median_dt_s; },
-                             "Median sampling interval [s].");
+      .def_property_readonly(
+          "samples_in", [](const PyRecording& r) { return r.calibration.samples_in; },
+          "Samples in the input, before duplicates were dropped.")
+      .def_property_readonly(
+          "duplicates_dropped",
+          [](const PyRecording& r) { return r.calibration.duplicates_dropped; },
+          "Samples dropped for repeating the previous timestamp.")
+      .def_property_readonly(
+          "gaps", [](const PyRecording& r) { return r.calibration.gaps; },
+          "Intervals longer than 5 median intervals.")
+      .def_property_readonly(
+          "max_gap_s", [](const PyRecording& r) { return r.calibration.max_gap_s; },
+          "Longest interval between samples [s].")
+      .def_property_readonly(
+          "median_dt_s", [](const PyRecording& r) { return r.calibration.median_dt_s; },
+          "Median sampling interval [s].");
 
   // ----------------------------------------------------------------------------------------------
   py::class_<PyTruth>(m, "Truth")
@@ -386,8 +397,9 @@ void RegisterTypesAndIo(py::module_& m) {
           },
           py::arg("trajectory"))
       .def("__len__", [](const PyTruth& t) { return t.truth.size(); })
-      .def_property_readonly("t", [](const PyTruth& t) { return VectorToNumpy(t.truth.timestamp_s); },
-                             "Timestamps (N,) [s].")
+      .def_property_readonly(
+          "t", [](const PyTruth& t) { return VectorToNumpy(t.truth.timestamp_s); },
+          "Timestamps (N,) [s].")
       .def_property_readonly(
           "q_wxyz", [](const PyTruth& t) { return QuaternionsToNumpy(t.truth.q_world_body); },
           "Orientations (N, 4), world <- body, Hamilton, w first; identity where not valid.")
@@ -395,7 +407,8 @@ void RegisterTypesAndIo(py::module_& m) {
           "valid",
           [](const PyTruth& t) {
             py::array_t<bool> valid(static_cast<py::ssize_t>(t.truth.valid.size()));
-            for (size_t k = 0; k < t.truth.valid.size(); ++k) valid.mutable_at(k) = t.truth.valid[k] != 0;
+            for (size_t k = 0; k < t.truth.valid.size(); ++k)
+              valid.mutable_at(k) = t.truth.valid[k] != 0;
             return valid;
           },
           "(N,) bool: False where the file's sample is NaN, zero or not a rotation.")
@@ -403,7 +416,8 @@ void RegisterTypesAndIo(py::module_& m) {
           "scored",
           [](const PyTruth& t) {
             py::array_t<bool> scored(static_cast<py::ssize_t>(t.truth.scored.size()));
-            for (size_t k = 0; k < t.truth.scored.size(); ++k) scored.mutable_at(k) = t.truth.scored[k] != 0;
+            for (size_t k = 0; k < t.truth.scored.size(); ++k)
+              scored.mutable_at(k) = t.truth.scored[k] != 0;
             return scored;
           },
           "(N,) bool: the samples error figures count (BROAD's movement mask; else = valid).")
@@ -413,7 +427,8 @@ void RegisterTypesAndIo(py::module_& m) {
   py::class_<PyTrajectory>(m, "Trajectory")
       .def_static(
           "_from_arrays",
-          [](const py::array_t<double>& t, const py::array_t<double>& q_wxyz, const std::string& source) {
+          [](const py::array_t<double>& t, const py::array_t<double>& q_wxyz,
+             const std::string& source) {
             return PyTrajectory{TrajectoryFromNumpy(t, q_wxyz, source), source};
           },
           py::arg("t"), py::arg("q_wxyz"), py::arg("source"))
@@ -422,7 +437,8 @@ void RegisterTypesAndIo(py::module_& m) {
           [](const PyTruth& truth) {
             PyTrajectory result;
             std::string error;
-            if (!TrajectoryFromGroundTruth(truth.truth, &result.trajectory, &error)) ThrowValueError(error);
+            if (!TrajectoryFromGroundTruth(truth.truth, &result.trajectory, &error))
+              ThrowValueError(error);
             result.source = truth.truth.source;
             return result;
           },
@@ -432,7 +448,8 @@ void RegisterTypesAndIo(py::module_& m) {
           "t", [](const PyTrajectory& t) { return VectorToNumpy(t.trajectory.timestamp_s); },
           "Timestamps (N,) [s], strictly increasing.")
       .def_property_readonly(
-          "q_wxyz", [](const PyTrajectory& t) { return QuaternionsToNumpy(t.trajectory.q_world_body); },
+          "q_wxyz",
+          [](const PyTrajectory& t) { return QuaternionsToNumpy(t.trajectory.q_world_body); },
           "Orientations (N, 4), world <- body, Hamilton, w first, unit norm.")
       .def_property_readonly("source", [](const PyTrajectory& t) { return t.source; });
 
@@ -444,8 +461,9 @@ void RegisterTypesAndIo(py::module_& m) {
       .def_property_readonly("frames", &CameraFramesView,
                              "Frames (K, rows, cols, 3) uint8 RGB: a read-only view into the "
                              "recording (the course's files store (rows, cols, 3, K)).")
-      .def_property_readonly("t", [](const PyCamera& c) { return VectorToNumpy(c.camera.timestamp_s); },
-                             "Frame timestamps (K,) [s], on the camera's clock.")
+      .def_property_readonly(
+          "t", [](const PyCamera& c) { return VectorToNumpy(c.camera.timestamp_s); },
+          "Frame timestamps (K,) [s], on the camera's clock.")
       .def_property_readonly("rows", [](const PyCamera& c) { return c.camera.frames.shape[0]; })
       .def_property_readonly("cols", [](const PyCamera& c) { return c.camera.frames.shape[1]; })
       .def_property_readonly("source", [](const PyCamera& c) { return c.camera.source; });
@@ -463,8 +481,8 @@ void RegisterTypesAndIo(py::module_& m) {
         bool ok;
         {
           py::gil_scoped_release release;
-          ok = LoadImu(path, sensor, StaticDetectorOptions(), &recording.imu, &recording.calibration,
-                       &error);
+          ok = LoadImu(path, sensor, StaticDetectorOptions(), &recording.imu,
+                       &recording.calibration, &error);
         }
         if (!ok) ThrowFileError(path, error);
         return recording;
@@ -537,8 +555,8 @@ void RegisterTypesAndIo(py::module_& m) {
         bool ok;
         {
           py::gil_scoped_release release;
-          ok = ParsePickle(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), name, &arrays,
-                           &error);
+          ok = ParsePickle(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), name,
+                           &arrays, &error);
         }
         if (!ok) ThrowValueError(error);
         return ArraysToDict(std::move(arrays));
@@ -592,7 +610,6 @@ void RegisterTypesAndIo(py::module_& m) {
         }
       },
       py::arg("path"), py::arg("camera"), py::arg("folder"));
-
 }
 
 }  // namespace orientrack::python
