@@ -40,10 +40,18 @@ foreach(source ${ORIENTRACK_PYTHON_SOURCES})
   configure_file(${source} ${CMAKE_BINARY_DIR}/python/${source} COPYONLY)
 endforeach()
 
-# Install: `cmake --install build --component python` puts the package into this folder (default:
-# the interpreter's site-packages for the prefix, /usr/local/lib/python3.X/dist-packages on Debian).
+# Install: `cmake --install build --component python` puts the package into this folder. Default:
+# the interpreter's platlib, where pip installs (Debian: /usr/local/lib/python3.X/dist-packages;
+# FindPython's Python3_SITEARCH is dpkg's /usr/lib/python3/dist-packages). For one user:
+# -DORIENTRACK_PYTHON_INSTALL_DIR=$(python3 -m site --user-site).
 if(NOT ORIENTRACK_PYTHON_INSTALL_DIR)
-  set(ORIENTRACK_PYTHON_INSTALL_DIR "${Python3_SITEARCH}")
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import sysconfig; print(sysconfig.get_path('platlib'))"
+                  OUTPUT_VARIABLE ORIENTRACK_PYTHON_PLATLIB OUTPUT_STRIP_TRAILING_WHITESPACE
+                  RESULT_VARIABLE ORIENTRACK_PYTHON_PLATLIB_FAILED)
+  if(ORIENTRACK_PYTHON_PLATLIB_FAILED OR NOT ORIENTRACK_PYTHON_PLATLIB)
+    set(ORIENTRACK_PYTHON_PLATLIB "${Python3_SITEARCH}")
+  endif()
+  set(ORIENTRACK_PYTHON_INSTALL_DIR "${ORIENTRACK_PYTHON_PLATLIB}")
 endif()
 set(ORIENTRACK_PYTHON_INSTALL_DIR "${ORIENTRACK_PYTHON_INSTALL_DIR}" CACHE PATH
     "Where `cmake --install --component python` puts the orientrack package (a site-packages folder)")
