@@ -45,6 +45,8 @@ struct PyCamera {
   CameraRecording camera;
 };
 
+// `type` (a Python exception class) with `message`, decoded as UTF-8 with replacement.
+[[noreturn]] void ThrowError(PyObject* type, const std::string& message);
 // ValueError with `message` (one line, as the tools print it after "tool: error: ").
 [[noreturn]] void ThrowValueError(const std::string& message);
 // A reader's failure on `path`: FileNotFoundError when the path does not exist, IsADirectoryError

@@ -210,8 +210,7 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
   if (!ok) {
     const std::string inputs =
         recording.imu.source + (camera != nullptr ? " + " + camera->camera.source : "");
-    PyErr_SetString(PyExc_RuntimeError, (inputs + ": " + error).c_str());
-    throw py::error_already_set();
+    ThrowError(PyExc_RuntimeError, inputs + ": " + error);
   }
   nlohmann::ordered_json summary =
       ToJson(MakeSolveSummary(recording.imu, recording.calibration, result));

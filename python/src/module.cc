@@ -29,10 +29,18 @@ namespace orientrack::python {
 // ------------------------------------------------------------------------------------------------
 // Errors.
 
-void ThrowValueError(const std::string& message) {
-  PyErr_SetString(PyExc_ValueError, message.c_str());
+void ThrowError(PyObject* type, const std::string& message) {
+  // "replace": a message is text even where a file put arbitrary bytes into it.
+  PyObject* text = PyUnicode_DecodeUTF8(message.data(), static_cast<Py_ssize_t>(message.size()),
+                                        "replace");
+  if (text != nullptr) {
+    PyErr_SetObject(type, text);
+    Py_DECREF(text);
+  }
   throw py::error_already_set();
 }
+
+void ThrowValueError(const std::string& message) { ThrowError(PyExc_ValueError, message); }
 
 void ThrowFileError(const std::string& path, const std::string& message, bool folder_allowed) {
   PyObject* type = PyExc_ValueError;
@@ -44,8 +52,7 @@ void ThrowFileError(const std::string& path, const std::string& message, bool fo
   } else if (access(path.c_str(), R_OK) != 0) {
     type = PyExc_PermissionError;
   }
-  PyErr_SetString(type, message.c_str());
-  throw py::error_already_set();
+  ThrowError(type, message);
 }
 
 std::string OptionErrorAsKeyword(const std::string& message) {
@@ -236,9 +243,21 @@ py::array NdArrayToNumpy(NdArray&& source) {
                    owned->bytes.empty() ? nullptr : owned->bytes.data(), owner);
 }
 
+// A key as Python 3 reads it: UTF-8 (protocol 3+ str), else latin-1 (a Python 2 byte string,
+// as pickle.load(f, encoding="latin1") decodes the course's files).
+py::str KeyToPython(const std::string& key) {
+  PyObject* text = PyUnicode_DecodeUTF8(key.data(), static_cast<Py_ssize_t>(key.size()), nullptr);
+  if (text == nullptr) {
+    PyErr_Clear();
+    text = PyUnicode_DecodeLatin1(key.data(), static_cast<Py_ssize_t>(key.size()), nullptr);
+  }
+  if (text == nullptr) throw py::error_already_set();
+  return py::reinterpret_steal<py::str>(text);
+}
+
 py::dict ArraysToDict(ArrayDict&& arrays) {
   py::dict result;
-  for (auto& [key, array] : arrays) result[py::str(key)] = NdArrayToNumpy(std::move(array));
+  for (auto& [key, array] : arrays) result[KeyToPython(key)] = NdArrayToNumpy(std::move(array));
   return result;
 }
 
@@ -249,6 +268,9 @@ py::dict ArraysToDict(ArrayDict&& arrays) {
 py::array CameraFramesView(py::object self) {
   const PyCamera& holder = self.cast<const PyCamera&>();
   const NdArray& frames = holder.camera.frames;
+  if (frames.Rank() != 4 || frames.dtype != DType::kUint8) {
+    ThrowValueError(holder.camera.source + ": frames: expected uint8 (rows, cols, 3, K)");
+  }
   const py::ssize_t rows = frames.shape[0], cols = frames.shape[1], k = frames.shape[3];
   std::vector<py::ssize_t> strides;
   if (frames.fortran_order) {  // offset = r + rows * (c + cols * (ch + 3 * k))
@@ -589,8 +611,7 @@ void RegisterTypesAndIo(py::module_& m) {
         }
         std::string error;
         if (!WriteTrajectoryCsv(path, trajectory.trajectory, format, &error)) {
-          PyErr_SetString(PyExc_OSError, error.c_str());
-          throw py::error_already_set();
+          ThrowError(PyExc_OSError, error);
         }
       },
       py::arg("path"), py::arg("trajectory"), py::arg("format"));
@@ -604,10 +625,7 @@ void RegisterTypesAndIo(py::module_& m) {
           ok = folder ? WriteCameraFolder(path, camera.camera, &error)
                       : WriteCameraPickle(path, camera.camera, &error);
         }
-        if (!ok) {
-          PyErr_SetString(PyExc_OSError, error.c_str());
-          throw py::error_already_set();
-        }
+        if (!ok) ThrowError(PyExc_OSError, error);
       },
       py::arg("path"), py::arg("camera"), py::arg("folder"));
 }

@@ -167,6 +167,9 @@ def test_pickle_reader_matches_the_layouts():
     assert set(arrays) == {"a", "b"}
     np.testing.assert_array_equal(arrays["a"], np.arange(6).reshape(2, 3))
     assert arrays["a"].dtype == np.int16 and arrays["b"].shape == () and arrays["b"] == 2.5
+    # Keys as Python 3 reads them: str keys as UTF-8, Python 2 byte-string keys as latin-1.
+    assert list(orientrack.loads_pickle(pickle.dumps({"\u00e9t\u00e9": 1.0}, protocol=4))) == ["\u00e9t\u00e9"]
+    assert list(orientrack.loads_pickle(b"(dp0\nS'\xff\xfe'\np1\nI1\ns.")) == ["\u00ff\u00fe"]
 
 
 def test_camera_arrays_and_files_round_trip(tmp_path):

@@ -73,6 +73,11 @@ def test_malicious_pickles_are_refused_by_every_reader(bad_inputs_dir, tmp_path,
     assert list(tmp_path.iterdir()) == []
 
 
+def test_arbitrary_bytes_in_a_refused_global_still_give_one_line():
+    with pytest.raises(ValueError, match=r"byte 0: GLOBAL '\\xffos system' is not allowed"):
+        orientrack.loads_pickle(b"c\xffos\nsystem\n(S'x'\ntR.")
+
+
 def test_every_prefix_of_a_pickle_is_refused(imu1_path):
     data = imu1_path.read_bytes()
     for n in list(range(0, 400)) + list(range(400, len(data), 4999)) + [len(data) - 1]:
