@@ -47,9 +47,18 @@ struct CameraRigOptions {
   // Between solves, observations further off than this many sigmas are dropped (outliers the
   // robust loss only down-weights). Default 5.
   double outlier_sigmas = 5.0;
-  // Solves with the camera terms, each re-anchored at the last solve's time offset, biases and
-  // gyro errors, with outliers dropped in between. In [1, 10]. Default 2.
-  int relinearisations = 2;
+  // Solves with the camera terms at most, each re-anchored at the last solve's time offset,
+  // biases and gyro errors, with outliers dropped in between. In [1, 10]. Default 6.
+  int relinearisations = 6;
+  // ... stopping after the second or a later solve that moved the time offset by less than this
+  // from where its anchors were made [s], > 0: each solve's time offset model is linear about its
+  // anchors, so the offset converges over solves (course recording 8: 20.9, 31.9, 35.7, 35.7 ms;
+  // two solves left 4.5 ms of error). Default 5e-4.
+  double time_offset_convergence_s = 5e-4;
+  // Initial Levenberg-Marquardt trust region of the solves after the first, > 0 (Ceres' scaled
+  // units): they start near the solution, where the first solve's radius (1e8, nearly Gauss-
+  // Newton) has its steps rejected several times in a row. Default 1e4.
+  double refine_initial_trust_region_radius = 1e4;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 

@@ -396,8 +396,10 @@ class RecordingCallback final : public ceres::IterationCallback {
 // Solver::Options::update_state_every_iteration (the blocks then hold each accepted iterate).
 class OrientationToleranceCallback final : public ceres::IterationCallback {
  public:
-  OrientationToleranceCallback(std::vector<double*> blocks, double tolerance_rad)
-      : blocks_(std::move(blocks)), tolerance_rad_(tolerance_rad) {
+  // scalars: further blocks of size 1 with their own tolerance (e.g. a time offset [s]).
+  OrientationToleranceCallback(std::vector<double*> blocks, double tolerance_rad,
+                               std::vector<std::pair<double*, double>> scalars = {})
+      : blocks_(std::move(blocks)), tolerance_rad_(tolerance_rad), scalars_(std::move(scalars)) {
     Save();
   }
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
@@ -411,11 +413,17 @@ class OrientationToleranceCallback final : public ceres::IterationCallback {
       const Eigen::Map<const Eigen::Quaterniond> current(blocks_[k]);
       largest_turn_rad = std::max(largest_turn_rad, AngleBetween(previous_[k], current));
     }
+    bool scalars_settled = true;
+    for (size_t k = 0; k < scalars_.size(); ++k) {
+      scalars_settled = scalars_settled &&
+                        std::abs(*scalars_[k].first - previous_scalars_[k]) < scalars_[k].second;
+    }
     Save();
     const bool full_step = !rejected_since_last_step_;
     rejected_since_last_step_ = false;
-    return full_step && largest_turn_rad < tolerance_rad_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
-                                                          : ceres::SOLVER_CONTINUE;
+    return full_step && largest_turn_rad < tolerance_rad_ && scalars_settled
+               ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+               : ceres::SOLVER_CONTINUE;
   }
 
  private:
@@ -424,11 +432,15 @@ class OrientationToleranceCallback final : public ceres::IterationCallback {
     for (size_t k = 0; k < blocks_.size(); ++k) {
       previous_[k] = Eigen::Map<const Eigen::Quaterniond>(blocks_[k]);
     }
+    previous_scalars_.resize(scalars_.size());
+    for (size_t k = 0; k < scalars_.size(); ++k) previous_scalars_[k] = *scalars_[k].first;
   }
 
   const std::vector<double*> blocks_;
   const double tolerance_rad_;
+  const std::vector<std::pair<double*, double>> scalars_;
   std::vector<Eigen::Quaterniond> previous_;
+  std::vector<double> previous_scalars_;
   bool rejected_since_last_step_ = false;
 };
 
@@ -518,12 +530,18 @@ void Prepare(const ImuRecording& imu, const EstimatorOptions& options, PreparedI
   }
 }
 
+// The camera solves stop (with the orientation tolerance) only once the time offset moves less
+// than this per step [s].
+constexpr double kTimeOffsetToleranceS = 1e-4;
+
 // `landmark_ordering`: when given, the Schur complement eliminates its group 0 first
 // (SPARSE_SCHUR); else sparse normal Cholesky.
 bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
                     EstimatorResult* result, std::string* error,
                     const ProgressCallback& on_iteration,
-                    std::shared_ptr<ceres::ParameterBlockOrdering> landmark_ordering = nullptr) {
+                    std::shared_ptr<ceres::ParameterBlockOrdering> landmark_ordering = nullptr,
+                    const std::vector<double*>& watched_quaternions = {},
+                    const std::vector<std::pair<double*, double>>& watched_scalars = {}) {
   ceres::Solver::Options solver_options;
   solver_options.minimizer_type = ceres::TRUST_REGION;
   solver_options.trust_region_strategy_type =
@@ -556,8 +574,10 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   solver_options.callbacks.push_back(&callback);
   std::unique_ptr<OrientationToleranceCallback> orientation_tolerance;
   if (options.orientation_tolerance_rad > 0) {
+    std::vector<double*> blocks = problem->NodeBlocks();
+    blocks.insert(blocks.end(), watched_quaternions.begin(), watched_quaternions.end());
     orientation_tolerance = std::make_unique<OrientationToleranceCallback>(
-        problem->NodeBlocks(), options.orientation_tolerance_rad);
+        std::move(blocks), options.orientation_tolerance_rad, watched_scalars);
     solver_options.update_state_every_iteration = true;
     solver_options.callbacks.push_back(orientation_tolerance.get());
   }
@@ -784,6 +804,14 @@ bool CameraRigOptions::IsValid(std::string* error) const {
   if (relinearisations < 1 || relinearisations > 10) {
     return fail("relinearisations", relinearisations, "must be in [1, 10]");
   }
+  if (!(time_offset_convergence_s > 0) || !std::isfinite(time_offset_convergence_s)) {
+    return fail("time_offset_convergence_s", time_offset_convergence_s, "must be > 0");
+  }
+  if (!(refine_initial_trust_region_radius > 0) ||
+      !std::isfinite(refine_initial_trust_region_radius)) {
+    return fail("refine_initial_trust_region_radius", refine_initial_trust_region_radius,
+                "must be > 0");
+  }
   return true;
 }
 
@@ -932,7 +960,16 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     EstimatorResult round_result;
     round_result.iteration_costs.push_back(problem.Cost());
     if (round == 0) result->initial_cost = round_result.iteration_costs.front();
-    if (!SolveWithCeres(options, &problem, &round_result, error, on_iteration, ordering)) {
+    EstimatorOptions round_options = options;
+    if (round > 0) {
+      round_options.initial_trust_region_radius =
+          std::min(options.initial_trust_region_radius, rig.refine_initial_trust_region_radius);
+    }
+    // The orientation-tolerance stop also waits for R_body_camera and the time offset, which
+    // move while the nodes hardly do.
+    if (!SolveWithCeres(round_options, &problem, &round_result, error, on_iteration, ordering,
+                        {state.q_body_camera.data()},
+                        {{&state.time_offset_s, kTimeOffsetToleranceS}})) {
       return false;
     }
     iterations += round_result.iterations;
@@ -948,7 +985,16 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     body = InterpolateSamples(data, nodes, q_nodes, bias, GyroErrorMatrix(theta));
     result->accel_bias_g = problem.AccelError().head<3>();
     result->accel_scale_error = problem.AccelError().tail<3>();
+    // Converged when this solve moved the time offset little from where its anchors were made;
+    // at least two solves, so that outliers are dropped once.
+    const double anchored_offset_s = camera->time_offset_history_s.empty()
+                                         ? 0.0
+                                         : camera->time_offset_history_s.back();
     camera->time_offset_history_s.push_back(state.time_offset_s);
+    const bool last_round =
+        round + 1 == rig.relinearisations ||
+        (round > 0 && std::abs(state.time_offset_s - anchored_offset_s) <
+                          rig.time_offset_convergence_s);
 
     // Bearing errors at the solution (same anchors: the model just solved); outliers leave.
     const Eigen::Quaterniond q_bc = QuaternionOf(state.q_body_camera);
@@ -971,8 +1017,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
       const double angle_rad =
           std::atan2(predicted.cross(o.bearing_camera.normalized()).norm(),
                      predicted.dot(o.bearing_camera.normalized()));
-      if (round + 1 < rig.relinearisations &&
-          angle_rad > rig.outlier_sigmas * tracks.bearing_sigma_rad) {
+      if (!last_round && angle_rad > rig.outlier_sigmas * tracks.bearing_sigma_rad) {
         state.observation_active[i] = 0;
         ++rejected;
         continue;
@@ -984,6 +1029,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     camera->observations_used = used;
     camera->tracks_used = tracks_used;
     camera->bearing_rms_rad = used > 0 ? std::sqrt(sum_sq / static_cast<double>(used)) : 0.0;
+    if (last_round) break;
   }
   result->iterations = iterations;
 

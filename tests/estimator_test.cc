@@ -441,6 +441,10 @@ TEST(EstimateTrajectoryWithCamera, RejectsTracksThatPointOutsideTheFrames) {
   EXPECT_FALSE(EstimateTrajectoryWithCamera(s.imu, tracks, rig, options, imu_only, &result,
                                             &camera, &error));
   EXPECT_THAT(error, ::testing::HasSubstr("CameraRigOptions::time_offset_sigma_s = 0"));
+  CameraRigOptions radius;
+  radius.refine_initial_trust_region_radius = -1.0;
+  EXPECT_FALSE(radius.IsValid(&error));
+  EXPECT_EQ(error, "CameraRigOptions::refine_initial_trust_region_radius = -1: must be > 0");
 }
 
 }  // namespace

@@ -418,7 +418,7 @@ check_solve_warning "--max_num_iterations=1" "raise --max_num_iterations" false 
 # Ctrl-C during long runs.
 check_interrupted 0.3 solve_trajectory --imu="$imu_ok" --backend=pgd --pgd_iterations=100000 \
   --out="$out/traj.csv" --summary="$out/summary.json" --quiet
-check_interrupted 0.5 stitch_panorama --cam="$gen/cam_valid_12_frames.p" --trajectory="$traj_ok" \
+check_interrupted 0.2 stitch_panorama --cam="$gen/cam_valid_12_frames.p" --trajectory="$traj_ok" \
   --width_px=8192 --blend=feather --out="$out/pano.png" --summary="$out/stitch.json"
 check_interrupted 0.5 render_camera_frames --world="$world_ok" --trajectory="$traj_ok" \
   --out="$out/cam.p"

@@ -168,9 +168,16 @@ bool FramesFromRecording(const CameraRecording& camera, const stitch::CameraMode
   if (!stitch::ValidateCameraRecording(camera, model, error)) return false;
   const int64_t count = camera.NumFrames();
   frames->assign(count, cv::Mat());
-  for (int64_t k = 0; k < count; ++k) {
-    (*frames)[k].create(model.rows(), model.cols(), CV_8UC3);
-    ExtractFrames(camera.frames, k, {(*frames)[k].data}, 0, model.rows());
+  for (cv::Mat& frame : *frames) frame.create(model.rows(), model.cols(), CV_8UC3);
+  // In batches: the course layout interleaves the frames pixel by pixel, so one frame at a time
+  // would read the whole recording once per frame.
+  constexpr int64_t kBatch = 64;
+  for (int64_t first = 0; first < count; first += kBatch) {
+    std::vector<uint8_t*> batch;
+    for (int64_t k = first; k < std::min(count, first + kBatch); ++k) {
+      batch.push_back((*frames)[k].data);
+    }
+    ExtractFrames(camera.frames, first, batch, 0, model.rows());
   }
   return true;
 }
