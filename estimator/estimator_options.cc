@@ -140,6 +140,32 @@ bool EstimatorOptions::IsValid(std::string* error) const {
   if (num_threads < 1 || num_threads > 256) {
     return Fails("num_threads", num_threads, "must be in [1, 256]", error);
   }
+  // The per-entry sensor error priors: empty or the block's size, finite, sigmas >= 0.
+  const struct {
+    const char* field;
+    const std::vector<double>* values;
+    size_t size;
+    bool is_sigma;
+  } vectors[] = {
+      {"gyro_error_prior_mean", &gyro_error_prior_mean, 9, false},
+      {"gyro_error_prior_sigma", &gyro_error_prior_sigma, 9, true},
+      {"accel_error_prior_mean", &accel_error_prior_mean, 6, false},
+      {"accel_error_prior_sigma", &accel_error_prior_sigma, 6, true},
+  };
+  for (const auto& vector : vectors) {
+    const std::vector<double>& values = *vector.values;
+    if (!values.empty() && values.size() != vector.size) {
+      return Fails(vector.field, static_cast<double>(values.size()),
+                   ("entries: must be empty or " + std::to_string(vector.size)).c_str(), error);
+    }
+    for (size_t k = 0; k < values.size(); ++k) {
+      const std::string field = std::string(vector.field) + "[" + std::to_string(k) + "]";
+      if (!std::isfinite(values[k])) return Fails(field.c_str(), values[k], "must be finite", error);
+      if (vector.is_sigma && !(values[k] >= 0)) {
+        return Fails(field.c_str(), values[k], "must be >= 0", error);
+      }
+    }
+  }
   return true;
 }
 

@@ -117,6 +117,19 @@ struct EstimatorOptions {
   double accel_bias_prior_sigma_g = 0.0;
   double accel_scale_prior_sigma = 0.0;
 
+  // The device's sensor errors known beforehand, as a device calibration gives them
+  // (ApplyDeviceCalibration, estimator/device_calibration.h). Prior means of the gyro error
+  // parameters theta (9 entries, GyroErrorBasis order) and of the accelerometer errors (6:
+  // biases x, y, z [g], then scale-factor errors x, y, z [1]); empty = zero.
+  std::vector<double> gyro_error_prior_mean;
+  std::vector<double> accel_error_prior_mean;
+  // Per-entry prior sigmas (same layouts) replacing the group sigmas above; 0 = held at its mean.
+  // Empty = the group sigmas. Every entry 0: the block is constant and leaves the solve (a fixed
+  // device calibration: the linear solver no longer carries the 9 global gyro parameters).
+  // Not among EstimatorOptionFields (they are not scalars).
+  std::vector<double> gyro_error_prior_sigma;
+  std::vector<double> accel_error_prior_sigma;
+
   // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
   // when the body does not turn), which makes the vertical bias observable.
   bool use_rest_periods = true;
