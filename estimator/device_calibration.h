@@ -1,0 +1,124 @@
+// Device calibration: the sensor errors that belong to the device rather than to one log (gyro
+// scale factors, axis non-orthogonality and the gyro triad's rotation against the accelerometer,
+// GyroErrorBasis; the accelerometer's biases and scale-factor errors where the options estimate
+// them), estimated jointly over several recordings of the device:
+//
+//   one ceres::Problem = sum over recordings r of the terms of EstimateTrajectory (its own node
+//   orientations, velocities, bias knots and heading gauge; estimator/estimator.h), all sharing
+//   one gyro error block theta and one accelerometer error block e, with one prior each
+//   (TrajectoryProblem with SensorErrorBlocks, estimator/trajectory_problem.h).
+//
+// The posterior covariance of theta and e comes from ceres::Covariance at the solution, for the
+// shared blocks only. An entry the recordings did not observe (posterior sigma not below
+// DeviceCalibrationOptions::observed_sigma_ratio times its prior sigma) is shrunk to its prior
+// mean, zero, and marked not estimated: it would otherwise carry whatever the model leaves out.
+//
+// The file schema (ToJson / FromJson) is the calibration_imu --out file; solve_trajectory
+// --calibration applies it (ApplyDeviceCalibration), fixed or as a prior.
+#ifndef ORIENTRACK_ESTIMATOR_DEVICE_CALIBRATION_H_
+#define ORIENTRACK_ESTIMATOR_DEVICE_CALIBRATION_H_
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "core/cancellation.h"
+#include "core/recordings.h"
+#include "estimator/estimator.h"
+#include "estimator/estimator_options.h"
+
+namespace orientrack {
+
+struct DeviceCalibration {
+  std::string sensor;        // the sensor preset of the recordings (core/calibration.h)
+  std::string tool_version;  // what wrote it, e.g. "calibrate_imu 0.1.0"
+  std::vector<std::string> recordings;  // the recordings it was fitted on (their paths)
+
+  // Gyro error parameters theta (GyroErrorBasis order: scale x, y, z [1]; non-orthogonality xy,
+  // xz, yz [rad]; rotation xy, xz, yz [rad]); the gyro reports (I + M(theta)) times the rate.
+  Eigen::Matrix<double, 9, 1> gyro_error_theta = Eigen::Matrix<double, 9, 1>::Zero();
+  // Whether each entry was estimated and observed; the others are zero and are applied as zero.
+  std::array<bool, 9> gyro_error_estimated{};
+  // The prior sigma each entry was fitted with (0 = not estimated).
+  Eigen::Matrix<double, 9, 1> gyro_error_prior_sigma = Eigen::Matrix<double, 9, 1>::Zero();
+  // Posterior covariance of theta (ceres::Covariance); rows and columns of entries not
+  // estimated are zero.
+  Eigen::Matrix<double, 9, 9> gyro_error_covariance = Eigen::Matrix<double, 9, 9>::Zero();
+
+  // Accelerometer errors: biases x, y, z [g], then scale-factor errors x, y, z [1]; it reports
+  // (I + diag(scale)) a + bias. Estimated only where the options' accel sigmas are > 0.
+  Eigen::Matrix<double, 6, 1> accel_error = Eigen::Matrix<double, 6, 1>::Zero();
+  std::array<bool, 6> accel_error_estimated{};
+  Eigen::Matrix<double, 6, 1> accel_error_prior_sigma = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 6, 1> accel_error_sigma = Eigen::Matrix<double, 6, 1>::Zero();  // posterior
+
+  Eigen::Matrix<double, 9, 1> GyroErrorSigma() const;  // sqrt of the covariance's diagonal
+  Eigen::Matrix3d GyroErrorMatrix() const;             // M(theta)
+};
+
+struct DeviceCalibrationOptions {
+  // An entry counts as observed when its posterior sigma is below this fraction of its prior
+  // sigma; otherwise it is shrunk to zero and not applied. Default 0.5 (the recordings must
+  // have told at least a factor 4 in variance more than the prior alone).
+  double observed_sigma_ratio = 0.5;
+  // Levenberg-Marquardt iteration cap of the joint solve. Default 100.
+  int max_num_iterations = 100;
+  // Polled after each iteration; true stops the solve ("interrupted"). May be empty.
+  CancelledCallback cancelled;
+
+  bool IsValid(std::string* error) const;
+};
+
+// One recording of the device with the options it is solved with (EstimatorOptions::ForSensor
+// for its sensor and rest). The shared blocks' priors come from the first recording's options.
+struct DeviceRecording {
+  std::string name;  // its path, recorded in DeviceCalibration::recordings
+  const ImuRecording* imu = nullptr;
+  EstimatorOptions options;
+};
+
+// The joint solve. Every recording needs the weighted cost and a Ceres back-end (Levenberg-
+// Marquardt is used), and at least two nodes. results (may be null): one EstimatorResult per
+// recording at the joint solution (trajectory, bias knots, the shared theta; iterations and costs
+// of the joint solve). False with *error naming the recording, or "interrupted".
+[[nodiscard]] bool CalibrateDevice(const std::vector<DeviceRecording>& recordings,
+                                   const std::string& sensor,
+                                   const DeviceCalibrationOptions& calibration_options,
+                                   DeviceCalibration* calibration,
+                                   std::vector<EstimatorResult>* results, std::string* error,
+                                   const ProgressCallback& on_iteration = {});
+
+enum class DeviceCalibrationMode {
+  kFixed,  // the estimated entries held at their values, the others at zero: theta leaves the solve
+  kPrior,  // each estimated entry a prior with its posterior sigma; the others held at zero
+};
+const char* DeviceCalibrationModeName(DeviceCalibrationMode mode);  // "fixed", "prior"
+[[nodiscard]] bool ParseDeviceCalibrationMode(const std::string& name,
+                                              DeviceCalibrationMode* mode);
+
+// Sets options' gyro_error_prior_mean / _sigma and accel_error_prior_mean / _sigma from the
+// calibration. The accelerometer entries are set only with the velocity model (the direction
+// model has no accelerometer errors).
+void ApplyDeviceCalibration(const DeviceCalibration& calibration, DeviceCalibrationMode mode,
+                            EstimatorOptions* options);
+
+// The file schema. Keys: format ("orientrack device calibration"), format_version (1), sensor,
+// tool_version, recordings, gyro_error_theta (9), gyro_error_estimated (9 booleans),
+// gyro_error_prior_sigma (9), gyro_error_covariance (9 rows of 9), accel_bias_g (3),
+// accel_scale_error (3), accel_error_estimated (6), accel_error_prior_sigma (6),
+// accel_error_sigma (6); written for people, not read back: gyro_error_sigma (9),
+// gyro_error_matrix (3 rows of 3).
+nlohmann::ordered_json ToJson(const DeviceCalibration& calibration);
+// Every key read must be present with its type and size, every number finite, sigmas and the
+// covariance's diagonal >= 0, the covariance symmetric, entries not estimated zero. On failure
+// *error names the key, "key 'gyro_error_theta': element 3: must be finite (got null)";
+// *calibration is untouched.
+[[nodiscard]] bool FromJson(const nlohmann::ordered_json& json, DeviceCalibration* calibration,
+                            std::string* error);
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_ESTIMATOR_DEVICE_CALIBRATION_H_

@@ -1,0 +1,275 @@
+// Joint device calibration on synthetic recordings of one device with known gyro errors, and the
+// calibration file's schema.
+#include "estimator/device_calibration.h"
+
+#include <cmath>
+#include <functional>
+#include <random>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/quaternion.h"
+#include "core/units.h"
+#include "estimator/preintegration.h"
+#include "io/json.h"
+
+namespace orientrack {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Synthetic {
+  ImuRecording imu;
+  QuaternionVector q_world_imu_truth;
+};
+
+// The device's gyro errors: scale factors and non-orthogonality, no gyro-accel rotation.
+Eigen::Matrix<double, 9, 1> DeviceTheta() {
+  Eigen::Matrix<double, 9, 1> theta;
+  theta << 0.02, -0.015, 0.01, 0.012, -0.008, 0.006, 0.0, 0.0, 0.0;
+  return theta;
+}
+
+// 100 Hz, static for the first 2 s, then smooth turning about all axes (its pattern depends on
+// `seed`). The gyro reports (I + M(theta)) times the mean rate over (t_i-1, t_i], plus noise.
+Synthetic MakeDeviceRecording(const Eigen::Matrix<double, 9, 1>& theta, double duration_s,
+                              unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform(0.6, 1.4);
+  const Eigen::Vector3d frequency(0.7 * uniform(rng), 0.45 * uniform(rng), 0.3 * uniform(rng));
+  const Eigen::Vector3d amplitude(0.9 * uniform(rng), 0.8 * uniform(rng), 0.9 * uniform(rng));
+  const Eigen::Matrix3d scale = Eigen::Matrix3d::Identity() + GyroErrorMatrix(theta);
+  Synthetic s;
+  const double dt_s = 0.01;
+  const int n = static_cast<int>(duration_s / dt_s);
+  Eigen::Quaterniond q(Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitX()));
+  for (int i = 0; i < n; ++i) {
+    const double t = i * dt_s;
+    Eigen::Vector3d rate = Eigen::Vector3d::Zero();
+    if (i > 0 && t > 2.0) {
+      const double tm = t - 0.5 * dt_s;
+      rate = Eigen::Vector3d(amplitude.x() * std::sin(frequency.x() * tm),
+                             amplitude.y() * (std::cos(frequency.y() * tm) - 1.0),
+                             amplitude.z() * std::sin(frequency.z() * tm + seed));
+      q = (q * Exp<double>(rate * dt_s)).normalized();
+    }
+    s.q_world_imu_truth.push_back(q);
+    s.imu.timestamp_s.push_back(t);
+    s.imu.gyro_rad_s.push_back(scale * rate +
+                               0.002 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+    s.imu.accel_g.push_back(q.conjugate() * Eigen::Vector3d::UnitZ() +
+                            0.003 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+  }
+  s.imu.source = "synthetic " + std::to_string(seed);
+  return s;
+}
+
+double RmsErrorDeg(const Trajectory& estimate, const QuaternionVector& truth) {
+  double sum = 0.0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const double e = AngleBetween(estimate.q_world_body[i], truth[i]);
+    sum += e * e;
+  }
+  return kRadToDeg * std::sqrt(sum / static_cast<double>(truth.size()));
+}
+
+EstimatorOptions DeviceOptions() {
+  EstimatorOptions options;
+  options.gyro_scale_prior_sigma = 0.05;
+  options.gyro_misalignment_prior_sigma_rad = 0.05;
+  options.gyro_rotation_prior_sigma_rad = 0.0;
+  return options;
+}
+
+TEST(CalibrateDevice, RecoversKnownScaleAndMisalignmentFromRecordingsOfOneDevice) {
+  std::vector<Synthetic> synthetic;
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    synthetic.push_back(MakeDeviceRecording(DeviceTheta(), 60.0, seed));
+  }
+  std::vector<DeviceRecording> recordings;
+  for (const Synthetic& s : synthetic) {
+    recordings.push_back({s.imu.source, &s.imu, DeviceOptions()});
+  }
+  DeviceCalibration calibration;
+  std::vector<EstimatorResult> results;
+  std::string error;
+  int progress_calls = 0;
+  ASSERT_TRUE(CalibrateDevice(recordings, "si", DeviceCalibrationOptions(), &calibration, &results,
+                              &error, [&progress_calls](int, double) { ++progress_calls; }))
+      << error;
+  EXPECT_GT(progress_calls, 0);
+  EXPECT_EQ(calibration.sensor, "si");
+  ASSERT_EQ(calibration.recordings.size(), 3u);
+  EXPECT_EQ(calibration.recordings[2], "synthetic 3");
+  const Eigen::Matrix<double, 9, 1> sigma = calibration.GyroErrorSigma();
+  constexpr double kToleranceRad = 0.002;
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_TRUE(calibration.gyro_error_estimated[k]) << "entry " << k;
+    EXPECT_NEAR(calibration.gyro_error_theta[k], DeviceTheta()[k], kToleranceRad) << "entry " << k;
+    // The recordings observed it far better than the prior; the error is a few sigma at most.
+    EXPECT_GT(sigma[k], 0.0) << "entry " << k;
+    EXPECT_LT(sigma[k], 0.1 * 0.05) << "entry " << k;
+    EXPECT_LT(std::abs(calibration.gyro_error_theta[k] - DeviceTheta()[k]), 5.0 * sigma[k] + 1e-4)
+        << "entry " << k;
+  }
+  for (int k = 6; k < 9; ++k) {  // the rotation was not estimated (prior sigma 0)
+    EXPECT_FALSE(calibration.gyro_error_estimated[k]);
+    EXPECT_EQ(calibration.gyro_error_theta[k], 0.0);
+    EXPECT_EQ(sigma[k], 0.0);
+  }
+  EXPECT_EQ(calibration.gyro_error_covariance, calibration.gyro_error_covariance.transpose());
+  ASSERT_EQ(results.size(), 3u);
+  for (size_t r = 0; r < results.size(); ++r) {
+    EXPECT_EQ(results[r].gyro_error_theta, results[0].gyro_error_theta);  // one shared block
+    EXPECT_LT(RmsErrorDeg(results[r].trajectory, synthetic[r].q_world_imu_truth), 0.3) << r;
+  }
+
+  // A recording of the same device the calibration has not seen, solved with the calibration
+  // fixed: better than with the gyro errors ignored, and theta leaves the solve.
+  const Synthetic held_out = MakeDeviceRecording(DeviceTheta(), 60.0, 7);
+  EstimatorOptions ignored = DeviceOptions();
+  ignored.gyro_scale_prior_sigma = ignored.gyro_misalignment_prior_sigma_rad = 0.0;
+  EstimatorOptions fixed = DeviceOptions();
+  ApplyDeviceCalibration(calibration, DeviceCalibrationMode::kFixed, &fixed);
+  EstimatorOptions prior = DeviceOptions();
+  ApplyDeviceCalibration(calibration, DeviceCalibrationMode::kPrior, &prior);
+  EstimatorResult without, with_fixed, with_prior;
+  ASSERT_TRUE(EstimateTrajectory(held_out.imu, ignored, &without, &error)) << error;
+  ASSERT_TRUE(EstimateTrajectory(held_out.imu, fixed, &with_fixed, &error)) << error;
+  ASSERT_TRUE(EstimateTrajectory(held_out.imu, prior, &with_prior, &error)) << error;
+  EXPECT_EQ(with_fixed.gyro_error_theta, calibration.gyro_error_theta);
+  const double without_deg = RmsErrorDeg(without.trajectory, held_out.q_world_imu_truth);
+  const double fixed_deg = RmsErrorDeg(with_fixed.trajectory, held_out.q_world_imu_truth);
+  const double prior_deg = RmsErrorDeg(with_prior.trajectory, held_out.q_world_imu_truth);
+  EXPECT_LT(fixed_deg, 0.5 * without_deg);
+  EXPECT_LT(prior_deg, 0.5 * without_deg);
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_NEAR(with_prior.gyro_error_theta[k], calibration.gyro_error_theta[k], 3.0 * sigma[k]);
+  }
+}
+
+TEST(CalibrateDevice, RejectsAnEmptyListAndTheReportCost) {
+  DeviceCalibration calibration;
+  std::string error;
+  EXPECT_FALSE(CalibrateDevice({}, "si", DeviceCalibrationOptions(), &calibration, nullptr, &error));
+  EXPECT_THAT(error, HasSubstr("no recordings"));
+  const Synthetic s = MakeDeviceRecording(DeviceTheta(), 5.0, 1);
+  EstimatorOptions report = DeviceOptions();
+  report.cost_model = CostModel::kReport;
+  EXPECT_FALSE(CalibrateDevice({{"a.csv", &s.imu, report}}, "si", DeviceCalibrationOptions(),
+                               &calibration, nullptr, &error));
+  EXPECT_THAT(error, HasSubstr("a.csv: device calibration needs the weighted cost"));
+}
+
+DeviceCalibration ExampleCalibration() {
+  DeviceCalibration c;
+  c.sensor = "broad";
+  c.tool_version = "calibrate_imu 0.1.0";
+  c.recordings = {"a.mat", "b.mat"};
+  c.gyro_error_theta << 0.001, -0.002, 0.003, 0.004, -0.005, 0.006, 0, 0, 0;
+  c.gyro_error_estimated = {true, true, true, true, true, true, false, false, false};
+  c.gyro_error_prior_sigma << 0.003, 0.003, 0.003, 0.02, 0.02, 0.02, 0, 0, 0;
+  c.gyro_error_covariance.topLeftCorner<6, 6>() =
+      1e-8 * Eigen::Matrix<double, 6, 6>::Identity() + 1e-9 * Eigen::Matrix<double, 6, 6>::Ones();
+  c.accel_error << 0.001, 0, 0, 0.01, 0, 0;
+  c.accel_error_estimated = {true, false, false, true, false, false};
+  c.accel_error_prior_sigma << 0.01, 0, 0, 0.02, 0, 0;
+  c.accel_error_sigma << 1e-4, 0, 0, 2e-4, 0, 0;
+  return c;
+}
+
+TEST(DeviceCalibrationJson, RoundTripsThroughTheFileText) {
+  const DeviceCalibration c = ExampleCalibration();
+  nlohmann::ordered_json parsed;
+  std::string error;
+  ASSERT_TRUE(ParseJsonObject(JsonToText(ToJson(c), false), "device.json", &parsed, &error))
+      << error;
+  DeviceCalibration back;
+  ASSERT_TRUE(FromJson(parsed, &back, &error)) << error;
+  EXPECT_EQ(back.sensor, c.sensor);
+  EXPECT_EQ(back.tool_version, c.tool_version);
+  EXPECT_EQ(back.recordings, c.recordings);
+  EXPECT_EQ(back.gyro_error_theta, c.gyro_error_theta);
+  EXPECT_EQ(back.gyro_error_estimated, c.gyro_error_estimated);
+  EXPECT_EQ(back.gyro_error_prior_sigma, c.gyro_error_prior_sigma);
+  EXPECT_EQ(back.gyro_error_covariance, c.gyro_error_covariance);
+  EXPECT_EQ(back.accel_error, c.accel_error);
+  EXPECT_EQ(back.accel_error_estimated, c.accel_error_estimated);
+  EXPECT_EQ(back.accel_error_prior_sigma, c.accel_error_prior_sigma);
+  EXPECT_EQ(back.accel_error_sigma, c.accel_error_sigma);
+  // The people's keys: sigma and matrix.
+  EXPECT_DOUBLE_EQ(parsed["gyro_error_sigma"][0].get<double>(), std::sqrt(1.1e-8));
+  EXPECT_DOUBLE_EQ(parsed["gyro_error_matrix"][0][0].get<double>(), 0.001);
+}
+
+TEST(DeviceCalibrationJson, BadFieldsGiveOneLineNamingTheKey) {
+  const nlohmann::ordered_json good = ToJson(ExampleCalibration());
+  struct Case {
+    const char* what;
+    std::function<void(nlohmann::ordered_json*)> edit;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"missing", [](nlohmann::ordered_json* j) { j->erase("gyro_error_theta"); },
+       "key 'gyro_error_theta': missing"},
+      {"wrong type", [](nlohmann::ordered_json* j) { (*j)["sensor"] = 3; },
+       "key 'sensor': expected a string"},
+      {"NaN (written as null)", [](nlohmann::ordered_json* j) { (*j)["gyro_error_theta"][3] = nullptr; },
+       "key 'gyro_error_theta': element 3: must be finite"},
+      {"short", [](nlohmann::ordered_json* j) { (*j)["accel_bias_g"].erase(0); },
+       "key 'accel_bias_g': expected 3 numbers, got 2"},
+      {"flag type", [](nlohmann::ordered_json* j) { (*j)["gyro_error_estimated"][1] = 1; },
+       "key 'gyro_error_estimated': element 1: expected a boolean"},
+      {"negative sigma", [](nlohmann::ordered_json* j) { (*j)["accel_error_sigma"][0] = -1.0; },
+       "key 'accel_error_sigma': element 0: must be >= 0"},
+      {"asymmetric", [](nlohmann::ordered_json* j) { (*j)["gyro_error_covariance"][0][1] = 1.0; },
+       "key 'gyro_error_covariance': not symmetric at row 1, column 0"},
+      {"value where not estimated",
+       [](nlohmann::ordered_json* j) { (*j)["accel_scale_error"][1] = 0.5; },
+       "key 'accel_scale_error': element 1: must be 0 where not estimated"},
+      {"format", [](nlohmann::ordered_json* j) { (*j)["format"] = "solve summary"; },
+       "key 'format': expected \"orientrack device calibration\""},
+      {"recordings", [](nlohmann::ordered_json* j) { (*j)["recordings"][0] = 1; },
+       "key 'recordings': element 0: expected a string"},
+  };
+  for (const Case& test_case : cases) {
+    nlohmann::ordered_json json = good;
+    test_case.edit(&json);
+    DeviceCalibration calibration;
+    calibration.sensor = "untouched";
+    std::string error;
+    EXPECT_FALSE(FromJson(json, &calibration, &error)) << test_case.what;
+    EXPECT_THAT(error, HasSubstr(test_case.message)) << test_case.what;
+    EXPECT_EQ(error.find('\n'), std::string::npos) << test_case.what;
+    EXPECT_EQ(calibration.sensor, "untouched") << test_case.what;
+  }
+}
+
+TEST(ApplyDeviceCalibration, FixedHoldsEveryEntryPriorUsesThePosteriorSigmas) {
+  const DeviceCalibration c = ExampleCalibration();
+  EstimatorOptions fixed, prior;
+  ApplyDeviceCalibration(c, DeviceCalibrationMode::kFixed, &fixed);
+  ApplyDeviceCalibration(c, DeviceCalibrationMode::kPrior, &prior);
+  ASSERT_EQ(fixed.gyro_error_prior_mean.size(), 9u);
+  ASSERT_EQ(prior.accel_error_prior_sigma.size(), 6u);
+  std::string error;
+  EXPECT_TRUE(fixed.IsValid(&error)) << error;
+  EXPECT_TRUE(prior.IsValid(&error)) << error;
+  for (int k = 0; k < 9; ++k) {
+    EXPECT_EQ(fixed.gyro_error_prior_mean[k], c.gyro_error_theta[k]);
+    EXPECT_EQ(fixed.gyro_error_prior_sigma[k], 0.0);
+    EXPECT_DOUBLE_EQ(prior.gyro_error_prior_sigma[k], c.GyroErrorSigma()[k]);
+  }
+  EXPECT_EQ(prior.accel_error_prior_sigma[3], 2e-4);
+  EXPECT_EQ(fixed.accel_error_prior_mean[3], 0.01);
+  EstimatorOptions bad = fixed;
+  bad.gyro_error_prior_sigma.resize(4);
+  EXPECT_FALSE(bad.IsValid(&error));
+  EXPECT_THAT(error, HasSubstr("gyro_error_prior_sigma"));
+}
+
+}  // namespace
+}  // namespace orientrack
