@@ -1,8 +1,13 @@
-// calibrate_imu --imu=PATH[,PATH...] [--sensor=auto|ece276a|si|broad]
+// calibrate_imu --imu=PATH[,PATH...] [--sensor=auto|ece276a|si|broad] [--out=device.json]
 //
 // Loads IMU recordings (pickle, MATLAB v5 or CSV), detects each one's static period and prints the
 // calibration: one report for a single file, a table (the seed report's Table I layout) for
-// several. Exit 0 on success, 1 on a bad file, 2 on bad flags.
+// several. With --out, the recordings (all of one device, one sensor preset) are also solved
+// jointly for the device's sensor errors (CalibrateDevice, estimator/device_calibration.h: gyro
+// scale, non-orthogonality and, where its prior sigma is > 0, rotation; the accelerometer errors
+// where theirs are > 0), which are printed with their standard deviations and written to --out
+// (write-then-rename) for solve_trajectory --calibration. The estimator flags (same names as
+// solve_trajectory's) set the priors. Exit 0 on success, 1 on a bad file, 2 on bad flags.
 #include <gflags/gflags.h>
 
 #include <algorithm>
@@ -10,10 +15,20 @@
 #include <string>
 #include <vector>
 
+#include "core/atomic_file.h"
 #include "core/calibration.h"
+#include "estimator/device_calibration.h"
+#include "io/json.h"
 #include "io/load.h"
 #include "tools/cli.h"
+#include "tools/estimator_flags.h"
+#include "tools/interrupt.h"
+#include "tools/output_paths.h"
 #include "tools/tool_flags.h"
+
+#ifndef ORIENTRACK_VERSION
+#define ORIENTRACK_VERSION "unknown"
+#endif
 
 DEFINE_string(imu, "",
               "IMU recording(s), comma separated: imuRawN.p / .mat (raw counts), a BROAD "
@@ -31,6 +46,15 @@ DEFINE_double(min_static_s, orientrack::StaticDetectorOptions().min_static_s,
               "Static detector: shortest acceptable static period [s].");
 DEFINE_double(max_start_s, orientrack::StaticDetectorOptions().max_start_s,
               "Static detector: a rest beginning within this time of the start is preferred; otherwise the longest rest anywhere [s].");
+DEFINE_string(out, "",
+              "Device calibration JSON to write: the recordings' shared gyro (and accelerometer) "
+              "errors estimated jointly, with their standard deviations, for solve_trajectory "
+              "--calibration. Empty = the report only.");
+DEFINE_double(observed_sigma_ratio, orientrack::DeviceCalibrationOptions().observed_sigma_ratio,
+              "--out: an error parameter counts as observed when its posterior sigma is below "
+              "this fraction of its prior sigma; otherwise it is written as zero, not estimated.");
+DEFINE_int32(calibration_iterations, orientrack::DeviceCalibrationOptions().max_num_iterations,
+             "--out: iteration cap of the joint solve.");
 
 namespace orientrack {
 namespace {
@@ -46,6 +70,7 @@ struct Result {
   std::string path;
   SensorDescription sensor;
   CalibrationReport report;
+  ImuRecording imu;  // kept for --out
 };
 
 // Bias in counts per body axis: accel x, y, z then gyro x, y, z (file rows via the preset).
@@ -116,6 +141,79 @@ void PrintTable(const std::vector<Result>& results) {
   }
 }
 
+const char* const kThetaNames[9] = {"scale x",           "scale y",           "scale z",
+                                    "non-orthogonal xy", "non-orthogonal xz", "non-orthogonal yz",
+                                    "rotation xy",       "rotation xz",       "rotation yz"};
+const char* const kAccelNames[6] = {"bias x [g]",  "bias y [g]",  "bias z [g]",
+                                    "scale x", "scale y", "scale z"};
+
+void PrintDeviceCalibration(const DeviceCalibration& c) {
+  std::printf("device calibration (sensor %s, %zu recordings):\n", c.sensor.c_str(),
+              c.recordings.size());
+  const Eigen::Matrix<double, 9, 1> sigma = c.GyroErrorSigma();
+  std::printf("  %-20s %12s %12s %12s\n", "gyro theta", "value", "sigma", "prior sigma");
+  for (int k = 0; k < 9; ++k) {
+    if (c.gyro_error_prior_sigma[k] <= 0) continue;
+    std::printf("  %-20s %12.6f %12.6f %12.6f%s\n", kThetaNames[k], c.gyro_error_theta[k],
+                sigma[k], c.gyro_error_prior_sigma[k],
+                c.gyro_error_estimated[k] ? "" : "  not observed: set to 0");
+  }
+  for (int k = 0; k < 6; ++k) {
+    if (c.accel_error_prior_sigma[k] <= 0) continue;
+    std::printf("  accel %-14s %12.6f %12.6f %12.6f%s\n", kAccelNames[k], c.accel_error[k],
+                c.accel_error_sigma[k], c.accel_error_prior_sigma[k],
+                c.accel_error_estimated[k] ? "" : "  not observed: set to 0");
+  }
+}
+
+// --out: the joint solve over the loaded recordings, printed and written.
+int WriteDeviceCalibration(const std::vector<Result>& results) {
+  const std::string& sensor = results.front().report.sensor;
+  std::vector<DeviceRecording> recordings;
+  for (const Result& result : results) {
+    if (result.report.sensor != sensor) {
+      return Fail(kTool, result.path + ": sensor '" + result.report.sensor + "', but " +
+                             results.front().path + " is '" + sensor +
+                             "': a device calibration is for the recordings of one device");
+    }
+    DeviceRecording recording;
+    recording.name = result.path;
+    recording.imu = &result.imu;
+    std::string flag_error;
+    if (!EstimatorOptionsFromFlags(sensor, &recording.options, &flag_error,
+                                   result.report.static_period.found)) {
+      return FailOptions(kTool, flag_error);
+    }
+    recordings.push_back(std::move(recording));
+  }
+  DeviceCalibrationOptions options;
+  options.observed_sigma_ratio = FLAGS_observed_sigma_ratio;
+  options.max_num_iterations = FLAGS_calibration_iterations;
+  options.cancelled = InterruptRequested;
+  std::string error;
+  if (!options.IsValid(&error)) return FailOptions(kTool, error);
+  size_t samples = 0;
+  for (const Result& result : results) samples += result.imu.size();
+  std::fprintf(stderr, "%s: joint solve over %zu recordings (%zu samples), sensor %s\n", kTool,
+               results.size(), samples, sensor.c_str());
+  DeviceCalibration calibration;
+  if (!CalibrateDevice(recordings, sensor, options, &calibration, nullptr, &error,
+                       [](int iteration, double cost) {
+                         std::fprintf(stderr, "%s: iteration %3d  cost %.6e\n", kTool, iteration,
+                                      cost);
+                       })) {
+    if (InterruptRequested()) return FailInterrupted(kTool);
+    return Fail(kTool, error);
+  }
+  calibration.tool_version = std::string(kTool) + " " + ORIENTRACK_VERSION;
+  PrintDeviceCalibration(calibration);
+  if (!WriteFileAtomically(FLAGS_out, JsonToText(ToJson(calibration), false) + "\n", &error)) {
+    return Fail(kTool, error);
+  }
+  std::fprintf(stderr, "%s: wrote %s\n", kTool, FLAGS_out.c_str());
+  return 0;
+}
+
 int Run() {
   if (FLAGS_imu.empty()) return FailFlag(kTool, "imu", FLAGS_imu, "required (one or more paths)");
   const std::vector<std::string> paths = SplitCommaList(FLAGS_imu);
@@ -125,6 +223,7 @@ int Run() {
   if (!IsSensorChoice(FLAGS_sensor)) {
     return FailFlag(kTool, "sensor", FLAGS_sensor, std::string("must be ") + kSensorChoices);
   }
+  if (const int status = CheckOutputFileFlag(kTool, "out", FLAGS_out); status != 0) return status;
   StaticDetectorOptions options;
   options.window_s = FLAGS_window_s;
   options.max_gyro_std_rad_s = FLAGS_max_gyro_std_rad_s;
@@ -145,6 +244,7 @@ int Run() {
     if (!LoadImu(path, FLAGS_sensor, options, &imu, &result.report, &error)) {
       return Fail(kTool, error);
     }
+    if (!FLAGS_out.empty()) result.imu = std::move(imu);
     if (!SensorPreset(result.report.sensor, &result.sensor)) {
       return Fail(kTool, path + ": unknown sensor '" + result.report.sensor + "'");
     }
@@ -155,6 +255,10 @@ int Run() {
   } else {
     PrintTable(results);
   }
+  if (!FLAGS_out.empty()) {
+    std::fflush(stdout);
+    if (const int status = WriteDeviceCalibration(results); status != 0) return status;
+  }
   std::fflush(stdout);
   return std::ferror(stdout) ? Fail(kTool, "cannot write to stdout") : 0;
 }
@@ -164,7 +268,8 @@ int Run() {
 
 int main(int argc, char** argv) {
   orientrack::ParseToolFlags(orientrack::kTool,
-                             "calibrate_imu --imu=PATH[,PATH...] [--sensor=auto|ece276a|si|broad]",
+                             "calibrate_imu --imu=PATH[,PATH...] [--sensor=auto|ece276a|si|broad] "
+                             "[--out=device.json]",
                              "calibrate_imu", &argc, &argv);
   return orientrack::RunTool(orientrack::kTool, [] { return orientrack::Run(); });
 }

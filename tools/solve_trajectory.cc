@@ -22,6 +22,7 @@
 
 #include "core/atomic_file.h"
 #include "core/units.h"
+#include "estimator/device_calibration.h"
 #include "estimator/estimator.h"
 #include "estimator/solve_summary.h"
 #include "io/camera_files.h"
@@ -56,6 +57,13 @@ DEFINE_string(format, "quaternion",
               "(t,roll_deg,pitch_deg,yaw_deg) or rotation_matrix "
               "(t,r00..r22, R_world_body row-major).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
+DEFINE_string(calibration, "",
+              "Device calibration JSON (calibrate_imu --out): the device's gyro (and "
+              "accelerometer) errors, applied as --calibration_mode says instead of being "
+              "estimated per recording. Its sensor must be the recording's.");
+DEFINE_string(calibration_mode, "fixed",
+              "With --calibration: fixed (the errors held at the file's values: they leave the "
+              "solve) or prior (a prior with the file's standard deviations).");
 DEFINE_string(cam, "", "Optional camera frames (camN.p, or a folder of PNGs with timestamps.csv): "
                        "the frames join the solve as rotation-only bearing residuals, and the "
                        "camera's mounting and clock offset are estimated with it.");
@@ -116,7 +124,11 @@ std::string RestWords(const StaticPeriod& rest, double bias_prior_sigma_rad_s) {
 // main thread (gflags is not read from the batch's worker threads).
 class OptionsBySensor {
  public:
-  OptionsBySensor() {
+  // calibration: the --calibration file's contents (with its path), or null.
+  explicit OptionsBySensor(const DeviceCalibration* calibration = nullptr,
+                           const std::string& calibration_path = "",
+                           DeviceCalibrationMode mode = DeviceCalibrationMode::kFixed)
+      : calibration_(calibration), calibration_path_(calibration_path), mode_(mode) {
     for (const char* sensor : {"ece276a", "si", "broad", ""}) {
       for (const bool rest_found : {true, false}) {
         Entry entry{sensor, rest_found, EstimatorOptions(), ""};
@@ -142,7 +154,34 @@ class OptionsBySensor {
     return false;  // not reached: the "" entry matches every sensor
   }
 
+  // With --calibration: checks that it is for `sensor` and applies it to *options. False with
+  // *error naming the file and the key otherwise.
+  bool ApplyCalibration(const std::string& sensor, const std::string& imu_path,
+                        EstimatorOptions* options, std::string* error) const {
+    if (calibration_ == nullptr) return true;
+    if (calibration_->sensor != sensor) {
+      *error = calibration_path_ + ": key 'sensor': the calibration is for sensor '" +
+               calibration_->sensor + "', but " + imu_path + " is read as '" + sensor + "'";
+      return false;
+    }
+    ApplyDeviceCalibration(*calibration_, mode_, options);
+    return true;
+  }
+  // The summary's record of the calibration used (null without one).
+  nlohmann::ordered_json CalibrationJson() const {
+    if (calibration_ == nullptr) return nullptr;
+    nlohmann::ordered_json json;
+    json["file"] = calibration_path_;
+    json["mode"] = DeviceCalibrationModeName(mode_);
+    json["sensor"] = calibration_->sensor;
+    json["recordings"] = calibration_->recordings.size();
+    return json;
+  }
+
  private:
+  const DeviceCalibration* calibration_;
+  std::string calibration_path_;
+  DeviceCalibrationMode mode_;
   struct Entry {
     std::string sensor;
     bool rest_found = true;
@@ -184,6 +223,9 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
     *error = *error + " (sensor " + calibration.sensor + ", " + imu_path + ")";
     return kExitBadFlags;
   }
+  if (!options_by_sensor.ApplyCalibration(calibration.sensor, imu_path, &options, error)) {
+    return kExitBadInput;
+  }
   solved->samples = imu.size();
   solved->duration_s = imu.timestamp_s.back() - imu.timestamp_s.front();
   solved->sensor = calibration.sensor;
@@ -224,6 +266,7 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
     const SolveSummary summary = MakeSolveSummary(imu, calibration, result);
     nlohmann::ordered_json json = ToJson(summary);
     if (camera != nullptr) vision::AddToSolveSummary(solved->vision, camera->path, &json);
+    json["device_calibration"] = options_by_sensor.CalibrationJson();
     if (!WriteFileAtomically(outputs.summary_json, JsonToText(json, /*one_line=*/false) + "\n",
                              error)) {
       return kExitBadInput;
@@ -262,7 +305,7 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
   return 0;
 }
 
-int RunOne(TrajectoryCsvFormat format) {
+int RunOne(TrajectoryCsvFormat format, const OptionsBySensor& options_by_sensor) {
   if (FLAGS_out.empty())
     return FailFlag(kTool, "out", "", "is required (or --out_dir for a batch)");
   if (const int status = CheckOutputFileFlag(kTool, "out", FLAGS_out); status != 0) return status;
@@ -298,7 +341,7 @@ int RunOne(TrajectoryCsvFormat format) {
   SolvedRecording solved;
   std::string error;
   const int status =
-      SolveRecording(FLAGS_imu, OptionsBySensor(), outputs, callbacks,
+      SolveRecording(FLAGS_imu, options_by_sensor, outputs, callbacks,
                      FLAGS_cam.empty() ? nullptr : &camera, &solved, &error);
   if (status == kExitInterrupted) return FailInterrupted(kTool);
   if (status != 0) {
@@ -373,7 +416,7 @@ bool ListImuFiles(const std::string& folder, std::vector<std::string>* paths, st
   return true;
 }
 
-int RunBatch(TrajectoryCsvFormat format) {
+int RunBatch(TrajectoryCsvFormat format, const OptionsBySensor& options_by_sensor) {
   if (!FLAGS_out.empty() || !FLAGS_summary.empty()) {
     return FailFlag(kTool, FLAGS_out.empty() ? "summary" : "out",
                     FLAGS_out.empty() ? FLAGS_summary : FLAGS_out,
@@ -414,7 +457,6 @@ int RunBatch(TrajectoryCsvFormat format) {
   if (ec) return Fail(kTool, FLAGS_out_dir + ": cannot create the folder: " + ec.message());
   const std::string dir = FLAGS_out_dir.back() == '/' ? FLAGS_out_dir : FLAGS_out_dir + "/";
 
-  const OptionsBySensor options_by_sensor;
   std::mutex print;
   std::atomic<size_t> next{0};
   std::atomic<int> failures{0};
@@ -486,7 +528,22 @@ int Run() {
   if (!batch && IsFolder(FLAGS_imu)) {  // exit 1, as for any unreadable input file
     return Fail(kTool, FLAGS_imu + ": is a folder (a folder of recordings needs --out_dir)");
   }
-  return batch ? RunBatch(format) : RunOne(format);
+  DeviceCalibrationMode mode;
+  if (!ParseDeviceCalibrationMode(FLAGS_calibration_mode, &mode)) {
+    return FailFlag(kTool, "calibration_mode", FLAGS_calibration_mode, "must be fixed or prior");
+  }
+  DeviceCalibration device;
+  if (!FLAGS_calibration.empty()) {
+    nlohmann::ordered_json json;
+    std::string error;
+    if (!ReadJsonObjectFile(FLAGS_calibration, &json, &error)) return Fail(kTool, error);
+    if (!FromJson(json, &device, &error)) return Fail(kTool, FLAGS_calibration + ": " + error);
+  } else if (!gflags::GetCommandLineFlagInfoOrDie("calibration_mode").is_default) {
+    return FailFlag(kTool, "calibration_mode", FLAGS_calibration_mode, "needs --calibration");
+  }
+  const OptionsBySensor options_by_sensor(FLAGS_calibration.empty() ? nullptr : &device,
+                                          FLAGS_calibration, mode);
+  return batch ? RunBatch(format, options_by_sensor) : RunOne(format, options_by_sensor);
 }
 
 }  // namespace
