@@ -4,7 +4,7 @@
 // recordings of its dataset, and the recording is solved with that calibration (fixed, and as a
 // prior) and scored (eval/metrics EvaluateTrajectory, degrees RMSE). Printed next to the current
 // default (EstimatorOptions::ForSensor: per-log gyro errors with the preset's priors), the gyro
-// errors off, and the in-sample figure (calibrated on all recordings, the scored one included).
+// errors off, the preset as it is, and the in-sample figure (calibrated on all recordings, the scored one included).
 // Then the speed: us/sample on the longest BROAD trial, per-log default against the calibration
 // fixed (the 9 global gyro parameters out of the problem), side by side, median of --repeats.
 //
@@ -86,6 +86,15 @@ EstimatorOptions PresetOptions(const Recording& recording) {
                                      recording.calibration.static_period.found);
 }
 
+// The preset without a device calibration it carries: the gyro errors fitted per log with the
+// preset's priors (the default before presets carried calibrations).
+EstimatorOptions PerLogOptions(const Recording& recording) {
+  EstimatorOptions options = PresetOptions(recording);
+  options.gyro_error_prior_mean.clear();
+  options.gyro_error_prior_sigma.clear();
+  return options;
+}
+
 struct Score {
   double total_deg = 0.0;
   double inclination_deg = 0.0;
@@ -148,14 +157,17 @@ int Run() {
 
   for (const auto& [dataset, rows] : by_dataset) {
     // Columns: settings scored on every recording of the dataset.
-    std::vector<std::string> names = {"default", "gyro_off"};
-    std::vector<std::vector<Score>> scores(2, std::vector<Score>(recordings.size()));
+    // preset: EstimatorOptions::ForSensor as it is (for ece276a its carried calibration, fitted
+    // on these recordings: an in-sample figure).
+    std::vector<std::string> names = {"per_log", "gyro_off", "preset"};
+    std::vector<std::vector<Score>> scores(3, std::vector<Score>(recordings.size()));
     for (size_t r : rows) {
-      EstimatorOptions off = PresetOptions(recordings[r]);
+      EstimatorOptions off = PerLogOptions(recordings[r]);
       off.gyro_scale_prior_sigma = off.gyro_misalignment_prior_sigma_rad =
           off.gyro_rotation_prior_sigma_rad = 0.0;
-      if (!Solve(recordings[r], PresetOptions(recordings[r]), &scores[0][r], &error) ||
-          !Solve(recordings[r], off, &scores[1][r], &error)) {
+      if (!Solve(recordings[r], PerLogOptions(recordings[r]), &scores[0][r], &error) ||
+          !Solve(recordings[r], off, &scores[1][r], &error) ||
+          !Solve(recordings[r], PresetOptions(recordings[r]), &scores[2][r], &error)) {
         return Fail(kTool, error);
       }
     }
@@ -236,7 +248,7 @@ int Run() {
   }
   DeviceCalibration fold;
   if (!Calibrate(recordings, others, -1.0, &fold, &error)) return Fail(kTool, error);
-  const EstimatorOptions per_log = PresetOptions(*longest);
+  const EstimatorOptions per_log = PerLogOptions(*longest);
   EstimatorOptions fixed = per_log;
   ApplyDeviceCalibration(fold, DeviceCalibrationMode::kFixed, &fixed);
   int per_log_iterations = 0, fixed_iterations = 0;

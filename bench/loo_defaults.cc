@@ -264,7 +264,17 @@ int Run() {
     for (size_t c = 0; c < candidates.size(); ++c) {
       EstimatorOptions options = EstimatorOptions::ForSensor(
           recording.calibration.sensor, recording.calibration.static_period.found);
-      for (const auto& [field, value] : candidates[c].settings) options.*field = value;
+      for (const auto& [field, value] : candidates[c].settings) {
+        options.*field = value;
+        if (field == &EstimatorOptions::gyro_scale_prior_sigma ||
+            field == &EstimatorOptions::gyro_misalignment_prior_sigma_rad ||
+            field == &EstimatorOptions::gyro_rotation_prior_sigma_rad) {
+          // A gyro prior: the per-log model in place of the preset's device calibration (as
+          // MakeEstimatorOptions does for the flags).
+          options.gyro_error_prior_mean.clear();
+          options.gyro_error_prior_sigma.clear();
+        }
+      }
       if (!options.IsValid(&error)) return FailFlag(kTool, "candidates", candidates[c].name, error);
       ImuRecording shifted;
       const ImuRecording* imu = &recording.imu;

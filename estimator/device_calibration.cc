@@ -220,7 +220,17 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
       return false;
     }
   }
-  const EstimatorOptions& shared_options = recordings.front().options;
+  // The device's errors are fitted from their group priors, centred at zero: a calibration the
+  // options carry (a preset's, or one applied) is what is being re-estimated, not a prior.
+  std::vector<EstimatorOptions> fit_options;
+  for (const DeviceRecording& recording : recordings) {
+    fit_options.push_back(recording.options);
+    fit_options.back().gyro_error_prior_mean.clear();
+    fit_options.back().gyro_error_prior_sigma.clear();
+    fit_options.back().accel_error_prior_mean.clear();
+    fit_options.back().accel_error_prior_sigma.clear();
+  }
+  const EstimatorOptions& shared_options = fit_options.front();
   const bool velocity_model = shared_options.accel_model == AccelModel::kVelocity;
 
   // Stable addresses: the problems point into the prepared recordings.
@@ -228,16 +238,17 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
   ceres::Problem problem(detail::EstimatorProblemOptions());
   detail::SensorErrorBlocks shared(shared_options, /*report_cost=*/false, velocity_model, &problem);
   std::vector<std::unique_ptr<detail::TrajectoryProblem>> problems;
-  for (const DeviceRecording& recording : recordings) {
+  for (size_t r = 0; r < recordings.size(); ++r) {
+    const DeviceRecording& recording = recordings[r];
     prepared.push_back(std::make_unique<detail::PreparedImu>());
     detail::PreparedImu& p = *prepared.back();
-    detail::Prepare(*recording.imu, recording.options, &p);
+    detail::Prepare(*recording.imu, fit_options[r], &p);
     if (p.nodes.size() < 2) {
       *error = recording.name + ": too short for a trajectory (fewer than two nodes)";
       return false;
     }
     problems.push_back(std::make_unique<detail::TrajectoryProblem>(
-        recording.options, p.nodes, p.rests, *p.data, p.num_knots,
+        fit_options[r], p.nodes, p.rests, *p.data, p.num_knots,
         detail::InitialNodes(p.nodes, /*use_accelerometer=*/true), /*use_manifold=*/true, &problem,
         &shared));
   }

@@ -73,7 +73,9 @@ struct DeviceCalibrationOptions {
 };
 
 // One recording of the device with the options it is solved with (EstimatorOptions::ForSensor
-// for its sensor and rest). The shared blocks' priors come from the first recording's options.
+// for its sensor and rest). The shared blocks' priors come from the first recording's options:
+// its group sigmas (gyro_scale_prior_sigma, ...) with mean zero; a calibration the options carry
+// (gyro_error_prior_mean / _sigma, accel_error_prior_mean / _sigma) is ignored, re-estimated.
 struct DeviceRecording {
   std::string name;  // its path, recorded in DeviceCalibration::recordings
   const ImuRecording* imu = nullptr;

@@ -74,8 +74,21 @@ bool ParseCostModel(const std::string& name, CostModel* model) {
 EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, bool rest_found) {
   EstimatorOptions options;
   if (sensor_name == "ece276a") {
+    // The priors of a per-log or device fit of the course board's gyro errors.
     options.gyro_scale_prior_sigma = 0.05;
     options.gyro_misalignment_prior_sigma_rad = 0.05;
+    // The board's device calibration, held fixed (no per-log gyro errors): calibrate_imu
+    // --imu=imuRaw1.p,...,imuRaw9.p --out (data/ece276a_device_calibration.json; sigmas 0.003
+    // 0.004 0.013 0.006 0.005 0.006). By leave-one-recording-out over ECE 1-9
+    // (bench/device_calibration_loo: calibrated on the other eight, solved fixed) total /
+    // inclination 2.604 / 1.210 deg against 3.704 / 1.302 with the per-log fit (worst imuRaw4
+    // 9.11 against 10.30); no recording worse.
+    options.gyro_error_prior_mean = {0.08142488403142488,   0.04817201124777236,
+                                     -0.04587167916603147,  0.013588428980879171,
+                                     -0.0029771567407858995, -0.008323426241507033,
+                                     0.0,                   0.0,
+                                     0.0};
+    options.gyro_error_prior_sigma.assign(9, 0.0);
   }
   if (!rest_found) options.bias_prior_sigma_rad_s = options.no_rest_bias_prior_sigma_rad_s;
   return options;
@@ -345,6 +358,12 @@ bool MakeEstimatorOptions(const std::string& sensor_name, bool rest_found,
       continue;
     }
     if (name == "cost_model") cost_model_given = true;
+    if (name == "gyro_scale_prior_sigma" || name == "gyro_misalignment_prior_sigma_rad" ||
+        name == "gyro_rotation_prior_sigma_rad") {
+      // A gyro prior given: the per-log model, in place of the preset's device calibration.
+      result.gyro_error_prior_mean.clear();
+      result.gyro_error_prior_sigma.clear();
+    }
     if (!SetField(*field, value, &result, error)) return false;
   }
   if (!rest_found) result.bias_prior_sigma_rad_s = result.no_rest_bias_prior_sigma_rad_s;

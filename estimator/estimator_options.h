@@ -186,7 +186,11 @@ struct EstimatorOptions {
   double pgd_step = 0.001;                // Default 0.001 (per unit gradient).
 
   // The defaults for a sensor preset (core/calibration.h): one set per sensor type, each chosen on
-  // a few recordings of that type. "ece276a" (chosen on recordings 1-3): gyro_scale_prior_sigma and
+  // a few recordings of that type. "ece276a": the board's device calibration held fixed
+  // (gyro_error_prior_mean; gyro_error_prior_sigma all 0): by leave-one-recording-out over ECE
+  // 1-9 (bench/device_calibration_loo) 2.604 / 1.210 deg against 3.704 / 1.302 for the per-log
+  // fit it replaced. That fit is what its priors give when one is set (MakeEstimatorOptions then
+  // drops the preset's calibration; chosen on recordings 1-3): gyro_scale_prior_sigma and
   // gyro_misalignment_prior_sigma_rad 0.05 (the course board's gyro is far from its datasheet),
   // gyro rotation not estimated: by leave-one-recording-out on ECE recordings 1-9 the best
   // candidate in all 9 folds, 3.814 / 1.451 deg (scale 0.01 alone 4.661 / 1.687, nothing 5.763 /

@@ -365,6 +365,34 @@ check_fails stitch_panorama 2 multiband_num_bands -- --cam="$cam_ok" --trajector
 check_fails stitch_panorama 2 no_such_flag -- --cam="$cam_ok" --trajectory="$traj_ok" --out="$out/p.png" --no_such_flag
 check_fails stitch_panorama 2 cam -- --trajectory="$traj_ok" --out="$out/p.png"
 
+# Bad device calibration files (solve_trajectory --calibration): exit 1, one line naming the
+# file and the key, nothing written.
+calibration_ok=$source_dir/data/ece276a_device_calibration.json
+grep -v '"gyro_error_theta"' "$calibration_ok" >"$work/cal_missing_field.json"
+sed 's/"sensor": "ece276a"/"sensor": 5/' "$calibration_ok" >"$work/cal_wrong_type.json"
+sed 's/"gyro_error_theta": \[[^,]*,/"gyro_error_theta": [null,/' "$calibration_ok" >"$work/cal_nan.json"
+sed 's/"sensor": "ece276a"/"sensor": "broad"/' "$calibration_ok" >"$work/cal_wrong_sensor.json"
+printf '{"format": "orientrack device calibration", "format_version": 1,' >"$work/cal_truncated.json"
+for f in cal_missing_field.json cal_wrong_type.json cal_nan.json cal_wrong_sensor.json \
+  cal_truncated.json no_such_calibration.json; do
+  check_fails solve_trajectory 1 "$f" -- --imu="$imu_ok" --out="$out/t.csv" \
+    --calibration="$work/$f" --quiet
+done
+check_fails solve_trajectory 1 "gyro_error_theta" -- --imu="$imu_ok" --out="$out/t.csv" \
+  --calibration="$work/cal_missing_field.json" --quiet
+check_fails solve_trajectory 1 "key 'sensor'" -- --imu="$imu_ok" --out="$out/t.csv" \
+  --calibration="$work/cal_wrong_sensor.json" --quiet
+check_fails solve_trajectory 2 calibration_mode -- --imu="$imu_ok" --out="$out/t.csv" \
+  --calibration="$calibration_ok" --calibration_mode=nope
+check_fails solve_trajectory 2 calibration_mode -- --imu="$imu_ok" --out="$out/t.csv" \
+  --calibration_mode=prior
+check_fails calibrate_imu 2 out -- --imu="$imu_ok" --out="$work/no_such_dir/device.json"
+check_accepts solve_trajectory '"device_calibration": \{[[:space:]]*"file": "[^"]*ece276a_device_calibration.json",[[:space:]]*"mode": "prior"' \
+  ece276a_device_calibration.json -- --imu="$imu_ok" --out="$out/traj.csv" \
+  --summary="$out/summary.json" --calibration="$calibration_ok" --calibration_mode=prior --quiet
+check_accepts calibrate_imu '"format": "orientrack device calibration"' imuRaw1.p -- \
+  --imu="$imu_ok,$imu_ok" --out="$out/device.json"
+
 # Accepted: duplicate timestamps are dropped and counted; invalid VICON samples are skipped and
 # counted.
 check_accepts calibrate_imu 'duplicates dropped: 2\)' imu_duplicates.csv -- \
