@@ -266,7 +266,8 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
     const SolveSummary summary = MakeSolveSummary(imu, calibration, result);
     nlohmann::ordered_json json = ToJson(summary);
     if (camera != nullptr) vision::AddToSolveSummary(solved->vision, camera->path, &json);
-    json["device_calibration"] = options_by_sensor.CalibrationJson();
+    const nlohmann::ordered_json device = options_by_sensor.CalibrationJson();
+    if (!device.is_null()) json["device_calibration"] = device;
     if (!WriteFileAtomically(outputs.summary_json, JsonToText(json, /*one_line=*/false) + "\n",
                              error)) {
       return kExitBadInput;
