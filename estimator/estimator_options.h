@@ -117,6 +117,19 @@ struct EstimatorOptions {
   double accel_bias_prior_sigma_g = 0.0;
   double accel_scale_prior_sigma = 0.0;
 
+  // The device's sensor errors known beforehand, as a device calibration gives them
+  // (ApplyDeviceCalibration, estimator/device_calibration.h). Prior means of the gyro error
+  // parameters theta (9 entries, GyroErrorBasis order) and of the accelerometer errors (6:
+  // biases x, y, z [g], then scale-factor errors x, y, z [1]); empty = zero.
+  std::vector<double> gyro_error_prior_mean;
+  std::vector<double> accel_error_prior_mean;
+  // Per-entry prior sigmas (same layouts) replacing the group sigmas above; 0 = held at its mean.
+  // Empty = the group sigmas. Every entry 0: the block is constant and leaves the solve (a fixed
+  // device calibration: the linear solver no longer carries the 9 global gyro parameters).
+  // Not among EstimatorOptionFields (they are not scalars).
+  std::vector<double> gyro_error_prior_sigma;
+  std::vector<double> accel_error_prior_sigma;
+
   // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
   // when the body does not turn), which makes the vertical bias observable.
   bool use_rest_periods = true;
@@ -173,7 +186,11 @@ struct EstimatorOptions {
   double pgd_step = 0.001;                // Default 0.001 (per unit gradient).
 
   // The defaults for a sensor preset (core/calibration.h): one set per sensor type, each chosen on
-  // a few recordings of that type. "ece276a" (chosen on recordings 1-3): gyro_scale_prior_sigma and
+  // a few recordings of that type. "ece276a": the board's device calibration held fixed
+  // (gyro_error_prior_mean; gyro_error_prior_sigma all 0): by leave-one-recording-out over ECE
+  // 1-9 (bench/device_calibration_loo) 2.604 / 1.210 deg against 3.704 / 1.302 for the per-log
+  // fit it replaced. That fit is what its priors give when one is set (MakeEstimatorOptions then
+  // drops the preset's calibration; chosen on recordings 1-3): gyro_scale_prior_sigma and
   // gyro_misalignment_prior_sigma_rad 0.05 (the course board's gyro is far from its datasheet),
   // gyro rotation not estimated: by leave-one-recording-out on ECE recordings 1-9 the best
   // candidate in all 9 folds, 3.814 / 1.451 deg (scale 0.01 alone 4.661 / 1.687, nothing 5.763 /
