@@ -139,44 +139,11 @@ bool ParseCandidates(const std::string& text, std::vector<Candidate>* candidates
   return true;
 }
 
-struct Recording {
-  std::string dataset;
-  std::string name;
-  ImuRecording imu;
-  CalibrationReport calibration;
-  GroundTruth truth;
-};
+using Recording = BenchRecording;
 
 bool LoadRecordings(std::vector<Recording>* recordings, std::string* error) {
-  for (const std::string& dataset : SplitCommaList(FLAGS_datasets)) {
-    std::vector<std::pair<std::string, std::pair<std::string, std::string>>> files;
-    if (dataset == "ece") {
-      for (const std::string& n : SplitCommaList(FLAGS_ece_recordings)) {
-        files.push_back({"imuRaw" + n,
-                         {FLAGS_data_dir + "/ece276a/imuRaw" + n + ".p",
-                          FLAGS_data_dir + "/ece276a/viconRot" + n + ".p"}});
-      }
-    } else if (dataset == "broad") {
-      for (const std::string& path : ListBroadTrials(FLAGS_data_dir)) {
-        files.push_back({std::filesystem::path(path).stem().string(), {path, path}});
-      }
-    } else {
-      *error = "--datasets: unknown dataset '" + dataset + "' (ece or broad)";
-      return false;
-    }
-    for (const auto& [name, paths] : files) {
-      Recording recording;
-      recording.dataset = dataset;
-      recording.name = name;
-      if (!LoadImu(paths.first, "auto", StaticDetectorOptions(), &recording.imu,
-                   &recording.calibration, error) ||
-          !LoadGroundTruth(paths.second, &recording.truth, error)) {
-        return false;
-      }
-      recordings->push_back(std::move(recording));
-    }
-  }
-  return true;
+  return LoadBenchRecordings(FLAGS_data_dir, FLAGS_datasets, FLAGS_ece_recordings, recordings,
+                             error);
 }
 
 struct Score {

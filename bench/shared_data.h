@@ -1,4 +1,4 @@
-// What the benches share: where the shared recordings are and how to list them.
+// What the benches share: where the shared recordings are, how to list and load them.
 #ifndef ORIENTRACK_BENCH_SHARED_DATA_H_
 #define ORIENTRACK_BENCH_SHARED_DATA_H_
 
@@ -6,7 +6,13 @@
 #include <filesystem>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
+
+#include "core/calibration.h"
+#include "core/recordings.h"
+#include "io/load.h"
+#include "tools/cli.h"
 
 namespace orientrack {
 
@@ -19,6 +25,53 @@ inline std::vector<std::string> ListBroadTrials(const std::string& data_dir) {
   }
   std::sort(trials.begin(), trials.end());
   return trials;
+}
+
+// A shared recording with its ground truth, loaded as the tools load it (sensor "auto").
+struct BenchRecording {
+  std::string dataset;  // "ece" or "broad"
+  std::string name;     // imuRawN, or the BROAD trial's file stem
+  std::string path;     // the IMU file
+  ImuRecording imu;
+  CalibrationReport calibration;
+  GroundTruth truth;
+};
+
+// datasets: comma list of "ece" (ece276a/imuRawN.p with viconRotN.p for N in ece_recordings, a
+// comma list) and "broad" (every trial of broad/, ground truth in the same file).
+inline bool LoadBenchRecordings(const std::string& data_dir, const std::string& datasets,
+                                const std::string& ece_recordings,
+                                std::vector<BenchRecording>* recordings, std::string* error) {
+  for (const std::string& dataset : SplitCommaList(datasets)) {
+    std::vector<std::pair<std::string, std::pair<std::string, std::string>>> files;
+    if (dataset == "ece") {
+      for (const std::string& n : SplitCommaList(ece_recordings)) {
+        files.push_back({"imuRaw" + n,
+                         {data_dir + "/ece276a/imuRaw" + n + ".p",
+                          data_dir + "/ece276a/viconRot" + n + ".p"}});
+      }
+    } else if (dataset == "broad") {
+      for (const std::string& path : ListBroadTrials(data_dir)) {
+        files.push_back({std::filesystem::path(path).stem().string(), {path, path}});
+      }
+    } else {
+      *error = "--datasets: unknown dataset '" + dataset + "' (ece or broad)";
+      return false;
+    }
+    for (const auto& [name, paths] : files) {
+      BenchRecording recording;
+      recording.dataset = dataset;
+      recording.name = name;
+      recording.path = paths.first;
+      if (!LoadImu(paths.first, "auto", StaticDetectorOptions(), &recording.imu,
+                   &recording.calibration, error) ||
+          !LoadGroundTruth(paths.second, &recording.truth, error)) {
+        return false;
+      }
+      recordings->push_back(std::move(recording));
+    }
+  }
+  return true;
 }
 
 }  // namespace orientrack
