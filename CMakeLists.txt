@@ -51,7 +51,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 # Warnings for project code only (third-party headers are included as SYSTEM by their targets).
-set(ORIENTRACK_WARNINGS -Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor)
+set(ORIENTRACK_WARNINGS -Wall -Wextra -Wpedantic -Wnon-virtual-dtor)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND ORIENTRACK_WARNINGS -Wshadow=local)  # GCC's; clang (the fuzz build) has no =local
+endif()
 
 # Where the shared real recordings live (tests and benches read them in place).
 set(ORIENTRACK_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
