@@ -139,9 +139,10 @@ nlohmann::ordered_json FlagsJson(const std::array<bool, kSize>& flags) {
   return array;
 }
 
-// Sigmas >= 0, and entries not estimated zero (with zero sigma).
-template <int kSize>
-bool CheckEntries(const std::string& what, const Eigen::Matrix<double, kSize, 1>& value,
+// Sigmas >= 0, and entries not estimated zero (with zero sigma). value_key(k): "key 'name':
+// element i" for entry k of `value` (a vector may be stored under two keys).
+template <int kSize, typename ValueKey>
+bool CheckEntries(ValueKey value_key, const Eigen::Matrix<double, kSize, 1>& value,
                   const std::array<bool, kSize>& estimated,
                   const std::vector<std::pair<std::string, Eigen::Matrix<double, kSize, 1>>>&
                       sigmas,
@@ -156,8 +157,7 @@ bool CheckEntries(const std::string& what, const Eigen::Matrix<double, kSize, 1>
   }
   for (int k = 0; k < kSize; ++k) {
     if (!estimated[k] && value[k] != 0.0) {
-      *error = "key '" + what + "': element " + std::to_string(k) +
-               ": must be 0 where not estimated";
+      *error = value_key(k) + ": must be 0 where not estimated";
       return false;
     }
   }
@@ -528,21 +528,20 @@ bool FromJson(const nlohmann::ordered_json& json, DeviceCalibration* calibration
       }
     }
   }
-  if (!CheckEntries<9>("gyro_error_theta", c.gyro_error_theta, c.gyro_error_estimated,
+  auto element = [](const char* key, int k) {
+    return "key '" + std::string(key) + "': element " + std::to_string(k);
+  };
+  if (!CheckEntries<9>([&](int k) { return element("gyro_error_theta", k); },
+                       c.gyro_error_theta, c.gyro_error_estimated,
                        {{"gyro_error_prior_sigma", c.gyro_error_prior_sigma}}, error) ||
-      !CheckEntries<6>("accel_bias_g", c.accel_error, c.accel_error_estimated,
-                       {{"accel_error_prior_sigma", c.accel_error_prior_sigma},
-                        {"accel_error_sigma", c.accel_error_sigma}},
-                       error)) {
-    // The accelerometer vector is read from two keys: name the one that holds the entry.
-    const std::string prefix = "key 'accel_bias_g': element ";
-    if (error->rfind(prefix, 0) == 0) {
-      const int k = std::stoi(error->substr(prefix.size()));
-      if (k >= 3) {
-        *error = "key 'accel_scale_error': element " + std::to_string(k - 3) +
-                 error->substr(error->find(':', prefix.size()));
-      }
-    }
+      !CheckEntries<6>(
+          [&](int k) {
+            return k < 3 ? element("accel_bias_g", k) : element("accel_scale_error", k - 3);
+          },
+          c.accel_error, c.accel_error_estimated,
+          {{"accel_error_prior_sigma", c.accel_error_prior_sigma},
+           {"accel_error_sigma", c.accel_error_sigma}},
+          error)) {
     return false;
   }
   *calibration = std::move(c);
