@@ -76,6 +76,9 @@ DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames betwee
 DEFINE_string(dump_dir, "",
               "optional folder: frames_<rec>.csv with each frame's camera error (IMU-only, "
               "vision, after each one's world alignment) and the true angular rate");
+DEFINE_bool(initialise_from_pairs, true,
+            "VisualInertialOptions::initialise_from_pairs (false: the joint solve starts from "
+            "the IMU-only trajectory)");
 
 namespace orientrack {
 namespace {
@@ -385,6 +388,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   if (!EstimateTrajectory(imu, options, &imu_only, error)) return false;
   vision::VisualInertialOptions vio;
   vio.front_end.num_threads = FLAGS_num_threads;
+  vio.initialise_from_pairs = FLAGS_initialise_from_pairs;
   EstimatorResult joint;
   CameraSolution solution;
   const auto wall_start = std::chrono::steady_clock::now();
@@ -642,10 +646,11 @@ int Run() {
           : SplitCommaList(FLAGS_recordings);
   std::printf(
       "vision_bench: rig R_body_camera (%.2f, %.2f, %.2f) deg (%.2f deg), offset %+.1f ms, "
-      "exposure %.1f ms, noise %.2f levels, %.1f Hz; default VisualInertialOptions\n",
+      "exposure %.1f ms, noise %.2f levels, %.1f Hz; default VisualInertialOptions%s\n",
       render.camera_rotation_deg.x(), render.camera_rotation_deg.y(),
       render.camera_rotation_deg.z(), render.camera_rotation_deg.norm(), 1e3 * render.time_offset_s,
-      1e3 * render.exposure_s, render.noise_std, render.rate_hz);
+      1e3 * render.exposure_s, render.noise_std, render.rate_hz,
+      FLAGS_initialise_from_pairs ? "" : " but initialise_from_pairs off");
   const stitch::PanoramaGeometry geometry(stitch::PanoramaProjection::kEquirectangular,
                                           FLAGS_width_px, 0);
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {

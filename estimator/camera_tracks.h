@@ -42,6 +42,9 @@ struct CameraRigOptions {
   double camera_rotation_sigma_rad = 0.1;
   // Sigma of the time offset's prior (mean 0) [s], > 0. Default 0.1 s.
   double time_offset_sigma_s = 0.1;
+  // Where the first solve starts the time offset [s], finite (e.g. SearchTimeOffset's answer);
+  // the prior's mean stays 0. Default 0.
+  double initial_time_offset_s = 0.0;
   // Cauchy loss scale in bearing sigmas: an observation this far off weighs half. Default 3.
   double robust_loss_sigmas = 3.0;
   // Between solves, observations further off than this many sigmas are dropped (outliers the
@@ -59,6 +62,11 @@ struct CameraRigOptions {
   // units): they start near the solution, where the first solve's radius (1e8, nearly Gauss-
   // Newton) has its steps rejected several times in a row. Default 1e4.
   double refine_initial_trust_region_radius = 1e4;
+  // The start handed in (the body trajectory, initial_time_offset_s) is already near the solution
+  // (vision::SolveVisualInertial's rotation averaging): the first solve, too, starts with the
+  // refine radius. Measured (vision_bench, course recordings 1, 2, 7, 8): joint solve 8.3, 6.0,
+  // 4.9, 4.2 s -> 2.8, 1.8, 2.3, 3.3 s, camera errors unchanged. Default false.
+  bool start_near_solution = false;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 

@@ -142,8 +142,8 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
     solver_options.linear_solver_ordering = landmark_ordering;
   }
   solver_options.max_num_iterations = options.max_num_iterations;
-  solver_options.initial_trust_region_radius = options.initial_trust_region_radius;
   solver_options.max_trust_region_radius = std::max(1e16, options.initial_trust_region_radius);
+  solver_options.initial_trust_region_radius = options.initial_trust_region_radius;
   solver_options.function_tolerance = options.function_tolerance;
   solver_options.gradient_tolerance = 1e-12;
   solver_options.parameter_tolerance = 1e-10;
@@ -375,6 +375,9 @@ bool CameraRigOptions::IsValid(std::string* error) const {
   if (!(time_offset_sigma_s > 0) || !std::isfinite(time_offset_sigma_s)) {
     return fail("time_offset_sigma_s", time_offset_sigma_s, "must be > 0");
   }
+  if (!std::isfinite(initial_time_offset_s)) {
+    return fail("initial_time_offset_s", initial_time_offset_s, "must be finite");
+  }
   if (!(robust_loss_sigmas > 0) || !std::isfinite(robust_loss_sigmas)) {
     return fail("robust_loss_sigmas", robust_loss_sigmas, "must be > 0");
   }
@@ -444,6 +447,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
   CameraState state;
   Eigen::Map<Eigen::Quaterniond>(state.q_body_camera.data()) =
       Exp<double>(rig.camera_rotation_prior_rad);
+  state.time_offset_s = rig.initial_time_offset_s;
   state.landmarks.assign(tracks.num_tracks, {0.0, 0.0, 0.0});
   state.observation_active.assign(tracks.observations.size(), 1);
 
@@ -541,7 +545,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     round_result.iteration_costs.push_back(problem.Cost());
     if (round == 0) result->initial_cost = round_result.iteration_costs.front();
     EstimatorOptions round_options = options;
-    if (round > 0) {
+    if (round > 0 || rig.start_near_solution) {
       round_options.initial_trust_region_radius =
           std::min(options.initial_trust_region_radius, rig.refine_initial_trust_region_radius);
     }
@@ -568,7 +572,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     // Converged when this solve moved the time offset little from where its anchors were made;
     // at least two solves, so that outliers are dropped once.
     const double anchored_offset_s = camera->time_offset_history_s.empty()
-                                         ? 0.0
+                                         ? rig.initial_time_offset_s
                                          : camera->time_offset_history_s.back();
     camera->time_offset_history_s.push_back(state.time_offset_s);
     const bool last_round =

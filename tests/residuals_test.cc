@@ -16,6 +16,7 @@
 #include "residuals/gyro_integration_cost.h"
 #include "residuals/gyro_integration_residual.h"
 #include "residuals/heading_gauge_residual.h"
+#include "residuals/relative_rotation_residual.h"
 #include "residuals/rotation_prior_residual.h"
 #include "residuals/velocity_cost.h"
 #include "residuals/velocity_residual.h"
@@ -393,6 +394,28 @@ TEST(RotationPriorResidual, ZeroAtThePriorAndJacobianMatchesNumericDiff) {
   ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
   EXPECT_NEAR(residual.x(), 0.1, 1e-9);
   ExpectJacobiansMatchNumericDiff(*cost, {q.coeffs().data()}, {true});
+}
+
+TEST(RelativeRotationResidual, ZeroForTheMeasuredTurnAndJacobianMatchesNumericDiff) {
+  const Eigen::Quaterniond q_a_b = Rotation(0.3, -0.1, 0.2);
+  const std::unique_ptr<ceres::CostFunction> cost(RelativeRotationResidual::Create(q_a_b, 100.0));
+  Eigen::Quaterniond q_a = Rotation(0.5, 1.0, -2.0);
+  Eigen::Quaterniond q_b = q_a * q_a_b;
+  double* parameters[] = {q_a.coeffs().data(), q_b.coeffs().data()};
+  Eigen::Vector3d residual;
+  ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
+  EXPECT_LT(residual.norm(), 1e-12);
+  // A turn of 0.01 rad about b's z beyond the measured one reads as 0.01 / sigma on z; the double
+  // cover does not change it.
+  q_b = q_a * q_a_b * Rotation(0.0, 0.0, 0.01);
+  ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
+  EXPECT_NEAR(residual.z(), 1.0, 1e-9);
+  EXPECT_NEAR(residual.head<2>().norm(), 0.0, 1e-9);
+  q_b.coeffs() = -q_b.coeffs();
+  ASSERT_TRUE(cost->Evaluate(parameters, residual.data(), nullptr));
+  EXPECT_NEAR(residual.z(), 1.0, 1e-9);
+  ExpectJacobiansMatchNumericDiff(*cost, {q_a.coeffs().data(), q_b.coeffs().data()},
+                                  {true, true});
 }
 
 }  // namespace

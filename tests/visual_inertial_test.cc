@@ -177,6 +177,9 @@ TEST(SolveVisualInertial, RecoversRigTimeOffsetAndBeatsImuOnlyOnViconMotion) {
   }
   const double offset_s = solutions[1].time_offset_s - solutions[0].time_offset_s;
   EXPECT_NEAR(offset_s, kRig.time_offset_s, kTimeOffsetToleranceS);
+  // The search on the pairs' turn angles, before the joint solve, already lands near it.
+  const double searched_s = reports[1].time_offset_search_s - reports[0].time_offset_search_s;
+  EXPECT_NEAR(searched_s, kRig.time_offset_s, 2.0 * kTimeOffsetToleranceS);
   const Eigen::Quaterniond q_rig =
       solutions[0].q_body_camera.conjugate() * solutions[1].q_body_camera;
   const double rig_error_deg =
@@ -190,10 +193,10 @@ TEST(SolveVisualInertial, RecoversRigTimeOffsetAndBeatsImuOnlyOnViconMotion) {
   // The figures, for whoever reads the log.
   std::printf(
       "VICON vs IMU: rotation %.3f deg, clock %.1f ms. Rig: rotation error %.3f deg, "
-      "offset %.1f ms (true %.1f). Camera RMS after one world rotation: vision %.3f deg, "
+      "offset %.1f ms (searched %.1f, true %.1f). Camera RMS after one world rotation: vision %.3f deg, "
       "IMU-only %.3f deg; %d frames, %d pairs\n",
       Log<double>(solutions[0].q_body_camera).norm() / kDegToRad, 1e3 * solutions[0].time_offset_s,
-      rig_error_deg, 1e3 * offset_s, 1e3 * kRig.time_offset_s, vision_rms_deg, imu_rms_deg,
+      rig_error_deg, 1e3 * offset_s, 1e3 * searched_s, 1e3 * kRig.time_offset_s, vision_rms_deg, imu_rms_deg,
       reports[1].frames_used, reports[1].frame_pairs);
 }
 

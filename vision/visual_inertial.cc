@@ -9,6 +9,8 @@
 
 #include "core/quaternion.h"
 #include "core/units.h"
+#include "estimator/rotation_averaging.h"
+#include "estimator/time_offset_search.h"
 #include "vision/feature_tracks.h"
 
 namespace orientrack::vision {
@@ -85,6 +87,116 @@ std::vector<int> PriorSegments(const std::vector<double>& frame_timestamp_s,
   return segment;
 }
 
+// The gyro's turn between consecutive frames joins the rotation averaging with this sigma per
+// axis: a floor plus a fraction of the turn (the gyro's scale errors, and the unknown camera time
+// offset, which moves both ends of the interval) [rad, 1].
+constexpr double kGyroTurnSigmaFloorRad = 2e-3;
+constexpr double kGyroTurnSigmaFraction = 0.05;
+
+// Frame pairs and the gyro's turns between consecutive frames of one prior segment, as relative
+// rotations between the frames' camera orientations. A pair's sigma: its RANSAC RMS over the
+// square root of its inliers, at least a tenth of a feature sigma.
+std::vector<RelativeRotation> FrameRelativeRotations(const FeatureTracks& tracks,
+                                                     const QuaternionVector& q_world_camera_prior,
+                                                     const std::vector<int>& prior_segment,
+                                                     double bearing_sigma_rad) {
+  std::vector<RelativeRotation> relative;
+  for (const VerifiedPair& pair : tracks.pairs) {
+    RelativeRotation r;
+    r.a = pair.frame_a;
+    r.b = pair.frame_b;
+    r.q_a_b = Eigen::Quaterniond(pair.R_a_b).normalized();
+    r.sigma_rad = std::max(pair.rms_error_rad / std::sqrt(std::max(pair.inliers, 1)),
+                           0.1 * bearing_sigma_rad);
+    r.robust = true;
+    relative.push_back(r);
+  }
+  for (size_t j = 0; j + 1 < q_world_camera_prior.size(); ++j) {
+    if (!prior_segment.empty() && prior_segment[j] != prior_segment[j + 1]) continue;
+    RelativeRotation r;
+    r.a = static_cast<int>(j);
+    r.b = static_cast<int>(j + 1);
+    r.q_a_b = (q_world_camera_prior[j].conjugate() * q_world_camera_prior[j + 1]).normalized();
+    r.sigma_rad = kGyroTurnSigmaFloorRad + kGyroTurnSigmaFraction * Log<double>(r.q_a_b).norm();
+    r.robust = false;
+    relative.push_back(r);
+  }
+  return relative;
+}
+
+// `body` turned onto new frame orientations: each frame's correction C_j = q_new_j q_prior_j^-1
+// (world frame) at its timestamp, slerped between frames, held before the first and after the
+// last.
+Trajectory TurnOntoFrames(const Trajectory& body, const std::vector<double>& frame_timestamp_s,
+                          const QuaternionVector& q_prior, const QuaternionVector& q_new) {
+  QuaternionVector correction(q_prior.size());
+  for (size_t j = 0; j < q_prior.size(); ++j) {
+    correction[j] = (q_new[j] * q_prior[j].conjugate()).normalized();
+  }
+  Trajectory turned = body;
+  size_t j = 0;
+  for (size_t i = 0; i < body.size(); ++i) {
+    const double t = body.timestamp_s[i];
+    while (j + 1 < frame_timestamp_s.size() && frame_timestamp_s[j + 1] <= t) ++j;
+    Eigen::Quaterniond c = correction[j];
+    if (t > frame_timestamp_s[j] && j + 1 < frame_timestamp_s.size()) {
+      const double f = (t - frame_timestamp_s[j]) / (frame_timestamp_s[j + 1] - frame_timestamp_s[j]);
+      c = Slerp(correction[j], correction[j + 1], f);
+    }
+    turned.q_world_body[i] = (c * body.q_world_body[i]).normalized();
+  }
+  return turned;
+}
+
+// Where the joint solve starts (VisualInertialOptions::initialise_from_pairs): the time offset
+// from the turn angles of the verified pairs within one prior segment (SearchTimeOffset, within
+// 3 prior sigmas; 0 when no pair lies inside the recording), then the camera orientations
+// averaged over the pairs and the gyro's turns at the capture instants t - dt, and the body
+// trajectory turned onto them. Sets rig->initial_time_offset_s and *body.
+bool InitialiseFromPairs(const Trajectory& imu_only, const FeatureTracks& tracks,
+                         const std::vector<double>& frame_timestamp_s,
+                         const std::vector<int>& prior_segment,
+                         const Eigen::Quaterniond& q_body_camera, double bearing_sigma_rad,
+                         int num_threads, CameraRigOptions* rig, Trajectory* body,
+                         std::string* error) {
+  std::vector<MeasuredTurn> turns;
+  for (const VerifiedPair& pair : tracks.pairs) {
+    if (prior_segment[pair.frame_a] != prior_segment[pair.frame_b]) continue;
+    turns.push_back({frame_timestamp_s[pair.frame_a], frame_timestamp_s[pair.frame_b],
+                     Eigen::AngleAxisd(pair.R_a_b).angle()});
+  }
+  TimeOffsetSearchOptions search;
+  search.max_abs_offset_s = 3.0 * rig->time_offset_sigma_s;
+  search.step_s = std::min(search.step_s, 0.5 * search.max_abs_offset_s);
+  TimeOffsetSearchResult found;
+  std::string search_error;
+  const double offset_s =
+      SearchTimeOffset(imu_only, turns, search, &found, &search_error) ? found.time_offset_s : 0.0;
+  rig->initial_time_offset_s = offset_s;
+  rig->start_near_solution = true;
+
+  std::vector<double> capture_s(frame_timestamp_s.size());
+  QuaternionVector q_prior(frame_timestamp_s.size());
+  for (size_t j = 0; j < frame_timestamp_s.size(); ++j) {
+    // Frames whose shifted instant falls outside the recording keep the nearest end's orientation.
+    capture_s[j] = std::clamp(frame_timestamp_s[j] - offset_s, imu_only.timestamp_s.front(),
+                              imu_only.timestamp_s.back());
+    Eigen::Quaterniond q_world_body;
+    (void)imu_only.Interpolate(capture_s[j], &q_world_body);
+    q_prior[j] = (q_world_body * q_body_camera).normalized();
+  }
+  RotationAveragingOptions averaging;
+  averaging.num_threads = num_threads;
+  QuaternionVector q_world_camera;
+  if (!AverageRotations(q_prior,
+                        FrameRelativeRotations(tracks, q_prior, prior_segment, bearing_sigma_rad),
+                        averaging, &q_world_camera, error)) {
+    return false;
+  }
+  *body = TurnOntoFrames(imu_only, capture_s, q_prior, q_world_camera);
+  return true;
+}
+
 }  // namespace
 
 bool VisualInertialOptions::IsValid(std::string* error) const {
@@ -116,6 +228,7 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
                                       report.camera_body_rotation_deg.y(),
                                       report.camera_body_rotation_deg.z()};
   json["camera_time_offset_s"] = report.camera_time_offset_s;
+  json["camera_time_offset_search_s"] = report.time_offset_search_s;
   json["frames"] = report.frames;
   json["frames_used"] = report.frames_used;
   nlohmann::ordered_json dropped = nlohmann::ordered_json::array();
@@ -243,7 +356,16 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   EstimatorResult joint;
   CameraSolution solution;
   const auto solve_start = Clock::now();
-  if (!EstimateTrajectoryWithCamera(imu, camera_tracks, vio.rig, joint_options, imu_only, &joint,
+  EstimatorResult start = imu_only;
+  CameraRigOptions rig = vio.rig;
+  if (vio.initialise_from_pairs &&
+      !InitialiseFromPairs(imu_only.trajectory, tracks, predicted.timestamp_s, prior_segment,
+                           q_body_camera_prior, camera_tracks.bearing_sigma_rad,
+                           joint_options.num_threads, &rig, &start.trajectory, error)) {
+    return false;
+  }
+  report->time_offset_search_s = rig.initial_time_offset_s;
+  if (!EstimateTrajectoryWithCamera(imu, camera_tracks, rig, joint_options, start, &joint,
                                     &solution, error, on_iteration)) {
     return false;
   }

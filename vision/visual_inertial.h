@@ -2,7 +2,9 @@
 //   1. the IMU-only solve (EstimateTrajectory);
 //   2. each frame's predicted camera orientation from it (at the prior time offset 0 and the prior
 //      R_body_camera), which guides the front end (BuildFeatureTracks);
-//   3. the tracks as bearing residuals in the same Ceres problem (EstimateTrajectoryWithCamera),
+//   3. the camera orientations averaged over the verified pairs (AverageRotations), onto which
+//      the IMU-only trajectory is turned to start the joint solve;
+//   4. the tracks as bearing residuals in the same Ceres problem (EstimateTrajectoryWithCamera),
 //      with R_body_camera and the camera's time offset estimated.
 // Where vision cannot help (no time overlap, no texture, no verified frame pair, a solution that
 // contradicts its own priors), the IMU-only result stands and the report says why.
@@ -40,6 +42,12 @@ struct VisualInertialOptions {
   // from its prior than this many prior sigmas, or the bearing RMS exceeds this many feature
   // sigmas. Default 4.
   double max_prior_sigmas = 4.0;
+  // The joint solve starts from the frames' own geometry: camera orientations averaged over the
+  // verified pairs and the gyro's turn between consecutive frames (AverageRotations), the
+  // IMU-only trajectory turned onto them between frames. Off: from the IMU-only trajectory,
+  // several degrees off (tens inside a gyro dropout), so that most bearings start in the robust
+  // loss's tail. Default true.
+  bool initialise_from_pairs = true;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 
@@ -59,10 +67,13 @@ struct VisualInertialReport {
   double reprojection_rms_px = 0.0;
   Eigen::Vector3d camera_body_rotation_deg = Eigen::Vector3d::Zero();  // rotation vector
   double camera_time_offset_s = 0.0;
+  // Where the joint solve started it (SearchTimeOffset on the pairs' turn angles; 0 without
+  // initialise_from_pairs) [s].
+  double time_offset_search_s = 0.0;
   double imu_only_solve_time_s = 0.0;
   double vision_features_s = 0.0;
   double vision_matching_s = 0.0;
-  double solve_time_s = 0.0;  // the joint solve
+  double solve_time_s = 0.0;  // the joint solve, rotation averaging included
 };
 
 // The summary keys of the issue: camera_body_rotation_deg, camera_time_offset_s, frames_used,
