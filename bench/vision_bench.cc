@@ -212,20 +212,27 @@ void DumpFrames(const std::string& path, const Trajectory& truth, const Trajecto
                 const Eigen::Quaterniond& vision_alignment) {
   std::FILE* file = std::fopen(path.c_str(), "w");
   if (file == nullptr) return;
-  std::fprintf(file, "t,err_imu_deg,err_vision_deg,true_step_deg\n");
+  std::fprintf(file,
+               "t,err_imu_deg,err_vision_deg,true_step_deg,err_vision_x_deg,err_vision_y_deg,"
+               "err_vision_z_deg\n");
   for (size_t k = 0; k < truth.size(); ++k) {
     const double t = truth.timestamp_s[k];
     Eigen::Quaterniond qi, qv;
     const double ei = imu.Interpolate(t, &qi)
                           ? AngleBetween(truth.q_world_body[k], imu_alignment.conjugate() * qi)
                           : NAN;
-    const double ev = vision.Interpolate(t, &qv)
-                          ? AngleBetween(truth.q_world_body[k], vision_alignment.conjugate() * qv)
-                          : NAN;
+    // The vision error as a rotation vector in the true camera frame (a constant one is a
+    // rig-like error that the world alignment cannot take).
+    const Eigen::Vector3d ev_camera =
+        vision.Interpolate(t, &qv)
+            ? Log<double>(truth.q_world_body[k].conjugate() * vision_alignment.conjugate() * qv)
+            : Eigen::Vector3d::Constant(NAN);
+    const double ev = ev_camera.norm();
     const double step =
         k == 0 ? 0.0 : AngleBetween(truth.q_world_body[k - 1], truth.q_world_body[k]);
-    std::fprintf(file, "%.4f,%.4f,%.4f,%.3f\n", t, ei * kRadToDeg, ev * kRadToDeg,
-                 step * kRadToDeg);
+    std::fprintf(file, "%.4f,%.4f,%.4f,%.3f,%.4f,%.4f,%.4f\n", t, ei * kRadToDeg, ev * kRadToDeg,
+                 step * kRadToDeg, ev_camera.x() * kRadToDeg, ev_camera.y() * kRadToDeg,
+                 ev_camera.z() * kRadToDeg);
   }
   std::fclose(file);
 }
