@@ -11,6 +11,7 @@
 #define ORIENTRACK_ESTIMATOR_CAMERA_TRACKS_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,9 @@ struct CameraRigOptions {
   double camera_rotation_sigma_rad = 0.1;
   // Sigma of the time offset's prior (mean 0) [s], > 0. Default 0.1 s.
   double time_offset_sigma_s = 0.1;
+  // Where the first solve starts R_body_camera, as a rotation vector [rad] (e.g. the rotation
+  // averaging's hand-eye estimate); empty: at the prior's mean. The prior stays where it is.
+  std::optional<Eigen::Vector3d> initial_camera_rotation_rad;
   // Where the first solve starts the time offset [s], finite (e.g. SearchTimeOffset's answer);
   // the prior's mean stays 0. Default 0.
   double initial_time_offset_s = 0.0;

@@ -375,6 +375,11 @@ bool CameraRigOptions::IsValid(std::string* error) const {
   if (!(time_offset_sigma_s > 0) || !std::isfinite(time_offset_sigma_s)) {
     return fail("time_offset_sigma_s", time_offset_sigma_s, "must be > 0");
   }
+  if (initial_camera_rotation_rad &&
+      (!initial_camera_rotation_rad->allFinite() || !(initial_camera_rotation_rad->norm() < kPi))) {
+    return fail("initial_camera_rotation_rad", initial_camera_rotation_rad->norm(),
+                "must be finite with an angle below 180 deg");
+  }
   if (!std::isfinite(initial_time_offset_s)) {
     return fail("initial_time_offset_s", initial_time_offset_s, "must be finite");
   }
@@ -446,7 +451,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
   Eigen::Matrix<double, 9, 1> theta = imu_only.gyro_error_theta;
   CameraState state;
   Eigen::Map<Eigen::Quaterniond>(state.q_body_camera.data()) =
-      Exp<double>(rig.camera_rotation_prior_rad);
+      Exp<double>(rig.initial_camera_rotation_rad.value_or(rig.camera_rotation_prior_rad));
   state.time_offset_s = rig.initial_time_offset_s;
   state.landmarks.assign(tracks.num_tracks, {0.0, 0.0, 0.0});
   state.observation_active.assign(tracks.observations.size(), 1);

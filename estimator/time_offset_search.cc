@@ -75,7 +75,8 @@ bool SearchTimeOffset(const Trajectory& body, const std::vector<MeasuredTurn>& t
     if (f[k] < f[best]) best = k;
   }
   double offset_s = (best - half) * options.step_s;
-  if (best > 0 && best < 2 * half) {
+  result->at_search_limit = best == 0 || best == 2 * half;
+  if (!result->at_search_limit) {
     const double curvature = f[best - 1] - 2.0 * f[best] + f[best + 1];
     if (curvature > 0) offset_s += 0.5 * options.step_s * (f[best - 1] - f[best + 1]) / curvature;
   }

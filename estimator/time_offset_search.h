@@ -35,6 +35,9 @@ struct TimeOffsetSearchResult {
   int turns_used = 0;          // measured turns whose instants lay inside the body trajectory
   double misfit_at_best = 0.0;  // mean pseudo-Huber misfit per turn [rad]
   double misfit_at_zero = 0.0;
+  // The best offset is the end of the searched range: no minimum inside it (the offset is larger,
+  // or the motion does not show it).
+  bool at_search_limit = false;
 };
 
 // False with *error on invalid options, a non-finite or reversed turn, or no turn inside the

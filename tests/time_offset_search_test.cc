@@ -58,7 +58,18 @@ TEST(SearchTimeOffset, FindsTheOffsetWithinAMillisecond) {
     EXPECT_NEAR(found.time_offset_s, offset_s, 1e-3);
     EXPECT_GT(found.turns_used, 300);
     EXPECT_LE(found.misfit_at_best, found.misfit_at_zero);
+    EXPECT_FALSE(found.at_search_limit);
   }
+  // An offset beyond the searched range ends at its limit, and says so.
+  std::mt19937 rng2(7);
+  TimeOffsetSearchOptions narrow;
+  narrow.max_abs_offset_s = 0.05;
+  TimeOffsetSearchResult found;
+  std::string error;
+  ASSERT_TRUE(SearchTimeOffset(body, Turns(body, 0.12, 2e-4, &rng2), narrow, &found, &error))
+      << error;
+  EXPECT_TRUE(found.at_search_limit);
+  EXPECT_NEAR(found.time_offset_s, 0.05, 1e-9);
 }
 
 TEST(SearchTimeOffset, WrongTurnsDoNotMoveIt) {

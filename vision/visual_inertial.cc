@@ -93,11 +93,12 @@ std::vector<int> PriorSegments(const std::vector<double>& frame_timestamp_s,
 constexpr double kGyroTurnSigmaFloorRad = 2e-3;
 constexpr double kGyroTurnSigmaFraction = 0.05;
 
-// Frame pairs and the gyro's turns between consecutive frames of one prior segment, as relative
-// rotations between the frames' camera orientations. A pair's sigma: its RANSAC RMS over the
-// square root of its inliers, at least a tenth of a feature sigma.
+// Frame pairs (between cameras, through the rig) and the gyro's turns between consecutive frames
+// of one prior segment (between bodies), as relative rotations for AverageRotations over the
+// bodies at the frames' capture instants. A pair's sigma: its RANSAC RMS over the square root of
+// its inliers, at least a tenth of a feature sigma.
 std::vector<RelativeRotation> FrameRelativeRotations(const FeatureTracks& tracks,
-                                                     const QuaternionVector& q_world_camera_prior,
+                                                     const QuaternionVector& q_world_body_prior,
                                                      const std::vector<int>& prior_segment,
                                                      double bearing_sigma_rad) {
   std::vector<RelativeRotation> relative;
@@ -109,14 +110,15 @@ std::vector<RelativeRotation> FrameRelativeRotations(const FeatureTracks& tracks
     r.sigma_rad = std::max(pair.rms_error_rad / std::sqrt(std::max(pair.inliers, 1)),
                            0.1 * bearing_sigma_rad);
     r.robust = true;
+    r.through_rig = true;
     relative.push_back(r);
   }
-  for (size_t j = 0; j + 1 < q_world_camera_prior.size(); ++j) {
+  for (size_t j = 0; j + 1 < q_world_body_prior.size(); ++j) {
     if (!prior_segment.empty() && prior_segment[j] != prior_segment[j + 1]) continue;
     RelativeRotation r;
     r.a = static_cast<int>(j);
     r.b = static_cast<int>(j + 1);
-    r.q_a_b = (q_world_camera_prior[j].conjugate() * q_world_camera_prior[j + 1]).normalized();
+    r.q_a_b = (q_world_body_prior[j].conjugate() * q_world_body_prior[j + 1]).normalized();
     r.sigma_rad = kGyroTurnSigmaFloorRad + kGyroTurnSigmaFraction * Log<double>(r.q_a_b).norm();
     r.robust = false;
     relative.push_back(r);
@@ -150,9 +152,11 @@ Trajectory TurnOntoFrames(const Trajectory& body, const std::vector<double>& fra
 
 // Where the joint solve starts (VisualInertialOptions::initialise_from_pairs): the time offset
 // from the turn angles of the verified pairs within one prior segment (SearchTimeOffset, within
-// 3 prior sigmas; 0 when no pair lies inside the recording), then the camera orientations
-// averaged over the pairs and the gyro's turns at the capture instants t - dt, and the body
-// trajectory turned onto them. Sets rig->initial_time_offset_s and *body.
+// 3 prior sigmas; 0 when no pair lies inside the recording or the best is the range's end); then
+// the bodies at the capture instants t - dt averaged over the pairs (through the rig, estimated
+// with them, so that the rig does not turn the bodies) and the gyro's turns, and the body
+// trajectory turned onto them. Sets rig->initial_time_offset_s, initial_camera_rotation_rad,
+// start_near_solution and *body.
 bool InitialiseFromPairs(const Trajectory& imu_only, const FeatureTracks& tracks,
                          const std::vector<double>& frame_timestamp_s,
                          const std::vector<int>& prior_segment,
@@ -170,30 +174,33 @@ bool InitialiseFromPairs(const Trajectory& imu_only, const FeatureTracks& tracks
   search.step_s = std::min(search.step_s, 0.5 * search.max_abs_offset_s);
   TimeOffsetSearchResult found;
   std::string search_error;
-  const double offset_s =
-      SearchTimeOffset(imu_only, turns, search, &found, &search_error) ? found.time_offset_s : 0.0;
+  const double offset_s = SearchTimeOffset(imu_only, turns, search, &found, &search_error) &&
+                                  !found.at_search_limit
+                              ? found.time_offset_s
+                              : 0.0;
   rig->initial_time_offset_s = offset_s;
   rig->start_near_solution = true;
 
   std::vector<double> capture_s(frame_timestamp_s.size());
-  QuaternionVector q_prior(frame_timestamp_s.size());
+  QuaternionVector q_prior(frame_timestamp_s.size());  // world <- body at the capture instants
   for (size_t j = 0; j < frame_timestamp_s.size(); ++j) {
     // Frames whose shifted instant falls outside the recording keep the nearest end's orientation.
     capture_s[j] = std::clamp(frame_timestamp_s[j] - offset_s, imu_only.timestamp_s.front(),
                               imu_only.timestamp_s.back());
-    Eigen::Quaterniond q_world_body;
-    (void)imu_only.Interpolate(capture_s[j], &q_world_body);
-    q_prior[j] = (q_world_body * q_body_camera).normalized();
+    (void)imu_only.Interpolate(capture_s[j], &q_prior[j]);
   }
   RotationAveragingOptions averaging;
   averaging.num_threads = num_threads;
-  QuaternionVector q_world_camera;
+  averaging.rig_prior_sigma_rad = rig->camera_rotation_sigma_rad;
+  Eigen::Quaterniond q_rig = q_body_camera;
+  QuaternionVector q_world_body;
   if (!AverageRotations(q_prior,
                         FrameRelativeRotations(tracks, q_prior, prior_segment, bearing_sigma_rad),
-                        averaging, &q_world_camera, error)) {
+                        averaging, &q_world_body, error, &q_rig)) {
     return false;
   }
-  *body = TurnOntoFrames(imu_only, capture_s, q_prior, q_world_camera);
+  rig->initial_camera_rotation_rad = Log<double>(q_rig);
+  *body = TurnOntoFrames(imu_only, capture_s, q_prior, q_world_body);
   return true;
 }
 
