@@ -107,6 +107,47 @@ TEST(AverageRotations, FramesNoMeasurementReachesKeepTheirPriors) {
   EXPECT_LT(AngleBetween(averaged[59], scene.prior[59]), 1e-9);
 }
 
+// Camera pairs through a rig turned 3 deg against the bodies, gyro turns between the bodies: the
+// rig is found (hand-eye), and it does not turn the bodies.
+TEST(AverageRotations, EstimatesTheRigAndLeavesItOutOfTheBodies) {
+  std::mt19937 rng(8);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  Scene scene = MakeScene(&rng);
+  const Eigen::Quaterniond rig_true =
+      Exp<double>(kDegToRad * Eigen::Vector3d(2.0, -1.5, 1.0));
+  for (RelativeRotation& r : scene.relative) {
+    r.q_a_b = rig_true.conjugate() * r.q_a_b * rig_true;  // camera a <- camera b
+    r.through_rig = true;
+  }
+  for (int j = 0; j + 1 < 60; ++j) {
+    RelativeRotation r;
+    r.a = j;
+    r.b = j + 1;
+    const Eigen::Vector3d n(noise(rng), noise(rng), noise(rng));
+    r.q_a_b = scene.truth[j].conjugate() * scene.truth[j + 1] * Exp<double>(1e-3 * n);
+    r.sigma_rad = 1e-3;
+    r.robust = false;
+    scene.relative.push_back(r);
+  }
+  Eigen::Quaterniond rig = Eigen::Quaterniond::Identity();  // its prior
+  QuaternionVector averaged;
+  std::string error;
+  ASSERT_TRUE(AverageRotations(scene.prior, scene.relative, {}, &averaged, &error, &rig)) << error;
+  // The rig is seen through the gyro turns (1e-3 rad each) over 5 deg steps: a few tenths of a
+  // degree, from 2.7.
+  EXPECT_LT(AngleBetween(rig, rig_true), 0.3 * kDegToRad);
+  EXPECT_LT(WorstAfterGauge(averaged, scene.truth), 0.3 * kDegToRad);
+  // Taking the camera pairs for body pairs instead puts the rig into the bodies.
+  std::vector<RelativeRotation> as_bodies = scene.relative;
+  for (RelativeRotation& r : as_bodies) r.through_rig = false;
+  QuaternionVector turned;
+  ASSERT_TRUE(AverageRotations(scene.prior, as_bodies, {}, &turned, &error)) << error;
+  EXPECT_GT(WorstAfterGauge(turned, scene.truth), 1.0 * kDegToRad);
+  // Without q_rig the through-rig pairs are refused.
+  EXPECT_FALSE(AverageRotations(scene.prior, scene.relative, {}, &averaged, &error));
+  EXPECT_NE(error.find("through the rig"), std::string::npos) << error;
+}
+
 TEST(AverageRotations, RefusesBadInput) {
   const QuaternionVector prior(3, Eigen::Quaterniond::Identity());
   QuaternionVector out;
