@@ -173,6 +173,19 @@ else
     "exit $status, vision_used $(json_value vision_used), offset $offset, $rows rows, stderr: ${stderr_lines[*]:0:2}"
 fi
 
+# The same from the IMU-only start: no search (its offset 0), the same offset at the end.
+search=$(json_value camera_time_offset_search_s)
+solve "$work/cam_good.p" --vision_start_from_pairs=false
+offset_imu_start=$(json_value camera_time_offset_s)
+if ((status == 0)) && [[ $(json_value vision_used) == true ]] &&
+  awk -v s="$search" -v z="$(json_value camera_time_offset_search_s)" -v o="$offset_imu_start" \
+    'BEGIN { exit !(s > 0.025 && s < 0.045 && z == 0 && o > 0.030 && o < 0.040) }'; then
+  report OK "--vision_start_from_pairs=false" "searched $search s with the default start; offset $offset_imu_start s without"
+else
+  report FAIL "--vision_start_from_pairs=false" \
+    "exit $status, searched $search, then $(json_value camera_time_offset_search_s), offset $offset_imu_start"
+fi
+
 check_fallback "another recording's frames (+1000 s)" "$work/cam_later.p" "do not overlap"
 check_fallback "uniform grey world" "$work/cam_grey.p" "no features in any frame"
 check_fallback "black world" "$work/cam_black.p" "no features in any frame"

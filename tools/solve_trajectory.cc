@@ -76,6 +76,11 @@ DEFINE_double(camera_rotation_sigma_deg, 5.0, "With --cam: sigma of that prior p
 DEFINE_double(time_offset_sigma_s, 0.1, "With --cam: sigma of the camera clock offset's prior "
                                         "(mean 0) [s].");
 DEFINE_double(feature_sigma_px, 0.7, "With --cam: feature position noise [px].");
+DEFINE_bool(vision_start_from_pairs, true,
+            "With --cam: start the joint solve from the frames' own geometry (the time offset "
+            "searched on the verified pairs' turn angles, the bodies averaged over the pairs "
+            "through the rig); false: from the IMU-only trajectory at offset 0 (slower, and "
+            "less accurate where the gyro dropped out).");
 
 namespace orientrack {
 namespace {
@@ -290,6 +295,7 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
   vio->rig.camera_rotation_sigma_rad = kDegToRad * FLAGS_camera_rotation_sigma_deg;
   vio->rig.time_offset_sigma_s = FLAGS_time_offset_sigma_s;
   vio->feature_sigma_px = FLAGS_feature_sigma_px;
+  vio->initialise_from_pairs = FLAGS_vision_start_from_pairs;
   if (!vio->IsValid(&error)) {
     // CameraRigOptions / VisualInertialOptions fields in the flags' words and units.
     if (error.find("camera_rotation_sigma_rad") != std::string::npos) {
