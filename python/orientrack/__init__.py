@@ -91,6 +91,12 @@ def _float(name, value):
     return float(value)
 
 
+def _bool(name, value):
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name}={value!r}: must be True or False")
+    return bool(value)
+
+
 def _str(name, value):
     if not isinstance(value, str):
         raise ValueError(f"{name}={value!r}: must be a string")
@@ -360,6 +366,7 @@ _CAMERA_KEYWORDS = {
     "camera_rotation_sigma_deg": 5.0,
     "time_offset_sigma_s": 0.1,
     "feature_sigma_px": 0.7,
+    "vision_start_from_pairs": True,
 }
 
 
@@ -401,7 +408,9 @@ def solve(recording, backend="ceres_lm", camera=None, **options):
         camera_model ("equiangular" or "pinhole"), hfov_deg (60), vfov_deg (45), focal_length_px
         (0: from hfov_deg), camera_rotation_deg (prior of R_body_camera, rotation vector,
         (0, 0, 0)), camera_rotation_sigma_deg (5), time_offset_sigma_s (0.1), feature_sigma_px
-        (0.7). The frames' size is the camera's.
+        (0.7), vision_start_from_pairs (True: the joint solve starts from the pairs' time offset
+        and rotation averaging; False: from the IMU-only trajectory). The frames' size is the
+        camera's.
     **options: any EstimatorOptions field by name (estimator_options() lists them with their
         defaults), e.g. node_spacing_s=0.2, gyro_noise_rad_s_sqrt_hz=0.01, max_num_iterations=50.
         Defaults are the sensor's (EstimatorOptions::ForSensor), as for the tool.
@@ -442,6 +451,7 @@ def solve(recording, backend="ceres_lm", camera=None, **options):
         _float("camera_rotation_sigma_deg", cam["camera_rotation_sigma_deg"]),
         _float("time_offset_sigma_s", cam["time_offset_sigma_s"]),
         _float("feature_sigma_px", cam["feature_sigma_px"]),
+        _bool("vision_start_from_pairs", cam["vision_start_from_pairs"]),
     )
     if raw["warning"]:
         warnings.warn(f"{recording.source}: {raw['warning']}", RuntimeWarning, stacklevel=2)

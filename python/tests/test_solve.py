@@ -135,3 +135,9 @@ def test_vision_aided_solve_on_rendered_frames(recording1, vicon1_path, world_pa
     # The frames make the solve better than the IMU's alone.
     assert orientrack.evaluate(with_camera, truth)["total_deg"] < orientrack.evaluate(imu_only, truth)["total_deg"]
     assert imu_only.camera_trajectory is None
+    # The start from the pairs searched the offset; from the IMU-only start there is no search, and
+    # the joint solve still ends near the same offset.
+    assert summary["camera_time_offset_search_s"] != 0.0
+    from_imu = orientrack.solve(imu, camera=camera, vision_start_from_pairs=False)
+    assert from_imu.summary["camera_time_offset_search_s"] == 0.0
+    assert abs(from_imu.camera_time_offset_s - with_camera.camera_time_offset_s) < 0.005
