@@ -76,6 +76,10 @@ DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames betwee
 DEFINE_string(dump_dir, "",
               "optional folder: frames_<rec>.csv with each frame's camera error (IMU-only, "
               "vision, after each one's world alignment) and the true angular rate");
+DEFINE_string(observations_per_frame, "",
+              "VisualInertialOptions::observations_per_frame (empty: its default); several, "
+              "comma-separated: the tables for each, then the leave-one-recording-out choice "
+              "among them (use --cache_dir: the frames are rendered once)");
 DEFINE_bool(initialise_from_pairs, true,
             "VisualInertialOptions::initialise_from_pairs (false: the joint solve starts from "
             "the IMU-only trajectory)");
@@ -353,8 +357,8 @@ CameraRecording TrustedFrames(const CameraRecording& camera,
 }
 
 bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::string& photo,
-                  const std::string& recording, const stitch::RenderOptions& render, Row* row,
-                  std::string* error) {
+                  const std::string& recording, const stitch::RenderOptions& render,
+                  int observations_per_frame, Row* row, std::string* error) {
   row->recording = recording;
   const std::string ece = FLAGS_data_dir + "/ece276a/";
   Trajectory vicon;  // valid samples only
@@ -396,6 +400,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   vision::VisualInertialOptions vio;
   vio.front_end.num_threads = FLAGS_num_threads;
   vio.initialise_from_pairs = FLAGS_initialise_from_pairs;
+  vio.observations_per_frame = observations_per_frame;
   EstimatorResult joint;
   CameraSolution solution;
   const auto wall_start = std::chrono::steady_clock::now();
@@ -634,6 +639,80 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
   std::fflush(stdout);
 }
 
+// The leave-one-recording-out choice of observations_per_frame: for each recording, the value
+// with the lowest mean camera error (after one world rotation) on the others among those that
+// keep every other recording within the issue's speed target, 300 frames in 5 s end to end
+// (scaled to each recording's frame count; the smallest value if none does), scored on the one
+// left out. Printed with the in-sample choice and the worst recording.
+void PrintLeaveOneOut(const std::string& photo, const std::vector<int>& values,
+                      const std::vector<std::string>& recordings,
+                      const std::vector<std::vector<Row>>& rows_by_value) {
+  constexpr double kMaxEndToEndS = 5.0, kTargetFrames = 300.0;
+  const size_t n = recordings.size();
+  // End to end at 300 frames.
+  auto per_300_frames_s = [&](const Row& row) {
+    return row.end_to_end_s * kTargetFrames / std::max(1, row.report.frames);
+  };
+  auto choose = [&](long left_out) {
+    size_t best = 0;
+    double best_error = INFINITY;
+    for (size_t v = 0; v < values.size(); ++v) {
+      double sum = 0.0, slowest = 0.0;
+      int count = 0;
+      for (size_t r = 0; r < n; ++r) {
+        if (static_cast<long>(r) == left_out) continue;
+        sum += rows_by_value[v][r].camera_vision.aligned_rms_deg;
+        slowest = std::max(slowest, per_300_frames_s(rows_by_value[v][r]));
+        ++count;
+      }
+      const double mean = count > 0 ? sum / count : INFINITY;
+      if (slowest <= kMaxEndToEndS && mean < best_error) {
+        best_error = mean;
+        best = v;
+      }
+    }
+    return best;
+  };
+  std::printf("\n== %s: observations_per_frame by leave-one-recording-out (camera error after one "
+              "world rotation [deg]; a value qualifies when the training recordings stay within "
+              "%.0f s end to end at 300 frames; max_e2e300: the slowest, so scaled)\n",
+              photo.c_str(), kMaxEndToEndS);
+  std::printf("%-6s |", "value");
+  for (const std::string& r : recordings) std::printf(" %7s", ("rec" + r).c_str());
+  std::printf(" | %7s %10s %8s\n", "mean", "max_e2e300", "psnr_w");
+  for (size_t v = 0; v < values.size(); ++v) {
+    double sum = 0.0, slowest = 0.0, psnr = 0.0;
+    std::printf("%-6d |", values[v]);
+    for (size_t r = 0; r < n; ++r) {
+      const Row& row = rows_by_value[v][r];
+      std::printf(" %7.3f", row.camera_vision.aligned_rms_deg);
+      sum += row.camera_vision.aligned_rms_deg;
+      slowest = std::max(slowest, per_300_frames_s(row));
+      psnr += row.psnr_vision_aligned_db;
+    }
+    std::printf(" | %7.3f %10.2f %8.2f\n", sum / n, slowest, psnr / n);
+  }
+  const size_t in_sample = choose(-1);
+  double loo_sum = 0.0, worst = 0.0;
+  std::string worst_recording;
+  std::printf("left out:");
+  for (size_t r = 0; r < n; ++r) {
+    const size_t v = choose(static_cast<long>(r));
+    const double e = rows_by_value[v][r].camera_vision.aligned_rms_deg;
+    std::printf(" rec%s->%d (%.3f)", recordings[r].c_str(), values[v], e);
+    loo_sum += e;
+    if (e > worst) {
+      worst = e;
+      worst_recording = recordings[r];
+    }
+  }
+  double in_sample_sum = 0.0;
+  for (size_t r = 0; r < n; ++r) in_sample_sum += rows_by_value[in_sample][r].camera_vision.aligned_rms_deg;
+  std::printf("\nin-sample choice %d: mean %.3f deg; leave-one-out mean %.3f deg, worst %.3f deg "
+              "(recording %s)\n",
+              values[in_sample], in_sample_sum / n, loo_sum / n, worst, worst_recording.c_str());
+}
+
 int Run() {
   stitch::RenderOptions render;
   render.rate_hz = FLAGS_rate_hz;
@@ -658,6 +737,20 @@ int Run() {
       render.camera_rotation_deg.z(), render.camera_rotation_deg.norm(), 1e3 * render.time_offset_s,
       1e3 * render.exposure_s, render.noise_std, render.rate_hz,
       FLAGS_initialise_from_pairs ? "" : " but initialise_from_pairs off");
+  std::vector<int> observation_values;
+  if (FLAGS_observations_per_frame.empty()) {
+    observation_values.push_back(vision::VisualInertialOptions().observations_per_frame);
+  } else {
+    for (const std::string& text : SplitCommaList(FLAGS_observations_per_frame)) {
+      char* end = nullptr;
+      const long value = std::strtol(text.c_str(), &end, 10);
+      if (end == text.c_str() || *end != '\0' || value < 1 || value > 100000) {
+        return FailFlag(kTool, "observations_per_frame", FLAGS_observations_per_frame,
+                        "must be comma-separated integers >= 1");
+      }
+      observation_values.push_back(static_cast<int>(value));
+    }
+  }
   const stitch::PanoramaGeometry geometry(stitch::PanoramaProjection::kEquirectangular,
                                           FLAGS_width_px, 0);
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
@@ -666,21 +759,31 @@ int Run() {
         !stitch::MakeReferencePanorama(world, geometry, &reference, &error)) {
       return Fail(kTool, error);
     }
-    std::vector<Row> rows;
-    for (const std::string& recording : recordings) {
-      Row row;
-      if (!RunRecording(world, reference, photo, recording, render, &row, &error)) {
-        return Fail(kTool, photo + ", recording " + recording + ": " + error);
+    std::vector<std::vector<Row>> rows_by_value;
+    for (const int value : observation_values) {
+      std::vector<Row> rows;
+      for (const std::string& recording : recordings) {
+        Row row;
+        if (!RunRecording(world, reference, photo, recording, render, value, &row, &error)) {
+          return Fail(kTool, photo + ", recording " + recording + ": " + error);
+        }
+        std::fprintf(stderr,
+                     "%s: %s recording %s (observations_per_frame %d): camera %.3f -> %.3f deg "
+                     "(world-aligned), PSNR %.2f -> %.2f dB, e2e %.2f s\n",
+                     kTool, photo.c_str(), recording.c_str(), value,
+                     row.camera_imu.aligned_rms_deg, row.camera_vision.aligned_rms_deg,
+                     row.psnr_imu_aligned_db, row.psnr_vision_aligned_db, row.end_to_end_s);
+        rows.push_back(std::move(row));
       }
-      std::fprintf(stderr,
-                   "%s: %s recording %s: camera %.3f -> %.3f deg (world-aligned), "
-                   "PSNR %.2f -> %.2f dB, e2e %.2f s\n",
-                   kTool, photo.c_str(), recording.c_str(), row.camera_imu.aligned_rms_deg,
-                   row.camera_vision.aligned_rms_deg, row.psnr_imu_aligned_db,
-                   row.psnr_vision_aligned_db, row.end_to_end_s);
-      rows.push_back(std::move(row));
+      if (observation_values.size() > 1) {
+        std::printf("\n#### %s, observations_per_frame = %d\n", photo.c_str(), value);
+      }
+      PrintTables(photo, rows);
+      rows_by_value.push_back(std::move(rows));
     }
-    PrintTables(photo, rows);
+    if (observation_values.size() > 1) {
+      PrintLeaveOneOut(photo, observation_values, recordings, rows_by_value);
+    }
   }
   return 0;
 }
