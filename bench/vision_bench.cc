@@ -6,7 +6,8 @@
 //
 //   vision_bench [--recordings=1,2,3|all] [--photos=indoor_kiara_2k.jpg,...]
 //                [--camera_rotation_deg=2,-1.5,1] [--time_offset_s=0.035] [--exposure_s=0.008]
-//                [--noise_std=1.5] [--rate_hz=10] [--cache_dir=DIR]
+//                [--noise_std=1.5] [--rate_hz=10] [--cache_dir=DIR] [--dump_dir=DIR]
+//                [--initialise_from_pairs=false] [--observations_per_frame=40,80,160]
 //
 // Per photo three tables, one row per recording plus the mean of the rows:
 //  A. accuracy [deg RMS]. Camera: each frame's estimated world <- camera against the truth
@@ -29,6 +30,8 @@
 //  C. front end and time: frames, used, dropped, verified pairs, loop pairs, tracks, whether
 //     vision was used, stage times [s] (features, matching, joint solve, IMU-only solve) and the
 //     end-to-end SolveVisualInertial wall and CPU time (reading and rendering excluded).
+// With several --observations_per_frame values: the three tables for each, then the
+// leave-one-recording-out choice among them (camera error, within the speed target).
 #include <gflags/gflags.h>
 #include <sys/stat.h>
 
