@@ -142,8 +142,8 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
     solver_options.linear_solver_ordering = landmark_ordering;
   }
   solver_options.max_num_iterations = options.max_num_iterations;
-  solver_options.max_trust_region_radius = std::max(1e16, options.initial_trust_region_radius);
   solver_options.initial_trust_region_radius = options.initial_trust_region_radius;
+  solver_options.max_trust_region_radius = std::max(1e16, options.initial_trust_region_radius);
   solver_options.function_tolerance = options.function_tolerance;
   solver_options.gradient_tolerance = 1e-12;
   solver_options.parameter_tolerance = 1e-10;

@@ -167,7 +167,7 @@ bool InitialiseFromPairs(const Trajectory& imu_only, const FeatureTracks& tracks
   for (const VerifiedPair& pair : tracks.pairs) {
     if (prior_segment[pair.frame_a] != prior_segment[pair.frame_b]) continue;
     turns.push_back({frame_timestamp_s[pair.frame_a], frame_timestamp_s[pair.frame_b],
-                     Eigen::AngleAxisd(pair.R_a_b).angle()});
+                     Log<double>(Eigen::Quaterniond(pair.R_a_b)).norm()});
   }
   TimeOffsetSearchOptions search;
   search.max_abs_offset_s = 3.0 * rig->time_offset_sigma_s;
