@@ -95,7 +95,10 @@ void PrintTheta(const char* what, const DeviceCalibration& c) {
   const Eigen::Matrix<double, 9, 1> sigma = c.GyroErrorSigma();
   std::printf("%s theta (sigma), entries estimated and observed:", what);
   for (int k = 0; k < 9; ++k) {
-    if (c.gyro_error_estimated[k]) std::printf("  %d: %.5f (%.5f)", k, c.gyro_error_theta[k], sigma[k]);
+    if (c.gyro_error_estimated[k]) {
+      std::printf("  %d: %.5f (%.5f, spread %.5f)", k, c.gyro_error_theta[k], sigma[k],
+                  c.gyro_error_spread[k]);
+    }
   }
   std::printf("\n");
 }
@@ -147,11 +150,16 @@ int Run() {
       names.push_back("dev" + suffix + "_in");
       names.push_back("dev" + suffix + "_loo");
       names.push_back("dev" + suffix + "_loo_prior");
-      scores.resize(scores.size() + 3, std::vector<Score>(recordings.size()));
+      names.push_back("dev" + suffix + "_loo_hier");
+      names.push_back("dev" + suffix + "_in_hier");
+      scores.resize(scores.size() + 5, std::vector<Score>(recordings.size()));
       for (size_t held_out : rows) {
         EstimatorOptions options = PresetOptions(recordings[held_out]);
         ApplyDeviceCalibration(all, DeviceCalibrationMode::kFixed, &options);
-        if (!Solve(recordings[held_out], options, &scores[in_sample][held_out], &error)) {
+        EstimatorOptions hier_options = PresetOptions(recordings[held_out]);
+        ApplyDeviceCalibration(all, DeviceCalibrationMode::kHierarchical, &hier_options);
+        if (!Solve(recordings[held_out], options, &scores[in_sample][held_out], &error) ||
+            !Solve(recordings[held_out], hier_options, &scores[in_sample + 4][held_out], &error)) {
           return Fail(kTool, error);
         }
         std::vector<size_t> others;
@@ -161,10 +169,11 @@ int Run() {
         DeviceCalibration fold;
         if (!Calibrate(recordings, others, rotation, &fold, &error)) return Fail(kTool, error);
         for (const DeviceCalibrationMode mode :
-             {DeviceCalibrationMode::kFixed, DeviceCalibrationMode::kPrior}) {
+             {DeviceCalibrationMode::kFixed, DeviceCalibrationMode::kPrior,
+              DeviceCalibrationMode::kHierarchical}) {
           EstimatorOptions fold_options = PresetOptions(recordings[held_out]);
           ApplyDeviceCalibration(fold, mode, &fold_options);
-          const size_t column = in_sample + (mode == DeviceCalibrationMode::kFixed ? 1 : 2);
+          const size_t column = in_sample + 1 + static_cast<size_t>(mode);
           if (!Solve(recordings[held_out], fold_options, &scores[column][held_out], &error)) {
             return Fail(kTool, error);
           }

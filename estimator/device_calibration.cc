@@ -1,10 +1,13 @@
 #include "estimator/device_calibration.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <sstream>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <ceres/ceres.h>
 
 #include "core/json_fields.h"
@@ -327,6 +330,48 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
     }
   }
 
+  if (calibration_options.estimate_spread && recordings.size() >= 2) {
+    // Each recording alone, from the joint solution, with the group priors: its own gyro errors
+    // and their posterior covariance, the prior divided out.
+    std::vector<GyroErrorLikelihood> likelihoods;
+    for (size_t r = 0; r < recordings.size(); ++r) {
+      const detail::PreparedImu& p = *prepared[r];
+      ceres::Problem single(detail::EstimatorProblemOptions());
+      detail::SensorErrorBlocks errors(fit_options[r], /*report_cost=*/false, velocity_model,
+                                       &single);
+      detail::TrajectoryProblem own(fit_options[r], p.nodes, p.rests, *p.data, p.num_knots,
+                                    problems[r]->Nodes(), /*use_manifold=*/true, &single, &errors);
+      own.WarmStart(problems[r]->bias(), shared.gyro_theta());
+      ceres::Solver::Options single_options = solver_options;
+      single_options.callbacks.clear();
+      std::vector<double> ignored_costs, ignored_times;
+      const ProgressCallback no_progress;  // JointCallback keeps a reference
+      JointCallback cancel(no_progress, calibration_options.cancelled, &ignored_costs,
+                           &ignored_times);
+      single_options.callbacks.push_back(&cancel);
+      ceres::Solver::Summary single_summary;
+      ceres::Solve(single_options, &single, &single_summary);
+      if (single_summary.termination_type == ceres::USER_FAILURE) {
+        *error = "interrupted";
+        return false;
+      }
+      if (single_summary.termination_type == ceres::FAILURE) {
+        *error = recordings[r].name + ": solver failed: " + single_summary.message;
+        return false;
+      }
+      Eigen::Matrix<double, 9, 9> covariance;
+      Eigen::Matrix<double, 6, 6> ignored_accel;
+      if (!SharedCovariance(&single, &errors, &covariance, &ignored_accel, error)) {
+        *error = recordings[r].name + ": " + *error;
+        return false;
+      }
+      likelihoods.push_back(
+          LikelihoodFromPosterior(errors.gyro_theta(), covariance, errors.gyro_sigma()));
+    }
+    out.gyro_error_spread =
+        EstimateGyroErrorSpread(likelihoods, out.gyro_error_theta, out.gyro_error_estimated);
+  }
+
   if (results != nullptr) {
     results->clear();
     const double solve_time_s = std::chrono::duration<double>(Clock::now() - start).count();
@@ -364,8 +409,94 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
   return true;
 }
 
+GyroErrorLikelihood LikelihoodFromPosterior(const Eigen::Matrix<double, 9, 1>& mean,
+                                            const Eigen::Matrix<double, 9, 9>& covariance,
+                                            const Eigen::Matrix<double, 9, 1>& prior_sigma) {
+  std::vector<int> free;
+  for (int k = 0; k < 9; ++k) {
+    if (prior_sigma[k] > 0 && covariance(k, k) > 0) free.push_back(k);
+  }
+  GyroErrorLikelihood likelihood;
+  const int n = static_cast<int>(free.size());
+  if (n == 0) return likelihood;
+  Eigen::MatrixXd c(n, n);
+  Eigen::VectorXd m(n), prior_information(n);
+  for (int a = 0; a < n; ++a) {
+    m[a] = mean[free[a]];
+    prior_information[a] = 1.0 / (prior_sigma[free[a]] * prior_sigma[free[a]]);
+    for (int b = 0; b < n; ++b) c(a, b) = covariance(free[a], free[b]);
+  }
+  // Posterior information minus prior information, projected onto the positive semi-definite
+  // cone (the linearisation can leave tiny negative eigenvalues where the data add nothing).
+  const Eigen::MatrixXd posterior_information = c.ldlt().solve(Eigen::MatrixXd::Identity(n, n));
+  Eigen::MatrixXd information = posterior_information;
+  information.diagonal() -= prior_information;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(0.5 * (information + information.transpose()));
+  const Eigen::MatrixXd psd = eigen.eigenvectors() *
+                              eigen.eigenvalues().cwiseMax(0.0).asDiagonal() *
+                              eigen.eigenvectors().transpose();
+  // The prior's mean is zero, so the posterior's information times its mean is the data's.
+  const Eigen::VectorXd information_mean = posterior_information * m;
+  for (int a = 0; a < n; ++a) {
+    likelihood.information_mean[free[a]] = information_mean[a];
+    for (int b = 0; b < n; ++b) likelihood.information(free[a], free[b]) = psd(a, b);
+  }
+  return likelihood;
+}
+
+Eigen::Matrix<double, 9, 1> EstimateGyroErrorSpread(
+    const std::vector<GyroErrorLikelihood>& recordings,
+    const Eigen::Matrix<double, 9, 1>& device_mean, const std::array<bool, 9>& estimated) {
+  Eigen::Matrix<double, 9, 1> spread = Eigen::Matrix<double, 9, 1>::Zero();
+  std::vector<int> entries;
+  for (int k = 0; k < 9; ++k) {
+    if (estimated[k]) entries.push_back(k);
+  }
+  const int n = static_cast<int>(entries.size());
+  if (n == 0 || recordings.size() < 2) return spread;
+  // EM from a spread far above any gyro's (1 %, 10 mrad): it only shrinks towards the data.
+  // The variance floor keeps T^-1 finite; an entry that ends there has no spread to speak of.
+  constexpr double kInitialVariance = 1e-4;
+  constexpr double kFloorVariance = 1e-14;
+  constexpr int kIterations = 2000;
+  Eigen::VectorXd variance = Eigen::VectorXd::Constant(n, kInitialVariance);
+  Eigen::VectorXd mu(n);
+  for (int a = 0; a < n; ++a) mu[a] = device_mean[entries[a]];
+  for (int iteration = 0; iteration < kIterations; ++iteration) {
+    Eigen::VectorXd next = Eigen::VectorXd::Zero(n);
+    for (const GyroErrorLikelihood& r : recordings) {
+      Eigen::MatrixXd p(n, n);
+      Eigen::VectorXd b(n);
+      for (int a = 0; a < n; ++a) {
+        b[a] = r.information_mean[entries[a]] + mu[a] / variance[a];
+        for (int c = 0; c < n; ++c) p(a, c) = r.information(entries[a], entries[c]);
+        p(a, a) += 1.0 / variance[a];
+      }
+      const Eigen::LLT<Eigen::MatrixXd> llt(p);
+      const Eigen::MatrixXd v = llt.solve(Eigen::MatrixXd::Identity(n, n));
+      const Eigen::VectorXd m = v * b;
+      next += (m - mu).cwiseAbs2() + v.diagonal();
+    }
+    next /= static_cast<double>(recordings.size());
+    next = next.cwiseMax(kFloorVariance);
+    const double change = ((next - variance).cwiseAbs().array() / variance.array()).maxCoeff();
+    variance = next;
+    if (change < 1e-6) break;
+  }
+  for (int a = 0; a < n; ++a) spread[entries[a]] = std::sqrt(variance[a]);
+  return spread;
+}
+
 const char* DeviceCalibrationModeName(DeviceCalibrationMode mode) {
-  return mode == DeviceCalibrationMode::kPrior ? "prior" : "fixed";
+  switch (mode) {
+    case DeviceCalibrationMode::kPrior:
+      return "prior";
+    case DeviceCalibrationMode::kHierarchical:
+      return "hierarchical";
+    case DeviceCalibrationMode::kFixed:
+      break;
+  }
+  return "fixed";
 }
 
 bool ParseDeviceCalibrationMode(const std::string& name, DeviceCalibrationMode* mode) {
@@ -373,6 +504,8 @@ bool ParseDeviceCalibrationMode(const std::string& name, DeviceCalibrationMode* 
     *mode = DeviceCalibrationMode::kFixed;
   } else if (name == "prior") {
     *mode = DeviceCalibrationMode::kPrior;
+  } else if (name == "hierarchical") {
+    *mode = DeviceCalibrationMode::kHierarchical;
   } else {
     return false;
   }
@@ -381,8 +514,10 @@ bool ParseDeviceCalibrationMode(const std::string& name, DeviceCalibrationMode* 
 
 void ApplyDeviceCalibration(const DeviceCalibration& calibration, DeviceCalibrationMode mode,
                             EstimatorOptions* options) {
-  const bool prior = mode == DeviceCalibrationMode::kPrior;
-  const Eigen::Matrix<double, 9, 1> gyro_sigma = calibration.GyroErrorSigma();
+  const bool prior = mode != DeviceCalibrationMode::kFixed;
+  const Eigen::Matrix<double, 9, 1> gyro_sigma = mode == DeviceCalibrationMode::kHierarchical
+                                                     ? calibration.gyro_error_spread
+                                                     : calibration.GyroErrorSigma();
   options->gyro_error_prior_mean.assign(9, 0.0);
   options->gyro_error_prior_sigma.assign(9, 0.0);
   for (int k = 0; k < 9; ++k) {
@@ -420,6 +555,7 @@ nlohmann::ordered_json ToJson(const DeviceCalibration& c) {
   const Eigen::Matrix3d m = c.GyroErrorMatrix();
   for (int a = 0; a < 3; ++a) matrix.push_back(VectorJson<3>(Eigen::Vector3d(m.row(a))));
   json["gyro_error_matrix"] = matrix;
+  json["gyro_error_spread"] = VectorJson<9>(c.gyro_error_spread);
   json["accel_bias_g"] = VectorJson<3>(Eigen::Vector3d(c.accel_error.head<3>()));
   json["accel_scale_error"] = VectorJson<3>(Eigen::Vector3d(c.accel_error.tail<3>()));
   json["accel_error_estimated"] = FlagsJson<6>(c.accel_error_estimated);
@@ -486,6 +622,11 @@ bool FromJson(const nlohmann::ordered_json& json, DeviceCalibration* calibration
     return false;
   }
   c.accel_error << accel_bias_g, accel_scale;
+  // Optional (files written before the spread was estimated): absent = 0, a fixed device.
+  if (json.contains("gyro_error_spread") &&
+      !ReadVector<9>(json, "gyro_error_spread", &c.gyro_error_spread, error)) {
+    return false;
+  }
   const auto covariance = json.find("gyro_error_covariance");
   if (covariance == json.end()) {
     *error = "key 'gyro_error_covariance': missing";
@@ -533,7 +674,9 @@ bool FromJson(const nlohmann::ordered_json& json, DeviceCalibration* calibration
   };
   if (!CheckEntries<9>([&](int k) { return element("gyro_error_theta", k); },
                        c.gyro_error_theta, c.gyro_error_estimated,
-                       {{"gyro_error_prior_sigma", c.gyro_error_prior_sigma}}, error) ||
+                       {{"gyro_error_prior_sigma", c.gyro_error_prior_sigma},
+                        {"gyro_error_spread", c.gyro_error_spread}},
+                       error) ||
       !CheckEntries<6>(
           [&](int k) {
             return k < 3 ? element("accel_bias_g", k) : element("accel_scale_error", k - 3);

@@ -47,6 +47,12 @@ struct DeviceCalibration {
   // Posterior covariance of theta (ceres::Covariance); rows and columns of entries not
   // estimated are zero.
   Eigen::Matrix<double, 9, 9> gyro_error_covariance = Eigen::Matrix<double, 9, 9>::Zero();
+  // The spread of theta between recordings of the device: the standard deviation per entry of
+  // the recordings' own gyro errors about gyro_error_theta (a random-effects estimate,
+  // EstimateGyroErrorSpread), not the standard error of the mean above. A log solved with
+  // DeviceCalibrationMode::kHierarchical takes it as its prior sigma. 0 = every recording the
+  // same (an entry held at the device value); a file without the key reads as all 0.
+  Eigen::Matrix<double, 9, 1> gyro_error_spread = Eigen::Matrix<double, 9, 1>::Zero();
 
   // Accelerometer errors: biases x, y, z [g], then scale-factor errors x, y, z [1]; it reports
   // (I + diag(scale)) a + bias. Estimated only where the options' accel sigmas are > 0.
@@ -64,6 +70,10 @@ struct DeviceCalibrationOptions {
   // sigma; otherwise it is shrunk to zero and not applied. Default 0.5 (the recordings must
   // have told at least a factor 4 in variance more than the prior alone).
   double observed_sigma_ratio = 0.5;
+  // Also estimate the between-recording spread (gyro_error_spread): each recording is solved on
+  // its own as well, with the group priors, and its gyro errors' likelihood (the posterior with
+  // the prior divided out) enters EstimateGyroErrorSpread. Default true.
+  bool estimate_spread = true;
   // Levenberg-Marquardt iteration cap of the joint solve. Default 100.
   int max_num_iterations = 100;
   // Polled after each iteration; true stops the solve ("interrupted"). May be empty.
@@ -96,8 +106,12 @@ struct DeviceRecording {
 enum class DeviceCalibrationMode {
   kFixed,  // the estimated entries held at their values, the others at zero: theta leaves the solve
   kPrior,  // each estimated entry a prior with its posterior sigma; the others held at zero
+  // Each estimated entry a prior with the device's between-recording spread: the log's own gyro
+  // errors move away from the device's only as far as its data say. Entries with spread 0 (or
+  // not estimated) are held at the device value.
+  kHierarchical,
 };
-const char* DeviceCalibrationModeName(DeviceCalibrationMode mode);  // "fixed", "prior"
+const char* DeviceCalibrationModeName(DeviceCalibrationMode mode);  // "fixed", "prior", "hierarchical"
 [[nodiscard]] bool ParseDeviceCalibrationMode(const std::string& name,
                                               DeviceCalibrationMode* mode);
 
@@ -107,11 +121,32 @@ const char* DeviceCalibrationModeName(DeviceCalibrationMode mode);  // "fixed", 
 void ApplyDeviceCalibration(const DeviceCalibration& calibration, DeviceCalibrationMode mode,
                             EstimatorOptions* options);
 
+// One recording's gyro errors as its own data see them: the Gaussian likelihood of theta in
+// information form, information (9 x 9) and information times the estimate (9), zero on entries
+// the log was not fitted for. LikelihoodFromPosterior divides the fit's prior (mean zero, sigma
+// prior_sigma per entry; 0 = not fitted) out of its posterior (mean, covariance).
+struct GyroErrorLikelihood {
+  Eigen::Matrix<double, 9, 9> information = Eigen::Matrix<double, 9, 9>::Zero();
+  Eigen::Matrix<double, 9, 1> information_mean = Eigen::Matrix<double, 9, 1>::Zero();
+};
+GyroErrorLikelihood LikelihoodFromPosterior(const Eigen::Matrix<double, 9, 1>& mean,
+                                            const Eigen::Matrix<double, 9, 9>& covariance,
+                                            const Eigen::Matrix<double, 9, 1>& prior_sigma);
+
+// The random-effects (empirical Bayes) spread: each recording's theta_r ~ N(device_mean,
+// diag(spread^2)), observed through its likelihood; spread by expectation-maximisation of the
+// marginal likelihood (E: each recording's posterior under the current spread; M: spread^2 = the
+// mean squared posterior deviation plus posterior variance). Entries with estimated[k] false stay
+// 0. Needs at least two recordings (else all 0).
+Eigen::Matrix<double, 9, 1> EstimateGyroErrorSpread(
+    const std::vector<GyroErrorLikelihood>& recordings,
+    const Eigen::Matrix<double, 9, 1>& device_mean, const std::array<bool, 9>& estimated);
+
 // The file schema. Keys: format ("orientrack device calibration"), format_version (1), sensor,
 // tool_version, recordings, gyro_error_theta (9), gyro_error_estimated (9 booleans),
 // gyro_error_prior_sigma (9), gyro_error_covariance (9 rows of 9), accel_bias_g (3),
 // accel_scale_error (3), accel_error_estimated (6), accel_error_prior_sigma (6),
-// accel_error_sigma (6); written for people, not read back: gyro_error_sigma (9),
+// accel_error_sigma (6), gyro_error_spread (9; optional, absent = all 0); written for people, not read back: gyro_error_sigma (9),
 // gyro_error_matrix (3 rows of 3).
 nlohmann::ordered_json ToJson(const DeviceCalibration& calibration);
 // Every key read must be present with its type and size, every number finite, sigmas and the

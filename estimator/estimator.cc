@@ -14,6 +14,7 @@
 #include "estimator/camera_anchor.h"
 #include "estimator/preintegration.h"
 #include "estimator/trajectory_problem.h"
+#include "estimator/uncertainty.h"
 #include "manifold/so3_manifold.h"
 #include "residuals/bias_random_walk_residual.h"
 #include "residuals/camera_bearing_residual.h"
@@ -288,6 +289,21 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   result->accel_scale_error = problem.AccelError().tail<3>();
   result->trajectory =
       InterpolateSamples(data, nodes, problem.Nodes(), problem.bias(), result->gyro_error_matrix);
+  if (options.compute_uncertainty) {
+    if (options.backend != Backend::kCeresLm && options.backend != Backend::kCeresDogleg) {
+      *error = std::string("the uncertainty needs a Ceres back-end (backend ") +
+               BackendName(options.backend) + " solves no least-squares problem)";
+      return false;
+    }
+    const auto covariance_start = Clock::now();
+    detail::NodeUncertainty uncertainty;
+    if (!detail::ComputeNodeUncertainty(&problem, &uncertainty, error)) return false;
+    detail::SampleSigmas(data, nodes, uncertainty, &result->tilt_sigma_rad,
+                         &result->heading_sigma_rad);
+    result->gyro_error_covariance = uncertainty.gyro_error_covariance;
+    result->uncertainty_time_s =
+        std::chrono::duration<double>(Clock::now() - covariance_start).count();
+  }
   result->solve_time_s = std::chrono::duration<double>(Clock::now() - start).count();
   return true;
 }

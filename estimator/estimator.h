@@ -55,6 +55,14 @@ struct EstimatorResult {
   // sample gaps over max_gap_s. Across them the trajectory is a guess (the motion term relaxed),
   // so a camera's relative orientation prior there is unknown. Sorted, disjoint.
   std::vector<std::pair<double, double>> blind_intervals_s;
+  // With EstimatorOptions::compute_uncertainty (else empty / zero): per IMU sample, the 1-sigma
+  // tilt (RMS tilt angle) and heading, the latter relative to the first sample's heading, which
+  // the gauge fixes [rad] (estimator/uncertainty.h); the gyro error parameters' posterior
+  // covariance (zero rows where held); the time the covariance took (within solve_time_s).
+  std::vector<double> tilt_sigma_rad;
+  std::vector<double> heading_sigma_rad;
+  Eigen::Matrix<double, 9, 9> gyro_error_covariance = Eigen::Matrix<double, 9, 9>::Zero();
+  double uncertainty_time_s = 0.0;
   std::string termination;                // the solver's reason for stopping, in words
   // Ceres stopped at max_num_iterations before a convergence test passed (NO_CONVERGENCE). pgd
   // runs its fixed pgd_iterations by design and gyro solves nothing: false for both.

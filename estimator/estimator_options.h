@@ -177,6 +177,12 @@ struct EstimatorOptions {
   double function_tolerance = 1e-10;
   int num_threads = 1;                    // Default 1.
 
+  // Also compute the solve's marginal covariances (ceres::Covariance at the solution):
+  // EstimatorResult's per-sample tilt and heading sigmas and the gyro errors' covariance. Ceres
+  // back-ends only. Costs about a factorisation per node block column; off by default. Not among
+  // EstimatorOptionFields (solve_trajectory --uncertainty, Python solve(uncertainty=True)).
+  bool compute_uncertainty = false;
+
   // pgd back-end (the seed's values by default).
   int pgd_iterations = 20;                // Default 20.
 

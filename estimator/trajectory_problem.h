@@ -116,6 +116,7 @@ class TrajectoryProblem {
   Eigen::Matrix3d GyroErrorMatrix() const;
   const Eigen::Matrix<double, 6, 1>& AccelError() const { return errors_->accel(); }
   const Eigen::Matrix<double, 9, 1>& GyroErrorTheta() const { return errors_->gyro_theta(); }
+  SensorErrorBlocks& errors() { return *errors_; }
 
   // Starts the solve from given bias knots and gyro error parameters (the node orientations come
   // with the constructor).

@@ -63,7 +63,10 @@ DEFINE_string(calibration, "",
               "estimated per recording. Its sensor must be the recording's.");
 DEFINE_string(calibration_mode, "fixed",
               "With --calibration: fixed (the errors held at the file's values: they leave the "
-              "solve) or prior (a prior with the file's standard deviations).");
+              "solve), prior (a prior with the file's standard errors of the device mean) or "
+              "hierarchical (a prior with the file's between-recording spread, "
+              "gyro_error_spread: the log's own gyro errors move from the device's only as far "
+              "as its data say).");
 DEFINE_string(cam, "", "Optional camera frames (camN.p, or a folder of PNGs with timestamps.csv): "
                        "the frames join the solve as rotation-only bearing residuals, and the "
                        "camera's mounting and clock offset are estimated with it.");
@@ -537,7 +540,7 @@ int Run() {
   }
   DeviceCalibrationMode mode;
   if (!ParseDeviceCalibrationMode(FLAGS_calibration_mode, &mode)) {
-    return FailFlag(kTool, "calibration_mode", FLAGS_calibration_mode, "must be fixed or prior");
+    return FailFlag(kTool, "calibration_mode", FLAGS_calibration_mode, "must be fixed, prior or hierarchical");
   }
   DeviceCalibration device;
   if (!FLAGS_calibration.empty()) {

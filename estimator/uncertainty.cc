@@ -1,0 +1,171 @@
+#include "estimator/uncertainty.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+#include <utility>
+
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <ceres/ceres.h>
+
+namespace orientrack {
+namespace detail {
+namespace {
+
+using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+// Entries of the inverse of H = L L^T on the pattern of L (Takahashi's recursion): the filled
+// graph of a Cholesky factor is chordal, so every entry the recursion needs is on the pattern.
+// About sum_j |column j|^2 operations: for the estimator's chain of nodes (plus a few global
+// blocks), linear in the length of the recording.
+class SelectedInverse {
+ public:
+  explicit SelectedInverse(const SparseMatrix& l) : l_(l), z_(l) {
+    const int n = static_cast<int>(l_.cols());
+    const int* outer = l_.outerIndexPtr();
+    const int* inner = l_.innerIndexPtr();
+    const double* lv = l_.valuePtr();
+    double* zv = z_.valuePtr();
+    for (int j = n - 1; j >= 0; --j) {
+      const int begin = outer[j], end = outer[j + 1];  // begin: the diagonal
+      const double ljj = lv[begin];
+      for (int p = begin + 1; p < end; ++p) {
+        const int i = inner[p];
+        double s = 0.0;
+        for (int q = begin + 1; q < end; ++q) s += lv[q] * At(std::max(i, inner[q]), std::min(i, inner[q]));
+        zv[p] = -s / ljj;
+      }
+      double s = 0.0;
+      for (int q = begin + 1; q < end; ++q) s += lv[q] * zv[q];
+      zv[begin] = (1.0 / ljj - s) / ljj;
+    }
+  }
+
+  // Sigma(row, col), row >= col, on the pattern (0 elsewhere: not computed).
+  double At(int row, int col) const {
+    const int* inner = z_.innerIndexPtr();
+    const int* first = inner + z_.outerIndexPtr()[col];
+    const int* last = inner + z_.outerIndexPtr()[col + 1];
+    const int* found = std::lower_bound(first, last, row);
+    return found != last && *found == row ? z_.valuePtr()[found - inner] : 0.0;
+  }
+
+ private:
+  const SparseMatrix& l_;
+  SparseMatrix z_;
+};
+
+}  // namespace
+
+bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out,
+                            std::string* error) {
+  ceres::Problem& ceres_problem = problem->problem();
+  const std::vector<double*> node_blocks = problem->NodeBlocks();
+  const std::vector<Eigen::Quaterniond> nodes = problem->Nodes();
+  double* theta = problem->errors().gyro_theta().data();
+
+  // The free blocks, in the problem's order; each one's first column in the Jacobian.
+  std::vector<double*> all_blocks;
+  ceres_problem.GetParameterBlocks(&all_blocks);
+  ceres::Problem::EvaluateOptions evaluate;
+  std::unordered_map<const double*, int> column_of;
+  int columns = 0;
+  for (double* block : all_blocks) {
+    if (ceres_problem.IsParameterBlockConstant(block)) continue;
+    evaluate.parameter_blocks.push_back(block);
+    column_of[block] = columns;
+    columns += ceres_problem.ParameterBlockTangentSize(block);
+  }
+  ceres::CRSMatrix jacobian;
+  if (!ceres_problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian)) {
+    *error = "the trajectory's Jacobian could not be evaluated";
+    return false;
+  }
+  std::vector<Eigen::Triplet<double>> triplets;
+  triplets.reserve(jacobian.values.size());
+  for (int r = 0; r < jacobian.num_rows; ++r) {
+    for (int p = jacobian.rows[r]; p < jacobian.rows[r + 1]; ++p) {
+      triplets.emplace_back(r, jacobian.cols[p], jacobian.values[p]);
+    }
+  }
+  SparseMatrix j(jacobian.num_rows, jacobian.num_cols);
+  j.setFromTriplets(triplets.begin(), triplets.end());
+  const SparseMatrix h = SparseMatrix(j.transpose() * j).triangularView<Eigen::Lower>();
+
+  Eigen::SimplicialLLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> llt(h);
+  if (llt.info() != Eigen::Success) {
+    *error = "the trajectory's covariance could not be computed (the problem is rank deficient: "
+             "some parameter is not observed)";
+    return false;
+  }
+  const SparseMatrix l = llt.matrixL();
+  const SelectedInverse inverse(l);
+  const Eigen::VectorXi& permuted = llt.permutationP().indices();  // original -> factor index
+  auto sigma = [&](int a, int b) {
+    const int pa = permuted[a], pb = permuted[b];
+    return inverse.At(std::max(pa, pb), std::min(pa, pb));
+  };
+
+  out->covariance_world.resize(node_blocks.size());
+  for (size_t k = 0; k < node_blocks.size(); ++k) {
+    Eigen::Matrix3d tangent = Eigen::Matrix3d::Zero();
+    const auto found = column_of.find(node_blocks[k]);
+    if (found != column_of.end()) {
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) tangent(a, b) = sigma(found->second + a, found->second + b);
+      }
+    }
+    // Right perturbation q exp(delta): delta is in the body frame, R delta in the world frame.
+    const Eigen::Matrix3d r = nodes[k].toRotationMatrix();
+    out->covariance_world[k] = r * tangent * r.transpose();
+  }
+  out->gyro_error_covariance.setZero();
+  const auto theta_column = column_of.find(theta);
+  if (theta_column != column_of.end()) {
+    // The tangent coordinates of a partly held block are its free entries, in order.
+    std::vector<int> entries;
+    const Eigen::Matrix<double, 9, 1>& prior_sigma = problem->errors().gyro_sigma();
+    for (int k = 0; k < 9; ++k) {
+      if (prior_sigma[k] > 0) entries.push_back(k);
+    }
+    for (size_t a = 0; a < entries.size(); ++a) {
+      for (size_t b = 0; b < entries.size(); ++b) {
+        out->gyro_error_covariance(entries[a], entries[b]) =
+            sigma(theta_column->second + static_cast<int>(a),
+                  theta_column->second + static_cast<int>(b));
+      }
+    }
+  }
+  return true;
+}
+
+void SampleSigmas(const ImuRecording& imu, const std::vector<NodeSegment>& nodes,
+                  const NodeUncertainty& uncertainty, std::vector<double>* tilt_sigma_rad,
+                  std::vector<double>* heading_sigma_rad) {
+  const size_t n = imu.size();
+  tilt_sigma_rad->assign(n, 0.0);
+  heading_sigma_rad->assign(n, 0.0);
+  if (nodes.empty() || uncertainty.covariance_world.size() != nodes.size()) return;
+  auto sigmas = [&](const Eigen::Matrix3d& c, size_t i) {
+    (*tilt_sigma_rad)[i] = std::sqrt(std::max(0.0, c(0, 0) + c(1, 1)));
+    (*heading_sigma_rad)[i] = std::sqrt(std::max(0.0, c(2, 2)));
+  };
+  size_t k = 0;
+  for (size_t i = 0; i < n; ++i) {
+    while (k + 1 < nodes.size() && nodes[k + 1].begin <= i) ++k;
+    if (k + 1 >= nodes.size() || i <= nodes[k].begin) {
+      sigmas(uncertainty.covariance_world[k], i);
+      continue;
+    }
+    const double t0 = imu.timestamp_s[nodes[k].begin];
+    const double t1 = imu.timestamp_s[nodes[k + 1].begin];
+    const double a = t1 > t0 ? std::clamp((imu.timestamp_s[i] - t0) / (t1 - t0), 0.0, 1.0) : 0.0;
+    sigmas((1.0 - a) * uncertainty.covariance_world[k] + a * uncertainty.covariance_world[k + 1],
+           i);
+  }
+}
+
+}  // namespace detail
+}  // namespace orientrack
