@@ -32,6 +32,7 @@ namespace {
 constexpr char kTool[] = "uncertainty_bench";
 
 struct Coverage {
+  std::vector<double> tilt_z, heading_z;  // error / sigma per scored sample (sigma scale 1)
   double total_deg = 0.0;
   double heading_deg = 0.0;
   double final_heading_sigma_deg = 0.0;
@@ -56,6 +57,7 @@ bool Score(const BenchRecording& recording, const EstimatorOptions& options_in, 
            std::string* error) {
   EstimatorOptions options = options_in;
   options.compute_uncertainty = true;
+  options.tilt_sigma_scale = options.heading_sigma_scale = 1.0;
   EstimatorResult result;
   ErrorFigures figures;
   ErrorSeries series;
@@ -76,6 +78,8 @@ bool Score(const BenchRecording& recording, const EstimatorOptions& options_in, 
     const double heading_sigma = kRadToDeg * (SigmaAt(result.trajectory, result.heading_sigma_rad, t));
     const double heading = std::abs(WrapDeg(series.heading_error_deg[i] - series.heading_error_deg[0]));
     out->max_heading_error_deg = std::max(out->max_heading_error_deg, heading);
+    out->tilt_z.push_back(series.inclination_error_deg[i] / std::max(tilt_sigma, 1e-12));
+    out->heading_z.push_back(heading / std::max(heading_sigma, 1e-12));
     tilt_in += series.inclination_error_deg[i] <= 2.0 * tilt_sigma;
     heading_in += heading <= 2.0 * heading_sigma;
   }
@@ -109,6 +113,65 @@ double MedianSolveS(const BenchRecording& r, EstimatorOptions options, bool unce
   return times[times.size() / 2];
 }
 
+// The scale s of a sigma that puts the share `target` of the pooled samples within 2 s sigma.
+double ScaleFor(const std::vector<const std::vector<double>*>& z, double target) {
+  std::vector<double> all;
+  for (const auto* v : z) all.insert(all.end(), v->begin(), v->end());
+  if (all.empty()) return 1.0;
+  const size_t k = std::min(all.size() - 1, static_cast<size_t>(target * all.size()));
+  std::nth_element(all.begin(), all.begin() + k, all.end());
+  return all[k] / 2.0;
+}
+
+double Within(const std::vector<double>& z, double scale) {
+  size_t in = 0;
+  for (double v : z) in += v <= 2.0 * scale;
+  return z.empty() ? 0.0 : static_cast<double>(in) / z.size();
+}
+
+// Sigma scales fitted by leave-one-recording-out for 95 % pooled 2-sigma coverage (per dataset
+// the recordings are pooled across datasets here: one scale per sensor type is what the options
+// carry, so run with one dataset at a time to fit a preset's).
+void PrintCalibration(const char* setting, const std::vector<std::string>& names,
+                      const std::vector<Coverage>& c) {
+  const size_t n = c.size();
+  if (n < 2) return;
+  std::printf("\n-- %s: sigma scales for 95%% pooled 2-sigma coverage, fitted leave-one-out --\n",
+              setting);
+  std::printf("%-40s %10s %10s %9s %9s\n", "left out", "tilt_scale", "head_scale", "tilt_2s",
+              "head_2s");
+  double tilt_in = 0, head_in = 0, samples = 0, worst = 1.0;
+  std::string worst_name;
+  for (size_t h = 0; h < n; ++h) {
+    std::vector<const std::vector<double>*> tz, hz;
+    for (size_t o = 0; o < n; ++o) {
+      if (o == h) continue;
+      tz.push_back(&c[o].tilt_z);
+      hz.push_back(&c[o].heading_z);
+    }
+    const double ts = ScaleFor(tz, 0.95), hs = ScaleFor(hz, 0.95);
+    const double tw = Within(c[h].tilt_z, ts), hw = Within(c[h].heading_z, hs);
+    std::printf("%-40.40s %10.3f %10.3f %8.1f%% %8.1f%%\n", names[h].c_str(), ts, hs, 100 * tw,
+                100 * hw);
+    tilt_in += tw * c[h].tilt_z.size();
+    head_in += hw * c[h].heading_z.size();
+    samples += c[h].tilt_z.size();
+    if (std::min(tw, hw) < worst) {
+      worst = std::min(tw, hw);
+      worst_name = names[h];
+    }
+  }
+  std::vector<const std::vector<double>*> tz, hz;
+  for (const Coverage& x : c) {
+    tz.push_back(&x.tilt_z);
+    hz.push_back(&x.heading_z);
+  }
+  std::printf("in-sample scales: tilt %.3f, heading %.3f; leave-one-out pooled coverage tilt "
+              "%.1f%%, heading %.1f%%; worst %s %.1f%%\n",
+              ScaleFor(tz, 0.95), ScaleFor(hz, 0.95), 100 * tilt_in / samples,
+              100 * head_in / samples, worst_name.c_str(), 100 * worst);
+}
+
 int Run() {
   std::string error;
   std::vector<BenchRecording> recordings;
@@ -128,6 +191,8 @@ int Run() {
     std::printf("%-40s %8s %8s %9s %10s %8s %8s\n", "recording", "total", "heading",
                 "max_head", "final_sig", "tilt_2s", "head_2s");
     std::string dataset;
+    std::vector<Coverage> coverages;
+    std::vector<std::string> names;
     double tilt_sum = 0, heading_sum = 0;
     size_t samples = 0, below_half = 0;
     double worst = 1.0;
@@ -162,8 +227,13 @@ int Run() {
       }
       below_half += lower < 0.5;
       std::fflush(stdout);
+      coverages.push_back(c);
+      names.push_back(r.name);
     }
     flush();
+    PrintCalibration(setting.name, names, coverages);
+    coverages.clear();
+    names.clear();
   }
   const auto longest = std::max_element(
       recordings.begin(), recordings.end(),

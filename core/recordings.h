@@ -49,6 +49,15 @@ struct GroundTruth {
 struct Trajectory {
   std::vector<double> timestamp_s;  // strictly increasing
   QuaternionVector q_world_body;
+  // Optional, one per sample or empty: the solve's 1-sigma tilt (RMS tilt angle) and heading
+  // (relative to the first sample's) [rad] (EstimatorOptions::compute_uncertainty); written as
+  // the CSV columns tilt_sigma_deg,heading_sigma_deg.
+  std::vector<double> tilt_sigma_rad;
+  std::vector<double> heading_sigma_rad;
+  bool HasSigmas() const {
+    return !tilt_sigma_rad.empty() && tilt_sigma_rad.size() == timestamp_s.size() &&
+           heading_sigma_rad.size() == timestamp_s.size();
+  }
   size_t size() const { return timestamp_s.size(); }
   // Slerp at time t; false when t is outside [front, back].
   bool Interpolate(double t_s, Eigen::Quaterniond* q_world_body_at_t) const;

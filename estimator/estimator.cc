@@ -289,6 +289,61 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   result->accel_scale_error = problem.AccelError().tail<3>();
   result->trajectory =
       InterpolateSamples(data, nodes, problem.Nodes(), problem.bias(), result->gyro_error_matrix);
+  GyroErrorModelReport& model = result->gyro_error_model;
+  const bool ceres_backend =
+      options.backend == Backend::kCeresLm || options.backend == Backend::kCeresDogleg;
+  double* theta_block = problem.errors().gyro_theta().data();
+  const bool theta_free = ceres_backend && problem.problem().HasParameterBlock(theta_block) &&
+                          !problem.problem().IsParameterBlockConstant(theta_block);
+  for (int k = 0; k < 9; ++k) model.fitted_entries += theta_free && problem.errors().gyro_sigma()[k] > 0;
+  if (theta_free) {
+    model.model = "fitted";
+    model.reason = "the log's own fit (no check asked for)";
+  } else if (options.cost_model == CostModel::kWeighted && !problem.GyroErrorTheta().isZero(0.0)) {
+    model.model = "fixed";
+    model.reason = "held at the given device calibration";
+  } else {
+    model.reason = "no gyro error terms";
+  }
+  if (theta_free && options.gyro_error_check_mean.size() == 9 && options.gyro_error_check_chi2 > 0) {
+    Eigen::Matrix<double, 9, 9> covariance;
+    if (!detail::ComputeGyroErrorCovariance(&problem, &covariance, error)) return false;
+    std::vector<int> entries;
+    for (int k = 0; k < 9; ++k) {
+      if (covariance(k, k) > 0) entries.push_back(k);
+    }
+    const int m = static_cast<int>(entries.size());
+    Eigen::MatrixXd c(m, m);
+    Eigen::VectorXd d(m);
+    for (int a = 0; a < m; ++a) {
+      d[a] = problem.GyroErrorTheta()[entries[a]] - options.gyro_error_check_mean[entries[a]];
+      for (int b = 0; b < m; ++b) c(a, b) = covariance(entries[a], entries[b]);
+    }
+    model.checked = true;
+    model.deviation_chi2 = m > 0 ? d.dot(c.ldlt().solve(d)) : 0.0;
+    model.threshold_chi2 = options.gyro_error_check_chi2;
+    std::ostringstream reason;
+    reason << "the log's fit is " << model.deviation_chi2 << " (chi2, " << m
+           << " entries) from the device's gyro errors";
+    if (model.deviation_chi2 > model.threshold_chi2) {
+      reason << ", above " << model.threshold_chi2
+             << ": its data pull further than they can support, so theta is held at the device's";
+      EstimatorOptions device = options_in;
+      device.gyro_error_prior_mean = options.gyro_error_check_mean;
+      device.gyro_error_prior_sigma.assign(9, 0.0);
+      device.gyro_error_check_mean.clear();
+      const double first_solve_s = std::chrono::duration<double>(Clock::now() - start).count();
+      const GyroErrorModelReport report = model;
+      if (!EstimateTrajectory(imu, device, result, error, on_iteration)) return false;
+      result->gyro_error_model = report;
+      result->gyro_error_model.model = "device";
+      result->gyro_error_model.reason = reason.str();
+      result->solve_time_s += first_solve_s;
+      return true;
+    }
+    reason << ", within " << model.threshold_chi2 << ": the fit is kept";
+    model.reason = reason.str();
+  }
   if (options.compute_uncertainty) {
     if (options.backend != Backend::kCeresLm && options.backend != Backend::kCeresDogleg) {
       *error = std::string("the uncertainty needs a Ceres back-end (backend ") +
@@ -300,6 +355,10 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
     if (!detail::ComputeNodeUncertainty(&problem, &uncertainty, error)) return false;
     detail::SampleSigmas(data, nodes, uncertainty, &result->tilt_sigma_rad,
                          &result->heading_sigma_rad);
+    for (double& sigma : result->tilt_sigma_rad) sigma *= options.tilt_sigma_scale;
+    for (double& sigma : result->heading_sigma_rad) sigma *= options.heading_sigma_scale;
+    result->trajectory.tilt_sigma_rad = result->tilt_sigma_rad;
+    result->trajectory.heading_sigma_rad = result->heading_sigma_rad;
     result->gyro_error_covariance = uncertainty.gyro_error_covariance;
     result->uncertainty_time_s =
         std::chrono::duration<double>(Clock::now() - covariance_start).count();

@@ -28,6 +28,19 @@
 
 namespace orientrack {
 
+// Which gyro error model a log got, and the figures that decided it.
+struct GyroErrorModelReport {
+  // "none" (no gyro error terms), "fixed" (held at the options' means: a device calibration),
+  // "fitted" (the log's own fit, no check asked for or passed), "device" (the check rejected the
+  // log's own fit: held at EstimatorOptions::gyro_error_check_mean).
+  std::string model = "none";
+  bool checked = false;
+  double deviation_chi2 = 0.0;  // the fit's distance from the device (checked only)
+  double threshold_chi2 = 0.0;
+  int fitted_entries = 0;       // free entries of theta in the fit
+  std::string reason;           // in words
+};
+
 struct EstimatorResult {
   Trajectory trajectory;                  // one orientation per IMU sample, world <- body
   std::string backend;
@@ -63,6 +76,7 @@ struct EstimatorResult {
   std::vector<double> heading_sigma_rad;
   Eigen::Matrix<double, 9, 9> gyro_error_covariance = Eigen::Matrix<double, 9, 9>::Zero();
   double uncertainty_time_s = 0.0;
+  GyroErrorModelReport gyro_error_model;
   std::string termination;                // the solver's reason for stopping, in words
   // Ceres stopped at max_num_iterations before a convergence test passed (NO_CONVERGENCE). pgd
   // runs its fixed pgd_iterations by design and gyro solves nothing: false for both.

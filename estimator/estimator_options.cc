@@ -90,6 +90,25 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
                                      0.0};
     options.gyro_error_prior_sigma.assign(9, 0.0);
   }
+  if (sensor_name == "broad") {
+    // The log's own gyro error fit (the group priors above), checked against the BROAD IMU's
+    // device calibration (calibrate_imu over the 17 shared trials: data/broad_device_calibration.json):
+    // a fit more than chi2 4 from it is rejected and theta held at the device's. By
+    // leave-one-recording-out over the 17 trials (bench/gyro_model_loo; threshold among
+    // 2,4,8,16,32,never) total / inclination 0.970 / 0.268 deg (in-sample 0.910 / 0.267) against
+    // 1.147 / 0.257 for the unchecked fit (trial 15: 5.17 -> 1.14) and 1.354 / 0.263 for the
+    // device calibration held fixed (the attached-magnet trials 33, 35: 4.74, 6.12).
+    options.gyro_error_check_mean = {-0.0010861657798951318,
+                                     -0.0008625509820366586,
+                                     -0.0012053037955415292,
+                                     0.00013572044158338507,
+                                     0.0010016178031348178,
+                                     -0.002057363363272807,
+                                     0.0,
+                                     0.0,
+                                     0.0};
+    options.gyro_error_check_chi2 = 4.0;
+  }
   if (!rest_found) options.bias_prior_sigma_rad_s = options.no_rest_bias_prior_sigma_rad_s;
   return options;
 }
@@ -132,6 +151,9 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"orientation_tolerance_rad", orientation_tolerance_rad, false},
       {"initial_trust_region_radius", initial_trust_region_radius, true},
       {"pgd_step", pgd_step, true},
+      {"gyro_error_check_chi2", gyro_error_check_chi2, false},
+      {"tilt_sigma_scale", tilt_sigma_scale, true},
+      {"heading_sigma_scale", heading_sigma_scale, true},
   };
   for (const auto& check : checks) {
     if (!std::isfinite(check.value))
@@ -164,6 +186,7 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"gyro_error_prior_sigma", &gyro_error_prior_sigma, 9, true},
       {"accel_error_prior_mean", &accel_error_prior_mean, 6, false},
       {"accel_error_prior_sigma", &accel_error_prior_sigma, 6, true},
+      {"gyro_error_check_mean", &gyro_error_check_mean, 9, false},
   };
   for (const auto& vector : vectors) {
     const std::vector<double>& values = *vector.values;

@@ -130,6 +130,17 @@ struct EstimatorOptions {
   std::vector<double> gyro_error_prior_sigma;
   std::vector<double> accel_error_prior_sigma;
 
+  // The per-log check of a fitted gyro error model (the fit needs no ground truth to be
+  // doubted): after the solve, the fit's distance from the device's gyro errors
+  // gyro_error_check_mean (9, GyroErrorBasis order) in its own posterior covariance,
+  // chi2 = d^T C^-1 d over the fitted entries. Above gyro_error_check_chi2 the log's data pull
+  // theta further from the device than they can support (unmodelled motion read as gyro error:
+  // on BROAD trial 15 the fit moved heading by 4 deg), and the log is solved again with theta
+  // held at the device's. Empty mean or a threshold of 0 = no check. Not among
+  // EstimatorOptionFields.
+  std::vector<double> gyro_error_check_mean;
+  double gyro_error_check_chi2 = 0.0;
+
   // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
   // when the body does not turn), which makes the vertical bias observable.
   bool use_rest_periods = true;
@@ -182,6 +193,12 @@ struct EstimatorOptions {
   // back-ends only. Costs about a factorisation per node block column; off by default. Not among
   // EstimatorOptionFields (solve_trajectory --uncertainty, Python solve(uncertainty=True)).
   bool compute_uncertainty = false;
+  // The factors the uncertainty's tilt and heading sigmas are multiplied by: the motion and
+  // accelerometer noise densities above are set for accuracy (they include what the model leaves
+  // out), which makes the raw covariance conservative; the factors are fitted per sensor type
+  // for 95 % 2-sigma coverage by leave-one-recording-out (bench/uncertainty_bench). Default 1.
+  double tilt_sigma_scale = 1.0;
+  double heading_sigma_scale = 1.0;
 
   // pgd back-end (the seed's values by default).
   int pgd_iterations = 20;                // Default 20.

@@ -1,10 +1,12 @@
 #include "estimator/solve_summary.h"
 
+
 #include <cmath>
 #include <cstdio>
 #include <utility>
 
 #include "core/json_fields.h"
+#include "core/units.h"
 
 namespace orientrack {
 namespace {
@@ -128,6 +130,13 @@ SolveSummary MakeSolveSummary(const ImuRecording& imu, const CalibrationReport& 
   summary.gaps = calibration.gaps;
   summary.iteration_costs = result.iteration_costs;
   summary.iteration_time_s = result.iteration_time_s;
+  summary.gyro_error_model = result.gyro_error_model;
+  summary.has_uncertainty = !result.heading_sigma_rad.empty();
+  if (summary.has_uncertainty) {
+    summary.final_tilt_sigma_deg = result.tilt_sigma_rad.back() * kRadToDeg;
+    summary.final_heading_sigma_deg = result.heading_sigma_rad.back() * kRadToDeg;
+    summary.uncertainty_time_s = result.uncertainty_time_s;
+  }
   return summary;
 }
 
@@ -168,6 +177,22 @@ ordered_json ToJson(const SolveSummary& summary) {
   json["gaps"] = summary.gaps;
   json["iteration_costs"] = summary.iteration_costs;
   json["iteration_time_s"] = summary.iteration_time_s;
+  const GyroErrorModelReport& model = summary.gyro_error_model;
+  ordered_json gyro_model;
+  gyro_model["model"] = model.model;
+  gyro_model["checked"] = model.checked;
+  if (model.checked) {
+    gyro_model["deviation_chi2"] = model.deviation_chi2;
+    gyro_model["threshold_chi2"] = model.threshold_chi2;
+  }
+  gyro_model["fitted_entries"] = model.fitted_entries;
+  gyro_model["reason"] = model.reason;
+  json["gyro_error_model"] = std::move(gyro_model);
+  if (summary.has_uncertainty) {
+    json["final_tilt_sigma_deg"] = summary.final_tilt_sigma_deg;
+    json["final_heading_sigma_deg"] = summary.final_heading_sigma_deg;
+    json["uncertainty_time_s"] = summary.uncertainty_time_s;
+  }
   return json;
 }
 

@@ -53,6 +53,16 @@ struct SolveSummary {
   size_t gaps = 0;
   std::vector<double> iteration_costs;   // [0] = initial, then one per iteration
   std::vector<double> iteration_time_s;  // cumulative solver time at each entry
+  // Written (key gyro_error_model: model, checked, deviation_chi2, threshold_chi2,
+  // fitted_entries, reason), not read back.
+  GyroErrorModelReport gyro_error_model;
+  // With the uncertainty (EstimatorOptions::compute_uncertainty): keys final_tilt_sigma_deg,
+  // final_heading_sigma_deg (the last sample's) and uncertainty_time_s, written only then and
+  // not read back.
+  bool has_uncertainty = false;
+  double final_tilt_sigma_deg = 0.0;
+  double final_heading_sigma_deg = 0.0;
+  double uncertainty_time_s = 0.0;
 
   // Written to the file too (keys us_per_sample, gyro_bias_rad_s), not read back.
   double UsPerSample() const;

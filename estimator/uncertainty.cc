@@ -57,29 +57,22 @@ class SelectedInverse {
   SparseMatrix z_;
 };
 
-}  // namespace
-
-bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out,
-                            std::string* error) {
-  ceres::Problem& ceres_problem = problem->problem();
-  const std::vector<double*> node_blocks = problem->NodeBlocks();
-  const std::vector<Eigen::Quaterniond> nodes = problem->Nodes();
-  double* theta = problem->errors().gyro_theta().data();
-
-  // The free blocks, in the problem's order; each one's first column in the Jacobian.
+// J^T J at the current values over the free parameter blocks (tangent coordinates), lower
+// triangle; column_of: each free block's first column.
+bool NormalMatrix(ceres::Problem* problem, SparseMatrix* h,
+                  std::unordered_map<const double*, int>* column_of, std::string* error) {
   std::vector<double*> all_blocks;
-  ceres_problem.GetParameterBlocks(&all_blocks);
+  problem->GetParameterBlocks(&all_blocks);
   ceres::Problem::EvaluateOptions evaluate;
-  std::unordered_map<const double*, int> column_of;
   int columns = 0;
   for (double* block : all_blocks) {
-    if (ceres_problem.IsParameterBlockConstant(block)) continue;
+    if (problem->IsParameterBlockConstant(block)) continue;
     evaluate.parameter_blocks.push_back(block);
-    column_of[block] = columns;
-    columns += ceres_problem.ParameterBlockTangentSize(block);
+    (*column_of)[block] = columns;
+    columns += problem->ParameterBlockTangentSize(block);
   }
   ceres::CRSMatrix jacobian;
-  if (!ceres_problem.Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian)) {
+  if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian)) {
     *error = "the trajectory's Jacobian could not be evaluated";
     return false;
   }
@@ -92,12 +85,88 @@ bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out,
   }
   SparseMatrix j(jacobian.num_rows, jacobian.num_cols);
   j.setFromTriplets(triplets.begin(), triplets.end());
-  const SparseMatrix h = SparseMatrix(j.transpose() * j).triangularView<Eigen::Lower>();
+  *h = SparseMatrix(j.transpose() * j).triangularView<Eigen::Lower>();
+  return true;
+}
 
+constexpr char kRankDeficient[] =
+    "the trajectory's covariance could not be computed (the problem is rank deficient: some "
+    "parameter is not observed)";
+
+// The free entries of theta, in tangent order.
+std::vector<int> FreeThetaEntries(TrajectoryProblem* problem) {
+  std::vector<int> entries;
+  const Eigen::Matrix<double, 9, 1>& prior_sigma = problem->errors().gyro_sigma();
+  for (int k = 0; k < 9; ++k) {
+    if (prior_sigma[k] > 0) entries.push_back(k);
+  }
+  return entries;
+}
+
+}  // namespace
+
+bool ComputeGyroErrorCovariance(TrajectoryProblem* problem,
+                                Eigen::Matrix<double, 9, 9>* covariance, std::string* error) {
+  covariance->setZero();
+  ceres::Problem& ceres_problem = problem->problem();
+  double* theta = problem->errors().gyro_theta().data();
+  if (!ceres_problem.HasParameterBlock(theta) || ceres_problem.IsParameterBlockConstant(theta)) {
+    return true;
+  }
+  SparseMatrix h;
+  std::unordered_map<const double*, int> column_of;
+  if (!NormalMatrix(&ceres_problem, &h, &column_of, error)) return false;
+  const std::vector<int> entries = FreeThetaEntries(problem);
+  const int m = static_cast<int>(entries.size());
+  const int begin = column_of.at(theta);
+  const int n = static_cast<int>(h.cols());
+  // Theta's block of the inverse = the inverse of its Schur complement: H_tt - H_tx H_xx^-1 H_xt.
+  // Columns are permuted so theta's come last; H_xx is factorised once (fill-reducing order).
+  std::vector<int> order;
+  order.reserve(n);
+  for (int c = 0; c < n; ++c) {
+    if (c < begin || c >= begin + m) order.push_back(c);
+  }
+  for (int c = begin; c < begin + m; ++c) order.push_back(c);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_order(n);
+  for (int c = 0; c < n; ++c) to_order.indices()[order[c]] = c;
+  const SparseMatrix full = h.selfadjointView<Eigen::Lower>();
+  const SparseMatrix permuted = to_order * full * to_order.transpose();
+  const int x = n - m;
+  const SparseMatrix hxx = permuted.topLeftCorner(x, x);
+  const Eigen::MatrixXd hxt = Eigen::MatrixXd(permuted.topRightCorner(x, m));
+  const Eigen::MatrixXd htt = Eigen::MatrixXd(permuted.bottomRightCorner(m, m));
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(hxx);
+  if (ldlt.info() != Eigen::Success) {
+    *error = kRankDeficient;
+    return false;
+  }
+  const Eigen::MatrixXd solved = ldlt.solve(hxt);
+  const Eigen::MatrixXd schur = htt - hxt.transpose() * solved;
+  const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (schur + schur.transpose()));
+  if (llt.info() != Eigen::Success) {
+    *error = kRankDeficient;
+    return false;
+  }
+  const Eigen::MatrixXd inverse = llt.solve(Eigen::MatrixXd::Identity(m, m));
+  for (int a = 0; a < m; ++a) {
+    for (int b = 0; b < m; ++b) (*covariance)(entries[a], entries[b]) = inverse(a, b);
+  }
+  return true;
+}
+
+bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out,
+                            std::string* error) {
+  ceres::Problem& ceres_problem = problem->problem();
+  const std::vector<double*> node_blocks = problem->NodeBlocks();
+  const std::vector<Eigen::Quaterniond> nodes = problem->Nodes();
+  double* theta = problem->errors().gyro_theta().data();
+  SparseMatrix h;
+  std::unordered_map<const double*, int> column_of;
+  if (!NormalMatrix(&ceres_problem, &h, &column_of, error)) return false;
   Eigen::SimplicialLLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> llt(h);
   if (llt.info() != Eigen::Success) {
-    *error = "the trajectory's covariance could not be computed (the problem is rank deficient: "
-             "some parameter is not observed)";
+    *error = kRankDeficient;
     return false;
   }
   const SparseMatrix l = llt.matrixL();
@@ -125,11 +194,7 @@ bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out,
   const auto theta_column = column_of.find(theta);
   if (theta_column != column_of.end()) {
     // The tangent coordinates of a partly held block are its free entries, in order.
-    std::vector<int> entries;
-    const Eigen::Matrix<double, 9, 1>& prior_sigma = problem->errors().gyro_sigma();
-    for (int k = 0; k < 9; ++k) {
-      if (prior_sigma[k] > 0) entries.push_back(k);
-    }
+    const std::vector<int> entries = FreeThetaEntries(problem);
     for (size_t a = 0; a < entries.size(); ++a) {
       for (size_t b = 0; b < entries.size(); ++b) {
         out->gyro_error_covariance(entries[a], entries[b]) =

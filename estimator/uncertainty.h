@@ -33,6 +33,12 @@ struct NodeUncertainty {
 [[nodiscard]] bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out,
                                           std::string* error);
 
+// Only the gyro error parameters' covariance (zero where held), by the Schur complement of the
+// rest: one sparse factorisation, about a solver iteration's cost.
+[[nodiscard]] bool ComputeGyroErrorCovariance(TrajectoryProblem* problem,
+                                              Eigen::Matrix<double, 9, 9>* covariance,
+                                              std::string* error);
+
 // Per IMU sample: sqrt of the world-frame horizontal variance (tilt, the RMS of the tilt angle)
 // and of the vertical one (heading) [rad], the nodes' covariances interpolated linearly in time.
 void SampleSigmas(const ImuRecording& imu, const std::vector<NodeSegment>& nodes,

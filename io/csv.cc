@@ -240,12 +240,33 @@ std::string OtherTrajectoryFormat(const std::string& text) {
   return "";
 }
 
+// The first line that is neither blank nor a comment (for choosing a layout by its header).
+std::string FirstContentLine(const std::string& text) {
+  size_t start = 0;
+  while (start < text.size()) {
+    size_t newline = text.find('\n', start);
+    if (newline == std::string::npos) newline = text.size();
+    const std::string line = text.substr(start, newline - start);
+    start = newline + 1;
+    const size_t first = line.find_first_not_of(" \t\r\xEF\xBB\xBF");
+    if (first == std::string::npos || line[first] == '#') continue;
+    return line;
+  }
+  return "";
+}
+
 }  // namespace
 
 bool ParseTrajectoryCsv(const std::string& text, const std::string& name, Trajectory* trajectory,
                         std::string* error) {
   Trajectory parsed;
-  const std::vector<std::string> columns = {"t", "qw", "qx", "qy", "qz"};
+  std::vector<std::string> columns = {"t", "qw", "qx", "qy", "qz"};
+  // solve_trajectory --uncertainty appends two columns; the header says which layout it is.
+  const bool with_sigmas = FirstContentLine(text).find("tilt_sigma_deg") != std::string::npos;
+  if (with_sigmas) {
+    columns.push_back("tilt_sigma_deg");
+    columns.push_back("heading_sigma_deg");
+  }
   auto on_row = [&](const std::string& where, const std::vector<double>& v, std::string* err) {
     if (!parsed.timestamp_s.empty() && !(v[0] > parsed.timestamp_s.back())) {
       char buffer[128];
@@ -260,6 +281,14 @@ bool ParseTrajectoryCsv(const std::string& text, const std::string& name, Trajec
       *err = where + ": quaternion (" + std::to_string(v[1]) + ", " + std::to_string(v[2]) + ", " +
              std::to_string(v[3]) + ", " + std::to_string(v[4]) + ") has zero norm";
       return false;
+    }
+    if (with_sigmas) {
+      if (!(v[5] >= 0) || !(v[6] >= 0)) {
+        *err = where + ": tilt_sigma_deg and heading_sigma_deg must be >= 0";
+        return false;
+      }
+      parsed.tilt_sigma_rad.push_back(v[5] * kDegToRad);
+      parsed.heading_sigma_rad.push_back(v[6] * kDegToRad);
     }
     parsed.timestamp_s.push_back(v[0]);
     parsed.q_world_body.push_back(q.normalized());
@@ -319,8 +348,11 @@ bool ParseTrajectoryCsvFormat(const std::string& name, TrajectoryCsvFormat* form
 
 std::string TrajectoryCsvText(const Trajectory& trajectory, TrajectoryCsvFormat format) {
   std::string out;
+  const bool sigmas = trajectory.HasSigmas();
   for (const FormatName& entry : kFormatNames) {
-    if (entry.format == format) out = std::string(entry.header) + "\n";
+    if (entry.format == format) {
+      out = std::string(entry.header) + (sigmas ? ",tilt_sigma_deg,heading_sigma_deg" : "") + "\n";
+    }
   }
   out.reserve(out.size() + trajectory.size() * 120);
   const size_t rows = std::min(trajectory.size(), trajectory.q_world_body.size());
@@ -352,6 +384,12 @@ std::string TrajectoryCsvText(const Trajectory& trajectory, TrajectoryCsvFormat 
         }
         break;
       }
+    }
+    if (sigmas) {
+      out += ',';
+      AppendFixed9(trajectory.tilt_sigma_rad[k] * kRadToDeg, &out);
+      out += ',';
+      AppendFixed9(trajectory.heading_sigma_rad[k] * kRadToDeg, &out);
     }
     out += '\n';
   }

@@ -20,8 +20,11 @@ namespace orientrack {
 [[nodiscard]] bool ParseImuCsv(const std::string& text, const std::string& name, ImuRecording* imu,
                                std::string* error);
 
-// Trajectory CSV with header `t,qw,qx,qy,qz` (world <- body, Hamilton, w first). Quaternions are
-// normalised on read; a zero or non-finite quaternion or non-increasing time is an error.
+// Trajectory CSV with header `t,qw,qx,qy,qz` (world <- body, Hamilton, w first), or
+// `t,qw,qx,qy,qz,tilt_sigma_deg,heading_sigma_deg` (solve_trajectory --uncertainty: the sigmas
+// land in Trajectory::tilt_sigma_rad / heading_sigma_rad; negative ones are an error). Quaternions
+// are normalised on read; a zero or non-finite quaternion or non-increasing time is an error.
+// Writers append the two sigma columns to any layout when the trajectory has them.
 [[nodiscard]] bool ReadTrajectoryCsv(const std::string& path, Trajectory* trajectory,
                                      std::string* error);
 [[nodiscard]] bool ParseTrajectoryCsv(const std::string& text, const std::string& name,

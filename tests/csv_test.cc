@@ -10,6 +10,8 @@
 #include <fstream>
 #include <string>
 
+#include "core/quaternion.h"
+
 namespace orientrack {
 namespace {
 
@@ -272,6 +274,40 @@ TEST(TrajectoryCsv, RefusesOtherLayoutsNamingTheFormat) {
                                  TrajectoryCsvFormatName(format) + " layout"));
     EXPECT_THAT(error, HasSubstr("--format=quaternion"));
   }
+}
+
+}  // namespace
+}  // namespace orientrack
+
+namespace orientrack {
+namespace {
+
+TEST(TrajectoryCsv, SigmaColumnsRoundTripAndAreChecked) {
+  Trajectory trajectory;
+  trajectory.timestamp_s = {0.0, 0.01};
+  trajectory.q_world_body = {Eigen::Quaterniond::Identity(),
+                             Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()))};
+  trajectory.tilt_sigma_rad = {0.001, 0.002};
+  trajectory.heading_sigma_rad = {0.0, 0.01};
+  const std::string text = TrajectoryCsvText(trajectory, TrajectoryCsvFormat::kQuaternion);
+  EXPECT_EQ(text.substr(0, text.find('\n')), "t,qw,qx,qy,qz,tilt_sigma_deg,heading_sigma_deg");
+  Trajectory read;
+  std::string error;
+  ASSERT_TRUE(ParseTrajectoryCsv(text, "traj.csv", &read, &error)) << error;
+  ASSERT_TRUE(read.HasSigmas());
+  EXPECT_NEAR(read.tilt_sigma_rad[1], 0.002, 1e-9);
+  EXPECT_NEAR(read.heading_sigma_rad[1], 0.01, 1e-9);
+  EXPECT_NEAR(AngleBetween(read.q_world_body[1], trajectory.q_world_body[1]), 0.0, 1e-8);
+  // Without sigmas the layout is the plain one.
+  trajectory.tilt_sigma_rad.clear();
+  EXPECT_EQ(TrajectoryCsvText(trajectory, TrajectoryCsvFormat::kQuaternion).substr(0, 14),
+            "t,qw,qx,qy,qz\n");
+  EXPECT_FALSE(ParseTrajectoryCsv(
+      "t,qw,qx,qy,qz,tilt_sigma_deg,heading_sigma_deg\n0,1,0,0,0,-1,0\n", "bad.csv", &read, &error));
+  EXPECT_NE(error.find("bad.csv:2"), std::string::npos) << error;
+  EXPECT_NE(error.find("must be >= 0"), std::string::npos) << error;
+  EXPECT_FALSE(ParseTrajectoryCsv("t,qw,qx,qy,qz,tilt_sigma_deg,heading_sigma_deg\n0,1,0,0,0,1\n",
+                                  "short.csv", &read, &error));
 }
 
 }  // namespace

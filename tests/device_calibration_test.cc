@@ -273,3 +273,130 @@ TEST(ApplyDeviceCalibration, FixedHoldsEveryEntryPriorUsesThePosteriorSigmas) {
 
 }  // namespace
 }  // namespace orientrack
+
+namespace orientrack {
+namespace {
+
+// Recordings whose own errors scatter about the device's by a known spread, each observed
+// through a likelihood of known information: EM recovers the spread (and gives ~0 when every
+// recording is the device).
+TEST(EstimateGyroErrorSpread, RecoversTheBetweenRecordingSpreadFromLikelihoods) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal;
+  Eigen::Matrix<double, 9, 1> mean = Eigen::Matrix<double, 9, 1>::Zero();
+  mean.head<6>() << 0.01, -0.02, 0.005, 0.001, 0.0, -0.003;
+  const double spread = 0.004, noise = 0.002;
+  std::array<bool, 9> estimated{};
+  for (int k = 0; k < 6; ++k) estimated[k] = true;
+  for (const double true_spread : {spread, 0.0}) {
+    std::vector<GyroErrorLikelihood> recordings;
+    for (int r = 0; r < 400; ++r) {
+      GyroErrorLikelihood likelihood;
+      for (int k = 0; k < 6; ++k) {
+        const double own = mean[k] + true_spread * normal(rng);
+        const double observed = own + noise * normal(rng);
+        likelihood.information(k, k) = 1.0 / (noise * noise);
+        likelihood.information_mean[k] = observed / (noise * noise);
+      }
+      recordings.push_back(likelihood);
+    }
+    const Eigen::Matrix<double, 9, 1> estimate = EstimateGyroErrorSpread(recordings, mean, estimated);
+    for (int k = 0; k < 6; ++k) {
+      EXPECT_NEAR(estimate[k], true_spread, 0.15 * spread) << "entry " << k;
+    }
+    for (int k = 6; k < 9; ++k) EXPECT_EQ(estimate[k], 0.0);
+  }
+}
+
+TEST(LikelihoodFromPosterior, DividesThePriorOut) {
+  // A scalar per entry: prior N(0, 0.01^2), data N(0.02, 0.005^2): the posterior's information is
+  // the sum, its mean the precision-weighted one.
+  const double prior = 0.01, data = 0.005, value = 0.02;
+  const double information = 1 / (prior * prior) + 1 / (data * data);
+  Eigen::Matrix<double, 9, 9> covariance = Eigen::Matrix<double, 9, 9>::Zero();
+  Eigen::Matrix<double, 9, 1> mean = Eigen::Matrix<double, 9, 1>::Zero(), sigma = mean;
+  covariance(0, 0) = 1 / information;
+  mean[0] = value / (data * data) / information;
+  sigma[0] = prior;
+  const GyroErrorLikelihood likelihood = LikelihoodFromPosterior(mean, covariance, sigma);
+  EXPECT_NEAR(likelihood.information(0, 0), 1 / (data * data), 1e-6 / (data * data));
+  EXPECT_NEAR(likelihood.information_mean[0] / likelihood.information(0, 0), value, 1e-9);
+  EXPECT_EQ(likelihood.information(1, 1), 0.0);  // not fitted
+}
+
+TEST(CalibrateDevice, EstimatesASpreadAndTheHierarchicalModeUsesIt) {
+  std::vector<Synthetic> synthetic;
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    synthetic.push_back(MakeDeviceRecording(DeviceTheta(), 40.0, seed));
+  }
+  std::vector<DeviceRecording> recordings;
+  for (const Synthetic& s : synthetic) recordings.push_back({s.imu.source, &s.imu, DeviceOptions()});
+  DeviceCalibration calibration;
+  std::string error;
+  ASSERT_TRUE(CalibrateDevice(recordings, "si", DeviceCalibrationOptions(), &calibration, nullptr,
+                              &error))
+      << error;
+  // One device: the recordings agree, the spread is far below the prior's 0.05.
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_GE(calibration.gyro_error_spread[k], 0.0);
+    EXPECT_LT(calibration.gyro_error_spread[k], 0.005) << "entry " << k;
+  }
+  EstimatorOptions options = DeviceOptions();
+  calibration.gyro_error_spread[0] = 0.003;
+  ApplyDeviceCalibration(calibration, DeviceCalibrationMode::kHierarchical, &options);
+  ASSERT_EQ(options.gyro_error_prior_sigma.size(), 9u);
+  EXPECT_EQ(options.gyro_error_prior_sigma[0], 0.003);
+  EXPECT_EQ(options.gyro_error_prior_mean[0], calibration.gyro_error_theta[0]);
+  EXPECT_EQ(options.gyro_error_prior_sigma[7], 0.0);  // not estimated: held
+  DeviceCalibrationMode mode;
+  ASSERT_TRUE(ParseDeviceCalibrationMode("hierarchical", &mode));
+  EXPECT_EQ(mode, DeviceCalibrationMode::kHierarchical);
+  EXPECT_STREQ(DeviceCalibrationModeName(mode), "hierarchical");
+
+  // The file keeps the spread; a file without the key reads as spread 0; a negative one is refused.
+  nlohmann::ordered_json json = ToJson(calibration);
+  DeviceCalibration read;
+  ASSERT_TRUE(FromJson(json, &read, &error)) << error;
+  EXPECT_EQ(read.gyro_error_spread, calibration.gyro_error_spread);
+  json.erase("gyro_error_spread");
+  ASSERT_TRUE(FromJson(json, &read, &error)) << error;
+  EXPECT_TRUE(read.gyro_error_spread.isZero(0.0));
+  json["gyro_error_spread"] = {0.001, -0.001, 0, 0, 0, 0, 0, 0, 0};
+  EXPECT_FALSE(FromJson(json, &read, &error));
+  EXPECT_THAT(error, HasSubstr("key 'gyro_error_spread': element 1: must be >= 0"));
+}
+
+// The per-log check: a fit far from the given device mean (here a device mean far from the
+// truth, so that the log's own data pull away from it) is rejected and theta held there; a
+// device mean at the truth keeps the fit.
+TEST(GyroErrorCheck, RejectsAFitFarFromTheDeviceAndKeepsOneNearIt) {
+  const Synthetic s = MakeDeviceRecording(DeviceTheta(), 60.0, 4);
+  std::string error;
+  EstimatorOptions near = DeviceOptions();
+  const Eigen::Matrix<double, 9, 1> device = DeviceTheta();
+  near.gyro_error_check_mean.assign(device.data(), device.data() + 9);
+  near.gyro_error_check_chi2 = 25.0;
+  EstimatorResult kept;
+  ASSERT_TRUE(EstimateTrajectory(s.imu, near, &kept, &error)) << error;
+  EXPECT_EQ(kept.gyro_error_model.model, "fitted");
+  EXPECT_TRUE(kept.gyro_error_model.checked);
+  EXPECT_EQ(kept.gyro_error_model.fitted_entries, 6);
+  EXPECT_LT(kept.gyro_error_model.deviation_chi2, 25.0);
+
+  EstimatorOptions far = near;
+  far.gyro_error_check_mean.assign(9, 0.0);  // a device without these errors
+  EstimatorResult rejected;
+  ASSERT_TRUE(EstimateTrajectory(s.imu, far, &rejected, &error)) << error;
+  EXPECT_EQ(rejected.gyro_error_model.model, "device");
+  EXPECT_GT(rejected.gyro_error_model.deviation_chi2, 25.0);
+  EXPECT_THAT(rejected.gyro_error_model.reason, HasSubstr("held at the device's"));
+  EXPECT_TRUE(rejected.gyro_error_theta.isZero(0.0));
+
+  EstimatorOptions bad = near;
+  bad.gyro_error_check_mean.assign(3, 0.0);
+  EXPECT_FALSE(EstimateTrajectory(s.imu, bad, &rejected, &error));
+  EXPECT_THAT(error, HasSubstr("gyro_error_check_mean"));
+}
+
+}  // namespace
+}  // namespace orientrack

@@ -114,7 +114,7 @@ TEST(EstimatorOptionFields, EveryFieldOnceAndEachValueReadsBack) {
   std::set<std::string> names;
   for (const OptionField& field : EstimatorOptionFields()) names.insert(field.name);
   EXPECT_EQ(names.size(), EstimatorOptionFields().size());
-  EXPECT_EQ(names.size(), 42u);  // every EstimatorOptions field but `cancelled`
+  EXPECT_EQ(names.size(), 42u);  // every scalar EstimatorOptions field but the non-flag ones (cancelled, compute_uncertainty, the check and sigma scales)
   // Options far from every default, written out by name and read back: the same options.
   EstimatorOptions changed;
   changed.backend = Backend::kCeresDogleg;

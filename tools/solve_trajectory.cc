@@ -57,6 +57,11 @@ DEFINE_string(format, "quaternion",
               "(t,roll_deg,pitch_deg,yaw_deg) or rotation_matrix "
               "(t,r00..r22, R_world_body row-major).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
+DEFINE_bool(uncertainty, false,
+            "Also compute the solve's marginal covariances: each output row gains "
+            "tilt_sigma_deg,heading_sigma_deg (1 sigma; heading relative to the first sample, "
+            "whose heading the gauge fixes) and the summary final_heading_sigma_deg and "
+            "uncertainty_time_s. Ceres back-ends only; costs about 0.6x a solve.");
 DEFINE_string(calibration, "",
               "Device calibration JSON (calibrate_imu --out): the device's gyro (and "
               "accelerometer) errors, applied as --calibration_mode says instead of being "
@@ -240,6 +245,7 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
   solved->rest = RestWords(calibration.static_period, options.bias_prior_sigma_rad_s);
   if (callbacks.loaded) callbacks.loaded(*solved);
   options.cancelled = InterruptRequested;
+  options.compute_uncertainty = FLAGS_uncertainty;
   EstimatorResult& result = solved->result;
   if (camera == nullptr) {
     if (!EstimateTrajectory(imu, options, &result, error, callbacks.progress)) {

@@ -220,6 +220,8 @@ class Solution:
     With a camera: camera_trajectory (Trajectory, one row per frame used, t = the frame's timestamp,
     q = world <- camera), q_body_camera_wxyz (4,) (R_body_camera), camera_time_offset_s (camera
     clock minus IMU clock [s]); else these are None.
+    With uncertainty=True: tilt_sigma_deg, heading_sigma_deg (N,) 1-sigma per sample (heading relative
+    to the first sample's); else None.
     library_call_s: wall time of the library call (EstimateTrajectory or SolveVisualInertial) [s];
     summary["solve_time_s"] is the part the library times itself.
     """
@@ -232,6 +234,8 @@ class Solution:
         self.q_body_camera_wxyz = raw.get("q_body_camera_wxyz")
         self.camera_time_offset_s = raw.get("camera_time_offset_s")
         self.library_call_s = raw["library_call_s"]
+        self.tilt_sigma_deg = raw.get("tilt_sigma_deg")
+        self.heading_sigma_deg = raw.get("heading_sigma_deg")
 
     @property
     def t(self):
@@ -396,7 +400,7 @@ def _option_value(name, value):
     raise ValueError(f"{name}={value!r}: must be {expected}")
 
 
-def solve(recording, backend="ceres_lm", camera=None, **options):
+def solve(recording, backend="ceres_lm", camera=None, uncertainty=False, **options):
     """Estimates the orientation at every IMU sample: solve_trajectory's solve, the same result.
 
     recording: a Recording (load_imu, Recording.from_arrays) or a path (load_imu(path)).
@@ -411,6 +415,8 @@ def solve(recording, backend="ceres_lm", camera=None, **options):
         (0.7), vision_start_from_pairs (True: the joint solve starts from the pairs' time offset
         and rotation averaging; False: from the IMU-only trajectory). The frames' size is the
         camera's.
+    uncertainty: also the solve's marginal covariances (solve_trajectory --uncertainty): the
+        Solution's tilt_sigma_deg and heading_sigma_deg, the summary's final_heading_sigma_deg.
     **options: any EstimatorOptions field by name (estimator_options() lists them with their
         defaults), e.g. node_spacing_s=0.2, gyro_noise_rad_s_sqrt_hz=0.01, max_num_iterations=50.
         Defaults are the sensor's (EstimatorOptions::ForSensor), as for the tool.
@@ -452,6 +458,7 @@ def solve(recording, backend="ceres_lm", camera=None, **options):
         _float("time_offset_sigma_s", cam["time_offset_sigma_s"]),
         _float("feature_sigma_px", cam["feature_sigma_px"]),
         _bool("vision_start_from_pairs", cam["vision_start_from_pairs"]),
+        _bool("uncertainty", uncertainty),
     )
     if raw["warning"]:
         warnings.warn(f"{recording.source}: {raw['warning']}", RuntimeWarning, stacklevel=2)

@@ -176,7 +176,8 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
                const PyCamera* camera, const std::string& camera_model, double hfov_deg,
                double vfov_deg, double focal_length_px,
                const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
-               double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs) {
+               double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs,
+               bool uncertainty) {
   std::string error;
   EstimatorOptions options;
   if (!MakeEstimatorOptions(recording.calibration.sensor, recording.calibration.static_period.found,
@@ -195,6 +196,7 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
   }
   Interruptible interrupt;
   options.cancelled = interrupt.Callback();
+  options.compute_uncertainty = uncertainty;
   EstimatorResult result;
   CameraSolution camera_solution;
   vision::VisualInertialReport report;
@@ -230,6 +232,13 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
     out["q_body_camera_wxyz"] = QuaternionToNumpy(camera_solution.q_body_camera);
     out["camera_time_offset_s"] = camera_solution.time_offset_s;
     out["vision_skipped_reason"] = report.vision_used ? "" : report.vision_skipped_reason;
+  }
+  if (!result.tilt_sigma_rad.empty()) {
+    std::vector<double> tilt_deg = result.tilt_sigma_rad, heading_deg = result.heading_sigma_rad;
+    for (double& v : tilt_deg) v *= kRadToDeg;
+    for (double& v : heading_deg) v *= kRadToDeg;
+    out["tilt_sigma_deg"] = py::array_t<double>(tilt_deg.size(), tilt_deg.data());
+    out["heading_sigma_deg"] = py::array_t<double>(heading_deg.size(), heading_deg.data());
   }
   out["trajectory"] =
       WrapTrajectory(std::move(result.trajectory), "solve of " + recording.imu.source);
@@ -474,16 +483,17 @@ void RegisterComputations(py::module_& m) {
       [](const PyRecording& recording, const NamedOptionValues& values, const PyCamera* camera,
          const std::string& camera_model, double hfov_deg, double vfov_deg, double focal_length_px,
          const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
-         double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs) {
+         double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs,
+         bool uncertainty) {
         return Solve(recording, values, camera, camera_model, hfov_deg, vfov_deg, focal_length_px,
                      camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
-                     feature_sigma_px, vision_start_from_pairs);
+                     feature_sigma_px, vision_start_from_pairs, uncertainty);
       },
       py::arg("recording"), py::arg("options"), py::arg("camera").none(true),
       py::arg("camera_model"), py::arg("hfov_deg"), py::arg("vfov_deg"), py::arg("focal_length_px"),
       py::arg("camera_rotation_deg"), py::arg("camera_rotation_sigma_deg"),
       py::arg("time_offset_sigma_s"), py::arg("feature_sigma_px"),
-      py::arg("vision_start_from_pairs"));
+      py::arg("vision_start_from_pairs"), py::arg("uncertainty"));
   m.def("evaluate", &Evaluate, py::arg("estimate"), py::arg("truth"), py::arg("series"));
   m.def("stitch", &Stitch, py::arg("camera"), py::arg("trajectory"), py::arg("width_px"),
         py::arg("projection"), py::arg("blend"), py::arg("cylindrical_max_elevation_deg"),
