@@ -239,14 +239,20 @@ int Run() {
       recordings.begin(), recordings.end(),
       [](const BenchRecording& a, const BenchRecording& b) { return a.imu.size() < b.imu.size(); });
   if (longest == recordings.end()) return 0;
+  EstimatorOptions unchecked = Preset(*longest);
+  unchecked.gyro_error_check_mean.clear();
+  const double plain = MedianSolveS(*longest, unchecked, false, &error);
   const double without = MedianSolveS(*longest, Preset(*longest), false, &error);
   const double with = MedianSolveS(*longest, Preset(*longest), true, &error);
-  if (without < 0 || with < 0) return Fail(kTool, longest->name + ": " + error);
+  if (plain < 0 || without < 0 || with < 0) return Fail(kTool, longest->name + ": " + error);
   const double n = static_cast<double>(longest->imu.size());
-  std::printf("\n== speed: %s, %zu samples, median of %d ==\n", longest->name.c_str(),
-              longest->imu.size(), FLAGS_repeats);
-  std::printf("solve                  %8.3f us/sample\n", 1e6 * without / n);
-  std::printf("solve + uncertainty    %8.3f us/sample  (%.2fx)\n", 1e6 * with / n, with / without);
+  std::printf("\n== speed: %s, %zu samples, median of %d, side by side ==\n",
+              longest->name.c_str(), longest->imu.size(), FLAGS_repeats);
+  std::printf("solve, no gyro error check       %8.3f us/sample\n", 1e6 * plain / n);
+  std::printf("solve (preset)                   %8.3f us/sample  (%.2fx)\n", 1e6 * without / n,
+              without / plain);
+  std::printf("solve (preset) + uncertainty     %8.3f us/sample  (%.2fx the preset's solve)\n",
+              1e6 * with / n, with / without);
   return 0;
 }
 

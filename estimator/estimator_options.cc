@@ -89,6 +89,11 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
                                      0.0,                   0.0,
                                      0.0};
     options.gyro_error_prior_sigma.assign(9, 0.0);
+    // Uncertainty: by leave-one-recording-out over ECE 1-9 (bench/uncertainty_bench
+    // --datasets=ece) 94.4 % / 94.4 % of the tilt / heading errors within 2 sigma, worst
+    // recording imuRaw8 (heading 65.5 %).
+    options.tilt_sigma_scale = 1.017;
+    options.heading_sigma_scale = 0.319;
   }
   if (sensor_name == "broad") {
     // The log's own gyro error fit (the group priors above), checked against the BROAD IMU's
@@ -108,6 +113,11 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
                                      0.0,
                                      0.0};
     options.gyro_error_check_chi2 = 4.0;
+    // Uncertainty: by leave-one-recording-out over the 17 trials (bench/uncertainty_bench
+    // --datasets=broad) 94.7 % / 93.7 % of the tilt / heading errors within 2 sigma, worst trial
+    // 12 (heading 59.4 %).
+    options.tilt_sigma_scale = 0.306;
+    options.heading_sigma_scale = 0.274;
   }
   if (!rest_found) options.bias_prior_sigma_rad_s = options.no_rest_bias_prior_sigma_rad_s;
   return options;

@@ -190,13 +190,16 @@ struct EstimatorOptions {
 
   // Also compute the solve's marginal covariances (ceres::Covariance at the solution):
   // EstimatorResult's per-sample tilt and heading sigmas and the gyro errors' covariance. Ceres
-  // back-ends only. Costs about a factorisation per node block column; off by default. Not among
+  // back-ends only. One sparse Cholesky factorisation and its selected inverse (estimator/
+  // uncertainty.h): about 0.4x the solve on the longest BROAD trial; off by default. Not among
   // EstimatorOptionFields (solve_trajectory --uncertainty, Python solve(uncertainty=True)).
   bool compute_uncertainty = false;
   // The factors the uncertainty's tilt and heading sigmas are multiplied by: the motion and
   // accelerometer noise densities above are set for accuracy (they include what the model leaves
   // out), which makes the raw covariance conservative; the factors are fitted per sensor type
-  // for 95 % 2-sigma coverage by leave-one-recording-out (bench/uncertainty_bench). Default 1.
+  // for 95 % 2-sigma coverage by leave-one-recording-out (bench/uncertainty_bench): ece276a
+  // 1.017 / 0.319, broad 0.306 / 0.274. Default 1 (a generic si sensor has no recordings to fit
+  // them on: the raw covariance, conservative).
   double tilt_sigma_scale = 1.0;
   double heading_sigma_scale = 1.0;
 

@@ -126,7 +126,8 @@ TEST(SolveSummary, EveryMissingKeyIsNamed) {
   const ordered_json full = ToJson(SampleSummary());
   for (auto it = full.begin(); it != full.end(); ++it) {
     const std::string key = it.key();
-    if (key == "us_per_sample" || key == "gyro_bias_rad_s") continue;  // derived, not read
+    // Derived or reported, not read back.
+    if (key == "us_per_sample" || key == "gyro_bias_rad_s" || key == "gyro_error_model") continue;
     ordered_json json = full;
     json.erase(key);
     SolveSummary summary = SampleSummary();
@@ -136,6 +137,30 @@ TEST(SolveSummary, EveryMissingKeyIsNamed) {
     EXPECT_EQ(error, "key '" + key + "': missing");
     EXPECT_EQ(summary.imu, "untouched") << key;
   }
+}
+
+TEST(SolveSummary, ReportsTheGyroErrorModelAndTheUncertaintyOnlyWhenComputed) {
+  SolveSummary summary = SampleSummary();
+  summary.gyro_error_model.model = "device";
+  summary.gyro_error_model.checked = true;
+  summary.gyro_error_model.deviation_chi2 = 19.5;
+  summary.gyro_error_model.threshold_chi2 = 4.0;
+  summary.gyro_error_model.reason = "because";
+  ordered_json json = ToJson(summary);
+  ASSERT_TRUE(json.contains("gyro_error_model"));
+  EXPECT_EQ(json["gyro_error_model"]["model"], "device");
+  EXPECT_EQ(json["gyro_error_model"]["deviation_chi2"], 19.5);
+  EXPECT_EQ(json["gyro_error_model"]["threshold_chi2"], 4.0);
+  EXPECT_FALSE(json.contains("final_heading_sigma_deg"));
+  summary.has_uncertainty = true;
+  summary.final_heading_sigma_deg = 2.5;
+  json = ToJson(summary);
+  EXPECT_EQ(json["final_heading_sigma_deg"], 2.5);
+  EXPECT_TRUE(json.contains("final_tilt_sigma_deg"));
+  EXPECT_TRUE(json.contains("uncertainty_time_s"));
+  SolveSummary read;
+  std::string error;
+  EXPECT_TRUE(FromJson(json, &read, &error)) << error;
 }
 
 TEST(SolveSummary, WrongTypesAreNamed) {
