@@ -111,6 +111,21 @@ for format in euler_zyx_deg rotation_matrix; do
   [[ $status == 1 && ${#lines[@]} == 1 && $err == *"$format layout"* && $err == *quaternion* ]]
   check "evaluate_trajectory refuses --format=$format" $? "exit $status: $err"
 done
+# --uncertainty: two sigma columns, the summary's keys, and the readers take the file.
+run solve_trajectory --imu="$imu_ok" --out="$work/sigmas.csv" --summary="$work/sigmas.json" \
+  --uncertainty --quiet
+header=$(head -1 "$work/sigmas.csv" 2>/dev/null)
+[[ $status == 0 && $header == "t,qw,qx,qy,qz,tilt_sigma_deg,heading_sigma_deg" ]] &&
+  grep -q '"final_heading_sigma_deg"' "$work/sigmas.json" &&
+  grep -q '"gyro_error_model"' "$work/sigmas.json"
+check "solve_trajectory --uncertainty writes the sigma columns and summary keys" $? \
+  "exit $status, header '$header': $err"
+run evaluate_trajectory --trajectory="$work/sigmas.csv" --truth="$truth_ok"
+[[ $status == 0 && $out == *total_deg* ]]
+check "evaluate_trajectory reads a trajectory with sigma columns" $? "exit $status: $err"
+run solve_trajectory --imu="$imu_ok" --out="$work/x.csv" --backend=gyro --uncertainty --quiet
+[[ $status == 1 && $err == *"needs a Ceres back-end"* && ! -e $work/x.csv ]]
+check "solve_trajectory --uncertainty --backend=gyro is refused" $? "exit $status: $err"
 run solve_trajectory --imu="$imu_ok" --out="$work/x.csv" --format=euler
 [[ $status == 2 && $err == *"--format=euler"* ]]
 check "solve_trajectory --format=euler is a bad flag" $? "exit $status: $err"

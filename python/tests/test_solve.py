@@ -10,7 +10,7 @@ import orientrack
 from conftest import angle_between_rad, run_tool
 
 # Keys of summary.json that are wall times, not results.
-TIMING_KEYS = {"solve_time_s", "us_per_sample", "iteration_time_s"}
+TIMING_KEYS = {"solve_time_s", "us_per_sample", "iteration_time_s", "uncertainty_time_s"}
 
 
 def cli_solve(tmp_path, imu_path, *flags):
@@ -44,6 +44,28 @@ def test_solve_equals_the_cli(tmp_path, imu1_path, flags, keywords):
         if key not in TIMING_KEYS:
             assert solution.summary[key] == value, key
     assert solution.summary["iterations"] > 0
+
+
+def test_uncertainty_equals_the_cli(tmp_path, imu1_path):
+    cli_trajectory, cli_summary, csv = cli_solve(tmp_path, imu1_path, "--uncertainty")
+    assert csv.read_text().splitlines()[0] == "t,qw,qx,qy,qz,tilt_sigma_deg,heading_sigma_deg"
+    solution = orientrack.solve(imu1_path, uncertainty=True)
+    n = solution.t.shape[0]
+    assert solution.tilt_sigma_deg.shape == (n,) and solution.heading_sigma_deg.shape == (n,)
+    assert np.all(solution.tilt_sigma_deg > 0) and np.all(solution.heading_sigma_deg >= 0)
+    assert solution.heading_sigma_deg[-1] > solution.heading_sigma_deg[0]
+    assert list(solution.summary) == list(cli_summary)
+    for key, value in cli_summary.items():
+        if key not in TIMING_KEYS:
+            assert solution.summary[key] == value, key
+    assert solution.summary["final_heading_sigma_deg"] == pytest.approx(solution.heading_sigma_deg[-1])
+    # The CSV's sigma columns are the solution's, to its 9 decimals.
+    columns = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert np.max(np.abs(columns[:, 6] - solution.heading_sigma_deg)) < 1e-8
+    plain = orientrack.solve(imu1_path)
+    assert plain.tilt_sigma_deg is None and "final_heading_sigma_deg" not in plain.summary
+    with pytest.raises(ValueError, match="uncertainty"):
+        orientrack.solve(imu1_path, uncertainty="yes")
 
 
 def test_evaluate_equals_the_cli(tmp_path, imu1_path, vicon1_path):
