@@ -76,15 +76,10 @@ bool NormalMatrix(ceres::Problem* problem, SparseMatrix* h,
     *error = "the trajectory's Jacobian could not be evaluated";
     return false;
   }
-  std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(jacobian.values.size());
-  for (int r = 0; r < jacobian.num_rows; ++r) {
-    for (int p = jacobian.rows[r]; p < jacobian.rows[r + 1]; ++p) {
-      triplets.emplace_back(r, jacobian.cols[p], jacobian.values[p]);
-    }
-  }
-  SparseMatrix j(jacobian.num_rows, jacobian.num_cols);
-  j.setFromTriplets(triplets.begin(), triplets.end());
+  // The CRS arrays as a row-major sparse matrix, without a copy.
+  const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>> j(
+      jacobian.num_rows, jacobian.num_cols, static_cast<int>(jacobian.values.size()),
+      jacobian.rows.data(), jacobian.cols.data(), jacobian.values.data());
   *h = SparseMatrix(j.transpose() * j).triangularView<Eigen::Lower>();
   return true;
 }
@@ -119,36 +114,21 @@ bool ComputeGyroErrorCovariance(TrajectoryProblem* problem,
   const std::vector<int> entries = FreeThetaEntries(problem);
   const int m = static_cast<int>(entries.size());
   const int begin = column_of.at(theta);
-  const int n = static_cast<int>(h.cols());
-  // Theta's block of the inverse = the inverse of its Schur complement: H_tt - H_tx H_xx^-1 H_xt.
-  // Columns are permuted so theta's come last; H_xx is factorised once (fill-reducing order).
-  std::vector<int> order;
-  order.reserve(n);
-  for (int c = 0; c < n; ++c) {
-    if (c < begin || c >= begin + m) order.push_back(c);
-  }
-  for (int c = begin; c < begin + m; ++c) order.push_back(c);
-  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_order(n);
-  for (int c = 0; c < n; ++c) to_order.indices()[order[c]] = c;
-  const SparseMatrix full = h.selfadjointView<Eigen::Lower>();
-  const SparseMatrix permuted = to_order * full * to_order.transpose();
-  const int x = n - m;
-  const SparseMatrix hxx = permuted.topLeftCorner(x, x);
-  const Eigen::MatrixXd hxt = Eigen::MatrixXd(permuted.topRightCorner(x, m));
-  const Eigen::MatrixXd htt = Eigen::MatrixXd(permuted.bottomRightCorner(m, m));
-  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(hxx);
+  // Theta's block of H^-1: H solved for theta's unit columns (one factorisation, m solves).
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(h);
   if (ldlt.info() != Eigen::Success) {
     *error = kRankDeficient;
     return false;
   }
-  const Eigen::MatrixXd solved = ldlt.solve(hxt);
-  const Eigen::MatrixXd schur = htt - hxt.transpose() * solved;
-  const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (schur + schur.transpose()));
-  if (llt.info() != Eigen::Success) {
+  Eigen::MatrixXd unit = Eigen::MatrixXd::Zero(h.cols(), m);
+  for (int a = 0; a < m; ++a) unit(begin + a, a) = 1.0;
+  const Eigen::MatrixXd columns = ldlt.solve(unit);
+  if (ldlt.info() != Eigen::Success || !columns.allFinite()) {
     *error = kRankDeficient;
     return false;
   }
-  const Eigen::MatrixXd inverse = llt.solve(Eigen::MatrixXd::Identity(m, m));
+  const Eigen::MatrixXd block = columns.middleRows(begin, m);
+  const Eigen::MatrixXd inverse = 0.5 * (block + block.transpose());
   for (int a = 0; a < m; ++a) {
     for (int b = 0; b < m; ++b) (*covariance)(entries[a], entries[b]) = inverse(a, b);
   }
