@@ -30,6 +30,15 @@ if(ORIENTRACK_BUILD_PYTHON)
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 endif()
 
+# Under AddressSanitizer Eigen switches to its hand-made aligned allocator (malloc + offset), while
+# Debian's libceres was built with glibc's malloc taken as aligned: an out-of-line Eigen allocator
+# of ours (the sparse Cholesky in estimator/uncertainty.cc) then allocates what libceres' inlined
+# code frees with free(). Keep the release build's allocator choice (glibc malloc is 16-byte
+# aligned on x86-64, Eigen's default alignment without AVX).
+if(ORIENTRACK_SANITIZE OR ORIENTRACK_FUZZ)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
+
 if(ORIENTRACK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

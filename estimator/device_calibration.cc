@@ -43,6 +43,21 @@ class JointCallback final : public ceres::IterationCallback {
   std::vector<double>* times_s_;
 };
 
+// ceres::Solve; false with *error "interrupted" (cancelled) or "WHAT: solver failed: ...".
+bool SolveOrFail(const ceres::Solver::Options& options, ceres::Problem* problem,
+                 const std::string& what, ceres::Solver::Summary* summary, std::string* error) {
+  ceres::Solve(options, problem, summary);
+  if (summary->termination_type == ceres::USER_FAILURE) {
+    *error = "interrupted";
+    return false;
+  }
+  if (summary->termination_type == ceres::FAILURE) {
+    *error = what + ": solver failed: " + summary->message;
+    return false;
+  }
+  return true;
+}
+
 // The posterior covariance of the shared blocks (only the pairs asked for are computed).
 bool SharedCovariance(ceres::Problem* problem, detail::SensorErrorBlocks* shared,
                       Eigen::Matrix<double, 9, 9>* gyro, Eigen::Matrix<double, 6, 6>* accel,
@@ -282,15 +297,7 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
     return false;
   }
   ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
-  if (summary.termination_type == ceres::USER_FAILURE) {
-    *error = "interrupted";
-    return false;
-  }
-  if (summary.termination_type == ceres::FAILURE) {
-    *error = "device calibration: solver failed: " + summary.message;
-    return false;
-  }
+  if (!SolveOrFail(solver_options, &problem, "device calibration", &summary, error)) return false;
 
   Eigen::Matrix<double, 9, 9> gyro_covariance;
   Eigen::Matrix<double, 6, 6> accel_covariance;
@@ -350,13 +357,7 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
                            &ignored_times);
       single_options.callbacks.push_back(&cancel);
       ceres::Solver::Summary single_summary;
-      ceres::Solve(single_options, &single, &single_summary);
-      if (single_summary.termination_type == ceres::USER_FAILURE) {
-        *error = "interrupted";
-        return false;
-      }
-      if (single_summary.termination_type == ceres::FAILURE) {
-        *error = recordings[r].name + ": solver failed: " + single_summary.message;
+      if (!SolveOrFail(single_options, &single, recordings[r].name, &single_summary, error)) {
         return false;
       }
       Eigen::Matrix<double, 9, 9> covariance;
