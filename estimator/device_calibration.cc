@@ -543,6 +543,7 @@ nlohmann::ordered_json ToJson(const DeviceCalibration& c) {
   json["sensor"] = c.sensor;
   json["tool_version"] = c.tool_version;
   json["recordings"] = c.recordings;
+  if (!c.recording_sha256.empty()) json["recording_sha256"] = c.recording_sha256;
   json["gyro_error_theta"] = VectorJson<9>(c.gyro_error_theta);
   json["gyro_error_estimated"] = FlagsJson<9>(c.gyro_error_estimated);
   json["gyro_error_prior_sigma"] = VectorJson<9>(c.gyro_error_prior_sigma);
@@ -610,6 +611,28 @@ bool FromJson(const nlohmann::ordered_json& json, DeviceCalibration* calibration
       return false;
     }
     c.recordings.push_back((*recordings)[k].get<std::string>());
+  }
+  const auto hashes = json.find("recording_sha256");  // optional (files before it was written)
+  if (hashes != json.end()) {
+    if (!hashes->is_array() || hashes->size() != c.recordings.size()) {
+      *error = "key 'recording_sha256': expected an array of " +
+               std::to_string(c.recordings.size()) + " strings (one per recording), got " +
+               (hashes->is_array() ? std::to_string(hashes->size()) + " elements"
+                                   : JsonTypeWithArticle(*hashes));
+      return false;
+    }
+    for (size_t k = 0; k < hashes->size(); ++k) {
+      const auto& hash = (*hashes)[k];
+      const bool hex = hash.is_string() && hash.get<std::string>().size() == 64 &&
+                       hash.get<std::string>().find_first_not_of("0123456789abcdef") ==
+                           std::string::npos;
+      if (!hex) {
+        *error = "key 'recording_sha256': element " + std::to_string(k) +
+                 ": expected 64 lower-case hex digits";
+        return false;
+      }
+      c.recording_sha256.push_back(hash.get<std::string>());
+    }
   }
   Eigen::Vector3d accel_bias_g, accel_scale;
   if (!ReadVector<9>(json, "gyro_error_theta", &c.gyro_error_theta, error) ||

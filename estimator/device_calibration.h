@@ -35,7 +35,11 @@ namespace orientrack {
 struct DeviceCalibration {
   std::string sensor;        // the sensor preset of the recordings (core/calibration.h)
   std::string tool_version;  // what wrote it, e.g. "calibrate_imu 0.1.0"
-  std::vector<std::string> recordings;  // the recordings it was fitted on (their paths)
+  // The recordings it was fitted on: their file names (no folders: the file travels with the
+  // device, not with the calibrating machine) and, in the same order, each file's SHA-256 (hex;
+  // empty when the calibration was not made from files).
+  std::vector<std::string> recordings;
+  std::vector<std::string> recording_sha256;
 
   // Gyro error parameters theta (GyroErrorBasis order: scale x, y, z [1]; non-orthogonality xy,
   // xz, yz [rad]; rotation xy, xz, yz [rad]); the gyro reports (I + M(theta)) times the rate.
@@ -146,7 +150,8 @@ Eigen::Matrix<double, 9, 1> EstimateGyroErrorSpread(
 // tool_version, recordings, gyro_error_theta (9), gyro_error_estimated (9 booleans),
 // gyro_error_prior_sigma (9), gyro_error_covariance (9 rows of 9), accel_bias_g (3),
 // accel_scale_error (3), accel_error_estimated (6), accel_error_prior_sigma (6),
-// accel_error_sigma (6), gyro_error_spread (9; optional, absent = all 0); written for people, not read back: gyro_error_sigma (9),
+// accel_error_sigma (6), gyro_error_spread (9; optional, absent = all 0), recording_sha256 (one
+// 64-hex-digit string per recording; optional); written for people, not read back: gyro_error_sigma (9),
 // gyro_error_matrix (3 rows of 3).
 nlohmann::ordered_json ToJson(const DeviceCalibration& calibration);
 // Every key read must be present with its type and size, every number finite, sigmas and the

@@ -17,6 +17,7 @@ endfunction()
 
 # core
 orientrack_test(atomic_file_test orientrack_core)
+orientrack_test(sha256_test orientrack_core)
 orientrack_test(nd_array_test orientrack_core)
 orientrack_test(static_detector_test orientrack_core)
 orientrack_test(calibration_test orientrack_core orientrack_io)

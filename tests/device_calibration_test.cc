@@ -361,6 +361,17 @@ TEST(CalibrateDevice, EstimatesASpreadAndTheHierarchicalModeUsesIt) {
   json.erase("gyro_error_spread");
   ASSERT_TRUE(FromJson(json, &read, &error)) << error;
   EXPECT_TRUE(read.gyro_error_spread.isZero(0.0));
+  // The recordings' hashes, one per recording, 64 hex digits.
+  json["recording_sha256"] = std::vector<std::string>(read.recordings.size(), std::string(64, 'a'));
+  ASSERT_TRUE(FromJson(json, &read, &error)) << error;
+  EXPECT_EQ(read.recording_sha256.size(), read.recordings.size());
+  json["recording_sha256"] = std::vector<std::string>(read.recordings.size(), "abc");
+  EXPECT_FALSE(FromJson(json, &read, &error));
+  EXPECT_THAT(error, HasSubstr("key 'recording_sha256': element 0: expected 64 lower-case hex"));
+  json["recording_sha256"] = std::vector<std::string>(read.recordings.size() + 1, std::string(64, 'a'));
+  EXPECT_FALSE(FromJson(json, &read, &error));
+  EXPECT_THAT(error, HasSubstr("one per recording"));
+  json.erase("recording_sha256");
   json["gyro_error_spread"] = {0.001, -0.001, 0, 0, 0, 0, 0, 0, 0};
   EXPECT_FALSE(FromJson(json, &read, &error));
   EXPECT_THAT(error, HasSubstr("key 'gyro_error_spread': element 1: must be >= 0"));

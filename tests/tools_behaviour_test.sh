@@ -126,6 +126,13 @@ check "evaluate_trajectory reads a trajectory with sigma columns" $? "exit $stat
 run solve_trajectory --imu="$imu_ok" --out="$work/x.csv" --backend=gyro --uncertainty --quiet
 [[ $status == 1 && $err == *"needs a Ceres back-end"* && ! -e $work/x.csv ]]
 check "solve_trajectory --uncertainty --backend=gyro is refused" $? "exit $status: $err"
+# calibrate_imu --out records file names and their SHA-256, no folders.
+run calibrate_imu --imu="$imu_ok,$imu_ok" --out="$work/device.json"
+sha=$(sha256sum "$imu_ok" | cut -d' ' -f1)
+[[ $status == 0 ]] && grep -Eq '"recordings": *\[ *"imuRaw1.p", *"imuRaw1.p" *\]' "$work/device.json" &&
+  grep -Eq "\"recording_sha256\": *\[ *\"$sha\"" "$work/device.json" &&
+  ! grep -q "$source_dir" "$work/device.json"
+check "calibrate_imu --out records file names and SHA-256, not paths" $? "exit $status: $err"
 run solve_trajectory --imu="$imu_ok" --out="$work/x.csv" --format=euler
 [[ $status == 2 && $err == *"--format=euler"* ]]
 check "solve_trajectory --format=euler is a bad flag" $? "exit $status: $err"

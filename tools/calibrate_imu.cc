@@ -17,6 +17,7 @@
 
 #include "core/atomic_file.h"
 #include "core/calibration.h"
+#include "core/sha256.h"
 #include "estimator/device_calibration.h"
 #include "io/json.h"
 #include "io/load.h"
@@ -151,17 +152,18 @@ void PrintDeviceCalibration(const DeviceCalibration& c) {
   std::printf("device calibration (sensor %s, %zu recordings):\n", c.sensor.c_str(),
               c.recordings.size());
   const Eigen::Matrix<double, 9, 1> sigma = c.GyroErrorSigma();
-  std::printf("  %-20s %12s %12s %12s\n", "gyro theta", "value", "sigma", "prior sigma");
+  std::printf("  %-20s %12s %12s %12s %12s\n", "gyro theta", "value", "sigma", "spread",
+              "prior sigma");
   for (int k = 0; k < 9; ++k) {
     if (c.gyro_error_prior_sigma[k] <= 0) continue;
-    std::printf("  %-20s %12.6f %12.6f %12.6f%s\n", kThetaNames[k], c.gyro_error_theta[k],
-                sigma[k], c.gyro_error_prior_sigma[k],
+    std::printf("  %-20s %12.6f %12.6f %12.6f %12.6f%s\n", kThetaNames[k], c.gyro_error_theta[k],
+                sigma[k], c.gyro_error_spread[k], c.gyro_error_prior_sigma[k],
                 c.gyro_error_estimated[k] ? "" : "  not observed: set to 0");
   }
   for (int k = 0; k < 6; ++k) {
     if (c.accel_error_prior_sigma[k] <= 0) continue;
-    std::printf("  accel %-14s %12.6f %12.6f %12.6f%s\n", kAccelNames[k], c.accel_error[k],
-                c.accel_error_sigma[k], c.accel_error_prior_sigma[k],
+    std::printf("  accel %-14s %12.6f %12.6f %12s %12.6f%s\n", kAccelNames[k], c.accel_error[k],
+                c.accel_error_sigma[k], "-", c.accel_error_prior_sigma[k],
                 c.accel_error_estimated[k] ? "" : "  not observed: set to 0");
   }
 }
@@ -206,6 +208,14 @@ int WriteDeviceCalibration(const std::vector<Result>& results) {
     return Fail(kTool, error);
   }
   calibration.tool_version = std::string(kTool) + " " + ORIENTRACK_VERSION;
+  // The file names and contents, not this machine's folders.
+  calibration.recordings.clear();
+  for (const Result& result : results) {
+    std::string hex;
+    if (!Sha256OfFile(result.path, &hex, &error)) return Fail(kTool, error);
+    calibration.recordings.push_back(BaseName(result.path));
+    calibration.recording_sha256.push_back(hex);
+  }
   PrintDeviceCalibration(calibration);
   if (!WriteFileAtomically(FLAGS_out, JsonToText(ToJson(calibration), false) + "\n", &error)) {
     return Fail(kTool, error);

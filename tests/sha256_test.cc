@@ -1,0 +1,38 @@
+#include "core/sha256.h"
+
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tests/test_data.h"
+
+namespace orientrack {
+namespace {
+
+using testing::TempPath;
+using testing::WriteBytes;
+
+TEST(Sha256, MatchesTheStandardsTestVectors) {
+  EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(Sha256Hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(Sha256Hex(std::string(1000000, 'a')),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(Sha256, OfAFileIsOfItsBytesAndAMissingFileIsNamed) {
+  const std::string path = TempPath("sha256_test.bin");
+  std::string bytes(200000, '\0');
+  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<char>(i * 7 + 3);
+  WriteBytes(path, bytes);
+  std::string hex, error;
+  ASSERT_TRUE(Sha256OfFile(path, &hex, &error)) << error;
+  EXPECT_EQ(hex, Sha256Hex(bytes));
+  EXPECT_FALSE(Sha256OfFile(path + ".missing", &hex, &error));
+  EXPECT_NE(error.find("sha256_test.bin.missing"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace orientrack
