@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -314,17 +315,35 @@ bool PlotRollPitchYaw(const std::vector<RollPitchYawSeries>& series, const PlotO
   const char* kAngleNames[3] = {"roll", "pitch", "yaw"};
   // files[axis] holds one data file per non-empty series.
   std::vector<std::vector<std::pair<std::string, std::string>>> files(3);
+  // Roll and yaw span +-180 deg: unwrapped (pitch stays within +-90). Each series is unwrapped
+  // on its own, then moved by whole turns to start within 180 deg of the first series, so that
+  // estimate and truth are drawn on the same branch.
+  std::array<double, 3> first_start_deg{};
+  std::array<bool, 3> have_start{};
   for (size_t s = 0; s < series.size(); ++s) {
     const RollPitchYawSeries& one = series[s];
     if (one.timestamp_s.empty()) continue;
     for (int axis = 0; axis < 3; ++axis) {
       std::vector<double> angle_deg(one.rpy_deg.size());
       for (size_t k = 0; k < one.rpy_deg.size(); ++k) angle_deg[k] = one.rpy_deg[k][axis];
-      const bool yaw = axis == 2;
-      if (yaw) angle_deg = UnwrapAnglesDeg(angle_deg);
+      const bool unwrap = axis != 1;
+      if (unwrap) {
+        angle_deg = UnwrapAnglesDeg(angle_deg);
+        const auto first = std::find_if(angle_deg.begin(), angle_deg.end(),
+                                        [](double a) { return std::isfinite(a); });
+        if (first != angle_deg.end()) {
+          if (!have_start[axis]) {
+            first_start_deg[axis] = *first;
+            have_start[axis] = true;
+          } else {
+            const double turns = std::round((first_start_deg[axis] - *first) / 360.0);
+            for (double& a : angle_deg) a += 360.0 * turns;
+          }
+        }
+      }
       const std::string path =
           folder.path() + "/series" + std::to_string(s) + "_" + kAngleNames[axis] + ".dat";
-      if (!WriteTextFile(path, DataRows(one.timestamp_s, t0_s, {&angle_deg}, !yaw), error)) {
+      if (!WriteTextFile(path, DataRows(one.timestamp_s, t0_s, {&angle_deg}, !unwrap), error)) {
         return false;
       }
       files[axis].emplace_back(path, one.label);
@@ -338,7 +357,7 @@ bool PlotRollPitchYaw(const std::vector<RollPitchYawSeries>& series, const PlotO
   script += "\n";
   for (int axis = 0; axis < 3; ++axis) {
     script += "set ylabel " +
-              GnuplotQuote(std::string(kAngleNames[axis]) + (axis == 2 ? " (unwrapped)" : "") +
+              GnuplotQuote(std::string(kAngleNames[axis]) + (axis != 1 ? " (unwrapped)" : "") +
                            " [deg]") +
               "\n";
     script += axis == 2 ? TimeLabel(options) : "unset xlabel\n";
@@ -437,6 +456,9 @@ bool PlotCostPerIteration(const std::vector<CostSeries>& series, const PlotOptio
   std::string script = ScriptPreamble(options, output_path);
   if (!options.title.empty()) script += "set title " + GnuplotQuote(options.title) + "\n";
   script += "set xlabel 'iteration'\n";
+  // Inside on the right, half-way down, boxed: the series start at 1 (top left) and fall, so
+  // that corner of the plot is the emptiest; a key outside the plot took a third of its width.
+  script += "set key inside right center box opaque\n";
   if (all_positive) {
     script += "set logscale y\n";
     script += "set format y '%.1e'\n";
