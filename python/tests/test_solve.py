@@ -56,7 +56,11 @@ def test_uncertainty_equals_the_cli(tmp_path, imu1_path):
     assert solution.heading_sigma_deg[-1] > solution.heading_sigma_deg[0]
     assert list(solution.summary) == list(cli_summary)
     for key, value in cli_summary.items():
-        if key not in TIMING_KEYS:
+        if key in ("final_tilt_sigma_deg", "final_heading_sigma_deg"):
+            # Vectorised sums in the factorisation may round differently with the buffers'
+            # alignment: equal to the last few bits.
+            assert solution.summary[key] == pytest.approx(value, rel=1e-12), key
+        elif key not in TIMING_KEYS:
             assert solution.summary[key] == value, key
     assert solution.summary["final_heading_sigma_deg"] == pytest.approx(solution.heading_sigma_deg[-1])
     # The CSV's sigma columns are the solution's, to its 9 decimals.
