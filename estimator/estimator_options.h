@@ -1,5 +1,6 @@
-// Options of the batch orientation estimator. Every physical parameter carries its unit; the
-// defaults are the one set used for every recording (ECE 100 Hz boards and BROAD 286 Hz IMUs).
+// Options of the batch orientation estimator. Every physical parameter carries its unit. The
+// member defaults are the generic ones; EstimatorOptions::ForSensor gives one set per sensor type
+// (ece276a, broad, si), each chosen by leave-one-recording-out on recordings of that type.
 #ifndef ORIENTRACK_ESTIMATOR_ESTIMATOR_OPTIONS_H_
 #define ORIENTRACK_ESTIMATOR_ESTIMATOR_OPTIONS_H_
 

@@ -1,6 +1,6 @@
 // Prior on a parameter block of kSize entries, each with its own mean and sigma:
 //   r_k = sqrt_info_k * (x_k - mean_k),  sqrt_info_k = 1 / sigma_k                         [1]
-// (0: no information on that entry). The one prior of the estimator:
+// (0: no information on that entry). The estimator's diagonal priors:
 //   - gyro bias b [rad/s] (3): mean 0 with the bias prior sigma, or the gyro's mean over a
 //     detected rest (where it reads its bias) with the rest sigma;
 //   - node velocity v_imu [m/s] (3, the node's body frame; |v| is the same in any frame, so a
@@ -8,7 +8,9 @@
 //     at rest), since the IMU stays in a bounded volume;
 //   - gyro error parameters theta (9: scale factors, axis non-orthogonality, rotation;
 //     GyroErrorBasis in estimator/preintegration.h) and accelerometer errors (6: biases [g],
-//     scale factors [1]): mean 0.
+//     scale factors [1]): mean 0, or a device calibration's (EstimatorOptions
+//     gyro_error_prior_mean / accel_error_prior_mean);
+//   - the camera's time offset [s] (1) in the vision-aided solve.
 // Parameter block: x (kSize).
 #ifndef ORIENTRACK_RESIDUALS_DIAGONAL_PRIOR_RESIDUAL_H_
 #define ORIENTRACK_RESIDUALS_DIAGONAL_PRIOR_RESIDUAL_H_

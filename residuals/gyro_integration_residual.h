@@ -36,13 +36,13 @@ class GyroIntegrationResidual {
 
   template <typename T>
   bool operator()(const T* q_world_imu_i, const T* q_world_imu_j, const T* bias_rad_s,
-                  const T* gyro_error_matrix, T* residual) const {
+                  const T* gyro_error_theta, T* residual) const {
     const Eigen::Map<const Quaternion<T>> q_i(q_world_imu_i);
     const Eigen::Map<const Quaternion<T>> q_j(q_world_imu_j);
     const Eigen::Map<const Vector3<T>> b(bias_rad_s);
-    const Eigen::Map<const Eigen::Matrix<T, 9, 1>> m(gyro_error_matrix);
+    const Eigen::Map<const Eigen::Matrix<T, 9, 1>> theta(gyro_error_theta);
     const Vector3<T> bias_correction =
-        j_bias_.cast<T>() * (b - bias_lin_rad_s_.cast<T>()) + j_gyro_.cast<T>() * m;
+        j_bias_.cast<T>() * (b - bias_lin_rad_s_.cast<T>()) + j_gyro_.cast<T>() * theta;
     const Quaternion<T> q_pred = q_i * delta_q_ij_.cast<T>() * Exp<T>(bias_correction);
     Eigen::Map<Vector3<T>> r(residual);
     r = T(sqrt_info_) * Log<T>(q_pred.conjugate() * q_j);
