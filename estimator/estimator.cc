@@ -352,7 +352,10 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
     }
     const auto covariance_start = Clock::now();
     detail::NodeUncertainty uncertainty;
-    if (!detail::ComputeNodeUncertainty(&problem, &uncertainty, error)) return false;
+    if (!detail::ComputeNodeUncertainty(&problem, &uncertainty, error,
+                                        options.gyro_error_held_sigma)) {
+      return false;
+    }
     detail::SampleSigmas(data, nodes, uncertainty, &result->tilt_sigma_rad,
                          &result->heading_sigma_rad);
     for (double& sigma : result->tilt_sigma_rad) sigma *= options.tilt_sigma_scale;

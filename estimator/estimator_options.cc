@@ -90,10 +90,13 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
                                      0.0};
     options.gyro_error_prior_sigma.assign(9, 0.0);
     // Uncertainty: by leave-one-recording-out over ECE 1-9 (bench/uncertainty_bench
-    // --datasets=ece) 94.4 % / 94.4 % of the tilt / heading errors within 2 sigma, worst
-    // recording imuRaw8 (heading 65.5 %).
-    options.tilt_sigma_scale = 1.017;
-    options.heading_sigma_scale = 0.319;
+    // --datasets=ece) 94.5 % / 94.0 % of the tilt / heading errors within 2 sigma, worst
+    // recording imuRaw8 (heading 66.8 %).
+    // The calibration's sqrt(standard error^2 + spread^2) per entry, for the uncertainty.
+    options.gyro_error_held_sigma = {0.00285526, 0.00363527, 0.0125691, 0.00629684, 0.005067,
+                                     0.00556798, 0.0,        0.0,       0.0};
+    options.tilt_sigma_scale = 0.982;
+    options.heading_sigma_scale = 0.269;
   }
   if (sensor_name == "broad") {
     // The log's own gyro error fit (the group priors above), checked against the BROAD IMU's
@@ -115,7 +118,11 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
     options.gyro_error_check_chi2 = 4.0;
     // Uncertainty: by leave-one-recording-out over the 17 trials (bench/uncertainty_bench
     // --datasets=broad) 94.7 % / 93.7 % of the tilt / heading errors within 2 sigma, worst trial
-    // 12 (heading 59.4 %).
+    // 12 (heading 59.3 %).
+    // The device calibration's sqrt(standard error^2 + spread^2) per entry: the uncertainty of
+    // theta when the check holds it at the device's.
+    options.gyro_error_held_sigma = {0.000882191, 0.00128792, 0.00103422, 0.00043952, 0.00116167,
+                                     0.00111609,  0.0,        0.0,        0.0};
     options.tilt_sigma_scale = 0.306;
     options.heading_sigma_scale = 0.274;
   }
@@ -197,6 +204,7 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"accel_error_prior_mean", &accel_error_prior_mean, 6, false},
       {"accel_error_prior_sigma", &accel_error_prior_sigma, 6, true},
       {"gyro_error_check_mean", &gyro_error_check_mean, 9, false},
+      {"gyro_error_held_sigma", &gyro_error_held_sigma, 9, true},
   };
   for (const auto& vector : vectors) {
     const std::vector<double>& values = *vector.values;

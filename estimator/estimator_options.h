@@ -199,10 +199,16 @@ struct EstimatorOptions {
   // accelerometer noise densities above are set for accuracy (they include what the model leaves
   // out), which makes the raw covariance conservative; the factors are fitted per sensor type
   // for 95 % 2-sigma coverage by leave-one-recording-out (bench/uncertainty_bench): ece276a
-  // 1.017 / 0.319, broad 0.306 / 0.274. Default 1 (a generic si sensor has no recordings to fit
+  // 0.982 / 0.269, broad 0.306 / 0.274. Default 1 (a generic si sensor has no recordings to fit
   // them on: the raw covariance, conservative).
   double tilt_sigma_scale = 1.0;
   double heading_sigma_scale = 1.0;
+  // The uncertainty of gyro error entries held at their means (a device calibration held fixed,
+  // or the check's fallback to the device): per entry (9, GyroErrorBasis order) the sigma the
+  // covariance gives them, a device calibration's sqrt(standard error^2 + spread^2); the log's
+  // own data then narrow it. Only for a fully held theta; empty = held entries exact. Not among
+  // EstimatorOptionFields.
+  std::vector<double> gyro_error_held_sigma;
 
   // pgd back-end (the seed's values by default).
   int pgd_iterations = 20;                // Default 20.

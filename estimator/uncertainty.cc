@@ -59,20 +59,30 @@ class SelectedInverse {
 
 // J^T J at the current values over the free parameter blocks (tangent coordinates), lower
 // triangle; column_of: each free block's first column.
+// also_constant: a constant block taken as free too (its columns included).
 bool NormalMatrix(ceres::Problem* problem, SparseMatrix* h,
-                  std::unordered_map<const double*, int>* column_of, std::string* error) {
+                  std::unordered_map<const double*, int>* column_of, std::string* error,
+                  const double* also_constant = nullptr) {
   std::vector<double*> all_blocks;
   problem->GetParameterBlocks(&all_blocks);
   ceres::Problem::EvaluateOptions evaluate;
   int columns = 0;
   for (double* block : all_blocks) {
-    if (problem->IsParameterBlockConstant(block)) continue;
+    if (problem->IsParameterBlockConstant(block) && block != also_constant) continue;
     evaluate.parameter_blocks.push_back(block);
     (*column_of)[block] = columns;
     columns += problem->ParameterBlockTangentSize(block);
   }
   ceres::CRSMatrix jacobian;
-  if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian)) {
+  // Ceres evaluates Jacobians for the variable blocks only: a constant block asked for is made
+  // variable for the evaluation and constant again after it.
+  double* unheld = also_constant != nullptr && problem->IsParameterBlockConstant(also_constant)
+                       ? const_cast<double*>(also_constant)
+                       : nullptr;
+  if (unheld != nullptr) problem->SetParameterBlockVariable(unheld);
+  const bool evaluated = problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian);
+  if (unheld != nullptr) problem->SetParameterBlockConstant(unheld);
+  if (!evaluated) {
     *error = "the trajectory's Jacobian could not be evaluated";
     return false;
   }
@@ -136,14 +146,29 @@ bool ComputeGyroErrorCovariance(TrajectoryProblem* problem,
 }
 
 bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out,
-                            std::string* error) {
+                            std::string* error, const std::vector<double>& held_theta_sigma) {
   ceres::Problem& ceres_problem = problem->problem();
   const std::vector<double*> node_blocks = problem->NodeBlocks();
   const std::vector<Eigen::Quaterniond> nodes = problem->Nodes();
   double* theta = problem->errors().gyro_theta().data();
+  const bool theta_held = ceres_problem.HasParameterBlock(theta) &&
+                          ceres_problem.IsParameterBlockConstant(theta) &&
+                          held_theta_sigma.size() == 9 &&
+                          std::any_of(held_theta_sigma.begin(), held_theta_sigma.end(),
+                                      [](double sigma) { return sigma > 0; });
   SparseMatrix h;
   std::unordered_map<const double*, int> column_of;
-  if (!NormalMatrix(&ceres_problem, &h, &column_of, error)) return false;
+  if (!NormalMatrix(&ceres_problem, &h, &column_of, error, theta_held ? theta : nullptr)) {
+    return false;
+  }
+  if (theta_held) {
+    // The held entries' prior information; those without a sigma pinned (1e-6, far below any).
+    const int begin = column_of.at(theta);
+    for (int k = 0; k < 9; ++k) {
+      const double sigma = held_theta_sigma[k] > 0 ? held_theta_sigma[k] : 1e-6;
+      h.coeffRef(begin + k, begin + k) += 1.0 / (sigma * sigma);
+    }
+  }
   Eigen::SimplicialLLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> llt(h);
   if (llt.info() != Eigen::Success) {
     *error = kRankDeficient;
@@ -173,13 +198,25 @@ bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out,
   out->gyro_error_covariance.setZero();
   const auto theta_column = column_of.find(theta);
   if (theta_column != column_of.end()) {
-    // The tangent coordinates of a partly held block are its free entries, in order.
-    const std::vector<int> entries = FreeThetaEntries(problem);
+    // The tangent coordinates of a partly held block are its free entries, in order; a held
+    // block taken as uncertain has all 9 (those without a sigma pinned).
+    std::vector<int> entries = FreeThetaEntries(problem);
+    std::vector<int> column(entries.size());  // each entry's tangent coordinate
+    for (size_t a = 0; a < entries.size(); ++a) column[a] = static_cast<int>(a);
+    if (theta_held) {
+      entries.clear();
+      column.clear();
+      for (int k = 0; k < 9; ++k) {
+        if (held_theta_sigma[k] > 0) {
+          entries.push_back(k);
+          column.push_back(k);
+        }
+      }
+    }
     for (size_t a = 0; a < entries.size(); ++a) {
       for (size_t b = 0; b < entries.size(); ++b) {
         out->gyro_error_covariance(entries[a], entries[b]) =
-            sigma(theta_column->second + static_cast<int>(a),
-                  theta_column->second + static_cast<int>(b));
+            sigma(theta_column->second + column[a], theta_column->second + column[b]);
       }
     }
   }

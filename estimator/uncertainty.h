@@ -29,9 +29,13 @@ struct NodeUncertainty {
   Eigen::Matrix<double, 9, 9> gyro_error_covariance = Eigen::Matrix<double, 9, 9>::Zero();
 };
 
-// At the solution `problem` holds. False with *error when the problem is rank deficient.
+// At the solution `problem` holds. held_theta_sigma (9 or empty): when theta is held (a constant
+// block), it enters the covariance as uncertain with these prior sigmas (entries with 0 stay
+// exact), its Jacobian evaluated at the held value. False with *error when the problem is rank
+// deficient.
 [[nodiscard]] bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out,
-                                          std::string* error);
+                                          std::string* error,
+                                          const std::vector<double>& held_theta_sigma = {});
 
 // Only the gyro error parameters' covariance (zero where held), by the Schur complement of the
 // rest: one sparse factorisation, about a solver iteration's cost.

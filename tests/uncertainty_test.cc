@@ -119,6 +119,26 @@ TEST(NodeUncertainty, EstimateTrajectoryReportsSigmasPerSample) {
   EXPECT_NEAR(scaled.heading_sigma_rad.back(), 0.5 * result.heading_sigma_rad.back(),
               1e-9 + 1e-6 * result.heading_sigma_rad.back());
 
+  // Gyro errors held at a device's values: exact, or uncertain with the device's sigmas, which
+  // widens the heading (the scale error turns heading with every turn).
+  EstimatorOptions held = options;
+  held.heading_sigma_scale = 1.0;
+  held.gyro_error_prior_mean.assign(9, 0.0);
+  held.gyro_error_prior_mean[0] = 0.01;
+  held.gyro_error_prior_sigma.assign(9, 0.0);
+  EstimatorResult exact, uncertain;
+  ASSERT_TRUE(EstimateTrajectory(imu, held, &exact, &error)) << error;
+  held.gyro_error_held_sigma = {0.01, 0.01, 0.01, 0.02, 0.02, 0.02, 0.0, 0.0, 0.0};
+  ASSERT_TRUE(EstimateTrajectory(imu, held, &uncertain, &error)) << error;
+  EXPECT_EQ(exact.gyro_error_covariance, (Eigen::Matrix<double, 9, 9>::Zero()));
+  EXPECT_GT(uncertain.heading_sigma_rad.back(), 1.05 * exact.heading_sigma_rad.back());
+  // The log's data narrow the held entries' sigmas; the pinned ones stay out.
+  EXPECT_GT(uncertain.gyro_error_covariance(0, 0), 0.0);
+  EXPECT_LT(uncertain.gyro_error_covariance(0, 0), 0.01 * 0.01);
+  EXPECT_EQ(uncertain.gyro_error_covariance(7, 7), 0.0);
+  // The trajectory itself is the same solve.
+  EXPECT_EQ(uncertain.trajectory.q_world_body.back().coeffs(), exact.trajectory.q_world_body.back().coeffs());
+
   options.backend = Backend::kGyro;
   EXPECT_FALSE(EstimateTrajectory(imu, options, &result, &error));
   EXPECT_THAT(error, HasSubstr("needs a Ceres back-end"));
