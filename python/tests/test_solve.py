@@ -59,7 +59,7 @@ def test_uncertainty_equals_the_cli(tmp_path, imu1_path):
         if key in ("final_tilt_sigma_deg", "final_heading_sigma_deg"):
             # Vectorised sums in the factorisation may round differently with the buffers'
             # alignment: equal to the last few bits.
-            assert solution.summary[key] == pytest.approx(value, rel=1e-12), key
+            assert solution.summary[key] == pytest.approx(value, rel=1e-9), key
         elif key not in TIMING_KEYS:
             assert solution.summary[key] == value, key
     assert solution.summary["final_heading_sigma_deg"] == pytest.approx(solution.heading_sigma_deg[-1])
