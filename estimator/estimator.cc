@@ -501,10 +501,18 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     *error = "the IMU-only result does not belong to this recording";
     return false;
   }
-  const EstimatorOptions& options = options_in;
+  // The IMU-only solve's gyro error model carries over: a fit its check rejected stays held at
+  // the device's here too (the check itself needs the IMU-only fit, so it is not repeated).
+  EstimatorOptions options = options_in;
+  if (imu_only.gyro_error_model.model == "device" && options.gyro_error_check_mean.size() == 9) {
+    options.gyro_error_prior_mean = options.gyro_error_check_mean;
+    options.gyro_error_prior_sigma.assign(9, 0.0);
+  }
+  options.gyro_error_check_mean.clear();
   const auto start = Clock::now();
   *result = EstimatorResult();
   *camera = CameraSolution();
+  result->gyro_error_model = imu_only.gyro_error_model;
   result->backend = BackendName(options.backend);
   result->cost_model = CostModelName(options.cost_model);
 

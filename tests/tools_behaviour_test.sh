@@ -126,6 +126,10 @@ check "evaluate_trajectory reads a trajectory with sigma columns" $? "exit $stat
 run solve_trajectory --imu="$imu_ok" --out="$work/x.csv" --backend=gyro --uncertainty --quiet
 [[ $status == 1 && $err == *"needs a Ceres back-end"* && ! -e $work/x.csv ]]
 check "solve_trajectory --uncertainty --backend=gyro is refused" $? "exit $status: $err"
+run solve_trajectory --imu="$imu_ok" --out="$work/x.csv" --cam="$missing_input" --uncertainty
+[[ $status == 2 && $err == *"--uncertainty"* && $err == *"--cam"* && ! -e $work/x.csv ]]
+check "solve_trajectory --uncertainty --cam is a bad flag, before any input is read" $? \
+  "exit $status: $err"
 # calibrate_imu --out records file names and their SHA-256, no folders.
 run calibrate_imu --imu="$imu_ok,$imu_ok" --out="$work/device.json"
 sha=$(sha256sum "$imu_ok" | cut -d' ' -f1)

@@ -535,6 +535,10 @@ int Run() {
   EstimatorOptions options;  // flags checked before any file is read, then per sensor
   if (const int status = EstimatorOptionsFromFlags(kTool, "", &options); status != 0) return status;
   const bool batch = !FLAGS_out_dir.empty();
+  if (FLAGS_uncertainty && !FLAGS_cam.empty()) {
+    return FailFlag(kTool, "uncertainty", "true",
+                    "is not computed for the vision-aided solve (--cam) yet");
+  }
   if (batch && !FLAGS_cam.empty()) {
     return FailFlag(kTool, "cam", FLAGS_cam, "takes one recording (--out), not a batch");
   }

@@ -196,6 +196,9 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
   }
   Interruptible interrupt;
   options.cancelled = interrupt.Callback();
+  if (uncertainty && camera != nullptr) {
+    ThrowValueError("uncertainty=True: not computed for the vision-aided solve (camera=) yet");
+  }
   options.compute_uncertainty = uncertainty;
   EstimatorResult result;
   CameraSolution camera_solution;
