@@ -123,9 +123,10 @@ check "solve_trajectory --uncertainty writes the sigma columns and summary keys"
 run evaluate_trajectory --trajectory="$work/sigmas.csv" --truth="$truth_ok"
 [[ $status == 0 && $out == *total_deg* ]]
 check "evaluate_trajectory reads a trajectory with sigma columns" $? "exit $status: $err"
-run solve_trajectory --imu="$imu_ok" --out="$work/x.csv" --backend=gyro --uncertainty --quiet
-[[ $status == 1 && $err == *"needs a Ceres back-end"* && ! -e $work/x.csv ]]
-check "solve_trajectory --uncertainty --backend=gyro is refused" $? "exit $status: $err"
+run solve_trajectory --imu="$missing_input" --out="$work/x.csv" --backend=gyro --uncertainty --quiet
+[[ $status == 2 && $err == *"needs a Ceres back-end"* && ! -e $work/x.csv ]]
+check "solve_trajectory --uncertainty --backend=gyro is a bad flag, before any input is read" $? \
+  "exit $status: $err"
 run solve_trajectory --imu="$imu_ok" --out="$work/x.csv" --cam="$missing_input" --uncertainty
 [[ $status == 2 && $err == *"--uncertainty"* && $err == *"--cam"* && ! -e $work/x.csv ]]
 check "solve_trajectory --uncertainty --cam is a bad flag, before any input is read" $? \

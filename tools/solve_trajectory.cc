@@ -535,6 +535,12 @@ int Run() {
   EstimatorOptions options;  // flags checked before any file is read, then per sensor
   if (const int status = EstimatorOptionsFromFlags(kTool, "", &options); status != 0) return status;
   const bool batch = !FLAGS_out_dir.empty();
+  if (FLAGS_uncertainty && options.backend != Backend::kCeresLm &&
+      options.backend != Backend::kCeresDogleg) {
+    return FailFlag(kTool, "uncertainty", "true",
+                    std::string("needs a Ceres back-end (ceres_lm or ceres_dogleg), not --backend=") +
+                        BackendName(options.backend));
+  }
   if (FLAGS_uncertainty && !FLAGS_cam.empty()) {
     return FailFlag(kTool, "uncertainty", "true",
                     "is not computed for the vision-aided solve (--cam) yet");
