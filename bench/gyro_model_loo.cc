@@ -31,7 +31,8 @@
 DEFINE_string(datasets, "broad", "Comma-separated: ece (ece276a recordings 1-9), broad.");
 DEFINE_string(ece_recordings, "1,2,3,4,5,6,7,8,9", "ECE recordings with VICON.");
 DEFINE_string(data_dir, ORIENTRACK_SHARED_DATA_DIR, "Shared data folder.");
-DEFINE_string(thresholds, "2,4,8,16,32,1e9", "Candidate chi2 thresholds of the check (1e9 = never).");
+DEFINE_string(thresholds, "2,4,8,16,32,1e9",
+              "Candidate chi2 thresholds of the check (1e9 = never).");
 
 namespace orientrack {
 namespace {
@@ -87,14 +88,16 @@ int Run() {
     const size_t n = rows.size();
     std::vector<Score> per_log(n), off(n), device(n), hier(n);
     std::vector<double> chi2(n);
-    std::printf("\n== %s: %zu recordings, device calibrated on the others ==\n", dataset.c_str(), n);
+    std::printf("\n== %s: %zu recordings, device calibrated on the others ==\n", dataset.c_str(),
+                n);
     std::printf("%-40s %12s %12s %12s %12s %9s\n", "recording", "per_log", "gyro_off", "device",
                 "hier", "chi2");
     for (size_t i = 0; i < n; ++i) {
       const BenchRecording& r = recordings[rows[i]];
       std::vector<DeviceRecording> others;
       for (size_t o : rows) {
-        if (o != rows[i]) others.push_back({recordings[o].path, &recordings[o].imu, PerLog(recordings[o])});
+        if (o != rows[i])
+          others.push_back({recordings[o].path, &recordings[o].imu, PerLog(recordings[o])});
       }
       DeviceCalibration fold;
       if (!CalibrateDevice(others, r.calibration.sensor, DeviceCalibrationOptions(), &fold, nullptr,
@@ -108,22 +111,23 @@ int Run() {
       ApplyDeviceCalibration(fold, DeviceCalibrationMode::kHierarchical, &h);
       checked.gyro_error_check_mean.assign(9, 0.0);
       for (int k = 0; k < 9; ++k) {
-        if (fold.gyro_error_estimated[k]) checked.gyro_error_check_mean[k] = fold.gyro_error_theta[k];
+        if (fold.gyro_error_estimated[k])
+          checked.gyro_error_check_mean[k] = fold.gyro_error_theta[k];
       }
       checked.gyro_error_check_chi2 = 1e300;  // computes the statistic, never rejects
       EstimatorResult result;
       Score ignored;
       if (!Solve(r, checked, &per_log[i], &result, &error) ||
-          !Solve(r, none, &off[i], &result, &error) || !Solve(r, held, &device[i], &result, &error) ||
-          !Solve(r, h, &hier[i], &result, &error) ||
+          !Solve(r, none, &off[i], &result, &error) ||
+          !Solve(r, held, &device[i], &result, &error) || !Solve(r, h, &hier[i], &result, &error) ||
           !Solve(r, checked, &ignored, &result, &error)) {
         return Fail(kTool, error);
       }
       chi2[i] = result.gyro_error_model.deviation_chi2;
-      std::printf("%-40.40s %6.2f/%5.2f %6.2f/%5.2f %6.2f/%5.2f %6.2f/%5.2f %9.2f\n", r.name.c_str(),
-                  per_log[i].total, per_log[i].inclination, off[i].total, off[i].inclination,
-                  device[i].total, device[i].inclination, hier[i].total, hier[i].inclination,
-                  chi2[i]);
+      std::printf("%-40.40s %6.2f/%5.2f %6.2f/%5.2f %6.2f/%5.2f %6.2f/%5.2f %9.2f\n",
+                  r.name.c_str(), per_log[i].total, per_log[i].inclination, off[i].total,
+                  off[i].inclination, device[i].total, device[i].inclination, hier[i].total,
+                  hier[i].inclination, chi2[i]);
       std::fflush(stdout);
     }
     // The checked model at a threshold: the log's fit unless its chi2 is above it.
@@ -172,7 +176,8 @@ int Run() {
         total += s[i].total;
         inclination += s[i].inclination;
         if (s[i].total > s[worst].total) worst = i;
-        if (s[i].total - off[i].total > s[worst_vs_off].total - off[worst_vs_off].total) worst_vs_off = i;
+        if (s[i].total - off[i].total > s[worst_vs_off].total - off[worst_vs_off].total)
+          worst_vs_off = i;
       }
       std::printf("%-28s %8.3f %8.3f  worst %s (%.2f); most above gyro_off: %s (%+.2f)\n", name,
                   total / n, inclination / n, recordings[rows[worst]].name.c_str(), s[worst].total,

@@ -75,8 +75,10 @@ bool Score(const BenchRecording& recording, const EstimatorOptions& options_in, 
   for (size_t i = 0; i < n; ++i) {
     const double t = series.timestamp_s[i];
     const double tilt_sigma = kRadToDeg * (SigmaAt(result.trajectory, result.tilt_sigma_rad, t));
-    const double heading_sigma = kRadToDeg * (SigmaAt(result.trajectory, result.heading_sigma_rad, t));
-    const double heading = std::abs(WrapDeg(series.heading_error_deg[i] - series.heading_error_deg[0]));
+    const double heading_sigma =
+        kRadToDeg * (SigmaAt(result.trajectory, result.heading_sigma_rad, t));
+    const double heading =
+        std::abs(WrapDeg(series.heading_error_deg[i] - series.heading_error_deg[0]));
     out->max_heading_error_deg = std::max(out->max_heading_error_deg, heading);
     out->tilt_z.push_back(series.inclination_error_deg[i] / std::max(tilt_sigma, 1e-12));
     out->heading_z.push_back(heading / std::max(heading_sigma, 1e-12));
@@ -166,10 +168,11 @@ void PrintCalibration(const char* setting, const std::vector<std::string>& names
     tz.push_back(&x.tilt_z);
     hz.push_back(&x.heading_z);
   }
-  std::printf("in-sample scales: tilt %.3f, heading %.3f; leave-one-out pooled coverage tilt "
-              "%.1f%%, heading %.1f%%; worst %s %.1f%%\n",
-              ScaleFor(tz, 0.95), ScaleFor(hz, 0.95), 100 * tilt_in / samples,
-              100 * head_in / samples, worst_name.c_str(), 100 * worst);
+  std::printf(
+      "in-sample scales: tilt %.3f, heading %.3f; leave-one-out pooled coverage tilt "
+      "%.1f%%, heading %.1f%%; worst %s %.1f%%\n",
+      ScaleFor(tz, 0.95), ScaleFor(hz, 0.95), 100 * tilt_in / samples, 100 * head_in / samples,
+      worst_name.c_str(), 100 * worst);
 }
 
 int Run() {
@@ -188,8 +191,8 @@ int Run() {
   for (const Setting& setting : settings) {
     std::printf("\n== %s: 2-sigma coverage (share of scored samples within 2 sigma) ==\n",
                 setting.name);
-    std::printf("%-40s %8s %8s %9s %10s %8s %8s\n", "recording", "total", "heading",
-                "max_head", "final_sig", "tilt_2s", "head_2s");
+    std::printf("%-40s %8s %8s %9s %10s %8s %8s\n", "recording", "total", "heading", "max_head",
+                "final_sig", "tilt_2s", "head_2s");
     std::string dataset;
     std::vector<Coverage> coverages;
     std::vector<std::string> names;
@@ -199,10 +202,11 @@ int Run() {
     std::string worst_name;
     auto flush = [&]() {
       if (samples == 0) return;
-      std::printf("%-40s %8s %8s %9s %10s %7.1f%% %7.1f%%   (pooled; worst %s %.1f%%, %zu "
-                  "below 50%%)\n",
-                  (dataset + " pooled").c_str(), "", "", "", "", 100 * tilt_sum / samples,
-                  100 * heading_sum / samples, worst_name.c_str(), 100 * worst, below_half);
+      std::printf(
+          "%-40s %8s %8s %9s %10s %7.1f%% %7.1f%%   (pooled; worst %s %.1f%%, %zu "
+          "below 50%%)\n",
+          (dataset + " pooled").c_str(), "", "", "", "", 100 * tilt_sum / samples,
+          100 * heading_sum / samples, worst_name.c_str(), 100 * worst, below_half);
       tilt_sum = heading_sum = 0;
       samples = below_half = 0;
       worst = 1.0;
@@ -246,8 +250,8 @@ int Run() {
   const double with = MedianSolveS(*longest, Preset(*longest), true, &error);
   if (plain < 0 || without < 0 || with < 0) return Fail(kTool, longest->name + ": " + error);
   const double n = static_cast<double>(longest->imu.size());
-  std::printf("\n== speed: %s, %zu samples, median of %d, side by side ==\n",
-              longest->name.c_str(), longest->imu.size(), FLAGS_repeats);
+  std::printf("\n== speed: %s, %zu samples, median of %d, side by side ==\n", longest->name.c_str(),
+              longest->imu.size(), FLAGS_repeats);
   std::printf("solve, no gyro error check       %8.3f us/sample\n", 1e6 * plain / n);
   std::printf("solve (preset)                   %8.3f us/sample  (%.2fx)\n", 1e6 * without / n,
               without / plain);

@@ -432,7 +432,8 @@ GyroErrorLikelihood LikelihoodFromPosterior(const Eigen::Matrix<double, 9, 1>& m
   const Eigen::MatrixXd posterior_information = c.ldlt().solve(Eigen::MatrixXd::Identity(n, n));
   Eigen::MatrixXd information = posterior_information;
   information.diagonal() -= prior_information;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(0.5 * (information + information.transpose()));
+  const Eigen::MatrixXd symmetric = 0.5 * (information + information.transpose());
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(symmetric);
   const Eigen::MatrixXd psd = eigen.eigenvectors() *
                               eigen.eigenvalues().cwiseMax(0.0).asDiagonal() *
                               eigen.eigenvectors().transpose();

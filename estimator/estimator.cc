@@ -239,6 +239,12 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
                         const ProgressCallback& on_iteration) {
   if (!options_in.IsValid(error)) return false;
   if (!CheckImu(imu, error)) return false;
+  if (options_in.compute_uncertainty && options_in.backend != Backend::kCeresLm &&
+      options_in.backend != Backend::kCeresDogleg) {
+    *error = std::string("the uncertainty needs a Ceres back-end (backend ") +
+             BackendName(options_in.backend) + " solves no least-squares problem)";
+    return false;
+  }
   EstimatorOptions options = options_in;
   if (options.cost_model == CostModel::kReport) options.node_spacing_s = 0.0;
   const auto start = Clock::now();
@@ -295,7 +301,9 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   double* theta_block = problem.errors().gyro_theta().data();
   const bool theta_free = ceres_backend && problem.problem().HasParameterBlock(theta_block) &&
                           !problem.problem().IsParameterBlockConstant(theta_block);
-  for (int k = 0; k < 9; ++k) model.fitted_entries += theta_free && problem.errors().gyro_sigma()[k] > 0;
+  for (int k = 0; k < 9; ++k) {
+    model.fitted_entries += theta_free && problem.errors().gyro_sigma()[k] > 0;
+  }
   if (theta_free) {
     model.model = "fitted";
     model.reason = "the log's own fit (no check asked for)";
@@ -305,7 +313,8 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   } else {
     model.reason = "no gyro error terms";
   }
-  if (theta_free && options.gyro_error_check_mean.size() == 9 && options.gyro_error_check_chi2 > 0) {
+  if (theta_free && options.gyro_error_check_mean.size() == 9 &&
+      options.gyro_error_check_chi2 > 0) {
     Eigen::Matrix<double, 9, 9> covariance;
     if (!detail::ComputeGyroErrorCovariance(&problem, &covariance, error)) return false;
     std::vector<int> entries;
@@ -345,11 +354,6 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
     model.reason = reason.str();
   }
   if (options.compute_uncertainty) {
-    if (options.backend != Backend::kCeresLm && options.backend != Backend::kCeresDogleg) {
-      *error = std::string("the uncertainty needs a Ceres back-end (backend ") +
-               BackendName(options.backend) + " solves no least-squares problem)";
-      return false;
-    }
     const auto covariance_start = Clock::now();
     detail::NodeUncertainty uncertainty;
     if (!detail::ComputeNodeUncertainty(&problem, &uncertainty, error,

@@ -100,7 +100,8 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
   }
   if (sensor_name == "broad") {
     // The log's own gyro error fit (the group priors above), checked against the BROAD IMU's
-    // device calibration (calibrate_imu over the 17 shared trials: data/broad_device_calibration.json):
+    // device calibration (calibrate_imu over the 17 shared trials:
+    // data/broad_device_calibration.json):
     // a fit more than chi2 4 from it is rejected and theta held at the device's. By
     // leave-one-recording-out over the 17 trials (bench/gyro_model_loo; threshold among
     // 2,4,8,16,32,never) total / inclination 0.970 / 0.268 deg (in-sample 0.910 / 0.267) against

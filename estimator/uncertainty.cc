@@ -1,14 +1,14 @@
 #include "estimator/uncertainty.h"
 
-#include <algorithm>
-#include <cmath>
-#include <unordered_map>
-#include <utility>
+#include <ceres/ceres.h>
 
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
-#include <ceres/ceres.h>
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+#include <utility>
 
 namespace orientrack {
 namespace detail {
@@ -34,7 +34,8 @@ class SelectedInverse {
       for (int p = begin + 1; p < end; ++p) {
         const int i = inner[p];
         double s = 0.0;
-        for (int q = begin + 1; q < end; ++q) s += lv[q] * At(std::max(i, inner[q]), std::min(i, inner[q]));
+        for (int q = begin + 1; q < end; ++q)
+          s += lv[q] * At(std::max(i, inner[q]), std::min(i, inner[q]));
         zv[p] = -s / ljj;
       }
       double s = 0.0;
@@ -110,8 +111,8 @@ std::vector<int> FreeThetaEntries(TrajectoryProblem* problem) {
 
 }  // namespace
 
-bool ComputeGyroErrorCovariance(TrajectoryProblem* problem,
-                                Eigen::Matrix<double, 9, 9>* covariance, std::string* error) {
+bool ComputeGyroErrorCovariance(TrajectoryProblem* problem, Eigen::Matrix<double, 9, 9>* covariance,
+                                std::string* error) {
   covariance->setZero();
   ceres::Problem& ceres_problem = problem->problem();
   double* theta = problem->errors().gyro_theta().data();
@@ -145,8 +146,8 @@ bool ComputeGyroErrorCovariance(TrajectoryProblem* problem,
   return true;
 }
 
-bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out,
-                            std::string* error, const std::vector<double>& held_theta_sigma) {
+bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out, std::string* error,
+                            const std::vector<double>& held_theta_sigma) {
   ceres::Problem& ceres_problem = problem->problem();
   const std::vector<double*> node_blocks = problem->NodeBlocks();
   const std::vector<Eigen::Quaterniond> nodes = problem->Nodes();

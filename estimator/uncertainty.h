@@ -10,11 +10,10 @@
 #ifndef ORIENTRACK_ESTIMATOR_UNCERTAINTY_H_
 #define ORIENTRACK_ESTIMATOR_UNCERTAINTY_H_
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
+#include <vector>
 
 #include "core/recordings.h"
 #include "estimator/preintegration.h"

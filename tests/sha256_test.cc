@@ -1,9 +1,9 @@
 #include "core/sha256.h"
 
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "tests/test_data.h"
 

@@ -1,13 +1,13 @@
 #include "estimator/uncertainty.h"
 
+#include <ceres/ceres.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <ceres/ceres.h>
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "core/quaternion.h"
 #include "estimator/estimator.h"
@@ -48,8 +48,8 @@ TEST(NodeUncertainty, SelectedInversionMatchesCeresCovariance) {
   detail::PreparedImu prepared;
   detail::Prepare(imu, options, &prepared);
   detail::TrajectoryProblem problem(options, prepared.nodes, prepared.rests, *prepared.data,
-                                    prepared.num_knots,
-                                    detail::InitialNodes(prepared.nodes, true), true);
+                                    prepared.num_knots, detail::InitialNodes(prepared.nodes, true),
+                                    true);
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   solver.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
@@ -103,7 +103,8 @@ TEST(NodeUncertainty, EstimateTrajectoryReportsSigmasPerSample) {
   ASSERT_TRUE(result.trajectory.HasSigmas());
   for (size_t i = 0; i < imu.size(); ++i) {
     ASSERT_TRUE(std::isfinite(result.tilt_sigma_rad[i]) && result.tilt_sigma_rad[i] > 0) << i;
-    ASSERT_TRUE(std::isfinite(result.heading_sigma_rad[i]) && result.heading_sigma_rad[i] >= 0) << i;
+    ASSERT_TRUE(std::isfinite(result.heading_sigma_rad[i]) && result.heading_sigma_rad[i] >= 0)
+        << i;
   }
   // The gauge fixes the first heading; heading drifts without a measurement, tilt does not.
   EXPECT_LT(result.heading_sigma_rad.front(), 1e-3);
@@ -137,7 +138,8 @@ TEST(NodeUncertainty, EstimateTrajectoryReportsSigmasPerSample) {
   EXPECT_LT(uncertain.gyro_error_covariance(0, 0), 0.01 * 0.01);
   EXPECT_EQ(uncertain.gyro_error_covariance(7, 7), 0.0);
   // The trajectory itself is the same solve.
-  EXPECT_EQ(uncertain.trajectory.q_world_body.back().coeffs(), exact.trajectory.q_world_body.back().coeffs());
+  EXPECT_EQ(uncertain.trajectory.q_world_body.back().coeffs(),
+            exact.trajectory.q_world_body.back().coeffs());
 
   options.backend = Backend::kGyro;
   EXPECT_FALSE(EstimateTrajectory(imu, options, &result, &error));

@@ -538,7 +538,8 @@ int Run() {
   if (FLAGS_uncertainty && options.backend != Backend::kCeresLm &&
       options.backend != Backend::kCeresDogleg) {
     return FailFlag(kTool, "uncertainty", "true",
-                    std::string("needs a Ceres back-end (ceres_lm or ceres_dogleg), not --backend=") +
+                    std::string("needs a Ceres back-end (ceres_lm or ceres_dogleg), not "
+                                "--backend=") +
                         BackendName(options.backend));
   }
   if (FLAGS_uncertainty && !FLAGS_cam.empty()) {
