@@ -1,6 +1,7 @@
 orientrack_library(orientrack_stitch
                    SOURCES camera_frames.cc camera_model.cc multiband.cc panorama_geometry.cc
-                           quality.cc simulator.cc stitcher.cc warp.cc
+                           quality.cc report_json.cc simulator.cc stitcher.cc
+                           warp.cc
                    DEPS orientrack_core ${OpenCV_LIBS} glog::glog)
 target_include_directories(orientrack_stitch SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # The per-pixel loops use sqrt in vectorisable loops: errno must not be set for them.

@@ -17,6 +17,7 @@
 #include "io/camera_files.h"
 #include "io/json.h"
 #include "io/load.h"
+#include "stitch/report_json.h"
 #include "stitch/simulator.h"
 #include "tools/camera_flags.h"
 #include "tools/cli.h"
@@ -133,18 +134,7 @@ int Run() {
   summary["trajectory"] = FLAGS_trajectory;
   summary["out"] = FLAGS_out;
   summary["format"] = out_folder ? "png_folder" : "pickle";
-  summary["frames"] = report.frames;
-  summary["rate_hz"] = options.rate_hz;
-  summary["noise_std"] = options.noise_std;
-  summary["supersampling"] = report.supersampling;
-  summary["camera_rotation_deg"] = {options.camera_rotation_deg.x(), options.camera_rotation_deg.y(),
-                                    options.camera_rotation_deg.z()};
-  summary["time_offset_s"] = options.time_offset_s;
-  summary["exposure_s"] = options.exposure_s;
-  summary["max_subviews"] = report.max_subviews;
-  summary["mean_subviews"] = report.mean_subviews;
-  summary["frames_at_subview_cap"] = report.frames_at_subview_cap;
-  summary["render_time_s"] = report.render_time_s;
+  summary.update(stitch::ToJson(report, options));
   std::printf("%s\n", JsonToText(summary, /*one_line=*/true).c_str());
   return 0;
 }

@@ -16,6 +16,7 @@
 #include "io/load.h"
 #include "stitch/camera_frames.h"
 #include "stitch/quality.h"
+#include "stitch/report_json.h"
 #include "stitch/simulator.h"
 #include "stitch/stitcher.h"
 #include "tools/camera_flags.h"
@@ -131,19 +132,8 @@ int Run() {
   summary["cam"] = FLAGS_cam;
   summary["trajectory"] = FLAGS_trajectory;
   summary["out"] = FLAGS_out;
-  summary["projection"] = stitch::PanoramaProjectionName(options.projection);
-  summary["blend"] = stitch::BlendModeName(options.blend);
-  summary["width_px"] = report.width_px;
-  summary["height_px"] = report.height_px;
-  summary["frames"] = report.frames_used;
-  summary["frames_total"] = report.frames;
-  summary["frames_skipped"] = report.frames_skipped;
-  summary["megapixels"] = report.megapixels;
-  summary["covered_fraction"] = report.covered_fraction;
+  summary.update(stitch::ToJson(report, options));
   summary["read_time_s"] = read_time_s;
-  summary["stitch_time_s"] = report.stitch_time_s;
-  summary["megapixels_per_s"] =
-      report.stitch_time_s > 0 ? report.megapixels / report.stitch_time_s : 0.0;
   if (!reference.empty()) {
     summary["reference"] = FLAGS_reference;
     summary["psnr_db"] = psnr.psnr_db;

@@ -533,8 +533,10 @@ def stitch(
     blend: "average", "feather" (default) or "multiband" (multiband_num_bands levels, default 5).
     num_threads: 0 = all cores. Camera model as solve()'s camera keywords.
     Returns the panorama (H, W, 4) uint8 RGBA (alpha 255 where a frame contributed), or with
-    return_report=True (panorama, report dict: frames, frames_used, frames_skipped, megapixels,
-    covered_fraction, stitch_time_s, ...). The GIL is released; Ctrl-C raises KeyboardInterrupt.
+    return_report=True (panorama, report dict: stitch_panorama's report without its file keys,
+    from the same writer: projection, blend, width_px, height_px, frames (given), frames_used,
+    frames_skipped, skipped_frames, megapixels, covered_fraction, stitch_time_s,
+    megapixels_per_s). The GIL is released; Ctrl-C raises KeyboardInterrupt.
     """
     if not isinstance(camera, Camera):
         camera = load_camera(camera)
@@ -619,7 +621,8 @@ def render_camera_frames(
     time_offset_s: camera clock minus trajectory clock [s]: frames are stamped t + offset.
     exposure_s: exposure for motion blur [s] (0 = none); exposure_subviews: 0 = automatic.
     Camera model as solve()'s camera keywords. num_threads: 0 = all cores.
-    Returns a Camera, or with return_report=True (camera, report dict). The GIL is released;
+    Returns a Camera, or with return_report=True (camera, report dict: render_camera_frames'
+    report without its file keys, from the same writer). The GIL is released;
     Ctrl-C raises KeyboardInterrupt.
     """
     world, name = _world(world_image)

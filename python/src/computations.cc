@@ -24,6 +24,7 @@
 #include "stitch/camera_model.h"
 #include "stitch/panorama_geometry.h"
 #include "stitch/quality.h"
+#include "stitch/report_json.h"
 #include "stitch/simulator.h"
 #include "stitch/stitcher.h"
 #include "vision/visual_inertial.h"
@@ -335,17 +336,7 @@ py::tuple Stitch(const PyCamera& camera, const PyTrajectory& trajectory, int wid
     const std::string& source = camera.camera.source;
     ThrowValueError(error.rfind(source, 0) == 0 ? error : source + ": " + error);
   }
-  py::dict summary;
-  summary["width_px"] = report.width_px;
-  summary["height_px"] = report.height_px;
-  summary["frames"] = report.frames;
-  summary["frames_used"] = report.frames_used;
-  summary["frames_skipped"] = report.frames_skipped;
-  summary["skipped_frames"] = report.skipped_frames;
-  summary["megapixels"] = report.megapixels;
-  summary["covered_fraction"] = report.covered_fraction;
-  summary["stitch_time_s"] = report.stitch_time_s;
-  return py::make_tuple(MatToNumpy4(panorama), summary);
+  return py::make_tuple(MatToNumpy4(panorama), JsonToPython(stitch::ToJson(report, options)));
 }
 
 // A (H, W, C) uint8 array as a cv::Mat over its buffer (no copy; valid while the array lives).
@@ -448,15 +439,7 @@ py::tuple Render(const py::array_t<uint8_t, py::array::c_style>& world_rgb,
     ThrowValueError(world_name + ": " + error);
   }
   camera.camera.source = "render of " + world_name;
-  py::dict summary;
-  summary["frames"] = report.frames;
-  summary["supersampling"] = report.supersampling;
-  summary["world_width_px"] = report.world_width_px;
-  summary["render_time_s"] = report.render_time_s;
-  summary["max_subviews"] = report.max_subviews;
-  summary["mean_subviews"] = report.mean_subviews;
-  summary["frames_at_subview_cap"] = report.frames_at_subview_cap;
-  return py::make_tuple(std::move(camera), summary);
+  return py::make_tuple(std::move(camera), JsonToPython(stitch::ToJson(report, options)));
 }
 
 }  // namespace

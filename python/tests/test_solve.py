@@ -10,7 +10,9 @@ import orientrack
 from conftest import angle_between_rad, run_tool
 
 # Keys of summary.json that are wall times, not results.
-TIMING_KEYS = {"solve_time_s", "us_per_sample", "iteration_time_s", "uncertainty_time_s"}
+TIMING_KEYS = {"solve_time_s", "us_per_sample", "iteration_time_s", "uncertainty_time_s",
+               "imu_only_solve_time_s", "vision_features_s", "vision_matching_s",
+               "vision_solve_time_s"}
 
 
 def cli_solve(tmp_path, imu_path, *flags):
@@ -136,6 +138,57 @@ def test_not_converged_warns_as_the_cli(recording1):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert orientrack.solve(recording1).summary["converged"] is True
+
+
+def test_vision_summary_equals_the_cli(tmp_path, recording1, vicon1_path, world_path):
+    # 15 s of recording 1 as an SI CSV, frames rendered at 2 Hz along its VICON truth.
+    n = 1500
+    csv = tmp_path / "imu.csv"
+    np.savetxt(csv, np.column_stack([recording1.t[:n], recording1.gyro_rad_s[:n], recording1.accel_m_s2[:n]]),
+               delimiter=",", header="t,gx,gy,gz,ax,ay,az", comments="", fmt="%.17g")
+    truth = orientrack.load_truth(vicon1_path)
+    keep = truth.valid & (truth.t <= recording1.t[n - 1])
+    camera = orientrack.render_camera_frames(world_path, (truth.t[keep], truth.q_wxyz[keep]), rate_hz=2)
+    orientrack.save_camera(tmp_path / "cam.p", camera)
+    summary_path = tmp_path / "summary.json"
+    run_tool("solve_trajectory", f"--imu={csv}", f"--cam={tmp_path / 'cam.p'}", f"--out={tmp_path / 'traj.csv'}",
+             f"--summary={summary_path}", "--quiet")
+    cli_summary = json.loads(summary_path.read_text())
+    solution = orientrack.solve(orientrack.load_imu(str(csv)), camera=orientrack.load_camera(str(tmp_path / "cam.p")))
+    # One writer (estimator/solve_summary.h plus vision::AddToSolveSummary): the same keys in the
+    # same order, every result equal. The joint solve runs Ceres on all cores, whose Schur
+    # complement sums in thread order, and it stops once no node turns by more than
+    # orientation_tolerance_rad (0.06 deg): two runs of the CLI itself (one thread or all, ASLR
+    # on or off) end in one of two places 0.012 deg apart in the rig, 1e-6 rad/s in the bias. So
+    # numbers match to the solver's tolerance and the iteration count within one; counts, flags
+    # and names exactly.
+    assert cli_summary["vision_used"] is True, cli_summary["vision_skipped_reason"]
+    assert list(solution.summary) == list(cli_summary)
+    for key, value in cli_summary.items():
+        if key in TIMING_KEYS:
+            continue
+        if key in ("iterations", "iteration_costs"):
+            size = (lambda v: v if isinstance(v, int) else len(v))
+            assert abs(size(solution.summary[key]) - size(value)) <= 1, key
+        else:
+            assert_same_json(solution.summary[key], value, key, 0.05 if key.endswith("_deg") else 1e-4)
+
+
+def assert_same_json(mine, theirs, what, atol):
+    """Equal JSON values: the same types and structure, floats within 2 % or atol."""
+    assert type(mine) is type(theirs), what
+    if isinstance(theirs, dict):
+        assert list(mine) == list(theirs), what
+        for key in theirs:
+            assert_same_json(mine[key], theirs[key], f"{what}.{key}", atol)
+    elif isinstance(theirs, list):
+        assert len(mine) == len(theirs), what
+        for k, (a, b) in enumerate(zip(mine, theirs)):
+            assert_same_json(a, b, f"{what}[{k}]", atol)
+    elif isinstance(theirs, float):
+        assert mine == pytest.approx(theirs, rel=0.02, abs=atol), what
+    else:
+        assert mine == theirs, what
 
 
 def test_vision_aided_solve_on_rendered_frames(recording1, vicon1_path, world_path):

@@ -9,6 +9,12 @@ import pytest
 import orientrack
 from conftest import run_tool
 
+# Keys only the tools write: their files (and stitch_panorama's PSNR against --reference).
+STITCH_CLI_FILE_KEYS = {"cam", "trajectory", "out", "read_time_s", "reference", "psnr_db",
+                        "psnr_covered_pixels"}
+RENDER_CLI_FILE_KEYS = {"world", "trajectory", "out", "format"}
+TIMING_KEYS = {"stitch_time_s", "megapixels_per_s", "render_time_s"}
+
 
 @pytest.fixture(scope="module")
 def rendered(world_path, yaw_sweep):
@@ -23,8 +29,14 @@ def test_render_equals_the_cli(tmp_path, world_path, yaw_sweep, rendered):
     assert camera.frames.shape == (21, 240, 320, 3) and camera.frames.dtype == np.uint8
     trajectory_csv = tmp_path / "sweep.csv"
     orientrack.save_trajectory(trajectory_csv, yaw_sweep)
-    run_tool("render_camera_frames", f"--world={world_path}", f"--trajectory={trajectory_csv}",
-             f"--out={tmp_path / 'cam.p'}", "--rate_hz=5")
+    line = run_tool("render_camera_frames", f"--world={world_path}", f"--trajectory={trajectory_csv}",
+                    f"--out={tmp_path / 'cam.p'}", "--rate_hz=5")
+    cli_report = json.loads(line)
+    assert [key for key in cli_report if key not in RENDER_CLI_FILE_KEYS] == list(report)
+    assert set(cli_report) - set(report) == RENDER_CLI_FILE_KEYS
+    for key, value in report.items():
+        if key not in TIMING_KEYS:
+            assert value == cli_report[key], key
     cli = orientrack.load_camera(tmp_path / "cam.p")
     # The CSV rounds the trajectory to 9 decimals: frames equal but for rare 1-level differences.
     difference = np.abs(cli.frames.astype(int) - camera.frames.astype(int))
@@ -71,9 +83,14 @@ def test_stitch_equals_the_cli(tmp_path, world_path, yaw_sweep, rendered):
     psnr = orientrack.covered_psnr(panorama, world_path)
     assert psnr["psnr_db"] == pytest.approx(cli["psnr_db"], abs=1e-9)
     assert psnr["covered_pixels"] == cli["psnr_covered_pixels"]
-    assert report["covered_fraction"] == pytest.approx(cli["covered_fraction"], abs=1e-12)
-    assert (report["width_px"], report["height_px"], report["frames_used"]) == (
-        cli["width_px"], cli["height_px"], cli["frames"])
+    # One writer of the report (stitch/report_json.h): the CLI's keys are the report's, in the
+    # same order, plus the names of its files; every value but the wall times is the same.
+    assert [key for key in cli if key not in STITCH_CLI_FILE_KEYS] == list(report)
+    assert set(cli) - set(report) == STITCH_CLI_FILE_KEYS
+    for key, value in report.items():
+        if key not in TIMING_KEYS:
+            assert value == cli[key], key
+    assert report["frames"] == report["frames_used"] == len(camera)
 
 
 def test_cylindrical_and_skipped_frames(rendered, yaw_sweep):
