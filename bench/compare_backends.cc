@@ -98,8 +98,8 @@ int Run() {
     }
     for (const Backend backend : backends) {
       EstimatorOptions options = base;
-      options.backend = backend;
-      if (backend == Backend::kPgd && FLAGS_cost.empty()) options.cost_model = CostModel::kReport;
+      options.solver.backend = backend;
+      if (backend == Backend::kPgd && FLAGS_cost.empty()) options.model.cost_model = CostModel::kReport;
       EstimatorResult result;
       double best_s = 1e300;
       for (int r = 0; r < std::max(1, FLAGS_repeats); ++r) {

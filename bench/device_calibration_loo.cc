@@ -55,8 +55,8 @@ EstimatorOptions PresetOptions(const Recording& recording) {
 // preset's priors (the default before presets carried calibrations).
 EstimatorOptions PerLogOptions(const Recording& recording) {
   EstimatorOptions options = PresetOptions(recording);
-  options.gyro_error_prior_mean.clear();
-  options.gyro_error_prior_sigma.clear();
+  options.model.gyro_error_prior_mean.clear();
+  options.model.gyro_error_prior_sigma.clear();
   return options;
 }
 
@@ -84,7 +84,7 @@ bool Calibrate(const std::vector<Recording>& recordings, const std::vector<size_
   std::vector<DeviceRecording> device;
   for (size_t r : rows) {
     EstimatorOptions options = PresetOptions(recordings[r]);
-    if (rotation_sigma_rad >= 0) options.gyro_rotation_prior_sigma_rad = rotation_sigma_rad;
+    if (rotation_sigma_rad >= 0) options.model.gyro_rotation_prior_sigma_rad = rotation_sigma_rad;
     device.push_back({recordings[r].path, &recordings[r].imu, options});
   }
   return CalibrateDevice(device, recordings[rows.front()].calibration.sensor,
@@ -131,8 +131,8 @@ int Run() {
     std::vector<std::vector<Score>> scores(3, std::vector<Score>(recordings.size()));
     for (size_t r : rows) {
       EstimatorOptions off = PerLogOptions(recordings[r]);
-      off.gyro_scale_prior_sigma = off.gyro_misalignment_prior_sigma_rad =
-          off.gyro_rotation_prior_sigma_rad = 0.0;
+      off.model.gyro_scale_prior_sigma = off.model.gyro_misalignment_prior_sigma_rad =
+          off.model.gyro_rotation_prior_sigma_rad = 0.0;
       if (!Solve(recordings[r], PerLogOptions(recordings[r]), &scores[0][r], &error) ||
           !Solve(recordings[r], off, &scores[1][r], &error) ||
           !Solve(recordings[r], PresetOptions(recordings[r]), &scores[2][r], &error)) {

@@ -6,7 +6,7 @@
 //   gyro_off  no gyro error terms;
 //   device    theta held at the device's (ApplyDeviceCalibration kFixed);
 //   hier      the hierarchical prior: mean the device's, sigma its between-recording spread;
-//   checked   per_log with the check (EstimatorOptions::gyro_error_check_mean = the device's):
+//   checked   per_log with the check (ModelOptions::gyro_error_check_mean = the device's):
 //             the fit is rejected, theta held at the device's, when its deviation chi2 exceeds
 //             the threshold. The threshold is chosen among --thresholds by leave-one-out (for
 //             each recording the best on the others; ties: the strictest, the check exists to
@@ -46,10 +46,10 @@ struct Score {
 EstimatorOptions PerLog(const BenchRecording& r) {
   EstimatorOptions options =
       EstimatorOptions::ForSensor(r.calibration.sensor, r.calibration.static_period.found);
-  options.gyro_error_prior_mean.clear();
-  options.gyro_error_prior_sigma.clear();
-  options.gyro_error_check_mean.clear();
-  options.gyro_error_check_chi2 = 0.0;
+  options.model.gyro_error_prior_mean.clear();
+  options.model.gyro_error_prior_sigma.clear();
+  options.model.gyro_error_check_mean.clear();
+  options.model.gyro_error_check_chi2 = 0.0;
   return options;
 }
 
@@ -105,16 +105,16 @@ int Run() {
         return Fail(kTool, error);
       }
       EstimatorOptions checked = PerLog(r), none = PerLog(r), held = PerLog(r), h = PerLog(r);
-      none.gyro_scale_prior_sigma = none.gyro_misalignment_prior_sigma_rad =
-          none.gyro_rotation_prior_sigma_rad = 0.0;
+      none.model.gyro_scale_prior_sigma = none.model.gyro_misalignment_prior_sigma_rad =
+          none.model.gyro_rotation_prior_sigma_rad = 0.0;
       ApplyDeviceCalibration(fold, DeviceCalibrationMode::kFixed, &held);
       ApplyDeviceCalibration(fold, DeviceCalibrationMode::kHierarchical, &h);
-      checked.gyro_error_check_mean.assign(9, 0.0);
+      checked.model.gyro_error_check_mean.assign(9, 0.0);
       for (int k = 0; k < 9; ++k) {
         if (fold.gyro_error_estimated[k])
-          checked.gyro_error_check_mean[k] = fold.gyro_error_theta[k];
+          checked.model.gyro_error_check_mean[k] = fold.gyro_error_theta[k];
       }
-      checked.gyro_error_check_chi2 = 1e300;  // computes the statistic, never rejects
+      checked.model.gyro_error_check_chi2 = 1e300;  // computes the statistic, never rejects
       EstimatorResult result;
       Score ignored;
       if (!Solve(r, checked, &per_log[i], &result, &error) ||

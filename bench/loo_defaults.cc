@@ -61,20 +61,20 @@ namespace {
 
 constexpr char kTool[] = "loo_defaults";
 
-// The EstimatorOptions fields a candidate may set.
-const std::map<std::string, double EstimatorOptions::*> kFields = {
-    {"gyro_scale_prior_sigma", &EstimatorOptions::gyro_scale_prior_sigma},
-    {"gyro_misalignment_prior_sigma_rad", &EstimatorOptions::gyro_misalignment_prior_sigma_rad},
-    {"gyro_rotation_prior_sigma_rad", &EstimatorOptions::gyro_rotation_prior_sigma_rad},
-    {"gyro_noise_rad_s_sqrt_hz", &EstimatorOptions::gyro_noise_rad_s_sqrt_hz},
-    {"accel_noise_m_s2_sqrt_hz", &EstimatorOptions::accel_noise_m_s2_sqrt_hz},
-    {"velocity_sigma_m_s", &EstimatorOptions::velocity_sigma_m_s},
-    {"node_spacing_s", &EstimatorOptions::node_spacing_s},
-    {"bias_knot_spacing_s", &EstimatorOptions::bias_knot_spacing_s},
-    {"bias_prior_sigma_rad_s", &EstimatorOptions::bias_prior_sigma_rad_s},
-    {"bias_random_walk_rad_s_sqrt_s", &EstimatorOptions::bias_random_walk_rad_s_sqrt_s},
-    {"accel_bias_prior_sigma_g", &EstimatorOptions::accel_bias_prior_sigma_g},
-    {"accel_scale_prior_sigma", &EstimatorOptions::accel_scale_prior_sigma},
+// The model fields a candidate may set.
+const std::map<std::string, double ModelOptions::*> kFields = {
+    {"gyro_scale_prior_sigma", &ModelOptions::gyro_scale_prior_sigma},
+    {"gyro_misalignment_prior_sigma_rad", &ModelOptions::gyro_misalignment_prior_sigma_rad},
+    {"gyro_rotation_prior_sigma_rad", &ModelOptions::gyro_rotation_prior_sigma_rad},
+    {"gyro_noise_rad_s_sqrt_hz", &ModelOptions::gyro_noise_rad_s_sqrt_hz},
+    {"accel_noise_m_s2_sqrt_hz", &ModelOptions::accel_noise_m_s2_sqrt_hz},
+    {"velocity_sigma_m_s", &ModelOptions::velocity_sigma_m_s},
+    {"node_spacing_s", &ModelOptions::node_spacing_s},
+    {"bias_knot_spacing_s", &ModelOptions::bias_knot_spacing_s},
+    {"bias_prior_sigma_rad_s", &ModelOptions::bias_prior_sigma_rad_s},
+    {"bias_random_walk_rad_s_sqrt_s", &ModelOptions::bias_random_walk_rad_s_sqrt_s},
+    {"accel_bias_prior_sigma_g", &ModelOptions::accel_bias_prior_sigma_g},
+    {"accel_scale_prior_sigma", &ModelOptions::accel_scale_prior_sigma},
 };
 
 // The pseudo-field of a candidate that sets the sensor latency instead of an option.
@@ -82,7 +82,7 @@ constexpr char kLatencyField[] = "latency_s";
 
 struct Candidate {
   std::string name;
-  std::vector<std::pair<double EstimatorOptions::*, double>> settings;
+  std::vector<std::pair<double ModelOptions::*, double>> settings;
   bool sets_latency = false;
   double latency_s = 0.0;  // SensorDescription::latency_s to use, when sets_latency
 };
@@ -232,14 +232,14 @@ int Run() {
       EstimatorOptions options = EstimatorOptions::ForSensor(
           recording.calibration.sensor, recording.calibration.static_period.found);
       for (const auto& [field, value] : candidates[c].settings) {
-        options.*field = value;
-        if (field == &EstimatorOptions::gyro_scale_prior_sigma ||
-            field == &EstimatorOptions::gyro_misalignment_prior_sigma_rad ||
-            field == &EstimatorOptions::gyro_rotation_prior_sigma_rad) {
+        options.model.*field = value;
+        if (field == &ModelOptions::gyro_scale_prior_sigma ||
+            field == &ModelOptions::gyro_misalignment_prior_sigma_rad ||
+            field == &ModelOptions::gyro_rotation_prior_sigma_rad) {
           // A gyro prior: the per-log model in place of the preset's device calibration (as
           // MakeEstimatorOptions does for the flags).
-          options.gyro_error_prior_mean.clear();
-          options.gyro_error_prior_sigma.clear();
+          options.model.gyro_error_prior_mean.clear();
+          options.model.gyro_error_prior_sigma.clear();
         }
       }
       if (!options.IsValid(&error)) return FailFlag(kTool, "candidates", candidates[c].name, error);

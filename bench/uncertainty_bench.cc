@@ -1,4 +1,4 @@
-// uncertainty_bench: are the solve's own sigmas (EstimatorOptions::compute_uncertainty,
+// uncertainty_bench: are the solve's own sigmas (SolverControls::compute_uncertainty,
 // solve_trajectory --uncertainty) honest? For every shared recording with truth, solved with
 // the preset's defaults (and, for comparison, with the gyro errors fitted per log at the group
 // priors), the share of scored samples whose error is within 2 sigma:
@@ -56,8 +56,8 @@ double SigmaAt(const Trajectory& trajectory, const std::vector<double>& sigma, d
 bool Score(const BenchRecording& recording, const EstimatorOptions& options_in, Coverage* out,
            std::string* error) {
   EstimatorOptions options = options_in;
-  options.compute_uncertainty = true;
-  options.tilt_sigma_scale = options.heading_sigma_scale = 1.0;
+  options.solver.compute_uncertainty = true;
+  options.model.tilt_sigma_scale = options.model.heading_sigma_scale = 1.0;
   EstimatorResult result;
   ErrorFigures figures;
   ErrorSeries series;
@@ -97,14 +97,14 @@ EstimatorOptions Preset(const BenchRecording& r) {
 
 EstimatorOptions PerLog(const BenchRecording& r) {
   EstimatorOptions options = Preset(r);
-  options.gyro_error_prior_mean.clear();
-  options.gyro_error_prior_sigma.clear();
+  options.model.gyro_error_prior_mean.clear();
+  options.model.gyro_error_prior_sigma.clear();
   return options;
 }
 
 double MedianSolveS(const BenchRecording& r, EstimatorOptions options, bool uncertainty,
                     std::string* error) {
-  options.compute_uncertainty = uncertainty;
+  options.solver.compute_uncertainty = uncertainty;
   std::vector<double> times;
   for (int i = 0; i < FLAGS_repeats; ++i) {
     EstimatorResult result;
@@ -244,7 +244,7 @@ int Run() {
       [](const BenchRecording& a, const BenchRecording& b) { return a.imu.size() < b.imu.size(); });
   if (longest == recordings.end()) return 0;
   EstimatorOptions unchecked = Preset(*longest);
-  unchecked.gyro_error_check_mean.clear();
+  unchecked.model.gyro_error_check_mean.clear();
   const double plain = MedianSolveS(*longest, unchecked, false, &error);
   const double without = MedianSolveS(*longest, Preset(*longest), false, &error);
   const double with = MedianSolveS(*longest, Preset(*longest), true, &error);

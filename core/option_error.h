@@ -1,5 +1,5 @@
 // The message every options struct's IsValid() sets, in one form: "Type::field = value: rule",
-// e.g. "EstimatorOptions::gyro_noise_rad_s_sqrt_hz = -1: must be > 0". Tools turn it into the
+// e.g. "ModelOptions::gyro_noise_rad_s_sqrt_hz = -1: must be > 0". Tools turn it into the
 // flag's words "--field=value: rule" (tools/cli.h, OptionErrorAsFlag), so keep the form.
 #ifndef ORIENTRACK_CORE_OPTION_ERROR_H_
 #define ORIENTRACK_CORE_OPTION_ERROR_H_

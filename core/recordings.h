@@ -50,7 +50,7 @@ struct Trajectory {
   std::vector<double> timestamp_s;  // strictly increasing
   QuaternionVector q_world_body;
   // Optional, one per sample or empty: the solve's 1-sigma tilt (RMS tilt angle) and heading
-  // (relative to the first sample's) [rad] (EstimatorOptions::compute_uncertainty); written as
+  // (relative to the first sample's) [rad] (SolverControls::compute_uncertainty); written as
   // the CSV columns tilt_sigma_deg,heading_sigma_deg.
   std::vector<double> tilt_sigma_rad;
   std::vector<double> heading_sigma_rad;

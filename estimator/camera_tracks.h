@@ -59,8 +59,7 @@ struct CameraRigOptions {
   int relinearisations = 6;
   // ... stopping after the second or a later solve that moved the time offset by less than this
   // from where its anchors were made [s], > 0: each solve's time offset model is linear about its
-  // anchors, so the offset converges over solves (course recording 8: 20.9, 31.9, 35.7, 35.7 ms;
-  // two solves left 4.5 ms of error). Default 5e-4.
+  // anchors, so the offset converges over solves. Default 5e-4.
   double time_offset_convergence_s = 5e-4;
   // Initial Levenberg-Marquardt trust region of the solves after the first, > 0 (Ceres' scaled
   // units): they start near the solution, where the first solve's radius (1e8, nearly Gauss-
@@ -68,8 +67,7 @@ struct CameraRigOptions {
   double refine_initial_trust_region_radius = 1e4;
   // The start handed in (the body trajectory, initial_time_offset_s) is already near the solution
   // (vision::SolveVisualInertial's rotation averaging): the first solve, too, starts with the
-  // refine radius. Measured (vision_bench, course recordings 1, 2, 7, 8): joint solve 8.3, 6.0,
-  // 4.9, 4.2 s -> 2.8, 1.8, 2.3, 3.3 s, camera errors unchanged. Default false.
+  // refine radius, which takes fewer iterations for the same answer. Default false.
   bool start_near_solution = false;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };

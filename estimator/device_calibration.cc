@@ -228,12 +228,12 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
       *error = recording.name + ": " + *error;
       return false;
     }
-    if (options.cost_model != CostModel::kWeighted ||
-        (options.backend != Backend::kCeresLm && options.backend != Backend::kCeresDogleg)) {
+    if (options.model.cost_model != CostModel::kWeighted ||
+        (options.solver.backend != Backend::kCeresLm && options.solver.backend != Backend::kCeresDogleg)) {
       *error = recording.name + ": device calibration needs the weighted cost and a Ceres back-end";
       return false;
     }
-    if (options.accel_model != recordings.front().options.accel_model) {
+    if (options.model.accel_model != recordings.front().options.model.accel_model) {
       *error = recording.name + ": every recording needs the same accel_model";
       return false;
     }
@@ -243,18 +243,18 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
   std::vector<EstimatorOptions> fit_options;
   for (const DeviceRecording& recording : recordings) {
     fit_options.push_back(recording.options);
-    fit_options.back().gyro_error_prior_mean.clear();
-    fit_options.back().gyro_error_prior_sigma.clear();
-    fit_options.back().accel_error_prior_mean.clear();
-    fit_options.back().accel_error_prior_sigma.clear();
+    fit_options.back().model.gyro_error_prior_mean.clear();
+    fit_options.back().model.gyro_error_prior_sigma.clear();
+    fit_options.back().model.accel_error_prior_mean.clear();
+    fit_options.back().model.accel_error_prior_sigma.clear();
   }
   const EstimatorOptions& shared_options = fit_options.front();
-  const bool velocity_model = shared_options.accel_model == AccelModel::kVelocity;
+  const bool velocity_model = shared_options.model.accel_model == AccelModel::kVelocity;
 
   // Stable addresses: the problems point into the prepared recordings.
   std::vector<std::unique_ptr<detail::PreparedImu>> prepared;
   ceres::Problem problem(detail::EstimatorProblemOptions());
-  detail::SensorErrorBlocks shared(shared_options, /*report_cost=*/false, velocity_model, &problem);
+  detail::SensorErrorBlocks shared(shared_options.model, /*report_cost=*/false, velocity_model, &problem);
   std::vector<std::unique_ptr<detail::TrajectoryProblem>> problems;
   for (size_t r = 0; r < recordings.size(); ++r) {
     const DeviceRecording& recording = recordings[r];
@@ -276,13 +276,13 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
   solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   solver_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;  // as EstimateTrajectory
   solver_options.max_num_iterations = calibration_options.max_num_iterations;
-  solver_options.initial_trust_region_radius = shared_options.initial_trust_region_radius;
+  solver_options.initial_trust_region_radius = shared_options.solver.initial_trust_region_radius;
   solver_options.max_trust_region_radius =
-      std::max(1e16, shared_options.initial_trust_region_radius);
-  solver_options.function_tolerance = shared_options.function_tolerance;
+      std::max(1e16, shared_options.solver.initial_trust_region_radius);
+  solver_options.function_tolerance = shared_options.solver.function_tolerance;
   solver_options.gradient_tolerance = 1e-12;
   solver_options.parameter_tolerance = 1e-10;
-  solver_options.num_threads = shared_options.num_threads;
+  solver_options.num_threads = shared_options.solver.num_threads;
   solver_options.logging_type = ceres::SILENT;
   std::vector<double> costs, times_s;
   double initial_cost = 0.0;
@@ -344,7 +344,7 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
     for (size_t r = 0; r < recordings.size(); ++r) {
       const detail::PreparedImu& p = *prepared[r];
       ceres::Problem single(detail::EstimatorProblemOptions());
-      detail::SensorErrorBlocks errors(fit_options[r], /*report_cost=*/false, velocity_model,
+      detail::SensorErrorBlocks errors(fit_options[r].model, /*report_cost=*/false, velocity_model,
                                        &single);
       detail::TrajectoryProblem own(fit_options[r], p.nodes, p.rests, *p.data, p.num_knots,
                                     problems[r]->Nodes(), /*use_manifold=*/true, &single, &errors);
@@ -380,8 +380,8 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
       const detail::PreparedImu& p = *prepared[r];
       const detail::TrajectoryProblem& rp = *problems[r];
       EstimatorResult result;
-      result.backend = BackendName(recordings[r].options.backend);
-      result.cost_model = CostModelName(recordings[r].options.cost_model);
+      result.backend = BackendName(recordings[r].options.solver.backend);
+      result.cost_model = CostModelName(recordings[r].options.model.cost_model);
       result.iterations = static_cast<int>(summary.iterations.size()) - 1;
       result.initial_cost = summary.initial_cost;
       result.final_cost = summary.final_cost;
@@ -389,7 +389,7 @@ bool CalibrateDevice(const std::vector<DeviceRecording>& recordings, const std::
       result.iteration_time_s = times_s;
       result.solve_time_s = solve_time_s;
       result.gyro_bias_knots_rad_s = rp.bias();
-      result.bias_knot_spacing_s = recordings[r].options.bias_knot_spacing_s;
+      result.bias_knot_spacing_s = recordings[r].options.model.bias_knot_spacing_s;
       result.gyro_error_theta = rp.GyroErrorTheta();
       result.gyro_error_matrix = rp.GyroErrorMatrix();
       result.accel_bias_g = rp.AccelError().head<3>();
@@ -520,20 +520,20 @@ void ApplyDeviceCalibration(const DeviceCalibration& calibration, DeviceCalibrat
   const Eigen::Matrix<double, 9, 1> gyro_sigma = mode == DeviceCalibrationMode::kHierarchical
                                                      ? calibration.gyro_error_spread
                                                      : calibration.GyroErrorSigma();
-  options->gyro_error_prior_mean.assign(9, 0.0);
-  options->gyro_error_prior_sigma.assign(9, 0.0);
+  options->model.gyro_error_prior_mean.assign(9, 0.0);
+  options->model.gyro_error_prior_sigma.assign(9, 0.0);
   for (int k = 0; k < 9; ++k) {
     if (!calibration.gyro_error_estimated[k]) continue;
-    options->gyro_error_prior_mean[k] = calibration.gyro_error_theta[k];
-    options->gyro_error_prior_sigma[k] = prior ? gyro_sigma[k] : 0.0;
+    options->model.gyro_error_prior_mean[k] = calibration.gyro_error_theta[k];
+    options->model.gyro_error_prior_sigma[k] = prior ? gyro_sigma[k] : 0.0;
   }
-  if (options->accel_model != AccelModel::kVelocity) return;
-  options->accel_error_prior_mean.assign(6, 0.0);
-  options->accel_error_prior_sigma.assign(6, 0.0);
+  if (options->model.accel_model != AccelModel::kVelocity) return;
+  options->model.accel_error_prior_mean.assign(6, 0.0);
+  options->model.accel_error_prior_sigma.assign(6, 0.0);
   for (int k = 0; k < 6; ++k) {
     if (!calibration.accel_error_estimated[k]) continue;
-    options->accel_error_prior_mean[k] = calibration.accel_error[k];
-    options->accel_error_prior_sigma[k] = prior ? calibration.accel_error_sigma[k] : 0.0;
+    options->model.accel_error_prior_mean[k] = calibration.accel_error[k];
+    options->model.accel_error_prior_sigma[k] = prior ? calibration.accel_error_sigma[k] : 0.0;
   }
 }
 

@@ -126,7 +126,7 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   ceres::Solver::Options solver_options;
   solver_options.minimizer_type = ceres::TRUST_REGION;
   solver_options.trust_region_strategy_type =
-      options.backend == Backend::kCeresDogleg ? ceres::DOGLEG : ceres::LEVENBERG_MARQUARDT;
+      options.solver.backend == Backend::kCeresDogleg ? ceres::DOGLEG : ceres::LEVENBERG_MARQUARDT;
   solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   // The normal equations are nearly banded (a chain of nodes plus a few global blocks): Eigen's
   // simplicial Cholesky solves them in about half the time CHOLMOD's supernodal one takes here
@@ -142,23 +142,23 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
     solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
     solver_options.linear_solver_ordering = landmark_ordering;
   }
-  solver_options.max_num_iterations = options.max_num_iterations;
-  solver_options.initial_trust_region_radius = options.initial_trust_region_radius;
-  solver_options.max_trust_region_radius = std::max(1e16, options.initial_trust_region_radius);
-  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.max_num_iterations = options.solver.max_num_iterations;
+  solver_options.initial_trust_region_radius = options.solver.initial_trust_region_radius;
+  solver_options.max_trust_region_radius = std::max(1e16, options.solver.initial_trust_region_radius);
+  solver_options.function_tolerance = options.solver.function_tolerance;
   solver_options.gradient_tolerance = 1e-12;
   solver_options.parameter_tolerance = 1e-10;
-  solver_options.num_threads = options.num_threads;
+  solver_options.num_threads = options.solver.num_threads;
   solver_options.logging_type = ceres::SILENT;
   solver_options.minimizer_progress_to_stdout = false;
-  RecordingCallback callback(result, on_iteration, options.cancelled);
+  RecordingCallback callback(result, on_iteration, options.solver.cancelled);
   solver_options.callbacks.push_back(&callback);
   std::unique_ptr<OrientationToleranceCallback> orientation_tolerance;
-  if (options.orientation_tolerance_rad > 0) {
+  if (options.solver.orientation_tolerance_rad > 0) {
     std::vector<double*> blocks = problem->NodeBlocks();
     blocks.insert(blocks.end(), watched_quaternions.begin(), watched_quaternions.end());
     orientation_tolerance = std::make_unique<OrientationToleranceCallback>(
-        std::move(blocks), options.orientation_tolerance_rad, watched_scalars);
+        std::move(blocks), options.solver.orientation_tolerance_rad, watched_scalars);
     solver_options.update_state_every_iteration = true;
     solver_options.callbacks.push_back(orientation_tolerance.get());
   }
@@ -175,7 +175,7 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   result->hit_iteration_limit = summary.termination_type == ceres::NO_CONVERGENCE;
   if (summary.termination_type == ceres::USER_SUCCESS) {
     std::ostringstream reason;
-    reason << "CONVERGENCE (no node turned by more than " << options.orientation_tolerance_rad
+    reason << "CONVERGENCE (no node turned by more than " << options.solver.orientation_tolerance_rad
            << " rad in the last step)";
     result->termination = reason.str();
   } else {
@@ -206,14 +206,14 @@ bool SolveWithPgd(const EstimatorOptions& options, TrajectoryProblem* problem,
   const auto start = Clock::now();
   problem->problem().Evaluate(evaluate, &cost, nullptr, &gradient, nullptr);
   result->initial_cost = cost;
-  for (int iteration = 1; iteration <= options.pgd_iterations; ++iteration) {
-    if (IsCancelled(options.cancelled)) {
+  for (int iteration = 1; iteration <= options.solver.pgd_iterations; ++iteration) {
+    if (IsCancelled(options.solver.cancelled)) {
       *error = "interrupted";
       return false;
     }
     for (size_t k = 0; k < blocks.size(); ++k) {
       Eigen::Map<Eigen::Vector4d> q(blocks[k]);
-      q -= options.pgd_step * Eigen::Map<const Eigen::Vector4d>(&gradient[4 * k]);
+      q -= options.solver.pgd_step * Eigen::Map<const Eigen::Vector4d>(&gradient[4 * k]);
       const double norm = q.norm();
       if (!(norm > 0) || !std::isfinite(norm)) {
         *error = "pgd diverged at iteration " + std::to_string(iteration) + " (step too large?)";
@@ -227,7 +227,7 @@ bool SolveWithPgd(const EstimatorOptions& options, TrajectoryProblem* problem,
     if (on_iteration) on_iteration(iteration, cost);
   }
   result->final_cost = cost;
-  result->iterations = options.pgd_iterations;
+  result->iterations = options.solver.pgd_iterations;
   result->termination = "fixed iteration count";
   return true;
 }
@@ -239,18 +239,18 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
                         const ProgressCallback& on_iteration) {
   if (!options_in.IsValid(error)) return false;
   if (!CheckImu(imu, error)) return false;
-  if (options_in.compute_uncertainty && options_in.backend != Backend::kCeresLm &&
-      options_in.backend != Backend::kCeresDogleg) {
+  if (options_in.solver.compute_uncertainty && options_in.solver.backend != Backend::kCeresLm &&
+      options_in.solver.backend != Backend::kCeresDogleg) {
     *error = std::string("the uncertainty needs a Ceres back-end (backend ") +
-             BackendName(options_in.backend) + " solves no least-squares problem)";
+             BackendName(options_in.solver.backend) + " solves no least-squares problem)";
     return false;
   }
   EstimatorOptions options = options_in;
-  if (options.cost_model == CostModel::kReport) options.node_spacing_s = 0.0;
+  if (options.model.cost_model == CostModel::kReport) options.model.node_spacing_s = 0.0;
   const auto start = Clock::now();
   *result = EstimatorResult();
-  result->backend = BackendName(options.backend);
-  result->cost_model = CostModelName(options.cost_model);
+  result->backend = BackendName(options.solver.backend);
+  result->cost_model = CostModelName(options.model.cost_model);
 
   PreparedImu prepared;
   Prepare(imu, options, &prepared);
@@ -262,20 +262,20 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   result->blind_intervals_s = prepared.blind_intervals_s;
   result->nodes = nodes.size();
   result->rest_periods = rests.size();
-  result->bias_knot_spacing_s = options.bias_knot_spacing_s;
+  result->bias_knot_spacing_s = options.model.bias_knot_spacing_s;
 
-  const bool gyro_only = options.backend == Backend::kGyro;
+  const bool gyro_only = options.solver.backend == Backend::kGyro;
   // The seed started from gyro integration; the other back-ends from a complementary filter.
-  const bool init_with_accel = !gyro_only && options.cost_model == CostModel::kWeighted;
+  const bool init_with_accel = !gyro_only && options.model.cost_model == CostModel::kWeighted;
   const std::vector<Eigen::Quaterniond> q_init = InitialNodes(nodes, init_with_accel);
   TrajectoryProblem problem(options, nodes, rests, data, num_knots, q_init,
-                            /*use_manifold=*/options.backend != Backend::kPgd);
+                            /*use_manifold=*/options.solver.backend != Backend::kPgd);
   result->iteration_costs.push_back(problem.Cost());
   result->iteration_time_s.push_back(0.0);
   result->initial_cost = result->final_cost = result->iteration_costs.front();
 
   bool ok = true;
-  switch (options.backend) {
+  switch (options.solver.backend) {
     case Backend::kCeresLm:
     case Backend::kCeresDogleg:
       ok = SolveWithCeres(options, &problem, result, error, on_iteration);
@@ -297,7 +297,7 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
       InterpolateSamples(data, nodes, problem.Nodes(), problem.bias(), result->gyro_error_matrix);
   GyroErrorModelReport& model = result->gyro_error_model;
   const bool ceres_backend =
-      options.backend == Backend::kCeresLm || options.backend == Backend::kCeresDogleg;
+      options.solver.backend == Backend::kCeresLm || options.solver.backend == Backend::kCeresDogleg;
   double* theta_block = problem.errors().gyro_theta().data();
   const bool theta_free = ceres_backend && problem.problem().HasParameterBlock(theta_block) &&
                           !problem.problem().IsParameterBlockConstant(theta_block);
@@ -307,14 +307,14 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
   if (theta_free) {
     model.model = "fitted";
     model.reason = "the log's own fit (no check asked for)";
-  } else if (options.cost_model == CostModel::kWeighted && !problem.GyroErrorTheta().isZero(0.0)) {
+  } else if (options.model.cost_model == CostModel::kWeighted && !problem.GyroErrorTheta().isZero(0.0)) {
     model.model = "fixed";
     model.reason = "held at the given device calibration";
   } else {
     model.reason = "no gyro error terms";
   }
-  if (theta_free && options.gyro_error_check_mean.size() == 9 &&
-      options.gyro_error_check_chi2 > 0) {
+  if (theta_free && options.model.gyro_error_check_mean.size() == 9 &&
+      options.model.gyro_error_check_chi2 > 0) {
     Eigen::Matrix<double, 9, 9> covariance;
     if (!detail::ComputeGyroErrorCovariance(&problem, &covariance, error)) return false;
     std::vector<int> entries;
@@ -325,12 +325,12 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
     Eigen::MatrixXd c(m, m);
     Eigen::VectorXd d(m);
     for (int a = 0; a < m; ++a) {
-      d[a] = problem.GyroErrorTheta()[entries[a]] - options.gyro_error_check_mean[entries[a]];
+      d[a] = problem.GyroErrorTheta()[entries[a]] - options.model.gyro_error_check_mean[entries[a]];
       for (int b = 0; b < m; ++b) c(a, b) = covariance(entries[a], entries[b]);
     }
     model.checked = true;
     model.deviation_chi2 = m > 0 ? d.dot(c.ldlt().solve(d)) : 0.0;
-    model.threshold_chi2 = options.gyro_error_check_chi2;
+    model.threshold_chi2 = options.model.gyro_error_check_chi2;
     std::ostringstream reason;
     reason << "the log's fit is " << model.deviation_chi2 << " (chi2, " << m
            << " entries) from the device's gyro errors";
@@ -338,9 +338,9 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
       reason << ", above " << model.threshold_chi2
              << ": its data pull further than they can support, so theta is held at the device's";
       EstimatorOptions device = options_in;
-      device.gyro_error_prior_mean = options.gyro_error_check_mean;
-      device.gyro_error_prior_sigma.assign(9, 0.0);
-      device.gyro_error_check_mean.clear();
+      device.model.gyro_error_prior_mean = options.model.gyro_error_check_mean;
+      device.model.gyro_error_prior_sigma.assign(9, 0.0);
+      device.model.gyro_error_check_mean.clear();
       const double first_solve_s = std::chrono::duration<double>(Clock::now() - start).count();
       const GyroErrorModelReport report = model;
       if (!EstimateTrajectory(imu, device, result, error, on_iteration)) return false;
@@ -353,17 +353,17 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
     reason << ", within " << model.threshold_chi2 << ": the fit is kept";
     model.reason = reason.str();
   }
-  if (options.compute_uncertainty) {
+  if (options.solver.compute_uncertainty) {
     const auto covariance_start = Clock::now();
     detail::NodeUncertainty uncertainty;
     if (!detail::ComputeNodeUncertainty(&problem, &uncertainty, error,
-                                        options.gyro_error_held_sigma)) {
+                                        options.model.gyro_error_held_sigma)) {
       return false;
     }
     detail::SampleSigmas(data, nodes, uncertainty, &result->tilt_sigma_rad,
                          &result->heading_sigma_rad);
-    for (double& sigma : result->tilt_sigma_rad) sigma *= options.tilt_sigma_scale;
-    for (double& sigma : result->heading_sigma_rad) sigma *= options.heading_sigma_scale;
+    for (double& sigma : result->tilt_sigma_rad) sigma *= options.model.tilt_sigma_scale;
+    for (double& sigma : result->heading_sigma_rad) sigma *= options.model.heading_sigma_scale;
     result->trajectory.tilt_sigma_rad = result->tilt_sigma_rad;
     result->trajectory.heading_sigma_rad = result->heading_sigma_rad;
     result->gyro_error_covariance = uncertainty.gyro_error_covariance;
@@ -491,12 +491,12 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
                                   CameraSolution* camera, std::string* error,
                                   const ProgressCallback& on_iteration) {
   if (!options_in.IsValid(error) || !rig.IsValid(error)) return false;
-  if (options_in.backend != Backend::kCeresLm && options_in.backend != Backend::kCeresDogleg) {
+  if (options_in.solver.backend != Backend::kCeresLm && options_in.solver.backend != Backend::kCeresDogleg) {
     *error = std::string("camera terms need a Ceres back-end (ceres_lm or ceres_dogleg), not ") +
-             BackendName(options_in.backend);
+             BackendName(options_in.solver.backend);
     return false;
   }
-  if (options_in.cost_model != CostModel::kWeighted) {
+  if (options_in.model.cost_model != CostModel::kWeighted) {
     *error = "camera terms need the weighted cost";
     return false;
   }
@@ -508,17 +508,17 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
   // The IMU-only solve's gyro error model carries over: a fit its check rejected stays held at
   // the device's here too (the check itself needs the IMU-only fit, so it is not repeated).
   EstimatorOptions options = options_in;
-  if (imu_only.gyro_error_model.model == "device" && options.gyro_error_check_mean.size() == 9) {
-    options.gyro_error_prior_mean = options.gyro_error_check_mean;
-    options.gyro_error_prior_sigma.assign(9, 0.0);
+  if (imu_only.gyro_error_model.model == "device" && options.model.gyro_error_check_mean.size() == 9) {
+    options.model.gyro_error_prior_mean = options.model.gyro_error_check_mean;
+    options.model.gyro_error_prior_sigma.assign(9, 0.0);
   }
-  options.gyro_error_check_mean.clear();
+  options.model.gyro_error_check_mean.clear();
   const auto start = Clock::now();
   *result = EstimatorResult();
   *camera = CameraSolution();
   result->gyro_error_model = imu_only.gyro_error_model;
-  result->backend = BackendName(options.backend);
-  result->cost_model = CostModelName(options.cost_model);
+  result->backend = BackendName(options.solver.backend);
+  result->cost_model = CostModelName(options.model.cost_model);
 
   // The capture instants become nodes (the camera orientation is then a node's, not the gyro
   // integrated across part of a segment, whose scale errors the vision would otherwise absorb);
@@ -562,7 +562,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     result->blind_intervals_s = prepared->blind_intervals_s;
     result->nodes = nodes.size();
     result->rest_periods = prepared->rests.size();
-    result->bias_knot_spacing_s = options.bias_knot_spacing_s;
+    result->bias_knot_spacing_s = options.model.bias_knot_spacing_s;
     if (nodes.size() < 2) {
       *error = "camera terms need at least two trajectory nodes";
       return false;
@@ -641,8 +641,8 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     if (round == 0) result->initial_cost = round_result.iteration_costs.front();
     EstimatorOptions round_options = options;
     if (round > 0 || rig.start_near_solution) {
-      round_options.initial_trust_region_radius =
-          std::min(options.initial_trust_region_radius, rig.refine_initial_trust_region_radius);
+      round_options.solver.initial_trust_region_radius =
+          std::min(options.solver.initial_trust_region_radius, rig.refine_initial_trust_region_radius);
     }
     // The orientation-tolerance stop also waits for R_body_camera and the time offset, which
     // move while the nodes hardly do.

@@ -32,7 +32,7 @@ namespace orientrack {
 struct GyroErrorModelReport {
   // "none" (no gyro error terms), "fixed" (held at the options' means: a device calibration),
   // "fitted" (the log's own fit, no check asked for or passed), "device" (the check rejected the
-  // log's own fit: held at EstimatorOptions::gyro_error_check_mean).
+  // log's own fit: held at ModelOptions::gyro_error_check_mean).
   std::string model = "none";
   bool checked = false;
   double deviation_chi2 = 0.0;  // the fit's distance from the device (checked only)
@@ -68,7 +68,7 @@ struct EstimatorResult {
   // sample gaps over max_gap_s. Across them the trajectory is a guess (the motion term relaxed),
   // so a camera's relative orientation prior there is unknown. Sorted, disjoint.
   std::vector<std::pair<double, double>> blind_intervals_s;
-  // With EstimatorOptions::compute_uncertainty (else empty / zero): per IMU sample, the 1-sigma
+  // With SolverControls::compute_uncertainty (else empty / zero): per IMU sample, the 1-sigma
   // tilt (RMS tilt angle) and heading, the latter relative to the first sample's heading, which
   // the gauge fixes [rad] (estimator/uncertainty.h); the gyro error parameters' posterior
   // covariance (zero rows where held); the time the covariance took (within solve_time_s).

@@ -18,8 +18,12 @@ constexpr BackendEntry kBackendNames[] = {{Backend::kCeresLm, "ceres_lm"},
                                           {Backend::kPgd, "pgd"},
                                           {Backend::kGyro, "gyro"}};
 
-bool Fails(const char* field, double value, const char* rule, std::string* error) {
-  return FailOption("EstimatorOptions", field, value, rule, error);
+bool FailModel(const char* field, double value, const char* rule, std::string* error) {
+  return FailOption("ModelOptions", field, value, rule, error);
+}
+
+bool FailSolver(const char* field, double value, const char* rule, std::string* error) {
+  return FailOption("SolverControls", field, value, rule, error);
 }
 
 }  // namespace
@@ -75,28 +79,28 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
   EstimatorOptions options;
   if (sensor_name == "ece276a") {
     // The priors of a per-log or device fit of the course board's gyro errors.
-    options.gyro_scale_prior_sigma = 0.05;
-    options.gyro_misalignment_prior_sigma_rad = 0.05;
+    options.model.gyro_scale_prior_sigma = 0.05;
+    options.model.gyro_misalignment_prior_sigma_rad = 0.05;
     // The board's device calibration, held fixed (no per-log gyro errors): calibrate_imu
     // --imu=imuRaw1.p,...,imuRaw9.p --out (data/ece276a_device_calibration.json; sigmas 0.003
     // 0.004 0.013 0.006 0.005 0.006). By leave-one-recording-out over ECE 1-9
     // (bench/device_calibration_loo: calibrated on the other eight, solved fixed) total /
     // inclination 2.604 / 1.210 deg against 3.704 / 1.302 with the per-log fit (worst imuRaw4
     // 9.11 against 10.30); no recording worse.
-    options.gyro_error_prior_mean = {0.08142488403142488,   0.04817201124777236,
+    options.model.gyro_error_prior_mean = {0.08142488403142488,   0.04817201124777236,
                                      -0.04587167916603147,  0.013588428980879171,
                                      -0.0029771567407858995, -0.008323426241507033,
                                      0.0,                   0.0,
                                      0.0};
-    options.gyro_error_prior_sigma.assign(9, 0.0);
+    options.model.gyro_error_prior_sigma.assign(9, 0.0);
     // Uncertainty: by leave-one-recording-out over ECE 1-9 (bench/uncertainty_bench
     // --datasets=ece) 94.5 % / 94.0 % of the tilt / heading errors within 2 sigma, worst
     // recording imuRaw8 (heading 66.8 %).
     // The calibration's sqrt(standard error^2 + spread^2) per entry, for the uncertainty.
-    options.gyro_error_held_sigma = {0.00285526, 0.00363527, 0.0125691, 0.00629684, 0.005067,
+    options.model.gyro_error_held_sigma = {0.00285526, 0.00363527, 0.0125691, 0.00629684, 0.005067,
                                      0.00556798, 0.0,        0.0,       0.0};
-    options.tilt_sigma_scale = 0.982;
-    options.heading_sigma_scale = 0.269;
+    options.model.tilt_sigma_scale = 0.982;
+    options.model.heading_sigma_scale = 0.269;
   }
   if (sensor_name == "broad") {
     // The log's own gyro error fit (the group priors above), checked against the BROAD IMU's
@@ -107,7 +111,7 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
     // 2,4,8,16,32,never) total / inclination 0.970 / 0.268 deg (in-sample 0.910 / 0.267) against
     // 1.147 / 0.257 for the unchecked fit (trial 15: 5.17 -> 1.14) and 1.354 / 0.263 for the
     // device calibration held fixed (the attached-magnet trials 33, 35: 4.74, 6.12).
-    options.gyro_error_check_mean = {-0.0010861657798951318,
+    options.model.gyro_error_check_mean = {-0.0010861657798951318,
                                      -0.0008625509820366586,
                                      -0.0012053037955415292,
                                      0.00013572044158338507,
@@ -116,22 +120,22 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
                                      0.0,
                                      0.0,
                                      0.0};
-    options.gyro_error_check_chi2 = 4.0;
+    options.model.gyro_error_check_chi2 = 4.0;
     // Uncertainty: by leave-one-recording-out over the 17 trials (bench/uncertainty_bench
     // --datasets=broad) 94.7 % / 93.7 % of the tilt / heading errors within 2 sigma, worst trial
     // 12 (heading 59.3 %).
     // The device calibration's sqrt(standard error^2 + spread^2) per entry: the uncertainty of
     // theta when the check holds it at the device's.
-    options.gyro_error_held_sigma = {0.000882191, 0.00128792, 0.00103422, 0.00043952, 0.00116167,
+    options.model.gyro_error_held_sigma = {0.000882191, 0.00128792, 0.00103422, 0.00043952, 0.00116167,
                                      0.00111609,  0.0,        0.0,        0.0};
-    options.tilt_sigma_scale = 0.306;
-    options.heading_sigma_scale = 0.274;
+    options.model.tilt_sigma_scale = 0.306;
+    options.model.heading_sigma_scale = 0.274;
   }
-  if (!rest_found) options.bias_prior_sigma_rad_s = options.no_rest_bias_prior_sigma_rad_s;
+  if (!rest_found) options.model.bias_prior_sigma_rad_s = options.model.no_rest_bias_prior_sigma_rad_s;
   return options;
 }
 
-bool EstimatorOptions::IsValid(std::string* error) const {
+bool ModelOptions::IsValid(std::string* error) const {
   const struct {
     const char* field;
     double value;
@@ -165,34 +169,21 @@ bool EstimatorOptions::IsValid(std::string* error) const {
       {"gyro_dropout_accel_g", gyro_dropout_accel_g, false},
       {"gyro_dropout_mismatch_rad", gyro_dropout_mismatch_rad, true},
       {"gap_rate_sigma_rad_s", gap_rate_sigma_rad_s, true},
-      {"function_tolerance", function_tolerance, true},
-      {"orientation_tolerance_rad", orientation_tolerance_rad, false},
-      {"initial_trust_region_radius", initial_trust_region_radius, true},
-      {"pgd_step", pgd_step, true},
       {"gyro_error_check_chi2", gyro_error_check_chi2, false},
       {"tilt_sigma_scale", tilt_sigma_scale, true},
       {"heading_sigma_scale", heading_sigma_scale, true},
   };
   for (const auto& check : checks) {
     if (!std::isfinite(check.value))
-      return Fails(check.field, check.value, "must be finite", error);
+      return FailModel(check.field, check.value, "must be finite", error);
     if (check.positive && !(check.value > 0)) {
-      return Fails(check.field, check.value, "must be > 0", error);
+      return FailModel(check.field, check.value, "must be > 0", error);
     }
     if (!check.positive && !(check.value >= 0)) {
-      return Fails(check.field, check.value, "must be >= 0", error);
+      return FailModel(check.field, check.value, "must be >= 0", error);
     }
   }
-  if (node_spacing_s > 10.0) return Fails("node_spacing_s", node_spacing_s, "must be <= 10", error);
-  if (max_num_iterations < 1 || max_num_iterations > 100000) {
-    return Fails("max_num_iterations", max_num_iterations, "must be in [1, 100000]", error);
-  }
-  if (pgd_iterations < 0 || pgd_iterations > 1000000) {
-    return Fails("pgd_iterations", pgd_iterations, "must be in [0, 1000000]", error);
-  }
-  if (num_threads < 1 || num_threads > 256) {
-    return Fails("num_threads", num_threads, "must be in [1, 256]", error);
-  }
+  if (node_spacing_s > 10.0) return FailModel("node_spacing_s", node_spacing_s, "must be <= 10", error);
   // The per-entry sensor error priors: empty or the block's size, finite, sigmas >= 0.
   const struct {
     const char* field;
@@ -210,90 +201,141 @@ bool EstimatorOptions::IsValid(std::string* error) const {
   for (const auto& vector : vectors) {
     const std::vector<double>& values = *vector.values;
     if (!values.empty() && values.size() != vector.size) {
-      return Fails(vector.field, static_cast<double>(values.size()),
+      return FailModel(vector.field, static_cast<double>(values.size()),
                    ("entries: must be empty or " + std::to_string(vector.size)).c_str(), error);
     }
     for (size_t k = 0; k < values.size(); ++k) {
       const std::string field = std::string(vector.field) + "[" + std::to_string(k) + "]";
-      if (!std::isfinite(values[k])) return Fails(field.c_str(), values[k], "must be finite", error);
+      if (!std::isfinite(values[k])) return FailModel(field.c_str(), values[k], "must be finite", error);
       if (vector.is_sigma && !(values[k] >= 0)) {
-        return Fails(field.c_str(), values[k], "must be >= 0", error);
+        return FailModel(field.c_str(), values[k], "must be >= 0", error);
       }
     }
   }
   return true;
 }
 
+bool SolverControls::IsValid(std::string* error) const {
+  const struct {
+    const char* field;
+    double value;
+    bool positive;  // > 0, else >= 0
+  } checks[] = {
+      {"initial_trust_region_radius", initial_trust_region_radius, true},
+      {"orientation_tolerance_rad", orientation_tolerance_rad, false},
+      {"function_tolerance", function_tolerance, true},
+      {"pgd_step", pgd_step, true},
+  };
+  for (const auto& check : checks) {
+    if (!std::isfinite(check.value)) return FailSolver(check.field, check.value, "must be finite", error);
+    if (check.positive ? !(check.value > 0) : !(check.value >= 0)) {
+      return FailSolver(check.field, check.value, check.positive ? "must be > 0" : "must be >= 0",
+                        error);
+    }
+  }
+  if (max_num_iterations < 1 || max_num_iterations > 100000) {
+    return FailSolver("max_num_iterations", max_num_iterations, "must be in [1, 100000]", error);
+  }
+  if (pgd_iterations < 0 || pgd_iterations > 1000000) {
+    return FailSolver("pgd_iterations", pgd_iterations, "must be in [0, 1000000]", error);
+  }
+  if (num_threads < 1 || num_threads > 256) {
+    return FailSolver("num_threads", num_threads, "must be in [1, 256]", error);
+  }
+  return true;
+}
+
+bool EstimatorOptions::IsValid(std::string* error) const {
+  return model.IsValid(error) && solver.IsValid(error);
+}
+
 namespace {
 
 // One settable field: its name and type, and where it lives (exactly one member pointer is set,
 // none for the kString fields, which are enums).
+// A field of the model or of the solver controls: which part, and the member in it.
 struct FieldEntry {
   const char* name;
   OptionType type;
-  double EstimatorOptions::*double_member;
-  int EstimatorOptions::*int_member;
-  bool EstimatorOptions::*bool_member;
+  double ModelOptions::*model_double = nullptr;
+  int SolverControls::*solver_int = nullptr;
+  double SolverControls::*solver_double = nullptr;
+  bool ModelOptions::*model_bool = nullptr;
+  bool SolverControls::*solver_bool = nullptr;
+
+  // The field in *options (null for the kString fields, which are enums).
+  double* DoubleIn(EstimatorOptions* options) const {
+    return model_double != nullptr ? &(options->model.*model_double)
+                                   : &(options->solver.*solver_double);
+  }
+  int* IntIn(EstimatorOptions* options) const { return &(options->solver.*solver_int); }
+  bool* BoolIn(EstimatorOptions* options) const {
+    return model_bool != nullptr ? &(options->model.*model_bool) : &(options->solver.*solver_bool);
+  }
 };
 
-constexpr FieldEntry Double(const char* name, double EstimatorOptions::*member) {
-  return {name, OptionType::kDouble, member, nullptr, nullptr};
+constexpr FieldEntry Double(const char* name, double ModelOptions::*member) {
+  return {name, OptionType::kDouble, member};
 }
-constexpr FieldEntry Int(const char* name, int EstimatorOptions::*member) {
-  return {name, OptionType::kInt, nullptr, member, nullptr};
+constexpr FieldEntry Double(const char* name, double SolverControls::*member) {
+  return {name, OptionType::kDouble, nullptr, nullptr, member};
 }
-constexpr FieldEntry Bool(const char* name, bool EstimatorOptions::*member) {
-  return {name, OptionType::kBool, nullptr, nullptr, member};
+constexpr FieldEntry Int(const char* name, int SolverControls::*member) {
+  return {name, OptionType::kInt, nullptr, member};
 }
-constexpr FieldEntry String(const char* name) {
-  return {name, OptionType::kString, nullptr, nullptr, nullptr};
+constexpr FieldEntry Bool(const char* name, bool ModelOptions::*member) {
+  return {name, OptionType::kBool, nullptr, nullptr, nullptr, member};
 }
+constexpr FieldEntry Bool(const char* name, bool SolverControls::*member) {
+  return {name, OptionType::kBool, nullptr, nullptr, nullptr, nullptr, member};
+}
+constexpr FieldEntry String(const char* name) { return {name, OptionType::kString}; }
 
-// In the declaration order of EstimatorOptions.
+// backend, then the model's fields and the solver controls', each in declaration order.
 const FieldEntry kFields[] = {
     String("backend"),
     String("cost_model"),
-    Double("node_spacing_s", &EstimatorOptions::node_spacing_s),
-    Double("gyro_noise_rad_s_sqrt_hz", &EstimatorOptions::gyro_noise_rad_s_sqrt_hz),
-    Double("accel_noise_rad_sqrt_s", &EstimatorOptions::accel_noise_rad_sqrt_s),
+    Double("node_spacing_s", &ModelOptions::node_spacing_s),
+    Double("gyro_noise_rad_s_sqrt_hz", &ModelOptions::gyro_noise_rad_s_sqrt_hz),
+    Double("accel_noise_rad_sqrt_s", &ModelOptions::accel_noise_rad_sqrt_s),
     String("accel_model"),
-    Double("accel_noise_m_s2_sqrt_hz", &EstimatorOptions::accel_noise_m_s2_sqrt_hz),
-    Double("velocity_sigma_m_s", &EstimatorOptions::velocity_sigma_m_s),
-    Double("velocity_correlation_s", &EstimatorOptions::velocity_correlation_s),
-    Double("rest_velocity_sigma_m_s", &EstimatorOptions::rest_velocity_sigma_m_s),
-    Double("accel_magnitude_tolerance_g", &EstimatorOptions::accel_magnitude_tolerance_g),
-    Bool("estimate_gyro_bias", &EstimatorOptions::estimate_gyro_bias),
-    Double("bias_knot_spacing_s", &EstimatorOptions::bias_knot_spacing_s),
-    Double("bias_prior_sigma_rad_s", &EstimatorOptions::bias_prior_sigma_rad_s),
-    Double("no_rest_bias_prior_sigma_rad_s", &EstimatorOptions::no_rest_bias_prior_sigma_rad_s),
-    Double("bias_random_walk_rad_s_sqrt_s", &EstimatorOptions::bias_random_walk_rad_s_sqrt_s),
-    Double("gyro_scale_prior_sigma", &EstimatorOptions::gyro_scale_prior_sigma),
+    Double("accel_noise_m_s2_sqrt_hz", &ModelOptions::accel_noise_m_s2_sqrt_hz),
+    Double("velocity_sigma_m_s", &ModelOptions::velocity_sigma_m_s),
+    Double("velocity_correlation_s", &ModelOptions::velocity_correlation_s),
+    Double("rest_velocity_sigma_m_s", &ModelOptions::rest_velocity_sigma_m_s),
+    Double("accel_magnitude_tolerance_g", &ModelOptions::accel_magnitude_tolerance_g),
+    Bool("estimate_gyro_bias", &ModelOptions::estimate_gyro_bias),
+    Double("bias_knot_spacing_s", &ModelOptions::bias_knot_spacing_s),
+    Double("bias_prior_sigma_rad_s", &ModelOptions::bias_prior_sigma_rad_s),
+    Double("no_rest_bias_prior_sigma_rad_s", &ModelOptions::no_rest_bias_prior_sigma_rad_s),
+    Double("bias_random_walk_rad_s_sqrt_s", &ModelOptions::bias_random_walk_rad_s_sqrt_s),
+    Double("gyro_scale_prior_sigma", &ModelOptions::gyro_scale_prior_sigma),
     Double("gyro_misalignment_prior_sigma_rad",
-           &EstimatorOptions::gyro_misalignment_prior_sigma_rad),
-    Double("gyro_rotation_prior_sigma_rad", &EstimatorOptions::gyro_rotation_prior_sigma_rad),
-    Double("accel_bias_prior_sigma_g", &EstimatorOptions::accel_bias_prior_sigma_g),
-    Double("accel_scale_prior_sigma", &EstimatorOptions::accel_scale_prior_sigma),
-    Bool("use_rest_periods", &EstimatorOptions::use_rest_periods),
-    Double("rest_min_duration_s", &EstimatorOptions::rest_min_duration_s),
-    Double("rest_max_gyro_rad_s", &EstimatorOptions::rest_max_gyro_rad_s),
-    Double("rest_max_accel_g", &EstimatorOptions::rest_max_accel_g),
-    Double("rest_bias_sigma_rad_s", &EstimatorOptions::rest_bias_sigma_rad_s),
-    Bool("detect_gyro_dropouts", &EstimatorOptions::detect_gyro_dropouts),
-    Double("gyro_dropout_min_s", &EstimatorOptions::gyro_dropout_min_s),
-    Double("gyro_dropout_tolerance_rad_s", &EstimatorOptions::gyro_dropout_tolerance_rad_s),
-    Double("gyro_dropout_min_rate_rad_s", &EstimatorOptions::gyro_dropout_min_rate_rad_s),
-    Double("gyro_dropout_accel_g", &EstimatorOptions::gyro_dropout_accel_g),
-    Double("gyro_dropout_mismatch_rad", &EstimatorOptions::gyro_dropout_mismatch_rad),
-    Double("max_gap_s", &EstimatorOptions::max_gap_s),
-    Double("gap_rate_sigma_rad_s", &EstimatorOptions::gap_rate_sigma_rad_s),
-    Bool("analytic_jacobians", &EstimatorOptions::analytic_jacobians),
-    Int("max_num_iterations", &EstimatorOptions::max_num_iterations),
-    Double("initial_trust_region_radius", &EstimatorOptions::initial_trust_region_radius),
-    Double("orientation_tolerance_rad", &EstimatorOptions::orientation_tolerance_rad),
-    Double("function_tolerance", &EstimatorOptions::function_tolerance),
-    Int("num_threads", &EstimatorOptions::num_threads),
-    Int("pgd_iterations", &EstimatorOptions::pgd_iterations),
-    Double("pgd_step", &EstimatorOptions::pgd_step),
+           &ModelOptions::gyro_misalignment_prior_sigma_rad),
+    Double("gyro_rotation_prior_sigma_rad", &ModelOptions::gyro_rotation_prior_sigma_rad),
+    Double("accel_bias_prior_sigma_g", &ModelOptions::accel_bias_prior_sigma_g),
+    Double("accel_scale_prior_sigma", &ModelOptions::accel_scale_prior_sigma),
+    Bool("use_rest_periods", &ModelOptions::use_rest_periods),
+    Double("rest_min_duration_s", &ModelOptions::rest_min_duration_s),
+    Double("rest_max_gyro_rad_s", &ModelOptions::rest_max_gyro_rad_s),
+    Double("rest_max_accel_g", &ModelOptions::rest_max_accel_g),
+    Double("rest_bias_sigma_rad_s", &ModelOptions::rest_bias_sigma_rad_s),
+    Bool("detect_gyro_dropouts", &ModelOptions::detect_gyro_dropouts),
+    Double("gyro_dropout_min_s", &ModelOptions::gyro_dropout_min_s),
+    Double("gyro_dropout_tolerance_rad_s", &ModelOptions::gyro_dropout_tolerance_rad_s),
+    Double("gyro_dropout_min_rate_rad_s", &ModelOptions::gyro_dropout_min_rate_rad_s),
+    Double("gyro_dropout_accel_g", &ModelOptions::gyro_dropout_accel_g),
+    Double("gyro_dropout_mismatch_rad", &ModelOptions::gyro_dropout_mismatch_rad),
+    Double("max_gap_s", &ModelOptions::max_gap_s),
+    Double("gap_rate_sigma_rad_s", &ModelOptions::gap_rate_sigma_rad_s),
+    Bool("analytic_jacobians", &SolverControls::analytic_jacobians),
+    Int("max_num_iterations", &SolverControls::max_num_iterations),
+    Double("initial_trust_region_radius", &SolverControls::initial_trust_region_radius),
+    Double("orientation_tolerance_rad", &SolverControls::orientation_tolerance_rad),
+    Double("function_tolerance", &SolverControls::function_tolerance),
+    Int("num_threads", &SolverControls::num_threads),
+    Int("pgd_iterations", &SolverControls::pgd_iterations),
+    Double("pgd_step", &SolverControls::pgd_step),
 };
 
 const FieldEntry* FindField(const std::string& name) {
@@ -331,14 +373,14 @@ bool SetField(const FieldEntry& field, const OptionValue& value, EstimatorOption
     case OptionType::kString: {
       const std::string* text = std::get_if<std::string>(&value);
       if (name == "backend") {
-        if (text == nullptr || !ParseBackend(*text, &options->backend)) {
+        if (text == nullptr || !ParseBackend(*text, &options->solver.backend)) {
           return FailValue(field, value, "must be ceres_lm, ceres_dogleg, pgd or gyro", error);
         }
       } else if (name == "cost_model") {
-        if (text == nullptr || !ParseCostModel(*text, &options->cost_model)) {
+        if (text == nullptr || !ParseCostModel(*text, &options->model.cost_model)) {
           return FailValue(field, value, "must be weighted or report (alias seed)", error);
         }
-      } else if (text == nullptr || !ParseAccelModel(*text, &options->accel_model)) {
+      } else if (text == nullptr || !ParseAccelModel(*text, &options->model.accel_model)) {
         return FailValue(field, value, "must be velocity or direction", error);
       }
       return true;
@@ -346,7 +388,7 @@ bool SetField(const FieldEntry& field, const OptionValue& value, EstimatorOption
     case OptionType::kBool: {
       const bool* b = std::get_if<bool>(&value);
       if (b == nullptr) return FailValue(field, value, "must be true or false", error);
-      options->*field.bool_member = *b;
+      *field.BoolIn(options) = *b;
       return true;
     }
     case OptionType::kInt: {
@@ -355,14 +397,14 @@ bool SetField(const FieldEntry& field, const OptionValue& value, EstimatorOption
       if (*i < std::numeric_limits<int>::min() || *i > std::numeric_limits<int>::max()) {
         return FailValue(field, value, "is out of range", error);
       }
-      options->*field.int_member = static_cast<int>(*i);
+      *field.IntIn(options) = static_cast<int>(*i);
       return true;
     }
     case OptionType::kDouble: {
       if (const double* d = std::get_if<double>(&value)) {
-        options->*field.double_member = *d;
+        *field.DoubleIn(options) = *d;
       } else if (const int64_t* i = std::get_if<int64_t>(&value)) {
-        options->*field.double_member = static_cast<double>(*i);
+        *field.DoubleIn(options) = static_cast<double>(*i);
       } else {
         return FailValue(field, value, "must be a number", error);
       }
@@ -403,43 +445,44 @@ bool MakeEstimatorOptions(const std::string& sensor_name, bool rest_found,
     if (name == "gyro_scale_prior_sigma" || name == "gyro_misalignment_prior_sigma_rad" ||
         name == "gyro_rotation_prior_sigma_rad") {
       // A gyro prior given: the per-log model, in place of the preset's device calibration.
-      result.gyro_error_prior_mean.clear();
-      result.gyro_error_prior_sigma.clear();
+      result.model.gyro_error_prior_mean.clear();
+      result.model.gyro_error_prior_sigma.clear();
     }
     if (!SetField(*field, value, &result, error)) return false;
   }
-  if (!rest_found) result.bias_prior_sigma_rad_s = result.no_rest_bias_prior_sigma_rad_s;
+  if (!rest_found) result.model.bias_prior_sigma_rad_s = result.model.no_rest_bias_prior_sigma_rad_s;
   if (bias_prior != nullptr &&
       !SetField(*FindField("bias_prior_sigma_rad_s"), *bias_prior, &result, error)) {
     return false;
   }
   if (!cost_model_given) {
-    result.cost_model = result.backend == Backend::kPgd ? CostModel::kReport : CostModel::kWeighted;
+    result.model.cost_model = result.solver.backend == Backend::kPgd ? CostModel::kReport : CostModel::kWeighted;
   }
   if (!result.IsValid(error)) return false;
   *options = std::move(result);
   return true;
 }
 
-NamedOptionValues EstimatorOptionValues(const EstimatorOptions& options) {
+NamedOptionValues EstimatorOptionValues(const EstimatorOptions& options_in) {
+  EstimatorOptions options = options_in;  // the field accessors take a mutable struct
   NamedOptionValues values;
   for (const FieldEntry& field : kFields) {
     const std::string name = field.name;
     switch (field.type) {
       case OptionType::kString:
         values.emplace_back(
-            name, std::string(name == "backend"      ? BackendName(options.backend)
-                              : name == "cost_model" ? CostModelName(options.cost_model)
-                                                     : AccelModelName(options.accel_model)));
+            name, std::string(name == "backend"      ? BackendName(options.solver.backend)
+                              : name == "cost_model" ? CostModelName(options.model.cost_model)
+                                                     : AccelModelName(options.model.accel_model)));
         break;
       case OptionType::kBool:
-        values.emplace_back(name, options.*field.bool_member);
+        values.emplace_back(name, *field.BoolIn(&options));
         break;
       case OptionType::kInt:
-        values.emplace_back(name, static_cast<int64_t>(options.*field.int_member));
+        values.emplace_back(name, static_cast<int64_t>(*field.IntIn(&options)));
         break;
       case OptionType::kDouble:
-        values.emplace_back(name, options.*field.double_member);
+        values.emplace_back(name, *field.DoubleIn(&options));
         break;
     }
   }

@@ -1,5 +1,7 @@
-// Options of the batch orientation estimator. Every physical parameter carries its unit. The
-// member defaults are the generic ones; EstimatorOptions::ForSensor gives one set per sensor type
+// Options of the batch orientation estimator, in two parts: the model (ModelOptions: what is
+// estimated, priors, noise, detectors) and the solver controls (SolverControls: back-end,
+// stopping rules, threads, cancellation). Every physical parameter carries its unit. The member
+// defaults are the generic ones; EstimatorOptions::ForSensor gives one set per sensor type
 // (ece276a, broad, si), each chosen by leave-one-recording-out on recordings of that type.
 #ifndef ORIENTRACK_ESTIMATOR_ESTIMATOR_OPTIONS_H_
 #define ORIENTRACK_ESTIMATOR_ESTIMATOR_OPTIONS_H_
@@ -47,8 +49,9 @@ enum class AccelModel {
 const char* AccelModelName(AccelModel model);
 [[nodiscard]] bool ParseAccelModel(const std::string& name, AccelModel* model);
 
-struct EstimatorOptions {
-  Backend backend = Backend::kCeresLm;
+// The model: what is estimated, its priors, its noise, and the detectors that shape the
+// problem (rests, dropouts, gaps). Together with the data it fixes the cost function.
+struct ModelOptions {
   CostModel cost_model = CostModel::kWeighted;
 
   // Time between trajectory nodes (orientation parameter blocks); gyro samples between nodes are
@@ -94,7 +97,7 @@ struct EstimatorOptions {
 
   // Prior sigma of the gyro scale-factor error per axis, estimated with the trajectory (the
   // accelerometer observes it when the body tilts); 0 = not estimated. Default 0.003 (chosen on
-  // the four BROAD tuning trials).
+  // BROAD trials; checked by leave-one-out in bench/loo_defaults).
   double gyro_scale_prior_sigma = 0.003;
   // Prior sigma of the gyro axes' non-orthogonality, the symmetric cross-axis part
   // (M_ab + M_ba) / sqrt(2) [rad] (GyroErrorBasis); 0 = not estimated. Default 0.02: by
@@ -104,10 +107,9 @@ struct EstimatorOptions {
   // Prior sigma of the gyro triad's rotation against the accelerometer's frame, the skew
   // cross-axis part (M_ab - M_ba) / sqrt(2) [rad]; 0 = not estimated. Only the accelerometer
   // sees it, through tilt, so it can trade for tilt errors. Default 0, chosen by
-  // leave-one-recording-out (bench/loo_defaults, one-standard-error rule) on the 14 shared BROAD
-  // trials: without it total / inclination 0.744 / 0.248 deg (LOO = in-sample), with 0.02 (the
-  // former default) 0.729 / 0.263 in-sample but 0.756 / 0.262 leave-one-out; on hidden trials
-  // the 9-parameter model raised inclination from 0.37 to 0.50 deg (issue 10).
+  // leave-one-recording-out (bench/loo_defaults, one-standard-error rule) on the shared BROAD
+  // trials: with 0.02 the fit wins in-sample (0.729 against 0.744 deg total on 14 trials) but
+  // loses leave-one-out (0.756) and raises the inclination on held-out trials.
   double gyro_rotation_prior_sigma_rad = 0.0;
 
   // kVelocity: prior sigma of the accelerometer biases left after calibration [g] and of its
@@ -166,13 +168,39 @@ struct EstimatorOptions {
   double max_gap_s = 0.1;
   double gap_rate_sigma_rad_s = 1.0;      // Default 1 rad/s.
 
+  // The factors the uncertainty's tilt and heading sigmas are multiplied by: the motion and
+  // accelerometer noise densities above are set for accuracy (they include what the model leaves
+  // out), which makes the raw covariance conservative; the factors are fitted per sensor type
+  // for 95 % 2-sigma coverage by leave-one-recording-out (bench/uncertainty_bench): ece276a
+  // 0.982 / 0.269, broad 0.306 / 0.274. Default 1 (a generic si sensor has no recordings to fit
+  // them on: the raw covariance, conservative).
+  double tilt_sigma_scale = 1.0;
+  double heading_sigma_scale = 1.0;
+  // The uncertainty of gyro error entries held at their means (a device calibration held fixed,
+  // or the check's fallback to the device): per entry (9, GyroErrorBasis order) the sigma the
+  // covariance gives them, a device calibration's sqrt(standard error^2 + spread^2); the log's
+  // own data then narrow it. Only for a fully held theta; empty = held entries exact. Not among
+  // EstimatorOptionFields.
+  std::vector<double> gyro_error_held_sigma;
+
+  // On failure sets *error, e.g. "ModelOptions::node_spacing_s = -1: must be >= 0".
+  [[nodiscard]] bool IsValid(std::string* error) const;
+};
+
+// How the cost is minimised: the back-end and its controls (iterations, tolerances, threads,
+// cancellation), and what is computed besides the trajectory. They change how close to the
+// minimum a solve ends and how fast, not which minimum (as ceres::Solver::Options against
+// ceres::Problem::Options).
+struct SolverControls {
+  Backend backend = Backend::kCeresLm;
+
   // The motion and velocity terms with hand-written Jacobians (GyroIntegrationCost, VelocityCost)
   // instead of autodiff (GyroIntegrationResidual, VelocityResidual); same residuals, checked
   // against each other in the tests.
   // Default true.
   bool analytic_jacobians = true;
 
-  // Ceres back-ends.
+  // The Ceres back-ends' stopping rules.
   int max_num_iterations = 50;            // Default 50.
   // Initial trust-region radius (Levenberg-Marquardt: 1 / the initial damping). The start is
   // close (complementary filter, velocities solved for it), so start near Gauss-Newton: at
@@ -189,37 +217,35 @@ struct EstimatorOptions {
   double function_tolerance = 1e-10;
   int num_threads = 1;                    // Default 1.
 
-  // Also compute the solve's marginal covariances (ceres::Covariance at the solution):
+  // Also compute the solve's marginal covariances at the solution:
   // EstimatorResult's per-sample tilt and heading sigmas and the gyro errors' covariance. Ceres
   // back-ends only. One sparse Cholesky factorisation and its selected inverse (estimator/
   // uncertainty.h): about 0.4x the solve on the longest BROAD trial; off by default. Not among
   // EstimatorOptionFields (solve_trajectory --uncertainty, Python solve(uncertainty=True)).
   bool compute_uncertainty = false;
-  // The factors the uncertainty's tilt and heading sigmas are multiplied by: the motion and
-  // accelerometer noise densities above are set for accuracy (they include what the model leaves
-  // out), which makes the raw covariance conservative; the factors are fitted per sensor type
-  // for 95 % 2-sigma coverage by leave-one-recording-out (bench/uncertainty_bench): ece276a
-  // 0.982 / 0.269, broad 0.306 / 0.274. Default 1 (a generic si sensor has no recordings to fit
-  // them on: the raw covariance, conservative).
-  double tilt_sigma_scale = 1.0;
-  double heading_sigma_scale = 1.0;
-  // The uncertainty of gyro error entries held at their means (a device calibration held fixed,
-  // or the check's fallback to the device): per entry (9, GyroErrorBasis order) the sigma the
-  // covariance gives them, a device calibration's sqrt(standard error^2 + spread^2); the log's
-  // own data then narrow it. Only for a fully held theta; empty = held entries exact. Not among
-  // EstimatorOptionFields.
-  std::vector<double> gyro_error_held_sigma;
 
   // pgd back-end (the seed's values by default).
   int pgd_iterations = 20;                // Default 20.
 
+  double pgd_step = 0.001;                // Default 0.001 (per unit gradient).
+
   // Polled after every iteration; when it returns true the solve stops with "interrupted".
   // May be empty (never cancelled). The tools wire it to Ctrl-C.
   CancelledCallback cancelled;
-  double pgd_step = 0.001;                // Default 0.001 (per unit gradient).
+
+  // On failure sets *error, e.g.
+  // "SolverControls::max_num_iterations = 0: must be in [1, 100000]".
+  [[nodiscard]] bool IsValid(std::string* error) const;
+};
+
+// A solve's options: the model and the solver controls.
+struct EstimatorOptions {
+  ModelOptions model;
+  SolverControls solver;
 
   // The defaults for a sensor preset (core/calibration.h): one set per sensor type, each chosen on
-  // a few recordings of that type. "ece276a": the board's device calibration held fixed
+  // a few recordings of that type (the model's defaults; the solver controls are the same for
+  // every sensor). "ece276a": the board's device calibration held fixed
   // (gyro_error_prior_mean; gyro_error_prior_sigma all 0): by leave-one-recording-out over ECE
   // 1-9 (bench/device_calibration_loo) 2.604 / 1.210 deg against 3.704 / 1.302 for the per-log
   // fit it replaced. That fit is what its priors give when one is set (MakeEstimatorOptions then
@@ -232,8 +258,8 @@ struct EstimatorOptions {
   // bias_prior_sigma_rad_s = no_rest_bias_prior_sigma_rad_s.
   static EstimatorOptions ForSensor(const std::string& sensor_name, bool rest_found = true);
 
-  // On failure sets *error, e.g. "EstimatorOptions::node_spacing_s = -1: must be >= 0".
-  bool IsValid(std::string* error) const;
+  // Both parts' IsValid (the message names the part: "ModelOptions::node_spacing_s = -1: ...").
+  [[nodiscard]] bool IsValid(std::string* error) const;
 };
 
 // EstimatorOptions by field name, as solve_trajectory's flags (tools/estimator_flags.h) and the
@@ -244,7 +270,8 @@ struct OptionField {
   const char* name;
   OptionType type;
 };
-// Every field a caller may set (all but `cancelled`), in declaration order. kString fields:
+// Every scalar field a caller may set (all but `cancelled` and the vectors): backend, the
+// model's fields in declaration order, then the solver controls'. kString fields:
 // backend (BackendName), cost_model (CostModelName), accel_model (AccelModelName).
 const std::vector<OptionField>& EstimatorOptionFields();
 
@@ -257,9 +284,10 @@ using NamedOptionValues = std::vector<std::pair<std::string, OptionValue>>;
 // given themselves: without a rest (rest_found = false) bias_prior_sigma_rad_s is
 // no_rest_bias_prior_sigma_rad_s (as given); cost_model is report for backend pgd, weighted
 // otherwise. The result must pass IsValid. False with *error in IsValid's form
-// "EstimatorOptions::field = value: rule", e.g. "EstimatorOptions::backend = nope: must be
-// ceres_lm, ceres_dogleg, pgd or gyro", "EstimatorOptions::max_num_iterations = 2.5: must be an
-// integer", or "EstimatorOptions has no field 'nodes'".
+// "Type::field = value: rule": a value of the wrong type as "EstimatorOptions::backend = nope:
+// must be ceres_lm, ceres_dogleg, pgd or gyro" or "EstimatorOptions::max_num_iterations = 2.5:
+// must be an integer", an invalid value as its part's IsValid says it ("ModelOptions::
+// node_spacing_s = -1: must be >= 0"), an unknown name as "EstimatorOptions has no field 'nodes'".
 [[nodiscard]] bool MakeEstimatorOptions(const std::string& sensor_name, bool rest_found,
                                         const NamedOptionValues& values, EstimatorOptions* options,
                                         std::string* error);

@@ -33,7 +33,7 @@ double AccelWeight(const Eigen::Vector3d& accel_g, double tolerance_g) {
 
 }  // namespace
 
-std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const EstimatorOptions& options,
+std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const ModelOptions& options,
                                           const std::vector<SampleRange>& breaks) {
   std::vector<NodeSegment> nodes;
   const size_t n = imu.size();
@@ -105,7 +105,7 @@ Eigen::Matrix3d GyroErrorMatrix(const Eigen::Matrix<double, 9, 1>& theta) {
   return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(m.data());
 }
 
-void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
+void Preintegrate(const ImuRecording& imu, const ModelOptions& options,
                   const std::vector<Eigen::Vector3d>& bias_rad_s, std::vector<NodeSegment>* nodes) {
   const size_t n = imu.size();
   const double median_dt_s = MedianInterval(imu);
@@ -198,7 +198,7 @@ bool GyroContradictsAccelerometer(const ImuRecording& imu, size_t begin, size_t 
 }
 
 std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu,
-                                            const EstimatorOptions& options) {
+                                            const ModelOptions& options) {
   std::vector<SampleRange> dropouts;
   const size_t n = imu.size();
   size_t begin = 0;
@@ -228,7 +228,7 @@ std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu,
 }
 
 std::vector<RestPeriod> DetectRestPeriods(const ImuRecording& imu,
-                                          const EstimatorOptions& options) {
+                                          const ModelOptions& options) {
   // Grow a window while every gyro sample stays small (the static-period bias is already removed,
   // so a body turning slowly at a constant rate is not mistaken for a rest) and the accelerometer
   // stays near its running mean: a linear-time scan with no rolling window length to tune.

@@ -76,7 +76,7 @@ struct SampleRange {
 // Node boundaries: every max(1, round(node_spacing_s / median dt)) samples, at both ends of every
 // gap (interval > max_gap_s) and at both ends of every range in `breaks` (gyro dropouts).
 // node_spacing_s = 0 puts a node at every sample.
-std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const EstimatorOptions& options,
+std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const ModelOptions& options,
                                           const std::vector<SampleRange>& breaks = {});
 
 // Gyro dropouts: at least gyro_dropout_min_s where every gyro axis stays within
@@ -88,16 +88,16 @@ std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const Estimat
 // Seen on the course board: its gyro sticks at about (0.14, 0.13, 0.21) rad/s for 1-3 s in 7 of
 // the 9 recordings with VICON, while the accelerometer and VICON show motion.
 std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu,
-                                            const EstimatorOptions& options);
+                                            const ModelOptions& options);
 
 // Fills delta_q, j_bias, durations and accelerometer terms for the bias `bias_rad_s` (one per
 // knot). The sample interval [t_i, t_i+1] turns at gyro_rad_s[i+1]: a gyro sample is the mean
 // rate over the interval ending at its timestamp.
-void Preintegrate(const ImuRecording& imu, const EstimatorOptions& options,
+void Preintegrate(const ImuRecording& imu, const ModelOptions& options,
                   const std::vector<Eigen::Vector3d>& bias_rad_s, std::vector<NodeSegment>* nodes);
 
 // Windows of at least rest_min_duration_s where gyro and accel stay within their rest bounds.
-std::vector<RestPeriod> DetectRestPeriods(const ImuRecording& imu, const EstimatorOptions& options);
+std::vector<RestPeriod> DetectRestPeriods(const ImuRecording& imu, const ModelOptions& options);
 
 // The per-sample trajectory from solved node orientations: each node's orientation integrated
 // forward with the bias-corrected gyro, the mismatch at the next node spread linearly over time.

@@ -56,7 +56,7 @@ struct SolveSummary {
   // Written (key gyro_error_model: model, checked, deviation_chi2, threshold_chi2,
   // fitted_entries, reason), not read back.
   GyroErrorModelReport gyro_error_model;
-  // With the uncertainty (EstimatorOptions::compute_uncertainty): keys final_tilt_sigma_deg,
+  // With the uncertainty (SolverControls::compute_uncertainty): keys final_tilt_sigma_deg,
   // final_heading_sigma_deg (the last sample's) and uncertainty_time_s, written only then and
   // not read back.
   bool has_uncertainty = false;

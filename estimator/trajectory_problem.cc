@@ -33,7 +33,7 @@ struct VelocityWeights {
   std::vector<double> prior;
 };
 
-VelocityWeights MakeVelocityWeights(const EstimatorOptions& options,
+VelocityWeights MakeVelocityWeights(const ModelOptions& options,
                                     const std::vector<NodeSegment>& nodes) {
   VelocityWeights weights;
   const double noise = options.accel_noise_m_s2_sqrt_hz;
@@ -110,7 +110,7 @@ std::vector<std::pair<double, double>> BlindIntervals(const ImuRecording& imu,
                            imu.timestamp_s[dropout.end - 1]);
   }
   for (size_t i = 0; i + 1 < imu.size(); ++i) {
-    if (imu.timestamp_s[i + 1] - imu.timestamp_s[i] > options.max_gap_s) {
+    if (imu.timestamp_s[i + 1] - imu.timestamp_s[i] > options.model.max_gap_s) {
       intervals.emplace_back(imu.timestamp_s[i], imu.timestamp_s[i + 1]);
     }
   }
@@ -176,9 +176,9 @@ void Prepare(const ImuRecording& imu, const EstimatorOptions& options, PreparedI
   // Gyro dropouts: the frozen rate is replaced by zero, and the segments there get the gap
   // treatment (their motion term relaxed by gap_rate_sigma_rad_s over their duration).
   std::vector<SampleRange> dropouts;
-  if (options.detect_gyro_dropouts && options.cost_model == CostModel::kWeighted &&
-      options.backend != Backend::kGyro) {
-    dropouts = DetectGyroDropouts(imu, options);
+  if (options.model.detect_gyro_dropouts && options.model.cost_model == CostModel::kWeighted &&
+      options.solver.backend != Backend::kGyro) {
+    dropouts = DetectGyroDropouts(imu, options.model);
   }
   ImuRecording& repaired = prepared->repaired;
   if (!dropouts.empty()) {
@@ -195,20 +195,20 @@ void Prepare(const ImuRecording& imu, const EstimatorOptions& options, PreparedI
   std::vector<NodeSegment>& nodes = prepared->nodes;
   std::vector<SampleRange> breaks = dropouts;
   for (const size_t i : node_samples) breaks.push_back({i, i});
-  nodes = MakeNodeSegments(data, options, breaks);
+  nodes = MakeNodeSegments(data, options.model, breaks);
   int& num_knots = prepared->num_knots;
   num_knots = 1;
   for (const NodeSegment& node : nodes) num_knots = std::max(num_knots, node.bias_knot + 1);
   std::vector<Eigen::Vector3d> bias(num_knots, Eigen::Vector3d::Zero());
-  Preintegrate(data, options, bias, &nodes);
+  Preintegrate(data, options.model, bias, &nodes);
   for (NodeSegment& node : nodes) {
     for (const SampleRange& dropout : dropouts) {
       if (node.begin >= dropout.begin && node.begin < dropout.end) node.in_gyro_dropout = true;
     }
   }
   prepared->rests =
-      options.use_rest_periods && options.cost_model == CostModel::kWeighted
-          ? DetectRestPeriods(data, options)
+      options.model.use_rest_periods && options.model.cost_model == CostModel::kWeighted
+          ? DetectRestPeriods(data, options.model)
           : std::vector<RestPeriod>();
   for (const RestPeriod& rest : prepared->rests) {
     for (NodeSegment& node : nodes) {
@@ -224,7 +224,7 @@ ceres::Problem::Options EstimatorProblemOptions() {
   return options;
 }
 
-SensorErrorBlocks::SensorErrorBlocks(const EstimatorOptions& options, bool report_cost,
+SensorErrorBlocks::SensorErrorBlocks(const ModelOptions& options, bool report_cost,
                                      bool with_accel, ceres::Problem* problem)
     : problem_(problem), has_accel_(with_accel) {
   // The gyro error parameters (GyroErrorBasis in estimator/preintegration.h): scale factors,
@@ -295,8 +295,8 @@ TrajectoryProblem::TrajectoryProblem(const EstimatorOptions& options,
                                      int num_knots, const std::vector<Eigen::Quaterniond>& q_init,
                                      bool use_manifold, ceres::Problem* shared_problem,
                                      SensorErrorBlocks* shared) {
-  const bool report_cost = options.cost_model == CostModel::kReport;
-  const bool velocity_model = !report_cost && options.accel_model == AccelModel::kVelocity;
+  const bool report_cost = options.model.cost_model == CostModel::kReport;
+  const bool velocity_model = !report_cost && options.model.accel_model == AccelModel::kVelocity;
   if (shared != nullptr) {
     problem_ = shared_problem;
   } else {
@@ -314,7 +314,7 @@ TrajectoryProblem::TrajectoryProblem(const EstimatorOptions& options,
     errors_ = shared;
   } else {
     owned_errors_ =
-        std::make_unique<SensorErrorBlocks>(options, report_cost, velocity_model, problem_);
+        std::make_unique<SensorErrorBlocks>(options.model, report_cost, velocity_model, problem_);
     errors_ = owned_errors_.get();
   }
   double* gyro_error = errors_->gyro_theta().data();
@@ -324,16 +324,16 @@ TrajectoryProblem::TrajectoryProblem(const EstimatorOptions& options,
     double sqrt_info = 1.0;
     if (!report_cost) {
       double variance =
-          options.gyro_noise_rad_s_sqrt_hz * options.gyro_noise_rad_s_sqrt_hz * node.duration_s;
+          options.model.gyro_noise_rad_s_sqrt_hz * options.model.gyro_noise_rad_s_sqrt_hz * node.duration_s;
       const double blind_s = GyroBlindIntervalS(node);
-      if (blind_s > options.max_gap_s) {
-        const double gap_sigma = options.gap_rate_sigma_rad_s * blind_s;
+      if (blind_s > options.model.max_gap_s) {
+        const double gap_sigma = options.model.gap_rate_sigma_rad_s * blind_s;
         variance += gap_sigma * gap_sigma;
       }
       sqrt_info = 1.0 / std::sqrt(std::max(variance, 1e-18));
     }
     ceres::CostFunction* motion =
-        options.analytic_jacobians
+        options.solver.analytic_jacobians
             ? GyroIntegrationCost::Create(node.delta_q, node.j_bias, node.j_gyro, zero, sqrt_info)
             : GyroIntegrationResidual::Create(node.delta_q, node.j_bias, node.j_gyro, zero,
                                               sqrt_info);
@@ -341,20 +341,20 @@ TrajectoryProblem::TrajectoryProblem(const EstimatorOptions& options,
                                bias_[node.bias_knot].data(), gyro_error);
   }
   if (velocity_model) {
-    const VelocityWeights weights = MakeVelocityWeights(options, nodes);
+    const VelocityWeights weights = MakeVelocityWeights(options.model, nodes);
     AddVelocityTerms(nodes, weights.change, weights.prior,
-                     InitialVelocities(nodes, q_init, weights), options.analytic_jacobians);
+                     InitialVelocities(nodes, q_init, weights), options.solver.analytic_jacobians);
   } else {
-    AddDirectionTerms(options, nodes, report_cost);
+    AddDirectionTerms(options.model, nodes, report_cost);
   }
-  AddBiasTerms(options, rests, imu, num_knots, report_cost);
+  AddBiasTerms(options.model, rests, imu, num_knots, report_cost);
   if (!report_cost) {
     problem_->AddResidualBlock(HeadingGaugeResidual::Create(q_init[0], kGaugeSqrtInfo), nullptr,
                                q_[0].data());
   }
 }
 
-void TrajectoryProblem::AddDirectionTerms(const EstimatorOptions& options,
+void TrajectoryProblem::AddDirectionTerms(const ModelOptions& options,
                                           const std::vector<NodeSegment>& nodes,
                                           bool report_cost) {
   for (size_t k = 0; k < nodes.size(); ++k) {
@@ -393,7 +393,7 @@ void TrajectoryProblem::AddVelocityTerms(const std::vector<NodeSegment>& nodes,
   }
 }
 
-void TrajectoryProblem::AddBiasTerms(const EstimatorOptions& options,
+void TrajectoryProblem::AddBiasTerms(const ModelOptions& options,
                                      const std::vector<RestPeriod>& rests, const ImuRecording& imu,
                                      int num_knots, bool report_cost) {
   if (report_cost || !options.estimate_gyro_bias) {

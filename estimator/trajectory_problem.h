@@ -59,7 +59,7 @@ ceres::Problem::Options EstimatorProblemOptions();
 
 // The sensor error parameters of one device in a problem: the gyro error parameters theta
 // (GyroErrorBasis) and, with the velocity model, the accelerometer errors (biases [g], then
-// scale-factor errors [1]), each entry with the prior of EstimatorOptions: mean
+// scale-factor errors [1]), each entry with the prior of ModelOptions: mean
 // gyro_error_prior_mean / accel_error_prior_mean (zero when empty), sigma the per-entry
 // gyro_error_prior_sigma / accel_error_prior_sigma or else the group sigmas; an entry with sigma
 // 0 is held at its mean, and a block with every entry held is constant (it leaves the solve).
@@ -67,7 +67,7 @@ class SensorErrorBlocks {
  public:
   // report_cost: the course report's cost (no sensor errors: theta held at its mean).
   // with_accel: add the accelerometer block (the velocity model uses it).
-  SensorErrorBlocks(const EstimatorOptions& options, bool report_cost, bool with_accel,
+  SensorErrorBlocks(const ModelOptions& options, bool report_cost, bool with_accel,
                     ceres::Problem* problem);
   SensorErrorBlocks(const SensorErrorBlocks&) = delete;
   SensorErrorBlocks& operator=(const SensorErrorBlocks&) = delete;
@@ -127,12 +127,12 @@ class TrajectoryProblem {
   double Cost();
 
  private:
-  void AddDirectionTerms(const EstimatorOptions& options, const std::vector<NodeSegment>& nodes,
+  void AddDirectionTerms(const ModelOptions& options, const std::vector<NodeSegment>& nodes,
                          bool report_cost);
   void AddVelocityTerms(const std::vector<NodeSegment>& nodes, const std::vector<double>& change,
                         const std::vector<double>& prior,
                         const std::vector<Eigen::Vector3d>& v_init, bool analytic_jacobians);
-  void AddBiasTerms(const EstimatorOptions& options, const std::vector<RestPeriod>& rests,
+  void AddBiasTerms(const ModelOptions& options, const std::vector<RestPeriod>& rests,
                     const ImuRecording& imu, int num_knots, bool report_cost);
 
   RightQuaternionManifold manifold_;

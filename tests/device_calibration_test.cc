@@ -78,9 +78,9 @@ double RmsErrorDeg(const Trajectory& estimate, const QuaternionVector& truth) {
 
 EstimatorOptions DeviceOptions() {
   EstimatorOptions options;
-  options.gyro_scale_prior_sigma = 0.05;
-  options.gyro_misalignment_prior_sigma_rad = 0.05;
-  options.gyro_rotation_prior_sigma_rad = 0.0;
+  options.model.gyro_scale_prior_sigma = 0.05;
+  options.model.gyro_misalignment_prior_sigma_rad = 0.05;
+  options.model.gyro_rotation_prior_sigma_rad = 0.0;
   return options;
 }
 
@@ -131,7 +131,7 @@ TEST(CalibrateDevice, RecoversKnownScaleAndMisalignmentFromRecordingsOfOneDevice
   // fixed: better than with the gyro errors ignored, and theta leaves the solve.
   const Synthetic held_out = MakeDeviceRecording(DeviceTheta(), 60.0, 7);
   EstimatorOptions ignored = DeviceOptions();
-  ignored.gyro_scale_prior_sigma = ignored.gyro_misalignment_prior_sigma_rad = 0.0;
+  ignored.model.gyro_scale_prior_sigma = ignored.model.gyro_misalignment_prior_sigma_rad = 0.0;
   EstimatorOptions fixed = DeviceOptions();
   ApplyDeviceCalibration(calibration, DeviceCalibrationMode::kFixed, &fixed);
   EstimatorOptions prior = DeviceOptions();
@@ -158,7 +158,7 @@ TEST(CalibrateDevice, RejectsAnEmptyListAndTheReportCost) {
   EXPECT_THAT(error, HasSubstr("no recordings"));
   const Synthetic s = MakeDeviceRecording(DeviceTheta(), 5.0, 1);
   EstimatorOptions report = DeviceOptions();
-  report.cost_model = CostModel::kReport;
+  report.model.cost_model = CostModel::kReport;
   EXPECT_FALSE(CalibrateDevice({{"a.csv", &s.imu, report}}, "si", DeviceCalibrationOptions(),
                                &calibration, nullptr, &error));
   EXPECT_THAT(error, HasSubstr("a.csv: device calibration needs the weighted cost"));
@@ -253,20 +253,20 @@ TEST(ApplyDeviceCalibration, FixedHoldsEveryEntryPriorUsesThePosteriorSigmas) {
   EstimatorOptions fixed, prior;
   ApplyDeviceCalibration(c, DeviceCalibrationMode::kFixed, &fixed);
   ApplyDeviceCalibration(c, DeviceCalibrationMode::kPrior, &prior);
-  ASSERT_EQ(fixed.gyro_error_prior_mean.size(), 9u);
-  ASSERT_EQ(prior.accel_error_prior_sigma.size(), 6u);
+  ASSERT_EQ(fixed.model.gyro_error_prior_mean.size(), 9u);
+  ASSERT_EQ(prior.model.accel_error_prior_sigma.size(), 6u);
   std::string error;
   EXPECT_TRUE(fixed.IsValid(&error)) << error;
   EXPECT_TRUE(prior.IsValid(&error)) << error;
   for (int k = 0; k < 9; ++k) {
-    EXPECT_EQ(fixed.gyro_error_prior_mean[k], c.gyro_error_theta[k]);
-    EXPECT_EQ(fixed.gyro_error_prior_sigma[k], 0.0);
-    EXPECT_DOUBLE_EQ(prior.gyro_error_prior_sigma[k], c.GyroErrorSigma()[k]);
+    EXPECT_EQ(fixed.model.gyro_error_prior_mean[k], c.gyro_error_theta[k]);
+    EXPECT_EQ(fixed.model.gyro_error_prior_sigma[k], 0.0);
+    EXPECT_DOUBLE_EQ(prior.model.gyro_error_prior_sigma[k], c.GyroErrorSigma()[k]);
   }
-  EXPECT_EQ(prior.accel_error_prior_sigma[3], 2e-4);
-  EXPECT_EQ(fixed.accel_error_prior_mean[3], 0.01);
+  EXPECT_EQ(prior.model.accel_error_prior_sigma[3], 2e-4);
+  EXPECT_EQ(fixed.model.accel_error_prior_mean[3], 0.01);
   EstimatorOptions bad = fixed;
-  bad.gyro_error_prior_sigma.resize(4);
+  bad.model.gyro_error_prior_sigma.resize(4);
   EXPECT_FALSE(bad.IsValid(&error));
   EXPECT_THAT(error, HasSubstr("gyro_error_prior_sigma"));
 }
@@ -344,10 +344,10 @@ TEST(CalibrateDevice, EstimatesASpreadAndTheHierarchicalModeUsesIt) {
   EstimatorOptions options = DeviceOptions();
   calibration.gyro_error_spread[0] = 0.003;
   ApplyDeviceCalibration(calibration, DeviceCalibrationMode::kHierarchical, &options);
-  ASSERT_EQ(options.gyro_error_prior_sigma.size(), 9u);
-  EXPECT_EQ(options.gyro_error_prior_sigma[0], 0.003);
-  EXPECT_EQ(options.gyro_error_prior_mean[0], calibration.gyro_error_theta[0]);
-  EXPECT_EQ(options.gyro_error_prior_sigma[7], 0.0);  // not estimated: held
+  ASSERT_EQ(options.model.gyro_error_prior_sigma.size(), 9u);
+  EXPECT_EQ(options.model.gyro_error_prior_sigma[0], 0.003);
+  EXPECT_EQ(options.model.gyro_error_prior_mean[0], calibration.gyro_error_theta[0]);
+  EXPECT_EQ(options.model.gyro_error_prior_sigma[7], 0.0);  // not estimated: held
   DeviceCalibrationMode mode;
   ASSERT_TRUE(ParseDeviceCalibrationMode("hierarchical", &mode));
   EXPECT_EQ(mode, DeviceCalibrationMode::kHierarchical);
@@ -385,8 +385,8 @@ TEST(GyroErrorCheck, RejectsAFitFarFromTheDeviceAndKeepsOneNearIt) {
   std::string error;
   EstimatorOptions near = DeviceOptions();
   const Eigen::Matrix<double, 9, 1> device = DeviceTheta();
-  near.gyro_error_check_mean.assign(device.data(), device.data() + 9);
-  near.gyro_error_check_chi2 = 25.0;
+  near.model.gyro_error_check_mean.assign(device.data(), device.data() + 9);
+  near.model.gyro_error_check_chi2 = 25.0;
   EstimatorResult kept;
   ASSERT_TRUE(EstimateTrajectory(s.imu, near, &kept, &error)) << error;
   EXPECT_EQ(kept.gyro_error_model.model, "fitted");
@@ -395,7 +395,7 @@ TEST(GyroErrorCheck, RejectsAFitFarFromTheDeviceAndKeepsOneNearIt) {
   EXPECT_LT(kept.gyro_error_model.deviation_chi2, 25.0);
 
   EstimatorOptions far = near;
-  far.gyro_error_check_mean.assign(9, 0.0);  // a device without these errors
+  far.model.gyro_error_check_mean.assign(9, 0.0);  // a device without these errors
   EstimatorResult rejected;
   ASSERT_TRUE(EstimateTrajectory(s.imu, far, &rejected, &error)) << error;
   EXPECT_EQ(rejected.gyro_error_model.model, "device");
@@ -404,7 +404,7 @@ TEST(GyroErrorCheck, RejectsAFitFarFromTheDeviceAndKeepsOneNearIt) {
   EXPECT_TRUE(rejected.gyro_error_theta.isZero(0.0));
 
   EstimatorOptions bad = near;
-  bad.gyro_error_check_mean.assign(3, 0.0);
+  bad.model.gyro_error_check_mean.assign(3, 0.0);
   EXPECT_FALSE(EstimateTrajectory(s.imu, bad, &rejected, &error));
   EXPECT_THAT(error, HasSubstr("gyro_error_check_mean"));
 }

@@ -38,12 +38,12 @@ TEST(MakeEstimatorOptions, ValuesOverrideTheDefaultsByName) {
                                     {"node_spacing_s", 0.25}},  // the last one wins
                                    &options, &error))
       << error;
-  EXPECT_EQ(options.node_spacing_s, 0.25);
-  EXPECT_EQ(options.max_num_iterations, 7);
-  EXPECT_FALSE(options.estimate_gyro_bias);
-  EXPECT_EQ(options.bias_knot_spacing_s, 3.0);
-  EXPECT_EQ(options.accel_model, AccelModel::kDirection);
-  EXPECT_EQ(options.gyro_scale_prior_sigma, 0.05);  // the ece276a default, not given
+  EXPECT_EQ(options.model.node_spacing_s, 0.25);
+  EXPECT_EQ(options.solver.max_num_iterations, 7);
+  EXPECT_FALSE(options.model.estimate_gyro_bias);
+  EXPECT_EQ(options.model.bias_knot_spacing_s, 3.0);
+  EXPECT_EQ(options.model.accel_model, AccelModel::kDirection);
+  EXPECT_EQ(options.model.gyro_scale_prior_sigma, 0.05);  // the ece276a default, not given
 }
 
 TEST(MakeEstimatorOptions, WithoutARestTheBiasPriorIsTheNoRestOneUnlessGiven) {
@@ -51,30 +51,30 @@ TEST(MakeEstimatorOptions, WithoutARestTheBiasPriorIsTheNoRestOneUnlessGiven) {
   std::string error;
   ASSERT_TRUE(MakeEstimatorOptions("si", false, {{"no_rest_bias_prior_sigma_rad_s", 0.07}},
                                    &options, &error));
-  EXPECT_EQ(options.bias_prior_sigma_rad_s, 0.07);
+  EXPECT_EQ(options.model.bias_prior_sigma_rad_s, 0.07);
   // Given itself, it wins, in whichever order the values come.
   ASSERT_TRUE(MakeEstimatorOptions(
       "si", false, {{"bias_prior_sigma_rad_s", 0.003}, {"no_rest_bias_prior_sigma_rad_s", 0.07}},
       &options, &error));
-  EXPECT_EQ(options.bias_prior_sigma_rad_s, 0.003);
+  EXPECT_EQ(options.model.bias_prior_sigma_rad_s, 0.003);
   ASSERT_TRUE(MakeEstimatorOptions("si", true, {{"no_rest_bias_prior_sigma_rad_s", 0.07}}, &options,
                                    &error));
-  EXPECT_EQ(options.bias_prior_sigma_rad_s, EstimatorOptions().bias_prior_sigma_rad_s);
+  EXPECT_EQ(options.model.bias_prior_sigma_rad_s, EstimatorOptions().model.bias_prior_sigma_rad_s);
 }
 
 TEST(MakeEstimatorOptions, CostModelFollowsTheBackendUnlessGiven) {
   EstimatorOptions options;
   std::string error;
   ASSERT_TRUE(MakeEstimatorOptions("", true, {{"backend", std::string("pgd")}}, &options, &error));
-  EXPECT_EQ(options.cost_model, CostModel::kReport);
+  EXPECT_EQ(options.model.cost_model, CostModel::kReport);
   ASSERT_TRUE(MakeEstimatorOptions(
       "", true, {{"backend", std::string("pgd")}, {"cost_model", std::string("weighted")}},
       &options, &error));
-  EXPECT_EQ(options.cost_model, CostModel::kWeighted);
+  EXPECT_EQ(options.model.cost_model, CostModel::kWeighted);
   ASSERT_TRUE(
       MakeEstimatorOptions("", true, {{"cost_model", std::string("seed")}}, &options, &error));
-  EXPECT_EQ(options.cost_model, CostModel::kReport);
-  EXPECT_EQ(options.backend, Backend::kCeresLm);
+  EXPECT_EQ(options.model.cost_model, CostModel::kReport);
+  EXPECT_EQ(options.solver.backend, Backend::kCeresLm);
 }
 
 TEST(MakeEstimatorOptions, RejectsUnknownNamesWrongTypesAndInvalidValuesNamingThem) {
@@ -84,7 +84,7 @@ TEST(MakeEstimatorOptions, RejectsUnknownNamesWrongTypesAndInvalidValuesNamingTh
   } cases[] = {
       {{{"nodes", 1.0}}, "EstimatorOptions has no field 'nodes'"},
       {{{"cancelled", true}}, "EstimatorOptions has no field 'cancelled'"},
-      {{{"node_spacing_s", -1.0}}, "EstimatorOptions::node_spacing_s = -1: must be >= 0"},
+      {{{"node_spacing_s", -1.0}}, "ModelOptions::node_spacing_s = -1: must be >= 0"},
       {{{"node_spacing_s", std::string("a")}},
        "EstimatorOptions::node_spacing_s = 'a': must be a number"},
       {{{"node_spacing_s", true}}, "EstimatorOptions::node_spacing_s = true: must be a number"},
@@ -92,7 +92,8 @@ TEST(MakeEstimatorOptions, RejectsUnknownNamesWrongTypesAndInvalidValuesNamingTh
        "EstimatorOptions::max_num_iterations = 2.5: must be an integer"},
       {{{"max_num_iterations", int64_t{1} << 40}},
        "max_num_iterations = 1099511627776: is out of range"},
-      {{{"max_num_iterations", int64_t{0}}}, "max_num_iterations = 0: must be in [1, 100000]"},
+      {{{"max_num_iterations", int64_t{0}}},
+       "SolverControls::max_num_iterations = 0: must be in [1, 100000]"},
       {{{"use_rest_periods", int64_t{1}}},
        "EstimatorOptions::use_rest_periods = 1: must be true or false"},
       {{{"backend", std::string("nope")}},
@@ -117,14 +118,14 @@ TEST(EstimatorOptionFields, EveryFieldOnceAndEachValueReadsBack) {
   EXPECT_EQ(names.size(), 42u);  // every scalar EstimatorOptions field but the non-flag ones (cancelled, compute_uncertainty, the check and sigma scales)
   // Options far from every default, written out by name and read back: the same options.
   EstimatorOptions changed;
-  changed.backend = Backend::kCeresDogleg;
-  changed.cost_model = CostModel::kReport;
-  changed.accel_model = AccelModel::kDirection;
-  changed.node_spacing_s = 0.3;
-  changed.estimate_gyro_bias = false;
-  changed.max_num_iterations = 9;
-  changed.pgd_step = 0.002;
-  changed.gyro_dropout_mismatch_rad = 0.1;
+  changed.solver.backend = Backend::kCeresDogleg;
+  changed.model.cost_model = CostModel::kReport;
+  changed.model.accel_model = AccelModel::kDirection;
+  changed.model.node_spacing_s = 0.3;
+  changed.model.estimate_gyro_bias = false;
+  changed.solver.max_num_iterations = 9;
+  changed.solver.pgd_step = 0.002;
+  changed.model.gyro_dropout_mismatch_rad = 0.1;
   const NamedOptionValues values = EstimatorOptionValues(changed);
   ASSERT_EQ(values.size(), names.size());
   EstimatorOptions back;

@@ -68,7 +68,7 @@ TEST(EstimateTrajectory, RecoversKnownRotationFromSyntheticImu) {
   std::string error;
   EstimatorResult lm, gyro;
   ASSERT_TRUE(EstimateTrajectory(s.imu, options, &lm, &error)) << error;
-  options.backend = Backend::kGyro;
+  options.solver.backend = Backend::kGyro;
   ASSERT_TRUE(EstimateTrajectory(s.imu, options, &gyro, &error)) << error;
   ASSERT_EQ(lm.trajectory.size(), s.imu.size());  // one orientation per sample
   const double lm_deg = RmsErrorDeg(lm.trajectory, s.q_world_imu_truth);
@@ -90,8 +90,8 @@ TEST(EstimateTrajectory, DoglegAndDirectionModelAlsoConverge) {
   const Synthetic s = MakeSynthetic(20.0, Eigen::Vector3d::Zero(), 0.002, 0.01, 2);
   for (const bool dogleg : {false, true}) {
     EstimatorOptions options;
-    options.backend = dogleg ? Backend::kCeresDogleg : Backend::kCeresLm;
-    options.accel_model = dogleg ? AccelModel::kVelocity : AccelModel::kDirection;
+    options.solver.backend = dogleg ? Backend::kCeresDogleg : Backend::kCeresLm;
+    options.model.accel_model = dogleg ? AccelModel::kVelocity : AccelModel::kDirection;
     EstimatorResult result;
     std::string error;
     ASSERT_TRUE(EstimateTrajectory(s.imu, options, &result, &error)) << error;
@@ -102,12 +102,12 @@ TEST(EstimateTrajectory, DoglegAndDirectionModelAlsoConverge) {
 TEST(EstimateTrajectory, StopsWhenTheOrientationsNoLongerMove) {
   const Synthetic s = MakeSynthetic(20.0, Eigen::Vector3d(0.003, 0.0, -0.002), 0.002, 0.01, 4);
   EstimatorOptions options;
-  options.function_tolerance = 1e-15;
+  options.solver.function_tolerance = 1e-15;
   EstimatorResult coarse, fine;
   std::string error;
-  options.orientation_tolerance_rad = 0.5;  // any first step turns the nodes by less
+  options.solver.orientation_tolerance_rad = 0.5;  // any first step turns the nodes by less
   ASSERT_TRUE(EstimateTrajectory(s.imu, options, &coarse, &error)) << error;
-  options.orientation_tolerance_rad = 1e-6;
+  options.solver.orientation_tolerance_rad = 1e-6;
   ASSERT_TRUE(EstimateTrajectory(s.imu, options, &fine, &error)) << error;
   EXPECT_LE(coarse.iterations, 3);  // the first full step (one rejection at most here)
   EXPECT_GT(fine.iterations, coarse.iterations);
@@ -118,10 +118,10 @@ TEST(EstimateTrajectory, StopsWhenTheOrientationsNoLongerMove) {
 TEST(EstimateTrajectory, PgdLowersTheCostMonotonicallyWithASmallStep) {
   const Synthetic s = MakeSynthetic(10.0, Eigen::Vector3d(0.01, 0, 0), 0.002, 0.02, 3);
   EstimatorOptions options;
-  options.backend = Backend::kPgd;
-  options.cost_model = CostModel::kReport;
-  options.pgd_iterations = 15;
-  options.pgd_step = 1e-4;
+  options.solver.backend = Backend::kPgd;
+  options.model.cost_model = CostModel::kReport;
+  options.solver.pgd_iterations = 15;
+  options.solver.pgd_step = 1e-4;
   EstimatorResult result;
   std::string error;
   ASSERT_TRUE(EstimateTrajectory(s.imu, options, &result, &error)) << error;
@@ -137,9 +137,9 @@ TEST(EstimateTrajectory, StopsWithInterruptedWhenTheCallerCancels) {
   std::string error;
   for (const Backend backend : {Backend::kCeresLm, Backend::kPgd}) {
     EstimatorOptions options;
-    options.backend = backend;
+    options.solver.backend = backend;
     int polls = 0;
-    options.cancelled = [&polls] { return ++polls >= 2; };
+    options.solver.cancelled = [&polls] { return ++polls >= 2; };
     EstimatorResult result;
     EXPECT_FALSE(EstimateTrajectory(s.imu, options, &result, &error)) << BackendName(backend);
     EXPECT_EQ(error, "interrupted") << BackendName(backend);
@@ -177,11 +177,11 @@ TEST(DetectGyroDropouts, FindsAFrozenGyroAndNotASteadyTurn) {
   Synthetic s = MakeSynthetic(20.0, Eigen::Vector3d::Zero(), 0.002, 0.003, 7);
   EstimatorOptions options;
   // Smooth turning with slowly varying rates: the gyro agrees with the accelerometer.
-  EXPECT_TRUE(DetectGyroDropouts(s.imu, options).empty());
+  EXPECT_TRUE(DetectGyroDropouts(s.imu, options.model).empty());
   // The course board's failure: the gyro sticks at a non-zero reading for 2 s while the body turns.
   const Synthetic truth = s;
   for (size_t i = 800; i < 1000; ++i) s.imu.gyro_rad_s[i] = Eigen::Vector3d(0.14, 0.13, 0.21);
-  const std::vector<SampleRange> dropouts = DetectGyroDropouts(s.imu, options);
+  const std::vector<SampleRange> dropouts = DetectGyroDropouts(s.imu, options.model);
   ASSERT_EQ(dropouts.size(), 1u);
   EXPECT_EQ(dropouts[0].begin, 800u);
   EXPECT_EQ(dropouts[0].end, 1000u);
@@ -211,7 +211,7 @@ TEST(DetectGyroDropouts, FindsAFrozenGyroAndNotASteadyTurn) {
   ASSERT_EQ(blind_s.size(), 1u);
   EXPECT_DOUBLE_EQ(blind_s[0].first, s.imu.timestamp_s[799]);
   EXPECT_DOUBLE_EQ(blind_s[0].second, s.imu.timestamp_s[999]);
-  options.detect_gyro_dropouts = false;
+  options.model.detect_gyro_dropouts = false;
   const double believed_deg = worst_tilt_deg(options, &used);
   EXPECT_EQ(used, 0u);
   EXPECT_TRUE(blind_s.empty());
@@ -243,9 +243,9 @@ TEST(GyroErrorBasis, IsOrthonormalAndSplitsScaleNonOrthogonalityAndRotation) {
 // Node segments every `node_spacing_s`, preintegrated without bias.
 std::vector<NodeSegment> PreintegratedNodes(const ImuRecording& imu, double node_spacing_s) {
   EstimatorOptions options;
-  options.node_spacing_s = node_spacing_s;
-  std::vector<NodeSegment> nodes = MakeNodeSegments(imu, options, {});
-  Preintegrate(imu, options, std::vector<Eigen::Vector3d>(1, Eigen::Vector3d::Zero()), &nodes);
+  options.model.node_spacing_s = node_spacing_s;
+  std::vector<NodeSegment> nodes = MakeNodeSegments(imu, options.model, {});
+  Preintegrate(imu, options.model, std::vector<Eigen::Vector3d>(1, Eigen::Vector3d::Zero()), &nodes);
   return nodes;
 }
 
@@ -316,13 +316,26 @@ TEST(EstimatorOptions, IsValidNamesFieldValueAndRule) {
   EstimatorOptions options;
   std::string error;
   EXPECT_TRUE(options.IsValid(&error));
-  options.node_spacing_s = -1;
+  options.model.node_spacing_s = -1;
   EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_EQ(error, "EstimatorOptions::node_spacing_s = -1: must be >= 0");
+  EXPECT_EQ(error, "ModelOptions::node_spacing_s = -1: must be >= 0");
+  EXPECT_FALSE(options.model.IsValid(&error));
+  EXPECT_TRUE(options.solver.IsValid(&error));
   options = EstimatorOptions();
-  options.gyro_noise_rad_s_sqrt_hz = 0;
+  options.model.gyro_noise_rad_s_sqrt_hz = 0;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("gyro_noise_rad_s_sqrt_hz"), std::string::npos);
+  // The solver controls check themselves, and the options check both parts.
+  options = EstimatorOptions();
+  options.solver.function_tolerance = std::nan("");
+  EXPECT_TRUE(options.model.IsValid(&error));
+  EXPECT_FALSE(options.solver.IsValid(&error));
+  EXPECT_EQ(error, "SolverControls::function_tolerance = nan: must be finite");
+  EXPECT_FALSE(options.IsValid(&error));
+  options.solver.function_tolerance = 1e-10;
+  options.solver.num_threads = 0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "SolverControls::num_threads = 0: must be in [1, 256]");
 }
 
 // Feature tracks of far world directions as a camera on the synthetic body sees them: frames at
@@ -379,9 +392,9 @@ CameraRun RunWithCamera(double outlier_fraction) {
   // gyro triad's rotation and R_body_camera trade against each other, and only the accelerometer
   // tells them apart.)
   EstimatorOptions options;
-  options.gyro_scale_prior_sigma = 0.0;
-  options.gyro_misalignment_prior_sigma_rad = 0.0;
-  options.gyro_rotation_prior_sigma_rad = 0.0;
+  options.model.gyro_scale_prior_sigma = 0.0;
+  options.model.gyro_misalignment_prior_sigma_rad = 0.0;
+  options.model.gyro_rotation_prior_sigma_rad = 0.0;
   EstimatorResult imu_only, with_camera;
   CameraRun run;
   std::string error;

@@ -76,7 +76,7 @@ check "evaluate_trajectory --help says --truth takes a CSV" $? "${out:0:200}"
 run render_camera_frames --help
 noise_default=$(grep -A1 -- '-noise_std' <<<"$out" | grep -o 'default: [0-9.]*' | head -1)
 noise_default=${noise_default#default: }
-readme_noise=$(grep -o 'render_camera_frames .*--noise_std=[0-9.]*' "$source_dir/README.md" |
+readme_noise=$(grep -o 'render_camera_frames.*--noise_std=[0-9.]*' "$source_dir/README.md" |
   grep -o 'noise_std=[0-9.]*' | head -1)
 [[ -n $noise_default && ${readme_noise#noise_std=} == "$noise_default" ]]
 check "README's render_camera_frames --noise_std is the default ($noise_default)" $? \

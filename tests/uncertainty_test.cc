@@ -43,8 +43,8 @@ ImuRecording MakeRecording() {
 TEST(NodeUncertainty, SelectedInversionMatchesCeresCovariance) {
   const ImuRecording imu = MakeRecording();
   EstimatorOptions options;
-  options.gyro_scale_prior_sigma = 0.01;
-  options.gyro_misalignment_prior_sigma_rad = 0.0;  // a partly held theta block
+  options.model.gyro_scale_prior_sigma = 0.01;
+  options.model.gyro_misalignment_prior_sigma_rad = 0.0;  // a partly held theta block
   detail::PreparedImu prepared;
   detail::Prepare(imu, options, &prepared);
   detail::TrajectoryProblem problem(options, prepared.nodes, prepared.rests, *prepared.data,
@@ -94,7 +94,7 @@ TEST(NodeUncertainty, SelectedInversionMatchesCeresCovariance) {
 TEST(NodeUncertainty, EstimateTrajectoryReportsSigmasPerSample) {
   const ImuRecording imu = MakeRecording();
   EstimatorOptions options;
-  options.compute_uncertainty = true;
+  options.solver.compute_uncertainty = true;
   EstimatorResult result;
   std::string error;
   ASSERT_TRUE(EstimateTrajectory(imu, options, &result, &error)) << error;
@@ -114,7 +114,7 @@ TEST(NodeUncertainty, EstimateTrajectoryReportsSigmasPerSample) {
   EXPECT_GT(result.gyro_error_covariance(0, 0), 0.0);
 
   // The sigma scales multiply.
-  options.heading_sigma_scale = 0.5;
+  options.model.heading_sigma_scale = 0.5;
   EstimatorResult scaled;
   ASSERT_TRUE(EstimateTrajectory(imu, options, &scaled, &error)) << error;
   EXPECT_NEAR(scaled.heading_sigma_rad.back(), 0.5 * result.heading_sigma_rad.back(),
@@ -123,13 +123,13 @@ TEST(NodeUncertainty, EstimateTrajectoryReportsSigmasPerSample) {
   // Gyro errors held at a device's values: exact, or uncertain with the device's sigmas, which
   // widens the heading (the scale error turns heading with every turn).
   EstimatorOptions held = options;
-  held.heading_sigma_scale = 1.0;
-  held.gyro_error_prior_mean.assign(9, 0.0);
-  held.gyro_error_prior_mean[0] = 0.01;
-  held.gyro_error_prior_sigma.assign(9, 0.0);
+  held.model.heading_sigma_scale = 1.0;
+  held.model.gyro_error_prior_mean.assign(9, 0.0);
+  held.model.gyro_error_prior_mean[0] = 0.01;
+  held.model.gyro_error_prior_sigma.assign(9, 0.0);
   EstimatorResult exact, uncertain;
   ASSERT_TRUE(EstimateTrajectory(imu, held, &exact, &error)) << error;
-  held.gyro_error_held_sigma = {0.01, 0.01, 0.01, 0.02, 0.02, 0.02, 0.0, 0.0, 0.0};
+  held.model.gyro_error_held_sigma = {0.01, 0.01, 0.01, 0.02, 0.02, 0.02, 0.0, 0.0, 0.0};
   ASSERT_TRUE(EstimateTrajectory(imu, held, &uncertain, &error)) << error;
   EXPECT_EQ(exact.gyro_error_covariance, (Eigen::Matrix<double, 9, 9>::Zero()));
   EXPECT_GT(uncertain.heading_sigma_rad.back(), 1.05 * exact.heading_sigma_rad.back());
@@ -141,7 +141,7 @@ TEST(NodeUncertainty, EstimateTrajectoryReportsSigmasPerSample) {
   EXPECT_EQ(uncertain.trajectory.q_world_body.back().coeffs(),
             exact.trajectory.q_world_body.back().coeffs());
 
-  options.backend = Backend::kGyro;
+  options.solver.backend = Backend::kGyro;
   EXPECT_FALSE(EstimateTrajectory(imu, options, &result, &error));
   EXPECT_THAT(error, HasSubstr("needs a Ceres back-end"));
 }

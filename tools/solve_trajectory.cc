@@ -242,10 +242,10 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
   solved->samples = imu.size();
   solved->duration_s = imu.timestamp_s.back() - imu.timestamp_s.front();
   solved->sensor = calibration.sensor;
-  solved->rest = RestWords(calibration.static_period, options.bias_prior_sigma_rad_s);
+  solved->rest = RestWords(calibration.static_period, options.model.bias_prior_sigma_rad_s);
   if (callbacks.loaded) callbacks.loaded(*solved);
-  options.cancelled = InterruptRequested;
-  options.compute_uncertainty = FLAGS_uncertainty;
+  options.solver.cancelled = InterruptRequested;
+  options.solver.compute_uncertainty = FLAGS_uncertainty;
   EstimatorResult& result = solved->result;
   if (camera == nullptr) {
     if (!EstimateTrajectory(imu, options, &result, error, callbacks.progress)) {
@@ -535,12 +535,12 @@ int Run() {
   EstimatorOptions options;  // flags checked before any file is read, then per sensor
   if (const int status = EstimatorOptionsFromFlags(kTool, "", &options); status != 0) return status;
   const bool batch = !FLAGS_out_dir.empty();
-  if (FLAGS_uncertainty && options.backend != Backend::kCeresLm &&
-      options.backend != Backend::kCeresDogleg) {
+  if (FLAGS_uncertainty && options.solver.backend != Backend::kCeresLm &&
+      options.solver.backend != Backend::kCeresDogleg) {
     return FailFlag(kTool, "uncertainty", "true",
                     std::string("needs a Ceres back-end (ceres_lm or ceres_dogleg), not "
                                 "--backend=") +
-                        BackendName(options.backend));
+                        BackendName(options.solver.backend));
   }
   if (FLAGS_uncertainty && !FLAGS_cam.empty()) {
     return FailFlag(kTool, "uncertainty", "true",

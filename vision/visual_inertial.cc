@@ -320,8 +320,8 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   const std::vector<int> prior_segment = PriorSegments(
       predicted.timestamp_s, imu_only.blind_intervals_s, vio.rig.time_offset_sigma_s);
   if (!BuildFeatureTracks(frames, model, predicted.q_world_body, prior_segment, vio.front_end,
-                          &tracks, error, options.cancelled)) {
-    if (IsCancelled(options.cancelled)) *error = "interrupted";
+                          &tracks, error, options.solver.cancelled)) {
+    if (IsCancelled(options.solver.cancelled)) *error = "interrupted";
     return false;
   }
   report->vision_features_s = tracks.features_time_s;
@@ -357,8 +357,8 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   // The joint solve's Jacobians and Schur complement parallelise well: all cores unless the
   // caller asked for more than one thread.
   EstimatorOptions joint_options = options;
-  if (joint_options.num_threads <= 1) {
-    joint_options.num_threads = std::max(1u, std::thread::hardware_concurrency());
+  if (joint_options.solver.num_threads <= 1) {
+    joint_options.solver.num_threads = std::max(1u, std::thread::hardware_concurrency());
   }
   EstimatorResult joint;
   CameraSolution solution;
@@ -368,7 +368,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   if (vio.initialise_from_pairs &&
       !InitialiseFromPairs(imu_only.trajectory, tracks, predicted.timestamp_s, prior_segment,
                            q_body_camera_prior, camera_tracks.bearing_sigma_rad,
-                           joint_options.num_threads, &rig, &start.trajectory, error)) {
+                           joint_options.solver.num_threads, &rig, &start.trajectory, error)) {
     return false;
   }
   report->time_offset_search_s = rig.initial_time_offset_s;

@@ -34,13 +34,9 @@ struct VisualInertialOptions {
   double feature_sigma_px = 0.7;
   // Tracks join the solve longest first while a frame they are seen in has fewer observations
   // than this (the solve's cost grows with the observations; a frame needs a few dozen). >= 1.
-  // Default 80, by leave-one-recording-out over 40, 80, 160 (vision_bench
-  // --observations_per_frame=40,80,160, nine course recordings, camera error after one world
-  // rotation, mean / worst): indoor photo 0.108 / 0.332, 0.091 / 0.281, 0.088 / 0.268 deg; the
-  // choice left out is 160 for every recording (0.088 LOO), but it takes the slowest recording
-  // to 4.6 s per 300 frames (5.2 s on another run) against 3.9 s: within the machine's noise of
-  // the 5 s, so 80, which takes 85 % of the gain. Outdoor photo: 0.176 -> 0.139 deg
-  // (recording 4: 0.41 -> 0.14) and the slowest 7.0 -> 3.7 s per 300 frames.
+  // Default 80: chosen by leave-one-recording-out among 40, 80, 160 (vision_bench
+  // --observations_per_frame=40,80,160; docs/vision.md), 160 being slightly more accurate and
+  // slower.
   int observations_per_frame = 80;
   // Fewer verified frame pairs than this: vision is not used. >= 1. Default 3.
   int min_frame_pairs = 3;

@@ -196,11 +196,11 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
                           feature_sigma_px, vision_start_from_pairs);
   }
   Interruptible interrupt;
-  options.cancelled = interrupt.Callback();
+  options.solver.cancelled = interrupt.Callback();
   if (uncertainty && camera != nullptr) {
     ThrowValueError("uncertainty=True: not computed for the vision-aided solve (camera=) yet");
   }
-  options.compute_uncertainty = uncertainty;
+  options.solver.compute_uncertainty = uncertainty;
   EstimatorResult result;
   CameraSolution camera_solution;
   vision::VisualInertialReport report;
