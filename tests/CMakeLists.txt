@@ -50,6 +50,7 @@ orientrack_test(panorama_test orientrack_stitch)
 orientrack_test(camera_simulator_test orientrack_stitch orientrack_io)
 # vision
 orientrack_test(rotation_ransac_test orientrack_vision)
+orientrack_test(frame_consistency_test orientrack_vision)
 orientrack_test(feature_tracks_test orientrack_vision orientrack_io)
 orientrack_test(visual_inertial_test orientrack_vision orientrack_io)
 # tools

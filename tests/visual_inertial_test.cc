@@ -1,5 +1,6 @@
 #include "vision/visual_inertial.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -9,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/camera_frames.h"
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "io/load.h"
@@ -174,6 +176,11 @@ TEST(SolveVisualInertial, RecoversRigTimeOffsetAndBeatsImuOnlyOnViconMotion) {
     EXPECT_EQ(solutions[k].camera_trajectory.size(), static_cast<size_t>(report.frames_used));
     EXPECT_GT(report.frame_pairs, 0);
     EXPECT_LT(report.reprojection_rms_px, 2.0);
+    // Clean frames: none is taken for a fault.
+    for (const auto& [frame, reason] : report.frames_dropped) {
+      EXPECT_NE(reason, "inconsistent with the gyro") << frame;
+      EXPECT_NE(reason.rfind("repeats frame", 0), 0u) << frame << ": " << reason;
+    }
   }
   const double offset_s = solutions[1].time_offset_s - solutions[0].time_offset_s;
   EXPECT_NEAR(offset_s, kRig.time_offset_s, kTimeOffsetToleranceS);
@@ -198,6 +205,49 @@ TEST(SolveVisualInertial, RecoversRigTimeOffsetAndBeatsImuOnlyOnViconMotion) {
       Log<double>(solutions[0].q_body_camera).norm() / kDegToRad, 1e3 * solutions[0].time_offset_s,
       rig_error_deg, 1e3 * offset_s, 1e3 * searched_s, 1e3 * kRig.time_offset_s, vision_rms_deg, imu_rms_deg,
       reports[1].frames_used, reports[1].frame_pairs);
+}
+
+// A stalled camera driver repeats the last frame: the repeats are named, kept out of the solve
+// and out of the camera trajectory, and the other frames solve as without them.
+TEST(SolveVisualInertial, RepeatedFramesAreDroppedAndNamed) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  std::string error;
+  cv::Mat world;
+  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
+                                     &world, &error))
+      << error;
+  Scene scene;
+  ASSERT_TRUE(MakeScene(world, kRig, &scene, &error)) << error;
+  const int rows = static_cast<int>(scene.camera.frames.shape[0]);
+  const int cols = static_cast<int>(scene.camera.frames.shape[1]);
+  std::vector<uint8_t> frame(static_cast<size_t>(rows) * cols * 3);
+  ExtractFrames(scene.camera.frames, 11, {frame.data()}, 0, rows);
+  StoreFrames({frame.data()}, 12, 0, rows, &scene.camera.frames);
+  StoreFrames({frame.data()}, 13, 0, rows, &scene.camera.frames);
+  EstimatorResult result;
+  CameraSolution solution;
+  VisualInertialReport report;
+  ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, CourseCamera(), scene.options,
+                                  VisualInertialOptions(), &result, &solution, &report, &error))
+      << error;
+  ASSERT_TRUE(report.vision_used) << report.vision_skipped_reason;
+  std::vector<std::pair<int, std::string>> faults;
+  for (const auto& [frame_index, reason] : report.frames_dropped) {
+    if (reason == "inconsistent with the gyro" || reason.rfind("repeats frame", 0) == 0) {
+      faults.emplace_back(frame_index, reason);
+    }
+  }
+  EXPECT_THAT(faults, ::testing::UnorderedElementsAre(std::pair{12, std::string("repeats frame 11")},
+                                                      std::pair{13, std::string("repeats frame 11")}));
+  for (const int j : solution.frames_used) EXPECT_TRUE(j != 12 && j != 13) << j;
+  for (const double t_s : solution.camera_trajectory.timestamp_s) {
+    EXPECT_NE(t_s, scene.camera.timestamp_s[12]);
+    EXPECT_NE(t_s, scene.camera.timestamp_s[13]);
+  }
+  EXPECT_EQ(ToJson(report)["frames_dropped_by_reason"]["repeats frame"], 2);
+  double vision_rms_deg = 0.0, imu_rms_deg = 0.0;
+  ASSERT_NO_FATAL_FAILURE(CameraErrors(scene, solution, &vision_rms_deg, &imu_rms_deg));
+  EXPECT_LT(vision_rms_deg, imu_rms_deg);
 }
 
 // A world with no texture: no features anywhere, the IMU-only answer stands, with the reason.

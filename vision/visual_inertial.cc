@@ -12,6 +12,7 @@
 #include "estimator/rotation_averaging.h"
 #include "estimator/time_offset_search.h"
 #include "vision/feature_tracks.h"
+#include "vision/frame_consistency.h"
 
 namespace orientrack::vision {
 namespace {
@@ -150,6 +151,29 @@ Trajectory TurnOntoFrames(const Trajectory& body, const std::vector<double>& fra
   return turned;
 }
 
+// The camera's time offset from the turn angles of the verified pairs within one prior segment
+// (SearchTimeOffset, within 3 prior sigmas); 0 when no pair lies inside the recording or the
+// best is the range's end.
+double PairsTimeOffset(const Trajectory& imu_only, const FeatureTracks& tracks,
+                       const std::vector<double>& frame_timestamp_s,
+                       const std::vector<int>& prior_segment, double time_offset_sigma_s) {
+  std::vector<MeasuredTurn> turns;
+  for (const VerifiedPair& pair : tracks.pairs) {
+    if (prior_segment[pair.frame_a] != prior_segment[pair.frame_b]) continue;
+    turns.push_back({frame_timestamp_s[pair.frame_a], frame_timestamp_s[pair.frame_b],
+                     Log<double>(Eigen::Quaterniond(pair.R_a_b)).norm()});
+  }
+  TimeOffsetSearchOptions search;
+  search.max_abs_offset_s = 3.0 * time_offset_sigma_s;
+  search.step_s = std::min(search.step_s, 0.5 * search.max_abs_offset_s);
+  TimeOffsetSearchResult found;
+  std::string search_error;
+  return SearchTimeOffset(imu_only, turns, search, &found, &search_error) &&
+                 !found.at_search_limit
+             ? found.time_offset_s
+             : 0.0;
+}
+
 // Where the joint solve starts (VisualInertialOptions::initialise_from_pairs): the time offset
 // from the turn angles of the verified pairs within one prior segment (SearchTimeOffset, within
 // 3 prior sigmas; 0 when no pair lies inside the recording or the best is the range's end); then
@@ -163,21 +187,8 @@ bool InitialiseFromPairs(const Trajectory& imu_only, const FeatureTracks& tracks
                          const Eigen::Quaterniond& q_body_camera, double bearing_sigma_rad,
                          int num_threads, CameraRigOptions* rig, Trajectory* body,
                          std::string* error) {
-  std::vector<MeasuredTurn> turns;
-  for (const VerifiedPair& pair : tracks.pairs) {
-    if (prior_segment[pair.frame_a] != prior_segment[pair.frame_b]) continue;
-    turns.push_back({frame_timestamp_s[pair.frame_a], frame_timestamp_s[pair.frame_b],
-                     Log<double>(Eigen::Quaterniond(pair.R_a_b)).norm()});
-  }
-  TimeOffsetSearchOptions search;
-  search.max_abs_offset_s = 3.0 * rig->time_offset_sigma_s;
-  search.step_s = std::min(search.step_s, 0.5 * search.max_abs_offset_s);
-  TimeOffsetSearchResult found;
-  std::string search_error;
-  const double offset_s = SearchTimeOffset(imu_only, turns, search, &found, &search_error) &&
-                                  !found.at_search_limit
-                              ? found.time_offset_s
-                              : 0.0;
+  const double offset_s = PairsTimeOffset(imu_only, tracks, frame_timestamp_s, prior_segment,
+                                          rig->time_offset_sigma_s);
   rig->initial_time_offset_s = offset_s;
   rig->start_near_solution = true;
 
@@ -207,7 +218,9 @@ bool InitialiseFromPairs(const Trajectory& imu_only, const FeatureTracks& tracks
 }  // namespace
 
 bool VisualInertialOptions::IsValid(std::string* error) const {
-  if (!front_end.IsValid(error) || !rig.IsValid(error)) return false;
+  if (!front_end.IsValid(error) || !rig.IsValid(error) || !consistency.IsValid(error)) {
+    return false;
+  }
   auto fail = [error](const char* field, double value, const char* rule) {
     std::ostringstream message;
     message << "VisualInertialOptions::" << field << " = " << value << ": " << rule;
@@ -243,6 +256,13 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
     dropped.push_back({{"frame", frame}, {"reason", reason}});
   }
   json["frames_dropped"] = dropped;
+  nlohmann::ordered_json by_reason = nlohmann::ordered_json::object();
+  for (const auto& [frame, reason] : report.frames_dropped) {
+    // "repeats frame N" counts under "repeats frame".
+    const std::string kind = reason.rfind("repeats frame ", 0) == 0 ? "repeats frame" : reason;
+    by_reason[kind] = by_reason.value(kind, 0) + 1;
+  }
+  json["frames_dropped_by_reason"] = by_reason;
   json["features_per_frame"] = report.features_per_frame;
   json["frame_pairs"] = report.frame_pairs;
   json["loop_pairs"] = report.loop_pairs;
@@ -254,6 +274,7 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
   json["imu_only_solve_time_s"] = report.imu_only_solve_time_s;
   json["vision_features_s"] = report.vision_features_s;
   json["vision_matching_s"] = report.vision_matching_s;
+  json["consistency_check_s"] = report.consistency_check_s;
   json["solve_time_s"] = report.solve_time_s;
   return json;
 }
@@ -350,6 +371,45 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     return skip(reason.str());
   }
 
+  // Frames whose content contradicts the gyro leave before the time offset and the rig are
+  // estimated (vision/frame_consistency.h).
+  std::vector<bool> inconsistent(frames.size(), false);
+  if (vio.check_consistency) {
+    const double offset_s = PairsTimeOffset(imu_only.trajectory, tracks, predicted.timestamp_s,
+                                            prior_segment, vio.rig.time_offset_sigma_s);
+    FrameConsistencyReport consistency;
+    if (!CheckFrameConsistency(frames, predicted.timestamp_s, prior_segment, tracks,
+                               imu_only.trajectory, offset_s, model.PixelAngleRad(),
+                               vio.consistency, &consistency, error)) {
+      return false;
+    }
+    report->consistency_check_s = consistency.check_time_s;
+    for (const InconsistentFrame& frame : consistency.inconsistent) {
+      inconsistent[frame.frame] = true;
+      const std::string reason = frame.repeats >= 0
+                                     ? "repeats frame " + std::to_string(inside[frame.repeats])
+                                     : frame.reason;
+      // A repeat the front end found no pair for is listed once, as the repeat it is.
+      auto listed = std::find_if(
+          report->frames_dropped.begin(), report->frames_dropped.end(),
+          [&](const std::pair<int, std::string>& d) { return d.first == inside[frame.frame]; });
+      if (listed != report->frames_dropped.end()) {
+        listed->second = reason;
+      } else {
+        report->frames_dropped.push_back({inside[frame.frame], reason});
+      }
+    }
+    RemoveFrames(consistency.inconsistent, &tracks);
+    report->frame_pairs = tracks.frame_pairs;
+    report->loop_pairs = tracks.loop_pairs;
+    if (tracks.frame_pairs < vio.min_frame_pairs) {
+      std::ostringstream reason;
+      reason << tracks.frame_pairs << " verified frame pairs between frames consistent with the "
+             << "gyro (at least " << vio.min_frame_pairs << " needed)";
+      return skip(reason.str());
+    }
+  }
+
   const CameraTracks camera_tracks =
       SelectTracks(tracks, vio.observations_per_frame, predicted.timestamp_s,
                    vio.feature_sigma_px * model.PixelAngleRad());
@@ -396,7 +456,18 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     return skip(reason.str());
   }
 
-  // Frame indices back to the camera recording's.
+  // Frames that contradict the gyro are not the camera's view at their timestamps: not in the
+  // camera trajectory either. Frame indices back to the camera recording's.
+  Trajectory kept;
+  std::vector<int> kept_frames;
+  for (size_t k = 0; k < solution.frames_used.size(); ++k) {
+    if (inconsistent[solution.frames_used[k]]) continue;
+    kept_frames.push_back(solution.frames_used[k]);
+    kept.timestamp_s.push_back(solution.camera_trajectory.timestamp_s[k]);
+    kept.q_world_body.push_back(solution.camera_trajectory.q_world_body[k]);
+  }
+  solution.frames_used = std::move(kept_frames);
+  solution.camera_trajectory = std::move(kept);
   for (int& j : solution.frames_used) j = inside[j];
   for (int& j : solution.frames_outside_imu) {
     j = inside[j];

@@ -22,6 +22,7 @@
 #include "estimator/camera_tracks.h"
 #include "estimator/estimator.h"
 #include "stitch/camera_model.h"
+#include "vision/frame_consistency.h"
 #include "vision/front_end_options.h"
 
 namespace orientrack::vision {
@@ -50,6 +51,11 @@ struct VisualInertialOptions {
   // several degrees off (tens inside a gyro dropout), so that most bearings start in the robust
   // loss's tail. Default true.
   bool initialise_from_pairs = true;
+  // Frames whose content contradicts the gyro (repeated, mis-stamped, from another view) are
+  // dropped before the time offset and the rig are estimated, and left out of the camera
+  // trajectory (vision/frame_consistency.h). Default true.
+  bool check_consistency = true;
+  FrameConsistencyOptions consistency;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 
@@ -75,12 +81,15 @@ struct VisualInertialReport {
   double imu_only_solve_time_s = 0.0;
   double vision_features_s = 0.0;
   double vision_matching_s = 0.0;
+  double consistency_check_s = 0.0;  // CheckFrameConsistency
   double solve_time_s = 0.0;  // the joint solve, rotation averaging included
 };
 
-// The summary keys of the issue: camera_body_rotation_deg, camera_time_offset_s, frames_used,
-// frames_dropped, features_per_frame, frame_pairs, loop_pairs, inlier_ratio,
-// reprojection_rms_px, vision_used, vision_skipped_reason and the stage times.
+// The summary keys: vision_used, vision_skipped_reason, camera_body_rotation_deg,
+// camera_time_offset_s, camera_time_offset_search_s, frames, frames_used, frames_dropped
+// ([{frame, reason}, ...]), frames_dropped_by_reason ({reason: count}, "repeats frame N" under
+// "repeats frame"), features_per_frame, frame_pairs, loop_pairs, inlier_ratio, tracks,
+// observations_used, observations_rejected, reprojection_rms_px and the stage times.
 nlohmann::ordered_json ToJson(const VisualInertialReport& report);
 
 // A vision-aided solve's summary.json (solve_trajectory --cam --summary, the Python package's

@@ -12,7 +12,7 @@ from conftest import angle_between_rad, run_tool
 # Keys of summary.json that are wall times, not results.
 TIMING_KEYS = {"solve_time_s", "us_per_sample", "iteration_time_s", "uncertainty_time_s",
                "imu_only_solve_time_s", "vision_features_s", "vision_matching_s",
-               "vision_solve_time_s"}
+               "vision_solve_time_s", "consistency_check_s"}
 
 
 def cli_solve(tmp_path, imu_path, *flags):

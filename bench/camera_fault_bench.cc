@@ -1,0 +1,347 @@
+// Camera faults benchmark: frames rendered from a world photograph along each VICON recording
+// with a rig (camera turned against the body, clock offset, motion blur, noise), then faults
+// of the kinds camera drivers produce, the timestamps left as they were:
+//   misstamped  a burst of frames carrying the images of the frames --burst_shift_s later;
+//   frozen      a run of frames repeating the frame before them;
+//   both        the two together (the 15 faulty frames);
+//   wrong_view  a few frames seen with the camera turned --wrong_view_deg away;
+//   dropped     a run of frames missing (a gap; nothing to flag);
+//   clean       no fault (nothing may be flagged).
+// Each case runs vision::SolveVisualInertial with default options, and "both" once more with
+// the consistency check off (what the check buys). Per case: frames made faulty, frames flagged
+// (dropped by the check as "inconsistent with the gyro" or "repeats frame N"), its true
+// positives, precision and recall, and the faulty frames caught (dropped for any reason: the
+// front end already finds no verified pair for most mis-stamped frames); the camera error of the other frames (RMS after one constant world rotation, against
+// the rendered truth) and the clean run's on the same frames; the time offset against the clean
+// run's; the vision solve time (features, matching, check, joint solve) and the check's share.
+//
+//   camera_fault_bench [--recordings=1,2,3] [--photos=indoor_kiara_2k.jpg] [--cache_dir=DIR]
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+
+#include "bench/vision_cases.h"
+#include "core/camera_frames.h"
+#include "core/quaternion.h"
+#include "core/units.h"
+#include "estimator/estimator.h"
+#include "io/load.h"
+#include "stitch/camera_frames.h"
+#include "stitch/simulator.h"
+#include "tools/cli.h"
+#include "tools/tool_flags.h"
+#include "vision/visual_inertial.h"
+
+DEFINE_string(data_dir, ORIENTRACK_SHARED_DATA_DIR, "shared data folder");
+DEFINE_string(photos, "indoor_kiara_2k.jpg", "comma-separated photographs in panorama/");
+DEFINE_string(recordings, "1,2,3", "comma-separated ECE recordings (1-9)");
+DEFINE_string(camera_rotation_deg, "1.2,-2.0,1.5",
+              "rendered R_body_camera as a rotation vector rx,ry,rz [deg]");
+DEFINE_double(time_offset_s, -0.020, "rendered camera clock minus VICON clock [s]");
+DEFINE_double(exposure_s, 0.008, "rendered exposure (motion blur) [s]");
+DEFINE_double(noise_std, 1.5, "rendered pixel noise [8-bit levels]");
+DEFINE_double(rate_hz, 10.0, "camera frame rate [Hz]");
+DEFINE_int32(burst_frames, 10, "mis-stamped frames in the burst");
+DEFINE_double(burst_shift_s, 2.0, "the burst carries the images of the frames this much later [s]");
+DEFINE_int32(frozen_frames, 5, "frames repeating the frame before them");
+DEFINE_int32(wrong_view_frames, 3, "frames seen from a wrong orientation");
+DEFINE_double(wrong_view_deg, 3.0, "how far those frames' view is turned [deg]");
+DEFINE_int32(dropped_frames, 10, "frames missing in the gap case");
+DEFINE_int32(num_threads, 0, "threads for rendering and the front end (0 = all)");
+DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames between runs");
+
+namespace orientrack {
+namespace {
+
+constexpr char kTool[] = "camera_fault_bench";
+
+// Frame `from` of `source` copied into frame `to` of `*target`.
+void CopyFrame(const CameraRecording& source, int64_t from, int64_t to, CameraRecording* target) {
+  const int rows = static_cast<int>(source.frames.shape[0]);
+  const int cols = static_cast<int>(source.frames.shape[1]);
+  std::vector<uint8_t> buffer(static_cast<size_t>(rows) * cols * 3);
+  ExtractFrames(source.frames, from, {buffer.data()}, 0, rows);
+  StoreFrames({buffer.data()}, to, 0, rows, &target->frames);
+}
+
+// The recording without frames [first, first + count).
+CameraRecording WithoutFrames(const CameraRecording& camera, int64_t first, int64_t count) {
+  const int rows = static_cast<int>(camera.frames.shape[0]);
+  const int cols = static_cast<int>(camera.frames.shape[1]);
+  CameraRecording out = MakeCameraRecording(rows, cols, camera.NumFrames() - count);
+  out.source = camera.source;
+  for (int64_t k = 0, n = 0; k < camera.NumFrames(); ++k) {
+    if (k >= first && k < first + count) continue;
+    CopyFrame(camera, k, n, &out);
+    out.timestamp_s[n++] = camera.timestamp_s[k];
+  }
+  return out;
+}
+
+struct Case {
+  std::string name;
+  CameraRecording camera;
+  std::set<int> faulty;  // frame indices of `camera`
+  bool check = true;
+};
+
+struct Outcome {
+  std::string name;
+  int frames = 0, faulty = 0, flagged = 0, true_positives = 0;
+  int caught = 0;  // faulty frames dropped for any reason (most mis-stamped: no verified pair)
+  double other_error_deg = NAN, clean_other_error_deg = NAN;
+  double time_offset_ms = NAN, offset_vs_clean_ms = NAN;
+  double vision_s = NAN, check_ms = NAN;
+  bool vision_used = false;
+};
+
+bool IsFaultReason(const std::string& reason) {
+  return reason == "inconsistent with the gyro" || reason.rfind("repeats frame ", 0) == 0;
+}
+
+// Camera error over the frames of `camera_trajectory` whose file timestamps are in `keep_s`.
+double ErrorOn(const Trajectory& camera_trajectory, const Trajectory& truth,
+               const std::set<double>& keep_s) {
+  Trajectory estimate, reference;
+  for (size_t k = 0; k < camera_trajectory.size(); ++k) {
+    if (keep_s.count(camera_trajectory.timestamp_s[k]) == 0) continue;
+    estimate.timestamp_s.push_back(camera_trajectory.timestamp_s[k]);
+    estimate.q_world_body.push_back(camera_trajectory.q_world_body[k]);
+  }
+  for (size_t k = 0; k < truth.size(); ++k) {
+    if (keep_s.count(truth.timestamp_s[k]) == 0) continue;
+    reference.timestamp_s.push_back(truth.timestamp_s[k]);
+    reference.q_world_body.push_back(truth.q_world_body[k]);
+  }
+  // Estimate rows are at the same timestamps as the truth's: the scores match row by row.
+  QuaternionVector est, tru;
+  for (size_t k = 0, j = 0; k < reference.size(); ++k) {
+    while (j < estimate.size() && estimate.timestamp_s[j] < reference.timestamp_s[k]) ++j;
+    if (j == estimate.size() || estimate.timestamp_s[j] != reference.timestamp_s[k]) continue;
+    est.push_back(estimate.q_world_body[j]);
+    tru.push_back(reference.q_world_body[k]);
+  }
+  return bench::ScoreAligned(est, tru).aligned_rms_deg;
+}
+
+bool RunRecording(const cv::Mat& world, const std::string& photo, const std::string& recording,
+                  const stitch::RenderOptions& render, std::vector<Outcome>* outcomes,
+                  std::string* error) {
+  const std::string ece = FLAGS_data_dir + "/ece276a/";
+  Trajectory vicon;
+  ImuRecording imu;
+  CalibrationReport calibration;
+  if (!LoadTrajectory(ece + "viconRot" + recording + ".p", &vicon, error) ||
+      !LoadImu(ece + "imuRaw" + recording + ".p", "ece276a", StaticDetectorOptions(), &imu,
+               &calibration, error)) {
+    return false;
+  }
+  CameraRecording rendered;
+  double render_s = 0.0;
+  if (!bench::RenderOrLoad(world, photo, recording, vicon, render, FLAGS_cache_dir, &rendered,
+                           &render_s, error)) {
+    return false;
+  }
+  const CameraRecording clean =
+      bench::TrustedFrames(rendered, bench::TrustedTruthSpans(vicon), render);
+  const int64_t n = clean.NumFrames();
+  const int64_t shift = std::llround(FLAGS_burst_shift_s * render.rate_hz);
+  if (n < shift + 4 * (FLAGS_burst_frames + FLAGS_frozen_frames + FLAGS_dropped_frames)) {
+    *error = "only " + std::to_string(n) + " frames";
+    return false;
+  }
+  // Where the faults go: the burst at 30 % of the frames, the frozen run at 60 %, the wrong
+  // views at 80 %, the gap at 45 %.
+  const int64_t burst_at = n * 3 / 10, frozen_at = n * 6 / 10, wrong_at = n * 8 / 10,
+                gap_at = n * 45 / 100;
+
+  std::vector<Case> cases;
+  cases.push_back({"clean", clean, {}, true});
+  Case misstamped{"misstamped", clean, {}, true};
+  for (int64_t k = burst_at; k < burst_at + FLAGS_burst_frames; ++k) {
+    CopyFrame(clean, k + shift, k, &misstamped.camera);
+    misstamped.faulty.insert(static_cast<int>(k));
+  }
+  Case frozen{"frozen", clean, {}, true};
+  for (int64_t k = frozen_at; k < frozen_at + FLAGS_frozen_frames; ++k) {
+    CopyFrame(clean, frozen_at - 1, k, &frozen.camera);
+    frozen.faulty.insert(static_cast<int>(k));
+  }
+  Case both{"both", misstamped.camera, misstamped.faulty, true};
+  for (int64_t k = frozen_at; k < frozen_at + FLAGS_frozen_frames; ++k) {
+    CopyFrame(clean, frozen_at - 1, k, &both.camera);
+    both.faulty.insert(static_cast<int>(k));
+  }
+  Case unchecked = both;
+  unchecked.name = "both, check off";
+  unchecked.check = false;
+  // Wrong views: the same instants rendered with the rig turned by wrong_view_deg about a
+  // horizontal axis (a sub-trajectory around them, so that only those frames are rendered).
+  Case wrong{"wrong_view", clean, {}, true};
+  {
+    stitch::RenderOptions turned = render;
+    turned.camera_rotation_deg += Eigen::Vector3d(0.0, FLAGS_wrong_view_deg, 0.0);
+    const double first_s = clean.timestamp_s[wrong_at - 1] - render.time_offset_s;
+    const double last_s =
+        clean.timestamp_s[wrong_at + FLAGS_wrong_view_frames] - render.time_offset_s;
+    Trajectory window;
+    Eigen::Quaterniond q;
+    if (!vicon.Interpolate(first_s, &q)) {
+      *error = "wrong-view window outside VICON";
+      return false;
+    }
+    window.timestamp_s.push_back(first_s);
+    window.q_world_body.push_back(q);
+    for (size_t k = 0; k < vicon.size(); ++k) {
+      if (vicon.timestamp_s[k] <= first_s || vicon.timestamp_s[k] >= last_s) continue;
+      window.timestamp_s.push_back(vicon.timestamp_s[k]);
+      window.q_world_body.push_back(vicon.q_world_body[k]);
+    }
+    if (!vicon.Interpolate(last_s, &q)) {
+      *error = "wrong-view window outside VICON";
+      return false;
+    }
+    window.timestamp_s.push_back(last_s);
+    window.q_world_body.push_back(q);
+    CameraRecording views;
+    stitch::RenderReport report;
+    if (!stitch::RenderCameraFrames(world, window, turned, &views, &report, error)) return false;
+    for (int64_t v = 0; v < views.NumFrames(); ++v) {
+      for (int64_t k = wrong_at; k < wrong_at + FLAGS_wrong_view_frames; ++k) {
+        if (std::abs(views.timestamp_s[v] - clean.timestamp_s[k]) > 1e-6) continue;
+        CopyFrame(views, v, k, &wrong.camera);
+        wrong.faulty.insert(static_cast<int>(k));
+      }
+    }
+  }
+  Case dropped{"dropped", WithoutFrames(clean, gap_at, FLAGS_dropped_frames), {}, true};
+  cases.push_back(std::move(misstamped));
+  cases.push_back(std::move(frozen));
+  cases.push_back(std::move(both));
+  cases.push_back(std::move(unchecked));
+  cases.push_back(std::move(wrong));
+  cases.push_back(std::move(dropped));
+
+  const stitch::CameraModel model{stitch::CameraModelOptions()};
+  const EstimatorOptions options =
+      EstimatorOptions::ForSensor("ece276a", calibration.static_period.found);
+  Trajectory clean_trajectory;
+  double clean_offset_s = NAN;
+  for (const Case& c : cases) {
+    vision::VisualInertialOptions vio;
+    vio.front_end.num_threads = FLAGS_num_threads;
+    vio.check_consistency = c.check;
+    EstimatorResult joint;
+    CameraSolution solution;
+    vision::VisualInertialReport report;
+    if (!vision::SolveVisualInertial(imu, c.camera, model, options, vio, &joint, &solution,
+                                     &report, error)) {
+      return false;
+    }
+    Outcome out;
+    out.name = c.name;
+    out.vision_used = report.vision_used;
+    out.frames = static_cast<int>(c.camera.NumFrames());
+    out.faulty = static_cast<int>(c.faulty.size());
+    for (const auto& [frame, reason] : report.frames_dropped) {
+      const bool faulty = c.faulty.count(frame) > 0;
+      if (faulty) ++out.caught;
+      if (!IsFaultReason(reason)) continue;
+      ++out.flagged;
+      if (faulty) ++out.true_positives;
+    }
+    const Trajectory truth = bench::CameraTruth(vicon, c.camera.timestamp_s, render);
+    std::set<double> others;
+    for (int64_t k = 0; k < c.camera.NumFrames(); ++k) {
+      if (c.faulty.count(static_cast<int>(k)) == 0) others.insert(c.camera.timestamp_s[k]);
+    }
+    out.other_error_deg = ErrorOn(solution.camera_trajectory, truth, others);
+    if (c.name == "clean") {
+      clean_trajectory = solution.camera_trajectory;
+      clean_offset_s = solution.time_offset_s;
+    }
+    out.clean_other_error_deg = ErrorOn(clean_trajectory, truth, others);
+    out.time_offset_ms = 1e3 * solution.time_offset_s;
+    out.offset_vs_clean_ms = 1e3 * (solution.time_offset_s - clean_offset_s);
+    out.vision_s = report.vision_features_s + report.vision_matching_s +
+                   report.consistency_check_s + report.solve_time_s;
+    out.check_ms = 1e3 * report.consistency_check_s;
+    std::fprintf(stderr, "%s: %s recording %s %s: flagged %d (%d of %d faulty), others %.3f deg\n",
+                 kTool, photo.c_str(), recording.c_str(), c.name.c_str(), out.flagged,
+                 out.true_positives, out.faulty, out.other_error_deg);
+    outcomes->push_back(out);
+  }
+  return true;
+}
+
+int Run() {
+  stitch::RenderOptions render;
+  render.rate_hz = FLAGS_rate_hz;
+  render.noise_std = FLAGS_noise_std;
+  render.time_offset_s = FLAGS_time_offset_s;
+  render.exposure_s = FLAGS_exposure_s;
+  render.num_threads = FLAGS_num_threads;
+  if (!ParseVector3(FLAGS_camera_rotation_deg, &render.camera_rotation_deg)) {
+    return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
+                    "must be three finite numbers rx,ry,rz");
+  }
+  if (FLAGS_burst_frames < 1 || FLAGS_frozen_frames < 1 || FLAGS_wrong_view_frames < 1 ||
+      FLAGS_dropped_frames < 1 || !(FLAGS_burst_shift_s > 0)) {
+    return FailFlag(kTool, "burst_frames", std::to_string(FLAGS_burst_frames),
+                    "fault counts must be >= 1 and --burst_shift_s > 0");
+  }
+  std::string error;
+  if (!render.IsValid(&error)) return FailOptions(kTool, error);
+  std::printf("camera_fault_bench: rig R_body_camera (%.2f, %.2f, %.2f) deg, offset %+.1f ms, "
+              "exposure %.1f ms, noise %.2f levels, %.1f Hz; burst %d frames +%.1f s, frozen %d, "
+              "wrong view %d x %.1f deg, gap %d\n",
+              render.camera_rotation_deg.x(), render.camera_rotation_deg.y(),
+              render.camera_rotation_deg.z(), 1e3 * render.time_offset_s,
+              1e3 * render.exposure_s, render.noise_std, render.rate_hz, FLAGS_burst_frames,
+              FLAGS_burst_shift_s, FLAGS_frozen_frames, FLAGS_wrong_view_frames,
+              FLAGS_wrong_view_deg, FLAGS_dropped_frames);
+  for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
+    cv::Mat world;
+    if (!stitch::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
+      return Fail(kTool, error);
+    }
+    std::printf("\n## %s\n%-4s %-16s %6s %6s %7s %4s %6s %6s %6s %9s %9s %9s %9s %8s %8s %4s\n",
+                photo.c_str(), "rec", "case", "frames", "faulty", "flagged", "tp", "prec",
+                "recall", "caught", "others_deg", "clean_deg", "offset_ms", "d_off_ms", "vision_s",
+                "check_ms", "vis");
+    for (const std::string& recording : SplitCommaList(FLAGS_recordings)) {
+      std::vector<Outcome> outcomes;
+      if (!RunRecording(world, photo, recording, render, &outcomes, &error)) {
+        return Fail(kTool, photo + ", recording " + recording + ": " + error);
+      }
+      for (const Outcome& o : outcomes) {
+        const double precision = o.flagged > 0 ? double(o.true_positives) / o.flagged : NAN;
+        const double recall = o.faulty > 0 ? double(o.true_positives) / o.faulty : NAN;
+        std::printf("%-4s %-16s %6d %6d %7d %4d %6.2f %6.2f %6d %9.3f %9.3f %9.2f %9.2f %8.2f "
+                    "%8.2f %4s\n",
+                    recording.c_str(), o.name.c_str(), o.frames, o.faulty, o.flagged,
+                    o.true_positives, precision, recall, o.caught, o.other_error_deg,
+                    o.clean_other_error_deg, o.time_offset_ms, o.offset_vs_clean_ms, o.vision_s,
+                    o.check_ms, o.vision_used ? "yes" : "no");
+      }
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace orientrack
+
+int main(int argc, char** argv) {
+  orientrack::ParseToolFlags(
+      "camera_fault_bench",
+      "camera_fault_bench [--recordings=1,2,3] [--photos=...] [--cache_dir=DIR]", "/bench/",
+      &argc, &argv);
+  return orientrack::RunTool("camera_fault_bench", [] { return orientrack::Run(); });
+}

@@ -1,0 +1,110 @@
+// vision::CheckFrameConsistency: frames whose content does not match their timestamp, found
+// against the gyro before they enter the joint solve.
+//
+// A camera driver drops frames, repeats the last one when it stalls and stamps bursts of frames
+// with the wrong time. Such a frame still matches other frames, and in the joint solve its
+// bearings pull the trajectory (and the rig and the time offset) towards motion the IMU never
+// saw. The gyro tells them apart: over the span between two frames the IMU-only trajectory
+// predicts their relative rotation to a fraction of a degree. Two tests, both without ground
+// truth:
+//  - repeats: a frame equal to its predecessor (mean absolute difference of a pixel grid at
+//    most repeat_max_mean_abs_diff) while the gyro turned the camera by more than
+//    repeat_min_turn_px pixels between them: "repeats frame N";
+//  - rotations: for each verified pair (a, b) its measured rotation R_a_b against the rotation
+//    the body turned between the capture instants t - dt, seen through the rig R_body_camera
+//    (fitted to the pairs themselves, robustly, so that the rig's prior may be degrees off). The
+//    misfit's sigma grows with the turn (gyro scale errors), the body's rate at both ends (the
+//    time offset's uncertainty) and the span (residual gyro bias). A pair is inconsistent beyond
+//    max_sigmas. Frames are then removed one at a time, the one with the most inconsistent
+//    pairs first, while some frame has more inconsistent than consistent pairs among those left
+//    and stands out from the frames around it: a faulty frame's pairs are mostly inconsistent,
+//    and removing it clears its partners' counts, so that good frames next to a burst of
+//    faulty ones stay. "inconsistent with the gyro".
+// Pairs between frames of different prior segments (the IMU was blind between them) are not
+// tested.
+#ifndef ORIENTRACK_VISION_FRAME_CONSISTENCY_H_
+#define ORIENTRACK_VISION_FRAME_CONSISTENCY_H_
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "core/recordings.h"
+#include "vision/feature_tracks.h"
+
+namespace orientrack::vision {
+
+struct FrameConsistencyOptions {
+  // Repeats: a frame counts as its predecessor's repeat at a mean absolute difference of at
+  // most this over a grid of its pixels [8-bit levels], >= 0. Default 0.5 (a stalled driver
+  // repeats the bytes; two exposures differ by their noise).
+  double repeat_max_mean_abs_diff = 0.5;
+  // ... when the gyro turned the camera by more than this many pixel angles between their
+  // capture instants, > 0. Default 2.
+  double repeat_min_turn_px = 2.0;
+  // Rotation misfit sigma: floor [rad] + turn_fraction * the predicted turn + the body's rate
+  // at both ends times time_offset_sigma_s + bias_sigma_rad_s * the span. Each > 0 (the
+  // fraction and the bias >= 0). Defaults 2e-3 rad, 0.02, 3 ms, 3e-4 rad/s.
+  double floor_rad = 2e-3;
+  double turn_fraction = 0.02;
+  double time_offset_sigma_s = 3e-3;
+  double bias_sigma_rad_s = 3e-4;
+  // A pair is inconsistent when its misfit exceeds this many sigmas, > 0. Default 5.
+  double max_sigmas = 5.0;
+  // A frame with more inconsistent than consistent pairs is removed only while the median
+  // inconsistent fraction of the frames within neighbourhood_s of it is at most
+  // max_neighbourhood_fraction: a faulty frame stands out from its neighbours, while where the
+  // IMU itself is wrong (a gyro frozen near zero that no detector saw) all frames disagree with
+  // it alike. > 0 and in [0, 1]. Defaults 2.5 s, 0.25.
+  double neighbourhood_s = 2.5;
+  double max_neighbourhood_fraction = 0.25;
+  [[nodiscard]] bool IsValid(std::string* error) const;
+};
+
+struct InconsistentFrame {
+  int frame = 0;  // index into the frames checked
+  // "repeats frame N" (N: the index of the frame repeated, in the frames checked; the caller
+  // renumbers) or "inconsistent with the gyro".
+  std::string reason;
+  int repeats = -1;  // N for a repeat, else -1
+};
+
+// One tested pair: its misfit against the body's rotation and the misfit's sigma [rad].
+struct PairMisfit {
+  int frame_a = 0, frame_b = 0;
+  double misfit_rad = 0.0, sigma_rad = 0.0;
+};
+
+struct FrameConsistencyReport {
+  std::vector<InconsistentFrame> inconsistent;  // in frame order
+  int pairs_tested = 0;
+  int pairs_inconsistent = 0;
+  std::vector<PairMisfit> pairs;  // every tested pair
+  // R_body_camera fitted to the pairs (the test's own; the joint solve estimates the rig).
+  Eigen::Quaterniond q_body_camera = Eigen::Quaterniond::Identity();
+  double check_time_s = 0.0;
+};
+
+// frames: the frames the tracks were built on (CV_8UC3 or CV_8UC1, one size); their timestamps
+// on the camera clock; prior_segment one per frame (or empty: one segment); body: the IMU-only
+// trajectory; time_offset_s: camera clock minus the capture instant (the offset search's);
+// pixel_angle_rad: the camera's angle per pixel. False with *error only for invalid options or
+// mismatched sizes.
+[[nodiscard]] bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
+                                         const std::vector<double>& frame_timestamp_s,
+                                         const std::vector<int>& prior_segment,
+                                         const FeatureTracks& tracks, const Trajectory& body,
+                                         double time_offset_s, double pixel_angle_rad,
+                                         const FrameConsistencyOptions& options,
+                                         FrameConsistencyReport* report, std::string* error);
+
+// The tracks without the given frames: their observations, and the pairs they are in, removed
+// (tracks left with fewer than two observations are then skipped by the track selection). The
+// per-frame counts (features_per_frame) stay.
+void RemoveFrames(const std::vector<InconsistentFrame>& frames, FeatureTracks* tracks);
+
+}  // namespace orientrack::vision
+
+#endif  // ORIENTRACK_VISION_FRAME_CONSISTENCY_H_
