@@ -6,9 +6,9 @@
 //   both        the two together (the 15 faulty frames);
 //   wrong_view  a few frames seen with the camera turned --wrong_view_deg away;
 //   dropped     a run of frames missing (a gap; nothing to flag);
-//   clean       no fault (nothing may be flagged).
-// Each case runs vision::SolveVisualInertial with default options, and "both" once more with
-// the consistency check off (what the check buys). Per case: frames made faulty, frames flagged
+//   clean       no fault (nothing may be flagged), and once more with the check off.
+// Each case runs vision::SolveVisualInertial with default options; "clean" and "both" once more
+// with the consistency check off (what the check costs and what it buys). Per case: frames made faulty, frames flagged
 // (dropped by the check as "inconsistent with the gyro" or "repeats frame N"), its true
 // positives, precision and recall, and the faulty frames caught (dropped for any reason: the
 // front end already finds no verified pair for most mis-stamped frames); the camera error of the other frames (RMS after one constant world rotation, against
@@ -54,6 +54,7 @@ DEFINE_double(wrong_view_deg, 3.0, "how far those frames' view is turned [deg]")
 DEFINE_int32(dropped_frames, 10, "frames missing in the gap case");
 DEFINE_int32(num_threads, 0, "threads for rendering and the front end (0 = all)");
 DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames between runs");
+DEFINE_string(cases, "", "comma-separated cases to run (default: all)");
 
 namespace orientrack {
 namespace {
@@ -162,6 +163,7 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
 
   std::vector<Case> cases;
   cases.push_back({"clean", clean, {}, true});
+  cases.push_back({"clean_unchecked", clean, {}, false});
   Case misstamped{"misstamped", clean, {}, true};
   for (int64_t k = burst_at; k < burst_at + FLAGS_burst_frames; ++k) {
     CopyFrame(clean, k + shift, k, &misstamped.camera);
@@ -178,7 +180,7 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
     both.faulty.insert(static_cast<int>(k));
   }
   Case unchecked = both;
-  unchecked.name = "both, check off";
+  unchecked.name = "both_unchecked";
   unchecked.check = false;
   // Wrong views: the same instants rendered with the rig turned by wrong_view_deg about a
   // horizontal axis (a sub-trajectory around them, so that only those frames are rendered).
@@ -232,7 +234,12 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
       EstimatorOptions::ForSensor("ece276a", calibration.static_period.found);
   Trajectory clean_trajectory;
   double clean_offset_s = NAN;
+  const std::vector<std::string> wanted = SplitCommaList(FLAGS_cases);
   for (const Case& c : cases) {
+    if (!wanted.empty() && c.name != "clean" &&
+        std::find(wanted.begin(), wanted.end(), c.name) == wanted.end()) {
+      continue;
+    }
     vision::VisualInertialOptions vio;
     vio.front_end.num_threads = FLAGS_num_threads;
     vio.check_consistency = c.check;
@@ -248,12 +255,21 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
     out.vision_used = report.vision_used;
     out.frames = static_cast<int>(c.camera.NumFrames());
     out.faulty = static_cast<int>(c.faulty.size());
+    std::string false_flags;
     for (const auto& [frame, reason] : report.frames_dropped) {
       const bool faulty = c.faulty.count(frame) > 0;
       if (faulty) ++out.caught;
       if (!IsFaultReason(reason)) continue;
       ++out.flagged;
-      if (faulty) ++out.true_positives;
+      if (faulty) {
+        ++out.true_positives;
+      } else {
+        false_flags += " " + std::to_string(frame);
+      }
+    }
+    if (!false_flags.empty()) {
+      std::fprintf(stderr, "%s: recording %s %s: frames flagged but not faulty:%s\n", kTool,
+                   recording.c_str(), c.name.c_str(), false_flags.c_str());
     }
     const Trajectory truth = bench::CameraTruth(vicon, c.camera.timestamp_s, render);
     std::set<double> others;

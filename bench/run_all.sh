@@ -14,6 +14,9 @@ echo "== stitcher: PSNR against the world photograph and Mpx/s"
 echo
 echo "== vision-aided orientation (issue 9): IMU-only vs camera + IMU, rig 2.7 deg, +35 ms, 8 ms blur"
 "$bin/vision_bench" --recordings=1,2,3
+echo
+echo "== camera faults: mis-stamped, frozen and wrong-view frames found against the gyro"
+"$bin/camera_fault_bench" --recordings=1,2,3
 if [[ -f "$bin/../python/orientrack/__init__.py" ]]; then
   echo
   echo "== Python binding: overhead of orientrack.solve() over the library call and the CLI"

@@ -4,7 +4,9 @@
 #ifndef ORIENTRACK_CORE_OPTION_ERROR_H_
 #define ORIENTRACK_CORE_OPTION_ERROR_H_
 
+#include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
@@ -28,6 +30,30 @@ inline bool FailOption(std::string_view type, std::string_view field, double val
                        std::string_view rule, std::string* error) {
   if (error != nullptr) *error = OptionError(type, field, value, rule);
   return false;
+}
+
+// One number an IsValid() checks: finite, and > 0 (positive) or >= 0.
+struct RangeCheck {
+  const char* field;
+  double value;
+  bool positive;
+};
+
+// The first check that fails, as FailOption(type, field, value, "must be finite" / "must be > 0"
+// / "must be >= 0"); true when all pass.
+[[nodiscard]] inline bool CheckRanges(std::string_view type,
+                                      std::initializer_list<RangeCheck> checks,
+                                      std::string* error) {
+  for (const RangeCheck& check : checks) {
+    if (!std::isfinite(check.value)) {
+      return FailOption(type, check.field, check.value, "must be finite", error);
+    }
+    if (check.positive ? !(check.value > 0) : !(check.value >= 0)) {
+      return FailOption(type, check.field, check.value,
+                        check.positive ? "must be > 0" : "must be >= 0", error);
+    }
+  }
+  return true;
 }
 
 }  // namespace orientrack

@@ -136,54 +136,46 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
 }
 
 bool ModelOptions::IsValid(std::string* error) const {
-  const struct {
-    const char* field;
-    double value;
-    bool positive;  // > 0, else >= 0
-  } checks[] = {
-      {"node_spacing_s", node_spacing_s, false},
-      {"gyro_noise_rad_s_sqrt_hz", gyro_noise_rad_s_sqrt_hz, true},
-      {"accel_noise_rad_sqrt_s", accel_noise_rad_sqrt_s, true},
-      {"accel_magnitude_tolerance_g", accel_magnitude_tolerance_g, true},
-      {"accel_noise_m_s2_sqrt_hz", accel_noise_m_s2_sqrt_hz, true},
-      {"velocity_sigma_m_s", velocity_sigma_m_s, true},
-      {"velocity_correlation_s", velocity_correlation_s, true},
-      {"rest_velocity_sigma_m_s", rest_velocity_sigma_m_s, true},
-      {"bias_knot_spacing_s", bias_knot_spacing_s, false},
-      {"bias_prior_sigma_rad_s", bias_prior_sigma_rad_s, true},
-      {"no_rest_bias_prior_sigma_rad_s", no_rest_bias_prior_sigma_rad_s, true},
-      {"gyro_scale_prior_sigma", gyro_scale_prior_sigma, false},
-      {"gyro_misalignment_prior_sigma_rad", gyro_misalignment_prior_sigma_rad, false},
-      {"gyro_rotation_prior_sigma_rad", gyro_rotation_prior_sigma_rad, false},
-      {"accel_bias_prior_sigma_g", accel_bias_prior_sigma_g, false},
-      {"accel_scale_prior_sigma", accel_scale_prior_sigma, false},
-      {"bias_random_walk_rad_s_sqrt_s", bias_random_walk_rad_s_sqrt_s, true},
-      {"rest_min_duration_s", rest_min_duration_s, true},
-      {"rest_max_gyro_rad_s", rest_max_gyro_rad_s, true},
-      {"rest_max_accel_g", rest_max_accel_g, true},
-      {"rest_bias_sigma_rad_s", rest_bias_sigma_rad_s, true},
-      {"max_gap_s", max_gap_s, true},
-      {"gyro_dropout_min_s", gyro_dropout_min_s, true},
-      {"gyro_dropout_tolerance_rad_s", gyro_dropout_tolerance_rad_s, false},
-      {"gyro_dropout_min_rate_rad_s", gyro_dropout_min_rate_rad_s, false},
-      {"gyro_dropout_accel_g", gyro_dropout_accel_g, false},
-      {"gyro_dropout_mismatch_rad", gyro_dropout_mismatch_rad, true},
-      {"gap_rate_sigma_rad_s", gap_rate_sigma_rad_s, true},
-      {"gyro_error_check_chi2", gyro_error_check_chi2, false},
-      {"tilt_sigma_scale", tilt_sigma_scale, true},
-      {"heading_sigma_scale", heading_sigma_scale, true},
-  };
-  for (const auto& check : checks) {
-    if (!std::isfinite(check.value))
-      return FailModel(check.field, check.value, "must be finite", error);
-    if (check.positive && !(check.value > 0)) {
-      return FailModel(check.field, check.value, "must be > 0", error);
-    }
-    if (!check.positive && !(check.value >= 0)) {
-      return FailModel(check.field, check.value, "must be >= 0", error);
-    }
+  if (!CheckRanges(
+          "ModelOptions",
+          {
+              {"node_spacing_s", node_spacing_s, false},
+              {"gyro_noise_rad_s_sqrt_hz", gyro_noise_rad_s_sqrt_hz, true},
+              {"accel_noise_rad_sqrt_s", accel_noise_rad_sqrt_s, true},
+              {"accel_magnitude_tolerance_g", accel_magnitude_tolerance_g, true},
+              {"accel_noise_m_s2_sqrt_hz", accel_noise_m_s2_sqrt_hz, true},
+              {"velocity_sigma_m_s", velocity_sigma_m_s, true},
+              {"velocity_correlation_s", velocity_correlation_s, true},
+              {"rest_velocity_sigma_m_s", rest_velocity_sigma_m_s, true},
+              {"bias_knot_spacing_s", bias_knot_spacing_s, false},
+              {"bias_prior_sigma_rad_s", bias_prior_sigma_rad_s, true},
+              {"no_rest_bias_prior_sigma_rad_s", no_rest_bias_prior_sigma_rad_s, true},
+              {"gyro_scale_prior_sigma", gyro_scale_prior_sigma, false},
+              {"gyro_misalignment_prior_sigma_rad", gyro_misalignment_prior_sigma_rad, false},
+              {"gyro_rotation_prior_sigma_rad", gyro_rotation_prior_sigma_rad, false},
+              {"accel_bias_prior_sigma_g", accel_bias_prior_sigma_g, false},
+              {"accel_scale_prior_sigma", accel_scale_prior_sigma, false},
+              {"bias_random_walk_rad_s_sqrt_s", bias_random_walk_rad_s_sqrt_s, true},
+              {"rest_min_duration_s", rest_min_duration_s, true},
+              {"rest_max_gyro_rad_s", rest_max_gyro_rad_s, true},
+              {"rest_max_accel_g", rest_max_accel_g, true},
+              {"rest_bias_sigma_rad_s", rest_bias_sigma_rad_s, true},
+              {"max_gap_s", max_gap_s, true},
+              {"gyro_dropout_min_s", gyro_dropout_min_s, true},
+              {"gyro_dropout_tolerance_rad_s", gyro_dropout_tolerance_rad_s, false},
+              {"gyro_dropout_min_rate_rad_s", gyro_dropout_min_rate_rad_s, false},
+              {"gyro_dropout_accel_g", gyro_dropout_accel_g, false},
+              {"gyro_dropout_mismatch_rad", gyro_dropout_mismatch_rad, true},
+              {"gap_rate_sigma_rad_s", gap_rate_sigma_rad_s, true},
+              {"gyro_error_check_chi2", gyro_error_check_chi2, false},
+              {"tilt_sigma_scale", tilt_sigma_scale, true},
+              {"heading_sigma_scale", heading_sigma_scale, true},
+          },
+          error)) {
+    return false;
   }
-  if (node_spacing_s > 10.0) return FailModel("node_spacing_s", node_spacing_s, "must be <= 10", error);
+  if (node_spacing_s > 10.0)
+    return FailModel("node_spacing_s", node_spacing_s, "must be <= 10", error);
   // The per-entry sensor error priors: empty or the block's size, finite, sigmas >= 0.
   const struct {
     const char* field;
@@ -216,22 +208,13 @@ bool ModelOptions::IsValid(std::string* error) const {
 }
 
 bool SolverControls::IsValid(std::string* error) const {
-  const struct {
-    const char* field;
-    double value;
-    bool positive;  // > 0, else >= 0
-  } checks[] = {
-      {"initial_trust_region_radius", initial_trust_region_radius, true},
-      {"orientation_tolerance_rad", orientation_tolerance_rad, false},
-      {"function_tolerance", function_tolerance, true},
-      {"pgd_step", pgd_step, true},
-  };
-  for (const auto& check : checks) {
-    if (!std::isfinite(check.value)) return FailSolver(check.field, check.value, "must be finite", error);
-    if (check.positive ? !(check.value > 0) : !(check.value >= 0)) {
-      return FailSolver(check.field, check.value, check.positive ? "must be > 0" : "must be >= 0",
-                        error);
-    }
+  if (!CheckRanges("SolverControls",
+                   {{"initial_trust_region_radius", initial_trust_region_radius, true},
+                    {"orientation_tolerance_rad", orientation_tolerance_rad, false},
+                    {"function_tolerance", function_tolerance, true},
+                    {"pgd_step", pgd_step, true}},
+                   error)) {
+    return false;
   }
   if (max_num_iterations < 1 || max_num_iterations > 100000) {
     return FailSolver("max_num_iterations", max_num_iterations, "must be in [1, 100000]", error);

@@ -1,5 +1,6 @@
 #include "vision/frame_consistency.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -114,6 +115,48 @@ TEST(CheckFrameConsistency, CleanFramesPassAndFaultyOnesAreNamed) {
                                     scene.body, 0.0, kPixelAngleRad, FrameConsistencyOptions(),
                                     &report, &error));
   EXPECT_LT(report.pairs_tested, static_cast<int>(scene.tracks.pairs.size()));
+}
+
+// A burst whose frames agree with the gyro among themselves (the motion they show resembles the
+// motion at their stamps) but with no frame around them: an island, when the view jumps at both
+// of its ends (no pair joins them to the frames next to them). Where the end pairs exist (the
+// view moves on smoothly: the IMU is what is wrong there), nothing is dropped.
+TEST(CheckFrameConsistency, AnIslandOfFramesIsDroppedWhenTheViewJumpsAtItsEnds) {
+  Scene scene = MakeScene();
+  AddPairs(scene.frame_timestamp_s, &scene);
+  auto in_burst = [](int k) { return k >= 40 && k <= 49; };
+  for (VerifiedPair& pair : scene.tracks.pairs) {
+    if (in_burst(pair.frame_a) == in_burst(pair.frame_b)) continue;
+    // Across the burst's ends: the rotation to a view 2 s away.
+    const int inside = in_burst(pair.frame_a) ? pair.frame_a : pair.frame_b;
+    std::vector<double> view_s = {scene.frame_timestamp_s[pair.frame_a],
+                                  scene.frame_timestamp_s[pair.frame_b]};
+    view_s[inside == pair.frame_a ? 0 : 1] += 2.0;
+    pair.R_a_b = (BodyAt(scene.body, view_s[0]).conjugate() * BodyAt(scene.body, view_s[1]))
+                     .toRotationMatrix();
+  }
+  FrameConsistencyReport report;
+  std::string error;
+  ASSERT_TRUE(CheckFrameConsistency(scene.frames, scene.frame_timestamp_s, {}, scene.tracks,
+                                    scene.body, 0.0, kPixelAngleRad, FrameConsistencyOptions(),
+                                    &report, &error));
+  EXPECT_TRUE(report.inconsistent.empty());  // joined at both ends: kept
+
+  FeatureTracks jumped = scene.tracks;
+  jumped.pairs.erase(std::remove_if(jumped.pairs.begin(), jumped.pairs.end(),
+                                    [](const VerifiedPair& p) {
+                                      return (p.frame_a == 39 && p.frame_b == 40) ||
+                                             (p.frame_a == 49 && p.frame_b == 50);
+                                    }),
+                     jumped.pairs.end());
+  ASSERT_TRUE(CheckFrameConsistency(scene.frames, scene.frame_timestamp_s, {}, jumped,
+                                    scene.body, 0.0, kPixelAngleRad, FrameConsistencyOptions(),
+                                    &report, &error));
+  ASSERT_EQ(report.inconsistent.size(), 10u);
+  for (int k = 0; k < 10; ++k) {
+    EXPECT_EQ(report.inconsistent[k].frame, 40 + k);
+    EXPECT_EQ(report.inconsistent[k].reason, "inconsistent with the gyro");
+  }
 }
 
 TEST(CheckFrameConsistency, AFrameAtRestIsNoRepeat) {

@@ -1,14 +1,13 @@
 #include "vision/frame_consistency.h"
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <set>
-#include <sstream>
-
-#include <Eigen/SVD>
 #include <opencv2/core.hpp>
+#include <set>
 
+#include "core/option_error.h"
 #include "core/quaternion.h"
 
 namespace orientrack::vision {
@@ -50,35 +49,26 @@ double RateAt(const Trajectory& body, double t_s) {
 }  // namespace
 
 bool FrameConsistencyOptions::IsValid(std::string* error) const {
-  auto fail = [error](const char* field, double value, const char* rule) {
-    std::ostringstream message;
-    message << "FrameConsistencyOptions::" << field << " = " << value << ": " << rule;
-    *error = message.str();
+  constexpr char kType[] = "FrameConsistencyOptions";
+  if (!CheckRanges(kType,
+                   {{"repeat_max_mean_abs_diff", repeat_max_mean_abs_diff, false},
+                    {"repeat_min_turn_px", repeat_min_turn_px, true},
+                    {"floor_rad", floor_rad, true},
+                    {"turn_fraction", turn_fraction, false},
+                    {"time_offset_sigma_s", time_offset_sigma_s, false},
+                    {"bias_sigma_rad_s", bias_sigma_rad_s, false},
+                    {"max_span_s", max_span_s, true},
+                    {"max_sigmas", max_sigmas, true},
+                    {"max_bridging_fraction", max_bridging_fraction, false}},
+                   error)) {
     return false;
-  };
-  const struct {
-    const char* field;
-    double value;
-    bool positive;
-  } checks[] = {
-      {"repeat_max_mean_abs_diff", repeat_max_mean_abs_diff, false},
-      {"repeat_min_turn_px", repeat_min_turn_px, true},
-      {"floor_rad", floor_rad, true},
-      {"turn_fraction", turn_fraction, false},
-      {"time_offset_sigma_s", time_offset_sigma_s, false},
-      {"bias_sigma_rad_s", bias_sigma_rad_s, false},
-      {"max_sigmas", max_sigmas, true},
-      {"neighbourhood_s", neighbourhood_s, true},
-      {"max_neighbourhood_fraction", max_neighbourhood_fraction, false},
-  };
-  for (const auto& check : checks) {
-    if (!std::isfinite(check.value)) return fail(check.field, check.value, "must be finite");
-    if (check.positive ? !(check.value > 0) : !(check.value >= 0)) {
-      return fail(check.field, check.value, check.positive ? "must be > 0" : "must be >= 0");
-    }
   }
-  if (max_neighbourhood_fraction > 1.0) {
-    return fail("max_neighbourhood_fraction", max_neighbourhood_fraction, "must be in [0, 1]");
+  if (max_island_frames < 2) {
+    return FailOption(kType, "max_island_frames", max_island_frames, "must be >= 2", error);
+  }
+  if (max_bridging_fraction > 1.0) {
+    return FailOption(kType, "max_bridging_fraction", max_bridging_fraction, "must be in [0, 1]",
+                      error);
   }
   return true;
 }
@@ -87,8 +77,8 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
                            const std::vector<double>& frame_timestamp_s,
                            const std::vector<int>& prior_segment, const FeatureTracks& tracks,
                            const Trajectory& body, double time_offset_s, double pixel_angle_rad,
-                           const FrameConsistencyOptions& options,
-                           FrameConsistencyReport* report, std::string* error) {
+                           const FrameConsistencyOptions& options, FrameConsistencyReport* report,
+                           std::string* error) {
   const auto start = std::chrono::steady_clock::now();
   *report = FrameConsistencyReport();
   if (!options.IsValid(error)) return false;
@@ -111,7 +101,8 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
     if (frames[k].size() != frames[k - 1].size() || frames[k].type() != frames[k - 1].type()) {
       continue;
     }
-    const double turn_rad = AngleBetween(capture(static_cast<int>(k - 1)), capture(static_cast<int>(k)));
+    const double turn_rad =
+        AngleBetween(capture(static_cast<int>(k - 1)), capture(static_cast<int>(k)));
     if (turn_rad <= options.repeat_min_turn_px * pixel_angle_rad) continue;
     if (MeanAbsDiff(frames[k], frames[k - 1]) > options.repeat_max_mean_abs_diff) continue;
     repeats[k] = repeats[k - 1] >= 0 ? repeats[k - 1] : static_cast<int>(k - 1);
@@ -135,8 +126,13 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
     if (segment(a) != segment(b) || repeats[a] >= 0 || repeats[b] >= 0) continue;
     const double t_a = frame_timestamp_s[a] - time_offset_s;
     const double t_b = frame_timestamp_s[b] - time_offset_s;
-    Tested t{a, b, Log<double>(capture(a).conjugate() * capture(b)),
-             Log<double>(Eigen::Quaterniond(pair.R_a_b).normalized()), 0.0, true};
+    if (std::abs(t_b - t_a) > options.max_span_s) continue;
+    Tested t{a,
+             b,
+             Log<double>(capture(a).conjugate() * capture(b)),
+             Log<double>(Eigen::Quaterniond(pair.R_a_b).normalized()),
+             0.0,
+             true};
     t.sigma_rad = options.floor_rad + options.turn_fraction * t.v_body.norm() +
                   options.time_offset_sigma_s * (RateAt(body, t_a) + RateAt(body, t_b)) +
                   options.bias_sigma_rad_s * std::abs(t_b - t_a);
@@ -179,25 +175,44 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
     (t.consistent ? good : bad)[t.b]++;
   }
   std::set<int> inconsistent;
-  // The inconsistent fraction of the frames around k (within neighbourhood_s on the camera
-  // clock, k itself and removed frames left out), their median: where the IMU itself is wrong
-  // (an undetected gyro dropout) every frame disagrees with it, and none stands out.
-  auto neighbourhood_fraction = [&](size_t k) {
-    std::vector<double> fractions;
-    for (size_t j = 0; j < n; ++j) {
-      if (j == k || removed[j] || bad[j] + good[j] == 0) continue;
-      if (std::abs(frame_timestamp_s[j] - frame_timestamp_s[k]) > options.neighbourhood_s) continue;
-      fractions.push_back(static_cast<double>(bad[j]) / (bad[j] + good[j]));
+  // A frame looks faulty while it has more inconsistent than consistent pairs left. Whether it
+  // stands out, or the IMU is what is wrong there (an undetected gyro freeze: a run of frames
+  // that all disagree with it alike):
+  //  - the pairs that bridge it (a < k < b) between frames that do not look faulty: a faulty
+  //    frame disagrees with the gyro while its neighbours agree across it; where the IMU is
+  //    wrong, the bridging pairs disagree too. At most max_bridging_fraction inconsistent.
+  //  - without such pairs, its run (the consecutive frames that look faulty with it): a burst of
+  //    faulty frames is cut off from the frames around it (no consistent pair across the run's
+  //    ends), a stretch where the IMU is wrong is not (the camera's view moves on smoothly, and
+  //    some pair across its ends agrees with the gyro).
+  auto looks_faulty = [&](int k) { return !removed[k] && bad[k] > 0 && bad[k] > good[k]; };
+  auto stands_out = [&](int k) {
+    int bridging = 0, bridging_inconsistent = 0;
+    for (const Tested& t : tested) {
+      if (t.a >= k || t.b <= k || removed[t.a] || removed[t.b] || looks_faulty(t.a) ||
+          looks_faulty(t.b)) {
+        continue;
+      }
+      ++bridging;
+      if (!t.consistent) ++bridging_inconsistent;
     }
-    if (fractions.empty()) return 0.0;
-    std::nth_element(fractions.begin(), fractions.begin() + fractions.size() / 2, fractions.end());
-    return fractions[fractions.size() / 2];
+    if (bridging > 0) {
+      return bridging_inconsistent <= options.max_bridging_fraction * bridging;
+    }
+    int first = k, last = k;
+    while (first > 0 && looks_faulty(first - 1)) --first;
+    while (last + 1 < static_cast<int>(n) && looks_faulty(last + 1)) ++last;
+    for (const Tested& t : tested) {
+      const bool a_in = t.a >= first && t.a <= last, b_in = t.b >= first && t.b <= last;
+      if (a_in == b_in || removed[t.a] || removed[t.b]) continue;
+      if (t.consistent) return false;  // connected to the frames around the run
+    }
+    return true;
   };
   while (true) {
     int worst = -1;
     for (size_t k = 0; k < n; ++k) {
-      if (removed[k] || bad[k] == 0 || bad[k] <= good[k]) continue;
-      if (neighbourhood_fraction(k) > options.max_neighbourhood_fraction) continue;
+      if (!looks_faulty(static_cast<int>(k)) || !stands_out(static_cast<int>(k))) continue;
       if (worst < 0 || bad[k] - good[k] > bad[worst] - good[worst]) worst = static_cast<int>(k);
     }
     if (worst < 0) break;
@@ -208,6 +223,44 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
       const int other = t.a == worst ? t.b : t.a;
       if (removed[other]) continue;
       (t.consistent ? good : bad)[other]--;
+    }
+  }
+
+  // Islands: a burst of mis-stamped frames matches itself (the motion it shows is the motion of
+  // another time, which may resemble the gyro's here) but nothing around it: a run of at most
+  // max_island_frames frames, with pairs inside it, whose every pair to the frames around it
+  // (at least two) is inconsistent.
+  for (int first = 0; first < static_cast<int>(n); ++first) {
+    if (removed[first]) continue;
+    for (int last = first + 1;
+         last < static_cast<int>(n) && last - first < options.max_island_frames; ++last) {
+      if (removed[last]) break;
+      int inside = 0, across = 0, across_consistent = 0;
+      for (const Tested& t : tested) {
+        if (removed[t.a] || removed[t.b]) continue;
+        const bool a_in = t.a >= first && t.a <= last, b_in = t.b >= first && t.b <= last;
+        if (a_in && b_in) {
+          ++inside;
+        } else if (a_in || b_in) {
+          ++across;
+          if (t.consistent) ++across_consistent;
+        }
+      }
+      if (inside == 0 || across < 2 || across_consistent > 0) continue;
+      // The view jumps at both ends: no pair joins the run's ends to the frames next to them
+      // (where the IMU is wrong instead, the view moves on smoothly and they match).
+      bool joined_at_an_end = false;
+      for (const Tested& t : tested) {
+        joined_at_an_end = joined_at_an_end || (t.a == first - 1 && t.b == first) ||
+                           (t.a == last && t.b == last + 1);
+      }
+      if (joined_at_an_end) continue;
+      for (int k = first; k <= last; ++k) {
+        removed[k] = true;
+        inconsistent.insert(k);
+      }
+      first = last;
+      break;
     }
   }
 
@@ -234,13 +287,13 @@ void RemoveFrames(const std::vector<InconsistentFrame>& frames, FeatureTracks* t
       tracks->observations.end());
   tracks->pairs.erase(std::remove_if(tracks->pairs.begin(), tracks->pairs.end(),
                                      [&drop](const VerifiedPair& p) {
-                                       return drop.count(p.frame_a) > 0 || drop.count(p.frame_b) > 0;
+                                       return drop.count(p.frame_a) > 0 ||
+                                              drop.count(p.frame_b) > 0;
                                      }),
                       tracks->pairs.end());
   tracks->frame_pairs = static_cast<int>(tracks->pairs.size());
-  tracks->loop_pairs = static_cast<int>(
-      std::count_if(tracks->pairs.begin(), tracks->pairs.end(),
-                    [](const VerifiedPair& p) { return p.loop; }));
+  tracks->loop_pairs = static_cast<int>(std::count_if(
+      tracks->pairs.begin(), tracks->pairs.end(), [](const VerifiedPair& p) { return p.loop; }));
 }
 
 }  // namespace orientrack::vision

@@ -17,11 +17,18 @@
 //    time offset's uncertainty) and the span (residual gyro bias). A pair is inconsistent beyond
 //    max_sigmas. Frames are then removed one at a time, the one with the most inconsistent
 //    pairs first, while some frame has more inconsistent than consistent pairs among those left
-//    and stands out from the frames around it: a faulty frame's pairs are mostly inconsistent,
-//    and removing it clears its partners' counts, so that good frames next to a burst of
-//    faulty ones stay. "inconsistent with the gyro".
-// Pairs between frames of different prior segments (the IMU was blind between them) are not
-// tested.
+//    and stands out (its neighbours agree with the gyro across it, or its run of such frames is
+//    cut off from the frames around it), so that a stretch where the IMU itself is wrong (an
+//    undetected gyro freeze: every frame disagrees with it alike, and the view moves on
+//    smoothly) loses no frame. A faulty frame's pairs are mostly inconsistent, and removing it
+//    clears its partners' counts, so that good frames next to a burst of faulty ones stay.
+//    A burst of mis-stamped frames may agree with the gyro pair by pair (the motion it shows,
+//    of another time, can resemble the motion at its stamps) but matches none of the frames
+//    around it: a run of at most max_island_frames whose every pair across its ends is
+//    inconsistent, and whose end frames have no pair with the frames next to them (the view
+//    jumps in time at both ends), is an island and leaves too. "inconsistent with the gyro".
+// Pairs between frames of different prior segments (the IMU was blind between them), and pairs
+// further apart than max_span_s, are not tested.
 #ifndef ORIENTRACK_VISION_FRAME_CONSISTENCY_H_
 #define ORIENTRACK_VISION_FRAME_CONSISTENCY_H_
 
@@ -51,15 +58,20 @@ struct FrameConsistencyOptions {
   double turn_fraction = 0.02;
   double time_offset_sigma_s = 3e-3;
   double bias_sigma_rad_s = 3e-4;
+  // Only pairs at most this far apart are tested [s], > 0: over longer spans (loop pairs) the
+  // IMU-only trajectory drifts by more than a fault shows (degrees on the course board's gyro).
+  // A faulty frame's pairs with its neighbours in time show it. Default 1 s.
+  double max_span_s = 1.0;
   // A pair is inconsistent when its misfit exceeds this many sigmas, > 0. Default 5.
   double max_sigmas = 5.0;
-  // A frame with more inconsistent than consistent pairs is removed only while the median
-  // inconsistent fraction of the frames within neighbourhood_s of it is at most
-  // max_neighbourhood_fraction: a faulty frame stands out from its neighbours, while where the
-  // IMU itself is wrong (a gyro frozen near zero that no detector saw) all frames disagree with
-  // it alike. > 0 and in [0, 1]. Defaults 2.5 s, 0.25.
-  double neighbourhood_s = 2.5;
-  double max_neighbourhood_fraction = 0.25;
+  // A frame with more inconsistent than consistent pairs is removed only when it stands out:
+  // at most this fraction of the pairs bridging it (between frames on either side that do not
+  // look faulty) inconsistent, or, without such pairs, when no consistent pair joins its run of
+  // faulty-looking frames to the frames around it. In [0, 1]. Default 0.25.
+  double max_bridging_fraction = 0.25;
+  // The longest run of frames taken for a mis-stamped island (a run that matches itself but
+  // none of the frames around it), >= 2. Default 30.
+  int max_island_frames = 30;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 
