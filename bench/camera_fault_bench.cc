@@ -55,6 +55,8 @@ DEFINE_int32(dropped_frames, 10, "frames missing in the gap case");
 DEFINE_int32(num_threads, 0, "threads for rendering and the front end (0 = all)");
 DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames between runs");
 DEFINE_string(cases, "", "comma-separated cases to run (default: all)");
+DEFINE_double(max_sigmas, orientrack::vision::FrameConsistencyOptions().max_sigmas,
+              "FrameConsistencyOptions::max_sigmas for the check");
 
 namespace orientrack {
 namespace {
@@ -243,6 +245,7 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
     vision::VisualInertialOptions vio;
     vio.front_end.num_threads = FLAGS_num_threads;
     vio.check_consistency = c.check;
+    vio.consistency.max_sigmas = FLAGS_max_sigmas;
     EstimatorResult joint;
     CameraSolution solution;
     vision::VisualInertialReport report;
