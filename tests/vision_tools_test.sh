@@ -186,6 +186,18 @@ else
     "exit $status, searched $search, then $(json_value camera_time_offset_search_s), offset $offset_imu_start"
 fi
 
+# The consistency check: on by default (clean frames: none flagged), off by the flag.
+check_time=$(json_value consistency_check_s)
+solve "$work/cam_good.p" --vision_check_consistency=false
+if ((status == 0)) && [[ $(json_value vision_used) == true && $summary != *"repeats frame"* &&
+  $summary != *"inconsistent with the gyro"* ]] &&
+  awk -v c="$check_time" -v z="$(json_value consistency_check_s)" 'BEGIN { exit !(c > 0 && z == 0) }'; then
+  report OK "--vision_check_consistency=false" "check took $check_time s by default, 0 with the flag"
+else
+  report FAIL "--vision_check_consistency=false" \
+    "exit $status, check $check_time s, then $(json_value consistency_check_s)"
+fi
+
 check_fallback "another recording's frames (+1000 s)" "$work/cam_later.p" "do not overlap"
 check_fallback "uniform grey world" "$work/cam_grey.p" "no features in any frame"
 check_fallback "black world" "$work/cam_black.p" "no features in any frame"

@@ -90,6 +90,11 @@ DEFINE_bool(vision_start_from_pairs, true,
             "through the rig); false: from the IMU-only trajectory at offset 0 (slower, and "
             "less accurate where the gyro dropped out).");
 
+DEFINE_bool(vision_check_consistency, true,
+            "With --cam: drop frames whose content contradicts the gyro (repeated frames, "
+            "mis-stamped bursts, wrong views) before the joint solve, and leave them out of "
+            "--camera_out; false: every frame that matches joins the solve.");
+
 namespace orientrack {
 namespace {
 
@@ -305,6 +310,7 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
   vio->rig.time_offset_sigma_s = FLAGS_time_offset_sigma_s;
   vio->feature_sigma_px = FLAGS_feature_sigma_px;
   vio->initialise_from_pairs = FLAGS_vision_start_from_pairs;
+  vio->check_consistency = FLAGS_vision_check_consistency;
   if (!vio->IsValid(&error)) {
     // CameraRigOptions / VisualInertialOptions fields in the flags' words and units.
     if (error.find("camera_rotation_sigma_rad") != std::string::npos) {

@@ -371,6 +371,7 @@ _CAMERA_KEYWORDS = {
     "time_offset_sigma_s": 0.1,
     "feature_sigma_px": 0.7,
     "vision_start_from_pairs": True,
+    "vision_check_consistency": True,
 }
 
 
@@ -413,7 +414,9 @@ def solve(recording, backend="ceres_lm", camera=None, uncertainty=False, **optio
         (0: from hfov_deg), camera_rotation_deg (prior of R_body_camera, rotation vector,
         (0, 0, 0)), camera_rotation_sigma_deg (5), time_offset_sigma_s (0.1), feature_sigma_px
         (0.7), vision_start_from_pairs (True: the joint solve starts from the pairs' time offset
-        and rotation averaging; False: from the IMU-only trajectory). The frames' size is the
+        and rotation averaging; False: from the IMU-only trajectory), vision_check_consistency
+        (True: frames whose content contradicts the gyro are dropped, with the reason in the
+        summary's frames_dropped, and left out of camera_trajectory). The frames' size is the
         camera's.
     uncertainty: also the solve's marginal covariances (solve_trajectory --uncertainty): the
         Solution's tilt_sigma_deg and heading_sigma_deg, the summary's final_heading_sigma_deg.
@@ -458,6 +461,7 @@ def solve(recording, backend="ceres_lm", camera=None, uncertainty=False, **optio
         _float("time_offset_sigma_s", cam["time_offset_sigma_s"]),
         _float("feature_sigma_px", cam["feature_sigma_px"]),
         _bool("vision_start_from_pairs", cam["vision_start_from_pairs"]),
+        _bool("vision_check_consistency", cam["vision_check_consistency"]),
         _bool("uncertainty", uncertainty),
     )
     if raw["warning"]:

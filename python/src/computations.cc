@@ -67,11 +67,12 @@ stitch::CameraModelOptions CameraModelFromKeywords(const std::string& camera_mod
 
 // The rig keywords in solve_trajectory's units (its --camera_rotation_deg,
 // --camera_rotation_sigma_deg, --time_offset_sigma_s, --feature_sigma_px,
-// --vision_start_from_pairs).
+// --vision_start_from_pairs, --vision_check_consistency).
 vision::VisualInertialOptions RigFromKeywords(const std::array<double, 3>& camera_rotation_deg,
                                               double camera_rotation_sigma_deg,
                                               double time_offset_sigma_s, double feature_sigma_px,
-                                              bool vision_start_from_pairs) {
+                                              bool vision_start_from_pairs,
+                                              bool vision_check_consistency) {
   vision::VisualInertialOptions vio;
   const Eigen::Vector3d rotation_deg(camera_rotation_deg[0], camera_rotation_deg[1],
                                      camera_rotation_deg[2]);
@@ -84,6 +85,7 @@ vision::VisualInertialOptions RigFromKeywords(const std::array<double, 3>& camer
   vio.rig.time_offset_sigma_s = time_offset_sigma_s;
   vio.feature_sigma_px = feature_sigma_px;
   vio.initialise_from_pairs = vision_start_from_pairs;
+  vio.check_consistency = vision_check_consistency;
   std::string error;
   if (!vio.IsValid(&error)) {
     // The fields given in degrees, in the keywords' words and units.
@@ -178,7 +180,7 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
                double vfov_deg, double focal_length_px,
                const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
                double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs,
-               bool uncertainty) {
+               bool vision_check_consistency, bool uncertainty) {
   std::string error;
   EstimatorOptions options;
   if (!MakeEstimatorOptions(recording.calibration.sensor, recording.calibration.static_period.found,
@@ -193,7 +195,7 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
                                           camera->camera.frames.shape[1]));
     if (!stitch::ValidateCameraRecording(camera->camera, *model, &error)) ThrowValueError(error);
     vio = RigFromKeywords(camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
-                          feature_sigma_px, vision_start_from_pairs);
+                          feature_sigma_px, vision_start_from_pairs, vision_check_consistency);
   }
   Interruptible interrupt;
   options.solver.cancelled = interrupt.Callback();
@@ -470,16 +472,18 @@ void RegisterComputations(py::module_& m) {
          const std::string& camera_model, double hfov_deg, double vfov_deg, double focal_length_px,
          const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
          double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs,
-         bool uncertainty) {
+         bool vision_check_consistency, bool uncertainty) {
         return Solve(recording, values, camera, camera_model, hfov_deg, vfov_deg, focal_length_px,
                      camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
-                     feature_sigma_px, vision_start_from_pairs, uncertainty);
+                     feature_sigma_px, vision_start_from_pairs, vision_check_consistency,
+                     uncertainty);
       },
       py::arg("recording"), py::arg("options"), py::arg("camera").none(true),
       py::arg("camera_model"), py::arg("hfov_deg"), py::arg("vfov_deg"), py::arg("focal_length_px"),
       py::arg("camera_rotation_deg"), py::arg("camera_rotation_sigma_deg"),
       py::arg("time_offset_sigma_s"), py::arg("feature_sigma_px"),
-      py::arg("vision_start_from_pairs"), py::arg("uncertainty"));
+      py::arg("vision_start_from_pairs"), py::arg("vision_check_consistency"),
+      py::arg("uncertainty"));
   m.def("evaluate", &Evaluate, py::arg("estimate"), py::arg("truth"), py::arg("series"));
   m.def("stitch", &Stitch, py::arg("camera"), py::arg("trajectory"), py::arg("width_px"),
         py::arg("projection"), py::arg("blend"), py::arg("cylindrical_max_elevation_deg"),

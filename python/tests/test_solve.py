@@ -191,6 +191,32 @@ def assert_same_json(mine, theirs, what, atol):
         assert mine == theirs, what
 
 
+def test_repeated_frames_are_named_unless_the_check_is_off(recording1, vicon1_path, world_path):
+    # 20 s of recording 1, frames at 3 Hz along its VICON truth; frames 36 and 37 (in the motion
+    # after the 8 s rest) repeat 35.
+    n = 2000
+    imu = orientrack.Recording.from_arrays(recording1.t[:n], recording1.gyro_rad_s[:n],
+                                           recording1.accel_m_s2[:n], source="imuRaw1 (20 s)")
+    truth = orientrack.load_truth(vicon1_path)
+    keep = truth.valid & (truth.t <= imu.t[-1])
+    rendered = orientrack.render_camera_frames(world_path, (truth.t[keep], truth.q_wxyz[keep]), rate_hz=3)
+    frames = rendered.frames.copy()
+    frames[36] = frames[35]
+    frames[37] = frames[35]
+    camera = orientrack.Camera.from_arrays(frames, rendered.t, source="frozen")
+    checked = orientrack.solve(imu, camera=camera)
+    faults = {d["frame"]: d["reason"] for d in checked.summary["frames_dropped"]
+              if d["reason"].startswith("repeats") or d["reason"] == "inconsistent with the gyro"}
+    assert faults == {36: "repeats frame 35", 37: "repeats frame 35"}
+    assert checked.summary["frames_dropped_by_reason"]["repeats frame"] == 2
+    assert not np.any(np.isin(rendered.t[[36, 37]], checked.camera_trajectory.t))
+    unchecked = orientrack.solve(imu, camera=camera, vision_check_consistency=False)
+    assert not any(d["reason"].startswith("repeats") for d in unchecked.summary["frames_dropped"])
+    assert unchecked.summary["consistency_check_s"] == 0
+    with pytest.raises(ValueError, match="vision_check_consistency"):
+        orientrack.solve(imu, camera=camera, vision_check_consistency="no")
+
+
 def test_vision_aided_solve_on_rendered_frames(recording1, vicon1_path, world_path):
     # 20 s of recording 1 and camera frames rendered at 3 Hz along its VICON truth.
     n = 2000
