@@ -13,12 +13,14 @@
 // positives, precision and recall, and the faulty frames caught (dropped for any reason: the
 // front end already finds no verified pair for most mis-stamped frames); the camera error of the other frames (RMS after one constant world rotation, against
 // the rendered truth) and the clean run's on the same frames; the time offset against the clean
-// run's; the vision solve time (features, matching, check, joint solve) and the check's share.
+// run's; the vision solve time (features, matching, check, joint solve) and the check's (with
+// the offset search it starts from, which the joint solve's start reuses).
 //
 //   camera_fault_bench [--recordings=1,2,3] [--photos=indoor_kiara_2k.jpg] [--cache_dir=DIR]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -107,27 +109,22 @@ bool IsFaultReason(const std::string& reason) {
   return reason == "inconsistent with the gyro" || reason.rfind("repeats frame ", 0) == 0;
 }
 
-// Camera error over the frames of `camera_trajectory` whose file timestamps are in `keep_s`.
+// Camera error over the frames of `camera_trajectory` whose file timestamps are in `keep_s`
+// (rows of the estimate and the truth are at the same file timestamps).
 double ErrorOn(const Trajectory& camera_trajectory, const Trajectory& truth,
                const std::set<double>& keep_s) {
-  Trajectory estimate, reference;
+  std::map<double, Eigen::Quaterniond> estimate_at;
   for (size_t k = 0; k < camera_trajectory.size(); ++k) {
-    if (keep_s.count(camera_trajectory.timestamp_s[k]) == 0) continue;
-    estimate.timestamp_s.push_back(camera_trajectory.timestamp_s[k]);
-    estimate.q_world_body.push_back(camera_trajectory.q_world_body[k]);
+    if (keep_s.count(camera_trajectory.timestamp_s[k]) > 0) {
+      estimate_at[camera_trajectory.timestamp_s[k]] = camera_trajectory.q_world_body[k];
+    }
   }
-  for (size_t k = 0; k < truth.size(); ++k) {
-    if (keep_s.count(truth.timestamp_s[k]) == 0) continue;
-    reference.timestamp_s.push_back(truth.timestamp_s[k]);
-    reference.q_world_body.push_back(truth.q_world_body[k]);
-  }
-  // Estimate rows are at the same timestamps as the truth's: the scores match row by row.
   QuaternionVector est, tru;
-  for (size_t k = 0, j = 0; k < reference.size(); ++k) {
-    while (j < estimate.size() && estimate.timestamp_s[j] < reference.timestamp_s[k]) ++j;
-    if (j == estimate.size() || estimate.timestamp_s[j] != reference.timestamp_s[k]) continue;
-    est.push_back(estimate.q_world_body[j]);
-    tru.push_back(reference.q_world_body[k]);
+  for (size_t k = 0; k < truth.size(); ++k) {
+    const auto found = estimate_at.find(truth.timestamp_s[k]);
+    if (found == estimate_at.end()) continue;
+    est.push_back(found->second);
+    tru.push_back(truth.q_world_body[k]);
   }
   return bench::ScoreAligned(est, tru).aligned_rms_deg;
 }

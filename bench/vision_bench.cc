@@ -46,9 +46,8 @@
 #include <utility>
 #include <vector>
 
-#include <Eigen/SVD>
-
 #include "core/camera_frames.h"
+#include "core/nearest_rotation.h"
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "estimator/estimator.h"
@@ -113,12 +112,6 @@ Trajectory Unaligned(const Trajectory& trajectory, const Eigen::Quaterniond& q_a
 // rotation removes. Returns the RMS angle after both; *q_body_alignment = B.
 double ScoreTwoSided(const QuaternionVector& estimate, const QuaternionVector& truth,
                      Eigen::Quaterniond* q_body_alignment) {
-  auto nearest_rotation = [](const Eigen::Matrix3d& m) {
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-    d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-    return Eigen::Matrix3d(svd.matrixU() * d * svd.matrixV().transpose());
-  };
   Eigen::Matrix3d A = Eigen::Matrix3d::Identity(), B = Eigen::Matrix3d::Identity();
   for (int iteration = 0; iteration < 20; ++iteration) {
     Eigen::Matrix3d sum_a = Eigen::Matrix3d::Zero(), sum_b = Eigen::Matrix3d::Zero();
@@ -126,12 +119,12 @@ double ScoreTwoSided(const QuaternionVector& estimate, const QuaternionVector& t
       sum_a +=
           estimate[k].toRotationMatrix() * B.transpose() * truth[k].toRotationMatrix().transpose();
     }
-    A = nearest_rotation(sum_a);
+    A = NearestRotation(sum_a);
     for (size_t k = 0; k < estimate.size(); ++k) {
       sum_b +=
           truth[k].toRotationMatrix().transpose() * A.transpose() * estimate[k].toRotationMatrix();
     }
-    B = nearest_rotation(sum_b);
+    B = NearestRotation(sum_b);
   }
   const Eigen::Quaterniond qa(A), qb(B);
   double sq = 0.0;

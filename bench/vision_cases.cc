@@ -5,9 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include <Eigen/SVD>
-
 #include "core/camera_frames.h"
+#include "core/nearest_rotation.h"
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "io/camera_files.h"
@@ -29,12 +28,7 @@ AlignedError ScoreAligned(const QuaternionVector& estimate, const QuaternionVect
     sum += (estimate[k] * truth[k].conjugate()).toRotationMatrix();
     raw_sq += std::pow(AngleBetween(truth[k], estimate[k]), 2);
   }
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-  result.q_alignment =
-      Eigen::Quaterniond(Eigen::Matrix3d(svd.matrixU() * d * svd.matrixV().transpose()))
-          .normalized();
+  result.q_alignment = Eigen::Quaterniond(NearestRotation(sum)).normalized();
   double aligned_sq = 0.0;
   for (size_t k = 0; k < estimate.size(); ++k) {
     aligned_sq += std::pow(AngleBetween(truth[k], result.q_alignment.conjugate() * estimate[k]), 2);

@@ -2,5 +2,5 @@
 # sensor calibration with the rest detector, frame access, atomic file writes, cancellation.
 orientrack_library(orientrack_core
                    SOURCES atomic_file.cc calibration.cc camera_frames.cc json_fields.cc nd_array.cc
-                           recordings.cc sha256.cc
+                           nearest_rotation.cc recordings.cc sha256.cc
                    DEPS Eigen3::Eigen nlohmann_json::nlohmann_json)

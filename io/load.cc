@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/nearest_rotation.h"
 #include "core/units.h"
 #include "io/csv.h"
 #include "io/mat_file.h"
@@ -228,9 +229,7 @@ bool ViconFromArrays(const std::string& path, const ArrayDict& arrays, GroundTru
     Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
     if (valid) {
       // Nearest rotation (the recorded matrices are orthonormal only to a few decimals).
-      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
-      const Eigen::Matrix3d nearest = svd.matrixU() * svd.matrixV().transpose();
-      q = Eigen::Quaterniond(nearest).normalized();
+      q = Eigen::Quaterniond(NearestRotation(R)).normalized();
       valid = q.coeffs().allFinite();
       if (!valid) q = Eigen::Quaterniond::Identity();
     }

@@ -1,12 +1,12 @@
 #include "vision/frame_consistency.h"
 
-#include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <set>
 
+#include "core/nearest_rotation.h"
 #include "core/option_error.h"
 #include "core/quaternion.h"
 
@@ -149,20 +149,25 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
     for (size_t i = 0; i < tested.size(); ++i) {
       if (in_fit[i]) H += tested[i].v_body * tested[i].v_camera.transpose();
     }
-    // X maximises sum v_camera . X^T v_body = trace(X^T H): X = U V^T of H = U S V^T.
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-    d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-    if (svd.singularValues()(1) > 0) X = svd.matrixU() * d * svd.matrixV().transpose();
+    // X maximises sum v_camera . X^T v_body = trace(X^T H).
+    if (H.norm() > 0) X = NearestRotation(H);
     for (size_t i = 0; i < tested.size(); ++i) {
       in_fit[i] = misfit(tested[i]) <= options.max_sigmas * tested[i].sigma_rad;
     }
   }
   for (Tested& t : tested) {
-    t.consistent = misfit(t) <= options.max_sigmas * t.sigma_rad;
+    const double misfit_rad = misfit(t);
+    t.consistent = misfit_rad <= options.max_sigmas * t.sigma_rad;
     ++report->pairs_tested;
     if (!t.consistent) ++report->pairs_inconsistent;
-    report->pairs.push_back({t.a, t.b, misfit(t), t.sigma_rad});
+    report->pairs.push_back({t.a, t.b, misfit_rad, t.sigma_rad});
+  }
+  // Each frame's tested pairs (indices into `tested`): pairs are at most max_span_s long, so a
+  // frame has a few dozen.
+  std::vector<std::vector<int>> pairs_of(n);
+  for (size_t i = 0; i < tested.size(); ++i) {
+    pairs_of[tested[i].a].push_back(static_cast<int>(i));
+    pairs_of[tested[i].b].push_back(static_cast<int>(i));
   }
   report->q_body_camera = Eigen::Quaterniond(X).normalized();
 
@@ -187,14 +192,17 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
   //    some pair across its ends agrees with the gyro).
   auto looks_faulty = [&](int k) { return !removed[k] && bad[k] > 0 && bad[k] > good[k]; };
   auto stands_out = [&](int k) {
+    // Bridging pairs start before k, within max_span_s of it.
     int bridging = 0, bridging_inconsistent = 0;
-    for (const Tested& t : tested) {
-      if (t.a >= k || t.b <= k || removed[t.a] || removed[t.b] || looks_faulty(t.a) ||
-          looks_faulty(t.b)) {
-        continue;
+    for (int a = k - 1;
+         a >= 0 && frame_timestamp_s[k] - frame_timestamp_s[a] <= options.max_span_s; --a) {
+      if (removed[a] || looks_faulty(a)) continue;
+      for (const int i : pairs_of[a]) {
+        const Tested& t = tested[i];
+        if (t.a != a || t.b <= k || removed[t.b] || looks_faulty(t.b)) continue;
+        ++bridging;
+        if (!t.consistent) ++bridging_inconsistent;
       }
-      ++bridging;
-      if (!t.consistent) ++bridging_inconsistent;
     }
     if (bridging > 0) {
       return bridging_inconsistent <= options.max_bridging_fraction * bridging;
@@ -202,10 +210,13 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
     int first = k, last = k;
     while (first > 0 && looks_faulty(first - 1)) --first;
     while (last + 1 < static_cast<int>(n) && looks_faulty(last + 1)) ++last;
-    for (const Tested& t : tested) {
-      const bool a_in = t.a >= first && t.a <= last, b_in = t.b >= first && t.b <= last;
-      if (a_in == b_in || removed[t.a] || removed[t.b]) continue;
-      if (t.consistent) return false;  // connected to the frames around the run
+    for (int j = first; j <= last; ++j) {
+      for (const int i : pairs_of[j]) {
+        const Tested& t = tested[i];
+        const int other = t.a == j ? t.b : t.a;
+        if ((other >= first && other <= last) || removed[other]) continue;
+        if (t.consistent) return false;  // connected to the frames around the run
+      }
     }
     return true;
   };
@@ -218,8 +229,8 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
     if (worst < 0) break;
     removed[worst] = true;
     inconsistent.insert(worst);
-    for (const Tested& t : tested) {
-      if (t.a != worst && t.b != worst) continue;
+    for (const int i : pairs_of[worst]) {
+      const Tested& t = tested[i];
       const int other = t.a == worst ? t.b : t.a;
       if (removed[other]) continue;
       (t.consistent ? good : bad)[other]--;
@@ -230,31 +241,39 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
   // another time, which may resemble the gyro's here) but nothing around it: a run of at most
   // max_island_frames frames, with pairs inside it, whose every pair to the frames around it
   // (at least two) is inconsistent.
+  // Whether a tested pair joins frames a < b.
+  auto joined = [&](int a, int b) {
+    if (a < 0 || b >= static_cast<int>(n)) return false;
+    for (const int i : pairs_of[a]) {
+      if (tested[i].b == b) return true;
+    }
+    return false;
+  };
   for (int first = 0; first < static_cast<int>(n); ++first) {
     if (removed[first]) continue;
-    for (int last = first + 1;
-         last < static_cast<int>(n) && last - first < options.max_island_frames; ++last) {
+    // The run [first, last] grows one frame at a time; its pair counts follow the new frame's
+    // pairs (a pair to a frame inside the run moves from across to inside).
+    int inside = 0, across = 0, across_consistent = 0;
+    for (int last = first; last < static_cast<int>(n) && last - first < options.max_island_frames;
+         ++last) {
       if (removed[last]) break;
-      int inside = 0, across = 0, across_consistent = 0;
-      for (const Tested& t : tested) {
-        if (removed[t.a] || removed[t.b]) continue;
-        const bool a_in = t.a >= first && t.a <= last, b_in = t.b >= first && t.b <= last;
-        if (a_in && b_in) {
+      for (const int i : pairs_of[last]) {
+        const Tested& t = tested[i];
+        const int other = t.a == last ? t.b : t.a;
+        if (removed[other]) continue;
+        if (other >= first && other < last) {
           ++inside;
-        } else if (a_in || b_in) {
+          --across;
+          if (t.consistent) --across_consistent;
+        } else {
           ++across;
           if (t.consistent) ++across_consistent;
         }
       }
-      if (inside == 0 || across < 2 || across_consistent > 0) continue;
+      if (last == first || inside == 0 || across < 2 || across_consistent > 0) continue;
       // The view jumps at both ends: no pair joins the run's ends to the frames next to them
       // (where the IMU is wrong instead, the view moves on smoothly and they match).
-      bool joined_at_an_end = false;
-      for (const Tested& t : tested) {
-        joined_at_an_end = joined_at_an_end || (t.a == first - 1 && t.b == first) ||
-                           (t.a == last && t.b == last + 1);
-      }
-      if (joined_at_an_end) continue;
+      if (joined(first - 1, first) || joined(last, last + 1)) continue;
       for (int k = first; k <= last; ++k) {
         removed[k] = true;
         inconsistent.insert(k);

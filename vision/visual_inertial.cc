@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -153,26 +154,49 @@ Trajectory TurnOntoFrames(const Trajectory& body, const std::vector<double>& fra
 
 // The camera's time offset from the turn angles of the verified pairs within one prior segment
 // (SearchTimeOffset, within 3 prior sigmas); 0 when no pair lies inside the recording or the
-// best is the range's end.
+// best is the range's end. With `near_s`, first within kNearSearchS of it (an earlier search on
+// more pairs), the whole range only when the best is that window's end.
+constexpr double kNearSearchS = 0.01;
 double PairsTimeOffset(const Trajectory& imu_only, const FeatureTracks& tracks,
                        const std::vector<double>& frame_timestamp_s,
-                       const std::vector<int>& prior_segment, double time_offset_sigma_s) {
-  std::vector<MeasuredTurn> turns;
-  for (const VerifiedPair& pair : tracks.pairs) {
-    if (prior_segment[pair.frame_a] != prior_segment[pair.frame_b]) continue;
-    turns.push_back({frame_timestamp_s[pair.frame_a], frame_timestamp_s[pair.frame_b],
-                     Log<double>(Eigen::Quaterniond(pair.R_a_b)).norm()});
+                       const std::vector<int>& prior_segment, double time_offset_sigma_s,
+                       std::optional<double> near_s = std::nullopt) {
+  const double max_abs_offset_s = 3.0 * time_offset_sigma_s;
+  auto search_around = [&](double center_s, double half_width_s, double* offset_s) {
+    std::vector<MeasuredTurn> turns;
+    for (const VerifiedPair& pair : tracks.pairs) {
+      if (prior_segment[pair.frame_a] != prior_segment[pair.frame_b]) continue;
+      turns.push_back({frame_timestamp_s[pair.frame_a] - center_s,
+                       frame_timestamp_s[pair.frame_b] - center_s,
+                       Log<double>(Eigen::Quaterniond(pair.R_a_b)).norm()});
+    }
+    TimeOffsetSearchOptions search;
+    search.max_abs_offset_s = half_width_s;
+    search.step_s = std::min(search.step_s, 0.5 * half_width_s);
+    TimeOffsetSearchResult found;
+    std::string search_error;
+    if (!SearchTimeOffset(imu_only, turns, search, &found, &search_error) ||
+        found.at_search_limit) {
+      return false;
+    }
+    *offset_s = center_s + found.time_offset_s;
+    return true;
+  };
+  double offset_s = 0.0;
+  if (near_s.has_value() && std::abs(*near_s) + kNearSearchS < max_abs_offset_s &&
+      search_around(*near_s, kNearSearchS, &offset_s)) {
+    return offset_s;
   }
-  TimeOffsetSearchOptions search;
-  search.max_abs_offset_s = 3.0 * time_offset_sigma_s;
-  search.step_s = std::min(search.step_s, 0.5 * search.max_abs_offset_s);
-  TimeOffsetSearchResult found;
-  std::string search_error;
-  return SearchTimeOffset(imu_only, turns, search, &found, &search_error) &&
-                 !found.at_search_limit
-             ? found.time_offset_s
-             : 0.0;
+  return search_around(0.0, max_abs_offset_s, &offset_s) ? offset_s : 0.0;
 }
+
+// An earlier offset search: on these very pairs (exact), or on more of them (near_s, where the
+// search on these starts).
+struct SearchedOffset {
+  bool exact = false;
+  double offset_s = 0.0;
+  std::optional<double> near_s;
+};
 
 // Where the joint solve starts (VisualInertialOptions::initialise_from_pairs): the time offset
 // from the turn angles of the verified pairs within one prior segment (SearchTimeOffset, within
@@ -180,15 +204,17 @@ double PairsTimeOffset(const Trajectory& imu_only, const FeatureTracks& tracks,
 // the bodies at the capture instants t - dt averaged over the pairs (through the rig, estimated
 // with them, so that the rig does not turn the bodies) and the gyro's turns, and the body
 // trajectory turned onto them. Sets rig->initial_time_offset_s, initial_camera_rotation_rad,
-// start_near_solution and *body.
+// start_near_solution and *body. `searched`: what an earlier search found.
 bool InitialiseFromPairs(const Trajectory& imu_only, const FeatureTracks& tracks,
                          const std::vector<double>& frame_timestamp_s,
                          const std::vector<int>& prior_segment,
                          const Eigen::Quaterniond& q_body_camera, double bearing_sigma_rad,
-                         int num_threads, CameraRigOptions* rig, Trajectory* body,
-                         std::string* error) {
-  const double offset_s = PairsTimeOffset(imu_only, tracks, frame_timestamp_s, prior_segment,
-                                          rig->time_offset_sigma_s);
+                         int num_threads, const SearchedOffset& searched, CameraRigOptions* rig,
+                         Trajectory* body, std::string* error) {
+  const double offset_s =
+      searched.exact ? searched.offset_s
+                     : PairsTimeOffset(imu_only, tracks, frame_timestamp_s, prior_segment,
+                                       rig->time_offset_sigma_s, searched.near_s);
   rig->initial_time_offset_s = offset_s;
   rig->start_near_solution = true;
 
@@ -373,8 +399,12 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
 
   // Frames whose content contradicts the gyro leave before the time offset and the rig are
   // estimated (vision/frame_consistency.h).
+  // The offset searched on the pairs: reused while the pairs stay the same, else where the
+  // search on the consistent pairs starts.
+  SearchedOffset searched;
   std::vector<bool> inconsistent(frames.size(), false);
   if (vio.check_consistency) {
+    const auto check_start = Clock::now();
     const double offset_s = PairsTimeOffset(imu_only.trajectory, tracks, predicted.timestamp_s,
                                             prior_segment, vio.rig.time_offset_sigma_s);
     FrameConsistencyReport consistency;
@@ -383,7 +413,10 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
                                vio.consistency, &consistency, error)) {
       return false;
     }
-    report->consistency_check_s = consistency.check_time_s;
+    report->consistency_check_s = SecondsSince(check_start);  // the offset search included
+    searched.exact = consistency.inconsistent.empty();
+    searched.offset_s = offset_s;
+    searched.near_s = offset_s;
     for (const InconsistentFrame& frame : consistency.inconsistent) {
       inconsistent[frame.frame] = true;
       const std::string reason = frame.repeats >= 0
@@ -428,7 +461,8 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   if (vio.initialise_from_pairs &&
       !InitialiseFromPairs(imu_only.trajectory, tracks, predicted.timestamp_s, prior_segment,
                            q_body_camera_prior, camera_tracks.bearing_sigma_rad,
-                           joint_options.solver.num_threads, &rig, &start.trajectory, error)) {
+                           joint_options.solver.num_threads, searched, &rig,
+                           &start.trajectory, error)) {
     return false;
   }
   report->time_offset_search_s = rig.initial_time_offset_s;

@@ -81,7 +81,9 @@ struct VisualInertialReport {
   double imu_only_solve_time_s = 0.0;
   double vision_features_s = 0.0;
   double vision_matching_s = 0.0;
-  double consistency_check_s = 0.0;  // CheckFrameConsistency
+  // CheckFrameConsistency with the offset search it starts from (reused by the start of the
+  // joint solve).
+  double consistency_check_s = 0.0;
   double solve_time_s = 0.0;  // the joint solve, rotation averaging included
 };
 
