@@ -4,7 +4,7 @@ JOBS ?= 2
 OUT ?= out/demo
 PACKAGES := cmake g++ make pkg-config libceres-dev libeigen3-dev libgoogle-glog-dev libgflags-dev \
             libopencv-dev libgtest-dev libgmock-dev libmatio-dev gnuplot-nox \
-            nlohmann-json3-dev pybind11-dev python3-dev python3-numpy python3-pytest
+            nlohmann-json3-dev libyaml-cpp-dev pybind11-dev python3-dev python3-numpy python3-pytest
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: deps build test demo bench fuzz sanitize clean

@@ -41,13 +41,16 @@ struct CameraRigOptions {
   Eigen::Vector3d camera_rotation_prior_rad = Eigen::Vector3d::Zero();
   // Its sigma per axis [rad], > 0. Default 0.1 rad (5.7 deg).
   double camera_rotation_sigma_rad = 0.1;
-  // Sigma of the time offset's prior (mean 0) [s], > 0. Default 0.1 s.
+  // Mean of the time offset's prior [s], finite, |mean| <= 10 (e.g. a calibration file's time
+  // shift). Default 0.
+  double time_offset_prior_s = 0.0;
+  // Sigma of the time offset's prior [s], > 0. Default 0.1 s.
   double time_offset_sigma_s = 0.1;
   // Where the first solve starts R_body_camera, as a rotation vector [rad] (e.g. the rotation
   // averaging's hand-eye estimate); empty: at the prior's mean. The prior stays where it is.
   std::optional<Eigen::Vector3d> initial_camera_rotation_rad;
   // Where the first solve starts the time offset [s], finite (e.g. SearchTimeOffset's answer);
-  // the prior's mean stays 0. Default 0.
+  // the prior's mean stays where it is. Default 0.
   double initial_time_offset_s = 0.0;
   // Cauchy loss scale in bearing sigmas: an observation this far off weighs half. Default 3.
   double robust_loss_sigmas = 3.0;

@@ -462,6 +462,9 @@ bool CameraRigOptions::IsValid(std::string* error) const {
     return fail("initial_camera_rotation_rad", initial_camera_rotation_rad->norm(),
                 "must be finite with an angle below 180 deg");
   }
+  if (!(std::abs(time_offset_prior_s) <= 10.0)) {
+    return fail("time_offset_prior_s", time_offset_prior_s, "must be finite, within 10 s");
+  }
   if (!std::isfinite(initial_time_offset_s)) {
     return fail("initial_time_offset_s", initial_time_offset_s, "must be finite");
   }
@@ -606,7 +609,8 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
                        nullptr, state.q_body_camera.data());
     p.AddParameterBlock(&state.time_offset_s, 1);
     p.AddResidualBlock(
-        DiagonalPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(1.0 / rig.time_offset_sigma_s)),
+        DiagonalPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>(rig.time_offset_prior_s),
+                                         Eigen::Matrix<double, 1, 1>(1.0 / rig.time_offset_sigma_s)),
         nullptr, &state.time_offset_s);
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     ceres::LossFunction* loss = new ceres::CauchyLoss(rig.robust_loss_sigmas);

@@ -44,7 +44,8 @@ bool ReadTimestampsCsv(const std::string& path, std::vector<std::string>* names,
                        std::vector<double>* timestamps_s, std::string* error) {
   std::ifstream in(path);
   if (!in) {
-    *error = path + ": cannot open (a camera folder needs timestamps.csv with header frame,t)";
+    *error = path + ": cannot open (a camera folder needs timestamps.csv with header frame,t, "
+                    "or the ASL layout's data.csv and data/)";
     return false;
   }
   std::string line;
@@ -90,6 +91,68 @@ bool ReadTimestampsCsv(const std::string& path, std::vector<std::string>* names,
   return true;
 }
 
+// The ASL dataset layout's cam0/data.csv: header '#timestamp [ns],filename', rows of integer
+// nanoseconds and an image name in data/.
+bool ReadAslFrameList(const std::string& path, std::vector<std::string>* names,
+                      std::vector<double>* timestamps_s, std::string* error) {
+  std::ifstream in(path);
+  if (!in) {
+    *error = path + ": cannot open";
+    return false;
+  }
+  std::string line;
+  int line_number = 0;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    ++line_number;
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty()) continue;
+    const std::string where = path + ": line " + std::to_string(line_number);
+    if (!header_seen) {
+      std::string header;
+      for (const char c : trimmed) {
+        if (c != ' ') header += c;
+      }
+      if (header != "#timestamp[ns],filename") {
+        *error = where + ": expected the ASL header '#timestamp [ns],filename', got '" + trimmed +
+                 "'";
+        return false;
+      }
+      header_seen = true;
+      continue;
+    }
+    if (trimmed[0] == '#') continue;
+    const size_t comma = trimmed.find(',');
+    if (comma == std::string::npos || trimmed.find(',', comma + 1) != std::string::npos) {
+      *error = where + ": expected 2 columns (timestamp [ns], filename)";
+      return false;
+    }
+    const std::string t_text = Trim(trimmed.substr(0, comma));
+    const std::string name = Trim(trimmed.substr(comma + 1));
+    double t_s = 0.0;
+    if (!ParseNanosecondsAsSeconds(t_text, &t_s)) {
+      *error = where + ": field 'timestamp [ns]': '" + t_text + "' is not integer nanoseconds";
+      return false;
+    }
+    if (name.empty() || name.find("..") != std::string::npos || name[0] == '/') {
+      *error = where + ": field 'filename': '" + name + "' is not a file name inside data/";
+      return false;
+    }
+    names->push_back("data/" + name);
+    timestamps_s->push_back(t_s);
+  }
+  if (!header_seen) {
+    *error = path + ": empty (expected the ASL header '#timestamp [ns],filename')";
+    return false;
+  }
+  return true;
+}
+
+bool IsFile(const std::string& path) {
+  struct stat info;
+  return stat(path.c_str(), &info) == 0 && S_ISREG(info.st_mode);
+}
+
 std::string FrameFileName(int64_t k) {
   char name[32];
   std::snprintf(name, sizeof(name), "frame_%06lld.png", static_cast<long long>(k));
@@ -99,8 +162,13 @@ std::string FrameFileName(int64_t k) {
 bool ReadCameraFolder(const std::string& folder, CameraRecording* camera, std::string* error) {
   std::vector<std::string> names;
   std::vector<double> timestamps_s;
-  const std::string csv_path = JoinPath(folder, "timestamps.csv");
-  if (!ReadTimestampsCsv(csv_path, &names, &timestamps_s, error)) return false;
+  std::string csv_path = JoinPath(folder, "timestamps.csv");
+  if (!IsFile(csv_path) && IsFile(JoinPath(folder, "data.csv"))) {  // the ASL layout
+    csv_path = JoinPath(folder, "data.csv");
+    if (!ReadAslFrameList(csv_path, &names, &timestamps_s, error)) return false;
+  } else if (!ReadTimestampsCsv(csv_path, &names, &timestamps_s, error)) {
+    return false;
+  }
   if (names.empty()) {
     *error = csv_path + ": no frames listed (empty recording)";
     return false;

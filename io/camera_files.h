@@ -1,5 +1,8 @@
-// Camera recordings in and out: the course's camN.p pickle or a folder of images with
-// timestamps.csv (header `frame,t`: an image file name relative to the folder, seconds).
+// Camera recordings in and out: the course's camN.p pickle, a folder of images with
+// timestamps.csv (header `frame,t`: an image file name relative to the folder, seconds), or a
+// camera folder of the ASL dataset layout (cam0/: data.csv with header `#timestamp [ns],filename`,
+// the images in data/). Images of any size (all of a recording's the same), grey or colour,
+// are stored RGB.
 #ifndef ORIENTRACK_IO_CAMERA_FILES_H_
 #define ORIENTRACK_IO_CAMERA_FILES_H_
 

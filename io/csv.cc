@@ -190,10 +190,159 @@ bool ReadWholeFile(const std::string& path, std::string* text, std::string* erro
   return true;
 }
 
+// The ASL dataset layout (EuRoC, TUM-VI): a first line '#timestamp [ns],name [unit],...', rows
+// of integer nanoseconds and numbers. The header's column names without their units, or empty
+// when the text is not such a file.
+std::vector<std::string> AslColumns(const std::string& text) {
+  size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+  while (start < text.size()) {
+    size_t newline = text.find('\n', start);
+    if (newline == std::string::npos) newline = text.size();
+    std::string line = text.substr(start, newline - start);
+    start = newline + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    std::vector<std::string> names;
+    if (line.rfind("#timestamp", 0) != 0) return names;
+    line.erase(0, 1);
+    for (const Field& field : SplitFields(line)) {
+      std::string name = field.text.substr(0, field.text.find('['));
+      while (!name.empty() && IsBlank(name.back())) name.pop_back();
+      names.push_back(name);
+    }
+    return names;
+  }
+  return {};
+}
+
+// The rows of an ASL CSV whose header (AslColumns) has `names.size()` columns: on_row(where,
+// t_s, values of columns 1..) for each. Blank lines and later '#' lines are skipped.
+template <typename OnRow>
+bool ParseAslRows(const std::string& text, const std::string& name,
+                  const std::vector<std::string>& names, OnRow on_row, std::string* error) {
+  size_t line_number = 0, start = 0, rows = 0;
+  bool header_seen = false;
+  std::vector<double> values(names.size() - 1);
+  while (start < text.size()) {
+    size_t newline = text.find('\n', start);
+    if (newline == std::string::npos) newline = text.size();
+    std::string line = text.substr(start, newline - start);
+    start = newline + 1;
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line_number == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
+    const size_t first = line.find_first_not_of(" \t");
+    if (first == std::string::npos) continue;
+    if (line[first] == '#') {
+      header_seen = true;
+      continue;
+    }
+    const std::string where = name + ":" + std::to_string(line_number);
+    const std::vector<Field> fields = SplitFields(line);
+    if (fields.size() != names.size()) {
+      *error = where + ": expected " + std::to_string(names.size()) +
+               " columns as the header line says, got " + std::to_string(fields.size());
+      return false;
+    }
+    double t_s = 0.0;
+    if (!ParseNanosecondsAsSeconds(fields[0].text, &t_s)) {
+      *error = where + ":" + std::to_string(fields[0].column) +
+               ": column 'timestamp [ns]': expected integer nanoseconds, got " +
+               Quote(fields[0].text);
+      return false;
+    }
+    for (size_t i = 1; i < fields.size(); ++i) {
+      if (!ParseNumber(where, names[i], fields[i], &values[i - 1], error)) return false;
+    }
+    if (!on_row(where, t_s, values, error)) return false;
+    ++rows;
+  }
+  if (!header_seen || rows == 0) {
+    *error = name + ": no samples (only the header line)";
+    return false;
+  }
+  return true;
+}
+
+// Whether `names` (AslColumns) start with timestamp then columns with these prefixes
+// (e.g. "w_", "w_", "w_", "a_", ...) and suffixes.
+bool AslColumnsMatch(const std::vector<std::string>& names, const std::vector<std::string>& prefix,
+                     const std::vector<std::string>& suffix) {
+  if (names.size() < prefix.size() + 1 || names[0] != "timestamp") return false;
+  for (size_t i = 0; i < prefix.size(); ++i) {
+    const std::string& n = names[i + 1];
+    if (n.rfind(prefix[i], 0) != 0) return false;
+    if (!suffix.empty() &&
+        (n.size() < suffix[i].size() ||
+         n.compare(n.size() - suffix[i].size(), suffix[i].size(), suffix[i]) != 0)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool ParseAslImu(const std::string& text, const std::string& name,
+                 const std::vector<std::string>& names, ImuRecording* imu, std::string* error) {
+  if (names.size() != 7 ||
+      !AslColumnsMatch(names, {"w_", "w_", "w_", "a_", "a_", "a_"}, {"x", "y", "z", "x", "y", "z"})) {
+    *error = name + ":1: an ASL CSV, but not an IMU one: expected the header "
+                    "'#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+                    "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]'";
+    return false;
+  }
+  ImuRecording parsed;
+  parsed.source = name;
+  auto on_row = [&](const std::string&, double t_s, const std::vector<double>& v, std::string*) {
+    parsed.timestamp_s.push_back(t_s);
+    parsed.gyro_rad_s.emplace_back(v[0], v[1], v[2]);
+    parsed.accel_g.emplace_back(Eigen::Vector3d(v[3], v[4], v[5]) / kStandardGravityMS2);
+    return true;
+  };
+  if (!ParseAslRows(text, name, names, on_row, error)) return false;
+  *imu = std::move(parsed);
+  return true;
+}
+
+// ASL ground truth (state_groundtruth_estimate0/data.csv, or any ASL pose file): timestamp,
+// p_x, p_y, p_z, q_w, q_x, q_y, q_z, then anything.
+bool ParseAslPoses(const std::string& text, const std::string& name,
+                   const std::vector<std::string>& names, Trajectory* trajectory,
+                   std::string* error) {
+  if (!AslColumnsMatch(names, {"p_", "p_", "p_", "q_", "q_", "q_", "q_"},
+                       {"x", "y", "z", "w", "x", "y", "z"})) {
+    *error = name + ":1: an ASL CSV, but not a pose one: expected the header '#timestamp [ns], "
+                    "p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], "
+                    "q_RS_z [], ...'";
+    return false;
+  }
+  Trajectory parsed;
+  auto on_row = [&](const std::string& where, double t_s, const std::vector<double>& v,
+                    std::string* err) {
+    if (!parsed.timestamp_s.empty() && !(t_s > parsed.timestamp_s.back())) {
+      *err = where + ": column 'timestamp': time is not after the previous row's";
+      return false;
+    }
+    const Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);  // q_RS: world <- sensor, w first
+    if (!(q.norm() > 1e-6)) {
+      *err = where + ": columns q_w..q_z: zero quaternion";
+      return false;
+    }
+    parsed.timestamp_s.push_back(t_s);
+    parsed.q_world_body.push_back(q.normalized());
+    return true;
+  };
+  if (!ParseAslRows(text, name, names, on_row, error)) return false;
+  *trajectory = std::move(parsed);
+  return true;
+}
+
 }  // namespace
 
 bool ParseImuCsv(const std::string& text, const std::string& name, ImuRecording* imu,
                  std::string* error) {
+  if (const std::vector<std::string> names = AslColumns(text); !names.empty()) {
+    return ParseAslImu(text, name, names, imu, error);
+  }
   ImuRecording parsed;
   parsed.source = name;
   const std::vector<std::string> columns = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
@@ -259,6 +408,9 @@ std::string FirstContentLine(const std::string& text) {
 
 bool ParseTrajectoryCsv(const std::string& text, const std::string& name, Trajectory* trajectory,
                         std::string* error) {
+  if (const std::vector<std::string> names = AslColumns(text); !names.empty()) {
+    return ParseAslPoses(text, name, names, trajectory, error);
+  }
   Trajectory parsed;
   std::vector<std::string> columns = {"t", "qw", "qx", "qy", "qz"};
   // solve_trajectory --uncertainty appends two columns; the header says which layout it is.

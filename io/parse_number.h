@@ -6,6 +6,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <string_view>
 #include <system_error>
 
@@ -36,6 +37,21 @@ enum class NumberParse { kOk, kNotANumber, kOutOfRange, kNotFinite };
   if (!std::isfinite(parsed)) return NumberParse::kNotFinite;
   *value = parsed;
   return NumberParse::kOk;
+}
+
+// Integer nanoseconds (the ASL dataset layout's timestamps: digits only, no sign, up to 19 of
+// them) as seconds: the whole seconds and the nanoseconds converted apart, so that the result is
+// the double nearest the exact time. False for anything else.
+[[nodiscard]] inline bool ParseNanosecondsAsSeconds(std::string_view text, double* seconds) {
+  if (text.empty() || text.size() > 19) return false;
+  for (const char c : text) {
+    if (c < '0' || c > '9') return false;
+  }
+  int64_t ns = 0;
+  const std::from_chars_result result = std::from_chars(text.data(), text.data() + text.size(), ns);
+  if (result.ec != std::errc() || result.ptr != text.data() + text.size()) return false;
+  *seconds = static_cast<double>(ns / 1000000000) + static_cast<double>(ns % 1000000000) * 1e-9;
+  return true;
 }
 
 }  // namespace orientrack

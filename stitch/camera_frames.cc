@@ -46,4 +46,30 @@ bool ValidateCameraRecording(const CameraRecording& camera, const CameraModel& m
   return true;
 }
 
+bool CameraModelForRecording(const CameraRecording& camera, const CameraModelOptions& options,
+                             const CameraCalibration* calibration, CameraModelOptions* model,
+                             std::string* error) {
+  const NdArray& frames = camera.frames;
+  const bool shaped = frames.Rank() == 4 && frames.shape[2] == 3;
+  if (calibration != nullptr) {
+    *model = calibration->model;
+    if (shaped && (frames.shape[0] != model->rows || frames.shape[1] != model->cols)) {
+      std::ostringstream message;
+      message << (camera.source.empty() ? std::string("camera") : camera.source) << ": frames are "
+              << frames.shape[0] << " x " << frames.shape[1] << " (rows x cols) but "
+              << calibration->file << "'s resolution is " << model->rows << " x " << model->cols;
+      *error = message.str();
+      return false;
+    }
+    return true;
+  }
+  *model = options;
+  if (shaped && frames.shape[0] >= 2 && frames.shape[0] <= 100000 && frames.shape[1] >= 2 &&
+      frames.shape[1] <= 100000) {
+    model->rows = static_cast<int>(frames.shape[0]);
+    model->cols = static_cast<int>(frames.shape[1]);
+  }
+  return model->IsValid(error);
+}
+
 }  // namespace orientrack::stitch

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/recordings.h"
+#include "stitch/camera_calibration.h"
 #include "stitch/camera_model.h"
 
 namespace orientrack::stitch {
@@ -14,6 +15,15 @@ namespace orientrack::stitch {
 // (120, 160, 3, 10)".
 [[nodiscard]] bool ValidateCameraRecording(const CameraRecording& camera, const CameraModel& model,
                                            std::string* error);
+
+// The camera model of a recording: `calibration`'s (when not null; its resolution must be the
+// frames', else "cam0: frames are 480 x 752 but sensor.yaml's resolution is 320 x 240"), or
+// `options` with rows and cols taken from the frames (a recording that is not (rows, cols, 3, K)
+// keeps options' size, for ValidateCameraRecording to name).
+[[nodiscard]] bool CameraModelForRecording(const CameraRecording& camera,
+                                           const CameraModelOptions& options,
+                                           const CameraCalibration* calibration,
+                                           CameraModelOptions* model, std::string* error);
 
 }  // namespace orientrack::stitch
 

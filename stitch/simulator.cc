@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -47,9 +48,12 @@ void GaussianPair(uint64_t key, float* a, float* b) {
 
 // Camera-frame rays of the sub-sample grid, separable: ray(i, j) = ce[i] (ca[j] x + sa[j] y) +
 // se[i] z for the equiangular model, (f, u[j], v[i]) unnormalised for the pinhole.
+// Other pinholes (decentred, non-square pixels, lens distortion): every sub-sample's unit ray,
+// (x, y, z) per sub-pixel, row-major.
 struct SubsampleTables {
   std::vector<float> a_col, b_col;  // per sub-column
   std::vector<float> a_row, b_row;  // per sub-row
+  std::vector<float> rays;          // the general pinhole's rays
 };
 
 SubsampleTables MakeTables(const CameraModel& camera, int s) {
@@ -59,6 +63,19 @@ SubsampleTables MakeTables(const CameraModel& camera, int s) {
   tables.b_col.resize(sub_cols);
   tables.a_row.resize(sub_rows);
   tables.b_row.resize(sub_rows);
+  if (!camera.IsCentredUndistorted()) {
+    tables.rays.resize(static_cast<size_t>(sub_rows) * sub_cols * 3);
+    for (int i = 0; i < sub_rows; ++i) {
+      for (int j = 0; j < sub_cols; ++j) {
+        const Eigen::Vector3d ray = camera.PixelToRay((i + 0.5) / s - 0.5, (j + 0.5) / s - 0.5);
+        float* out = &tables.rays[(static_cast<size_t>(i) * sub_cols + j) * 3];
+        out[0] = static_cast<float>(ray.x());
+        out[1] = static_cast<float>(ray.y());
+        out[2] = static_cast<float>(ray.z());
+      }
+    }
+    return tables;
+  }
   for (int j = 0; j < sub_cols; ++j) {
     const double col = (j + 0.5) / s - 0.5;
     const double u_px = 0.5 * camera.cols() - (col + 0.5);
@@ -95,6 +112,7 @@ void RenderRows(const CameraModel& camera, const SubsampleTables& tables, int s,
   const int world_w = world.cols, world_h = world.rows;
   const float u_scale = world_w / (2.0f * detail::kPiF);
   const float v_scale = world_h / detail::kPiF;
+  const bool general = !tables.rays.empty();
   const bool pinhole = camera.projection() == CameraProjection::kPinhole;
   const float f = static_cast<float>(camera.focal_length_px());
   const float inv_count = 1.0f / (s * s * static_cast<float>(views_R_world_camera.size()));
@@ -122,10 +140,12 @@ void RenderRows(const CameraModel& camera, const SubsampleTables& tables, int s,
       // Ray in the camera frame: (ar ac, ar bc, br) (equiangular) or (f, ac, ar) (pinhole);
       // world ray = R_world_camera * ray. First all positions (vectorised), then the samples.
       const float ar = tables.a_row[i], br = tables.b_row[i];
+      const float* __restrict table_rays =
+          general ? &tables.rays[static_cast<size_t>(i) * sub_cols * 3] : nullptr;
       for (int j = 0; j < sub_cols; ++j) {
-        const float cx = pinhole ? f : ar * a_col[j];
-        const float cy = pinhole ? a_col[j] : ar * b_col[j];
-        const float cz = pinhole ? ar : br;
+        const float cx = general ? table_rays[3 * j] : (pinhole ? f : ar * a_col[j]);
+        const float cy = general ? table_rays[3 * j + 1] : (pinhole ? a_col[j] : ar * b_col[j]);
+        const float cz = general ? table_rays[3 * j + 2] : (pinhole ? ar : br);
         const float x = m00 * cx + m01 * cy + m02 * cz;
         const float y = m10 * cx + m11 * cy + m12 * cz;
         const float z = m20 * cx + m21 * cy + m22 * cz;
@@ -174,6 +194,27 @@ void RenderRows(const CameraModel& camera, const SubsampleTables& tables, int s,
 // angle a moves every ray by at most a. Equiangular: the finest pixel pitch, azimuth pixels
 // shrinking by cos(elevation) towards the top and bottom rows. Pinhole: f / cos^2 at the corner.
 double MaxPixelsPerRad(const CameraModel& camera) {
+  if (!camera.IsCentredUndistorted()) {
+    // Measured: rays through a grid of pixels turned by a small angle about two axes across them.
+    constexpr int kGrid = 16;
+    constexpr double kTurnRad = 1e-4;
+    double most = 0.0;
+    for (int gi = 0; gi <= kGrid; ++gi) {
+      for (int gj = 0; gj <= kGrid; ++gj) {
+        const double row = -0.5 + camera.rows() * static_cast<double>(gi) / kGrid;
+        const double col = -0.5 + camera.cols() * static_cast<double>(gj) / kGrid;
+        const Eigen::Vector3d ray = camera.PixelToRay(row, col);
+        const Eigen::Vector3d side = ray.unitOrthogonal();
+        for (const Eigen::Vector3d& axis : {side, ray.cross(side).normalized().eval()}) {
+          double r = 0.0, c = 0.0;
+          const Eigen::Vector3d turned = Eigen::AngleAxisd(kTurnRad, axis) * ray;
+          (void)camera.RayToPixel(turned, &r, &c);  // meaningful just outside the border too
+          most = std::max(most, std::hypot(r - row, c - col) / kTurnRad);
+        }
+      }
+    }
+    return most;
+  }
   if (camera.projection() == CameraProjection::kPinhole) {
     const double half_diagonal_px = 0.5 * std::hypot(camera.rows(), camera.cols());
     const double tan_corner = half_diagonal_px / camera.focal_length_px();

@@ -24,11 +24,21 @@ constexpr float kSmoothMinX = 0.25f;
 // camera ray = R_camera_world * (ce ca, ce sa, se).
 struct RowMapping {
   float ax, bx, zx, ay, by, zy, az, bz, zz;
-  float col0, row0;          // camera coordinates of the optical axis
+  float col0, row0;          // camera coordinates of the optical axis (pinhole: cx, cy)
   float col_per_rad = 0.0f;  // equiangular
   float row_per_rad = 0.0f;
-  float focal_length_px = 0.0f;  // pinhole
+  float fx = 0.0f, fy = 0.0f;  // pinhole
+  const CameraModel* camera = nullptr;  // distorted pinhole: mapped exactly, in double
 };
+
+// How a camera ray becomes pixel coordinates.
+enum class MappingKind { kEquiangular, kPinhole, kDistorted };
+
+MappingKind KindOf(const CameraModel& camera) {
+  if (camera.projection() == CameraProjection::kEquiangular) return MappingKind::kEquiangular;
+  return camera.distortion() == LensDistortion::kNone ? MappingKind::kPinhole
+                                                      : MappingKind::kDistorted;
+}
 
 RowMapping MakeRowMapping(const CameraModel& camera, const PanoramaGeometry& geometry,
                           const FrameWarp& warp, int v) {
@@ -42,7 +52,11 @@ RowMapping MakeRowMapping(const CameraModel& camera, const PanoramaGeometry& geo
   m.col0 = 0.5f * cols - 0.5f;
   m.row0 = 0.5f * rows - 0.5f;
   if (camera.projection() == CameraProjection::kPinhole) {
-    m.focal_length_px = static_cast<float>(camera.focal_length_px());
+    m.fx = static_cast<float>(camera.fx_px());
+    m.fy = static_cast<float>(camera.fy_px());
+    m.col0 = static_cast<float>(camera.cx_px());
+    m.row0 = static_cast<float>(camera.cy_px());
+    m.camera = &camera;
   } else {
     m.col_per_rad = static_cast<float>(camera.cols() / camera.hfov_rad());
     m.row_per_rad = static_cast<float>(camera.rows() / camera.vfov_rad());
@@ -68,9 +82,27 @@ inline void MapPinhole(const RowMapping& m, float ca, float sa, float* row, floa
   const float x = m.ax * ca + m.bx * sa + m.zx;
   const float y = m.ay * ca + m.by * sa + m.zy;
   const float z = m.az * ca + m.bz * sa + m.zz;
-  const float inv_x = x > 1e-6f ? m.focal_length_px / x : 0.0f;
-  *col = x > 1e-6f ? m.col0 - y * inv_x : -1e9f;
-  *row = m.row0 - z * inv_x;
+  const float inv_x = x > 1e-6f ? 1.0f / x : 0.0f;
+  *col = x > 1e-6f ? m.col0 - m.fx * y * inv_x : -1e9f;
+  *row = m.row0 - m.fy * z * inv_x;
+  *x_out = x;
+}
+
+// Lens distortion: the camera model's own projection (outside its valid field: far outside).
+inline void MapDistorted(const RowMapping& m, float ca, float sa, float* row, float* col,
+                         float* x_out) {
+  const float x = m.ax * ca + m.bx * sa + m.zx;
+  const float y = m.ay * ca + m.by * sa + m.zy;
+  const float z = m.az * ca + m.bz * sa + m.zz;
+  const Eigen::Vector3d ray(x, y, z);
+  const double norm = ray.norm();
+  double r = -1e9, c = -1e9;
+  if (norm > 0.0 &&
+      std::acos(std::clamp(ray.x() / norm, -1.0, 1.0)) <= m.camera->MaxRayAngleRad()) {
+    (void)m.camera->RayToPixel(ray, &r, &c);  // false outside the image: r, c still meaningful
+  }
+  *row = static_cast<float>(r);
+  *col = static_cast<float>(c);
   *x_out = x;
 }
 
@@ -88,12 +120,23 @@ void MapColumnsPinhole(const RowMapping m, int n, const float* __restrict ca,
   for (int i = 0; i < n; ++i) MapPinhole(m, ca[i], sa[i], &row[i], &col[i], &x[i]);
 }
 
-inline void MapOne(const RowMapping& m, bool pinhole, float ca, float sa, float* row, float* col,
-                   float* x) {
-  if (pinhole) {
-    MapPinhole(m, ca, sa, row, col, x);
-  } else {
-    MapEquiangular(m, ca, sa, row, col, x);
+void MapColumns(MappingKind kind, const RowMapping& m, int n, const float* ca, const float* sa,
+                float* row, float* col, float* x) {
+  switch (kind) {
+    case MappingKind::kEquiangular: MapColumnsEquiangular(m, n, ca, sa, row, col, x); break;
+    case MappingKind::kPinhole: MapColumnsPinhole(m, n, ca, sa, row, col, x); break;
+    case MappingKind::kDistorted:
+      for (int i = 0; i < n; ++i) MapDistorted(m, ca[i], sa[i], &row[i], &col[i], &x[i]);
+      break;
+  }
+}
+
+inline void MapOne(const RowMapping& m, MappingKind kind, float ca, float sa, float* row,
+                   float* col, float* x) {
+  switch (kind) {
+    case MappingKind::kEquiangular: MapEquiangular(m, ca, sa, row, col, x); break;
+    case MappingKind::kPinhole: MapPinhole(m, ca, sa, row, col, x); break;
+    case MappingKind::kDistorted: MapDistorted(m, ca, sa, row, col, x); break;
   }
 }
 
@@ -123,8 +166,7 @@ FrameWarp MakeFrameWarp(const Eigen::Quaterniond& q_world_body, const uint8_t* r
   warp.footprint = ComputeFootprint(camera, geometry, R_world_camera);
   // The image lies within the cone of its corner ray; a piece of a row is at most
   // kKnotSpacingPx columns long, i.e. spans at most that many column angles on the sphere.
-  const double corner_angle_rad =
-      std::acos(std::clamp(camera.PixelToRay(-0.5, -0.5).x(), -1.0, 1.0));
+  const double corner_angle_rad = camera.MaxImageAngleRad();
   const double piece_angle_rad = kKnotSpacingPx * 2.0 * kPi / geometry.width_px();
   const double skip_angle_rad = corner_angle_rad + piece_angle_rad + 1e-3;
   warp.skip_below_x = skip_angle_rad < kPi ? static_cast<float>(std::cos(skip_angle_rad)) : -2.0f;
@@ -205,11 +247,7 @@ void MapRowSegment(const CameraModel& camera, const PanoramaGeometry& geometry,
   float* out_row = samples->row.data();
   const float max_col = camera.cols() - 0.5f, max_row = camera.rows() - 0.5f;
   if (static_cast<int>(samples->ray_x.size()) < n) samples->ray_x.resize(n);
-  if (camera.projection() == CameraProjection::kPinhole) {
-    MapColumnsPinhole(m, n, ca, sa, out_row, out_col, samples->ray_x.data());
-  } else {
-    MapColumnsEquiangular(m, n, ca, sa, out_row, out_col, samples->ray_x.data());
-  }
+  MapColumns(KindOf(camera), m, n, ca, sa, out_row, out_col, samples->ray_x.data());
   if (keep_outside) {
     for (int i = 0; i < n; ++i) {
       const float c = out_col[i], r = out_row[i];
@@ -269,12 +307,8 @@ void MapRowSegmentFast(const CameraModel& camera, const PanoramaGeometry& geomet
     knot_sa[j] = sa[knot_u[j]];
   }
   const RowMapping m = MakeRowMapping(camera, geometry, warp, v);
-  const bool pinhole = camera.projection() == CameraProjection::kPinhole;
-  if (pinhole) {
-    MapColumnsPinhole(m, num_knots, knot_ca, knot_sa, knot_row, knot_col, knot_x);
-  } else {
-    MapColumnsEquiangular(m, num_knots, knot_ca, knot_sa, knot_row, knot_col, knot_x);
-  }
+  const MappingKind kind = KindOf(camera);
+  MapColumns(kind, m, num_knots, knot_ca, knot_sa, knot_row, knot_col, knot_x);
   // Second derivative along the row [px / px^2] at the inner knots; linear interpolation over a
   // piece of h columns errs by about |f''| h^2 / 8.
   for (int j = 1; j + 1 < num_knots; ++j) {
@@ -316,8 +350,8 @@ void MapRowSegmentFast(const CameraModel& camera, const PanoramaGeometry& geomet
     }
   };
   auto emit_exact = [&](int u) {
-    float r, c, x;
-    MapOne(m, pinhole, ca[u], sa[u], &r, &c, &x);
+    float r = 0.0f, c = 0.0f, x = 0.0f;
+    MapOne(m, kind, ca[u], sa[u], &r, &c, &x);
     emit(u, r, c, c >= -0.5f && c <= max_col && r >= -0.5f && r <= max_row);
   };
   // Pixels [u0, u_end) on the line from (r0, c0) at u0 to (r1, c1) at u0 + h.
@@ -382,8 +416,8 @@ void MapRowSegmentFast(const CameraModel& camera, const PanoramaGeometry& geomet
     } else if (min_x >= kSmoothMinX && error_px <= 4.0f * kMaxInterpolationErrorPx && h >= 2) {
       // Halving the piece quarters the error: one more exact knot in the middle.
       const int u_mid = u0 + h / 2;
-      float r_mid, c_mid, x_mid;
-      MapOne(m, pinhole, ca[u_mid], sa[u_mid], &r_mid, &c_mid, &x_mid);
+      float r_mid = 0.0f, c_mid = 0.0f, x_mid = 0.0f;
+      MapOne(m, kind, ca[u_mid], sa[u_mid], &r_mid, &c_mid, &x_mid);
       interpolate(u0, u_mid, knot_row[j], knot_col[j], r_mid, c_mid, u_mid - u0);
       interpolate(u_mid, u_end, r_mid, c_mid, knot_row[j + 1], knot_col[j + 1], u1 - u_mid);
     } else {

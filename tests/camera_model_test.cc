@@ -5,6 +5,8 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
 
 #include "stitch/fast_math.h"
 #include "stitch/panorama_geometry.h"
@@ -107,6 +109,185 @@ TEST(CameraModelOptions, RejectsBadFieldsNamingThem) {
   EXPECT_TRUE(ParseCameraProjection("pinhole", &projection));
   EXPECT_EQ(projection, CameraProjection::kPinhole);
   EXPECT_FALSE(ParseCameraProjection("fisheye", &projection));
+}
+
+// EuRoC's cam0 (../shared/data/euroc_micro/mav0/cam0/sensor.yaml): 752 x 480, radial-tangential.
+CameraModelOptions EurocCamera() {
+  CameraModelOptions options;
+  options.projection = CameraProjection::kPinhole;
+  options.rows = 480;
+  options.cols = 752;
+  options.fx_px = 458.654;
+  options.fy_px = 457.296;
+  options.cx_px = 367.215;
+  options.cy_px = 248.375;
+  options.distortion = LensDistortion::kRadialTangential;
+  options.distortion_coefficients = {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05, 0.0};
+  return options;
+}
+
+// A fisheye lens (Kalibr's equidistant model, TUM-VI-like coefficients), 512 x 512.
+CameraModelOptions FisheyeCamera() {
+  CameraModelOptions options;
+  options.projection = CameraProjection::kPinhole;
+  options.rows = 512;
+  options.cols = 512;
+  options.fx_px = 190.978;
+  options.fy_px = 190.973;
+  options.cx_px = 254.932;
+  options.cy_px = 256.897;
+  options.distortion = LensDistortion::kEquidistant;
+  options.distortion_coefficients = {0.0034823894, 0.00071520687, -0.0020532361, 0.00020293673, 0};
+  return options;
+}
+
+cv::Mat CameraMatrix(const CameraModel& camera) {
+  return (cv::Mat_<double>(3, 3) << camera.fx_px(), 0, camera.cx_px(), 0, camera.fy_px(),
+          camera.cy_px(), 0, 0, 1);
+}
+
+// Random rays in OpenCV's axes that land inside the image (by our model), as cv points, and ours.
+void RandomRaysInside(const CameraModel& camera, int count, std::vector<cv::Point3d>* cv_points,
+                      std::vector<Eigen::Vector3d>* rays) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> row_dist(-0.5, camera.rows() - 0.5);
+  std::uniform_real_distribution<double> col_dist(-0.5, camera.cols() - 0.5);
+  std::uniform_real_distribution<double> depth(0.5, 20.0);
+  for (int i = 0; i < count; ++i) {
+    const Eigen::Vector3d ray = depth(rng) * camera.PixelToRay(row_dist(rng), col_dist(rng));
+    rays->push_back(ray);
+    cv_points->emplace_back(-ray.y(), -ray.z(), ray.x());  // ours (x fwd, y left, z up) -> OpenCV
+  }
+}
+
+TEST(CameraModel, RadialTangentialProjectionMatchesOpenCv) {
+  const CameraModel camera(EurocCamera());
+  std::vector<cv::Point3d> cv_points;
+  std::vector<Eigen::Vector3d> rays;
+  RandomRaysInside(camera, 2000, &cv_points, &rays);
+  const auto& k = camera.options().distortion_coefficients;
+  const cv::Mat distortion = (cv::Mat_<double>(1, 5) << k[0], k[1], k[2], k[3], k[4]);
+  std::vector<cv::Point2d> projected;
+  cv::projectPoints(cv_points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), CameraMatrix(camera),
+                    distortion, projected);
+  double worst_px = 0.0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    double row = 0, col = 0;
+    ASSERT_TRUE(camera.RayToPixel(rays[i], &row, &col)) << i;
+    worst_px = std::max(worst_px, std::hypot(col - projected[i].x, row - projected[i].y));
+  }
+  EXPECT_LT(worst_px, 1e-8);
+  // Unprojection against OpenCV's iterative undistortion, run to convergence.
+  std::vector<cv::Point2d> undistorted;
+  cv::undistortPoints(projected, undistorted, CameraMatrix(camera), distortion, cv::noArray(),
+                      cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-15));
+  double worst_rad = 0.0, worst_open_cv_rad = 0.0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const Eigen::Vector3d ray = camera.PixelToRay(projected[i].y, projected[i].x);
+    // Chord length = angle for small angles.
+    worst_rad = std::max(worst_rad, (ray - rays[i].normalized()).norm());
+    const Eigen::Vector3d from_open_cv =
+        Eigen::Vector3d(1.0, -undistorted[i].x, -undistorted[i].y).normalized();
+    worst_open_cv_rad = std::max(worst_open_cv_rad, (from_open_cv - rays[i].normalized()).norm());
+  }
+  EXPECT_LT(worst_rad, 1e-11);  // exact inverse
+  EXPECT_LT(worst_open_cv_rad, 1e-6);
+}
+
+TEST(CameraModel, EquidistantProjectionMatchesOpenCvFisheye) {
+  const CameraModel camera(FisheyeCamera());
+  EXPECT_GT(camera.MaxImageAngleRad(), 85 * kDeg);  // a fisheye: corners near 90 deg off axis
+  std::vector<cv::Point3d> cv_points;
+  std::vector<Eigen::Vector3d> rays;
+  RandomRaysInside(camera, 2000, &cv_points, &rays);
+  // cv::fisheye takes points in front of the camera only.
+  std::vector<cv::Point3d> in_front;
+  std::vector<Eigen::Vector3d> rays_in_front;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    if (rays[i].x() > 1e-3 * rays[i].norm()) {
+      in_front.push_back(cv_points[i]);
+      rays_in_front.push_back(rays[i]);
+    }
+  }
+  ASSERT_GT(in_front.size(), 1800u);
+  const auto& k = camera.options().distortion_coefficients;
+  const cv::Mat distortion = (cv::Mat_<double>(1, 4) << k[0], k[1], k[2], k[3]);
+  std::vector<cv::Point2d> projected;
+  cv::fisheye::projectPoints(in_front, projected, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0),
+                             CameraMatrix(camera), distortion);
+  double worst_px = 0.0;
+  for (size_t i = 0; i < in_front.size(); ++i) {
+    double row = 0, col = 0;
+    ASSERT_TRUE(camera.RayToPixel(rays_in_front[i], &row, &col)) << i;
+    worst_px = std::max(worst_px, std::hypot(col - projected[i].x, row - projected[i].y));
+  }
+  EXPECT_LT(worst_px, 1e-7);
+  double worst_rad = 0.0;
+  for (size_t i = 0; i < in_front.size(); ++i) {
+    const Eigen::Vector3d ray = camera.PixelToRay(projected[i].y, projected[i].x);
+    worst_rad = std::max(worst_rad, (ray - rays_in_front[i].normalized()).norm());
+  }
+  EXPECT_LT(worst_rad, 1e-10);
+}
+
+TEST(CameraModel, DistortedRoundTripAndFieldLimits) {
+  for (const CameraModelOptions& options : {EurocCamera(), FisheyeCamera()}) {
+    const CameraModel camera(options);
+    EXPECT_FALSE(camera.IsCentredUndistorted());
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> row_dist(-0.5, options.rows - 0.5);
+    std::uniform_real_distribution<double> col_dist(-0.5, options.cols - 0.5);
+    for (int i = 0; i < 2000; ++i) {
+      const double row = row_dist(rng), col = col_dist(rng);
+      double row_back = 0, col_back = 0;
+      ASSERT_TRUE(camera.RayToPixel(camera.PixelToRay(row, col), &row_back, &col_back));
+      EXPECT_NEAR(row_back, row, 1e-8);
+      EXPECT_NEAR(col_back, col, 1e-8);
+    }
+    // Rays beyond the lens's field (where the polynomial would fold back into the image) miss.
+    double row = 0, col = 0;
+    const double beyond = camera.MaxRayAngleRad() + 0.02;
+    EXPECT_FALSE(camera.RayToPixel(
+        Eigen::Vector3d(std::cos(beyond), std::sin(beyond), 0.0), &row, &col));
+    EXPECT_FALSE(camera.RayToPixel(-Eigen::Vector3d::UnitX(), &row, &col));
+  }
+  // EuRoC's lens: the corners lie ~50 deg off axis; the fields of view cover the principal point
+  // off centre.
+  const CameraModel euroc(EurocCamera());
+  EXPECT_NEAR(euroc.PixelAngleRad(), 1.0 / 458.654, 1e-12);
+  EXPECT_GT(euroc.hfov_rad(), 2.0 * std::atan(376.0 / 458.654));  // barrel distortion widens it
+  double row = 0, col = 0;
+  ASSERT_TRUE(euroc.RayToPixel(Eigen::Vector3d::UnitX(), &row, &col));
+  EXPECT_NEAR(col, 367.215, 1e-12);  // the optical axis lands on the principal point
+  EXPECT_NEAR(row, 248.375, 1e-12);
+}
+
+TEST(CameraModelOptions, RejectsDistortionsThatFoldInsideTheImage) {
+  std::string error;
+  CameraModelOptions options = EurocCamera();
+  EXPECT_TRUE(options.IsValid(&error)) << error;
+  options.distortion_coefficients = {-0.9, 0.0, 0.0, 0.0, 0.0};  // r (1 - 0.9 r^2) peaks at r=0.61
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("folds back"), std::string::npos) << error;
+  options = EurocCamera();
+  options.cx_px = 800;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "CameraModelOptions::cx_px = 800: must lie inside the image, [-0.5, cols - 0.5]");
+  options = EurocCamera();
+  options.distortion = LensDistortion::kEquidistant;
+  options.distortion_coefficients[4] = 0.1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("takes 4 coefficients"), std::string::npos) << error;
+  options = EurocCamera();
+  options.projection = CameraProjection::kEquiangular;
+  EXPECT_FALSE(options.IsValid(&error));
+  LensDistortion distortion;
+  EXPECT_TRUE(ParseLensDistortion("radtan", &distortion));
+  EXPECT_EQ(distortion, LensDistortion::kRadialTangential);
+  EXPECT_TRUE(ParseLensDistortion("equidistant", &distortion));
+  EXPECT_EQ(distortion, LensDistortion::kEquidistant);
+  EXPECT_FALSE(ParseLensDistortion("kannala", &distortion));
 }
 
 TEST(FastAtan2, MatchesLibraryWithinAMicroradian) {

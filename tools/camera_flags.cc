@@ -8,6 +8,13 @@ namespace {
 const orientrack::stitch::CameraModelOptions kCameraDefaults;
 }  // namespace
 
+DEFINE_string(camera_calibration, "",
+              "Camera calibration YAML: an ASL sensor.yaml or a Kalibr camchain.yaml (pinhole; "
+              "distortion none, radtan or equidistant). Its intrinsics define the camera unless "
+              "--camera_model, --hfov_deg, --vfov_deg or --focal_length_px is given; its "
+              "extrinsic and time shift are the priors of R_body_camera and the time offset "
+              "unless --camera_rotation_deg / --time_offset_s is given. Default: sensor.yaml or "
+              "camchain.yaml in the camera folder if there is one; none: no file.");
 DEFINE_string(camera_model, "equiangular",
               "Camera projection: equiangular (the course's camera) or pinhole.");
 DEFINE_double(hfov_deg, kCameraDefaults.hfov_deg,

@@ -1,17 +1,20 @@
 // The camera model's flags, shared by the tools that render or stitch camera frames
 // (render_camera_frames, stitch_panorama): one flag per CameraModelOptions field, same name and
-// default (stitch/camera_model.h). Defined once in camera_flags.cc; the image size (rows, cols)
-// is not among them, since stitch_panorama takes it from the frames.
+// default (stitch/camera_model.h), and --camera_calibration (a calibration YAML file). Defined
+// once in camera_flags.cc; the image size (rows, cols) is not among them: it is the frames'.
 #ifndef ORIENTRACK_TOOLS_CAMERA_FLAGS_H_
 #define ORIENTRACK_TOOLS_CAMERA_FLAGS_H_
 
+#include <optional>
 #include <string>
 
 #include <gflags/gflags.h>
 
+#include "stitch/camera_calibration.h"
 #include "stitch/camera_model.h"
 #include "tools/cli.h"
 
+DECLARE_string(camera_calibration);
 DECLARE_string(camera_model);
 DECLARE_double(hfov_deg);
 DECLARE_double(vfov_deg);
@@ -30,6 +33,35 @@ namespace orientrack {
   options->hfov_deg = FLAGS_hfov_deg;
   options->vfov_deg = FLAGS_vfov_deg;
   options->focal_length_px = FLAGS_focal_length_px;
+  return 0;
+}
+
+// Whether --camera_model, --hfov_deg, --vfov_deg or --focal_length_px was given: then they
+// define the camera, not a calibration file's intrinsics.
+inline bool CameraModelFlagsGiven() {
+  for (const char* flag : {"camera_model", "hfov_deg", "vfov_deg", "focal_length_px"}) {
+    if (!gflags::GetCommandLineFlagInfoOrDie(flag).is_default) return true;
+  }
+  return false;
+}
+
+// The calibration file --camera_calibration names: FILE, or (default "") the one beside the
+// camera folder camera_path (sensor.yaml, camchain.yaml; stitch::FindCameraCalibration), or
+// none ("none"). *calibration is empty when there is none. Returns 0, or kExitBadInput after
+// "tool: error: FILE: key ...: ..." on stderr.
+[[nodiscard]] inline int CameraCalibrationFromFlags(
+    const char* tool, const std::string& camera_path,
+    std::optional<stitch::CameraCalibration>* calibration) {
+  calibration->reset();
+  if (FLAGS_camera_calibration == "none") return 0;
+  const std::string path = FLAGS_camera_calibration.empty()
+                               ? stitch::FindCameraCalibration(camera_path)
+                               : FLAGS_camera_calibration;
+  if (path.empty()) return 0;
+  std::string error;
+  stitch::CameraCalibration read;
+  if (!stitch::ReadCameraCalibration(path, &read, &error)) return Fail(tool, error);
+  *calibration = read;
   return 0;
 }
 

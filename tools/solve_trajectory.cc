@@ -81,8 +81,10 @@ DEFINE_string(camera_out, "", "With --cam: camera trajectory CSV, one row per fr
 DEFINE_string(camera_rotation_deg, "0,0,0", "With --cam: prior of R_body_camera, rotation vector "
                                             "rx,ry,rz [deg].");
 DEFINE_double(camera_rotation_sigma_deg, 5.0, "With --cam: sigma of that prior per axis [deg].");
+DEFINE_double(time_offset_s, 0.0, "With --cam: prior mean of the camera clock offset (camera "
+                                  "timestamp minus the capture instant on the IMU clock) [s].");
 DEFINE_double(time_offset_sigma_s, 0.1, "With --cam: sigma of the camera clock offset's prior "
-                                        "(mean 0) [s].");
+                                        "(mean --time_offset_s) [s].");
 DEFINE_double(feature_sigma_px, 0.7, "With --cam: feature position noise [px].");
 DEFINE_bool(vision_start_from_pairs, true,
             "With --cam: start the joint solve from the frames' own geometry (the time offset "
@@ -125,6 +127,10 @@ struct CameraInputs {
   std::string camera_out;  // "" for none
   stitch::CameraModelOptions model;
   vision::VisualInertialOptions vio;
+  // --camera_calibration (or the file beside the frames); its intrinsics are the camera's unless
+  // the camera model flags are given.
+  std::optional<stitch::CameraCalibration> calibration;
+  bool calibration_intrinsics = false;
 };
 
 std::string RestWords(const StaticPeriod& rest, double bias_prior_sigma_rad_s) {
@@ -227,7 +233,13 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
   std::optional<stitch::CameraModel> model;
   if (camera != nullptr) {
     if (!LoadCameraFrames(camera->path, &frames, error)) return kExitBadInput;
-    model.emplace(camera->model);
+    stitch::CameraModelOptions model_options;
+    if (!stitch::CameraModelForRecording(
+            frames, camera->model, camera->calibration_intrinsics ? &*camera->calibration : nullptr,
+            &model_options, error)) {
+      return kExitBadInput;
+    }
+    model.emplace(model_options);
     if (!stitch::ValidateCameraRecording(frames, *model, error)) return kExitBadInput;
   }
   ImuRecording imu;
@@ -284,7 +296,10 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
   if (!outputs.summary_json.empty()) {
     const SolveSummary summary = MakeSolveSummary(imu, calibration, result);
     nlohmann::ordered_json json = ToJson(summary);
-    if (camera != nullptr) vision::AddToSolveSummary(solved->vision, camera->path, &json);
+    if (camera != nullptr) {
+      vision::AddToSolveSummary(solved->vision, camera->path,
+                                camera->calibration ? camera->calibration->file : "", &json);
+    }
     const nlohmann::ordered_json device = options_by_sensor.CalibrationJson();
     if (!device.is_null()) json["device_calibration"] = device;
     if (!WriteFileAtomically(outputs.summary_json, JsonToText(json, /*one_line=*/false) + "\n",
@@ -307,6 +322,7 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
   }
   vio->rig.camera_rotation_prior_rad = kDegToRad * rotation_deg;
   vio->rig.camera_rotation_sigma_rad = kDegToRad * FLAGS_camera_rotation_sigma_deg;
+  vio->rig.time_offset_prior_s = FLAGS_time_offset_s;
   vio->rig.time_offset_sigma_s = FLAGS_time_offset_sigma_s;
   vio->feature_sigma_px = FLAGS_feature_sigma_px;
   vio->initialise_from_pairs = FLAGS_vision_start_from_pairs;
@@ -346,6 +362,18 @@ int RunOne(TrajectoryCsvFormat format, const OptionsBySensor& options_by_sensor)
     }
     camera.path = FLAGS_cam;
     camera.camera_out = FLAGS_camera_out;
+    if (const int status = CameraCalibrationFromFlags(kTool, FLAGS_cam, &camera.calibration);
+        status != 0) {
+      return status;
+    }
+    if (camera.calibration) {
+      // The file's values, unless the flags say otherwise.
+      camera.calibration_intrinsics = !CameraModelFlagsGiven();
+      vision::ApplyCalibrationPriors(
+          *camera.calibration,
+          !gflags::GetCommandLineFlagInfoOrDie("camera_rotation_deg").is_default,
+          !gflags::GetCommandLineFlagInfoOrDie("time_offset_s").is_default, &camera.vio.rig);
+    }
   } else if (!FLAGS_camera_out.empty()) {
     return FailFlag(kTool, "camera_out", FLAGS_camera_out, "needs --cam");
   }

@@ -21,16 +21,22 @@ std::vector<Eigen::Vector3d> GridRays(const stitch::CameraModel& model) {
 
 // Whether a unit camera ray lands in the image, without trigonometry: inside the azimuth wedge
 // |atan2(y, x)| <= hfov / 2 and, equiangular, |asin(z)| <= vfov / 2 or, pinhole,
-// |z| / x <= tan(vfov / 2).
+// |z| / x <= tan(vfov / 2). Other cameras (decentred, distorted): the model's own projection.
 struct ImageCone {
   explicit ImageCone(const stitch::CameraModel& model)
-      : pinhole(model.projection() == stitch::CameraProjection::kPinhole),
+      : general(model.IsCentredUndistorted() ? nullptr : &model),
+        pinhole(model.projection() == stitch::CameraProjection::kPinhole),
         tan_half_h(std::tan(0.5 * model.hfov_rad())),
         half_v(pinhole ? std::tan(0.5 * model.vfov_rad()) : std::sin(0.5 * model.vfov_rad())) {}
   bool Contains(const Eigen::Vector3d& ray) const {
+    if (general != nullptr) {
+      double row = 0.0, col = 0.0;
+      return general->RayToPixel(ray, &row, &col);
+    }
     if (!(ray.x() > 0.0) || std::abs(ray.y()) > tan_half_h * ray.x()) return false;
     return pinhole ? std::abs(ray.z()) <= half_v * ray.x() : std::abs(ray.z()) <= half_v;
   }
+  const stitch::CameraModel* general;
   bool pinhole;
   double tan_half_h, half_v;
 };

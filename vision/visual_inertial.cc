@@ -27,12 +27,13 @@ double SecondsSince(Clock::time_point start) {
 // The camera trajectory the IMU-only solve predicts: R_world_body(t_j - 0) R_body_camera_prior at
 // each frame inside the IMU recording; `inside` gets their indices.
 Trajectory PredictCamera(const Trajectory& body, const CameraRecording& camera,
-                         const Eigen::Quaterniond& q_body_camera, std::vector<int>* inside) {
+                         const Eigen::Quaterniond& q_body_camera, double time_offset_s,
+                         std::vector<int>* inside) {
   Trajectory predicted;
   inside->clear();
   for (size_t j = 0; j < camera.timestamp_s.size(); ++j) {
     Eigen::Quaterniond q_world_body;
-    if (!body.Interpolate(camera.timestamp_s[j], &q_world_body)) continue;
+    if (!body.Interpolate(camera.timestamp_s[j] - time_offset_s, &q_world_body)) continue;
     inside->push_back(static_cast<int>(j));
     predicted.timestamp_s.push_back(camera.timestamp_s[j]);
     predicted.q_world_body.push_back((q_world_body * q_body_camera).normalized());
@@ -153,15 +154,16 @@ Trajectory TurnOntoFrames(const Trajectory& body, const std::vector<double>& fra
 }
 
 // The camera's time offset from the turn angles of the verified pairs within one prior segment
-// (SearchTimeOffset, within 3 prior sigmas); 0 when no pair lies inside the recording or the
+// (SearchTimeOffset, within 3 prior sigmas of the prior mean); the prior mean when no pair lies
 // best is the range's end. With `near_s`, first within kNearSearchS of it (an earlier search on
 // more pairs), the whole range only when the best is that window's end.
 constexpr double kNearSearchS = 0.01;
 double PairsTimeOffset(const Trajectory& imu_only, const FeatureTracks& tracks,
                        const std::vector<double>& frame_timestamp_s,
-                       const std::vector<int>& prior_segment, double time_offset_sigma_s,
+                       const std::vector<int>& prior_segment, const CameraRigOptions& rig,
                        std::optional<double> near_s = std::nullopt) {
-  const double max_abs_offset_s = 3.0 * time_offset_sigma_s;
+  const double max_abs_offset_s = 3.0 * rig.time_offset_sigma_s;
+  const double prior_s = rig.time_offset_prior_s;
   auto search_around = [&](double center_s, double half_width_s, double* offset_s) {
     std::vector<MeasuredTurn> turns;
     for (const VerifiedPair& pair : tracks.pairs) {
@@ -183,11 +185,11 @@ double PairsTimeOffset(const Trajectory& imu_only, const FeatureTracks& tracks,
     return true;
   };
   double offset_s = 0.0;
-  if (near_s.has_value() && std::abs(*near_s) + kNearSearchS < max_abs_offset_s &&
+  if (near_s.has_value() && std::abs(*near_s - prior_s) + kNearSearchS < max_abs_offset_s &&
       search_around(*near_s, kNearSearchS, &offset_s)) {
     return offset_s;
   }
-  return search_around(0.0, max_abs_offset_s, &offset_s) ? offset_s : 0.0;
+  return search_around(prior_s, max_abs_offset_s, &offset_s) ? offset_s : prior_s;
 }
 
 // An earlier offset search: on these very pairs (exact), or on more of them (near_s, where the
@@ -213,8 +215,8 @@ bool InitialiseFromPairs(const Trajectory& imu_only, const FeatureTracks& tracks
                          Trajectory* body, std::string* error) {
   const double offset_s =
       searched.exact ? searched.offset_s
-                     : PairsTimeOffset(imu_only, tracks, frame_timestamp_s, prior_segment,
-                                       rig->time_offset_sigma_s, searched.near_s);
+                     : PairsTimeOffset(imu_only, tracks, frame_timestamp_s, prior_segment, *rig,
+                                       searched.near_s);
   rig->initial_time_offset_s = offset_s;
   rig->start_near_solution = true;
 
@@ -306,11 +308,23 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
 }
 
 void AddToSolveSummary(const VisualInertialReport& report, const std::string& camera_source,
-                       nlohmann::ordered_json* summary) {
+                       const std::string& calibration_file, nlohmann::ordered_json* summary) {
   (*summary)["cam"] = camera_source;
+  (*summary)["camera_calibration"] = calibration_file;
   const nlohmann::ordered_json vision_json = ToJson(report);
   for (const auto& [key, value] : vision_json.items()) {
     (*summary)[key == "solve_time_s" ? "vision_solve_time_s" : key] = value;
+  }
+}
+
+void ApplyCalibrationPriors(const stitch::CameraCalibration& calibration, bool rotation_given,
+                            bool time_offset_given, CameraRigOptions* rig) {
+  if (calibration.R_body_camera && !rotation_given) {
+    const Eigen::AngleAxisd rotation(*calibration.R_body_camera);
+    rig->camera_rotation_prior_rad = rotation.angle() * rotation.axis();
+  }
+  if (calibration.time_offset_s && !time_offset_given) {
+    rig->time_offset_prior_s = *calibration.time_offset_s;
   }
 }
 
@@ -333,7 +347,8 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   const Eigen::Quaterniond q_body_camera_prior = Exp<double>(vio.rig.camera_rotation_prior_rad);
   std::vector<int> inside;
   const Trajectory predicted =
-      PredictCamera(imu_only.trajectory, camera, q_body_camera_prior, &inside);
+      PredictCamera(imu_only.trajectory, camera, q_body_camera_prior,
+                    vio.rig.time_offset_prior_s, &inside);
   // Until vision succeeds, the answer is the IMU's.
   camera_solution->q_body_camera = q_body_camera_prior;
   camera_solution->camera_trajectory = predicted;
@@ -406,7 +421,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   if (vio.check_consistency) {
     const auto check_start = Clock::now();
     const double offset_s = PairsTimeOffset(imu_only.trajectory, tracks, predicted.timestamp_s,
-                                            prior_segment, vio.rig.time_offset_sigma_s);
+                                            prior_segment, vio.rig);
     FrameConsistencyReport consistency;
     if (!CheckFrameConsistency(frames, predicted.timestamp_s, prior_segment, tracks,
                                imu_only.trajectory, offset_s, model.PixelAngleRad(),
@@ -458,6 +473,9 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   const auto solve_start = Clock::now();
   EstimatorResult start = imu_only;
   CameraRigOptions rig = vio.rig;
+  if (!vio.initialise_from_pairs && rig.initial_time_offset_s == 0.0) {
+    rig.initial_time_offset_s = rig.time_offset_prior_s;  // no start given: the prior's mean
+  }
   if (vio.initialise_from_pairs &&
       !InitialiseFromPairs(imu_only.trajectory, tracks, predicted.timestamp_s, prior_segment,
                            q_body_camera_prior, camera_tracks.bearing_sigma_rad,
@@ -479,7 +497,8 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   const double rig_sigmas =
       Log<double>(q_body_camera_prior.conjugate() * solution.q_body_camera).norm() /
       vio.rig.camera_rotation_sigma_rad;
-  const double offset_sigmas = std::abs(solution.time_offset_s) / vio.rig.time_offset_sigma_s;
+  const double offset_sigmas =
+      std::abs(solution.time_offset_s - vio.rig.time_offset_prior_s) / vio.rig.time_offset_sigma_s;
   const double bearing_sigmas = report->reprojection_rms_px / vio.feature_sigma_px;
   if (rig_sigmas > vio.max_prior_sigmas || offset_sigmas > vio.max_prior_sigmas ||
       bearing_sigmas > vio.max_prior_sigmas || solution.frames_used.empty()) {

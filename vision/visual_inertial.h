@@ -21,6 +21,7 @@
 #include "core/recordings.h"
 #include "estimator/camera_tracks.h"
 #include "estimator/estimator.h"
+#include "stitch/camera_calibration.h"
 #include "stitch/camera_model.h"
 #include "vision/frame_consistency.h"
 #include "vision/front_end_options.h"
@@ -96,9 +97,15 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report);
 
 // A vision-aided solve's summary.json (solve_trajectory --cam --summary, the Python package's
 // Solution.summary): the IMU solve's keys (ToJson of the SolveSummary), then "cam" (the camera
-// file), then ToJson(report) with its solve_time_s named vision_solve_time_s.
+// file) and "camera_calibration" (the calibration YAML read, "" for none), then ToJson(report)
+// with its solve_time_s named vision_solve_time_s.
 void AddToSolveSummary(const VisualInertialReport& report, const std::string& camera_source,
-                       nlohmann::ordered_json* summary);
+                       const std::string& calibration_file, nlohmann::ordered_json* summary);
+
+// A calibration file's extrinsic and time shift become the rig's priors (R_body_camera's mean,
+// the time offset's mean), each unless the caller's own was given explicitly.
+void ApplyCalibrationPriors(const stitch::CameraCalibration& calibration, bool rotation_given,
+                            bool time_offset_given, CameraRigOptions* rig);
 
 // camera: frames validated against `model`; its timestamps on the camera clock. On success
 // *result is the body trajectory (vision-aided where report->vision_used), *camera the rig and

@@ -368,6 +368,8 @@ _CAMERA_KEYWORDS = {
     "focal_length_px": 0.0,
     "camera_rotation_deg": (0.0, 0.0, 0.0),
     "camera_rotation_sigma_deg": 5.0,
+    "camera_calibration": "",
+    "time_offset_s": 0.0,
     "time_offset_sigma_s": 0.1,
     "feature_sigma_px": 0.7,
     "vision_start_from_pairs": True,
@@ -416,8 +418,12 @@ def solve(recording, backend="ceres_lm", camera=None, uncertainty=False, **optio
         (0.7), vision_start_from_pairs (True: the joint solve starts from the pairs' time offset
         and rotation averaging; False: from the IMU-only trajectory), vision_check_consistency
         (True: frames whose content contradicts the gyro are dropped, with the reason in the
-        summary's frames_dropped, and left out of camera_trajectory). The frames' size is the
-        camera's.
+        summary's frames_dropped, and left out of camera_trajectory), camera_calibration (an
+        ASL sensor.yaml or Kalibr camchain.yaml; "" (default): the one in the camera's folder,
+        if any; "none": no file; its intrinsics define the camera unless a camera model keyword
+        is given, its extrinsic and time shift are the priors unless camera_rotation_deg /
+        time_offset_s is), time_offset_s (prior mean of the camera clock offset, 0). The
+        frames' size is the camera's.
     uncertainty: also the solve's marginal covariances (solve_trajectory --uncertainty): the
         Solution's tilt_sigma_deg and heading_sigma_deg, the summary's final_heading_sigma_deg.
     **options: any EstimatorOptions field by name (estimator_options() lists them with their
@@ -463,6 +469,11 @@ def solve(recording, backend="ceres_lm", camera=None, uncertainty=False, **optio
         _bool("vision_start_from_pairs", cam["vision_start_from_pairs"]),
         _bool("vision_check_consistency", cam["vision_check_consistency"]),
         _bool("uncertainty", uncertainty),
+        _str("camera_calibration", os.fspath(cam["camera_calibration"])),
+        any(k in camera_keywords for k in ("camera_model", "hfov_deg", "vfov_deg", "focal_length_px")),
+        "camera_rotation_deg" in camera_keywords,
+        _float("time_offset_s", cam["time_offset_s"]),
+        "time_offset_s" in camera_keywords,
     )
     if raw["warning"]:
         warnings.warn(f"{recording.source}: {raw['warning']}", RuntimeWarning, stacklevel=2)

@@ -180,7 +180,9 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
                double vfov_deg, double focal_length_px,
                const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
                double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs,
-               bool vision_check_consistency, bool uncertainty) {
+               bool vision_check_consistency, bool uncertainty,
+               const std::string& camera_calibration, bool camera_model_given,
+               bool camera_rotation_given, double time_offset_s, bool time_offset_given) {
   std::string error;
   EstimatorOptions options;
   if (!MakeEstimatorOptions(recording.calibration.sensor, recording.calibration.static_period.found,
@@ -189,13 +191,40 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
   }
   std::optional<stitch::CameraModel> model;
   vision::VisualInertialOptions vio;
+  std::optional<stitch::CameraCalibration> calibration;
   if (camera != nullptr) {
-    model.emplace(CameraModelFromKeywords(camera_model, hfov_deg, vfov_deg, focal_length_px,
-                                          camera->camera.frames.shape[0],
-                                          camera->camera.frames.shape[1]));
+    // camera_calibration: a file, "" for the one beside the frames (if any), "none".
+    const std::string calibration_path =
+        camera_calibration == "none"
+            ? std::string()
+            : (camera_calibration.empty() ? stitch::FindCameraCalibration(camera->camera.source)
+                                          : camera_calibration);
+    if (!calibration_path.empty()) {
+      calibration.emplace();
+      if (!stitch::ReadCameraCalibration(calibration_path, &*calibration, &error)) {
+        ThrowValueError(error);
+      }
+    }
+    const stitch::CameraModelOptions keywords = CameraModelFromKeywords(
+        camera_model, hfov_deg, vfov_deg, focal_length_px, camera->camera.frames.shape[0],
+        camera->camera.frames.shape[1]);
+    stitch::CameraModelOptions model_options;
+    if (!stitch::CameraModelForRecording(
+            camera->camera, keywords,
+            calibration && !camera_model_given ? &*calibration : nullptr, &model_options,
+            &error)) {
+      ThrowValueError(error);
+    }
+    model.emplace(model_options);
     if (!stitch::ValidateCameraRecording(camera->camera, *model, &error)) ThrowValueError(error);
     vio = RigFromKeywords(camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
                           feature_sigma_px, vision_start_from_pairs, vision_check_consistency);
+    vio.rig.time_offset_prior_s = time_offset_s;
+    if (calibration) {
+      vision::ApplyCalibrationPriors(*calibration, camera_rotation_given, time_offset_given,
+                                     &vio.rig);
+    }
+    if (!vio.IsValid(&error)) ThrowValueError(OptionErrorAsKeyword(error));
   }
   Interruptible interrupt;
   options.solver.cancelled = interrupt.Callback();
@@ -225,7 +254,10 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
   }
   nlohmann::ordered_json summary =
       ToJson(MakeSolveSummary(recording.imu, recording.calibration, result));
-  if (camera != nullptr) vision::AddToSolveSummary(report, camera->camera.source, &summary);
+  if (camera != nullptr) {
+    vision::AddToSolveSummary(report, camera->camera.source,
+                              calibration ? calibration->file : "", &summary);
+  }
 
   py::dict out;
   out["summary"] = JsonToPython(summary);
@@ -472,18 +504,22 @@ void RegisterComputations(py::module_& m) {
          const std::string& camera_model, double hfov_deg, double vfov_deg, double focal_length_px,
          const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
          double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs,
-         bool vision_check_consistency, bool uncertainty) {
+         bool vision_check_consistency, bool uncertainty, const std::string& camera_calibration,
+         bool camera_model_given, bool camera_rotation_given, double time_offset_s,
+         bool time_offset_given) {
         return Solve(recording, values, camera, camera_model, hfov_deg, vfov_deg, focal_length_px,
                      camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
                      feature_sigma_px, vision_start_from_pairs, vision_check_consistency,
-                     uncertainty);
+                     uncertainty, camera_calibration, camera_model_given, camera_rotation_given,
+                     time_offset_s, time_offset_given);
       },
       py::arg("recording"), py::arg("options"), py::arg("camera").none(true),
       py::arg("camera_model"), py::arg("hfov_deg"), py::arg("vfov_deg"), py::arg("focal_length_px"),
       py::arg("camera_rotation_deg"), py::arg("camera_rotation_sigma_deg"),
       py::arg("time_offset_sigma_s"), py::arg("feature_sigma_px"),
       py::arg("vision_start_from_pairs"), py::arg("vision_check_consistency"),
-      py::arg("uncertainty"));
+      py::arg("uncertainty"), py::arg("camera_calibration"), py::arg("camera_model_given"),
+      py::arg("camera_rotation_given"), py::arg("time_offset_s"), py::arg("time_offset_given"));
   m.def("evaluate", &Evaluate, py::arg("estimate"), py::arg("truth"), py::arg("series"));
   m.def("stitch", &Stitch, py::arg("camera"), py::arg("trajectory"), py::arg("width_px"),
         py::arg("projection"), py::arg("blend"), py::arg("cylindrical_max_elevation_deg"),
