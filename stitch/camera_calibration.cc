@@ -36,8 +36,9 @@ class Reader {
   }
 
   bool Required(const YAML::Node& node, const std::string& key, YAML::Node* value) const {
-    *value = node[key];
-    if (!value->IsDefined() || value->IsNull()) return Fail(key, "missing");
+    const YAML::Node child = node[key];  // undefined (not an error yet) when missing
+    if (!child.IsDefined() || child.IsNull()) return Fail(key, "missing");
+    value->reset(child);
     return true;
   }
 

@@ -7,8 +7,9 @@
 #   - frames of another recording (timestamps + 1000 s), a uniform world, a black world,
 #     repetitive texture (a checkerboard): exit 0 where the IMU-only answer stands, one warning
 #     line "vision not used: <reason>", the outputs written, the summary says so;
-#   - a wrong frame size (120 x 160 frames for the 240 x 320 model): exit 1, one line naming the
-#     file and both sizes, nothing written;
+#   - a frame size other than the calibration file's (120 x 160 frames, a 752 x 480 sensor.yaml),
+#     a calibration file missing a key, an unknown distortion model: exit 1, one line naming the
+#     file and both sizes or the key, nothing written;
 #   - bad flags (--camera_rotation_sigma_deg=0, --camera_out without --cam, --cam with
 #     --out_dir): exit 2, one line naming the flag, nothing written.
 #
@@ -214,10 +215,32 @@ else
   report FAIL "checkerboard world" "exit $status, vision_used $used, stderr: ${stderr_lines[*]:0:2}"
 fi
 
-check_fails "wrong frame size (120 x 160)" 1 "cam_small.p: key 'cam': expected frames of 240 x 320" \
-  --imu="$imu" --cam="$work/cam_small.p" --out="$out/traj.csv" --camera_out="$out/camera.csv"
-[[ ${stderr_lines[0]:-} == *"(120, 160, 3, "* ]] ||
-  report FAIL "wrong frame size names the shape" "${stderr_lines[0]:-}"
+# Calibration files (ASL sensor.yaml layout).
+yaml_good="$work/sensor.yaml"
+cat >"$yaml_good" <<'YAML'
+sensor_type: camera
+T_BS:
+  cols: 4
+  rows: 4
+  data: [0, 0, 1, 0,  -1, 0, 0, 0,  0, -1, 0, 0,  0, 0, 0, 1]
+resolution: [752, 480]
+camera_model: pinhole
+intrinsics: [458.654, 457.296, 367.215, 248.375]
+distortion_model: radial-tangential
+distortion_coefficients: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]
+YAML
+grep -v '^intrinsics' "$yaml_good" >"$work/no_intrinsics.yaml"
+sed 's/radial-tangential/fov/' "$yaml_good" >"$work/fov.yaml"
+check_fails "frames of another size than the calibration's" 1 \
+  "cam_small.p: frames are 120 x 160 (rows x cols) but $yaml_good's resolution is 480 x 752" \
+  --imu="$imu" --cam="$work/cam_small.p" --out="$out/traj.csv" --camera_out="$out/camera.csv" \
+  --camera_calibration="$yaml_good"
+check_fails "calibration missing a key" 1 "no_intrinsics.yaml: key 'intrinsics': missing" \
+  --imu="$imu" --cam="$work/cam_small.p" --out="$out/traj.csv" \
+  --camera_calibration="$work/no_intrinsics.yaml"
+check_fails "unknown distortion model" 1 "fov.yaml: key 'distortion_model': unknown model 'fov'" \
+  --imu="$imu" --cam="$work/cam_small.p" --out="$out/traj.csv" \
+  --camera_calibration="$work/fov.yaml"
 check_fails "--camera_rotation_sigma_deg=0" 2 "--camera_rotation_sigma_deg" \
   --imu="$imu" --cam="$work/cam_good.p" --out="$out/traj.csv" --camera_rotation_sigma_deg=0
 check_fails "--camera_out without --cam" 2 "--camera_out" \

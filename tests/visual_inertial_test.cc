@@ -13,7 +13,9 @@
 #include "core/camera_frames.h"
 #include "core/quaternion.h"
 #include "core/units.h"
+#include "io/camera_files.h"
 #include "io/load.h"
+#include "stitch/camera_calibration.h"
 #include "stitch/simulator.h"
 #include "tests/test_data.h"
 
@@ -77,7 +79,8 @@ struct Scene {
 
 // Recording 1's IMU up to kImuEndS and 8 s of its VICON motion rendered from `world` (4 Hz,
 // pixel noise 1.5 levels) with `rig`. False with *error when a shared file is missing.
-bool MakeScene(const cv::Mat& world, const Rig& rig, Scene* scene, std::string* error) {
+bool MakeScene(const cv::Mat& world, const Rig& rig, Scene* scene, std::string* error,
+               const stitch::CameraModelOptions& camera = stitch::CameraModelOptions()) {
   CalibrationReport calibration;
   Trajectory vicon;
   if (!LoadImu(testing::SharedDataPath("ece276a/imuRaw1.p"), "auto", StaticDetectorOptions(),
@@ -104,6 +107,7 @@ bool MakeScene(const cv::Mat& world, const Rig& rig, Scene* scene, std::string* 
     }
   }
   stitch::RenderOptions render;
+  render.camera = camera;
   render.rate_hz = 4.0;
   render.noise_std = 1.5;
   render.camera_rotation_deg = rig.rotation_deg;
@@ -205,6 +209,117 @@ TEST(SolveVisualInertial, RecoversRigTimeOffsetAndBeatsImuOnlyOnViconMotion) {
       Log<double>(solutions[0].q_body_camera).norm() / kDegToRad, 1e3 * solutions[0].time_offset_s,
       rig_error_deg, 1e3 * offset_s, 1e3 * searched_s, 1e3 * kRig.time_offset_s, vision_rms_deg, imu_rms_deg,
       reports[1].frames_used, reports[1].frame_pairs);
+}
+
+// A real lens: frames rendered through radial-tangential distortion with a decentred principal
+// point solve as well as frames of the same camera without distortion (the front end unprojects
+// exactly; nothing is resampled).
+TEST(SolveVisualInertial, DistortedFramesSolveAsWellAsUndistortedOnes) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  std::string error;
+  cv::Mat world;
+  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
+                                     &world, &error))
+      << error;
+  stitch::CameraModelOptions undistorted;
+  undistorted.projection = stitch::CameraProjection::kPinhole;  // 60 deg wide, f = 277 px
+  stitch::CameraModelOptions distorted = undistorted;
+  distorted.fx_px = 277.1;
+  distorted.fy_px = 276.3;
+  distorted.cx_px = 165.2;
+  distorted.cy_px = 116.4;
+  distorted.distortion = stitch::LensDistortion::kRadialTangential;
+  distorted.distortion_coefficients = {-0.28, 0.074, 2e-4, -3e-4, 0.0};
+  double rms_deg[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    SCOPED_TRACE(k);
+    const stitch::CameraModelOptions& camera = k == 0 ? undistorted : distorted;
+    Scene scene;
+    ASSERT_TRUE(MakeScene(world, kRig, &scene, &error, camera)) << error;
+    EstimatorResult result;
+    CameraSolution solution;
+    VisualInertialReport report;
+    ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, stitch::CameraModel(camera),
+                                    scene.options, VisualInertialOptions(), &result, &solution,
+                                    &report, &error))
+        << error;
+    ASSERT_TRUE(report.vision_used) << report.vision_skipped_reason;
+    EXPECT_GE(report.frames_used, scene.camera.NumFrames() - 2);
+    EXPECT_LT(report.reprojection_rms_px, 1.0);
+    double imu_rms_deg = 0.0;
+    ASSERT_NO_FATAL_FAILURE(CameraErrors(scene, solution, &rms_deg[k], &imu_rms_deg));
+    EXPECT_LT(rms_deg[k], imu_rms_deg);
+    std::printf("%s: camera RMS %.3f deg (IMU-only %.3f), %d frames, %.2f px RMS\n",
+                k == 0 ? "undistorted" : "distorted", rms_deg[k], imu_rms_deg, report.frames_used,
+                report.reprojection_rms_px);
+  }
+  EXPECT_LT(rms_deg[1], rms_deg[0] + 0.02);
+}
+
+// Real frames as recorded (EuRoC V1_01: 752 x 480 grey, radial-tangential lens, ASL layout):
+// vision is used on nearly all of them with sub-pixel residuals, and R_body_camera stays with the
+// dataset's target-based calibration. A Kalibr camchain.yaml of the same camera gives the same.
+TEST(SolveVisualInertial, EurocFramesAsRecordedWithTheirCalibration) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  const std::string mav0 = testing::SharedDataPath("euroc_micro/mav0");
+  std::string error;
+  ImuRecording imu;
+  CalibrationReport imu_report;
+  ASSERT_TRUE(LoadImu(mav0 + "/imu0/data.csv", "auto", StaticDetectorOptions(), &imu, &imu_report,
+                      &error))
+      << error;
+  CameraRecording camera;
+  ASSERT_TRUE(LoadCameraFrames(mav0 + "/cam0", &camera, &error)) << error;
+  ASSERT_EQ(camera.NumFrames(), 95);
+  stitch::CameraCalibration asl;
+  ASSERT_TRUE(stitch::ReadCameraCalibration(mav0 + "/cam0/sensor.yaml", &asl, &error)) << error;
+  // The same camera as Kalibr writes it: T_cam_imu = T_BS^-1, in OpenCV's camera axes.
+  const Eigen::Matrix3d R_imu_cv = *asl.R_body_camera * stitch::OpenCvFromOurCameraAxes().transpose();
+  std::string camchain = "cam0:\n  camera_model: pinhole\n"
+                         "  intrinsics: [458.654, 457.296, 367.215, 248.375]\n"
+                         "  distortion_model: radtan\n"
+                         "  distortion_coeffs: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]\n"
+                         "  resolution: [752, 480]\n  timeshift_cam_imu: 0.0\n  T_cam_imu:\n";
+  for (int i = 0; i < 4; ++i) {
+    char row[160];
+    const Eigen::Matrix3d R = R_imu_cv.transpose();
+    std::snprintf(row, sizeof(row), "  - [%.17g, %.17g, %.17g, 0.0]\n", i < 3 ? R(i, 0) : 0.0,
+                  i < 3 ? R(i, 1) : 0.0, i < 3 ? R(i, 2) : 0.0);
+    camchain += i < 3 ? row : "  - [0.0, 0.0, 0.0, 1.0]\n";
+  }
+  testing::WriteBytes(testing::TempPath("euroc_camchain.yaml"), camchain);
+  stitch::CameraCalibration kalibr;
+  ASSERT_TRUE(stitch::ReadCameraCalibration(testing::TempPath("euroc_camchain.yaml"), &kalibr,
+                                            &error))
+      << error;
+  const EstimatorOptions options =
+      EstimatorOptions::ForSensor(imu_report.sensor, imu_report.static_period.found);
+  CameraSolution solutions[2];
+  for (int k = 0; k < 2; ++k) {
+    const stitch::CameraCalibration& calibration = k == 0 ? asl : kalibr;
+    SCOPED_TRACE(calibration.format);
+    VisualInertialOptions vio;
+    ApplyCalibrationPriors(calibration, false, false, &vio.rig);
+    EstimatorResult result;
+    VisualInertialReport report;
+    ASSERT_TRUE(SolveVisualInertial(imu, camera, stitch::CameraModel(calibration.model), options,
+                                    vio, &result, &solutions[k], &report, &error))
+        << error;
+    ASSERT_TRUE(report.vision_used) << report.vision_skipped_reason;
+    EXPECT_GE(report.frames_used, 90);
+    EXPECT_LT(report.reprojection_rms_px, 1.0);
+    const double rig_deg =
+        Eigen::AngleAxisd(Eigen::Quaterniond(*calibration.R_body_camera).conjugate() *
+                          solutions[k].q_body_camera)
+            .angle() /
+        kDegToRad;
+    EXPECT_LT(rig_deg, 0.5);
+    std::printf("%s: %d frames, %.2f px RMS, R_body_camera %.3f deg from the file's, offset %.1f ms\n",
+                calibration.format.c_str(), report.frames_used, report.reprojection_rms_px, rig_deg,
+                1e3 * solutions[k].time_offset_s);
+  }
+  EXPECT_LT(solutions[0].q_body_camera.angularDistance(solutions[1].q_body_camera), 1e-4);
+  EXPECT_NEAR(solutions[0].time_offset_s, solutions[1].time_offset_s, 1e-4);
 }
 
 // A stalled camera driver repeats the last frame: the repeats are named, kept out of the solve

@@ -9,11 +9,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <gflags/gflags.h>
 
+#include "core/units.h"
 #include "io/camera_files.h"
 #include "io/json.h"
 #include "io/load.h"
@@ -78,6 +81,22 @@ int Run() {
   }
   options.camera.rows = FLAGS_rows;
   options.camera.cols = FLAGS_cols;
+  // A calibration file renders its camera (intrinsics, lens, resolution) with its rig.
+  std::optional<stitch::CameraCalibration> calibration;
+  if (!FLAGS_camera_calibration.empty()) {
+    if (const int status = CameraCalibrationFromFlags(kTool, "", &calibration); status != 0) {
+      return status;
+    }
+  }
+  if (calibration) {
+    for (const char* flag : {"rows", "cols"}) {
+      if (!gflags::GetCommandLineFlagInfoOrDie(flag).is_default) {
+        return FailFlag(kTool, flag, gflags::GetCommandLineFlagInfoOrDie(flag).current_value,
+                        "conflicts with --camera_calibration (its resolution is the frames')");
+      }
+    }
+    if (!CameraModelFlagsGiven()) options.camera = calibration->model;
+  }
   options.rate_hz = FLAGS_rate_hz;
   options.noise_std = FLAGS_noise_std;
   options.seed = FLAGS_seed;
@@ -88,6 +107,15 @@ int Run() {
                     "must be three finite numbers rx,ry,rz [deg]");
   }
   options.time_offset_s = FLAGS_time_offset_s;
+  if (calibration && calibration->R_body_camera &&
+      gflags::GetCommandLineFlagInfoOrDie("camera_rotation_deg").is_default) {
+    const Eigen::AngleAxisd rotation(*calibration->R_body_camera);
+    options.camera_rotation_deg = kRadToDeg * rotation.angle() * rotation.axis();
+  }
+  if (calibration && calibration->time_offset_s &&
+      gflags::GetCommandLineFlagInfoOrDie("time_offset_s").is_default) {
+    options.time_offset_s = *calibration->time_offset_s;
+  }
   options.exposure_s = FLAGS_exposure_s;
   options.exposure_subviews = FLAGS_exposure_subviews;
   std::string error;

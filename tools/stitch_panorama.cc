@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <optional>
 #include <string>
 
 #include <gflags/gflags.h>
@@ -93,9 +94,16 @@ int Run() {
   if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
   const double read_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - read_start).count();
-  // Frame sizes follow the camera model: rows and cols are taken from the recording only when it
-  // matches nothing else; the model decides (a mismatch is an error below).
-  if (!stitch::ValidateCameraRecording(camera, stitch::CameraModel(options.camera), &error)) {
+  // The camera: the calibration file's (--camera_calibration, or the one beside the frames)
+  // unless the camera model flags are given; else the flags' at the frames' size.
+  std::optional<stitch::CameraCalibration> calibration;
+  if (const int status = CameraCalibrationFromFlags(kTool, FLAGS_cam, &calibration); status != 0) {
+    return status;
+  }
+  if (!stitch::CameraModelForRecording(
+          camera, options.camera, calibration && !CameraModelFlagsGiven() ? &*calibration : nullptr,
+          &options.camera, &error) ||
+      !stitch::ValidateCameraRecording(camera, stitch::CameraModel(options.camera), &error)) {
     return Fail(kTool, error);
   }
 
