@@ -3,13 +3,16 @@
 // offset and a slow relative drift (what an IMU-only solve gives), every verified pair's RANSAC
 // rotation scored against the truth's relative rotation.
 //
-//   vision_frontend_bench [--photos=...] [--recordings=1,2] [--rate_hz=10] [--noise_std=1.5]
-//                         [--prior_heading_deg=3] [--prior_drift_deg=2] [--num_threads=0]
+//   vision_frontend_bench [--photos=...] [--recordings=1,2] [--cameras=course,euroc]
+//                         [--rate_hz=10] [--noise_std=1.5] [--prior_heading_deg=3]
+//                         [--prior_drift_deg=2] [--num_threads=0]
 //
-// Per (photo, recording): frames, mean corners per frame, pairs tried and verified, loop pairs,
+// Cameras: `course` (320 x 240 equiangular, 60 x 45 deg) and `euroc` (EuRoC cam0 as its
+// sensor.yaml gives it: 752 x 480 pinhole with radial-tangential distortion, 79 x 55 deg).
+// Per (photo, recording, camera): frames, mean corners per frame, pairs tried and verified, loop pairs,
 // inlier ratio, tracks and mean track length, tracks dropped for conflicts, frames dropped,
 // relative-rotation error of the verified pairs (median / 95th percentile / max, degrees) and the
-// time of each stage.
+// time of each stage, also per frame [ms].
 #include <gflags/gflags.h>
 
 #include <algorithm>
@@ -23,6 +26,7 @@
 #include "core/units.h"
 #include "io/camera_files.h"
 #include "io/load.h"
+#include "stitch/camera_calibration.h"
 #include "stitch/simulator.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
@@ -32,6 +36,9 @@ DEFINE_string(data_dir, ORIENTRACK_SHARED_DATA_DIR, "shared data folder");
 DEFINE_string(photos, "indoor_kiara_2k.jpg,outdoor_germantown_4k.jpg,outdoor_spruit_4k.jpg",
               "comma-separated photographs in panorama/");
 DEFINE_string(recordings, "1,2", "comma-separated VICON recording numbers (viconRotN.p)");
+DEFINE_string(cameras, "course,euroc",
+              "comma-separated cameras: course (320 x 240 equiangular), euroc (752 x 480 "
+              "radial-tangential, euroc_micro/mav0/cam0/sensor.yaml)");
 DEFINE_double(rate_hz, 10.0, "camera frame rate [Hz]");
 DEFINE_double(noise_std, 1.5, "camera noise [8-bit levels]");
 DEFINE_double(prior_heading_deg, 3.0, "constant heading error of the priors [deg]");
@@ -84,8 +91,26 @@ double Percentile(std::vector<double> values, double fraction) {
   return values[index];
 }
 
+// The camera a --cameras name stands for.
+bool CameraByName(const std::string& name, stitch::CameraModelOptions* camera, std::string* error) {
+  if (name == "course") {
+    *camera = stitch::CameraModelOptions();
+    return true;
+  }
+  if (name == "euroc") {
+    stitch::CameraCalibration calibration;
+    if (!stitch::ReadCameraCalibration(FLAGS_data_dir + "/euroc_micro/mav0/cam0/sensor.yaml",
+                                       &calibration, error)) {
+      return false;
+    }
+    *camera = calibration.model;
+    return true;
+  }
+  *error = "--cameras: unknown camera '" + name + "' (course, euroc)";
+  return false;
+}
+
 int Run() {
-  const stitch::CameraModel model{stitch::CameraModelOptions()};
   vision::FrontEndOptions options;
   options.num_threads = FLAGS_num_threads;
   options.ransac_threshold_px = FLAGS_ransac_threshold_px;
@@ -96,22 +121,31 @@ int Run() {
   options.min_match_fraction = FLAGS_min_match_fraction;
   std::string error;
   if (!options.IsValid(&error)) return FailOptions("vision_frontend_bench", error);
-  std::printf("%-26s %-3s %6s %7s %6s %6s %5s %6s %6s %6s %5s %6s %8s %8s %8s %7s %7s %7s %8s\n",
-              "photo", "rec", "frames", "feat/fr", "tried", "pairs", "loops", "inl_r", "tracks",
+  std::printf(
+      "%-26s %-3s %-6s %6s %7s %6s %6s %5s %6s %6s %6s %5s %6s %8s %8s %8s %7s %7s %7s %8s %8s "
+      "%8s\n",
+      "photo", "rec", "camera", "frames", "feat/fr", "tried", "pairs", "loops", "inl_r", "tracks",
               "len", "confl", "drop", "med_deg", "p95_deg", "max_deg", "feat_s", "match_s", "cpu_s",
-              "render_s");
+              "render_s", "feat_ms/f", "match_ms/f");
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
     cv::Mat world;
     if (!stitch::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
       return Fail("vision_frontend_bench", error);
     }
     for (const std::string& recording : SplitCommaList(FLAGS_recordings)) {
+     for (const std::string& camera_name : SplitCommaList(FLAGS_cameras)) {
+      stitch::CameraModelOptions camera_options;
+      if (!CameraByName(camera_name, &camera_options, &error)) {
+        return Fail("vision_frontend_bench", error);
+      }
+      const stitch::CameraModel model(camera_options);
       Trajectory vicon;
       if (!LoadTrajectory(FLAGS_data_dir + "/ece276a/viconRot" + recording + ".p", &vicon,
                           &error)) {
         return Fail("vision_frontend_bench", error);
       }
       stitch::RenderOptions render;
+      render.camera = camera_options;
       render.rate_hz = FLAGS_rate_hz;
       render.noise_std = FLAGS_noise_std;
       CameraRecording camera;
@@ -119,6 +153,7 @@ int Run() {
       const std::string cached = FLAGS_cache_dir.empty()
                                      ? std::string()
                                      : FLAGS_cache_dir + "/" + photo + "_" + recording + "_" +
+                                           camera_name + "_" +
                                            std::to_string(FLAGS_rate_hz) + "_" +
                                            std::to_string(FLAGS_noise_std) + ".p";
       if (cached.empty() || !LoadCameraFrames(cached, &camera, &error)) {
@@ -204,17 +239,20 @@ int Run() {
       for (const int n : tracks.features_per_frame) mean_features += n;
       mean_features /= std::max<size_t>(1, tracks.features_per_frame.size());
       std::printf(
-          "%-26s %-3s %6zu %7.1f %6d %6d %5d %6.3f %6d %6.2f %5d %6zu %8.4f %8.4f %8.4f %7.3f "
-          "%7.3f %7.3f %8.2f\n",
-          photo.c_str(), recording.c_str(), frames.size(), mean_features, tracks.pairs_tried,
+          "%-26s %-3s %-6s %6zu %7.1f %6d %6d %5d %6.3f %6d %6.2f %5d %6zu %8.4f %8.4f %8.4f "
+          "%7.3f %7.3f %7.3f %8.2f %8.2f %8.2f\n",
+          photo.c_str(), recording.c_str(), camera_name.c_str(), frames.size(), mean_features, tracks.pairs_tried,
           tracks.frame_pairs, tracks.loop_pairs, tracks.inlier_ratio, tracks.num_tracks,
           tracks.num_tracks > 0
               ? static_cast<double>(tracks.observations.size()) / tracks.num_tracks
               : 0.0,
           tracks.conflicting_tracks, tracks.frames_dropped.size(), Percentile(errors_deg, 0.5),
           Percentile(errors_deg, 0.95), Percentile(errors_deg, 1.0), best_features_s,
-          best_matching_s, best_cpu_s, render_report.render_time_s);
+          best_matching_s, best_cpu_s, render_report.render_time_s,
+          1e3 * best_features_s / std::max<size_t>(1, frames.size()),
+          1e3 * best_matching_s / std::max<size_t>(1, frames.size()));
       std::fflush(stdout);
+     }
     }
   }
   return 0;

@@ -2,7 +2,10 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <vector>
 
 #include <Eigen/LU>
@@ -107,8 +110,8 @@ class Reader {
     if (!Numbers(node, "intrinsics", 4, &intrinsics)) return false;
     if (!Numbers(node, "resolution", 2, &resolution)) return false;
     for (const double size : resolution) {
-      if (!(size >= 2 && size <= 100000 && size == std::floor(size))) {
-        return Fail("resolution", "expected [width, height] in whole pixels, 2 to 100000");
+      if (!(size >= kMinImageSize && size <= kMaxImageSize && size == std::floor(size))) {
+        return Fail("resolution", "expected [width, height] in whole pixels, 16 to 100000");
       }
     }
     model->projection = CameraProjection::kPinhole;
@@ -149,13 +152,48 @@ class Reader {
   std::string* error_;
 };
 
+constexpr size_t kMaxCalibrationBytes = 1 << 20;
+constexpr int kMaxNesting = 32;    // flow collections ([ {) inside each other
+constexpr size_t kMaxIndent = 256;  // columns of block indentation
+
 bool LoadYaml(const std::string& path, YAML::Node* root, std::string* error) {
   if (!IsFile(path)) {
     *error = path + ": cannot open (a camera calibration YAML file)";
     return false;
   }
+  // Calibration files are a few kB. yaml-cpp parses nested collections recursively: a file of
+  // deeply nested brackets or indentation is refused before it can exhaust the stack.
+  std::ifstream in(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof()) {
+    *error = path + ": read failed";
+    return false;
+  }
+  if (text.size() > kMaxCalibrationBytes) {
+    *error = path + ": " + std::to_string(text.size()) +
+             " bytes: too large for a camera calibration file (at most 1 MB)";
+    return false;
+  }
+  int depth = 0, max_depth = 0, line = 1;
+  size_t line_start = 0;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '[' || c == '{') max_depth = std::max(max_depth, ++depth);
+    if (c == ']' || c == '}') depth = std::max(0, depth - 1);
+    if (c == '\n') {
+      ++line;
+      line_start = i + 1;
+    } else if (c != ' ' && c != '-' && i - line_start > kMaxIndent &&
+               text.find_first_not_of(" -", line_start) == i) {
+      max_depth = kMaxNesting + 1;
+    }
+    if (max_depth > kMaxNesting) {
+      *error = path + ":" + std::to_string(line) + ": nested too deeply for a calibration file";
+      return false;
+    }
+  }
   try {
-    *root = YAML::LoadFile(path);
+    *root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     *error = path + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
              ": not YAML: " + e.msg;

@@ -64,8 +64,18 @@ bool CameraModelForRecording(const CameraRecording& camera, const CameraModelOpt
     return true;
   }
   *model = options;
-  if (shaped && frames.shape[0] >= 2 && frames.shape[0] <= 100000 && frames.shape[1] >= 2 &&
-      frames.shape[1] <= 100000) {
+  if (shaped && (frames.shape[0] < kMinImageSize || frames.shape[1] < kMinImageSize ||
+                 frames.shape[0] > kMaxImageSize || frames.shape[1] > kMaxImageSize)) {
+    std::ostringstream message;
+    message << (camera.source.empty() ? std::string("camera") : camera.source)
+            << ": key 'cam': frames of " << frames.shape[0] << " x " << frames.shape[1]
+            << " (rows x cols): a camera image has " << kMinImageSize << " to " << kMaxImageSize
+            << " pixels each way";
+    *error = message.str();
+    return false;
+  }
+  if (shaped && frames.shape[0] >= kMinImageSize && frames.shape[0] <= kMaxImageSize &&
+      frames.shape[1] >= kMinImageSize && frames.shape[1] <= kMaxImageSize) {
     model->rows = static_cast<int>(frames.shape[0]);
     model->cols = static_cast<int>(frames.shape[1]);
   }

@@ -143,8 +143,12 @@ int MaxDistortionCoefficients(LensDistortion distortion) {
 }
 
 bool CameraModelOptions::IsValid(std::string* error) const {
-  if (rows < 2 || rows > 100000) return Fail("rows", rows, "must be in [2, 100000]", error);
-  if (cols < 2 || cols > 100000) return Fail("cols", cols, "must be in [2, 100000]", error);
+  if (rows < kMinImageSize || rows > kMaxImageSize) {
+    return Fail("rows", rows, "must be in [16, 100000]", error);
+  }
+  if (cols < kMinImageSize || cols > kMaxImageSize) {
+    return Fail("cols", cols, "must be in [16, 100000]", error);
+  }
   if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) {
     return Fail("hfov_deg", hfov_deg, "must be in (0, 180)", error);
   }

@@ -35,6 +35,10 @@
 
 namespace orientrack::stitch {
 
+// Image sizes a camera may have, rows and cols each [px].
+inline constexpr int kMinImageSize = 16;
+inline constexpr int kMaxImageSize = 100000;
+
 enum class CameraProjection { kEquiangular, kPinhole };
 const char* CameraProjectionName(CameraProjection projection);
 // "equiangular" or "pinhole"; false for anything else.
@@ -52,8 +56,8 @@ int MaxDistortionCoefficients(LensDistortion distortion);
 
 struct CameraModelOptions {
   CameraProjection projection = CameraProjection::kEquiangular;
-  int rows = 240;  // image height [px]. Default 240.
-  int cols = 320;  // image width [px]. Default 320.
+  int rows = 240;  // image height [px], in [kMinImageSize, kMaxImageSize]. Default 240.
+  int cols = 320;  // image width [px], in [kMinImageSize, kMaxImageSize]. Default 320.
   // Horizontal field of view (equiangular) [deg], in (0, 180). Default 60.
   double hfov_deg = 60.0;
   // Vertical field of view (equiangular) [deg], in (0, 180). Default 45.

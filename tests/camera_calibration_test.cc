@@ -139,12 +139,15 @@ TEST(CameraCalibration, BadFilesGetOneLineNamingTheKey) {
   ExpectRefused("cam0:\n  camera_model: [unclosed\n", "not YAML");
   ExpectRefused("just: text\n", "neither an ASL sensor.yaml");
   ExpectRefused("sensor_type: camera\ncamera_model: pinhole\nintrinsics: [1, 1, 1, 1]\n"
-                "resolution: [4, 4]\n",
+                "resolution: [64, 48]\n",
                 "key 'T_BS': missing");
   ExpectRefused("sensor_type: camera\ncamera_model: pinhole\nintrinsics: [1, 1, 1, 1]\n"
-                "resolution: [4, 4]\nT_BS:\n  rows: 4\n  cols: 4\n"
+                "resolution: [64, 48]\nT_BS:\n  rows: 4\n  cols: 4\n"
                 "  data: [2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n",
                 "key 'T_BS': its upper-left 3 x 3 is not a rotation");
+  // Malicious nesting is refused before the (recursive) parser sees it.
+  ExpectRefused("cam0: " + std::string(100000, '[') + "\n", "nested too deeply");
+  ExpectRefused("cam0:\n" + std::string(5000, ' ') + "camera_model: pinhole\n", "nested too deeply");
   stitch::CameraCalibration calibration;
   std::string error;
   EXPECT_FALSE(stitch::ReadCameraCalibration(TempPath("no_such.yaml"), &calibration, &error));
