@@ -530,10 +530,11 @@ def stitch(
     cylindrical_max_elevation_deg=60.0,
     multiband_num_bands=5,
     num_threads=0,
-    camera_model="equiangular",
-    hfov_deg=60.0,
-    vfov_deg=45.0,
-    focal_length_px=0.0,
+    camera_model=None,
+    hfov_deg=None,
+    vfov_deg=None,
+    focal_length_px=None,
+    camera_calibration="",
     return_report=False,
 ):
     """Stitches camera frames along an orientation trajectory into a panorama: stitch_panorama.
@@ -546,7 +547,10 @@ def stitch(
     projection: "equirectangular" (default; height width/2) or "cylindrical" (+-
         cylindrical_max_elevation_deg, default 60).
     blend: "average", "feather" (default) or "multiband" (multiband_num_bands levels, default 5).
-    num_threads: 0 = all cores. Camera model as solve()'s camera keywords.
+    num_threads: 0 = all cores. Camera model as solve()'s camera keywords (camera_model
+        "equiangular", hfov_deg 60, vfov_deg 45, focal_length_px 0), and camera_calibration
+        as solve()'s: a calibration YAML's camera (or the one beside the frames) unless a camera
+        model keyword is given.
     Returns the panorama (H, W, 4) uint8 RGBA (alpha 255 where a frame contributed), or with
     return_report=True (panorama, report dict: stitch_panorama's report without its file keys,
     from the same writer: projection, blend, width_px, height_px, frames (given), frames_used,
@@ -564,7 +568,14 @@ def stitch(
         _float("cylindrical_max_elevation_deg", cylindrical_max_elevation_deg),
         _int("multiband_num_bands", multiband_num_bands),
         _int("num_threads", num_threads),
-        *_camera_model_keywords(camera_model, hfov_deg, vfov_deg, focal_length_px),
+        *_camera_model_keywords(
+            "equiangular" if camera_model is None else camera_model,
+            60.0 if hfov_deg is None else hfov_deg,
+            45.0 if vfov_deg is None else vfov_deg,
+            0.0 if focal_length_px is None else focal_length_px,
+        ),
+        _str("camera_calibration", os.fspath(camera_calibration)),
+        any(v is not None for v in (camera_model, hfov_deg, vfov_deg, focal_length_px)),
     )
     if report["frames_skipped"] > 0:
         warnings.warn(

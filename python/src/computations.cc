@@ -65,6 +65,38 @@ stitch::CameraModelOptions CameraModelFromKeywords(const std::string& camera_mod
   return options;
 }
 
+// The camera of `camera`'s frames: the calibration file's (camera_calibration: a path, "" for the
+// one beside the frames if any, "none") unless camera_model_given, else the keywords' at the
+// frames' size (solve_trajectory's and stitch_panorama's rule). *calibration: the file read.
+stitch::CameraModelOptions CameraForFrames(const PyCamera& camera, const std::string& camera_model,
+                                           double hfov_deg, double vfov_deg,
+                                           double focal_length_px,
+                                           const std::string& camera_calibration,
+                                           bool camera_model_given,
+                                           std::optional<stitch::CameraCalibration>* calibration) {
+  std::string error;
+  const std::string path =
+      camera_calibration == "none"
+          ? std::string()
+          : (camera_calibration.empty() ? stitch::FindCameraCalibration(camera.camera.source)
+                                        : camera_calibration);
+  calibration->reset();
+  if (!path.empty()) {
+    calibration->emplace();
+    if (!stitch::ReadCameraCalibration(path, &**calibration, &error)) ThrowValueError(error);
+  }
+  const stitch::CameraModelOptions keywords =
+      CameraModelFromKeywords(camera_model, hfov_deg, vfov_deg, focal_length_px,
+                              camera.camera.frames.shape[0], camera.camera.frames.shape[1]);
+  stitch::CameraModelOptions model;
+  if (!stitch::CameraModelForRecording(
+          camera.camera, keywords, *calibration && !camera_model_given ? &**calibration : nullptr,
+          &model, &error)) {
+    ThrowValueError(error);
+  }
+  return model;
+}
+
 // The rig keywords in solve_trajectory's units (its --camera_rotation_deg,
 // --camera_rotation_sigma_deg, --time_offset_sigma_s, --feature_sigma_px,
 // --vision_start_from_pairs, --vision_check_consistency).
@@ -193,28 +225,9 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
   vision::VisualInertialOptions vio;
   std::optional<stitch::CameraCalibration> calibration;
   if (camera != nullptr) {
-    // camera_calibration: a file, "" for the one beside the frames (if any), "none".
-    const std::string calibration_path =
-        camera_calibration == "none"
-            ? std::string()
-            : (camera_calibration.empty() ? stitch::FindCameraCalibration(camera->camera.source)
-                                          : camera_calibration);
-    if (!calibration_path.empty()) {
-      calibration.emplace();
-      if (!stitch::ReadCameraCalibration(calibration_path, &*calibration, &error)) {
-        ThrowValueError(error);
-      }
-    }
-    const stitch::CameraModelOptions keywords = CameraModelFromKeywords(
-        camera_model, hfov_deg, vfov_deg, focal_length_px, camera->camera.frames.shape[0],
-        camera->camera.frames.shape[1]);
-    stitch::CameraModelOptions model_options;
-    if (!stitch::CameraModelForRecording(
-            camera->camera, keywords,
-            calibration && !camera_model_given ? &*calibration : nullptr, &model_options,
-            &error)) {
-      ThrowValueError(error);
-    }
+    const stitch::CameraModelOptions model_options =
+        CameraForFrames(*camera, camera_model, hfov_deg, vfov_deg, focal_length_px,
+                        camera_calibration, camera_model_given, &calibration);
     model.emplace(model_options);
     if (!stitch::ValidateCameraRecording(camera->camera, *model, &error)) ThrowValueError(error);
     vio = RigFromKeywords(camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
@@ -335,15 +348,16 @@ py::tuple Stitch(const PyCamera& camera, const PyTrajectory& trajectory, int wid
                  const std::string& projection, const std::string& blend,
                  double cylindrical_max_elevation_deg, int multiband_num_bands, int num_threads,
                  const std::string& camera_model, double hfov_deg, double vfov_deg,
-                 double focal_length_px) {
+                 double focal_length_px, const std::string& camera_calibration,
+                 bool camera_model_given) {
   stitch::StitchOptions options;
   options.projection = ParseProjection(projection);
   if (!stitch::ParseBlendMode(blend, &options.blend)) {
     ThrowValueError("blend=" + blend + ": must be average, feather or multiband");
   }
-  options.camera =
-      CameraModelFromKeywords(camera_model, hfov_deg, vfov_deg, focal_length_px,
-                              camera.camera.frames.shape[0], camera.camera.frames.shape[1]);
+  std::optional<stitch::CameraCalibration> calibration;
+  options.camera = CameraForFrames(camera, camera_model, hfov_deg, vfov_deg, focal_length_px,
+                                   camera_calibration, camera_model_given, &calibration);
   options.width_px = width_px;
   options.cylindrical_max_elevation_deg = cylindrical_max_elevation_deg;
   options.multiband_num_bands = multiband_num_bands;
@@ -524,7 +538,8 @@ void RegisterComputations(py::module_& m) {
   m.def("stitch", &Stitch, py::arg("camera"), py::arg("trajectory"), py::arg("width_px"),
         py::arg("projection"), py::arg("blend"), py::arg("cylindrical_max_elevation_deg"),
         py::arg("multiband_num_bands"), py::arg("num_threads"), py::arg("camera_model"),
-        py::arg("hfov_deg"), py::arg("vfov_deg"), py::arg("focal_length_px"));
+        py::arg("hfov_deg"), py::arg("vfov_deg"), py::arg("focal_length_px"),
+        py::arg("camera_calibration"), py::arg("camera_model_given"));
   m.def("covered_psnr", &CoveredPsnr, py::arg("panorama_rgba"), py::arg("world_rgb"),
         py::arg("projection"), py::arg("cylindrical_max_elevation_deg"), py::arg("world_name"));
   m.def("render_camera_frames", &Render, py::arg("world_rgb"), py::arg("trajectory"),

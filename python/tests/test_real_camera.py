@@ -38,6 +38,11 @@ def test_euroc_frames_as_recorded_match_the_tool(euroc, tmp_path):
     for a, b in zip(tool["camera_body_rotation_deg"], summary["camera_body_rotation_deg"]):
         assert a == pytest.approx(b, abs=0.05)
     assert tool["camera_time_offset_s"] == pytest.approx(summary["camera_time_offset_s"], abs=5e-4)
+    # The stitcher takes the same lens (found beside the frames) and the solved camera trajectory.
+    panorama, report = orientrack.stitch(camera, solution.camera_trajectory, width_px=1024,
+                                         return_report=True)
+    assert report["frames_used"] == summary["frames_used"]
+    assert 0.05 < (panorama[..., 3] == 255).mean() < 0.2  # 80 x 55 deg of the sphere
 
 
 def test_calibration_keyword_none_and_bad_files(euroc, tmp_path):
