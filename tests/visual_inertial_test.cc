@@ -322,6 +322,86 @@ TEST(SolveVisualInertial, EurocFramesAsRecordedWithTheirCalibration) {
   EXPECT_NEAR(solutions[0].time_offset_s, solutions[1].time_offset_s, 1e-4);
 }
 
+// The calibration file's axes end to end: frames rendered with a camera looking sideways and
+// down (R_body_camera far from identity), a Kalibr camchain.yaml whose T_cam_imu (OpenCV camera
+// axes, written out here from their definition) is that rig turned by 3 deg; the solve, started
+// from the file's prior, lands on the rendered rig. (VICON's body axes are not exactly the IMU's:
+// the tolerance allows their ~0.5 deg.)
+TEST(SolveVisualInertial, CalibrationFileRigInOpenCvAxesIsOurs) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  std::string error;
+  cv::Mat world;
+  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
+                                     &world, &error))
+      << error;
+  const Rig rig{Eigen::Vector3d(20.0, -30.0, 75.0), 0.0};
+  Scene scene;
+  ASSERT_TRUE(MakeScene(world, rig, &scene, &error)) << error;
+  const Eigen::Matrix3d R_body_camera =
+      Exp<double>(kDegToRad * rig.rotation_deg).toRotationMatrix();
+  const Eigen::Matrix3d R_body_camera_file =
+      R_body_camera * Exp<double>(kDegToRad * Eigen::Vector3d(2.0, -1.5, 1.5)).toRotationMatrix();
+  // OpenCV camera axes in ours: x right = -y, y down = -z, z forward = x.
+  Eigen::Matrix3d R_ours_opencv;
+  R_ours_opencv.col(0) = -Eigen::Vector3d::UnitY();
+  R_ours_opencv.col(1) = -Eigen::Vector3d::UnitZ();
+  R_ours_opencv.col(2) = Eigen::Vector3d::UnitX();
+  const Eigen::Matrix3d R_cam_imu = (R_body_camera_file * R_ours_opencv).transpose();
+  std::string camchain =
+      "cam0:\n  camera_model: pinhole\n  intrinsics: [277.128, 277.128, 159.5, 119.5]\n"
+      "  distortion_model: none\n  resolution: [320, 240]\n  T_cam_imu:\n";
+  for (int i = 0; i < 3; ++i) {
+    char row[160];
+    std::snprintf(row, sizeof(row), "  - [%.17g, %.17g, %.17g, 0.0]\n", R_cam_imu(i, 0),
+                  R_cam_imu(i, 1), R_cam_imu(i, 2));
+    camchain += row;
+  }
+  camchain += "  - [0.0, 0.0, 0.0, 1.0]\n";
+  testing::WriteBytes(testing::TempPath("sideways_camchain.yaml"), camchain);
+  stitch::CameraCalibration calibration;
+  ASSERT_TRUE(stitch::ReadCameraCalibration(testing::TempPath("sideways_camchain.yaml"),
+                                            &calibration, &error))
+      << error;
+  // The frames were rendered with the course camera; the file's pinhole must be rendered too.
+  stitch::RenderOptions render;
+  render.camera = calibration.model;
+  render.rate_hz = 4.0;
+  render.noise_std = 1.5;
+  render.camera_rotation_deg = rig.rotation_deg;
+  Trajectory piece;
+  const double t0_s = scene.vicon.timestamp_s.front();
+  for (size_t k = 0; k < scene.vicon.size(); ++k) {
+    if (scene.vicon.timestamp_s[k] >= t0_s + kWindowStartS &&
+        scene.vicon.timestamp_s[k] <= t0_s + kWindowEndS) {
+      piece.timestamp_s.push_back(scene.vicon.timestamp_s[k]);
+      piece.q_world_body.push_back(scene.vicon.q_world_body[k]);
+    }
+  }
+  stitch::RenderReport render_report;
+  ASSERT_TRUE(stitch::RenderCameraFrames(world, piece, render, &scene.camera, &render_report,
+                                         &error))
+      << error;
+  VisualInertialOptions vio;
+  ApplyCalibrationPriors(calibration, false, false, &vio.rig);
+  EstimatorResult result;
+  CameraSolution solution;
+  VisualInertialReport report;
+  ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, stitch::CameraModel(calibration.model),
+                                  scene.options, vio, &result, &solution, &report, &error))
+      << error;
+  ASSERT_TRUE(report.vision_used) << report.vision_skipped_reason;
+  const double file_error_deg =
+      Eigen::AngleAxisd(R_body_camera.transpose() * *calibration.R_body_camera).angle() / kDegToRad;
+  const double rig_error_deg =
+      Eigen::AngleAxisd(R_body_camera.transpose() * solution.q_body_camera.toRotationMatrix())
+          .angle() /
+      kDegToRad;
+  EXPECT_NEAR(file_error_deg, 2.915, 0.01);  // the file's rig is the turned one, in our axes
+  EXPECT_LT(rig_error_deg, 1.5);  // measured 0.97
+  std::printf("sideways rig: file %.2f deg off, solved %.2f deg off, %d frames\n", file_error_deg,
+              rig_error_deg, report.frames_used);
+}
+
 // A stalled camera driver repeats the last frame: the repeats are named, kept out of the solve
 // and out of the camera trajectory, and the other frames solve as without them.
 TEST(SolveVisualInertial, RepeatedFramesAreDroppedAndNamed) {
