@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -40,109 +41,68 @@ std::string Trim(const std::string& text) {
   return text.substr(begin, end - begin + 1);
 }
 
-bool ReadTimestampsCsv(const std::string& path, std::vector<std::string>* names,
-                       std::vector<double>* timestamps_s, std::string* error) {
+// A camera folder's list of frames: timestamps.csv (header `frame,t`: a file name or frame
+// number, seconds; '#' lines skipped) or, asl, the ASL layout's data.csv (header
+// `#timestamp [ns],filename`: integer nanoseconds, a file name in data/).
+bool ReadFrameList(const std::string& path, bool asl, std::vector<std::string>* names,
+                   std::vector<double>* timestamps_s, std::string* error) {
   std::ifstream in(path);
   if (!in) {
-    *error = path + ": cannot open (a camera folder needs timestamps.csv with header frame,t, "
-                    "or the ASL layout's data.csv and data/)";
+    *error = path + (asl ? std::string(": cannot open")
+                         : ": cannot open (a camera folder needs timestamps.csv with header "
+                           "frame,t, or the ASL layout's data.csv and data/)");
     return false;
   }
+  const std::string header = asl ? "#timestamp [ns],filename" : "frame,t";
+  const std::string t_field = asl ? "timestamp [ns]" : "t";
+  const std::string name_field = asl ? "filename" : "frame";
   std::string line;
   int line_number = 0;
   bool header_seen = false;
   while (std::getline(in, line)) {
     ++line_number;
     const std::string trimmed = Trim(line);
-    if (trimmed.empty() || trimmed[0] == '#') continue;
-    if (!header_seen) {
-      if (trimmed != "frame,t") {
-        *error = path + ": line " + std::to_string(line_number) + ": expected header 'frame,t', got '" +
-                 trimmed + "'";
-        return false;
-      }
-      header_seen = true;
-      continue;
-    }
-    const size_t comma = trimmed.find(',');
-    if (comma == std::string::npos || trimmed.find(',', comma + 1) != std::string::npos) {
-      *error = path + ": line " + std::to_string(line_number) + ": expected 2 columns";
-      return false;
-    }
-    const std::string name = Trim(trimmed.substr(0, comma));
-    const std::string t_text = Trim(trimmed.substr(comma + 1));
-    double t_s = 0.0;
-    if (ParseDouble(t_text, &t_s) != NumberParse::kOk) {
-      *error = path + ": line " + std::to_string(line_number) + ": field 't': '" + t_text +
-               "' is not a finite number";
-      return false;
-    }
-    if (name.empty()) {
-      *error = path + ": line " + std::to_string(line_number) + ": field 'frame' is empty";
-      return false;
-    }
-    names->push_back(name);
-    timestamps_s->push_back(t_s);
-  }
-  if (!header_seen) {
-    *error = path + ": empty (expected header 'frame,t')";
-    return false;
-  }
-  return true;
-}
-
-// The ASL dataset layout's cam0/data.csv: header '#timestamp [ns],filename', rows of integer
-// nanoseconds and an image name in data/.
-bool ReadAslFrameList(const std::string& path, std::vector<std::string>* names,
-                      std::vector<double>* timestamps_s, std::string* error) {
-  std::ifstream in(path);
-  if (!in) {
-    *error = path + ": cannot open";
-    return false;
-  }
-  std::string line;
-  int line_number = 0;
-  bool header_seen = false;
-  while (std::getline(in, line)) {
-    ++line_number;
-    const std::string trimmed = Trim(line);
-    if (trimmed.empty()) continue;
+    if (trimmed.empty() || (trimmed[0] == '#' && (header_seen || !asl))) continue;
     const std::string where = path + ": line " + std::to_string(line_number);
     if (!header_seen) {
-      std::string header;
+      std::string compact;  // the ASL header's spaces are optional
       for (const char c : trimmed) {
-        if (c != ' ') header += c;
+        if (!asl || c != ' ') compact += c;
       }
-      if (header != "#timestamp[ns],filename") {
-        *error = where + ": expected the ASL header '#timestamp [ns],filename', got '" + trimmed +
-                 "'";
+      std::string expected = header;
+      if (asl) expected.erase(std::remove(expected.begin(), expected.end(), ' '), expected.end());
+      if (compact != expected) {
+        *error = where + ": expected " + (asl ? "the ASL header '" : "header '") + header +
+                 "', got '" + trimmed + "'";
         return false;
       }
       header_seen = true;
       continue;
     }
-    if (trimmed[0] == '#') continue;
     const size_t comma = trimmed.find(',');
     if (comma == std::string::npos || trimmed.find(',', comma + 1) != std::string::npos) {
-      *error = where + ": expected 2 columns (timestamp [ns], filename)";
+      *error = where + ": expected 2 columns";
       return false;
     }
-    const std::string t_text = Trim(trimmed.substr(0, comma));
-    const std::string name = Trim(trimmed.substr(comma + 1));
+    const std::string name = Trim(trimmed.substr(asl ? comma + 1 : 0, asl ? std::string::npos : comma));
+    const std::string t_text = Trim(trimmed.substr(asl ? 0 : comma + 1, asl ? comma : std::string::npos));
     double t_s = 0.0;
-    if (!ParseNanosecondsAsSeconds(t_text, &t_s)) {
-      *error = where + ": field 'timestamp [ns]': '" + t_text + "' is not integer nanoseconds";
+    if (asl ? !ParseNanosecondsAsSeconds(t_text, &t_s)
+            : ParseDouble(t_text, &t_s) != NumberParse::kOk) {
+      *error = where + ": field '" + t_field + "': '" + t_text + "' is not " +
+               (asl ? "integer nanoseconds" : "a finite number");
       return false;
     }
-    if (name.empty() || name.find("..") != std::string::npos || name[0] == '/') {
-      *error = where + ": field 'filename': '" + name + "' is not a file name inside data/";
+    if (name.empty() || (asl && (name.find("..") != std::string::npos || name[0] == '/'))) {
+      *error = where + ": field '" + name_field + "': '" + name + "' is " +
+               (asl ? "not a file name inside data/" : "empty");
       return false;
     }
-    names->push_back("data/" + name);
+    names->push_back(asl ? "data/" + name : name);
     timestamps_s->push_back(t_s);
   }
   if (!header_seen) {
-    *error = path + ": empty (expected the ASL header '#timestamp [ns],filename')";
+    *error = path + ": empty (expected " + (asl ? "the ASL header '" : "header '") + header + "')";
     return false;
   }
   return true;
@@ -165,8 +125,8 @@ bool ReadCameraFolder(const std::string& folder, CameraRecording* camera, std::s
   std::string csv_path = JoinPath(folder, "timestamps.csv");
   if (!IsFile(csv_path) && IsFile(JoinPath(folder, "data.csv"))) {  // the ASL layout
     csv_path = JoinPath(folder, "data.csv");
-    if (!ReadAslFrameList(csv_path, &names, &timestamps_s, error)) return false;
-  } else if (!ReadTimestampsCsv(csv_path, &names, &timestamps_s, error)) {
+    if (!ReadFrameList(csv_path, /*asl=*/true, &names, &timestamps_s, error)) return false;
+  } else if (!ReadFrameList(csv_path, /*asl=*/false, &names, &timestamps_s, error)) {
     return false;
   }
   if (names.empty()) {

@@ -110,6 +110,20 @@ bool ParseNumber(const std::string& where, const std::string& column_name, const
   return false;
 }
 
+// The next line of `text` from *start (advanced past it): its '\r' before '\n' dropped, and on
+// the first line (*line_number 0 -> 1) a UTF-8 byte-order mark. False at the end of the text.
+bool NextLine(const std::string& text, size_t* start, size_t* line_number, std::string* line) {
+  if (*start >= text.size()) return false;
+  size_t newline = text.find('\n', *start);
+  if (newline == std::string::npos) newline = text.size();
+  *line = text.substr(*start, newline - *start);
+  *start = newline + 1;
+  ++*line_number;
+  if (!line->empty() && line->back() == '\r') line->pop_back();
+  if (*line_number == 1 && line->compare(0, 3, "\xEF\xBB\xBF") == 0) line->erase(0, 3);  // BOM
+  return true;
+}
+
 // Walks the text line by line: comments ('#') and blank lines skipped, '\r' before '\n'
 // tolerated, the first other line must be the header; every later line gives `expected.size()`
 // numbers to `on_row`.
@@ -124,14 +138,8 @@ bool ParseTable(const std::string& text, const std::string& name,
   size_t line_number = 0;
   size_t start = 0;
   std::vector<double> values(expected.size());
-  while (start < text.size()) {
-    size_t newline = text.find('\n', start);
-    if (newline == std::string::npos) newline = text.size();
-    std::string line = text.substr(start, newline - start);
-    start = newline + 1;
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line_number == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // BOM
+  std::string line;
+  while (NextLine(text, &start, &line_number, &line)) {
     size_t first = 0;
     while (first < line.size() && IsBlank(line[first])) ++first;
     if (first == line.size() || line[first] == '#') continue;
@@ -194,13 +202,9 @@ bool ReadWholeFile(const std::string& path, std::string* text, std::string* erro
 // of integer nanoseconds and numbers. The header's column names without their units, or empty
 // when the text is not such a file.
 std::vector<std::string> AslColumns(const std::string& text) {
-  size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
-  while (start < text.size()) {
-    size_t newline = text.find('\n', start);
-    if (newline == std::string::npos) newline = text.size();
-    std::string line = text.substr(start, newline - start);
-    start = newline + 1;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+  size_t start = 0, line_number = 0;
+  std::string line;
+  while (NextLine(text, &start, &line_number, &line)) {
     if (line.find_first_not_of(" \t") == std::string::npos) continue;
     std::vector<std::string> names;
     if (line.rfind("#timestamp", 0) != 0) return names;
@@ -223,14 +227,8 @@ bool ParseAslRows(const std::string& text, const std::string& name,
   size_t line_number = 0, start = 0, rows = 0;
   bool header_seen = false;
   std::vector<double> values(names.size() - 1);
-  while (start < text.size()) {
-    size_t newline = text.find('\n', start);
-    if (newline == std::string::npos) newline = text.size();
-    std::string line = text.substr(start, newline - start);
-    start = newline + 1;
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line_number == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
+  std::string line;
+  while (NextLine(text, &start, &line_number, &line)) {
     const size_t first = line.find_first_not_of(" \t");
     if (first == std::string::npos) continue;
     if (line[first] == '#') {

@@ -15,6 +15,7 @@
 #include "io/csv.h"
 #include "io/parse_number.h"
 #include "stitch/camera_frames.h"
+#include "tests/calibration_files.h"
 #include "tests/test_data.h"
 
 namespace orientrack {
@@ -70,21 +71,8 @@ TEST(CameraCalibration, ReadsTheEurocSensorYaml) {
 
 std::string KalibrCamchain(double timeshift_s) {
   // T_cam_imu = T_BS^-1 (the IMU is the body).
-  const Eigen::Matrix3d R = EurocRotationBodyOpenCv().transpose();
-  std::string text = "cam0:\n  camera_model: pinhole\n"
-                     "  intrinsics: [458.654, 457.296, 367.215, 248.375]\n"
-                     "  distortion_model: radtan\n"
-                     "  distortion_coeffs: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]\n"
-                     "  resolution: [752, 480]\n  T_cam_imu:\n";
-  char row[160];
-  for (int i = 0; i < 3; ++i) {
-    std::snprintf(row, sizeof(row), "  - [%.17g, %.17g, %.17g, 0.0]\n", R(i, 0), R(i, 1), R(i, 2));
-    text += row;
-  }
-  text += "  - [0.0, 0.0, 0.0, 1.0]\n";
-  std::snprintf(row, sizeof(row), "  timeshift_cam_imu: %.6f\n  rostopic: /cam0/image_raw\n",
-                timeshift_s);
-  return text + row;
+  return testing::KalibrCamchain(testing::kEurocKalibrCamera,
+                                 EurocRotationBodyOpenCv().transpose(), timeshift_s);
 }
 
 TEST(CameraCalibration, ReadsAKalibrCamchainOfTheSameCamera) {

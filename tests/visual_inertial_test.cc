@@ -17,6 +17,7 @@
 #include "io/load.h"
 #include "stitch/camera_calibration.h"
 #include "stitch/simulator.h"
+#include "tests/calibration_files.h"
 #include "tests/test_data.h"
 
 namespace orientrack::vision {
@@ -42,6 +43,12 @@ constexpr double kNotWorseMarginDeg = 0.01;
 constexpr double kWindowStartS = 8.0;  // after the 7.8 s rest
 constexpr double kWindowEndS = 16.0;
 constexpr double kImuEndS = 18.0;
+
+// The indoor photograph the scenes are rendered from.
+bool IndoorWorld(cv::Mat* world, std::string* error) {
+  return stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"), world,
+                                error);
+}
 
 const stitch::CameraModel& CourseCamera() {
   static const stitch::CameraModel model{stitch::CameraModelOptions()};
@@ -157,9 +164,7 @@ TEST(SolveVisualInertial, RecoversRigTimeOffsetAndBeatsImuOnlyOnViconMotion) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   std::string error;
   cv::Mat world;
-  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
-                                     &world, &error))
-      << error;
+  ASSERT_TRUE(IndoorWorld(&world, &error)) << error;
   Scene scenes[2];
   CameraSolution solutions[2];
   VisualInertialReport reports[2];
@@ -218,9 +223,7 @@ TEST(SolveVisualInertial, DistortedFramesSolveAsWellAsUndistortedOnes) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   std::string error;
   cv::Mat world;
-  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
-                                     &world, &error))
-      << error;
+  ASSERT_TRUE(IndoorWorld(&world, &error)) << error;
   stitch::CameraModelOptions undistorted;
   undistorted.projection = stitch::CameraProjection::kPinhole;  // 60 deg wide, f = 277 px
   stitch::CameraModelOptions distorted = undistorted;
@@ -275,18 +278,8 @@ TEST(SolveVisualInertial, EurocFramesAsRecordedWithTheirCalibration) {
   ASSERT_TRUE(stitch::ReadCameraCalibration(mav0 + "/cam0/sensor.yaml", &asl, &error)) << error;
   // The same camera as Kalibr writes it: T_cam_imu = T_BS^-1, in OpenCV's camera axes.
   const Eigen::Matrix3d R_imu_cv = *asl.R_body_camera * stitch::OpenCvFromOurCameraAxes().transpose();
-  std::string camchain = "cam0:\n  camera_model: pinhole\n"
-                         "  intrinsics: [458.654, 457.296, 367.215, 248.375]\n"
-                         "  distortion_model: radtan\n"
-                         "  distortion_coeffs: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]\n"
-                         "  resolution: [752, 480]\n  timeshift_cam_imu: 0.0\n  T_cam_imu:\n";
-  for (int i = 0; i < 4; ++i) {
-    char row[160];
-    const Eigen::Matrix3d R = R_imu_cv.transpose();
-    std::snprintf(row, sizeof(row), "  - [%.17g, %.17g, %.17g, 0.0]\n", i < 3 ? R(i, 0) : 0.0,
-                  i < 3 ? R(i, 1) : 0.0, i < 3 ? R(i, 2) : 0.0);
-    camchain += i < 3 ? row : "  - [0.0, 0.0, 0.0, 1.0]\n";
-  }
+  const std::string camchain =
+      testing::KalibrCamchain(testing::kEurocKalibrCamera, R_imu_cv.transpose(), 0.0);
   testing::WriteBytes(testing::TempPath("euroc_camchain.yaml"), camchain);
   stitch::CameraCalibration kalibr;
   ASSERT_TRUE(stitch::ReadCameraCalibration(testing::TempPath("euroc_camchain.yaml"), &kalibr,
@@ -331,9 +324,7 @@ TEST(SolveVisualInertial, CalibrationFileRigInOpenCvAxesIsOurs) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   std::string error;
   cv::Mat world;
-  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
-                                     &world, &error))
-      << error;
+  ASSERT_TRUE(IndoorWorld(&world, &error)) << error;
   const Rig rig{Eigen::Vector3d(20.0, -30.0, 75.0), 0.0};
   Scene scene;
   ASSERT_TRUE(MakeScene(world, rig, &scene, &error)) << error;
@@ -347,16 +338,10 @@ TEST(SolveVisualInertial, CalibrationFileRigInOpenCvAxesIsOurs) {
   R_ours_opencv.col(1) = -Eigen::Vector3d::UnitZ();
   R_ours_opencv.col(2) = Eigen::Vector3d::UnitX();
   const Eigen::Matrix3d R_cam_imu = (R_body_camera_file * R_ours_opencv).transpose();
-  std::string camchain =
-      "cam0:\n  camera_model: pinhole\n  intrinsics: [277.128, 277.128, 159.5, 119.5]\n"
-      "  distortion_model: none\n  resolution: [320, 240]\n  T_cam_imu:\n";
-  for (int i = 0; i < 3; ++i) {
-    char row[160];
-    std::snprintf(row, sizeof(row), "  - [%.17g, %.17g, %.17g, 0.0]\n", R_cam_imu(i, 0),
-                  R_cam_imu(i, 1), R_cam_imu(i, 2));
-    camchain += row;
-  }
-  camchain += "  - [0.0, 0.0, 0.0, 1.0]\n";
+  const std::string camchain = testing::KalibrCamchain(
+      "  camera_model: pinhole\n  intrinsics: [277.128, 277.128, 159.5, 119.5]\n"
+      "  distortion_model: none\n  resolution: [320, 240]\n",
+      R_cam_imu, 0.0);
   testing::WriteBytes(testing::TempPath("sideways_camchain.yaml"), camchain);
   stitch::CameraCalibration calibration;
   ASSERT_TRUE(stitch::ReadCameraCalibration(testing::TempPath("sideways_camchain.yaml"),
@@ -408,9 +393,7 @@ TEST(SolveVisualInertial, RepeatedFramesAreDroppedAndNamed) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   std::string error;
   cv::Mat world;
-  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
-                                     &world, &error))
-      << error;
+  ASSERT_TRUE(IndoorWorld(&world, &error)) << error;
   Scene scene;
   ASSERT_TRUE(MakeScene(world, kRig, &scene, &error)) << error;
   const int rows = static_cast<int>(scene.camera.frames.shape[0]);
