@@ -174,6 +174,18 @@ else
     "exit $status, vision_used $(json_value vision_used), offset $offset, $rows rows, stderr: ${stderr_lines[*]:0:2}"
 fi
 
+# The ASL layout's ground truth (integer ns, position, q_RS w first) is a trajectory for
+# evaluate_trajectory: the solve's own body trajectory written that way scores ~0 against itself.
+awk -F, 'NR == 1 { print "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z []"; next }
+  { printf "%.0f,0,0,0,%s,%s,%s,%s\n", $1 * 1e9, $2, $3, $4, $5 }' "$out/traj.csv" >"$work/asl_truth.csv"
+if "$bin/evaluate_trajectory" --trajectory="$out/traj.csv" --truth="$work/asl_truth.csv" \
+    --json_out="$work/asl_errors.json" >/dev/null 2>"$work/stderr" &&
+  awk -F'"total_deg":' '{ split($2, v, ","); exit !(v[1] + 0 < 0.01) }' "$work/asl_errors.json"; then
+  report OK "ASL ground truth for evaluate_trajectory" "$(tr -d '\n' <"$work/asl_errors.json" | cut -c1-80)"
+else
+  report FAIL "ASL ground truth for evaluate_trajectory" "$(head -c 300 "$work/stderr") $(head -c 200 "$work/asl_errors.json" 2>/dev/null)"
+fi
+
 # The same from the IMU-only start: no search (its offset 0), the same offset at the end.
 search=$(json_value camera_time_offset_search_s)
 solve "$work/cam_good.p" --vision_start_from_pairs=false
