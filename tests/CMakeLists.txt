@@ -45,6 +45,7 @@ orientrack_test(metrics_test orientrack_eval)
 orientrack_test(any_log_test orientrack_estimator orientrack_eval orientrack_io)
 orientrack_test(plots_test orientrack_eval)
 # stitch
+orientrack_test(imu_simulator_test orientrack_core)
 orientrack_test(camera_model_test orientrack_stitch opencv_calib3d)
 orientrack_test(camera_calibration_test orientrack_stitch orientrack_io)
 orientrack_test(panorama_test orientrack_stitch)

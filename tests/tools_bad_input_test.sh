@@ -274,6 +274,7 @@ for f in "${trajectory_cases[@]}"; do
     --out="$out/cam.p"
   check_fails stitch_panorama 1 "$name" -- --cam="$cam_ok" --trajectory="$f" \
     --out="$out/pano.png" --summary="$out/stitch.json"
+  check_fails simulate_imu 1 "$name" -- --trajectory="$f" --out="$out/imu.csv"
 done
 
 # Bad ground truth: evaluate_trajectory --truth.

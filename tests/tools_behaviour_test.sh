@@ -45,7 +45,7 @@ run() {
   err=$(<"$work/stderr")
 }
 
-tools=(calibrate_imu solve_trajectory evaluate_trajectory render_camera_frames stitch_panorama)
+tools=(calibrate_imu solve_trajectory evaluate_trajectory render_camera_frames stitch_panorama simulate_imu)
 
 # --version, --helpshort, --help.
 for tool in "${tools[@]}"; do

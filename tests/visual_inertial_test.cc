@@ -11,9 +11,11 @@
 #include <vector>
 
 #include "core/camera_frames.h"
+#include "core/imu_simulator.h"
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "io/camera_files.h"
+#include "io/csv.h"
 #include "io/load.h"
 #include "stitch/camera_calibration.h"
 #include "stitch/simulator.h"
@@ -385,6 +387,54 @@ TEST(SolveVisualInertial, CalibrationFileRigInOpenCvAxesIsOurs) {
   EXPECT_LT(rig_error_deg, 1.5);  // measured 0.97
   std::printf("sideways rig: file %.2f deg off, solved %.2f deg off, %d frames\n", file_error_deg,
               rig_error_deg, report.frames_used);
+}
+
+// Rig calibration against exact truth: the IMU simulated on the VICON trajectory (its axes are
+// exactly the body's, its clock VICON's), with white noise, biases and a bias walk; the camera
+// rendered with kRig. No VICON-vs-IMU misalignment to subtract: the rig and offset are absolute.
+TEST(SolveVisualInertial, RigAgainstASimulatedImuIsExact) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  std::string error;
+  cv::Mat world;
+  ASSERT_TRUE(IndoorWorld(&world, &error)) << error;
+  Scene scene;
+  ASSERT_TRUE(MakeScene(world, kRig, &scene, &error)) << error;
+  Trajectory motion;  // VICON up to kImuEndS
+  for (size_t k = 0; k < scene.vicon.size(); ++k) {
+    if (scene.vicon.timestamp_s[k] > scene.vicon.timestamp_s.front() + kImuEndS) break;
+    motion.timestamp_s.push_back(scene.vicon.timestamp_s[k]);
+    motion.q_world_body.push_back(scene.vicon.q_world_body[k]);
+  }
+  ImuSimulationOptions simulation;
+  simulation.gyro_noise_rad_s_sqrt_hz = 0.002;
+  simulation.accel_noise_m_s2_sqrt_hz = 0.02;
+  simulation.gyro_bias_rad_s = Eigen::Vector3d(0.004, -0.008, 0.003);
+  simulation.gyro_bias_walk_rad_s2_sqrt_hz = 1e-4;
+  ImuRecording simulated;
+  ASSERT_TRUE(SimulateImu(motion, simulation, &simulated, &error)) << error;
+  ASSERT_TRUE(WriteImuCsv(testing::TempPath("simulated_imu.csv"), simulated, &error)) << error;
+  CalibrationReport calibration;
+  ASSERT_TRUE(LoadImu(testing::TempPath("simulated_imu.csv"), "auto", StaticDetectorOptions(),
+                      &scene.imu, &calibration, &error))
+      << error;
+  scene.options = EstimatorOptions::ForSensor(calibration.sensor, calibration.static_period.found);
+  EstimatorResult result;
+  CameraSolution solution;
+  VisualInertialReport report;
+  ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, CourseCamera(), scene.options,
+                                  VisualInertialOptions(), &result, &solution, &report, &error))
+      << error;
+  ASSERT_TRUE(report.vision_used) << report.vision_skipped_reason;
+  const double rig_error_deg =
+      Log<double>(Exp<double>(kDegToRad * kRig.rotation_deg).conjugate() * solution.q_body_camera)
+          .norm() /
+      kDegToRad;
+  const double offset_error_s = solution.time_offset_s - kRig.time_offset_s;
+  std::printf("simulated IMU: rig error %.3f deg, time offset error %.2f ms, %d frames\n",
+              rig_error_deg, 1e3 * offset_error_s, report.frames_used);
+  // Measured 0.47 deg and 0.15 ms on these 8 s (32 frames at 4 Hz).
+  EXPECT_LT(rig_error_deg, 0.8);
+  EXPECT_LT(std::abs(offset_error_s), 0.002);
 }
 
 // A stalled camera driver repeats the last frame: the repeats are named, kept out of the solve

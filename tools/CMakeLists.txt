@@ -13,3 +13,4 @@ orientrack_cli(solve_trajectory orientrack_io orientrack_estimator orientrack_vi
 orientrack_cli(evaluate_trajectory orientrack_io orientrack_eval orientrack_estimator)
 orientrack_cli(render_camera_frames orientrack_io orientrack_stitch)
 orientrack_cli(stitch_panorama orientrack_io orientrack_stitch)
+orientrack_cli(simulate_imu orientrack_io)
