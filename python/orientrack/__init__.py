@@ -55,6 +55,7 @@ __all__ = [
     "render_camera_frames",
     "save_camera",
     "save_trajectory",
+    "simulate_imu",
     "solve",
     "stitch",
 ]
@@ -505,6 +506,42 @@ def evaluate(estimate, truth, series=False):
         truth = Truth._from_trajectory(_as_trajectory(truth, "truth"))
     scores, arrays = _ext.evaluate(estimate, truth, bool(series))
     return (scores, arrays) if series else scores
+
+
+def simulate_imu(
+    trajectory,
+    rate_hz=100.0,
+    *,
+    latency_s=0.0,
+    gyro_noise_rad_s_sqrt_hz=0.0,
+    accel_noise_m_s2_sqrt_hz=0.0,
+    gyro_bias_rad_s=(0.0, 0.0, 0.0),
+    accel_bias_m_s2=(0.0, 0.0, 0.0),
+    gyro_bias_walk_rad_s2_sqrt_hz=0.0,
+    accel_bias_walk_m_s3_sqrt_hz=0.0,
+    gyro_scale_error=(0.0, 0.0, 0.0),
+    accel_scale_error=(0.0, 0.0, 0.0),
+    seed=1,
+):
+    """A simulated 6-axis IMU on an orientation trajectory: simulate_imu's samples, as a Recording
+    (calibrated as Recording.from_arrays does). The sensor frame is exactly the trajectory's body
+    frame and its clock the trajectory's plus latency_s; the defaults are a perfect IMU. Keywords
+    as the tool's flags (core/imu_simulator.h). Raises ValueError naming a bad keyword."""
+    t, gyro, accel = _ext.simulate_imu(
+        _as_trajectory(trajectory, "trajectory"),
+        _float("rate_hz", rate_hz),
+        _float("latency_s", latency_s),
+        _float("gyro_noise_rad_s_sqrt_hz", gyro_noise_rad_s_sqrt_hz),
+        _float("accel_noise_m_s2_sqrt_hz", accel_noise_m_s2_sqrt_hz),
+        _vector3("gyro_bias_rad_s", gyro_bias_rad_s),
+        _vector3("accel_bias_m_s2", accel_bias_m_s2),
+        _float("gyro_bias_walk_rad_s2_sqrt_hz", gyro_bias_walk_rad_s2_sqrt_hz),
+        _float("accel_bias_walk_m_s3_sqrt_hz", accel_bias_walk_m_s3_sqrt_hz),
+        _vector3("gyro_scale_error", gyro_scale_error),
+        _vector3("accel_scale_error", accel_scale_error),
+        _int("seed", seed, 0, 2**63 - 1),
+    )
+    return Recording.from_arrays(t, gyro, accel, source="simulated")
 
 
 # ------------------------------------------------------------------------------------------------

@@ -14,6 +14,7 @@
 #include <opencv2/core.hpp>
 #include <pybind11/stl.h>
 
+#include "core/imu_simulator.h"
 #include "core/units.h"
 #include "estimator/estimator.h"
 #include "estimator/estimator_options.h"
@@ -492,6 +493,37 @@ py::tuple Render(const py::array_t<uint8_t, py::array::c_style>& world_rgb,
 
 }  // namespace
 
+// ------------------------------------------------------------------------------------------------
+// simulate_imu: the tool's SimulateImu.
+
+py::tuple SimulateImuArrays(const PyTrajectory& trajectory, double rate_hz, double latency_s,
+                            double gyro_noise_rad_s_sqrt_hz, double accel_noise_m_s2_sqrt_hz,
+                            const std::array<double, 3>& gyro_bias_rad_s,
+                            const std::array<double, 3>& accel_bias_m_s2,
+                            double gyro_bias_walk_rad_s2_sqrt_hz,
+                            double accel_bias_walk_m_s3_sqrt_hz,
+                            const std::array<double, 3>& gyro_scale_error,
+                            const std::array<double, 3>& accel_scale_error, uint64_t seed) {
+  ImuSimulationOptions options;
+  options.rate_hz = rate_hz;
+  options.latency_s = latency_s;
+  options.gyro_noise_rad_s_sqrt_hz = gyro_noise_rad_s_sqrt_hz;
+  options.accel_noise_m_s2_sqrt_hz = accel_noise_m_s2_sqrt_hz;
+  options.gyro_bias_rad_s = Eigen::Vector3d(gyro_bias_rad_s.data());
+  options.accel_bias_m_s2 = Eigen::Vector3d(accel_bias_m_s2.data());
+  options.gyro_bias_walk_rad_s2_sqrt_hz = gyro_bias_walk_rad_s2_sqrt_hz;
+  options.accel_bias_walk_m_s3_sqrt_hz = accel_bias_walk_m_s3_sqrt_hz;
+  options.gyro_error_matrix = Eigen::Vector3d(gyro_scale_error.data()).asDiagonal();
+  options.accel_scale_error = Eigen::Vector3d(accel_scale_error.data());
+  options.seed = seed;
+  std::string error;
+  if (!options.IsValid(&error)) ThrowValueError(OptionErrorAsKeyword(error));
+  ImuRecording imu;
+  if (!SimulateImu(trajectory.trajectory, options, &imu, &error)) ThrowValueError(error);
+  return py::make_tuple(VectorToNumpy(imu.timestamp_s), Vector3ToNumpy(imu.gyro_rad_s),
+                        Vector3ToNumpy(imu.accel_g, kStandardGravityMS2));
+}
+
 void RegisterComputations(py::module_& m) {
   m.def(
       "estimator_option_fields",
@@ -534,6 +566,12 @@ void RegisterComputations(py::module_& m) {
       py::arg("vision_start_from_pairs"), py::arg("vision_check_consistency"),
       py::arg("uncertainty"), py::arg("camera_calibration"), py::arg("camera_model_given"),
       py::arg("camera_rotation_given"), py::arg("time_offset_s"), py::arg("time_offset_given"));
+  m.def("simulate_imu", &SimulateImuArrays, py::arg("trajectory"), py::arg("rate_hz"),
+        py::arg("latency_s"), py::arg("gyro_noise_rad_s_sqrt_hz"),
+        py::arg("accel_noise_m_s2_sqrt_hz"), py::arg("gyro_bias_rad_s"),
+        py::arg("accel_bias_m_s2"), py::arg("gyro_bias_walk_rad_s2_sqrt_hz"),
+        py::arg("accel_bias_walk_m_s3_sqrt_hz"), py::arg("gyro_scale_error"),
+        py::arg("accel_scale_error"), py::arg("seed"));
   m.def("evaluate", &Evaluate, py::arg("estimate"), py::arg("truth"), py::arg("series"));
   m.def("stitch", &Stitch, py::arg("camera"), py::arg("trajectory"), py::arg("width_px"),
         py::arg("projection"), py::arg("blend"), py::arg("cylindrical_max_elevation_deg"),

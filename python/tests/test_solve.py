@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import orientrack
-from conftest import angle_between_rad, run_tool
+from conftest import angle_between_rad, course_file, run_tool
 
 # Keys of summary.json that are wall times, not results.
 TIMING_KEYS = {"solve_time_s", "us_per_sample", "iteration_time_s", "uncertainty_time_s",
@@ -246,3 +246,23 @@ def test_vision_aided_solve_on_rendered_frames(recording1, vicon1_path, world_pa
     from_imu = orientrack.solve(imu, camera=camera, vision_start_from_pairs=False)
     assert from_imu.summary["camera_time_offset_search_s"] == 0.0
     assert abs(from_imu.camera_time_offset_s - with_camera.camera_time_offset_s) < 0.005
+
+
+def test_simulate_imu_matches_the_tool_and_solves(tmp_path):
+    vicon = course_file("viconRot1.p")
+    options = dict(gyro_noise_rad_s_sqrt_hz=0.002, accel_noise_m_s2_sqrt_hz=0.02,
+                   gyro_bias_rad_s=(0.004, -0.008, 0.003), seed=7)
+    recording = orientrack.simulate_imu(vicon, 100.0, **options)
+    csv = tmp_path / "imu.csv"
+    run_tool("simulate_imu", f"--trajectory={vicon}", f"--out={csv}", "--rate_hz=100", "--seed=7",
+             "--gyro_noise_rad_s_sqrt_hz=0.002", "--accel_noise_m_s2_sqrt_hz=0.02",
+             "--gyro_bias_rad_s=0.004,-0.008,0.003")
+    from_tool = orientrack.load_imu(csv)
+    assert len(from_tool) == len(recording)
+    # The CSV holds 12 significant digits.
+    assert np.allclose(from_tool.t, recording.t, atol=1e-8, rtol=0)
+    assert np.allclose(from_tool.gyro_rad_s, recording.gyro_rad_s, atol=1e-9)
+    scores = orientrack.evaluate(orientrack.solve(recording), vicon)
+    assert scores["inclination_deg"] < 1.0  # exact axes: tilt is the accelerometer's
+    with pytest.raises(ValueError, match="gyro_noise_rad_s_sqrt_hz"):
+        orientrack.simulate_imu(vicon, gyro_noise_rad_s_sqrt_hz=-1.0)
