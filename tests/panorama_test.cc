@@ -339,6 +339,65 @@ TEST(StitchPanorama, CylindricalProjectionMatchesItsReference) {
   EXPECT_GT(psnr.psnr_db, 28.0);
 }
 
+// A panorama that is the world turned by a known rotation (over a band of it): the aligned PSNR
+// finds that rotation and scores the panorama as the unturned one scores; an unturned panorama
+// gains nothing.
+TEST(AlignedCoveredPsnr, FindsTheConstantRotationOfThePanorama) {
+  cv::Mat world;
+  std::string error;
+  ASSERT_TRUE(LoadWorldImage(std::string(ORIENTRACK_SOURCE_DIR) + "/data/indoor_kiara_2k.jpg",
+                             &world, &error))
+      << error;
+  const PanoramaGeometry geometry(PanoramaProjection::kEquirectangular, 1024, 0.0);
+  const Eigen::Vector3d turn_deg(0.8, -0.5, 1.7);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(turn_deg.norm() * kPi / 180.0,
+                                              turn_deg.normalized()).toRotationMatrix();
+  for (const bool turned : {false, true}) {
+    SCOPED_TRACE(turned);
+    // Pixel (u, v) shows the world's ray R d (or d): rendered through a remap of the photo.
+    cv::Mat map_x(geometry.height_px(), geometry.width_px(), CV_32F), map_y = map_x.clone();
+    const PanoramaGeometry photo(PanoramaProjection::kEquirectangular, world.cols, 0.0);
+    for (int v = 0; v < geometry.height_px(); ++v) {
+      for (int u = 0; u < geometry.width_px(); ++u) {
+        const Eigen::Vector3d d = geometry.RayOfPixel(u + 0.5, v + 0.5);
+        double pu = 0, pv = 0;
+        (void)photo.PixelOfRay(turned ? (R * d).eval() : d, &pu, &pv);
+        map_x.at<float>(v, u) = static_cast<float>(pu - 0.5);
+        map_y.at<float>(v, u) = static_cast<float>(pv - 0.5);
+      }
+    }
+    cv::Mat rgb;
+    cv::remap(world, rgb, map_x, map_y, cv::INTER_AREA, cv::BORDER_WRAP);
+    cv::Mat panorama(rgb.rows, rgb.cols, CV_8UC4, cv::Scalar(0, 0, 0, 0));
+    for (int v = rgb.rows / 4; v < 3 * rgb.rows / 4; ++v) {  // elevations within +-45 deg
+      for (int u = 0; u < rgb.cols / 2; ++u) {
+        const cv::Vec3b c = rgb.at<cv::Vec3b>(v, u);
+        panorama.at<cv::Vec4b>(v, u) = cv::Vec4b(c[0], c[1], c[2], 255);
+      }
+    }
+    cv::Mat reference;
+    ASSERT_TRUE(MakeReferencePanorama(world, geometry, &reference, &error)) << error;
+    PsnrResult unaligned;
+    ASSERT_TRUE(CoveredPsnr(panorama, reference, &unaligned, &error)) << error;
+    AlignedPsnrResult aligned;
+    ASSERT_TRUE(AlignedCoveredPsnr(panorama, world, geometry, &aligned, &error)) << error;
+    EXPECT_EQ(aligned.psnr.covered_pixels, unaligned.covered_pixels);
+    EXPECT_GE(aligned.psnr.psnr_db, unaligned.psnr_db);
+    if (turned) {
+      const Eigen::Vector3d& found_deg = aligned.alignment_rotation_deg;
+      EXPECT_LT((found_deg - turn_deg).norm(), 0.05) << found_deg.transpose();
+      EXPECT_GT(aligned.psnr.psnr_db, unaligned.psnr_db + 8.0);
+      std::printf("turned %.2f deg: PSNR %.2f dB as stitched, %.2f aligned (%d rotations, %.2f s)\n",
+                  turn_deg.norm(), unaligned.psnr_db, aligned.psnr.psnr_db, aligned.evaluations,
+                  aligned.time_s);
+    } else {
+      // Nothing to gain (here the panorama is the reference exactly: both infinite).
+      EXPECT_FALSE(aligned.psnr.psnr_db > unaligned.psnr_db + 0.3);
+      EXPECT_LT(aligned.alignment_rotation_deg.norm(), 0.02);
+    }
+  }
+}
+
 TEST(CoveredPsnr, CountsOnlyCoveredPixels) {
   cv::Mat panorama(4, 4, CV_8UC4, cv::Scalar(10, 10, 10, 0));
   cv::Mat reference(4, 4, CV_8UC3, cv::Scalar(0, 0, 0));

@@ -4,7 +4,7 @@
 # along the VICON motion, stitch the panorama with the solved trajectory, with VICON and with
 # plain gyro integration; then frames with a rig (the camera turned against the body, its clock
 # offset, motion blur), the vision-aided solve on them, and the panorama stitched with its camera
-# trajectory. Prints each panorama's PSNR against the photograph. Usage: tools/demo.sh BIN_DIR OUT_DIR
+# trajectory. Prints each panorama's PSNR against the photograph, as stitched and aligned. Usage: tools/demo.sh BIN_DIR OUT_DIR
 set -euo pipefail
 bin=${1:?usage: demo.sh BIN_DIR OUT_DIR}
 out=${2:?usage: demo.sh BIN_DIR OUT_DIR}
@@ -69,14 +69,15 @@ rm -f "$out/cam1_rig.p"
 
 # One JSON number by key from an indented summary file.
 json_number() { sed -n "s/^ *\"$1\": \([-0-9.eE+]*\),\{0,1\}$/\1/p" "$2" | head -n 1; }
-step "PSNR against the photograph (covered pixels, W = 1920, no alignment)"
-printf '%-24s %-32s %8s\n' panorama "frames / trajectory" PSNR_dB
+step "PSNR against the photograph (covered pixels, W = 1920): as stitched, and after the one constant rotation that fits best"
+printf '%-24s %-32s %8s %11s\n' panorama "frames / trajectory" PSNR_dB aligned_dB
 for row in "vicon:10 Hz, no rig / VICON" "solved:10 Hz, no rig / IMU-only" \
   "gyro:10 Hz, no rig / gyro integration" "solved_rig:5 Hz, rig / IMU-only body" \
   "vision:5 Hz, rig / vision-aided camera"; do
   which=${row%%:*}
-  printf '%-24s %-32s %8.2f\n' "panorama_$which.png" "${row#*:}" \
-    "$(json_number psnr_db "$out/stitch_$which.json")"
+  printf '%-24s %-32s %8.2f %11.2f\n' "panorama_$which.png" "${row#*:}" \
+    "$(json_number psnr_db "$out/stitch_$which.json")" \
+    "$(json_number psnr_aligned_db "$out/stitch_$which.json")"
 done
 printf 'vision-aided rig: R_body_camera %s deg (rendered 2, -1.5, 1), time offset %s s (rendered 0.035)\n' \
   "$(tr -d ' \n' <"$out/summary_vision.json" | sed -n 's/.*"camera_body_rotation_deg":\[\([^]]*\)\].*/\1/p')" \

@@ -38,7 +38,9 @@ DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
 DEFINE_string(summary, "", "optional JSON summary file");
 DEFINE_string(reference, "",
               "optional equirectangular world photograph the frames were rendered from: the "
-              "summary gets psnr_db, the PSNR of the covered pixels against it (no alignment)");
+              "summary gets psnr_db, the PSNR of the covered pixels against it (no alignment), and "
+              "psnr_aligned_db with alignment_rotation_deg, after the one constant rotation of "
+              "the panorama that fits it best");
 
 namespace orientrack {
 namespace {
@@ -78,8 +80,8 @@ int Run() {
 
   const auto read_start = std::chrono::steady_clock::now();
   cv::Mat reference;  // in the panorama's geometry
+  cv::Mat world;
   if (!FLAGS_reference.empty()) {
-    cv::Mat world;
     if (!stitch::LoadWorldImage(FLAGS_reference, &world, &error)) return Fail(kTool, error);
     const stitch::PanoramaGeometry geometry(options.projection, options.width_px,
                                             kDegToRad * options.cylindrical_max_elevation_deg);
@@ -130,8 +132,14 @@ int Run() {
                  static_cast<long long>(report.frames));
   }
   stitch::PsnrResult psnr;
-  if (!reference.empty() && !stitch::CoveredPsnr(panorama, reference, &psnr, &error)) {
-    return Fail(kTool, FLAGS_reference + ": " + error);
+  stitch::AlignedPsnrResult aligned;
+  if (!reference.empty()) {
+    const stitch::PanoramaGeometry geometry(options.projection, options.width_px,
+                                            kDegToRad * options.cylindrical_max_elevation_deg);
+    if (!stitch::CoveredPsnr(panorama, reference, &psnr, &error) ||
+        !stitch::AlignedCoveredPsnr(panorama, world, geometry, &aligned, &error)) {
+      return Fail(kTool, FLAGS_reference + ": " + error);
+    }
   }
   if (InterruptRequested()) return FailInterrupted(kTool);
   if (!stitch::WritePanoramaPng(FLAGS_out, panorama, &error)) return Fail(kTool, error);
@@ -145,7 +153,13 @@ int Run() {
   if (!reference.empty()) {
     summary["reference"] = FLAGS_reference;
     summary["psnr_db"] = psnr.psnr_db;
+    summary["psnr_aligned_db"] = aligned.psnr.psnr_db;
+    summary["alignment_rotation_deg"] = {aligned.alignment_rotation_deg.x(),
+                                         aligned.alignment_rotation_deg.y(),
+                                         aligned.alignment_rotation_deg.z()};
     summary["psnr_covered_pixels"] = psnr.covered_pixels;
+    summary["alignment_evaluations"] = aligned.evaluations;
+    summary["alignment_time_s"] = aligned.time_s;
   }
   const std::string line = JsonToText(summary, /*one_line=*/true);
   std::printf("%s\n", line.c_str());

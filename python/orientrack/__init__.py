@@ -637,7 +637,9 @@ def _world(world_image):
 def covered_psnr(panorama, world_image, projection="equirectangular", cylindrical_max_elevation_deg=60.0):
     """PSNR of a stitched panorama's covered pixels against the world photograph its frames were
     rendered from (stitch_panorama --reference): the photograph is resampled into the panorama's
-    geometry. Returns {"psnr_db", "mse" [levels^2], "covered_pixels"}."""
+    geometry. Returns {"psnr_db", "mse" [levels^2], "covered_pixels", "psnr_aligned_db",
+    "alignment_rotation_deg"}: also the PSNR after the one constant rotation of the panorama that
+    fits the photograph best, and that rotation (rotation vector [deg]; stitch/quality.h)."""
     world, name = _world(world_image)
     panorama = np.asarray(panorama)
     if panorama.dtype != np.uint8:

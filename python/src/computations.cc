@@ -423,15 +423,21 @@ py::dict CoveredPsnr(const py::array_t<uint8_t, py::array::c_style>& panorama_rg
   }
   cv::Mat reference;
   stitch::PsnrResult psnr;
+  stitch::AlignedPsnrResult aligned;
   bool ok;
   {
     py::gil_scoped_release release;
     ok = stitch::MakeReferencePanorama(world, geometry, &reference, &error) &&
-         stitch::CoveredPsnr(panorama, reference, &psnr, &error);
+         stitch::CoveredPsnr(panorama, reference, &psnr, &error) &&
+         stitch::AlignedCoveredPsnr(panorama, world, geometry, &aligned, &error);
   }
   if (!ok) ThrowValueError(world_name + ": " + error);
   py::dict result;
   result["psnr_db"] = psnr.psnr_db;
+  result["psnr_aligned_db"] = aligned.psnr.psnr_db;
+  result["alignment_rotation_deg"] =
+      py::make_tuple(aligned.alignment_rotation_deg.x(), aligned.alignment_rotation_deg.y(),
+                     aligned.alignment_rotation_deg.z());
   result["mse"] = psnr.mse;
   result["covered_pixels"] = psnr.covered_pixels;
   return result;

@@ -11,7 +11,8 @@ from conftest import run_tool
 
 # Keys only the tools write: their files (and stitch_panorama's PSNR against --reference).
 STITCH_CLI_FILE_KEYS = {"cam", "trajectory", "out", "read_time_s", "reference", "psnr_db",
-                        "psnr_covered_pixels"}
+                        "psnr_aligned_db", "alignment_rotation_deg", "psnr_covered_pixels",
+                        "alignment_evaluations", "alignment_time_s"}
 RENDER_CLI_FILE_KEYS = {"world", "trajectory", "out", "format"}
 TIMING_KEYS = {"stitch_time_s", "megapixels_per_s", "render_time_s"}
 
@@ -68,6 +69,16 @@ def test_rendered_then_stitched_reproduces_the_world(world_path, yaw_sweep, rend
         a[3] * tilt[0] - a[2] * tilt[1]]) for a in q])
     worse = orientrack.covered_psnr(orientrack.stitch(camera, (t, tilted), width_px=1024), world_path)
     assert worse["psnr_db"] < psnr["psnr_db"] - 5.0
+    # That tilt turns with the body (q * tilt); one of the world (tilt * q) is a constant rotation
+    # of the whole panorama: it too scores badly as stitched, and the aligned PSNR takes it out.
+    turned = np.stack([np.array([
+        tilt[0] * a[0] - tilt[1] * a[1], tilt[0] * a[1] + tilt[1] * a[0], tilt[0] * a[2] - tilt[1] * a[3],
+        tilt[0] * a[3] + tilt[1] * a[2]]) for a in q])
+    world_turned = orientrack.covered_psnr(orientrack.stitch(camera, (t, turned), width_px=1024), world_path)
+    assert world_turned["psnr_db"] < psnr["psnr_db"] - 5.0
+    # (resampled once more at the turn: 37.5 dB against 42.7 measured)
+    assert world_turned["psnr_aligned_db"] > max(35.0, world_turned["psnr_db"] + 10.0)
+    assert worse["psnr_aligned_db"] < psnr["psnr_db"] - 5.0  # ghosting stays
 
 
 def test_stitch_equals_the_cli(tmp_path, world_path, yaw_sweep, rendered):
@@ -83,6 +94,9 @@ def test_stitch_equals_the_cli(tmp_path, world_path, yaw_sweep, rendered):
     psnr = orientrack.covered_psnr(panorama, world_path)
     assert psnr["psnr_db"] == pytest.approx(cli["psnr_db"], abs=1e-9)
     assert psnr["covered_pixels"] == cli["psnr_covered_pixels"]
+    assert psnr["psnr_aligned_db"] == pytest.approx(cli["psnr_aligned_db"], abs=1e-9)
+    assert psnr["psnr_aligned_db"] >= psnr["psnr_db"]
+    assert list(psnr["alignment_rotation_deg"]) == pytest.approx(cli["alignment_rotation_deg"], abs=1e-12)
     # One writer of the report (stitch/report_json.h): the CLI's keys are the report's, in the
     # same order, plus the names of its files; every value but the wall times is the same.
     assert [key for key in cli if key not in STITCH_CLI_FILE_KEYS] == list(report)
