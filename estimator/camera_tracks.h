@@ -11,6 +11,7 @@
 #define ORIENTRACK_ESTIMATOR_CAMERA_TRACKS_H_
 
 #include <cstdint>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -78,6 +79,12 @@ struct CameraRigOptions {
 struct CameraSolution {
   Eigen::Quaterniond q_body_camera = Eigen::Quaterniond::Identity();  // R_body_camera
   double time_offset_s = 0.0;  // camera file timestamp minus the capture instant on the IMU clock
+  // Their 1-sigma uncertainties from the last solve's marginal covariance (the whole problem:
+  // nodes, biases, gyro errors, landmarks, the robust loss's weights): R_body_camera per axis of
+  // its right perturbation q_body_camera * Exp(delta), i.e. in camera axes [rad]; the time offset
+  // [s]. NaN when the covariance could not be computed (rank deficient).
+  Eigen::Vector3d camera_rotation_sigma_rad = Eigen::Vector3d::Constant(NAN);
+  double time_offset_sigma_s = NAN;
   // One row per frame used: t = the frame's file timestamp, q = world <- camera.
   Trajectory camera_trajectory;
   std::vector<int> frames_used;                // indices into CameraTracks::frame_timestamp_s

@@ -678,6 +678,16 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
         round + 1 == rig.relinearisations ||
         (round > 0 && std::abs(state.time_offset_s - anchored_offset_s) <
                           rig.time_offset_convergence_s);
+    if (last_round) {
+      // The rig's uncertainty at the solution, with everything else marginalised.
+      Eigen::MatrixXd covariance;
+      std::string covariance_error;
+      if (detail::ComputeBlockCovariance(&p, {state.q_body_camera.data(), &state.time_offset_s},
+                                         &covariance, &covariance_error)) {
+        camera->camera_rotation_sigma_rad = covariance.diagonal().head<3>().cwiseSqrt();
+        camera->time_offset_sigma_s = std::sqrt(covariance(3, 3));
+      }
+    }
 
     // Bearing errors at the solution (same anchors: the model just solved); outliers leave.
     const Eigen::Quaterniond q_bc = QuaternionOf(state.q_body_camera);

@@ -146,6 +146,47 @@ bool ComputeGyroErrorCovariance(TrajectoryProblem* problem, Eigen::Matrix<double
   return true;
 }
 
+bool ComputeBlockCovariance(ceres::Problem* problem, const std::vector<const double*>& blocks,
+                            Eigen::MatrixXd* covariance, std::string* error) {
+  SparseMatrix h;
+  std::unordered_map<const double*, int> column_of;
+  if (!NormalMatrix(problem, &h, &column_of, error)) return false;
+  std::vector<int> columns;
+  for (const double* block : blocks) {
+    const auto it = column_of.find(block);
+    if (it == column_of.end()) {
+      *error = "covariance of a block that is not a free parameter of the problem";
+      return false;
+    }
+    const int size = problem->ParameterBlockTangentSize(const_cast<double*>(block));
+    for (int k = 0; k < size; ++k) columns.push_back(it->second + k);
+  }
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(h);
+  if (ldlt.info() != Eigen::Success) {
+    *error = kRankDeficient;
+    return false;
+  }
+  const int m = static_cast<int>(columns.size());
+  Eigen::MatrixXd unit = Eigen::MatrixXd::Zero(h.cols(), m);
+  for (int a = 0; a < m; ++a) unit(columns[a], a) = 1.0;
+  const Eigen::MatrixXd solved = ldlt.solve(unit);
+  if (ldlt.info() != Eigen::Success || !solved.allFinite()) {
+    *error = kRankDeficient;
+    return false;
+  }
+  covariance->resize(m, m);
+  for (int a = 0; a < m; ++a) {
+    for (int b = 0; b < m; ++b) (*covariance)(a, b) = 0.5 * (solved(columns[a], b) + solved(columns[b], a));
+  }
+  for (int a = 0; a < m; ++a) {
+    if (!((*covariance)(a, a) > 0.0)) {
+      *error = kRankDeficient;
+      return false;
+    }
+  }
+  return true;
+}
+
 bool ComputeNodeUncertainty(TrajectoryProblem* problem, NodeUncertainty* out, std::string* error,
                             const std::vector<double>& held_theta_sigma) {
   ceres::Problem& ceres_problem = problem->problem();

@@ -10,6 +10,7 @@
 #ifndef ORIENTRACK_ESTIMATOR_UNCERTAINTY_H_
 #define ORIENTRACK_ESTIMATOR_UNCERTAINTY_H_
 
+#include <ceres/problem.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <string>
@@ -44,6 +45,13 @@ struct NodeUncertainty {
 
 // Per IMU sample: sqrt of the world-frame horizontal variance (tilt, the RMS of the tilt angle)
 // and of the vertical one (heading) [rad], the nodes' covariances interpolated linearly in time.
+// The marginal covariance of `blocks` (tangent coordinates, stacked in the order given) at the
+// problem's current values: their part of (J^T J)^-1 over all free parameter blocks, the loss
+// functions' weights included. False (with a message) when the problem is rank deficient.
+[[nodiscard]] bool ComputeBlockCovariance(ceres::Problem* problem,
+                                          const std::vector<const double*>& blocks,
+                                          Eigen::MatrixXd* covariance, std::string* error);
+
 void SampleSigmas(const ImuRecording& imu, const std::vector<NodeSegment>& nodes,
                   const NodeUncertainty& uncertainty, std::vector<double>* tilt_sigma_rad,
                   std::vector<double>* heading_sigma_rad);

@@ -392,49 +392,101 @@ TEST(SolveVisualInertial, CalibrationFileRigInOpenCvAxesIsOurs) {
 // Rig calibration against exact truth: the IMU simulated on the VICON trajectory (its axes are
 // exactly the body's, its clock VICON's), with white noise, biases and a bias walk; the camera
 // rendered with kRig. No VICON-vs-IMU misalignment to subtract: the rig and offset are absolute.
-TEST(SolveVisualInertial, RigAgainstASimulatedImuIsExact) {
+struct RigErrors {
+  Eigen::Vector3d rotation_deg;  // Log(R_true^-1 R_estimate): camera axes, as the sigmas
+  double offset_s = 0.0;
+  Eigen::Vector3d rotation_sigma_deg;
+  double offset_sigma_s = 0.0;
+};
+
+void SolveWithSimulatedImu(const Scene& rendered, const ImuSimulationOptions& simulation,
+                           RigErrors* errors) {
+  Trajectory motion;  // VICON up to kImuEndS
+  const Trajectory& vicon = rendered.vicon;
+  for (size_t k = 0; k < vicon.size(); ++k) {
+    if (vicon.timestamp_s[k] > vicon.timestamp_s.front() + kImuEndS) break;
+    motion.timestamp_s.push_back(vicon.timestamp_s[k]);
+    motion.q_world_body.push_back(vicon.q_world_body[k]);
+  }
+  std::string error;
+  ImuRecording simulated;
+  ASSERT_TRUE(SimulateImu(motion, simulation, &simulated, &error)) << error;
+  // Through the CSV and its loader, as a user's file would go.
+  ASSERT_TRUE(WriteImuCsv(testing::TempPath("simulated_imu.csv"), simulated, &error)) << error;
+  ImuRecording imu;
+  CalibrationReport calibration;
+  ASSERT_TRUE(LoadImu(testing::TempPath("simulated_imu.csv"), "auto", StaticDetectorOptions(),
+                      &imu, &calibration, &error))
+      << error;
+  const EstimatorOptions options =
+      EstimatorOptions::ForSensor(calibration.sensor, calibration.static_period.found);
+  EstimatorResult result;
+  CameraSolution solution;
+  VisualInertialReport report;
+  ASSERT_TRUE(SolveVisualInertial(imu, rendered.camera, CourseCamera(), options,
+                                  VisualInertialOptions(), &result, &solution, &report, &error))
+      << error;
+  ASSERT_TRUE(report.vision_used) << report.vision_skipped_reason;
+  errors->rotation_deg =
+      Log<double>(Exp<double>(kDegToRad * kRig.rotation_deg).conjugate() * solution.q_body_camera) /
+      kDegToRad;
+  errors->offset_s = solution.time_offset_s - kRig.time_offset_s;
+  errors->rotation_sigma_deg = report.camera_body_rotation_sigma_deg;
+  errors->offset_sigma_s = report.camera_time_offset_sigma_s;
+  ASSERT_TRUE(errors->rotation_sigma_deg.allFinite());
+  ASSERT_TRUE(std::isfinite(errors->offset_sigma_s));
+  std::printf("simulated IMU (gyro noise %.3g): rig error %.3f deg (%.3f %.3f %.3f; sigma %.3f %.3f "
+              "%.3f), time offset error %.2f ms (sigma %.2f), %d frames\n",
+              simulation.gyro_noise_rad_s_sqrt_hz, errors->rotation_deg.norm(),
+              errors->rotation_deg.x(), errors->rotation_deg.y(), errors->rotation_deg.z(),
+              errors->rotation_sigma_deg.x(), errors->rotation_sigma_deg.y(),
+              errors->rotation_sigma_deg.z(), 1e3 * errors->offset_s,
+              1e3 * errors->offset_sigma_s, report.frames_used);
+}
+
+TEST(SolveVisualInertial, RigAgainstASimulatedImuIsExactAndItsSigmasAreHonest) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   std::string error;
   cv::Mat world;
   ASSERT_TRUE(IndoorWorld(&world, &error)) << error;
   Scene scene;
   ASSERT_TRUE(MakeScene(world, kRig, &scene, &error)) << error;
-  Trajectory motion;  // VICON up to kImuEndS
-  for (size_t k = 0; k < scene.vicon.size(); ++k) {
-    if (scene.vicon.timestamp_s[k] > scene.vicon.timestamp_s.front() + kImuEndS) break;
-    motion.timestamp_s.push_back(scene.vicon.timestamp_s[k]);
-    motion.q_world_body.push_back(scene.vicon.q_world_body[k]);
-  }
+  // A good IMU (a fifth of the noise the model assumes): the rig and offset are close.
   ImuSimulationOptions simulation;
   simulation.gyro_noise_rad_s_sqrt_hz = 0.002;
   simulation.accel_noise_m_s2_sqrt_hz = 0.02;
   simulation.gyro_bias_rad_s = Eigen::Vector3d(0.004, -0.008, 0.003);
   simulation.gyro_bias_walk_rad_s2_sqrt_hz = 1e-4;
-  ImuRecording simulated;
-  ASSERT_TRUE(SimulateImu(motion, simulation, &simulated, &error)) << error;
-  ASSERT_TRUE(WriteImuCsv(testing::TempPath("simulated_imu.csv"), simulated, &error)) << error;
-  CalibrationReport calibration;
-  ASSERT_TRUE(LoadImu(testing::TempPath("simulated_imu.csv"), "auto", StaticDetectorOptions(),
-                      &scene.imu, &calibration, &error))
-      << error;
-  scene.options = EstimatorOptions::ForSensor(calibration.sensor, calibration.static_period.found);
-  EstimatorResult result;
-  CameraSolution solution;
-  VisualInertialReport report;
-  ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, CourseCamera(), scene.options,
-                                  VisualInertialOptions(), &result, &solution, &report, &error))
-      << error;
-  ASSERT_TRUE(report.vision_used) << report.vision_skipped_reason;
-  const double rig_error_deg =
-      Log<double>(Exp<double>(kDegToRad * kRig.rotation_deg).conjugate() * solution.q_body_camera)
-          .norm() /
-      kDegToRad;
-  const double offset_error_s = solution.time_offset_s - kRig.time_offset_s;
-  std::printf("simulated IMU: rig error %.3f deg, time offset error %.2f ms, %d frames\n",
-              rig_error_deg, 1e3 * offset_error_s, report.frames_used);
-  // Measured 0.47 deg and 0.15 ms on these 8 s (32 frames at 4 Hz).
-  EXPECT_LT(rig_error_deg, 0.8);
-  EXPECT_LT(std::abs(offset_error_s), 0.002);
+  RigErrors good;
+  ASSERT_NO_FATAL_FAILURE(SolveWithSimulatedImu(scene, simulation, &good));
+  EXPECT_LT(good.rotation_deg.norm(), 0.8);  // measured 0.47 deg, 0.15 ms
+  EXPECT_LT(std::abs(good.offset_s), 0.002);
+  // The noise the model assumes (ModelOptions' defaults): then the errors are the sigmas' size.
+  // Two seeds, four figures each (three axes, the offset): all within 3 sigma, RMS of the
+  // normalised errors between 0.3 and 2 (measured 1.0 on seed 1: 3.3 deg off, sigma 1.2-2.1).
+  simulation.gyro_noise_rad_s_sqrt_hz = ModelOptions().gyro_noise_rad_s_sqrt_hz;
+  simulation.accel_noise_m_s2_sqrt_hz = ModelOptions().accel_noise_m_s2_sqrt_hz;
+  double sum_sq = 0.0;
+  int count = 0;
+  for (const uint64_t seed : {1, 2}) {
+    simulation.seed = seed;
+    RigErrors modelled;
+    ASSERT_NO_FATAL_FAILURE(SolveWithSimulatedImu(scene, simulation, &modelled));
+    for (int axis = 0; axis < 3; ++axis) {
+      const double z = modelled.rotation_deg[axis] / modelled.rotation_sigma_deg[axis];
+      EXPECT_LT(std::abs(z), 3.0) << "seed " << seed << " axis " << axis;
+      sum_sq += z * z;
+      ++count;
+    }
+    const double z = modelled.offset_s / modelled.offset_sigma_s;
+    EXPECT_LT(std::abs(z), 3.0) << "seed " << seed << " offset";
+    sum_sq += z * z;
+    ++count;
+  }
+  const double rms = std::sqrt(sum_sq / count);
+  std::printf("normalised rig errors: RMS %.2f over %d\n", rms, count);
+  EXPECT_GT(rms, 0.3);
+  EXPECT_LT(rms, 2.0);
 }
 
 // A stalled camera driver repeats the last frame: the repeats are named, kept out of the solve

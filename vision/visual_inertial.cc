@@ -275,7 +275,11 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
   json["camera_body_rotation_deg"] = {report.camera_body_rotation_deg.x(),
                                       report.camera_body_rotation_deg.y(),
                                       report.camera_body_rotation_deg.z()};
+  json["camera_body_rotation_sigma_deg"] = {report.camera_body_rotation_sigma_deg.x(),
+                                            report.camera_body_rotation_sigma_deg.y(),
+                                            report.camera_body_rotation_sigma_deg.z()};
   json["camera_time_offset_s"] = report.camera_time_offset_s;
+  json["camera_time_offset_sigma_s"] = report.camera_time_offset_sigma_s;
   json["camera_time_offset_search_s"] = report.time_offset_search_s;
   json["frames"] = report.frames;
   json["frames_used"] = report.frames_used;
@@ -532,6 +536,8 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   report->frames_used = static_cast<int>(solution.frames_used.size());
   report->camera_body_rotation_deg = kRadToDeg * Log<double>(solution.q_body_camera);
   report->camera_time_offset_s = solution.time_offset_s;
+  report->camera_body_rotation_sigma_deg = kRadToDeg * solution.camera_rotation_sigma_rad;
+  report->camera_time_offset_sigma_s = solution.time_offset_sigma_s;
   return true;
 }
 

@@ -76,6 +76,10 @@ struct VisualInertialReport {
   double reprojection_rms_px = 0.0;
   Eigen::Vector3d camera_body_rotation_deg = Eigen::Vector3d::Zero();  // rotation vector
   double camera_time_offset_s = 0.0;
+  // 1-sigma of both from the joint solve's marginal covariance (CameraSolution's; camera axes
+  // for the rotation); NaN when vision is not used or it could not be computed.
+  Eigen::Vector3d camera_body_rotation_sigma_deg = Eigen::Vector3d::Constant(NAN);
+  double camera_time_offset_sigma_s = NAN;
   // Where the joint solve started it (SearchTimeOffset on the pairs' turn angles; 0 without
   // initialise_from_pairs) [s].
   double time_offset_search_s = 0.0;
@@ -89,7 +93,8 @@ struct VisualInertialReport {
 };
 
 // The summary keys: vision_used, vision_skipped_reason, camera_body_rotation_deg,
-// camera_time_offset_s, camera_time_offset_search_s, frames, frames_used, frames_dropped
+// camera_body_rotation_sigma_deg, camera_time_offset_s, camera_time_offset_sigma_s,
+// camera_time_offset_search_s, frames, frames_used, frames_dropped
 // ([{frame, reason}, ...]), frames_dropped_by_reason ({reason: count}, "repeats frame N" under
 // "repeats frame"), features_per_frame, frame_pairs, loop_pairs, inlier_ratio, tracks,
 // observations_used, observations_rejected, reprojection_rms_px and the stage times.
