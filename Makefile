@@ -38,12 +38,17 @@ demo: build
 bench: build
 	bash bench/run_all.sh $(BUILD_DIR)/bin
 
-# AddressSanitizer + UndefinedBehaviorSanitizer build and test run (CI runs it too).
+# AddressSanitizer + UndefinedBehaviorSanitizer build and test run (CI runs it too). The
+# whole-recording vision solves (SolveVisualInertial.*, EstimateTrajectoryWithCamera.*: Ceres
+# numerics on rendered scenes, 2 minutes under the sanitizers) run in the release tests only; the
+# vision front end, the consistency check and the vision CLI run under both.
+SANITIZE_EXCLUDE := ^(SolveVisualInertial|EstimateTrajectoryWithCamera)\.
 sanitize: deps
 	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -DNDEBUG" -DORIENTRACK_SANITIZE=ON -DORIENTRACK_BUILD_BENCH=OFF \
 	  -DORIENTRACK_BUILD_PYTHON=OFF
 	cmake --build build-asan -j$(JOBS)
-	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j$(JOBS)
+	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j$(JOBS) \
+	  -E '$(SANITIZE_EXCLUDE)'
 
 # libFuzzer targets (clang), each run for FUZZ_SECONDS from its committed seed corpus.
 FUZZ_SECONDS ?= 60

@@ -8,6 +8,7 @@
 //                [--camera_rotation_deg=2,-1.5,1] [--time_offset_s=0.035] [--exposure_s=0.008]
 //                [--noise_std=1.5] [--rate_hz=10] [--cache_dir=DIR] [--dump_dir=DIR]
 //                [--initialise_from_pairs=false] [--observations_per_frame=40,80,160]
+//                [--imu=course|simulated]
 //
 // Per photo three tables, one row per recording plus the mean of the rows:
 //  A. accuracy [deg RMS]. Camera: each frame's estimated world <- camera against the truth
@@ -46,7 +47,9 @@
 #include <utility>
 #include <vector>
 
+#include "core/calibration.h"
 #include "core/camera_frames.h"
+#include "core/imu_simulator.h"
 #include "core/nearest_rotation.h"
 #include "core/quaternion.h"
 #include "core/units.h"
@@ -83,6 +86,13 @@ DEFINE_string(observations_per_frame, "",
               "VisualInertialOptions::observations_per_frame (empty: its default); several, "
               "comma-separated: the tables for each, then the leave-one-recording-out choice "
               "among them (use --cache_dir: the frames are rendered once)");
+DEFINE_string(imu, "course",
+              "the IMU: course (imuRawN.p, whose axes and clock differ from VICON's) or simulated "
+              "(simulate_imu on the VICON trajectory: exact axes and clock, so the rig and time "
+              "offset are measured against exact truth; noise from --sim_*)");
+DEFINE_double(sim_gyro_noise_rad_s_sqrt_hz, 0.002, "--imu=simulated: gyro white noise");
+DEFINE_double(sim_accel_noise_m_s2_sqrt_hz, 0.02, "--imu=simulated: accelerometer white noise");
+DEFINE_double(sim_gyro_bias_walk_rad_s2_sqrt_hz, 1e-4, "--imu=simulated: gyro bias walk");
 DEFINE_bool(initialise_from_pairs, true,
             "VisualInertialOptions::initialise_from_pairs (false: the joint solve starts from "
             "the IMU-only trajectory)");
@@ -249,8 +259,21 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   }
   ImuRecording imu;
   CalibrationReport calibration;
-  if (!LoadImu(ece + "imuRaw" + recording + ".p", "ece276a", StaticDetectorOptions(), &imu,
-               &calibration, error)) {
+  const bool simulated = FLAGS_imu == "simulated";
+  if (simulated) {
+    ImuSimulationOptions simulation;
+    simulation.gyro_noise_rad_s_sqrt_hz = FLAGS_sim_gyro_noise_rad_s_sqrt_hz;
+    simulation.accel_noise_m_s2_sqrt_hz = FLAGS_sim_accel_noise_m_s2_sqrt_hz;
+    simulation.gyro_bias_walk_rad_s2_sqrt_hz = FLAGS_sim_gyro_bias_walk_rad_s2_sqrt_hz;
+    simulation.gyro_bias_rad_s = Eigen::Vector3d(0.004, -0.008, 0.003);
+    simulation.seed = std::stoull(recording);
+    ImuRecording raw;
+    if (!SimulateImu(vicon, simulation, &raw, error) ||
+        !CalibrateSiImu(raw, StaticDetectorOptions(), "simulated", &imu, &calibration, error)) {
+      return false;
+    }
+  } else if (!LoadImu(ece + "imuRaw" + recording + ".p", "ece276a", StaticDetectorOptions(), &imu,
+                      &calibration, error)) {
     return false;
   }
   CameraRecording rendered;
@@ -269,7 +292,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   const Trajectory camera_truth = bench::CameraTruth(vicon, camera.timestamp_s, render);
 
   const EstimatorOptions options =
-      EstimatorOptions::ForSensor("ece276a", calibration.static_period.found);
+      EstimatorOptions::ForSensor(simulated ? "si" : "ece276a", calibration.static_period.found);
   EstimatorResult imu_only;
   if (!EstimateTrajectory(imu, options, &imu_only, error)) return false;
   vision::VisualInertialOptions vio;
@@ -589,6 +612,9 @@ void PrintLeaveOneOut(const std::string& photo, const std::vector<int>& values,
 }
 
 int Run() {
+  if (FLAGS_imu != "course" && FLAGS_imu != "simulated") {
+    return FailFlag(kTool, "imu", FLAGS_imu, "must be course or simulated");
+  }
   stitch::RenderOptions render;
   render.rate_hz = FLAGS_rate_hz;
   render.noise_std = FLAGS_noise_std;
