@@ -51,8 +51,10 @@ struct CameraRigOptions {
   // averaging's hand-eye estimate); empty: at the prior's mean. The prior stays where it is.
   std::optional<Eigen::Vector3d> initial_camera_rotation_rad;
   // Where the first solve starts the time offset [s], finite (e.g. SearchTimeOffset's answer);
-  // the prior's mean stays where it is. Default 0.
-  double initial_time_offset_s = 0.0;
+  // empty: at the prior's mean. The prior stays where it is.
+  std::optional<double> initial_time_offset_s;
+  // The start: initial_time_offset_s, else the prior's mean.
+  double StartTimeOffsetS() const { return initial_time_offset_s.value_or(time_offset_prior_s); }
   // Cauchy loss scale in bearing sigmas: an observation this far off weighs half. Default 3.
   double robust_loss_sigmas = 3.0;
   // Between solves, observations further off than this many sigmas are dropped (outliers the

@@ -465,8 +465,8 @@ bool CameraRigOptions::IsValid(std::string* error) const {
   if (!(std::abs(time_offset_prior_s) <= 10.0)) {
     return fail("time_offset_prior_s", time_offset_prior_s, "must be finite, within 10 s");
   }
-  if (!std::isfinite(initial_time_offset_s)) {
-    return fail("initial_time_offset_s", initial_time_offset_s, "must be finite");
+  if (initial_time_offset_s && !std::isfinite(*initial_time_offset_s)) {
+    return fail("initial_time_offset_s", *initial_time_offset_s, "must be finite");
   }
   if (!(robust_loss_sigmas > 0) || !std::isfinite(robust_loss_sigmas)) {
     return fail("robust_loss_sigmas", robust_loss_sigmas, "must be > 0");
@@ -545,7 +545,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
   CameraState state;
   Eigen::Map<Eigen::Quaterniond>(state.q_body_camera.data()) =
       Exp<double>(rig.initial_camera_rotation_rad.value_or(rig.camera_rotation_prior_rad));
-  state.time_offset_s = rig.initial_time_offset_s;
+  state.time_offset_s = rig.StartTimeOffsetS();
   state.landmarks.assign(tracks.num_tracks, {0.0, 0.0, 0.0});
   state.observation_active.assign(tracks.observations.size(), 1);
 
@@ -671,7 +671,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     // Converged when this solve moved the time offset little from where its anchors were made;
     // at least two solves, so that outliers are dropped once.
     const double anchored_offset_s = camera->time_offset_history_s.empty()
-                                         ? rig.initial_time_offset_s
+                                         ? rig.StartTimeOffsetS()
                                          : camera->time_offset_history_s.back();
     camera->time_offset_history_s.push_back(state.time_offset_s);
     const bool last_round =

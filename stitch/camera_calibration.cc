@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -16,9 +17,12 @@
 namespace orientrack::stitch {
 namespace {
 
-bool IsFile(const std::string& path) {
+// Whether `path` is a regular file; its size in *bytes.
+bool IsFile(const std::string& path, int64_t* bytes = nullptr) {
   struct stat info;
-  return stat(path.c_str(), &info) == 0 && S_ISREG(info.st_mode);
+  if (stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) return false;
+  if (bytes != nullptr) *bytes = static_cast<int64_t>(info.st_size);
+  return true;
 }
 
 std::string ParentFolder(const std::string& path) {
@@ -157,35 +161,38 @@ constexpr int kMaxNesting = 32;    // flow collections ([ {) inside each other
 constexpr size_t kMaxIndent = 256;  // columns of block indentation
 
 bool LoadYaml(const std::string& path, YAML::Node* root, std::string* error) {
-  if (!IsFile(path)) {
+  int64_t bytes = 0;
+  if (!IsFile(path, &bytes)) {
     *error = path + ": cannot open (a camera calibration YAML file)";
     return false;
   }
   // Calibration files are a few kB. yaml-cpp parses nested collections recursively: a file of
   // deeply nested brackets or indentation is refused before it can exhaust the stack.
+  if (bytes > static_cast<int64_t>(kMaxCalibrationBytes)) {
+    *error = path + ": " + std::to_string(bytes) +
+             " bytes: too large for a camera calibration file (at most 1 MB)";
+    return false;
+  }
   std::ifstream in(path, std::ios::binary);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (!in.good() && !in.eof()) {
     *error = path + ": read failed";
     return false;
   }
-  if (text.size() > kMaxCalibrationBytes) {
-    *error = path + ": " + std::to_string(text.size()) +
-             " bytes: too large for a camera calibration file (at most 1 MB)";
-    return false;
-  }
   int depth = 0, max_depth = 0, line = 1;
-  size_t line_start = 0;
-  for (size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
+  size_t indent = 0;
+  bool leading = true;  // still in the line's indentation (spaces and list dashes)
+  for (const char c : text) {
     if (c == '[' || c == '{') max_depth = std::max(max_depth, ++depth);
     if (c == ']' || c == '}') depth = std::max(0, depth - 1);
     if (c == '\n') {
       ++line;
-      line_start = i + 1;
-    } else if (c != ' ' && c != '-' && i - line_start > kMaxIndent &&
-               text.find_first_not_of(" -", line_start) == i) {
-      max_depth = kMaxNesting + 1;
+      indent = 0;
+      leading = true;
+    } else if (leading && (c == ' ' || c == '-')) {
+      if (++indent > kMaxIndent) max_depth = kMaxNesting + 1;
+    } else {
+      leading = false;
     }
     if (max_depth > kMaxNesting) {
       *error = path + ":" + std::to_string(line) + ": nested too deeply for a calibration file";
@@ -219,10 +226,12 @@ bool AslTransform(const Reader& reader, const YAML::Node& root, Eigen::Matrix3d*
 bool ReadAsl(const std::string& path, const YAML::Node& root, CameraCalibration* calibration,
              std::string* error) {
   const Reader reader(path, "", error);
-  std::string sensor_type;
-  if (root["sensor_type"].IsDefined() && reader.Text(root, "sensor_type", &sensor_type) &&
-      sensor_type != "camera") {
-    return reader.Fail("sensor_type", "expected 'camera', got '" + sensor_type + "'");
+  if (root["sensor_type"].IsDefined()) {
+    std::string sensor_type;
+    if (!reader.Text(root, "sensor_type", &sensor_type)) return false;
+    if (sensor_type != "camera") {
+      return reader.Fail("sensor_type", "expected 'camera', got '" + sensor_type + "'");
+    }
   }
   if (!reader.Intrinsics(root, "distortion_coefficients", &calibration->model)) return false;
   Eigen::Matrix3d R_body_opencv;
@@ -277,15 +286,6 @@ bool ReadKalibr(const std::string& path, const YAML::Node& root, CameraCalibrati
 }
 
 }  // namespace
-
-Eigen::Matrix3d OpenCvFromOurCameraAxes() {
-  Eigen::Matrix3d R;
-  // x_opencv = -y, y_opencv = -z, z_opencv = x.
-  R << 0, -1, 0,
-       0, 0, -1,
-       1, 0, 0;
-  return R;
-}
 
 bool ReadCameraCalibration(const std::string& path, CameraCalibration* calibration,
                            std::string* error) {

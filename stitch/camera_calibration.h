@@ -9,7 +9,7 @@
 //     (t_imu = t_cam + shift)); the first camera, cam0, is read.
 // Camera models: pinhole; distortion models: none, radtan / radial-tangential, equidistant (see
 // stitch/camera_model.h). The extrinsics are in OpenCV's camera axes (x right, y down, z
-// forward); CameraCalibration holds ours (camera_model.h): converted here, once.
+// forward); CameraCalibration holds ours (converted with camera_model.h's OpenCvFromOurAxes).
 #ifndef ORIENTRACK_STITCH_CAMERA_CALIBRATION_H_
 #define ORIENTRACK_STITCH_CAMERA_CALIBRATION_H_
 
@@ -21,10 +21,6 @@
 #include "stitch/camera_model.h"
 
 namespace orientrack::stitch {
-
-// R_opencv_ours: a ray in our camera axes (x forward, y left, z up) to OpenCV's (x right, y down,
-// z forward), v_opencv = R * v_ours.
-Eigen::Matrix3d OpenCvFromOurCameraAxes();
 
 struct CameraCalibration {
   std::string file;    // the file read

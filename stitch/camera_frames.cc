@@ -74,8 +74,7 @@ bool CameraModelForRecording(const CameraRecording& camera, const CameraModelOpt
     *error = message.str();
     return false;
   }
-  if (shaped && frames.shape[0] >= kMinImageSize && frames.shape[0] <= kMaxImageSize &&
-      frames.shape[1] >= kMinImageSize && frames.shape[1] <= kMaxImageSize) {
+  if (shaped) {
     model->rows = static_cast<int>(frames.shape[0]);
     model->cols = static_cast<int>(frames.shape[1]);
   }

@@ -88,6 +88,12 @@ bool MonotoneUpTo(LensDistortion distortion, const std::array<double, 5>& k,
 
 }  // namespace
 
+Eigen::Matrix3d OpenCvFromOurCameraAxes() {
+  Eigen::Matrix3d R;
+  for (int i = 0; i < 3; ++i) R.col(i) = OpenCvFromOurAxes(Eigen::Vector3d::Unit(i));
+  return R;
+}
+
 const char* CameraProjectionName(CameraProjection projection) {
   switch (projection) {
     case CameraProjection::kEquiangular: return "equiangular";
@@ -354,7 +360,7 @@ Eigen::Vector2d CameraModel::Undistort(const Eigen::Vector2d& ab_distorted) cons
 Eigen::Vector3d CameraModel::PixelToRay(double row, double col) const {
   if (options_.projection == CameraProjection::kPinhole) {
     const Eigen::Vector2d ab_distorted((col - cx_) / fx_, (row - cy_) / fy_);
-    // The ray in OpenCV's axes (x right, y down, z forward), then ours: (z, -x, -y).
+    // The ray in OpenCV's axes (x right, y down, z forward), then ours.
     Eigen::Vector3d ray_cv;
     if (options_.distortion == LensDistortion::kEquidistant) {
       const double theta_d = ab_distorted.norm();
@@ -365,7 +371,7 @@ Eigen::Vector3d CameraModel::PixelToRay(double row, double col) const {
       const Eigen::Vector2d ab = Undistort(ab_distorted);
       ray_cv = Eigen::Vector3d(ab.x(), ab.y(), 1.0);
     }
-    return Eigen::Vector3d(ray_cv.z(), -ray_cv.x(), -ray_cv.y()).normalized();
+    return OurFromOpenCvAxes(ray_cv).normalized();
   }
   const double u = 0.5 * options_.cols - (col + 0.5);  // to the left of the centre [px]
   const double v = 0.5 * options_.rows - (row + 0.5);  // above the centre [px]
@@ -377,37 +383,41 @@ Eigen::Vector3d CameraModel::PixelToRay(double row, double col) const {
 }
 
 bool CameraModel::RayToPixel(const Eigen::Vector3d& ray_camera, double* row, double* col) const {
+  return ProjectRay(ray_camera, row, col) && *col >= -0.5 && *col <= options_.cols - 0.5 &&
+         *row >= -0.5 && *row <= options_.rows - 0.5;
+}
+
+bool CameraModel::ProjectRay(const Eigen::Vector3d& ray_camera, double* row, double* col) const {
   if (options_.projection == CameraProjection::kPinhole) {
-    // OpenCV's axes: (-y, -z, x).
-    const double x_cv = -ray_camera.y(), y_cv = -ray_camera.z(), z_cv = ray_camera.x();
-    const double off_axis = std::hypot(x_cv, y_cv);
-    const double angle_rad = std::atan2(off_axis, z_cv);
-    if (!(off_axis > 0.0 || z_cv > 0.0)) return false;  // zero or NaN ray
+    const Eigen::Vector3d ray_cv = OpenCvFromOurAxes(ray_camera);
+    const double off_axis = std::hypot(ray_cv.x(), ray_cv.y());
+    const double angle_rad = std::atan2(off_axis, ray_cv.z());
+    if (!(angle_rad <= max_ray_angle_rad_) || !(off_axis > 0.0 || ray_cv.z() > 0.0)) {
+      return false;  // beyond the lens's field, or a zero or NaN ray
+    }
     Eigen::Vector2d ab_distorted;
     if (options_.distortion == LensDistortion::kEquidistant) {
       const double theta_d = DistortRadius(angle_rad);
-      ab_distorted = off_axis > 0.0 ? Eigen::Vector2d(theta_d * x_cv / off_axis,
-                                                      theta_d * y_cv / off_axis)
+      ab_distorted = off_axis > 0.0 ? Eigen::Vector2d(theta_d * ray_cv.x() / off_axis,
+                                                      theta_d * ray_cv.y() / off_axis)
                                     : Eigen::Vector2d::Zero();
     } else {
-      if (!(z_cv > 0.0)) return false;
-      ab_distorted = Distort(Eigen::Vector2d(x_cv / z_cv, y_cv / z_cv));
+      if (!(ray_cv.z() > 0.0)) return false;
+      ab_distorted = Distort(Eigen::Vector2d(ray_cv.x() / ray_cv.z(), ray_cv.y() / ray_cv.z()));
     }
     *col = fx_ * ab_distorted.x() + cx_;
     *row = fy_ * ab_distorted.y() + cy_;
-    if (!(angle_rad <= max_ray_angle_rad_)) return false;
-  } else {
-    const double norm = ray_camera.norm();
-    if (!(norm > 0.0)) return false;
-    const double azimuth_rad = std::atan2(ray_camera.y(), ray_camera.x());
-    const double elevation_rad = std::asin(std::clamp(ray_camera.z() / norm, -1.0, 1.0));
-    const double u = azimuth_rad * options_.cols / hfov_rad_;
-    const double v = elevation_rad * options_.rows / vfov_rad_;
-    *col = 0.5 * options_.cols - u - 0.5;
-    *row = 0.5 * options_.rows - v - 0.5;
+    return true;
   }
-  return *col >= -0.5 && *col <= options_.cols - 0.5 && *row >= -0.5 &&
-         *row <= options_.rows - 0.5;
+  const double norm = ray_camera.norm();
+  if (!(norm > 0.0)) return false;
+  const double azimuth_rad = std::atan2(ray_camera.y(), ray_camera.x());
+  const double elevation_rad = std::asin(std::clamp(ray_camera.z() / norm, -1.0, 1.0));
+  const double u = azimuth_rad * options_.cols / hfov_rad_;
+  const double v = elevation_rad * options_.rows / vfov_rad_;
+  *col = 0.5 * options_.cols - u - 0.5;
+  *row = 0.5 * options_.rows - v - 0.5;
+  return true;
 }
 
 }  // namespace orientrack::stitch

@@ -2,7 +2,7 @@
 //
 // Camera frame (ours, used everywhere in orientrack): x optical axis, y left, z up, like the body
 // frame; world ray = R(q_world_camera) * ray. Calibration tools (OpenCV, Kalibr, the ASL
-// datasets) use x right, y down, z forward: core/camera_axes.h converts between the two, once.
+// datasets) use x right, y down, z forward: OpenCvFromOurAxes below is the one conversion.
 // Pixel coordinates are continuous (row, col) with pixel centres at integers: pixel (r, c) spans
 // rows [r - 0.5, r + 0.5) and columns [c - 0.5, c + 0.5) (OpenCV's convention, row = v, col = u).
 //
@@ -38,6 +38,16 @@ namespace orientrack::stitch {
 // Image sizes a camera may have, rows and cols each [px].
 inline constexpr int kMinImageSize = 16;
 inline constexpr int kMaxImageSize = 100000;
+
+// A vector in our camera axes (x forward, y left, z up) in OpenCV's (x right, y down, z
+// forward), and back; as a rotation, R_opencv_ours (v_opencv = R * v_ours).
+inline Eigen::Vector3d OpenCvFromOurAxes(const Eigen::Vector3d& v) {
+  return Eigen::Vector3d(-v.y(), -v.z(), v.x());
+}
+inline Eigen::Vector3d OurFromOpenCvAxes(const Eigen::Vector3d& v) {
+  return Eigen::Vector3d(v.z(), -v.x(), -v.y());
+}
+Eigen::Matrix3d OpenCvFromOurCameraAxes();
 
 enum class CameraProjection { kEquiangular, kPinhole };
 const char* CameraProjectionName(CameraProjection projection);
@@ -115,9 +125,11 @@ class CameraModel {
   Eigen::Vector3d PixelToRay(double row, double col) const;
   // Pixel coordinates of a camera-frame ray (any length > 0). False when the ray does not
   // hit the image, i.e. lands outside [-0.5, rows - 0.5] x [-0.5, cols - 0.5], points backwards
-  // or lies beyond MaxRayAngleRad (then the coordinates are not meaningful; otherwise they are,
-  // also outside the image).
+  // or lies beyond MaxRayAngleRad; the coordinates are ProjectRay's.
   bool RayToPixel(const Eigen::Vector3d& ray_camera, double* row, double* col) const;
+  // The same coordinates, true wherever they are meaningful (the ray is not zero, and within
+  // MaxRayAngleRad; pinhole without distortion: in front), also outside the image.
+  bool ProjectRay(const Eigen::Vector3d& ray_camera, double* row, double* col) const;
 
   // Pinhole: OpenCV's normalised coordinates (a, b) of a ray distorted, and undistorted again
   // (exact inverse within the valid field). Exposed for the tests against OpenCV.

@@ -208,7 +208,7 @@ double MaxPixelsPerRad(const CameraModel& camera) {
         for (const Eigen::Vector3d& axis : {side, ray.cross(side).normalized().eval()}) {
           double r = 0.0, c = 0.0;
           const Eigen::Vector3d turned = Eigen::AngleAxisd(kTurnRad, axis) * ray;
-          (void)camera.RayToPixel(turned, &r, &c);  // meaningful just outside the border too
+          if (!camera.ProjectRay(turned, &r, &c)) continue;
           most = std::max(most, std::hypot(r - row, c - col) / kTurnRad);
         }
       }

@@ -94,13 +94,8 @@ inline void MapDistorted(const RowMapping& m, float ca, float sa, float* row, fl
   const float x = m.ax * ca + m.bx * sa + m.zx;
   const float y = m.ay * ca + m.by * sa + m.zy;
   const float z = m.az * ca + m.bz * sa + m.zz;
-  const Eigen::Vector3d ray(x, y, z);
-  const double norm = ray.norm();
   double r = -1e9, c = -1e9;
-  if (norm > 0.0 &&
-      std::acos(std::clamp(ray.x() / norm, -1.0, 1.0)) <= m.camera->MaxRayAngleRad()) {
-    (void)m.camera->RayToPixel(ray, &r, &c);  // false outside the image: r, c still meaningful
-  }
+  if (!m.camera->ProjectRay(Eigen::Vector3d(x, y, z), &r, &c)) r = c = -1e9;
   *row = static_cast<float>(r);
   *col = static_cast<float>(c);
   *x_out = x;

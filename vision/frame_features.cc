@@ -20,8 +20,8 @@ float UpAngleDeg(const stitch::CameraModel& model, const Eigen::Vector3d& bearin
   tangent /= norm;
   const double step_rad = model.PixelAngleRad();
   double row_up = 0.0, col_up = 0.0;
-  // RayToPixel is false outside the image, but its coordinates are still meaningful.
-  (void)model.RayToPixel(bearing + step_rad * tangent, &row_up, &col_up);
+  // Also just outside the image (ProjectRay, not RayToPixel).
+  if (!model.ProjectRay(bearing + step_rad * tangent, &row_up, &col_up)) return fallback_deg;
   const double angle_deg = std::atan2(row_up - row, col_up - col) * kRadToDeg;
   return static_cast<float>(angle_deg < 0.0 ? angle_deg + 360.0 : angle_deg);
 }

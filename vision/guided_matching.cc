@@ -118,7 +118,7 @@ void MatchGuided(const FrameFeatures& a, const FeatureGrid& grid_a, const FrameF
         double row = 0.0, col = 0.0;
         const Eigen::Vector3d ray_a = R_a_b * b.bearing_camera[j];
         if (ray_a.x() <= 0.0) return false;  // behind camera a
-        (void)model.RayToPixel(ray_a, &row, &col);
+        if (!model.ProjectRay(ray_a, &row, &col)) return false;  // beyond the lens's field
         if (row < -options.radius_px || row > model.rows() + options.radius_px ||
             col < -options.radius_px || col > model.cols() + options.radius_px) {
           return false;

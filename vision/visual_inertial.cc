@@ -477,9 +477,6 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   const auto solve_start = Clock::now();
   EstimatorResult start = imu_only;
   CameraRigOptions rig = vio.rig;
-  if (!vio.initialise_from_pairs && rig.initial_time_offset_s == 0.0) {
-    rig.initial_time_offset_s = rig.time_offset_prior_s;  // no start given: the prior's mean
-  }
   if (vio.initialise_from_pairs &&
       !InitialiseFromPairs(imu_only.trajectory, tracks, predicted.timestamp_s, prior_segment,
                            q_body_camera_prior, camera_tracks.bearing_sigma_rad,
@@ -487,7 +484,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
                            &start.trajectory, error)) {
     return false;
   }
-  report->time_offset_search_s = rig.initial_time_offset_s;
+  report->time_offset_search_s = rig.StartTimeOffsetS();
   if (!EstimateTrajectoryWithCamera(imu, camera_tracks, rig, joint_options, start, &joint,
                                     &solution, error, on_iteration)) {
     return false;

@@ -80,8 +80,8 @@ struct VisualInertialReport {
   // for the rotation); NaN when vision is not used or it could not be computed.
   Eigen::Vector3d camera_body_rotation_sigma_deg = Eigen::Vector3d::Constant(NAN);
   double camera_time_offset_sigma_s = NAN;
-  // Where the joint solve started it (SearchTimeOffset on the pairs' turn angles; 0 without
-  // initialise_from_pairs) [s].
+  // Where the joint solve started it (SearchTimeOffset on the pairs' turn angles; the prior's
+  // mean without initialise_from_pairs) [s].
   double time_offset_search_s = 0.0;
   double imu_only_solve_time_s = 0.0;
   double vision_features_s = 0.0;
