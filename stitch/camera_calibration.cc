@@ -315,4 +315,9 @@ std::string FindCameraCalibration(const std::string& camera_path) {
   return "";
 }
 
+std::string CameraCalibrationPath(const std::string& requested, const std::string& camera_path) {
+  if (requested == "none") return "";
+  return requested.empty() ? FindCameraCalibration(camera_path) : requested;
+}
+
 }  // namespace orientrack::stitch

@@ -45,6 +45,11 @@ struct CameraCalibration {
 // camchain.yaml; "" when there is none.
 std::string FindCameraCalibration(const std::string& camera_path);
 
+// The calibration file a user's choice names (the tools' --camera_calibration, Python's
+// camera_calibration=): `requested` itself, or for "" the one beside the frames at camera_path,
+// or for "none" no file (""), which is also the answer when none lies beside them.
+std::string CameraCalibrationPath(const std::string& requested, const std::string& camera_path);
+
 }  // namespace orientrack::stitch
 
 #endif  // ORIENTRACK_STITCH_CAMERA_CALIBRATION_H_

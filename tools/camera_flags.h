@@ -53,10 +53,7 @@ inline bool CameraModelFlagsGiven() {
     const char* tool, const std::string& camera_path,
     std::optional<stitch::CameraCalibration>* calibration) {
   calibration->reset();
-  if (FLAGS_camera_calibration == "none") return 0;
-  const std::string path = FLAGS_camera_calibration.empty()
-                               ? stitch::FindCameraCalibration(camera_path)
-                               : FLAGS_camera_calibration;
+  const std::string path = stitch::CameraCalibrationPath(FLAGS_camera_calibration, camera_path);
   if (path.empty()) return 0;
   std::string error;
   stitch::CameraCalibration read;

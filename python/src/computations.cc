@@ -77,10 +77,7 @@ stitch::CameraModelOptions CameraForFrames(const PyCamera& camera, const std::st
                                            std::optional<stitch::CameraCalibration>* calibration) {
   std::string error;
   const std::string path =
-      camera_calibration == "none"
-          ? std::string()
-          : (camera_calibration.empty() ? stitch::FindCameraCalibration(camera.camera.source)
-                                        : camera_calibration);
+      stitch::CameraCalibrationPath(camera_calibration, camera.camera.source);
   calibration->reset();
   if (!path.empty()) {
     calibration->emplace();
