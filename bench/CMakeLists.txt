@@ -22,3 +22,4 @@ orientrack_bench(camera_fault_bench orientrack_bench_vision orientrack_io orient
 orientrack_bench(device_calibration_loo orientrack_io orientrack_estimator orientrack_eval)
 orientrack_bench(uncertainty_bench orientrack_io orientrack_estimator orientrack_eval)
 orientrack_bench(gyro_model_loo orientrack_io orientrack_estimator orientrack_eval)
+orientrack_bench(online_bench orientrack_io orientrack_estimator orientrack_eval)

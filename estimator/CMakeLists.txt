@@ -1,5 +1,6 @@
 orientrack_library(orientrack_estimator
-                   SOURCES camera_anchor.cc estimator.cc estimator_options.cc preintegration.cc solve_summary.cc
+                   SOURCES camera_anchor.cc estimator.cc estimator_options.cc online_estimator.cc preintegration.cc
+                           solve_summary.cc
                            device_calibration.cc rotation_averaging.cc time_offset_search.cc trajectory_problem.cc
                            uncertainty.cc
                    DEPS orientrack_core orientrack_manifold orientrack_residuals Ceres::ceres)

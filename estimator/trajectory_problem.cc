@@ -18,8 +18,6 @@ namespace orientrack {
 namespace detail {
 namespace {
 
-// Weight of the heading gauge: stiff compared with every other term.
-constexpr double kGaugeSqrtInfo = 1e4;
 // Time constant of the forward complementary filter that initialises the solvers [s]. Long:
 // the filter only has to keep the gyro's tilt drift bounded. At 1 s it read the linear
 // acceleration of BROAD's translation trials as tilt and Levenberg-Marquardt needed twice the
@@ -36,26 +34,12 @@ struct VelocityWeights {
 VelocityWeights MakeVelocityWeights(const ModelOptions& options,
                                     const std::vector<NodeSegment>& nodes) {
   VelocityWeights weights;
-  const double noise = options.accel_noise_m_s2_sqrt_hz;
   for (size_t k = 0; k + 1 < nodes.size(); ++k) {
-    const NodeSegment& node = nodes[k];
-    double variance = noise * noise * std::max(node.duration_s, 1e-6);
-    const double blind_s = GyroBlindIntervalS(node);
-    if (blind_s > options.max_gap_s) {
-      // Across a gap or a gyro dropout the samples were summed without knowing how the body
-      // turned between them: dv is off by about |dv| times half the unknown turn. Measured on
-      // ECE recording 2 (a 1 s dropout): 12 -> 5 LM iterations, inclination 4.09 -> 3.69 deg.
-      const double turn_rad = 0.5 * options.gap_rate_sigma_rad_s * blind_s;
-      variance += node.delta_v_imu_m_s.squaredNorm() * turn_rad * turn_rad;
-    }
-    weights.change.push_back(1.0 / std::sqrt(variance));
+    weights.change.push_back(VelocityChangeSqrtInfo(options, nodes[k]));
   }
   for (size_t k = 0; k < nodes.size(); ++k) {
     const double duration_s = k + 1 < nodes.size() ? nodes[k].duration_s : nodes[k - 1].duration_s;
-    weights.prior.push_back(nodes[k].at_rest
-                                ? 1.0 / options.rest_velocity_sigma_m_s
-                                : std::sqrt(duration_s / options.velocity_correlation_s) /
-                                      options.velocity_sigma_m_s);
+    weights.prior.push_back(VelocityPriorSqrtInfo(options, nodes[k].at_rest, duration_s));
   }
   return weights;
 }
@@ -127,6 +111,37 @@ std::vector<std::pair<double, double>> BlindIntervals(const ImuRecording& imu,
 }
 
 }  // namespace
+
+double MotionSqrtInfo(const ModelOptions& options, const NodeSegment& node) {
+  double variance =
+      options.gyro_noise_rad_s_sqrt_hz * options.gyro_noise_rad_s_sqrt_hz * node.duration_s;
+  const double blind_s = GyroBlindIntervalS(node);
+  if (blind_s > options.max_gap_s) {
+    const double gap_sigma = options.gap_rate_sigma_rad_s * blind_s;
+    variance += gap_sigma * gap_sigma;
+  }
+  return 1.0 / std::sqrt(std::max(variance, 1e-18));
+}
+
+double VelocityChangeSqrtInfo(const ModelOptions& options, const NodeSegment& node) {
+  const double noise = options.accel_noise_m_s2_sqrt_hz;
+  double variance = noise * noise * std::max(node.duration_s, 1e-6);
+  const double blind_s = GyroBlindIntervalS(node);
+  if (blind_s > options.max_gap_s) {
+    // Across a gap or a gyro dropout the samples were summed without knowing how the body
+    // turned between them: dv is off by about |dv| times half the unknown turn. Measured on
+    // ECE recording 2 (a 1 s dropout): 12 -> 5 LM iterations, inclination 4.09 -> 3.69 deg.
+    const double turn_rad = 0.5 * options.gap_rate_sigma_rad_s * blind_s;
+    variance += node.delta_v_imu_m_s.squaredNorm() * turn_rad * turn_rad;
+  }
+  return 1.0 / std::sqrt(variance);
+}
+
+double VelocityPriorSqrtInfo(const ModelOptions& options, bool at_rest, double duration_s) {
+  return at_rest ? 1.0 / options.rest_velocity_sigma_m_s
+                 : std::sqrt(duration_s / options.velocity_correlation_s) /
+                       options.velocity_sigma_m_s;
+}
 
 bool CheckImu(const ImuRecording& imu, std::string* error) {
   const std::string& name = imu.source.empty() ? std::string("IMU recording") : imu.source;
@@ -321,17 +336,7 @@ TrajectoryProblem::TrajectoryProblem(const EstimatorOptions& options,
   const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
   for (size_t k = 0; k + 1 < nodes.size(); ++k) {
     const NodeSegment& node = nodes[k];
-    double sqrt_info = 1.0;
-    if (!report_cost) {
-      double variance =
-          options.model.gyro_noise_rad_s_sqrt_hz * options.model.gyro_noise_rad_s_sqrt_hz * node.duration_s;
-      const double blind_s = GyroBlindIntervalS(node);
-      if (blind_s > options.model.max_gap_s) {
-        const double gap_sigma = options.model.gap_rate_sigma_rad_s * blind_s;
-        variance += gap_sigma * gap_sigma;
-      }
-      sqrt_info = 1.0 / std::sqrt(std::max(variance, 1e-18));
-    }
+    const double sqrt_info = report_cost ? 1.0 : MotionSqrtInfo(options.model, node);
     ceres::CostFunction* motion =
         options.solver.analytic_jacobians
             ? GyroIntegrationCost::Create(node.delta_q, node.j_bias, node.j_gyro, zero, sqrt_info)
@@ -349,7 +354,7 @@ TrajectoryProblem::TrajectoryProblem(const EstimatorOptions& options,
   }
   AddBiasTerms(options.model, rests, imu, num_knots, report_cost);
   if (!report_cost) {
-    problem_->AddResidualBlock(HeadingGaugeResidual::Create(q_init[0], kGaugeSqrtInfo), nullptr,
+    problem_->AddResidualBlock(HeadingGaugeResidual::Create(q_init[0], kHeadingGaugeSqrtInfo), nullptr,
                                q_[0].data());
   }
 }

@@ -53,6 +53,15 @@ struct PreparedImu {
 void Prepare(const ImuRecording& imu, const EstimatorOptions& options, PreparedImu* prepared,
              const std::vector<size_t>& node_samples = {});
 
+// The terms' square-root weights, one rule for the batch and the online smoother: the motion
+// term of a segment (gyro noise over its duration, relaxed across a gap or dropout), the velocity
+// change over it, and a node's velocity prior (its segment's duration; tight at rest).
+double MotionSqrtInfo(const ModelOptions& options, const NodeSegment& node);
+double VelocityChangeSqrtInfo(const ModelOptions& options, const NodeSegment& node);
+double VelocityPriorSqrtInfo(const ModelOptions& options, bool at_rest, double duration_s);
+// The weight of the heading gauge (HeadingGaugeResidual on the first node): stiff.
+constexpr double kHeadingGaugeSqrtInfo = 1e4;
+
 // Ceres problem options for the estimator's problems: manifolds owned by their holders, no
 // safety checks (the blocks are built here, not from user input).
 ceres::Problem::Options EstimatorProblemOptions();

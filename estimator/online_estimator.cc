@@ -1,0 +1,797 @@
+#include "estimator/online_estimator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <utility>
+#include <vector>
+
+#include <ceres/ceres.h>
+
+#include "core/quaternion.h"
+#include "core/units.h"
+#include "estimator/preintegration.h"
+#include "estimator/trajectory_problem.h"
+#include "manifold/so3_manifold.h"
+#include "residuals/bias_random_walk_residual.h"
+#include "residuals/diagonal_prior_residual.h"
+#include "residuals/gravity_direction_residual.h"
+#include "residuals/gyro_integration_cost.h"
+#include "residuals/gyro_integration_residual.h"
+#include "residuals/heading_gauge_residual.h"
+#include "residuals/marginal_prior_residual.h"
+#include "residuals/velocity_cost.h"
+#include "residuals/velocity_residual.h"
+
+namespace orientrack {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using detail::EstimatorProblemOptions;
+using detail::MotionSqrtInfo;
+using detail::VelocityChangeSqrtInfo;
+using detail::VelocityPriorSqrtInfo;
+
+// Update times are kept as a histogram (memory constant in the log's length): log-spaced bins
+// from 1 us to 10 s, 100 per decade.
+constexpr int kBinsPerDecade = 100;
+constexpr int kNumBins = 7 * kBinsPerDecade;
+constexpr double kFirstBinMs = 1e-3;
+
+struct Sample {
+  double t_s = 0.0;
+  Eigen::Vector3d gyro_rad_s = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_g = Eigen::Vector3d::Zero();
+};
+
+struct Node {
+  size_t sample = 0;  // global sample index
+  int knot = 0;
+  bool complete = false;  // segment to the next node preintegrated
+  bool at_rest = false;
+  NodeSegment segment;    // begin / end unused: see `sample`
+  std::array<double, 4> q = {0, 0, 0, 1};  // xyzw, world <- body
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();  // body frame [m/s]
+};
+
+struct Knot {
+  int index = 0;
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();
+};
+
+struct Rest {
+  size_t begin = 0;  // global samples [begin, end)
+  size_t end = 0;
+  double t_begin_s = 0.0;
+  double t_last_s = 0.0;
+  Eigen::Vector3d gyro_sum = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_sum = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_first_g = Eigen::Vector3d::Zero();
+  bool counted = false;  // in stats().rests
+};
+
+struct Prior {
+  std::vector<double*> blocks;
+  std::vector<MarginalPriorResidual::Block> linearisation;
+  Eigen::MatrixXd sqrt_information;
+  Eigen::VectorXd offset;
+};
+
+Eigen::Quaterniond QuaternionOf(const std::array<double, 4>& xyzw) {
+  return Eigen::Map<const Eigen::Quaterniond>(xyzw.data()).normalized();
+}
+
+}  // namespace
+
+bool OnlineOptions::IsValid(std::string* error) const {
+  std::ostringstream message;
+  if (!(lag_s >= 0.0) || !std::isfinite(lag_s)) {
+    message << "OnlineOptions::lag_s = " << lag_s << ": must be >= 0";
+  } else if (!(window_s > 0.0) || !std::isfinite(window_s)) {
+    message << "OnlineOptions::window_s = " << window_s << ": must be > 0";
+  } else if (max_iterations < 1 || max_iterations > 100) {
+    message << "OnlineOptions::max_iterations = " << max_iterations << ": must be in [1, 100]";
+  } else {
+    return true;
+  }
+  *error = message.str();
+  return false;
+}
+
+struct OnlineEstimator::Impl {
+  Impl(const EstimatorOptions& options_in, const OnlineOptions& online_in)
+      : options(options_in), online(online_in), histogram(kNumBins, 0) {
+    const ModelOptions& model = options.model;
+    if (model.gyro_error_check_mean.size() == 9) {
+      theta = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(model.gyro_error_check_mean.data());
+    } else if (model.gyro_error_prior_mean.size() == 9) {
+      theta = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(model.gyro_error_prior_mean.data());
+    }
+    if (model.accel_error_prior_mean.size() == 6) {
+      accel_errors =
+          Eigen::Map<const Eigen::Matrix<double, 6, 1>>(model.accel_error_prior_mean.data());
+    }
+    gyro_error_matrix = GyroErrorMatrix(theta);
+    velocity_model = model.accel_model == AccelModel::kVelocity;
+  }
+
+  bool Check(std::string* error) {
+    if (checked) return true;
+    if (!options.IsValid(error) || !online.IsValid(error)) return false;
+    if (options.solver.backend != Backend::kCeresLm &&
+        options.solver.backend != Backend::kCeresDogleg) {
+      *error = std::string("the online estimator needs a Ceres back-end, not ") +
+               BackendName(options.solver.backend);
+      return false;
+    }
+    if (options.model.cost_model != CostModel::kWeighted) {
+      *error = "the online estimator needs the weighted cost";
+      return false;
+    }
+    checked = true;
+    return true;
+  }
+
+  const Sample& SampleAt(size_t global) const { return samples[global - first_sample]; }
+
+  bool Add(double t_s, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
+           const std::string& source, Trajectory* rows, std::string* error) {
+    const std::string name = source.empty() ? std::string("IMU stream") : source;
+    if (failed) {
+      *error = name + ": the online estimator stopped at an earlier error";
+      return false;
+    }
+    if (finished) {
+      *error = name + ": sample after the end of input";
+      return false;
+    }
+    if (!Check(error)) {
+      failed = true;
+      return false;
+    }
+    const size_t input_index = input_samples++;
+    if (!std::isfinite(t_s) || !gyro.allFinite() || !accel.allFinite()) {
+      std::ostringstream message;
+      message << name << ": sample " << input_index << " is not finite";
+      *error = message.str();
+      failed = true;
+      return false;
+    }
+    if (have_sample) {
+      if (t_s == last_t_s) {
+        ++stats.duplicates_dropped;
+        return true;
+      }
+      if (t_s < last_t_s) {
+        std::ostringstream message;
+        message.precision(6);
+        message << std::fixed << name << ": time goes backwards at sample " << input_index << " ("
+                << t_s - t0_s << " s after " << last_t_s - t0_s << " s)";
+        *error = message.str();
+        failed = true;
+        return false;
+      }
+    }
+    const auto start = Clock::now();
+    const double previous_t_s = last_t_s;
+    if (!have_sample) t0_s = t_s;
+    have_sample = true;
+    last_t_s = t_s;
+    samples.push_back({t_s, gyro, accel});
+    const size_t i = stats.samples++;
+    UpdateRest(i);
+    bool solve = false;
+    if (nodes.empty()) {
+      Node node;
+      node.sample = i;
+      Eigen::Map<Eigen::Quaterniond>(node.q.data()) = TiltFromAccelerometer(accel);
+      nodes.push_back(node);
+      knots.push_back(Knot());
+      gauge_reference = TiltFromAccelerometer(accel);
+      ResetPropagation();
+    } else {
+      const double dt_s = t_s - previous_t_s;
+      // A gap ends the segment across it and starts a node (MakeNodeSegments' rule).
+      const bool gap = dt_s > options.model.max_gap_s;
+      if (gap || t_s - SampleAt(nodes.back().sample).t_s >=
+                     options.model.node_spacing_s - 0.5 * dt_s) {
+        AddNode(i);
+        solve = true;
+      }
+    }
+    bool ok = true;
+    if (solve) ok = Update(error);
+    if (ok) {
+      Propagate(i);
+      EmitRows(/*all=*/false, rows);
+    } else {
+      failed = true;
+    }
+    stats.solve_time_s += std::chrono::duration<double>(Clock::now() - start).count();
+    return ok;
+  }
+
+  // The rest detector of DetectRestPeriods run forward: a run of samples whose gyro stays
+  // small and whose accelerometer stays near the run's mean; a rest once it lasts
+  // rest_min_duration_s.
+  void UpdateRest(size_t i) {
+    const ModelOptions& model = options.model;
+    if (!model.use_rest_periods) return;
+    const Sample& s = SampleAt(i);
+    const bool gap = i > 0 && run && s.t_s - run->t_last_s > model.max_gap_s;
+    bool still = s.gyro_rad_s.cwiseAbs().maxCoeff() <= model.rest_max_gyro_rad_s;
+    if (still && run && !gap) {
+      const size_t count = run->end - run->begin;
+      const Eigen::Vector3d reference =
+          count >= 8 ? Eigen::Vector3d(run->accel_sum / static_cast<double>(count))
+                     : run->accel_first_g;
+      still = (s.accel_g - reference).cwiseAbs().maxCoeff() <= model.rest_max_accel_g;
+    }
+    if (!still || gap) EndRun();
+    if (!still) return;
+    if (!run) {
+      run = Rest();
+      run->begin = i;
+      run->t_begin_s = s.t_s;
+      run->accel_first_g = s.accel_g;
+    }
+    run->end = i + 1;
+    run->t_last_s = s.t_s;
+    run->gyro_sum += s.gyro_rad_s;
+    run->accel_sum += s.accel_g;
+    if (IsRest(*run) && !run->counted) {
+      run->counted = true;
+      ++stats.rests;
+    }
+  }
+
+  bool IsRest(const Rest& rest) const {
+    return rest.end > rest.begin + 1 &&
+           rest.t_last_s - rest.t_begin_s >= options.model.rest_min_duration_s;
+  }
+
+  static double MiddleS(const Rest& rest) { return 0.5 * (rest.t_begin_s + rest.t_last_s); }
+
+  void EndRun() {
+    if (run && IsRest(*run)) rests.push_back(*run);
+    run.reset();
+  }
+
+  int KnotOfTime(double t_s) const {
+    const double knot_s = options.model.bias_knot_spacing_s;
+    return knot_s > 0 ? static_cast<int>((t_s - t0_s) / knot_s) : 0;
+  }
+
+  // Closes the newest node's segment at global sample j and starts a node there, predicted
+  // from the previous one with the gyro.
+  void AddNode(size_t j) {
+    Node& previous = nodes.back();
+    ImuRecording segment;
+    for (size_t s = previous.sample; s <= j; ++s) {
+      const Sample& sample = SampleAt(s);
+      segment.timestamp_s.push_back(sample.t_s);
+      segment.gyro_rad_s.push_back(sample.gyro_rad_s);
+      segment.accel_g.push_back(sample.accel_g);
+    }
+    std::vector<NodeSegment> two(2);
+    two[0].begin = 0;
+    two[0].end = j - previous.sample;
+    two[1].begin = two[1].end = two[0].end;
+    Preintegrate(segment, options.model, {Eigen::Vector3d::Zero()}, &two);
+    previous.segment = two[0];
+    previous.complete = true;
+
+    Node next;
+    next.sample = j;
+    next.knot = std::max(nodes.back().knot, KnotOfTime(SampleAt(j).t_s));
+    while (knots.back().index < next.knot) {
+      Knot knot;
+      knot.index = knots.back().index + 1;
+      knot.bias = knots.back().bias;
+      knots.push_back(knot);
+    }
+    const Eigen::Vector3d& bias = KnotBias(previous.knot);
+    const NodeSegment& seg = previous.segment;
+    const Eigen::Quaterniond q_previous = QuaternionOf(previous.q);
+    const Eigen::Quaterniond q_next =
+        (q_previous * seg.delta_q * Exp<double>(Eigen::Vector3d(seg.j_bias * bias))).normalized();
+    Eigen::Map<Eigen::Quaterniond>(next.q.data()) = q_next;
+    const Eigen::Vector3d v_world =
+        q_previous * (previous.v + seg.delta_v_imu_m_s) -
+        Eigen::Vector3d(0.0, 0.0, kStandardGravityMS2 * seg.duration_s);
+    next.v = q_next.conjugate() * v_world;
+    nodes.push_back(next);
+  }
+
+  Eigen::Vector3d& KnotBias(int index) {
+    return knots[static_cast<size_t>(std::max(0, index - knots.front().index))].bias;
+  }
+
+  // The node's bias knot's block.
+  double* KnotBlock(int index) { return KnotBias(index).data(); }
+
+  // The window's problem: every term of the nodes, knots and rests it holds, the heading
+  // gauge and bias prior while the first node and knot are in it, the marginal prior.
+  void BuildProblem(ceres::Problem* problem) {
+    const ModelOptions& model = options.model;
+    problem->AddParameterBlock(theta.data(), 9);
+    problem->SetParameterBlockConstant(theta.data());
+    if (velocity_model) {
+      problem->AddParameterBlock(accel_errors.data(), 6);
+      problem->SetParameterBlockConstant(accel_errors.data());
+    }
+    for (Node& node : nodes) {
+      problem->AddParameterBlock(node.q.data(), 4, &manifold);
+      if (velocity_model) problem->AddParameterBlock(node.v.data(), 3);
+    }
+    for (Knot& knot : knots) {
+      problem->AddParameterBlock(knot.bias.data(), 3);
+      if (!model.estimate_gyro_bias) problem->SetParameterBlockConstant(knot.bias.data());
+    }
+    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+    const bool analytic = options.solver.analytic_jacobians;
+    for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+      Node& node = nodes[k];
+      Node& next = nodes[k + 1];
+      const NodeSegment& seg = node.segment;
+      const double sqrt_info = MotionSqrtInfo(model, seg);
+      ceres::CostFunction* motion =
+          analytic ? GyroIntegrationCost::Create(seg.delta_q, seg.j_bias, seg.j_gyro, zero, sqrt_info)
+                   : GyroIntegrationResidual::Create(seg.delta_q, seg.j_bias, seg.j_gyro, zero,
+                                                     sqrt_info);
+      problem->AddResidualBlock(motion, nullptr, node.q.data(), next.q.data(),
+                               KnotBlock(node.knot), theta.data());
+      if (velocity_model) {
+        const double change = VelocityChangeSqrtInfo(model, seg);
+        ceres::CostFunction* velocity =
+            analytic ? VelocityCost::Create(seg.delta_v_imu_m_s, seg.j_accel, seg.duration_s,
+                                            kStandardGravityMS2, change)
+                     : VelocityResidual::Create(seg.delta_v_imu_m_s, seg.j_accel, seg.duration_s,
+                                                kStandardGravityMS2, change);
+        problem->AddResidualBlock(velocity, nullptr, node.q.data(), next.q.data(), node.v.data(),
+                                 next.v.data(), accel_errors.data());
+      } else if (seg.accel_weight_s > 0) {
+        const double sqrt_info_accel =
+            std::sqrt(seg.accel_weight_s) / model.accel_noise_rad_sqrt_s;
+        problem->AddResidualBlock(
+            GravityDirectionResidual::Create(seg.accel_direction_imu, sqrt_info_accel), nullptr,
+            node.q.data());
+      }
+    }
+    if (velocity_model) {
+      for (size_t k = 0; k < nodes.size(); ++k) {
+        double duration_s = model.node_spacing_s;
+        if (nodes[k].complete) {
+          duration_s = nodes[k].segment.duration_s;
+        } else if (k > 0) {
+          duration_s = nodes[k - 1].segment.duration_s;
+        }
+        problem->AddResidualBlock(
+            DiagonalPriorResidual<3>::Create(Eigen::Vector3d::Constant(
+                VelocityPriorSqrtInfo(model, nodes[k].at_rest, duration_s))),
+            nullptr, nodes[k].v.data());
+      }
+    }
+    if (model.estimate_gyro_bias) {
+      if (knots.front().index == 0 && !bias_prior_folded) {
+        problem->AddResidualBlock(DiagonalPriorResidual<3>::Create(Eigen::Vector3d::Constant(
+                                     1.0 / model.bias_prior_sigma_rad_s)),
+                                 nullptr, knots.front().bias.data());
+      }
+      const double knot_s = model.bias_knot_spacing_s;
+      for (size_t j = 0; j + 1 < knots.size(); ++j) {
+        const double sqrt_info = 1.0 / (model.bias_random_walk_rad_s_sqrt_s * std::sqrt(knot_s));
+        problem->AddResidualBlock(BiasRandomWalkResidual::Create(sqrt_info), nullptr,
+                                 knots[j].bias.data(), knots[j + 1].bias.data());
+      }
+      auto add_rest = [&](const Rest& rest) {
+        const int knot = std::clamp(KnotOfTime(MiddleS(rest)), knots.front().index,
+                                    knots.back().index);
+        const Eigen::Vector3d mean = rest.gyro_sum / static_cast<double>(rest.end - rest.begin);
+        problem->AddResidualBlock(
+            DiagonalPriorResidual<3>::Create(
+                mean, Eigen::Vector3d::Constant(1.0 / model.rest_bias_sigma_rad_s)),
+            nullptr, KnotBlock(knot));
+      };
+      for (const Rest& rest : rests) add_rest(rest);
+      if (run && IsRest(*run)) add_rest(*run);
+    }
+    if (nodes.front().sample == 0 && !gauge_folded) {
+      problem->AddResidualBlock(
+          HeadingGaugeResidual::Create(gauge_reference, detail::kHeadingGaugeSqrtInfo), nullptr,
+          nodes.front().q.data());
+    }
+    if (prior) {
+      problem->AddResidualBlock(MarginalPriorResidual::Create(prior->linearisation,
+                                                             prior->sqrt_information,
+                                                             prior->offset),
+                               nullptr, prior->blocks);
+    }
+
+  }
+
+  bool Update(std::string* error) {
+    const auto start = Clock::now();
+    for (Node& node : nodes) {
+      node.at_rest = false;
+      for (const Rest& rest : rests) {
+        node.at_rest |= node.sample >= rest.begin && node.sample < rest.end;
+      }
+      if (run && IsRest(*run)) node.at_rest |= node.sample >= run->begin;
+    }
+    ceres::Problem problem(EstimatorProblemOptions());
+    BuildProblem(&problem);
+    ceres::Solver::Options solver;
+    solver.minimizer_type = ceres::TRUST_REGION;
+    solver.trust_region_strategy_type = options.solver.backend == Backend::kCeresDogleg
+                                            ? ceres::DOGLEG
+                                            : ceres::LEVENBERG_MARQUARDT;
+    solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    solver.initial_trust_region_radius = 1e8;
+    solver.max_num_iterations = online.max_iterations;
+    solver.num_threads = 1;
+    solver.logging_type = ceres::SILENT;
+    solver.minimizer_progress_to_stdout = false;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    if (summary.termination_type == ceres::FAILURE) {
+      *error = "online window solve failed: " + summary.message;
+      return false;
+    }
+    for (Node& node : nodes) {
+      Eigen::Map<Eigen::Quaterniond>(node.q.data()).normalize();
+    }
+    ++stats.updates;
+    for (bool first = true; CanMarginalise(); first = false) {
+      if (first) {
+        if (!Marginalise(&problem, error)) return false;
+        continue;
+      }
+      // The solved problem still holds the terms just folded: build it anew.
+      ceres::Problem next(EstimatorProblemOptions());
+      BuildProblem(&next);
+      if (!Marginalise(&next, error)) return false;
+    }
+    forward_cache.clear();
+    ResetPropagation();
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+    const int bin = static_cast<int>(std::floor(std::log10(std::max(ms, kFirstBinMs) / kFirstBinMs) *
+                                                kBinsPerDecade));
+    ++histogram[std::clamp(bin, 0, kNumBins - 1)];
+    return true;
+  }
+
+  bool CanMarginalise() const {
+    if (nodes.size() < 3) return false;
+    const double keep_s =
+        std::max(online.window_s, online.lag_s + options.model.node_spacing_s);
+    const double newest_t_s = SampleAt(nodes.back().sample).t_s;
+    // Node 0 is needed while a row before node 1 is still to be emitted.
+    return newest_t_s - SampleAt(nodes[1].sample).t_s >= keep_s && next_row >= nodes[1].sample;
+  }
+
+  // Eliminates the oldest node (and the bias knots no remaining node uses) from the linearised
+  // terms that touch it: the Schur complement onto the states those terms share with the rest,
+  // a new MarginalPriorResidual in place of the old one (which is among those terms).
+  bool Marginalise(ceres::Problem* problem, std::string* error) {
+    const Node& oldest = nodes.front();
+    std::vector<double*> dropped = {const_cast<double*>(oldest.q.data())};
+    if (velocity_model) dropped.push_back(const_cast<double*>(oldest.v.data()));
+    const int new_first_knot = nodes[1].knot;
+    size_t dropped_knots = 0;
+    for (const Knot& knot : knots) {
+      if (knot.index >= new_first_knot) break;
+      ++dropped_knots;
+      if (options.model.estimate_gyro_bias) {
+        dropped.push_back(const_cast<double*>(knot.bias.data()));
+      }
+    }
+    std::vector<ceres::ResidualBlockId> terms;
+    std::set<ceres::ResidualBlockId> seen;
+    std::set<double*> dropped_set(dropped.begin(), dropped.end());
+    std::vector<double*> kept;
+    std::set<double*> kept_set;
+    for (double* block : dropped) {
+      std::vector<ceres::ResidualBlockId> blocks;
+      problem->GetResidualBlocksForParameterBlock(block, &blocks);
+      for (ceres::ResidualBlockId id : blocks) {
+        if (!seen.insert(id).second) continue;
+        terms.push_back(id);
+        std::vector<double*> parameters;
+        problem->GetParameterBlocksForResidualBlock(id, &parameters);
+        for (double* parameter : parameters) {
+          if (dropped_set.count(parameter) || kept_set.count(parameter) ||
+              problem->IsParameterBlockConstant(parameter)) {
+            continue;
+          }
+          kept_set.insert(parameter);
+          kept.push_back(parameter);
+        }
+      }
+    }
+    ceres::Problem::EvaluateOptions evaluate;
+    evaluate.parameter_blocks = dropped;
+    evaluate.parameter_blocks.insert(evaluate.parameter_blocks.end(), kept.begin(), kept.end());
+    evaluate.residual_blocks = terms;
+    double cost = 0.0;
+    std::vector<double> residuals;
+    ceres::CRSMatrix crs;
+    if (!problem->Evaluate(evaluate, &cost, &residuals, nullptr, &crs)) {
+      *error = "online marginalisation: the terms could not be evaluated";
+      return false;
+    }
+    const int nd = 3 * static_cast<int>(dropped.size());
+    const int nk = 3 * static_cast<int>(kept.size());
+    Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+    for (int row = 0; row < crs.num_rows; ++row) {
+      for (int p = crs.rows[row]; p < crs.rows[row + 1]; ++p) {
+        jacobian(row, crs.cols[p]) = crs.values[p];
+      }
+    }
+    const Eigen::Map<const Eigen::VectorXd> r(residuals.data(),
+                                              static_cast<Eigen::Index>(residuals.size()));
+    const Eigen::MatrixXd h = jacobian.transpose() * jacobian;
+    const Eigen::VectorXd g = jacobian.transpose() * r;
+    const Eigen::LDLT<Eigen::MatrixXd> hdd(h.topLeftCorner(nd, nd));
+    Eigen::MatrixXd hk = h.bottomRightCorner(nk, nk);
+    Eigen::VectorXd gk = g.tail(nk);
+    if (nk > 0) {
+      hk -= h.bottomLeftCorner(nk, nd) * hdd.solve(h.topRightCorner(nd, nk));
+      gk -= h.bottomLeftCorner(nk, nd) * hdd.solve(g.head(nd));
+    }
+    prior.reset();
+    if (nk > 0) {
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(0.5 * (hk + hk.transpose()));
+      const Eigen::VectorXd& values = eigen.eigenvalues();
+      const double floor = std::max(values.maxCoeff(), 0.0) * 1e-12;
+      std::vector<int> rank;
+      for (int k = 0; k < nk; ++k) {
+        if (values[k] > floor && values[k] > 0) rank.push_back(k);
+      }
+      Prior next;
+      next.sqrt_information.resize(static_cast<Eigen::Index>(rank.size()), nk);
+      next.offset.resize(static_cast<Eigen::Index>(rank.size()));
+      for (size_t a = 0; a < rank.size(); ++a) {
+        const double s = std::sqrt(values[rank[a]]);
+        const Eigen::VectorXd u = eigen.eigenvectors().col(rank[a]);
+        next.sqrt_information.row(static_cast<Eigen::Index>(a)) = s * u.transpose();
+        next.offset[static_cast<Eigen::Index>(a)] = u.dot(gk) / s;
+      }
+      for (double* block : kept) {
+        MarginalPriorResidual::Block lin;
+        lin.quaternion = IsQuaternionBlock(block);
+        if (lin.quaternion) {
+          lin.q_lin = Eigen::Map<const Eigen::Quaterniond>(block);
+        } else {
+          lin.x_lin = Eigen::Map<const Eigen::Vector3d>(block);
+        }
+        next.linearisation.push_back(lin);
+      }
+      next.blocks = kept;
+      if (!rank.empty()) prior = std::move(next);
+    }
+    if (oldest.sample == 0) gauge_folded = true;
+    for (size_t k = 0; k < dropped_knots; ++k) {
+      if (knots.front().index == 0) bias_prior_folded = true;
+      // Rests whose prior sat on this knot are folded in with it.
+      const int index = knots.front().index;
+      auto folded = [&](const Rest& rest) {
+        return std::max(KnotOfTime(MiddleS(rest)), index) == index;
+      };
+      rests.erase(std::remove_if(rests.begin(), rests.end(), folded), rests.end());
+      // A rest that goes on is measured afresh from here.
+      if (run && IsRest(*run) && folded(*run)) run.reset();
+      knots.pop_front();
+    }
+    nodes.pop_front();
+    ++stats.marginalised_nodes;
+    // Samples before the oldest node are no longer needed: rows before it are emitted and rests
+    // keep their sums and times.
+    TrimSamples();
+    return true;
+  }
+
+  bool IsQuaternionBlock(const double* block) const {
+    for (const Node& node : nodes) {
+      if (block == node.q.data()) return true;
+    }
+    return false;
+  }
+
+  void TrimSamples() {
+    const size_t keep = std::min(nodes.front().sample, next_row);
+    while (first_sample < keep) {
+      samples.pop_front();
+      ++first_sample;
+    }
+  }
+
+  // The newest node's state propagated with the gyro to global sample i.
+  void ResetPropagation() {
+    const Node& newest = nodes.back();
+    propagated_q = QuaternionOf(newest.q);
+    propagated_sample = newest.sample;
+  }
+
+  Eigen::Vector3d CorrectedRate(size_t i, int knot) {
+    const Eigen::Vector3d rate = SampleAt(i).gyro_rad_s - KnotBias(knot);
+    return rate - gyro_error_matrix * rate;
+  }
+
+  void Propagate(size_t i) {
+    const int knot = nodes.back().knot;
+    while (propagated_sample < i) {
+      const size_t s = propagated_sample + 1;
+      const double dt_s = SampleAt(s).t_s - SampleAt(propagated_sample).t_s;
+      propagated_q = (propagated_q * Exp<double>(CorrectedRate(s, knot) * dt_s)).normalized();
+      propagated_sample = s;
+    }
+  }
+
+  // Orientation at global sample i from the window: inside a closed segment the node integrated
+  // forward with the mismatch at the next node spread over time (InterpolateSamples), after the
+  // newest node the propagation.
+  Eigen::Quaterniond RowAt(size_t i) {
+    if (i >= nodes.back().sample) {
+      if (i == propagated_sample) return propagated_q;
+      const int knot = nodes.back().knot;
+      Eigen::Quaterniond q = QuaternionOf(nodes.back().q);
+      for (size_t s = nodes.back().sample + 1; s <= i; ++s) {
+        const double dt_s = SampleAt(s).t_s - SampleAt(s - 1).t_s;
+        q = (q * Exp<double>(CorrectedRate(s, knot) * dt_s)).normalized();
+      }
+      return q;
+    }
+    size_t k = 0;
+    while (k + 1 < nodes.size() && nodes[k + 1].sample <= i) ++k;
+    const Node& node = nodes[k];
+    const size_t key = node.sample;
+    auto cached = forward_cache.find(key);
+    if (cached == forward_cache.end()) {
+      const size_t end = nodes[k + 1].sample;
+      std::vector<Eigen::Quaterniond> forward;
+      Eigen::Quaterniond q = QuaternionOf(node.q);
+      for (size_t s = node.sample; s < end; ++s) {
+        forward.push_back(q);
+        const double dt_s = SampleAt(s + 1).t_s - SampleAt(s).t_s;
+        q = (q * Exp<double>(CorrectedRate(s + 1, node.knot) * dt_s)).normalized();
+      }
+      const Eigen::Vector3d mismatch = Log<double>(q.conjugate() * QuaternionOf(nodes[k + 1].q));
+      const double t_begin = SampleAt(node.sample).t_s;
+      const double duration_s = SampleAt(end).t_s - t_begin;
+      for (size_t s = node.sample; s < end; ++s) {
+        const double f = duration_s > 0 ? (SampleAt(s).t_s - t_begin) / duration_s : 0.0;
+        forward[s - node.sample] = (forward[s - node.sample] * Exp<double>(f * mismatch)).normalized();
+      }
+      cached = forward_cache.emplace(key, std::move(forward)).first;
+    }
+    return cached->second[i - node.sample];
+  }
+
+  void EmitRows(bool all, Trajectory* rows) {
+    const size_t newest = stats.samples;
+    while (next_row < newest) {
+      const double t_s = SampleAt(next_row).t_s;
+      if (!all && last_t_s - t_s < online.lag_s) break;
+      rows->timestamp_s.push_back(t_s);
+      rows->q_world_body.push_back(RowAt(next_row));
+      ++next_row;
+      ++stats.rows;
+    }
+  }
+
+  bool Finish(Trajectory* rows, std::string* error) {
+    if (failed) {
+      *error = "the online estimator stopped at an earlier error";
+      return false;
+    }
+    if (finished) return true;
+    finished = true;
+    if (stats.samples == 0) return true;
+    const auto start = Clock::now();
+    bool ok = true;
+    if (nodes.back().sample + 1 < stats.samples) {
+      AddNode(stats.samples - 1);
+      ok = Update(error);
+    }
+    if (ok) EmitRows(/*all=*/true, rows);
+    stats.solve_time_s += std::chrono::duration<double>(Clock::now() - start).count();
+    return ok;
+  }
+
+  double Percentile(double percentile) const {
+    size_t total = 0;
+    for (const size_t count : histogram) total += count;
+    if (total == 0) return 0.0;
+    const double target = std::clamp(percentile, 0.0, 100.0) / 100.0 * static_cast<double>(total);
+    size_t cumulative = 0;
+    for (int bin = 0; bin < kNumBins; ++bin) {
+      cumulative += histogram[bin];
+      if (static_cast<double>(cumulative) >= target) {
+        return kFirstBinMs * std::pow(10.0, (bin + 1.0) / kBinsPerDecade);  // bin's upper edge
+      }
+    }
+    return kFirstBinMs * std::pow(10.0, 7.0);
+  }
+
+  EstimatorOptions options;
+  OnlineOptions online;
+  bool checked = false;
+  bool failed = false;
+  bool finished = false;
+  bool velocity_model = true;
+  Eigen::Matrix<double, 9, 1> theta = Eigen::Matrix<double, 9, 1>::Zero();
+  Eigen::Matrix<double, 6, 1> accel_errors = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix3d gyro_error_matrix = Eigen::Matrix3d::Zero();
+  RightQuaternionManifold manifold;
+
+  std::deque<Sample> samples;
+  size_t first_sample = 0;  // global index of samples.front()
+  size_t input_samples = 0;  // every sample given, duplicates included (for messages)
+  bool have_sample = false;
+  double t0_s = 0.0;
+  double last_t_s = 0.0;
+  std::deque<Node> nodes;  // deque: references stay valid as nodes come and go at the ends
+  std::deque<Knot> knots;
+  std::vector<Rest> rests;  // finished rests whose knot the window still holds
+  std::optional<Rest> run;  // the current run of still samples
+  std::optional<Prior> prior;
+  bool gauge_folded = false;
+  bool bias_prior_folded = false;
+  Eigen::Quaterniond gauge_reference = Eigen::Quaterniond::Identity();
+  size_t next_row = 0;  // global index of the next row to emit
+  Eigen::Quaterniond propagated_q = Eigen::Quaterniond::Identity();
+  size_t propagated_sample = 0;
+  std::map<size_t, std::vector<Eigen::Quaterniond>> forward_cache;
+  OnlineStats stats;
+  std::vector<size_t> histogram;
+};
+
+OnlineEstimator::OnlineEstimator(const EstimatorOptions& options, const OnlineOptions& online)
+    : impl_(std::make_unique<Impl>(options, online)) {}
+
+OnlineEstimator::~OnlineEstimator() = default;
+
+bool OnlineEstimator::Add(double t_s, const Eigen::Vector3d& gyro_rad_s,
+                          const Eigen::Vector3d& accel_g, Trajectory* rows, std::string* error) {
+  return impl_->Add(t_s, gyro_rad_s, accel_g, std::string(), rows, error);
+}
+
+bool OnlineEstimator::Add(const ImuRecording& chunk, Trajectory* rows, std::string* error) {
+  if (chunk.gyro_rad_s.size() != chunk.size() || chunk.accel_g.size() != chunk.size()) {
+    *error = (chunk.source.empty() ? std::string("IMU chunk") : chunk.source) +
+             ": gyro, accel and timestamp counts differ";
+    return false;
+  }
+  for (size_t i = 0; i < chunk.size(); ++i) {
+    if (!impl_->Add(chunk.timestamp_s[i], chunk.gyro_rad_s[i], chunk.accel_g[i], chunk.source,
+                    rows, error)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool OnlineEstimator::Finish(Trajectory* rows, std::string* error) {
+  return impl_->Finish(rows, error);
+}
+
+bool OnlineEstimator::Current(double* t_s, Eigen::Quaterniond* q_world_body) const {
+  if (!impl_->have_sample || impl_->nodes.empty()) return false;
+  *t_s = impl_->last_t_s;
+  *q_world_body = impl_->propagated_q;
+  return true;
+}
+
+const OnlineStats& OnlineEstimator::stats() const { return impl_->stats; }
+
+double OnlineEstimator::UpdatePercentileMs(double percentile) const {
+  return impl_->Percentile(percentile);
+}
+
+}  // namespace orientrack

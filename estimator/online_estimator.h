@@ -1,0 +1,97 @@
+// The online estimator: the batch's model (estimator/estimator.h) solved over a sliding window of
+// nodes as the samples arrive, a fixed-lag smoother that runs on the robot.
+//
+// Every node_spacing_s a node is added and the window's problem solved (a few Levenberg-Marquardt
+// iterations from the last solution: one window update). Nodes older than window_s leave the
+// window: their terms, linearised at the current estimate, are eliminated onto the states that
+// stay (the Schur complement, a dense square-root information prior, MarginalPriorResidual), so
+// the window carries everything the dropped samples said. The state (orientations, velocities,
+// bias knots) lives here, outside the problems, which are rebuilt for each update.
+//
+// What differs from the batch, and why:
+// - gyro error parameters held at the preset's device calibration (ModelOptions::
+//   gyro_error_check_mean, else gyro_error_prior_mean; zero without one): a per-log fit needs the
+//   whole log, and its check (docs/trust.md) too;
+// - rests are detected as they happen (the batch's rule, run forward), a rest's bias prior is on
+//   the knot of its middle as far as the window still holds it; gyro dropouts are not detected
+//   (the batch's detector compares stretches of up to seconds after the fact);
+// - a sample's orientation is final once it is lag_s old: at lag 0 the newest node's state
+//   propagated with the gyro (causal: a prefix of the log gives the same rows), at lag > 0 the
+//   window's smoothed nodes interpolated as in the batch.
+// Samples, duplicates and bad input follow the calibration's policy (core/calibration.h): a
+// repeated timestamp is dropped and counted, time going backwards or a non-finite value is one
+// error naming the sample, after which the estimator refuses further input (rows already
+// returned stay valid).
+#ifndef ORIENTRACK_ESTIMATOR_ONLINE_ESTIMATOR_H_
+#define ORIENTRACK_ESTIMATOR_ONLINE_ESTIMATOR_H_
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "core/recordings.h"
+#include "estimator/estimator_options.h"
+
+namespace orientrack {
+
+struct OnlineOptions {
+  // A sample's orientation is emitted once the newest sample is lag_s later [s]. Default 0.
+  double lag_s = 0.0;
+  // Span of the nodes solved together [s]; at least lag_s plus one node spacing is kept.
+  // Default 2 s (bench/online_bench).
+  double window_s = 2.0;
+  // Levenberg-Marquardt iterations per window update (each starts from the last solution).
+  // Default 3.
+  int max_iterations = 3;
+  [[nodiscard]] bool IsValid(std::string* error) const;
+};
+
+struct OnlineStats {
+  size_t samples = 0;             // accepted
+  size_t duplicates_dropped = 0;  // repeated timestamps
+  size_t updates = 0;             // window solves
+  size_t marginalised_nodes = 0;
+  size_t rests = 0;               // rests seen
+  size_t rows = 0;                // rows emitted
+  double solve_time_s = 0.0;      // inside Add / Finish
+};
+
+class OnlineEstimator {
+ public:
+  // `options` as for EstimateTrajectory (a Ceres back-end, the weighted cost); checked by the
+  // first Add.
+  OnlineEstimator(const EstimatorOptions& options, const OnlineOptions& online);
+  ~OnlineEstimator();
+  OnlineEstimator(const OnlineEstimator&) = delete;
+  OnlineEstimator& operator=(const OnlineEstimator&) = delete;
+
+  // One sample: time [s], gyro [rad/s], accelerometer [g], body frame. Rows that became final
+  // are appended to *rows (its timestamps increase across calls). False with *error on invalid
+  // options or input; later calls then fail too.
+  [[nodiscard]] bool Add(double t_s, const Eigen::Vector3d& gyro_rad_s,
+                         const Eigen::Vector3d& accel_g, Trajectory* rows, std::string* error);
+  // Every sample of `chunk` in turn (its source names it in errors).
+  [[nodiscard]] bool Add(const ImuRecording& chunk, Trajectory* rows, std::string* error);
+  // End of input: the window solved once more with the last sample as a node, and every row
+  // not yet emitted appended, from the final window. No Add afterwards.
+  [[nodiscard]] bool Finish(Trajectory* rows, std::string* error);
+
+  // The causal orientation at the newest sample (the newest node propagated with the gyro).
+  // False before the first sample.
+  bool Current(double* t_s, Eigen::Quaterniond* q_world_body) const;
+
+  const OnlineStats& stats() const;
+  // Percentile (0-100) of the window update times [ms]; 0 before the first update.
+  double UpdatePercentileMs(double percentile) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace orientrack
+
+#endif  // ORIENTRACK_ESTIMATOR_ONLINE_ESTIMATOR_H_
