@@ -34,7 +34,8 @@ DEFINE_string(data_dir, ORIENTRACK_SHARED_DATA_DIR, "Shared data folder.");
 DEFINE_string(lags, "0,0.2,1,5", "Lags to run [s].");
 DEFINE_string(window_s, "1,2,4", "Candidate window lengths [s] (chosen by leave-one-out).");
 DEFINE_string(mahony_kp, "0.05,0.1,0.3,1,3", "Candidate Mahony proportional gains [1/s].");
-DEFINE_int32(max_iterations, 3, "Levenberg-Marquardt iterations per window update.");
+DEFINE_int32(max_iterations, 1, "Levenberg-Marquardt iterations per window update.");
+DEFINE_int32(nodes_per_update, 1, "New nodes between window solves.");
 
 namespace orientrack {
 namespace {
@@ -232,6 +233,7 @@ int Run() {
           options.lag_s = lags[l];
           options.window_s = windows[w];
           options.max_iterations = FLAGS_max_iterations;
+          options.nodes_per_update = FLAGS_nodes_per_update;
           if (!RunOnline(recordings[members[i]], options, &scores[i], &error)) {
             return Fail(kTool, recordings[members[i]].name + ": " + error);
           }

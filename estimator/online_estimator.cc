@@ -75,6 +75,16 @@ struct Rest {
   bool counted = false;  // in stats().rests
 };
 
+struct FrozenRun {
+  size_t begin = 0;  // global samples [begin, end)
+  size_t end = 0;
+  double t_begin_s = 0.0;
+  Eigen::Vector3d rate = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_min = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_max = Eigen::Vector3d::Zero();
+  bool declared = false;  // a dropout
+};
+
 struct Prior {
   std::vector<double*> blocks;
   std::vector<MarginalPriorResidual::Block> linearisation;
@@ -94,6 +104,8 @@ bool OnlineOptions::IsValid(std::string* error) const {
     message << "OnlineOptions::lag_s = " << lag_s << ": must be >= 0";
   } else if (!(window_s > 0.0) || !std::isfinite(window_s)) {
     message << "OnlineOptions::window_s = " << window_s << ": must be > 0";
+  } else if (nodes_per_update < 1 || nodes_per_update > 100) {
+    message << "OnlineOptions::nodes_per_update = " << nodes_per_update << ": must be in [1, 100]";
   } else if (max_iterations < 1 || max_iterations > 100) {
     message << "OnlineOptions::max_iterations = " << max_iterations << ": must be in [1, 100]";
   } else {
@@ -184,6 +196,7 @@ struct OnlineEstimator::Impl {
     last_t_s = t_s;
     samples.push_back({t_s, gyro, accel});
     const size_t i = stats.samples++;
+    UpdateDropout(i);
     UpdateRest(i);
     bool solve = false;
     if (nodes.empty()) {
@@ -201,11 +214,14 @@ struct OnlineEstimator::Impl {
       if (gap || t_s - SampleAt(nodes.back().sample).t_s >=
                      options.model.node_spacing_s - 0.5 * dt_s) {
         AddNode(i);
-        solve = true;
+        solve = ++nodes_since_update >= online.nodes_per_update;
       }
     }
     bool ok = true;
-    if (solve) ok = Update(error);
+    if (solve) {
+      nodes_since_update = 0;
+      ok = Update(error);
+    }
     if (ok) {
       Propagate(i);
       EmitRows(/*all=*/false, rows);
@@ -214,6 +230,60 @@ struct OnlineEstimator::Impl {
     }
     stats.solve_time_s += std::chrono::duration<double>(Clock::now() - start).count();
     return ok;
+  }
+
+  // The gyro dropout detector of DetectGyroDropouts run forward: a run of readings within
+  // gyro_dropout_tolerance_rad_s of its first, at a rate of at least gyro_dropout_min_rate_rad_s,
+  // while the accelerometer moves and disagrees with the frozen rate, becomes a dropout once it
+  // lasts gyro_dropout_min_s: its readings (those still held, and the rest of the run as it
+  // comes) are replaced by zero and the segments over it get the gap treatment, as in the batch.
+  void UpdateDropout(size_t i) {
+    const ModelOptions& model = options.model;
+    if (!model.detect_gyro_dropouts) return;
+    Sample& s = samples.back();
+    if (frozen && (s.gyro_rad_s - frozen->rate).cwiseAbs().maxCoeff() <=
+                      model.gyro_dropout_tolerance_rad_s) {
+      frozen->accel_min = frozen->accel_min.cwiseMin(s.accel_g);
+      frozen->accel_max = frozen->accel_max.cwiseMax(s.accel_g);
+      frozen->end = i + 1;
+      if (frozen->declared) {
+        s.gyro_rad_s.setZero();
+        return;
+      }
+      const double duration_s = s.t_s - frozen->t_begin_s;
+      if (duration_s < model.gyro_dropout_min_s ||
+          frozen->rate.norm() < model.gyro_dropout_min_rate_rad_s ||
+          (frozen->accel_max - frozen->accel_min).maxCoeff() <= model.gyro_dropout_accel_g ||
+          frozen->begin < first_sample) {
+        return;
+      }
+      ImuRecording run;
+      for (size_t k = frozen->begin; k <= i; ++k) {
+        run.timestamp_s.push_back(SampleAt(k).t_s);
+        run.gyro_rad_s.push_back(SampleAt(k).gyro_rad_s);
+        run.accel_g.push_back(SampleAt(k).accel_g);
+      }
+      if (!GyroContradictsAccelerometer(run, 0, run.size(), model.gyro_dropout_mismatch_rad)) {
+        return;
+      }
+      frozen->declared = true;
+      ++stats.gyro_dropouts;
+      for (size_t k = frozen->begin; k <= i; ++k) samples[k - first_sample].gyro_rad_s.setZero();
+      for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+        Node& node = nodes[k];
+        if (nodes[k + 1].sample <= frozen->begin) continue;
+        if (node.sample >= frozen->begin) node.segment.in_gyro_dropout = true;
+        PreintegrateSegment(&node, nodes[k + 1].sample);
+      }
+      if (nodes.back().sample >= frozen->begin) nodes.back().segment.in_gyro_dropout = true;
+      return;
+    }
+    frozen = FrozenRun();
+    frozen->begin = i;
+    frozen->end = i + 1;
+    frozen->t_begin_s = s.t_s;
+    frozen->rate = s.gyro_rad_s;
+    frozen->accel_min = frozen->accel_max = s.accel_g;
   }
 
   // The rest detector of DetectRestPeriods run forward: a run of samples whose gyro stays
@@ -267,12 +337,11 @@ struct OnlineEstimator::Impl {
     return knot_s > 0 ? static_cast<int>((t_s - t0_s) / knot_s) : 0;
   }
 
-  // Closes the newest node's segment at global sample j and starts a node there, predicted
-  // from the previous one with the gyro.
-  void AddNode(size_t j) {
-    Node& previous = nodes.back();
+  // The node's segment to global sample `end` (the next node's sample) preintegrated, with the
+  // bias linearised at zero as in the batch.
+  void PreintegrateSegment(Node* node, size_t end) {
     ImuRecording segment;
-    for (size_t s = previous.sample; s <= j; ++s) {
+    for (size_t s = node->sample; s <= end; ++s) {
       const Sample& sample = SampleAt(s);
       segment.timestamp_s.push_back(sample.t_s);
       segment.gyro_rad_s.push_back(sample.gyro_rad_s);
@@ -280,14 +349,23 @@ struct OnlineEstimator::Impl {
     }
     std::vector<NodeSegment> two(2);
     two[0].begin = 0;
-    two[0].end = j - previous.sample;
+    two[0].end = end - node->sample;
     two[1].begin = two[1].end = two[0].end;
     Preintegrate(segment, options.model, {Eigen::Vector3d::Zero()}, &two);
-    previous.segment = two[0];
-    previous.complete = true;
+    const bool in_dropout = node->segment.in_gyro_dropout;
+    node->segment = two[0];
+    node->segment.in_gyro_dropout = in_dropout;
+    node->complete = true;
+  }
 
+  // Closes the newest node's segment at global sample j and starts a node there, predicted
+  // from the previous one with the gyro.
+  void AddNode(size_t j) {
+    Node& previous = nodes.back();
+    PreintegrateSegment(&previous, j);
     Node next;
     next.sample = j;
+    next.segment.in_gyro_dropout = frozen && frozen->declared && j >= frozen->begin;
     next.knot = std::max(nodes.back().knot, KnotOfTime(SampleAt(j).t_s));
     while (knots.back().index < next.knot) {
       Knot knot;
@@ -431,7 +509,8 @@ struct OnlineEstimator::Impl {
     solver.trust_region_strategy_type = options.solver.backend == Backend::kCeresDogleg
                                             ? ceres::DOGLEG
                                             : ceres::LEVENBERG_MARQUARDT;
-    solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    solver.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
     solver.initial_trust_region_radius = 1e8;
     solver.max_num_iterations = online.max_iterations;
     solver.num_threads = 1;
@@ -740,10 +819,12 @@ struct OnlineEstimator::Impl {
   std::deque<Knot> knots;
   std::vector<Rest> rests;  // finished rests whose knot the window still holds
   std::optional<Rest> run;  // the current run of still samples
+  std::optional<FrozenRun> frozen;  // the current run of gyro readings that do not change
   std::optional<Prior> prior;
   bool gauge_folded = false;
   bool bias_prior_folded = false;
   Eigen::Quaterniond gauge_reference = Eigen::Quaterniond::Identity();
+  int nodes_since_update = 0;
   size_t next_row = 0;  // global index of the next row to emit
   Eigen::Quaterniond propagated_q = Eigen::Quaterniond::Identity();
   size_t propagated_sample = 0;

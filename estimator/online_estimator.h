@@ -12,9 +12,10 @@
 // - gyro error parameters held at the preset's device calibration (ModelOptions::
 //   gyro_error_check_mean, else gyro_error_prior_mean; zero without one): a per-log fit needs the
 //   whole log, and its check (docs/trust.md) too;
-// - rests are detected as they happen (the batch's rule, run forward), a rest's bias prior is on
-//   the knot of its middle as far as the window still holds it; gyro dropouts are not detected
-//   (the batch's detector compares stretches of up to seconds after the fact);
+// - rests and gyro dropouts are detected as they happen (the batch's rules, run forward): a
+//   rest's bias prior is on the knot of its middle as far as the window still holds it; a
+//   dropout is known gyro_dropout_min_s after it began, so the rows already emitted (lag 0)
+//   used the frozen rate, while the window is solved with it replaced by zero as in the batch;
 // - a sample's orientation is final once it is lag_s old: at lag 0 the newest node's state
 //   propagated with the gyro (causal: a prefix of the log gives the same rows), at lag > 0 the
 //   window's smoothed nodes interpolated as in the batch.
@@ -41,11 +42,14 @@ struct OnlineOptions {
   // A sample's orientation is emitted once the newest sample is lag_s later [s]. Default 0.
   double lag_s = 0.0;
   // Span of the nodes solved together [s]; at least lag_s plus one node spacing is kept.
-  // Default 2 s (bench/online_bench).
-  double window_s = 2.0;
+  // Default 1 s (bench/online_bench).
+  double window_s = 1.0;
   // Levenberg-Marquardt iterations per window update (each starts from the last solution).
-  // Default 3.
-  int max_iterations = 3;
+  // Default 1 (bench/online_bench: 2 or 3 change no figure).
+  int max_iterations = 1;
+  // The window is solved every this many new nodes (between solves the newest node is
+  // predicted with the gyro). Default 1.
+  int nodes_per_update = 1;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 
@@ -55,6 +59,7 @@ struct OnlineStats {
   size_t updates = 0;             // window solves
   size_t marginalised_nodes = 0;
   size_t rests = 0;               // rests seen
+  size_t gyro_dropouts = 0;       // frozen-gyro stretches treated as gaps
   size_t rows = 0;                // rows emitted
   double solve_time_s = 0.0;      // inside Add / Finish
 };

@@ -177,10 +177,6 @@ void Preintegrate(const ImuRecording& imu, const ModelOptions& options,
   }
 }
 
-// Whether the gyro's rotation over [begin, end) turns the accelerometer's gravity direction at
-// `begin` somewhere else than where the accelerometer finds it at `end` (directions averaged over
-// a few samples at each end) by more than `mismatch_rad`. A gyro that is right, however steady its
-// rate, agrees (up to linear acceleration).
 bool GyroContradictsAccelerometer(const ImuRecording& imu, size_t begin, size_t end,
                                   double mismatch_rad) {
   const size_t k = std::max<size_t>(1, std::min<size_t>(10, (end - begin) / 4));

@@ -87,6 +87,13 @@ std::vector<NodeSegment> MakeNodeSegments(const ImuRecording& imu, const ModelOp
 // finds it (a correct but steady gyro agrees with the accelerometer).
 // Seen on the course board: its gyro sticks at about (0.14, 0.13, 0.21) rad/s for 1-3 s in 7 of
 // the 9 recordings with VICON, while the accelerometer and VICON show motion.
+// Whether the gyro's rotation over [begin, end) turns the accelerometer's gravity direction at
+// `begin` somewhere else than where the accelerometer finds it at `end` (directions averaged over
+// a few samples at each end) by more than `mismatch_rad`. A gyro that is right, however steady its
+// rate, agrees (up to linear acceleration). Used by the dropout detectors.
+bool GyroContradictsAccelerometer(const ImuRecording& imu, size_t begin, size_t end,
+                                  double mismatch_rad);
+
 std::vector<SampleRange> DetectGyroDropouts(const ImuRecording& imu,
                                             const ModelOptions& options);
 
