@@ -128,7 +128,7 @@ struct OnlineEstimator::Impl {
       accel_errors =
           Eigen::Map<const Eigen::Matrix<double, 6, 1>>(model.accel_error_prior_mean.data());
     }
-    gyro_error_matrix = GyroErrorMatrix(theta);
+    gyro_error_matrix = orientrack::GyroErrorMatrix(theta);
     velocity_model = model.accel_model == AccelModel::kVelocity;
   }
 
@@ -204,6 +204,7 @@ struct OnlineEstimator::Impl {
       node.sample = i;
       Eigen::Map<Eigen::Quaterniond>(node.q.data()) = TiltFromAccelerometer(accel);
       nodes.push_back(node);
+      ++stats.nodes;
       knots.push_back(Knot());
       gauge_reference = TiltFromAccelerometer(accel);
       ResetPropagation();
@@ -384,6 +385,7 @@ struct OnlineEstimator::Impl {
         Eigen::Vector3d(0.0, 0.0, kStandardGravityMS2 * seg.duration_s);
     next.v = q_next.conjugate() * v_world;
     nodes.push_back(next);
+    ++stats.nodes;
   }
 
   Eigen::Vector3d& KnotBias(int index) {
@@ -870,6 +872,8 @@ bool OnlineEstimator::Current(double* t_s, Eigen::Quaterniond* q_world_body) con
 }
 
 const OnlineStats& OnlineEstimator::stats() const { return impl_->stats; }
+
+Eigen::Matrix3d OnlineEstimator::GyroErrorMatrix() const { return impl_->gyro_error_matrix; }
 
 double OnlineEstimator::UpdatePercentileMs(double percentile) const {
   return impl_->Percentile(percentile);

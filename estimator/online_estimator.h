@@ -56,6 +56,7 @@ struct OnlineOptions {
 struct OnlineStats {
   size_t samples = 0;             // accepted
   size_t duplicates_dropped = 0;  // repeated timestamps
+  size_t nodes = 0;               // nodes made
   size_t updates = 0;             // window solves
   size_t marginalised_nodes = 0;
   size_t rests = 0;               // rests seen
@@ -89,6 +90,8 @@ class OnlineEstimator {
   bool Current(double* t_s, Eigen::Quaterniond* q_world_body) const;
 
   const OnlineStats& stats() const;
+  // The gyro error matrix M the estimator holds (the gyro reads (I + M) times the true rate).
+  Eigen::Matrix3d GyroErrorMatrix() const;
   // Percentile (0-100) of the window update times [ms]; 0 before the first update.
   double UpdatePercentileMs(double percentile) const;
 

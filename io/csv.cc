@@ -124,61 +124,103 @@ bool NextLine(const std::string& text, size_t* start, size_t* line_number, std::
   return true;
 }
 
-// Walks the text line by line: comments ('#') and blank lines skipped, '\r' before '\n'
-// tolerated, the first other line must be the header; every later line gives `expected.size()`
-// numbers to `on_row`.
+}  // namespace
+
+// One line at a time: comments ('#') and blank lines skipped, the first other line must be the
+// header; every later line gives `expected.size()` numbers.
+class TableLineReader {
+ public:
+  enum class Line { kSkipped, kRow, kError };
+
+  TableLineReader(std::string name, std::vector<std::string> expected)
+      : name_(std::move(name)), expected_(std::move(expected)), values_(expected_.size()) {
+    for (size_t i = 0; i < expected_.size(); ++i) header_text_ += (i ? "," : "") + expected_[i];
+  }
+
+  // `line` without its end; line_number 1-based, for messages.
+  Line Read(const std::string& line, size_t line_number, std::string* error) {
+    size_t first = 0;
+    while (first < line.size() && IsBlank(line[first])) ++first;
+    if (first == line.size() || line[first] == '#') return Line::kSkipped;
+    where_ = name_ + ":" + std::to_string(line_number);
+    const std::vector<Field> fields = SplitFields(line);
+    if (!have_header_) {
+      bool matches = fields.size() == expected_.size();
+      for (size_t i = 0; matches && i < fields.size(); ++i) {
+        std::string lower = fields[i].text;
+        for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        matches = lower == expected_[i];
+      }
+      if (!matches) {
+        *error = where_ + ": expected the header line '" + header_text_ + "', got " + Quote(line);
+        return Line::kError;
+      }
+      have_header_ = true;
+      return Line::kSkipped;
+    }
+    if (fields.size() != expected_.size()) {
+      *error = where_ + ": expected " + std::to_string(expected_.size()) + " columns (" +
+               header_text_ + "), got " + std::to_string(fields.size());
+      return Line::kError;
+    }
+    for (size_t i = 0; i < fields.size(); ++i) {
+      if (!ParseNumber(where_, expected_[i], fields[i], &values_[i], error)) return Line::kError;
+    }
+    ++rows_;
+    return Line::kRow;
+  }
+
+  // End of input: false with *error when there was no header or no row.
+  bool Finish(std::string* error) const {
+    if (!have_header_) {
+      *error = name_ + ": no samples (empty file; expected the header line '" + header_text_ + "')";
+      return false;
+    }
+    if (rows_ == 0) {
+      *error = name_ + ": no samples (only the header line)";
+      return false;
+    }
+    return true;
+  }
+
+  const std::vector<double>& values() const { return values_; }
+  const std::string& where() const { return where_; }
+  size_t rows() const { return rows_; }
+
+ private:
+  std::string name_;
+  std::vector<std::string> expected_;
+  std::string header_text_;
+  std::vector<double> values_;
+  std::string where_;
+  bool have_header_ = false;
+  size_t rows_ = 0;
+};
+
+namespace {
+
+// Walks the text line by line (TableLineReader); every row's numbers go to `on_row`.
 template <typename OnRow>
 bool ParseTable(const std::string& text, const std::string& name,
                 const std::vector<std::string>& expected, OnRow on_row, size_t* rows,
                 std::string* error) {
-  std::string header_text;
-  for (size_t i = 0; i < expected.size(); ++i) header_text += (i ? "," : "") + expected[i];
-  bool have_header = false;
-  *rows = 0;
+  TableLineReader reader(name, expected);
   size_t line_number = 0;
   size_t start = 0;
-  std::vector<double> values(expected.size());
   std::string line;
   while (NextLine(text, &start, &line_number, &line)) {
-    size_t first = 0;
-    while (first < line.size() && IsBlank(line[first])) ++first;
-    if (first == line.size() || line[first] == '#') continue;
-    const std::string where = name + ":" + std::to_string(line_number);
-    const std::vector<Field> fields = SplitFields(line);
-    if (!have_header) {
-      bool matches = fields.size() == expected.size();
-      for (size_t i = 0; matches && i < fields.size(); ++i) {
-        std::string lower = fields[i].text;
-        for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-        matches = lower == expected[i];
-      }
-      if (!matches) {
-        *error = where + ": expected the header line '" + header_text + "', got " + Quote(line);
+    switch (reader.Read(line, line_number, error)) {
+      case TableLineReader::Line::kError:
         return false;
-      }
-      have_header = true;
-      continue;
+      case TableLineReader::Line::kSkipped:
+        break;
+      case TableLineReader::Line::kRow:
+        if (!on_row(reader.where(), reader.values(), error)) return false;
+        break;
     }
-    if (fields.size() != expected.size()) {
-      *error = where + ": expected " + std::to_string(expected.size()) + " columns (" +
-               header_text + "), got " + std::to_string(fields.size());
-      return false;
-    }
-    for (size_t i = 0; i < fields.size(); ++i) {
-      if (!ParseNumber(where, expected[i], fields[i], &values[i], error)) return false;
-    }
-    if (!on_row(where, values, error)) return false;
-    ++*rows;
   }
-  if (!have_header) {
-    *error = name + ": no samples (empty file; expected the header line '" + header_text + "')";
-    return false;
-  }
-  if (*rows == 0) {
-    *error = name + ": no samples (only the header line)";
-    return false;
-  }
-  return true;
+  *rows = reader.rows();
+  return reader.Finish(error);
 }
 
 bool ReadWholeFile(const std::string& path, std::string* text, std::string* error) {
@@ -336,6 +378,11 @@ bool ParseAslPoses(const std::string& text, const std::string& name,
 
 }  // namespace
 
+const std::vector<std::string>& ImuCsvColumns() {
+  static const std::vector<std::string> columns = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
+  return columns;
+}
+
 bool ParseImuCsv(const std::string& text, const std::string& name, ImuRecording* imu,
                  std::string* error) {
   if (const std::vector<std::string> names = AslColumns(text); !names.empty()) {
@@ -343,7 +390,6 @@ bool ParseImuCsv(const std::string& text, const std::string& name, ImuRecording*
   }
   ImuRecording parsed;
   parsed.source = name;
-  const std::vector<std::string> columns = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
   auto on_row = [&](const std::string&, const std::vector<double>& v, std::string*) {
     parsed.timestamp_s.push_back(v[0]);
     parsed.gyro_rad_s.emplace_back(v[1], v[2], v[3]);
@@ -351,10 +397,40 @@ bool ParseImuCsv(const std::string& text, const std::string& name, ImuRecording*
     return true;
   };
   size_t rows = 0;
-  if (!ParseTable(text, name, columns, on_row, &rows, error)) return false;
+  if (!ParseTable(text, name, ImuCsvColumns(), on_row, &rows, error)) return false;
   *imu = std::move(parsed);
   return true;
 }
+
+ImuCsvLineReader::ImuCsvLineReader(const std::string& name)
+    : table_(std::make_unique<TableLineReader>(name, ImuCsvColumns())) {}
+
+ImuCsvLineReader::~ImuCsvLineReader() = default;
+
+bool ImuCsvLineReader::Read(std::string line, bool* sample, double* t_s,
+                            Eigen::Vector3d* gyro_rad_s, Eigen::Vector3d* accel_g,
+                            std::string* error) {
+  ++line_number_;
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line_number_ == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // BOM
+  *sample = false;
+  switch (table_->Read(line, line_number_, error)) {
+    case TableLineReader::Line::kError:
+      return false;
+    case TableLineReader::Line::kSkipped:
+      return true;
+    case TableLineReader::Line::kRow:
+      break;
+  }
+  const std::vector<double>& v = table_->values();
+  *t_s = v[0];
+  *gyro_rad_s = Eigen::Vector3d(v[1], v[2], v[3]);
+  *accel_g = Eigen::Vector3d(v[4], v[5], v[6]) / kStandardGravityMS2;
+  *sample = true;
+  return true;
+}
+
+bool ImuCsvLineReader::Finish(std::string* error) const { return table_->Finish(error); }
 
 bool ReadImuCsv(const std::string& path, ImuRecording* imu, std::string* error) {
   std::string text;

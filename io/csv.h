@@ -2,7 +2,10 @@
 #ifndef ORIENTRACK_IO_CSV_H_
 #define ORIENTRACK_IO_CSV_H_
 
+#include <memory>
 #include <string>
+
+#include <Eigen/Core>
 
 #include "core/recordings.h"
 
@@ -19,6 +22,30 @@ namespace orientrack {
 [[nodiscard]] bool ReadImuCsv(const std::string& path, ImuRecording* imu, std::string* error);
 [[nodiscard]] bool ParseImuCsv(const std::string& text, const std::string& name, ImuRecording* imu,
                                std::string* error);
+
+// The IMU CSV (ReadImuCsv's layout, rules and messages) one line at a time, for a stream read
+// as it arrives (solve_trajectory --online --imu=-). The ASL layout is not taken here.
+class TableLineReader;
+class ImuCsvLineReader {
+ public:
+  explicit ImuCsvLineReader(const std::string& name);
+  ~ImuCsvLineReader();
+  ImuCsvLineReader(const ImuCsvLineReader&) = delete;
+  ImuCsvLineReader& operator=(const ImuCsvLineReader&) = delete;
+  // The next line, without its '\n' ('\r' before it and a BOM on line 1 are dropped).
+  // *sample: whether it held a sample (the header, blank and comment lines do not), then in
+  // *t_s [s], *gyro_rad_s, *accel_g [g]. False with *error ("name:line: ...") on a bad line.
+  [[nodiscard]] bool Read(std::string line, bool* sample, double* t_s,
+                          Eigen::Vector3d* gyro_rad_s, Eigen::Vector3d* accel_g,
+                          std::string* error);
+  // End of input: false with *error for no header or no sample, as ReadImuCsv.
+  [[nodiscard]] bool Finish(std::string* error) const;
+  size_t line_number() const { return line_number_; }
+
+ private:
+  std::unique_ptr<TableLineReader> table_;
+  size_t line_number_ = 0;
+};
 
 // Trajectory CSV with header `t,qw,qx,qy,qz` (world <- body, Hamilton, w first), or
 // `t,qw,qx,qy,qz,tilt_sigma_deg,heading_sigma_deg` (solve_trajectory --uncertainty: the sigmas

@@ -214,5 +214,46 @@ run solve_trajectory --imu="$batch_in/a.p,$work/other/a.p" --out_dir="$work/dup"
 [[ $status == 2 && $err == *"'a'"* ]]
 check "solve_trajectory batch refuses two recordings with one stem" $? "exit $status: $err"
 
+# --online: the file form, streaming from standard input to standard output, errors mid-stream.
+run solve_trajectory --online --lag_s=1 --imu="$imu_ok" --out="$work/online.csv" \
+  --summary="$work/online.json" --quiet
+[[ $status == 0 && $(wc -l <"$work/online.csv") == 5646 && \
+  $(grep -c '"online_update_p99_ms"' "$work/online.json") == 1 ]]
+check "solve_trajectory --online --lag_s=1 writes every sample and the online summary keys" $? \
+  "exit $status: $err"
+run simulate_imu --trajectory="$truth_ok" --out="$work/stream.csv" --rate_hz=400 \
+  --gyro_noise_rad_s_sqrt_hz=0.001
+# 20,000 samples, then the writer pauses: the rows of most of them must be out already.
+head -20001 "$work/stream.csv" >"$work/stream_head.csv"
+( cat "$work/stream_head.csv"; sleep 3; tail -n +20002 "$work/stream.csv" ) |
+  timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out=- --quiet >"$work/stream_out.csv" &
+stream_pid=$!
+sleep 2
+rows_while_paused=$(($(wc -l <"$work/stream_out.csv") - 1))
+wait $stream_pid
+stream_status=$?
+[[ $stream_status == 0 && $rows_while_paused -ge 10000 &&
+  $(wc -l <"$work/stream_out.csv") == $(wc -l <"$work/stream.csv") ]]
+check "solve_trajectory --online --imu=- --out=- streams ($rows_while_paused rows out while paused)" \
+  $? "exit $stream_status, $(wc -l <"$work/stream_out.csv") lines"
+{ head -1001 "$work/stream.csv"; echo "1.5,abc,0,0,0,0,9.8"; tail -n +1002 "$work/stream.csv"; } |
+  timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out=- --quiet \
+  >"$work/bad_stream.csv" 2>"$work/bad_stream.err"
+stream_status=$?
+[[ $stream_status == 1 && $(grep -c . "$work/bad_stream.err") == 1 &&
+  $(<"$work/bad_stream.err") == *"standard input:1002:"* &&
+  $(wc -l <"$work/bad_stream.csv") -ge 900 ]]
+check "solve_trajectory --online: a bad line mid-stream is one error naming it; rows stay" $? \
+  "exit $stream_status: $(<"$work/bad_stream.err"); $(wc -l <"$work/bad_stream.csv") lines"
+run solve_trajectory --lag_s=1 --imu="$missing_input" --out="$work/x.csv"
+[[ $status == 2 && $err == *"--lag_s=1: needs --online"* ]]
+check "solve_trajectory --lag_s without --online is a bad flag" $? "exit $status: $err"
+run solve_trajectory --online --lag_s=-1 --imu="$missing_input" --out="$work/x.csv"
+[[ $status == 2 && $err == *"--lag_s=-1"* ]]
+check "solve_trajectory --online --lag_s=-1 is a bad flag" $? "exit $status: $err"
+run solve_trajectory --online --imu=- --sensor=ece276a --out=- </dev/null
+[[ $status == 2 && $err == *"--sensor=ece276a"* ]]
+check "solve_trajectory --online --imu=- takes SI sensors only" $? "exit $status: $err"
+
 echo "tools_behaviour_test: $passed passed, $failed failed"
 [[ $failed -eq 0 ]]

@@ -35,6 +35,7 @@
 #include "tools/cli.h"
 #include "tools/estimator_flags.h"
 #include "tools/interrupt.h"
+#include "tools/online_solve.h"
 #include "tools/output_paths.h"
 #include "tools/tool_flags.h"
 #include "vision/visual_inertial.h"
@@ -57,6 +58,15 @@ DEFINE_string(format, "quaternion",
               "(t,roll_deg,pitch_deg,yaw_deg) or rotation_matrix "
               "(t,r00..r22, R_world_body row-major).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
+DEFINE_bool(online, false,
+            "Solve online (a fixed-lag smoother over a sliding window, the batch's model; "
+            "causal at --lag_s=0): each sample's orientation is final once it is --lag_s old. "
+            "With --imu=- the IMU CSV is read from standard input as it arrives, with --out=- "
+            "rows go to standard output as they become final.");
+DEFINE_double(lag_s, 0.0, "With --online: the lag after which a sample's orientation is final "
+              "[s], >= 0 (0: causal, the newest node propagated with the gyro).");
+DEFINE_double(window_s, 1.0, "With --online: span of the nodes solved together [s], > 0 (at "
+              "least --lag_s plus one node spacing is kept).");
 DEFINE_bool(uncertainty, false,
             "Also compute the solve's marginal covariances: each output row gains "
             "tilt_sigma_deg,heading_sigma_deg (1 sigma; heading relative to the first sample, "
@@ -556,8 +566,78 @@ int RunBatch(TrajectoryCsvFormat format, const OptionsBySensor& options_by_senso
   return 0;
 }
 
+int RunOnline(TrajectoryCsvFormat format, const OptionsBySensor& options_by_sensor) {
+  OnlineSolveInputs inputs;
+  inputs.imu_path = FLAGS_imu;
+  inputs.sensor = FLAGS_sensor;
+  inputs.out_path = FLAGS_out;
+  inputs.summary_path = FLAGS_summary;
+  inputs.format = format;
+  inputs.online.lag_s = FLAGS_lag_s;
+  inputs.online.window_s = FLAGS_window_s;
+  inputs.quiet = FLAGS_quiet;
+  return RunOnlineSolve(kTool, inputs,
+                        [&](const std::string& sensor, bool rest_found, EstimatorOptions* options,
+                            std::string* error) {
+                          return options_by_sensor.Get(sensor, rest_found, options, error) &&
+                                 options_by_sensor.ApplyCalibration(sensor, FLAGS_imu, options,
+                                                                    error);
+                        });
+}
+
+// The --online flags, and the flags that need it, checked before any file is read.
+int CheckOnlineFlags() {
+  auto given = [](const char* flag) {
+    return !gflags::GetCommandLineFlagInfoOrDie(flag).is_default;
+  };
+  if (!FLAGS_online) {
+    for (const char* flag : {"lag_s", "window_s"}) {
+      if (given(flag)) {
+        std::string value;
+        gflags::GetCommandLineOption(flag, &value);
+        return FailFlag(kTool, flag, value, "needs --online");
+      }
+    }
+    if (FLAGS_imu == "-") return FailFlag(kTool, "imu", "-", "standard input needs --online");
+    if (FLAGS_out == "-") return FailFlag(kTool, "out", "-", "standard output needs --online");
+    return 0;
+  }
+  OnlineOptions online;
+  online.lag_s = FLAGS_lag_s;
+  online.window_s = FLAGS_window_s;
+  std::string error;
+  if (!online.IsValid(&error)) {
+    std::string value;
+    const char* flag = error.find("lag_s") != std::string::npos ? "lag_s" : "window_s";
+    gflags::GetCommandLineOption(flag, &value);
+    return FailFlag(kTool, flag, value, flag == std::string("lag_s") ? "must be >= 0" : "must be > 0");
+  }
+  for (const char* flag : {"out_dir", "cam", "camera_out"}) {
+    if (given(flag)) {
+      std::string value;
+      gflags::GetCommandLineOption(flag, &value);
+      return FailFlag(kTool, flag, value, "is not taken with --online (one recording, IMU only)");
+    }
+  }
+  if (FLAGS_uncertainty) {
+    return FailFlag(kTool, "uncertainty", "true", "is not computed online (--online)");
+  }
+  if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required (- for standard output)");
+  if (FLAGS_out != "-") {
+    if (const int status = CheckOutputFileFlag(kTool, "out", FLAGS_out); status != 0) return status;
+  }
+  if (const int status = CheckOutputFileFlag(kTool, "summary", FLAGS_summary); status != 0) {
+    return status;
+  }
+  if (FLAGS_imu.find(',') != std::string::npos || (FLAGS_imu != "-" && IsFolder(FLAGS_imu))) {
+    return FailFlag(kTool, "imu", FLAGS_imu, "--online takes one recording");
+  }
+  return 0;
+}
+
 int Run() {
   if (FLAGS_imu.empty()) return FailFlag(kTool, "imu", "", "is required");
+  if (const int status = CheckOnlineFlags(); status != 0) return status;
   if (!IsSensorChoice(FLAGS_sensor)) {
     return FailFlag(kTool, "sensor", FLAGS_sensor, std::string("must be ") + kSensorChoices);
   }
@@ -604,6 +684,7 @@ int Run() {
   }
   const OptionsBySensor options_by_sensor(FLAGS_calibration.empty() ? nullptr : &device,
                                           FLAGS_calibration, mode);
+  if (FLAGS_online) return RunOnline(format, options_by_sensor);
   return batch ? RunBatch(format, options_by_sensor) : RunOne(format, options_by_sensor);
 }
 
@@ -617,6 +698,7 @@ int main(int argc, char** argv) {
       "[--format=quaternion|euler_zyx_deg|rotation_matrix] [--backend=ceres_lm] "
       "[--flagfile=run.flags]\n"
       "  solve_trajectory --imu=FOLDER|a.p,b.p --out_dir=DIR [--jobs=N]   (DIR/<stem>.csv, .json)\n"
+      "  solve_trajectory --online [--lag_s=0] --imu=imu.csv|- --out=traj.csv|-   (streaming)\n"
       "Batch orientation estimate (world <- body, Hamilton, w first) at every IMU sample.",
       "/tools/", &argc, &argv);
   return orientrack::RunTool("solve_trajectory", [] { return orientrack::Run(); });
