@@ -18,20 +18,18 @@
 #include "estimator/preintegration.h"
 #include "estimator/trajectory_problem.h"
 #include "manifold/so3_manifold.h"
-#include "residuals/bias_random_walk_residual.h"
-#include "residuals/diagonal_prior_residual.h"
-#include "residuals/gravity_direction_residual.h"
-#include "residuals/gyro_integration_cost.h"
-#include "residuals/gyro_integration_residual.h"
-#include "residuals/heading_gauge_residual.h"
 #include "residuals/marginal_prior_residual.h"
-#include "residuals/velocity_cost.h"
-#include "residuals/velocity_residual.h"
 
 namespace orientrack {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using detail::AddBiasRandomWalk;
+using detail::AddDirectionTerm;
+using detail::AddHeadingGauge;
+using detail::AddMotionTerm;
+using detail::AddPrior3;
+using detail::AddVelocityTerm;
 using detail::EstimatorProblemOptions;
 using detail::MotionSqrtInfo;
 using detail::VelocityChangeSqrtInfo;
@@ -413,34 +411,19 @@ struct OnlineEstimator::Impl {
       problem->AddParameterBlock(knot.bias.data(), 3);
       if (!model.estimate_gyro_bias) problem->SetParameterBlockConstant(knot.bias.data());
     }
-    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     const bool analytic = options.solver.analytic_jacobians;
     for (size_t k = 0; k + 1 < nodes.size(); ++k) {
       Node& node = nodes[k];
       Node& next = nodes[k + 1];
       const NodeSegment& seg = node.segment;
-      const double sqrt_info = MotionSqrtInfo(model, seg);
-      ceres::CostFunction* motion =
-          analytic ? GyroIntegrationCost::Create(seg.delta_q, seg.j_bias, seg.j_gyro, zero, sqrt_info)
-                   : GyroIntegrationResidual::Create(seg.delta_q, seg.j_bias, seg.j_gyro, zero,
-                                                     sqrt_info);
-      problem->AddResidualBlock(motion, nullptr, node.q.data(), next.q.data(),
-                               KnotBlock(node.knot), theta.data());
+      AddMotionTerm(problem, seg, MotionSqrtInfo(model, seg), analytic, node.q.data(),
+                    next.q.data(), KnotBlock(node.knot), theta.data());
       if (velocity_model) {
-        const double change = VelocityChangeSqrtInfo(model, seg);
-        ceres::CostFunction* velocity =
-            analytic ? VelocityCost::Create(seg.delta_v_imu_m_s, seg.j_accel, seg.duration_s,
-                                            kStandardGravityMS2, change)
-                     : VelocityResidual::Create(seg.delta_v_imu_m_s, seg.j_accel, seg.duration_s,
-                                                kStandardGravityMS2, change);
-        problem->AddResidualBlock(velocity, nullptr, node.q.data(), next.q.data(), node.v.data(),
-                                 next.v.data(), accel_errors.data());
+        AddVelocityTerm(problem, seg, VelocityChangeSqrtInfo(model, seg), analytic, node.q.data(),
+                        next.q.data(), node.v.data(), next.v.data(), accel_errors.data());
       } else if (seg.accel_weight_s > 0) {
-        const double sqrt_info_accel =
-            std::sqrt(seg.accel_weight_s) / model.accel_noise_rad_sqrt_s;
-        problem->AddResidualBlock(
-            GravityDirectionResidual::Create(seg.accel_direction_imu, sqrt_info_accel), nullptr,
-            node.q.data());
+        AddDirectionTerm(problem, seg, std::sqrt(seg.accel_weight_s) / model.accel_noise_rad_sqrt_s,
+                         node.q.data());
       }
     }
     if (velocity_model) {
@@ -451,40 +434,29 @@ struct OnlineEstimator::Impl {
         } else if (k > 0) {
           duration_s = nodes[k - 1].segment.duration_s;
         }
-        problem->AddResidualBlock(
-            DiagonalPriorResidual<3>::Create(Eigen::Vector3d::Constant(
-                VelocityPriorSqrtInfo(model, nodes[k].at_rest, duration_s))),
-            nullptr, nodes[k].v.data());
+        AddPrior3(problem, Eigen::Vector3d::Zero(),
+                  VelocityPriorSqrtInfo(model, nodes[k].at_rest, duration_s), nodes[k].v.data());
       }
     }
     if (model.estimate_gyro_bias) {
       if (knots.front().index == 0 && !bias_prior_folded) {
-        problem->AddResidualBlock(DiagonalPriorResidual<3>::Create(Eigen::Vector3d::Constant(
-                                     1.0 / model.bias_prior_sigma_rad_s)),
-                                 nullptr, knots.front().bias.data());
+        AddPrior3(problem, Eigen::Vector3d::Zero(), 1.0 / model.bias_prior_sigma_rad_s,
+                  knots.front().bias.data());
       }
-      const double knot_s = model.bias_knot_spacing_s;
       for (size_t j = 0; j + 1 < knots.size(); ++j) {
-        const double sqrt_info = 1.0 / (model.bias_random_walk_rad_s_sqrt_s * std::sqrt(knot_s));
-        problem->AddResidualBlock(BiasRandomWalkResidual::Create(sqrt_info), nullptr,
-                                 knots[j].bias.data(), knots[j + 1].bias.data());
+        AddBiasRandomWalk(problem, model, knots[j].bias.data(), knots[j + 1].bias.data());
       }
       auto add_rest = [&](const Rest& rest) {
         const int knot = std::clamp(KnotOfTime(MiddleS(rest)), knots.front().index,
                                     knots.back().index);
-        const Eigen::Vector3d mean = rest.gyro_sum / static_cast<double>(rest.end - rest.begin);
-        problem->AddResidualBlock(
-            DiagonalPriorResidual<3>::Create(
-                mean, Eigen::Vector3d::Constant(1.0 / model.rest_bias_sigma_rad_s)),
-            nullptr, KnotBlock(knot));
+        AddPrior3(problem, rest.gyro_sum / static_cast<double>(rest.end - rest.begin),
+                  1.0 / model.rest_bias_sigma_rad_s, KnotBlock(knot));
       };
       for (const Rest& rest : rests) add_rest(rest);
       if (run && IsRest(*run)) add_rest(*run);
     }
     if (nodes.front().sample == 0 && !gauge_folded) {
-      problem->AddResidualBlock(
-          HeadingGaugeResidual::Create(gauge_reference, detail::kHeadingGaugeSqrtInfo), nullptr,
-          nodes.front().q.data());
+      AddHeadingGauge(problem, gauge_reference, nodes.front().q.data());
     }
     if (prior) {
       problem->AddResidualBlock(MarginalPriorResidual::Create(prior->linearisation,

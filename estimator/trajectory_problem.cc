@@ -143,6 +143,52 @@ double VelocityPriorSqrtInfo(const ModelOptions& options, bool at_rest, double d
                        options.velocity_sigma_m_s;
 }
 
+void AddMotionTerm(ceres::Problem* problem, const NodeSegment& segment, double sqrt_info,
+                   bool analytic, double* q, double* q_next, double* bias, double* theta) {
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  ceres::CostFunction* motion =
+      analytic ? GyroIntegrationCost::Create(segment.delta_q, segment.j_bias, segment.j_gyro, zero,
+                                             sqrt_info)
+               : GyroIntegrationResidual::Create(segment.delta_q, segment.j_bias, segment.j_gyro,
+                                                 zero, sqrt_info);
+  problem->AddResidualBlock(motion, nullptr, q, q_next, bias, theta);
+}
+
+void AddVelocityTerm(ceres::Problem* problem, const NodeSegment& segment, double sqrt_info,
+                     bool analytic, double* q, double* q_next, double* v, double* v_next,
+                     double* accel_errors) {
+  ceres::CostFunction* velocity =
+      analytic ? VelocityCost::Create(segment.delta_v_imu_m_s, segment.j_accel, segment.duration_s,
+                                      kStandardGravityMS2, sqrt_info)
+               : VelocityResidual::Create(segment.delta_v_imu_m_s, segment.j_accel,
+                                          segment.duration_s, kStandardGravityMS2, sqrt_info);
+  problem->AddResidualBlock(velocity, nullptr, q, q_next, v, v_next, accel_errors);
+}
+
+void AddDirectionTerm(ceres::Problem* problem, const NodeSegment& segment, double sqrt_info,
+                      double* q) {
+  problem->AddResidualBlock(
+      GravityDirectionResidual::Create(segment.accel_direction_imu, sqrt_info), nullptr, q);
+}
+
+void AddPrior3(ceres::Problem* problem, const Eigen::Vector3d& mean, double sqrt_info,
+               double* block) {
+  problem->AddResidualBlock(
+      DiagonalPriorResidual<3>::Create(mean, Eigen::Vector3d::Constant(sqrt_info)), nullptr, block);
+}
+
+void AddBiasRandomWalk(ceres::Problem* problem, const ModelOptions& options, double* bias,
+                       double* bias_next) {
+  const double sqrt_info =
+      1.0 / (options.bias_random_walk_rad_s_sqrt_s * std::sqrt(options.bias_knot_spacing_s));
+  problem->AddResidualBlock(BiasRandomWalkResidual::Create(sqrt_info), nullptr, bias, bias_next);
+}
+
+void AddHeadingGauge(ceres::Problem* problem, const Eigen::Quaterniond& q_world_ref, double* q) {
+  problem->AddResidualBlock(HeadingGaugeResidual::Create(q_world_ref, kHeadingGaugeSqrtInfo),
+                            nullptr, q);
+}
+
 bool CheckImu(const ImuRecording& imu, std::string* error) {
   const std::string& name = imu.source.empty() ? std::string("IMU recording") : imu.source;
   if (imu.size() < 2) {
@@ -333,17 +379,11 @@ TrajectoryProblem::TrajectoryProblem(const EstimatorOptions& options,
     errors_ = owned_errors_.get();
   }
   double* gyro_error = errors_->gyro_theta().data();
-  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
   for (size_t k = 0; k + 1 < nodes.size(); ++k) {
     const NodeSegment& node = nodes[k];
-    const double sqrt_info = report_cost ? 1.0 : MotionSqrtInfo(options.model, node);
-    ceres::CostFunction* motion =
-        options.solver.analytic_jacobians
-            ? GyroIntegrationCost::Create(node.delta_q, node.j_bias, node.j_gyro, zero, sqrt_info)
-            : GyroIntegrationResidual::Create(node.delta_q, node.j_bias, node.j_gyro, zero,
-                                              sqrt_info);
-    problem_->AddResidualBlock(motion, nullptr, q_[k].data(), q_[k + 1].data(),
-                               bias_[node.bias_knot].data(), gyro_error);
+    AddMotionTerm(problem_, node, report_cost ? 1.0 : MotionSqrtInfo(options.model, node),
+                  options.solver.analytic_jacobians, q_[k].data(), q_[k + 1].data(),
+                  bias_[node.bias_knot].data(), gyro_error);
   }
   if (velocity_model) {
     const VelocityWeights weights = MakeVelocityWeights(options.model, nodes);
@@ -354,8 +394,7 @@ TrajectoryProblem::TrajectoryProblem(const EstimatorOptions& options,
   }
   AddBiasTerms(options.model, rests, imu, num_knots, report_cost);
   if (!report_cost) {
-    problem_->AddResidualBlock(HeadingGaugeResidual::Create(q_init[0], kHeadingGaugeSqrtInfo), nullptr,
-                               q_[0].data());
+    AddHeadingGauge(problem_, q_init[0], q_[0].data());
   }
 }
 
@@ -366,9 +405,7 @@ void TrajectoryProblem::AddDirectionTerms(const ModelOptions& options,
     if (nodes[k].accel_weight_s <= 0) continue;
     const double sqrt_info =
         report_cost ? 1.0 : std::sqrt(nodes[k].accel_weight_s) / options.accel_noise_rad_sqrt_s;
-    problem_->AddResidualBlock(
-        GravityDirectionResidual::Create(nodes[k].accel_direction_imu, sqrt_info), nullptr,
-        q_[k].data());
+    AddDirectionTerm(problem_, nodes[k], sqrt_info, q_[k].data());
   }
 }
 
@@ -381,20 +418,11 @@ void TrajectoryProblem::AddVelocityTerms(const std::vector<NodeSegment>& nodes,
   for (auto& v : v_) problem_->AddParameterBlock(v.data(), 3);
   double* accel_error = errors_->accel().data();
   for (size_t k = 0; k + 1 < nodes.size(); ++k) {
-    const NodeSegment& node = nodes[k];
-    ceres::CostFunction* velocity =
-        analytic_jacobians
-            ? VelocityCost::Create(node.delta_v_imu_m_s, node.j_accel, node.duration_s,
-                                   kStandardGravityMS2, change[k])
-            : VelocityResidual::Create(node.delta_v_imu_m_s, node.j_accel, node.duration_s,
-                                       kStandardGravityMS2, change[k]);
-    problem_->AddResidualBlock(velocity, nullptr, q_[k].data(), q_[k + 1].data(), v_[k].data(),
-                               v_[k + 1].data(), accel_error);
+    AddVelocityTerm(problem_, nodes[k], change[k], analytic_jacobians, q_[k].data(),
+                    q_[k + 1].data(), v_[k].data(), v_[k + 1].data(), accel_error);
   }
   for (size_t k = 0; k < nodes.size(); ++k) {
-    problem_->AddResidualBlock(
-        DiagonalPriorResidual<3>::Create(Eigen::Vector3d::Constant(prior[k])), nullptr,
-        v_[k].data());
+    AddPrior3(problem_, Eigen::Vector3d::Zero(), prior[k], v_[k].data());
   }
 }
 
@@ -405,14 +433,11 @@ void TrajectoryProblem::AddBiasTerms(const ModelOptions& options,
     for (auto& b : bias_) problem_->SetParameterBlockConstant(b.data());
     return;
   }
-  problem_->AddResidualBlock(DiagonalPriorResidual<3>::Create(Eigen::Vector3d::Constant(
-                                 1.0 / options.bias_prior_sigma_rad_s)),
-                             nullptr, bias_[0].data());
+  AddPrior3(problem_, Eigen::Vector3d::Zero(), 1.0 / options.bias_prior_sigma_rad_s,
+            bias_[0].data());
   const double knot_s = options.bias_knot_spacing_s;
   for (int j = 0; j + 1 < num_knots; ++j) {
-    const double sqrt_info = 1.0 / (options.bias_random_walk_rad_s_sqrt_s * std::sqrt(knot_s));
-    problem_->AddResidualBlock(BiasRandomWalkResidual::Create(sqrt_info), nullptr,
-                               bias_[j].data(), bias_[j + 1].data());
+    AddBiasRandomWalk(problem_, options, bias_[j].data(), bias_[j + 1].data());
   }
   if (!options.use_rest_periods) return;
   for (const RestPeriod& rest : rests) {
@@ -422,10 +447,8 @@ void TrajectoryProblem::AddBiasTerms(const ModelOptions& options,
         knot_s > 0
             ? std::min(num_knots - 1, static_cast<int>((imu.timestamp_s[middle] - t0) / knot_s))
             : 0;
-    problem_->AddResidualBlock(
-        DiagonalPriorResidual<3>::Create(
-            rest.mean_gyro_rad_s, Eigen::Vector3d::Constant(1.0 / options.rest_bias_sigma_rad_s)),
-        nullptr, bias_[knot].data());
+    AddPrior3(problem_, rest.mean_gyro_rad_s, 1.0 / options.rest_bias_sigma_rad_s,
+              bias_[knot].data());
   }
 }
 

@@ -62,6 +62,27 @@ double VelocityPriorSqrtInfo(const ModelOptions& options, bool at_rest, double d
 // The weight of the heading gauge (HeadingGaugeResidual on the first node): stiff.
 constexpr double kHeadingGaugeSqrtInfo = 1e4;
 
+// The terms, one at a time, as the batch (TrajectoryProblem, every node at once) and the online
+// window (OnlineEstimator, the nodes it holds) add them to their problems: blocks are the
+// problem's (q xyzw 4, v 3, bias 3, theta 9, accelerometer errors 6). `analytic`: the
+// hand-written Jacobians (SolverControls::analytic_jacobians) instead of autodiff.
+void AddMotionTerm(ceres::Problem* problem, const NodeSegment& segment, double sqrt_info,
+                   bool analytic, double* q, double* q_next, double* bias, double* theta);
+void AddVelocityTerm(ceres::Problem* problem, const NodeSegment& segment, double sqrt_info,
+                     bool analytic, double* q, double* q_next, double* v, double* v_next,
+                     double* accel_errors);
+void AddDirectionTerm(ceres::Problem* problem, const NodeSegment& segment, double sqrt_info,
+                      double* q);
+// A prior of square-root weight sqrt_info (1 / sigma) per entry around `mean` on a 3-vector
+// block (velocity, bias).
+void AddPrior3(ceres::Problem* problem, const Eigen::Vector3d& mean, double sqrt_info,
+               double* block);
+// The bias random walk from one knot to the next (bias_random_walk_rad_s_sqrt_s over
+// bias_knot_spacing_s).
+void AddBiasRandomWalk(ceres::Problem* problem, const ModelOptions& options, double* bias,
+                       double* bias_next);
+void AddHeadingGauge(ceres::Problem* problem, const Eigen::Quaterniond& q_world_ref, double* q);
+
 // Ceres problem options for the estimator's problems: manifolds owned by their holders, no
 // safety checks (the blocks are built here, not from user input).
 ceres::Problem::Options EstimatorProblemOptions();
