@@ -94,6 +94,103 @@ Eigen::Quaterniond QuaternionOf(const std::array<double, 4>& xyzw) {
   return Eigen::Map<const Eigen::Quaterniond>(xyzw.data()).normalized();
 }
 
+
+// The normal equations 1/2 |r|^2 ~ 1/2 dx^T H dx + g^T dx + cost of residual blocks over an
+// ordered list of parameter blocks (tangent coordinates: each manifold's PlusJacobian applied;
+// blocks not listed are held), evaluated through the blocks' own cost functions. A window
+// update is small (tens of blocks): going through ceres::Solve or Problem::Evaluate built a
+// program each time and cost twice the solve itself (bench/online_bench).
+struct NormalEquations {
+  Eigen::MatrixXd h;
+  Eigen::VectorXd g;
+  double cost = 0.0;
+};
+
+class Linearisation {
+ public:
+  // False when a cost function fails or gives a non-finite value.
+  bool Evaluate(const ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& terms,
+                const std::vector<double*>& blocks, bool with_jacobians, NormalEquations* out) {
+    offsets_.clear();
+    int n = 0;
+    for (double* block : blocks) {
+      offsets_[block] = n;
+      n += problem.ParameterBlockTangentSize(block);
+    }
+    if (with_jacobians) {
+      out->h.setZero(n, n);
+      out->g.setZero(n);
+    }
+    out->cost = 0.0;
+    for (const ceres::ResidualBlockId id : terms) {
+      const ceres::CostFunction* cost = problem.GetCostFunctionForResidualBlock(id);
+      parameters_.clear();
+      problem.GetParameterBlocksForResidualBlock(id, &parameters_);
+      const int m = cost->num_residuals();
+      residuals_.resize(m);
+      const std::vector<int32_t>& sizes = cost->parameter_block_sizes();
+      jacobian_storage_.resize(parameters_.size());
+      jacobian_pointers_.assign(parameters_.size(), nullptr);
+      local_.resize(parameters_.size());
+      for (size_t b = 0; b < parameters_.size(); ++b) {
+        local_[b] = -1;
+        auto found = offsets_.find(parameters_[b]);
+        if (!with_jacobians || found == offsets_.end()) continue;
+        local_[b] = found->second;
+        jacobian_storage_[b].resize(static_cast<size_t>(m) * sizes[b]);
+        jacobian_pointers_[b] = jacobian_storage_[b].data();
+      }
+      if (!cost->Evaluate(parameters_.data(), residuals_.data(),
+                          with_jacobians ? jacobian_pointers_.data() : nullptr)) {
+        return false;
+      }
+      const Eigen::Map<const Eigen::VectorXd> r(residuals_.data(), m);
+      if (!r.allFinite()) return false;
+      out->cost += 0.5 * r.squaredNorm();
+      if (!with_jacobians) continue;
+      tangent_.resize(parameters_.size());
+      for (size_t b = 0; b < parameters_.size(); ++b) {
+        if (local_[b] < 0) continue;
+        const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic,
+                                             Eigen::RowMajor>>
+            ambient(jacobian_storage_[b].data(), m, sizes[b]);
+        const ceres::Manifold* manifold = problem.GetManifold(parameters_[b]);
+        if (manifold == nullptr) {
+          tangent_[b] = ambient;
+        } else {
+          Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> plus(
+              manifold->AmbientSize(), manifold->TangentSize());
+          manifold->PlusJacobian(parameters_[b], plus.data());
+          tangent_[b] = ambient * plus;
+        }
+        if (!tangent_[b].allFinite()) return false;
+      }
+      for (size_t a = 0; a < parameters_.size(); ++a) {
+        if (local_[a] < 0) continue;
+        const Eigen::Index ta = tangent_[a].cols();
+        out->g.segment(local_[a], ta) += tangent_[a].transpose() * r;
+        for (size_t b = a; b < parameters_.size(); ++b) {
+          if (local_[b] < 0) continue;
+          const Eigen::Index tb = tangent_[b].cols();
+          const Eigen::MatrixXd block = tangent_[a].transpose() * tangent_[b];
+          out->h.block(local_[a], local_[b], ta, tb) += block;
+          if (b != a) out->h.block(local_[b], local_[a], tb, ta) += block.transpose();
+        }
+      }
+    }
+    return true;
+  }
+
+ private:
+  std::map<const double*, int> offsets_;
+  std::vector<double*> parameters_;
+  std::vector<double> residuals_;
+  std::vector<std::vector<double>> jacobian_storage_;
+  std::vector<double*> jacobian_pointers_;
+  std::vector<int> local_;
+  std::vector<Eigen::MatrixXd> tangent_;
+};
+
 }  // namespace
 
 bool OnlineOptions::IsValid(std::string* error) const {
@@ -478,24 +575,7 @@ struct OnlineEstimator::Impl {
     }
     ceres::Problem problem(EstimatorProblemOptions());
     BuildProblem(&problem);
-    ceres::Solver::Options solver;
-    solver.minimizer_type = ceres::TRUST_REGION;
-    solver.trust_region_strategy_type = options.solver.backend == Backend::kCeresDogleg
-                                            ? ceres::DOGLEG
-                                            : ceres::LEVENBERG_MARQUARDT;
-    solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    solver.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
-    solver.initial_trust_region_radius = 1e8;
-    solver.max_num_iterations = online.max_iterations;
-    solver.num_threads = 1;
-    solver.logging_type = ceres::SILENT;
-    solver.minimizer_progress_to_stdout = false;
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver, &problem, &summary);
-    if (summary.termination_type == ceres::FAILURE) {
-      *error = "online window solve failed: " + summary.message;
-      return false;
-    }
+    if (!Solve(problem, error)) return false;
     for (Node& node : nodes) {
       Eigen::Map<Eigen::Quaterniond>(node.q.data()).normalize();
     }
@@ -516,6 +596,57 @@ struct OnlineEstimator::Impl {
     const int bin = static_cast<int>(std::floor(std::log10(std::max(ms, kFirstBinMs) / kFirstBinMs) *
                                                 kBinsPerDecade));
     ++histogram[std::clamp(bin, 0, kNumBins - 1)];
+    return true;
+  }
+
+  // Levenberg-Marquardt from the last solution, max_iterations steps near Gauss-Newton (the
+  // batch's initial trust region: damping diag(H) / 1e8); a step that raises the cost is undone.
+  bool Solve(const ceres::Problem& problem, std::string* error) {
+    std::vector<ceres::ResidualBlockId> terms;
+    problem.GetResidualBlocks(&terms);
+    std::vector<double*> blocks;
+    problem.GetParameterBlocks(&blocks);
+    blocks.erase(std::remove_if(blocks.begin(), blocks.end(),
+                                [&](double* block) { return problem.IsParameterBlockConstant(block); }),
+                 blocks.end());
+    NormalEquations at_x, at_candidate;
+    std::vector<double> saved;
+    for (int iteration = 0; iteration < online.max_iterations; ++iteration) {
+      if (!linearisation.Evaluate(problem, terms, blocks, /*with_jacobians=*/true, &at_x)) {
+        *error = "online window: a term could not be evaluated";
+        return false;
+      }
+      Eigen::MatrixXd damped = at_x.h;
+      damped.diagonal() += at_x.h.diagonal() * 1e-8 + Eigen::VectorXd::Constant(at_x.h.rows(), 1e-12);
+      const Eigen::VectorXd dx = -damped.ldlt().solve(at_x.g);
+      if (!dx.allFinite()) break;
+      saved.clear();
+      int offset = 0;
+      for (double* block : blocks) {
+        const int size = problem.ParameterBlockSize(block);
+        saved.insert(saved.end(), block, block + size);
+        std::vector<double> moved(size);
+        const ceres::Manifold* manifold = problem.GetManifold(block);
+        if (manifold != nullptr) {
+          manifold->Plus(block, dx.data() + offset, moved.data());
+        } else {
+          for (int k = 0; k < size; ++k) moved[k] = block[k] + dx[offset + k];
+        }
+        std::copy(moved.begin(), moved.end(), block);
+        offset += problem.ParameterBlockTangentSize(block);
+      }
+      if (!linearisation.Evaluate(problem, terms, blocks, /*with_jacobians=*/false,
+                                  &at_candidate) ||
+          !(at_candidate.cost <= at_x.cost)) {
+        size_t k = 0;
+        for (double* block : blocks) {
+          const int size = problem.ParameterBlockSize(block);
+          std::copy(saved.begin() + k, saved.begin() + k + size, block);
+          k += size;
+        }
+        break;
+      }
+    }
     return true;
   }
 
@@ -567,29 +698,17 @@ struct OnlineEstimator::Impl {
         }
       }
     }
-    ceres::Problem::EvaluateOptions evaluate;
-    evaluate.parameter_blocks = dropped;
-    evaluate.parameter_blocks.insert(evaluate.parameter_blocks.end(), kept.begin(), kept.end());
-    evaluate.residual_blocks = terms;
-    double cost = 0.0;
-    std::vector<double> residuals;
-    ceres::CRSMatrix crs;
-    if (!problem->Evaluate(evaluate, &cost, &residuals, nullptr, &crs)) {
+    std::vector<double*> order = dropped;
+    order.insert(order.end(), kept.begin(), kept.end());
+    NormalEquations linear;
+    if (!linearisation.Evaluate(*problem, terms, order, /*with_jacobians=*/true, &linear)) {
       *error = "online marginalisation: the terms could not be evaluated";
       return false;
     }
     const int nd = 3 * static_cast<int>(dropped.size());
     const int nk = 3 * static_cast<int>(kept.size());
-    Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-    for (int row = 0; row < crs.num_rows; ++row) {
-      for (int p = crs.rows[row]; p < crs.rows[row + 1]; ++p) {
-        jacobian(row, crs.cols[p]) = crs.values[p];
-      }
-    }
-    const Eigen::Map<const Eigen::VectorXd> r(residuals.data(),
-                                              static_cast<Eigen::Index>(residuals.size()));
-    const Eigen::MatrixXd h = jacobian.transpose() * jacobian;
-    const Eigen::VectorXd g = jacobian.transpose() * r;
+    const Eigen::MatrixXd& h = linear.h;
+    const Eigen::VectorXd& g = linear.g;
     const Eigen::LDLT<Eigen::MatrixXd> hdd(h.topLeftCorner(nd, nd));
     Eigen::MatrixXd hk = h.bottomRightCorner(nk, nk);
     Eigen::VectorXd gk = g.tail(nk);
@@ -782,6 +901,7 @@ struct OnlineEstimator::Impl {
   Eigen::Matrix<double, 6, 1> accel_errors = Eigen::Matrix<double, 6, 1>::Zero();
   Eigen::Matrix3d gyro_error_matrix = Eigen::Matrix3d::Zero();
   RightQuaternionManifold manifold;
+  Linearisation linearisation;  // scratch of the window's normal equations
 
   std::deque<Sample> samples;
   size_t first_sample = 0;  // global index of samples.front()

@@ -1,8 +1,9 @@
 // The online estimator: the batch's model (estimator/estimator.h) solved over a sliding window of
 // nodes as the samples arrive, a fixed-lag smoother that runs on the robot.
 //
-// Every node_spacing_s a node is added and the window's problem solved (a few Levenberg-Marquardt
-// iterations from the last solution: one window update). Nodes older than window_s leave the
+// Every node_spacing_s a node is added and the window's problem solved (Levenberg-Marquardt from
+// the last solution, its steps taken here on the Ceres problem's own cost functions and
+// manifolds: one window update). Nodes older than window_s leave the
 // window: their terms, linearised at the current estimate, are eliminated onto the states that
 // stay (the Schur complement, a dense square-root information prior, MarginalPriorResidual), so
 // the window carries everything the dropped samples said. The state (orientations, velocities,
