@@ -38,6 +38,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Camera",
+    "OnlineEstimator",
     "Recording",
     "Solution",
     "Trajectory",
@@ -486,6 +487,64 @@ def solve(recording, backend="ceres_lm", camera=None, uncertainty=False, **optio
         )
     return Solution(raw)
 
+
+
+class OnlineEstimator:
+    """The online estimator (solve_trajectory --online): the batch's model over a sliding window,
+    fed as samples arrive; each sample's orientation is final once it is lag_s old (0: causal).
+
+    sensor: "si" (default), "broad" or "ece276a": the estimator defaults of that sensor type (the
+        samples themselves are SI: gyro rad/s, accelerometer m/s^2, body frame).
+    lag_s: >= 0 [s]. window_s: span of the nodes solved together, > 0 [s] (at least lag_s plus
+        one node spacing is kept). rest_found: whether the zero-rate level was measured on a rest
+        (False, the default for a stream: the bias gets the wide no-rest prior).
+    **options: EstimatorOptions fields by name, as for solve().
+
+    add(t, gyro_rad_s, accel_m_s2): one sample (t a number, the vectors (3,)) or arrays (N,),
+        (N, 3); returns a Trajectory of the rows that became final (possibly empty). Repeated
+        timestamps are dropped (stats["duplicates_dropped"]); time going backwards or a
+        non-finite value raises ValueError naming the sample, and the estimator takes no more.
+        The GIL is released while the samples are processed.
+    finish(): end of input: a Trajectory of every row not yet returned.
+    current(): (t, q_wxyz (1, 4)) at the newest sample, or None before the first.
+    stats: samples, duplicates_dropped, nodes, updates, rests, gyro_dropouts, rows,
+        solve_time_s, update_p50_ms, update_p99_ms.
+    """
+
+    def __init__(self, sensor="si", lag_s=0.0, window_s=1.0, rest_found=False, **options):
+        values = []
+        for name, value in options.items():
+            if name not in _OPTION_TYPES:
+                close = difflib.get_close_matches(name, list(_OPTION_TYPES), n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise ValueError(f"{name}: unknown keyword (not an EstimatorOptions field{hint})")
+            values.append((name, _option_value(name, value)))
+        self._impl = _ext.OnlineEstimator(
+            _str("sensor", sensor), _bool("rest_found", rest_found), values,
+            _float("lag_s", lag_s), _float("window_s", window_s))
+
+    def add(self, t, gyro_rad_s, accel_m_s2):
+        t = np.atleast_1d(_float_array(t, "t"))
+        gyro = _float_array(gyro_rad_s, "gyro_rad_s")
+        accel = _float_array(accel_m_s2, "accel_m_s2")
+        if gyro.ndim == 1:
+            gyro = gyro.reshape(1, -1)
+        if accel.ndim == 1:
+            accel = accel.reshape(1, -1)
+        return self._impl.add(t, gyro, accel)
+
+    def finish(self):
+        return self._impl.finish()
+
+    def current(self):
+        return self._impl.current()
+
+    @property
+    def stats(self):
+        return self._impl.stats
+
+    def __repr__(self):
+        return f"<orientrack.OnlineEstimator: {self.stats['samples']} samples>"
 
 def evaluate(estimate, truth, series=False):
     """Scores an estimate against ground truth: evaluate_trajectory's figures.

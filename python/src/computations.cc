@@ -18,6 +18,7 @@
 #include "core/units.h"
 #include "estimator/estimator.h"
 #include "estimator/estimator_options.h"
+#include "estimator/online_estimator.h"
 #include "estimator/solve_summary.h"
 #include "eval/metrics.h"
 #include "python/src/bindings.h"
@@ -201,6 +202,89 @@ const char* OptionTypeName(OptionType type) {
   }
   return "?";
 }
+
+// ------------------------------------------------------------------------------------------------
+// OnlineEstimator: estimator/online_estimator.h, samples in as arrays (the GIL released while they
+// are processed), the rows that became final out as a Trajectory.
+
+class PyOnlineEstimator {
+ public:
+  PyOnlineEstimator(const std::string& sensor, bool rest_found, const NamedOptionValues& values,
+                    double lag_s, double window_s) {
+    std::string error;
+    EstimatorOptions options;
+    if (!MakeEstimatorOptions(sensor, rest_found, values, &options, &error)) {
+      ThrowValueError(OptionErrorAsKeyword(error));
+    }
+    OnlineOptions online;
+    online.lag_s = lag_s;
+    online.window_s = window_s;
+    if (!online.IsValid(&error)) ThrowValueError(OptionErrorAsKeyword(error));
+    estimator_ = std::make_unique<OnlineEstimator>(options, online);
+  }
+
+  PyTrajectory Add(const py::array_t<double>& t, const py::array_t<double>& gyro_rad_s,
+                   const py::array_t<double>& accel_m_s2) {
+    ImuRecording chunk;
+    chunk.source = "add()";
+    chunk.timestamp_s = NumpyToVector(t, "t");
+    chunk.gyro_rad_s = NumpyToVector3(gyro_rad_s, chunk.size(), "gyro_rad_s");
+    chunk.accel_g = NumpyToVector3(accel_m_s2, chunk.size(), "accel_m_s2");
+    for (Eigen::Vector3d& a : chunk.accel_g) a /= kStandardGravityMS2;
+    PyTrajectory rows;
+    rows.source = "online";
+    std::string error;
+    bool ok;
+    {
+      py::gil_scoped_release release;
+      ok = estimator_->Add(chunk, &rows.trajectory, &error);
+    }
+    if (!ok) ThrowValueError(error);
+    return rows;
+  }
+
+  PyTrajectory Finish() {
+    PyTrajectory rows;
+    rows.source = "online";
+    std::string error;
+    bool ok;
+    {
+      py::gil_scoped_release release;
+      ok = estimator_->Finish(&rows.trajectory, &error);
+    }
+    if (!ok) ThrowValueError(error);
+    return rows;
+  }
+
+  py::object Current() const {
+    double t_s = 0.0;
+    Eigen::Quaterniond q;
+    if (!estimator_->Current(&t_s, &q)) return py::none();
+    Trajectory one;
+    one.timestamp_s = {t_s};
+    one.q_world_body = {q};
+    return py::make_tuple(t_s, QuaternionsToNumpy(one.q_world_body));
+  }
+
+  py::dict Stats() const {
+    const OnlineStats& stats = estimator_->stats();
+    py::dict out;
+    out["samples"] = stats.samples;
+    out["duplicates_dropped"] = stats.duplicates_dropped;
+    out["nodes"] = stats.nodes;
+    out["updates"] = stats.updates;
+    out["rests"] = stats.rests;
+    out["gyro_dropouts"] = stats.gyro_dropouts;
+    out["rows"] = stats.rows;
+    out["solve_time_s"] = stats.solve_time_s;
+    out["update_p50_ms"] = estimator_->UpdatePercentileMs(50);
+    out["update_p99_ms"] = estimator_->UpdatePercentileMs(99);
+    return out;
+  }
+
+ private:
+  std::unique_ptr<OnlineEstimator> estimator_;
+};
 
 // ------------------------------------------------------------------------------------------------
 // solve: solve_trajectory's SolveRecording, from a loaded recording.
@@ -569,6 +653,15 @@ void RegisterComputations(py::module_& m) {
       py::arg("vision_start_from_pairs"), py::arg("vision_check_consistency"),
       py::arg("uncertainty"), py::arg("camera_calibration"), py::arg("camera_model_given"),
       py::arg("camera_rotation_given"), py::arg("time_offset_s"), py::arg("time_offset_given"));
+  py::class_<PyOnlineEstimator>(m, "OnlineEstimator")
+      .def(py::init<const std::string&, bool, const NamedOptionValues&, double, double>(),
+           py::arg("sensor"), py::arg("rest_found"), py::arg("options"), py::arg("lag_s"),
+           py::arg("window_s"))
+      .def("add", &PyOnlineEstimator::Add, py::arg("t"), py::arg("gyro_rad_s"),
+           py::arg("accel_m_s2"))
+      .def("finish", &PyOnlineEstimator::Finish)
+      .def("current", &PyOnlineEstimator::Current)
+      .def_property_readonly("stats", &PyOnlineEstimator::Stats);
   m.def("simulate_imu", &SimulateImuArrays, py::arg("trajectory"), py::arg("rate_hz"),
         py::arg("latency_s"), py::arg("gyro_noise_rad_s_sqrt_hz"),
         py::arg("accel_noise_m_s2_sqrt_hz"), py::arg("gyro_bias_rad_s"),

@@ -1,0 +1,52 @@
+"""OnlineEstimator gives what solve_trajectory --online gives, a sample or a chunk at a time."""
+
+import numpy as np
+import pytest
+
+import orientrack
+from conftest import angle_between_rad, course_file, run_tool
+
+
+def test_online_equals_the_cli_and_chunks_do_not_matter(tmp_path):
+    path = course_file("imuRaw1.p")
+    out = tmp_path / "online.csv"
+    run_tool("solve_trajectory", "--online", "--lag_s=1", f"--imu={path}", f"--out={out}", "--quiet")
+    cli = orientrack.load_trajectory(out)
+    rec = orientrack.load_imu(path)
+    whole = orientrack.OnlineEstimator(sensor=rec.sensor, lag_s=1.0, rest_found=True)
+    first = whole.add(rec.t, rec.gyro_rad_s, rec.accel_m_s2)
+    rest = whole.finish()
+    assert len(first) + len(rest) == len(rec)
+    assert 0 < len(first) < len(rec)  # rows come 1 s late, the last second at finish()
+    q = np.vstack([first.q_wxyz, rest.q_wxyz])
+    # solve_trajectory writes 9 decimals.
+    assert np.max(angle_between_rad(q, cli.q_wxyz)) < 1e-7
+    # One sample at a time: the same rows.
+    single = orientrack.OnlineEstimator(sensor=rec.sensor, lag_s=1.0, rest_found=True)
+    rows = []
+    for i in range(0, 3000):
+        out_rows = single.add(rec.t[i], rec.gyro_rad_s[i], rec.accel_m_s2[i])
+        rows.extend(out_rows.q_wxyz)
+    assert len(rows) > 2000
+    assert np.max(angle_between_rad(np.array(rows), q[: len(rows)])) < 1e-12
+    t, q_now = single.current()
+    assert t == rec.t[2999] and q_now.shape == (1, 4)
+    stats = single.stats
+    assert stats["samples"] == 3000 and stats["updates"] > 0 and stats["update_p99_ms"] > 0
+
+
+def test_online_errors_name_the_sample_and_keyword():
+    est = orientrack.OnlineEstimator()
+    assert est.current() is None
+    est.add(0.0, [0, 0, 0], [0, 0, 9.8])
+    est.add(0.01, [0, 0, 0], [0, 0, 9.8])
+    est.add(0.01, [0, 0, 0], [0, 0, 9.8])
+    assert est.stats["duplicates_dropped"] == 1
+    with pytest.raises(ValueError, match="time goes backwards at sample 3"):
+        est.add(0.005, [0, 0, 0], [0, 0, 9.8])
+    with pytest.raises(ValueError, match="lag_s"):
+        orientrack.OnlineEstimator(lag_s=-1)
+    with pytest.raises(ValueError, match="unknown keyword"):
+        orientrack.OnlineEstimator(node_spacing=0.1)
+    with pytest.raises(ValueError, match="gyro_rad_s"):
+        orientrack.OnlineEstimator().add([0.0, 0.01], [[0, 0, 0]], [[0, 0, 9.8], [0, 0, 9.8]])
