@@ -7,8 +7,11 @@
 // accelerometer's gravity direction, the same input; its gains chosen by leave-one-recording-out
 // among --mahony_kp). Figures: total / inclination (eval/metrics, degrees RMSE), mean and worst
 // recording; us per sample amortised (all processing after reading); window update p50 / p99.
-// The window length is chosen among --window_s by leave-one-recording-out on the lag-0 total
-// (in-sample and leave-one-out printed). Every online figure comes from the samples fed one at a
+// The window length is chosen among --window_s by leave-one-recording-out on the lag-0 total with
+// the paired one-standard-error rule (the shortest window, the cheapest, whose excess over the
+// best on the other recordings is within one standard error; in-sample and leave-one-out
+// printed). Resident memory is measured over an hour of simulated data (--memory_hours): it must
+// stay flat. Every online figure comes from the samples fed one at a
 // time, as a stream would give them.
 //
 //   build/bin/online_bench [--datasets=ece,broad] [--lags=0,0.2,1,5] [--window_s=1,2,4]
@@ -16,11 +19,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "bench/shared_data.h"
+#include "core/imu_simulator.h"
 #include "core/quaternion.h"
 #include "estimator/estimator.h"
 #include "estimator/online_estimator.h"
@@ -36,6 +41,8 @@ DEFINE_string(window_s, "1,2,4", "Candidate window lengths [s] (chosen by leave-
 DEFINE_string(mahony_kp, "0.05,0.1,0.3,1,3", "Candidate Mahony proportional gains [1/s].");
 DEFINE_int32(max_iterations, 1, "Levenberg-Marquardt iterations per window update.");
 DEFINE_int32(nodes_per_update, 1, "New nodes between window solves.");
+DEFINE_double(memory_hours, 1.0, "Hours of simulated data fed to measure resident memory (0: "
+              "skip).");
 
 namespace orientrack {
 namespace {
@@ -135,24 +142,103 @@ double Mean(const std::vector<double>& values) {
   return values.empty() ? 0.0 : sum / static_cast<double>(values.size());
 }
 
-// For each recording, the candidate with the lowest mean on the others (ties: the first).
+// For each recording, the candidate chosen on the others by the paired one-standard-error rule:
+// the first candidate (the simplest: the shortest window) whose per-recording excess over the
+// best one has a mean within one standard error of that excess.
+size_t PairedOneSeChoice(const std::vector<std::vector<double>>& by_candidate,
+                         const std::vector<size_t>& rows) {
+  size_t best = 0;
+  double best_sum = 1e300;
+  for (size_t c = 0; c < by_candidate.size(); ++c) {
+    double sum = 0.0;
+    for (const size_t r : rows) sum += by_candidate[c][r];
+    if (sum < best_sum - 1e-12) {
+      best_sum = sum;
+      best = c;
+    }
+  }
+  const double n = static_cast<double>(rows.size());
+  for (size_t c = 0; c < by_candidate.size(); ++c) {
+    double sum = 0.0, sum_sq = 0.0;
+    for (const size_t r : rows) {
+      const double excess = by_candidate[c][r] - by_candidate[best][r];
+      sum += excess;
+      sum_sq += excess * excess;
+    }
+    const double mean = sum / n;
+    const double variance = n > 1 ? std::max(0.0, (sum_sq - n * mean * mean) / (n - 1)) : 0.0;
+    if (mean <= std::sqrt(variance / n)) return c;
+  }
+  return best;
+}
+
 std::vector<size_t> LeaveOneOutChoice(const std::vector<std::vector<double>>& by_candidate) {
   const size_t n = by_candidate.front().size();
   std::vector<size_t> choice(n, 0);
   for (size_t held = 0; held < n; ++held) {
-    double best = 1e300;
-    for (size_t c = 0; c < by_candidate.size(); ++c) {
-      double sum = 0.0;
-      for (size_t i = 0; i < n; ++i) {
-        if (i != held) sum += by_candidate[c][i];
-      }
-      if (sum < best - 1e-12) {
-        best = sum;
-        choice[held] = c;
-      }
+    std::vector<size_t> others;
+    for (size_t i = 0; i < n; ++i) {
+      if (i != held) others.push_back(i);
     }
+    choice[held] = PairedOneSeChoice(by_candidate, others);
   }
   return choice;
+}
+
+// Resident set size [MiB] (/proc/self/status VmRSS; 0 where there is none).
+double ResidentMiB() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::atof(line.c_str() + 6) / 1024.0;
+  }
+  return 0.0;
+}
+
+// An hour (hours) of a periodic motion at 286 Hz fed through the online estimator, rows dropped
+// as they come: resident memory every ten minutes of data.
+bool MemoryOverTime(double hours, std::string* error) {
+  Trajectory minute;  // returns to its start after 60 s: the minute repeats seamlessly
+  for (double t = 0.0; t <= 60.0 + 1e-9; t += 0.002) {
+    const double w = 2.0 * M_PI * t;
+    minute.timestamp_s.push_back(t);
+    minute.q_world_body.push_back(Exp<double>(Eigen::Vector3d(
+        0.5 * std::sin(w / 10.0), 0.4 * std::sin(w / 15.0), 1.2 * std::sin(w / 20.0))));
+  }
+  ImuSimulationOptions simulation;
+  simulation.rate_hz = 286.0;
+  simulation.gyro_noise_rad_s_sqrt_hz = 0.001;
+  simulation.accel_noise_m_s2_sqrt_hz = 0.01;
+  ImuRecording imu;
+  if (!SimulateImu(minute, simulation, &imu, error)) return false;
+  imu.timestamp_s.pop_back();  // the next minute starts there
+  imu.gyro_rad_s.pop_back();
+  imu.accel_g.pop_back();
+  OnlineEstimator estimator(EstimatorOptions::ForSensor("broad", true), OnlineOptions());
+  Trajectory rows;
+  std::printf("\n== resident memory, %.1f h of simulated data at 286 Hz, lag 0 ==\n", hours);
+  std::printf("%10s %12s %14s\n", "data [min]", "RSS [MiB]", "us/sample");
+  const int minutes = static_cast<int>(std::lround(60.0 * hours));
+  const auto start = Clock::now();
+  for (int m = 0; m <= minutes; ++m) {
+    if (m % 10 == 0) {
+      const double s = std::chrono::duration<double>(Clock::now() - start).count();
+      std::printf("%10d %12.1f %14.2f\n", m, ResidentMiB(),
+                  m > 0 ? 1e6 * s / (static_cast<double>(m) * static_cast<double>(imu.size()))
+                        : 0.0);
+      std::fflush(stdout);
+    }
+    if (m == minutes) break;
+    for (size_t i = 0; i < imu.size(); ++i) {
+      if (!estimator.Add(60.0 * m + imu.timestamp_s[i], imu.gyro_rad_s[i], imu.accel_g[i], &rows,
+                         error)) {
+        return false;
+      }
+      rows.timestamp_s.clear();
+      rows.q_world_body.clear();
+    }
+  }
+  return true;
 }
 
 void PrintSummary(const char* method, const std::vector<Score>& scores,
@@ -184,6 +270,7 @@ int Run() {
       !ParseList("mahony_kp", FLAGS_mahony_kp, false, &gains, &error)) {
     return Fail(kTool, error);
   }
+  std::sort(windows.begin(), windows.end());  // the simplest (shortest) first
   std::vector<BenchRecording> recordings;
   if (!LoadBenchRecordings(FLAGS_data_dir, FLAGS_datasets, FLAGS_ece_recordings, &recordings,
                            &error)) {
@@ -282,8 +369,28 @@ int Run() {
     for (size_t i = 0; i < n; ++i) {
       std::printf("  %-36s %6.3f", names[i].c_str(), batch[i].total);
       for (size_t l = 0; l < lags.size(); ++l) std::printf(" %6.3f", online[{choice[i], l}][i].total);
-      std::printf("\n");
+      std::printf("   window %.1f s\n", windows[choice[i]]);
     }
+    size_t longest = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (recordings[members[i]].imu.size() > recordings[members[longest]].imu.size()) longest = i;
+    }
+    const size_t all_rows = n;
+    std::vector<size_t> every(all_rows);
+    for (size_t i = 0; i < n; ++i) every[i] = i;
+    const size_t in_sample = PairedOneSeChoice(window_total, every);
+    std::printf("window chosen on all %zu recordings: %.1f s\n", n, windows[in_sample]);
+    std::printf("longest recording %s (%zu samples), window %.1f s:", names[longest].c_str(),
+                recordings[members[longest]].imu.size(), windows[in_sample]);
+    for (size_t l = 0; l < lags.size(); ++l) {
+      const Score& score = online[{in_sample, l}][longest];
+      std::printf("  lag %.1f s %.2f us/sample (p99 %.3f ms)", lags[l], score.us_per_sample,
+                  score.p99_ms);
+    }
+    std::printf("\n");
+  }
+  if (FLAGS_memory_hours > 0 && !MemoryOverTime(FLAGS_memory_hours, &error)) {
+    return Fail(kTool, error);
   }
   return 0;
 }
