@@ -41,6 +41,8 @@ DEFINE_string(window_s, "1,2,4", "Candidate window lengths [s] (chosen by leave-
 DEFINE_string(mahony_kp, "0.05,0.1,0.3,1,3", "Candidate Mahony proportional gains [1/s].");
 DEFINE_int32(max_iterations, 1, "Levenberg-Marquardt iterations per window update.");
 DEFINE_int32(nodes_per_update, 1, "New nodes between window solves.");
+DEFINE_double(max_us_per_sample, 1.5, "Speed budget: windows whose lag-0 or lag-1 s time on the "
+              "longest recording exceeds it are left out of the budgeted choice [us/sample].");
 DEFINE_double(memory_hours, 1.0, "Hours of simulated data fed to measure resident memory (0: "
               "skip).");
 
@@ -388,6 +390,35 @@ int Run() {
                   score.p99_ms);
     }
     std::printf("\n");
+    // The choice again among the windows within the speed budget on the longest recording.
+    std::vector<size_t> within;
+    for (size_t w = 0; w < windows.size(); ++w) {
+      bool fast = true;
+      for (size_t l = 0; l < lags.size(); ++l) {
+        if (lags[l] <= 1.0 && online[{w, l}][longest].us_per_sample > FLAGS_max_us_per_sample) {
+          fast = false;
+        }
+      }
+      if (fast) within.push_back(w);
+    }
+    if (within.empty()) {
+      std::printf("no window within %.2f us/sample at lags <= 1 s on %s\n",
+                  FLAGS_max_us_per_sample, names[longest].c_str());
+    } else {
+      std::vector<std::vector<double>> budget_total;
+      for (const size_t w : within) budget_total.push_back(window_total[w]);
+      const std::vector<size_t> budget_choice = LeaveOneOutChoice(budget_total);
+      const size_t budget_in_sample = within[PairedOneSeChoice(budget_total, every)];
+      std::printf("within %.2f us/sample: window chosen on all %zu recordings %.1f s\n",
+                  FLAGS_max_us_per_sample, n, windows[budget_in_sample]);
+      for (size_t l = 0; l < lags.size(); ++l) {
+        std::vector<Score> loo(n);
+        for (size_t i = 0; i < n; ++i) loo[i] = online[{within[budget_choice[i]], l}][i];
+        char label[64];
+        std::snprintf(label, sizeof(label), "budget LOO window lag %.1f s", lags[l]);
+        PrintSummary(label, loo, names, true);
+      }
+    }
   }
   if (FLAGS_memory_hours > 0 && !MemoryOverTime(FLAGS_memory_hours, &error)) {
     return Fail(kTool, error);

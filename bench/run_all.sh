@@ -9,6 +9,9 @@ echo
 echo "== defaults by leave-one-recording-out (in-sample, leave-one-out, worst recording)"
 "$bin/loo_defaults" --per_recording=false
 echo
+echo "== online estimator: lags 0 / 0.2 / 1 / 5 s against the batch and a Mahony filter, memory over an hour"
+"$bin/online_bench"
+echo
 echo "== stitcher: PSNR against the world photograph and Mpx/s"
 "$bin/stitch_bench"
 echo

@@ -108,87 +108,109 @@ struct NormalEquations {
 
 class Linearisation {
  public:
-  // False when a cost function fails or gives a non-finite value.
-  bool Evaluate(const ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& terms,
-                const std::vector<double*>& blocks, bool with_jacobians, NormalEquations* out) {
-    offsets_.clear();
-    int n = 0;
+  // The terms and the blocks (in this order) of the next Evaluate calls; the problem must not
+  // change in between.
+  void Prepare(const ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& terms,
+               const std::vector<double*>& blocks) {
+    std::map<const double*, int> offsets;
+    n_ = 0;
     for (double* block : blocks) {
-      offsets_[block] = n;
-      n += problem.ParameterBlockTangentSize(block);
+      offsets[block] = n_;
+      n_ += problem.ParameterBlockTangentSize(block);
     }
+    terms_.resize(terms.size());
+    for (size_t t = 0; t < terms.size(); ++t) {
+      Term& term = terms_[t];
+      term.cost = problem.GetCostFunctionForResidualBlock(terms[t]);
+      term.parameters.clear();
+      problem.GetParameterBlocksForResidualBlock(terms[t], &term.parameters);
+      const size_t k = term.parameters.size();
+      term.offset.assign(k, -1);
+      term.manifold.assign(k, nullptr);
+      term.jacobians.resize(k);
+      term.pointers.assign(k, nullptr);
+      for (size_t b = 0; b < k; ++b) {
+        auto found = offsets.find(term.parameters[b]);
+        if (found == offsets.end()) continue;
+        term.offset[b] = found->second;
+        term.manifold[b] = problem.GetManifold(term.parameters[b]);
+        term.jacobians[b].resize(static_cast<size_t>(term.cost->num_residuals()) *
+                                 term.cost->parameter_block_sizes()[b]);
+        term.pointers[b] = term.jacobians[b].data();
+      }
+    }
+  }
+
+  // At the blocks' current values. False when a cost function fails or gives a non-finite value.
+  bool Evaluate(bool with_jacobians, NormalEquations* out) {
     if (with_jacobians) {
-      out->h.setZero(n, n);
-      out->g.setZero(n);
+      out->h.setZero(n_, n_);
+      out->g.setZero(n_);
     }
     out->cost = 0.0;
-    for (const ceres::ResidualBlockId id : terms) {
-      const ceres::CostFunction* cost = problem.GetCostFunctionForResidualBlock(id);
-      parameters_.clear();
-      problem.GetParameterBlocksForResidualBlock(id, &parameters_);
-      const int m = cost->num_residuals();
+    for (Term& term : terms_) {
+      const int m = term.cost->num_residuals();
       residuals_.resize(m);
-      const std::vector<int32_t>& sizes = cost->parameter_block_sizes();
-      jacobian_storage_.resize(parameters_.size());
-      jacobian_pointers_.assign(parameters_.size(), nullptr);
-      local_.resize(parameters_.size());
-      for (size_t b = 0; b < parameters_.size(); ++b) {
-        local_[b] = -1;
-        auto found = offsets_.find(parameters_[b]);
-        if (!with_jacobians || found == offsets_.end()) continue;
-        local_[b] = found->second;
-        jacobian_storage_[b].resize(static_cast<size_t>(m) * sizes[b]);
-        jacobian_pointers_[b] = jacobian_storage_[b].data();
-      }
-      if (!cost->Evaluate(parameters_.data(), residuals_.data(),
-                          with_jacobians ? jacobian_pointers_.data() : nullptr)) {
+      if (!term.cost->Evaluate(term.parameters.data(), residuals_.data(),
+                               with_jacobians ? term.pointers.data() : nullptr)) {
         return false;
       }
       const Eigen::Map<const Eigen::VectorXd> r(residuals_.data(), m);
       if (!r.allFinite()) return false;
       out->cost += 0.5 * r.squaredNorm();
       if (!with_jacobians) continue;
-      tangent_.resize(parameters_.size());
-      for (size_t b = 0; b < parameters_.size(); ++b) {
-        if (local_[b] < 0) continue;
+      const std::vector<int32_t>& sizes = term.cost->parameter_block_sizes();
+      const size_t k = term.parameters.size();
+      tangent_.resize(k);
+      for (size_t b = 0; b < k; ++b) {
+        if (term.offset[b] < 0) continue;
         const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic,
                                              Eigen::RowMajor>>
-            ambient(jacobian_storage_[b].data(), m, sizes[b]);
-        const ceres::Manifold* manifold = problem.GetManifold(parameters_[b]);
-        if (manifold == nullptr) {
+            ambient(term.jacobians[b].data(), m, sizes[b]);
+        if (term.manifold[b] == nullptr) {
           tangent_[b] = ambient;
         } else {
-          Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> plus(
-              manifold->AmbientSize(), manifold->TangentSize());
-          manifold->PlusJacobian(parameters_[b], plus.data());
-          tangent_[b] = ambient * plus;
+          plus_.resize(term.manifold[b]->AmbientSize(), term.manifold[b]->TangentSize());
+          term.manifold[b]->PlusJacobian(term.parameters[b], plus_.data());
+          tangent_[b].noalias() = ambient * plus_;
         }
         if (!tangent_[b].allFinite()) return false;
       }
-      for (size_t a = 0; a < parameters_.size(); ++a) {
-        if (local_[a] < 0) continue;
+      for (size_t a = 0; a < k; ++a) {
+        if (term.offset[a] < 0) continue;
         const Eigen::Index ta = tangent_[a].cols();
-        out->g.segment(local_[a], ta) += tangent_[a].transpose() * r;
-        for (size_t b = a; b < parameters_.size(); ++b) {
-          if (local_[b] < 0) continue;
-          const Eigen::Index tb = tangent_[b].cols();
-          const Eigen::MatrixXd block = tangent_[a].transpose() * tangent_[b];
-          out->h.block(local_[a], local_[b], ta, tb) += block;
-          if (b != a) out->h.block(local_[b], local_[a], tb, ta) += block.transpose();
+        out->g.segment(term.offset[a], ta).noalias() += tangent_[a].transpose() * r;
+        for (size_t b = a; b < k; ++b) {
+          if (term.offset[b] < 0) continue;
+          // Diagonal blocks at half weight: the matrix is made symmetric as U + U^T below.
+          out->h.block(term.offset[a], term.offset[b], ta, tangent_[b].cols()).noalias() +=
+              (b == a ? 0.5 : 1.0) * tangent_[a].transpose() * tangent_[b];
         }
       }
+    }
+    if (with_jacobians) {
+      // Each term added its blocks (a, b >= a) in its own parameter order, so either triangle
+      // may hold a part: U + U^T is the symmetric whole.
+      const Eigen::MatrixXd upper = out->h;
+      out->h = upper + upper.transpose();
     }
     return true;
   }
 
  private:
-  std::map<const double*, int> offsets_;
-  std::vector<double*> parameters_;
+  struct Term {
+    const ceres::CostFunction* cost = nullptr;
+    std::vector<double*> parameters;
+    std::vector<int> offset;  // tangent offset of each parameter block; -1: held
+    std::vector<const ceres::Manifold*> manifold;
+    std::vector<std::vector<double>> jacobians;
+    std::vector<double*> pointers;
+  };
+  int n_ = 0;
+  std::vector<Term> terms_;
   std::vector<double> residuals_;
-  std::vector<std::vector<double>> jacobian_storage_;
-  std::vector<double*> jacobian_pointers_;
-  std::vector<int> local_;
   std::vector<Eigen::MatrixXd> tangent_;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> plus_;
 };
 
 }  // namespace
@@ -208,6 +230,12 @@ bool OnlineOptions::IsValid(std::string* error) const {
   }
   *error = message.str();
   return false;
+}
+
+OnlineOptions OnlineOptions::ForSensor(const std::string& sensor_name) {
+  OnlineOptions options;
+  if (sensor_name == "ece276a") options.window_s = 2.0;
+  return options;
 }
 
 struct OnlineEstimator::Impl {
@@ -611,14 +639,16 @@ struct OnlineEstimator::Impl {
                  blocks.end());
     NormalEquations at_x, at_candidate;
     std::vector<double> saved;
+    linearisation.Prepare(problem, terms, blocks);
     for (int iteration = 0; iteration < online.max_iterations; ++iteration) {
-      if (!linearisation.Evaluate(problem, terms, blocks, /*with_jacobians=*/true, &at_x)) {
+      if (!linearisation.Evaluate(/*with_jacobians=*/true, &at_x)) {
         *error = "online window: a term could not be evaluated";
         return false;
       }
+      // Dense: a window holds tens of blocks (a sparse factorisation's analysis cost more).
       Eigen::MatrixXd damped = at_x.h;
       damped.diagonal() += at_x.h.diagonal() * 1e-8 + Eigen::VectorXd::Constant(at_x.h.rows(), 1e-12);
-      const Eigen::VectorXd dx = -damped.ldlt().solve(at_x.g);
+      const Eigen::VectorXd dx = -damped.llt().solve(at_x.g);
       if (!dx.allFinite()) break;
       saved.clear();
       int offset = 0;
@@ -635,8 +665,7 @@ struct OnlineEstimator::Impl {
         std::copy(moved.begin(), moved.end(), block);
         offset += problem.ParameterBlockTangentSize(block);
       }
-      if (!linearisation.Evaluate(problem, terms, blocks, /*with_jacobians=*/false,
-                                  &at_candidate) ||
+      if (!linearisation.Evaluate(/*with_jacobians=*/false, &at_candidate) ||
           !(at_candidate.cost <= at_x.cost)) {
         size_t k = 0;
         for (double* block : blocks) {
@@ -701,7 +730,8 @@ struct OnlineEstimator::Impl {
     std::vector<double*> order = dropped;
     order.insert(order.end(), kept.begin(), kept.end());
     NormalEquations linear;
-    if (!linearisation.Evaluate(*problem, terms, order, /*with_jacobians=*/true, &linear)) {
+    linearisation.Prepare(*problem, terms, order);
+    if (!linearisation.Evaluate(/*with_jacobians=*/true, &linear)) {
       *error = "online marginalisation: the terms could not be evaluated";
       return false;
     }

@@ -110,7 +110,9 @@ int RunOnlineSolve(const char* tool, const OnlineSolveInputs& inputs,
                  imu.timestamp_s.back() - imu.timestamp_s.front(), calibration.sensor.c_str(),
                  inputs.online.lag_s);
   }
-  OnlineEstimator estimator(options, inputs.online);
+  OnlineOptions online = inputs.online;
+  if (online.window_s == 0.0) online.window_s = OnlineOptions::ForSensor(calibration.sensor).window_s;
+  OnlineEstimator estimator(options, online);
   RowSink sink(inputs.out_path, inputs.format);
   Trajectory rows;
   auto fail = [&](const std::string& message) {
@@ -158,7 +160,7 @@ int RunOnlineSolve(const char* tool, const OnlineSolveInputs& inputs,
     summary.cost_model = CostModelName(options.model.cost_model);
     summary.samples = stats.samples;
     summary.nodes = stats.nodes;
-    summary.iterations = static_cast<int>(stats.updates) * inputs.online.max_iterations;
+    summary.iterations = static_cast<int>(stats.updates) * online.max_iterations;
     summary.converged = true;
     summary.termination = "online: end of input";
     summary.solve_time_s = stats.solve_time_s;
@@ -175,7 +177,7 @@ int RunOnlineSolve(const char* tool, const OnlineSolveInputs& inputs,
         "online: held at the preset's device calibration (a per-log fit needs the whole log)";
     nlohmann::ordered_json json = ToJson(summary);
     json["online_lag_s"] = inputs.online.lag_s;
-    json["online_window_s"] = inputs.online.window_s;
+    json["online_window_s"] = online.window_s;
     json["online_updates"] = stats.updates;
     json["online_update_p50_ms"] = p50_ms;
     json["online_update_p99_ms"] = p99_ms;

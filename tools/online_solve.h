@@ -19,7 +19,7 @@ struct OnlineSolveInputs {
   std::string out_path;      // "-": standard output
   std::string summary_path;  // "" for none
   TrajectoryCsvFormat format = TrajectoryCsvFormat::kQuaternion;
-  OnlineOptions online;
+  OnlineOptions online;  // window_s 0: OnlineOptions::ForSensor's
   bool quiet = false;
 };
 

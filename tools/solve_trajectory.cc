@@ -65,8 +65,9 @@ DEFINE_bool(online, false,
             "rows go to standard output as they become final.");
 DEFINE_double(lag_s, 0.0, "With --online: the lag after which a sample's orientation is final "
               "[s], >= 0 (0: causal, the newest node propagated with the gyro).");
-DEFINE_double(window_s, 1.0, "With --online: span of the nodes solved together [s], > 0 (at "
-              "least --lag_s plus one node spacing is kept).");
+DEFINE_double(window_s, 0.0, "With --online: span of the nodes solved together [s], >= 0 (at "
+              "least --lag_s plus one node spacing is kept); 0: the sensor's default (ece276a "
+              "2 s, others 1 s).");
 DEFINE_bool(uncertainty, false,
             "Also compute the solve's marginal covariances: each output row gains "
             "tilt_sigma_deg,heading_sigma_deg (1 sigma; heading relative to the first sample, "
@@ -604,13 +605,13 @@ int CheckOnlineFlags() {
   }
   OnlineOptions online;
   online.lag_s = FLAGS_lag_s;
-  online.window_s = FLAGS_window_s;
+  online.window_s = FLAGS_window_s == 0.0 ? 1.0 : FLAGS_window_s;  // 0: the sensor's, later
   std::string error;
   if (!online.IsValid(&error)) {
     std::string value;
     const char* flag = error.find("lag_s") != std::string::npos ? "lag_s" : "window_s";
     gflags::GetCommandLineOption(flag, &value);
-    return FailFlag(kTool, flag, value, flag == std::string("lag_s") ? "must be >= 0" : "must be > 0");
+    return FailFlag(kTool, flag, value, "must be >= 0");
   }
   for (const char* flag : {"out_dir", "cam", "camera_out"}) {
     if (given(flag)) {

@@ -495,8 +495,8 @@ class OnlineEstimator:
 
     sensor: "si" (default), "broad" or "ece276a": the estimator defaults of that sensor type (the
         samples themselves are SI: gyro rad/s, accelerometer m/s^2, body frame).
-    lag_s: >= 0 [s]. window_s: span of the nodes solved together, > 0 [s] (at least lag_s plus
-        one node spacing is kept). rest_found: whether the zero-rate level was measured on a rest
+    lag_s: >= 0 [s]. window_s: span of the nodes solved together [s] (at least lag_s plus one
+        node spacing is kept); 0: the sensor's default (ece276a 2 s, others 1 s). rest_found: whether the zero-rate level was measured on a rest
         (False, the default for a stream: the bias gets the wide no-rest prior).
     **options: EstimatorOptions fields by name, as for solve().
 
@@ -511,7 +511,7 @@ class OnlineEstimator:
         solve_time_s, update_p50_ms, update_p99_ms.
     """
 
-    def __init__(self, sensor="si", lag_s=0.0, window_s=1.0, rest_found=False, **options):
+    def __init__(self, sensor="si", lag_s=0.0, window_s=0.0, rest_found=False, **options):
         values = []
         for name, value in options.items():
             if name not in _OPTION_TYPES:

@@ -216,9 +216,9 @@ class PyOnlineEstimator {
     if (!MakeEstimatorOptions(sensor, rest_found, values, &options, &error)) {
       ThrowValueError(OptionErrorAsKeyword(error));
     }
-    OnlineOptions online;
+    OnlineOptions online = OnlineOptions::ForSensor(sensor);
     online.lag_s = lag_s;
-    online.window_s = window_s;
+    if (window_s != 0.0) online.window_s = window_s;
     if (!online.IsValid(&error)) ThrowValueError(OptionErrorAsKeyword(error));
     estimator_ = std::make_unique<OnlineEstimator>(options, online);
   }
