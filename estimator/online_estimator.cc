@@ -234,7 +234,7 @@ bool OnlineOptions::IsValid(std::string* error) const {
 
 OnlineOptions OnlineOptions::ForSensor(const std::string& sensor_name) {
   OnlineOptions options;
-  if (sensor_name == "ece276a") options.window_s = 2.0;
+  options.window_s = sensor_name == "ece276a" ? 2.0 : 0.6;
   return options;
 }
 

@@ -43,8 +43,8 @@ struct OnlineOptions {
   // A sample's orientation is emitted once the newest sample is lag_s later [s]. Default 0.
   double lag_s = 0.0;
   // Span of the nodes solved together [s]; at least lag_s plus one node spacing is kept.
-  // Default 1 s; ForSensor gives the sensor type's (bench/online_bench).
-  double window_s = 1.0;
+  // Default 0.6 s; ForSensor gives the sensor type's (bench/online_bench).
+  double window_s = 0.6;
   // Levenberg-Marquardt iterations per window update (each starts from the last solution).
   // Default 1 (bench/online_bench: 2 or 3 change no figure).
   int max_iterations = 1;
@@ -55,9 +55,9 @@ struct OnlineOptions {
 
   // The defaults of a sensor type, chosen by bench/online_bench on the shared recordings
   // (leave-one-recording-out, paired one-standard-error rule over windows 0.6, 1, 2 s):
-  // "ece276a" window 2 s (lag 0: 2.98 deg total against 3.07 at 1 s); "broad" and the rest 1 s,
-  // the longest window within the speed target of 1.5 us per sample (2 s: 1.42 against 1.44 deg
-  // at 1.7-1.9 us per sample).
+  // "ece276a" window 2 s (lag 0: 2.98 deg total against 3.07 at 1 s); "broad" and the rest
+  // 0.6 s, the rule's choice among the windows within the speed target of 1.5 us per sample on
+  // the longest trial (lag 0 1.439 deg; 1 s 1.438; 2 s 1.423 at 1.9 us per sample, over it).
   static OnlineOptions ForSensor(const std::string& sensor_name);
 };
 

@@ -67,7 +67,7 @@ DEFINE_double(lag_s, 0.0, "With --online: the lag after which a sample's orienta
               "[s], >= 0 (0: causal, the newest node propagated with the gyro).");
 DEFINE_double(window_s, 0.0, "With --online: span of the nodes solved together [s], >= 0 (at "
               "least --lag_s plus one node spacing is kept); 0: the sensor's default (ece276a "
-              "2 s, others 1 s).");
+              "2 s, others 0.6 s).");
 DEFINE_bool(uncertainty, false,
             "Also compute the solve's marginal covariances: each output row gains "
             "tilt_sigma_deg,heading_sigma_deg (1 sigma; heading relative to the first sample, "
@@ -605,7 +605,7 @@ int CheckOnlineFlags() {
   }
   OnlineOptions online;
   online.lag_s = FLAGS_lag_s;
-  online.window_s = FLAGS_window_s == 0.0 ? 1.0 : FLAGS_window_s;  // 0: the sensor's, later
+  online.window_s = FLAGS_window_s == 0.0 ? 0.6 : FLAGS_window_s;  // 0: the sensor's, later
   std::string error;
   if (!online.IsValid(&error)) {
     std::string value;

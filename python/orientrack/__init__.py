@@ -496,7 +496,8 @@ class OnlineEstimator:
     sensor: "si" (default), "broad" or "ece276a": the estimator defaults of that sensor type (the
         samples themselves are SI: gyro rad/s, accelerometer m/s^2, body frame).
     lag_s: >= 0 [s]. window_s: span of the nodes solved together [s] (at least lag_s plus one
-        node spacing is kept); 0: the sensor's default (ece276a 2 s, others 1 s). rest_found: whether the zero-rate level was measured on a rest
+        node spacing is kept); 0: the sensor's default (ece276a 2 s, others 0.6 s).
+        rest_found: whether the zero-rate level was measured on a rest
         (False, the default for a stream: the bias gets the wide no-rest prior).
     **options: EstimatorOptions fields by name, as for solve().
 
