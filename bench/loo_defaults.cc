@@ -199,20 +199,8 @@ size_t OneSeCandidate(const std::vector<std::vector<Score>>& errors,
 // pairing by recording measures only the difference between candidates.
 size_t PairedOneSeCandidate(const std::vector<std::vector<Score>>& errors,
                             const std::vector<size_t>& rows) {
-  const size_t best = BestCandidate(errors, rows);
-  const double n = static_cast<double>(rows.size());
-  for (size_t c = 0; c < errors.size(); ++c) {
-    double sum = 0.0, sum_sq = 0.0;
-    for (size_t r : rows) {
-      const double excess = errors[c][r].total_deg - errors[best][r].total_deg;
-      sum += excess;
-      sum_sq += excess * excess;
-    }
-    const double mean = sum / n;
-    const double variance = n > 1 ? std::max(0.0, (sum_sq - n * mean * mean) / (n - 1)) : 0.0;
-    if (mean <= std::sqrt(variance / n)) return c;
-  }
-  return best;
+  return PairedOneSeChoice(errors.size(), rows,
+                           [&](size_t c, size_t r) { return errors[c][r].total_deg; });
 }
 
 int Run() {

@@ -144,36 +144,14 @@ double Mean(const std::vector<double>& values) {
   return values.empty() ? 0.0 : sum / static_cast<double>(values.size());
 }
 
-// For each recording, the candidate chosen on the others by the paired one-standard-error rule:
-// the first candidate (the simplest: the shortest window) whose per-recording excess over the
-// best one has a mean within one standard error of that excess.
-size_t PairedOneSeChoice(const std::vector<std::vector<double>>& by_candidate,
-                         const std::vector<size_t>& rows) {
-  size_t best = 0;
-  double best_sum = 1e300;
-  for (size_t c = 0; c < by_candidate.size(); ++c) {
-    double sum = 0.0;
-    for (const size_t r : rows) sum += by_candidate[c][r];
-    if (sum < best_sum - 1e-12) {
-      best_sum = sum;
-      best = c;
-    }
-  }
-  const double n = static_cast<double>(rows.size());
-  for (size_t c = 0; c < by_candidate.size(); ++c) {
-    double sum = 0.0, sum_sq = 0.0;
-    for (const size_t r : rows) {
-      const double excess = by_candidate[c][r] - by_candidate[best][r];
-      sum += excess;
-      sum_sq += excess * excess;
-    }
-    const double mean = sum / n;
-    const double variance = n > 1 ? std::max(0.0, (sum_sq - n * mean * mean) / (n - 1)) : 0.0;
-    if (mean <= std::sqrt(variance / n)) return c;
-  }
-  return best;
+// The paired one-standard-error rule (bench/shared_data.h) over by_candidate[c][r].
+size_t WindowChoice(const std::vector<std::vector<double>>& by_candidate,
+                    const std::vector<size_t>& rows) {
+  return PairedOneSeChoice(by_candidate.size(), rows,
+                           [&](size_t c, size_t r) { return by_candidate[c][r]; });
 }
 
+// For each recording, the candidate chosen on the others by the paired one-standard-error rule.
 std::vector<size_t> LeaveOneOutChoice(const std::vector<std::vector<double>>& by_candidate) {
   const size_t n = by_candidate.front().size();
   std::vector<size_t> choice(n, 0);
@@ -182,7 +160,7 @@ std::vector<size_t> LeaveOneOutChoice(const std::vector<std::vector<double>>& by
     for (size_t i = 0; i < n; ++i) {
       if (i != held) others.push_back(i);
     }
-    choice[held] = PairedOneSeChoice(by_candidate, others);
+    choice[held] = WindowChoice(by_candidate, others);
   }
   return choice;
 }
@@ -380,7 +358,7 @@ int Run() {
     const size_t all_rows = n;
     std::vector<size_t> every(all_rows);
     for (size_t i = 0; i < n; ++i) every[i] = i;
-    const size_t in_sample = PairedOneSeChoice(window_total, every);
+    const size_t in_sample = WindowChoice(window_total, every);
     std::printf("window chosen on all %zu recordings: %.1f s\n", n, windows[in_sample]);
     std::printf("longest recording %s (%zu samples), window %.1f s:", names[longest].c_str(),
                 recordings[members[longest]].imu.size(), windows[in_sample]);
@@ -408,7 +386,7 @@ int Run() {
       std::vector<std::vector<double>> budget_total;
       for (const size_t w : within) budget_total.push_back(window_total[w]);
       const std::vector<size_t> budget_choice = LeaveOneOutChoice(budget_total);
-      const size_t budget_in_sample = within[PairedOneSeChoice(budget_total, every)];
+      const size_t budget_in_sample = within[WindowChoice(budget_total, every)];
       std::printf("within %.2f us/sample: window chosen on all %zu recordings %.1f s\n",
                   FLAGS_max_us_per_sample, n, windows[budget_in_sample]);
       for (size_t l = 0; l < lags.size(); ++l) {

@@ -3,6 +3,7 @@
 #define ORIENTRACK_BENCH_SHARED_DATA_H_
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <system_error>
@@ -72,6 +73,38 @@ inline bool LoadBenchRecordings(const std::string& data_dir, const std::string& 
     }
   }
   return true;
+}
+
+// The paired one-standard-error rule over `candidates` candidates scored on `rows`
+// (total(c, r): candidate c's error on recording r): the first candidate (the simplest, by the
+// caller's order) whose per-recording excess over the candidate with the lowest mean has a mean
+// within one standard error of that excess. Pairing by recording measures only the difference
+// between candidates (recordings differ from each other far more than candidates on one).
+template <typename Total>
+size_t PairedOneSeChoice(size_t candidates, const std::vector<size_t>& rows, const Total& total) {
+  size_t best = 0;
+  double best_sum = 0.0;
+  for (size_t c = 0; c < candidates; ++c) {
+    double sum = 0.0;
+    for (const size_t r : rows) sum += total(c, r);
+    if (c == 0 || sum < best_sum) {
+      best_sum = sum;
+      best = c;
+    }
+  }
+  const double n = static_cast<double>(rows.size());
+  for (size_t c = 0; c < candidates; ++c) {
+    double sum = 0.0, sum_sq = 0.0;
+    for (const size_t r : rows) {
+      const double excess = total(c, r) - total(best, r);
+      sum += excess;
+      sum_sq += excess * excess;
+    }
+    const double mean = sum / n;
+    const double variance = n > 1 ? std::max(0.0, (sum_sq - n * mean * mean) / (n - 1)) : 0.0;
+    if (mean <= std::sqrt(variance / n)) return c;
+  }
+  return best;
 }
 
 }  // namespace orientrack
