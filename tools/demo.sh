@@ -32,6 +32,14 @@ step "evaluate against VICON (degrees RMSE; plots in $out/plots)"
 "$bin/evaluate_trajectory" --trajectory="$out/trajectory_gyro.csv" --truth="$data/viconRot1.p" \
   --json_out="$out/errors_gyro.json"
 
+step "online: the same model as a fixed-lag smoother, causal (lag 0) and at a lag of 1 s"
+for lag in 0 1; do
+  "$bin/solve_trajectory" --online --lag_s=$lag --imu="$data/imuRaw1.p" --quiet \
+    --out="$out/trajectory_online_lag$lag.csv" --summary="$out/summary_online_lag$lag.json"
+  "$bin/evaluate_trajectory" --trajectory="$out/trajectory_online_lag$lag.csv" \
+    --truth="$data/viconRot1.p" --json_out="$out/errors_online_lag$lag.json"
+done
+
 step "render camera frames from the world photograph along the VICON motion (10 Hz)"
 "$bin/render_camera_frames" --world="$world" --trajectory="$data/viconRot1.p" \
   --out="$out/cam1.p" --rate_hz=10 --noise_std=1.5
