@@ -41,6 +41,7 @@ DEFINE_string(window_s, "1,2,4", "Candidate window lengths [s] (chosen by leave-
 DEFINE_string(mahony_kp, "0.05,0.1,0.3,1,3", "Candidate Mahony proportional gains [1/s].");
 DEFINE_int32(max_iterations, 1, "Levenberg-Marquardt iterations per window update.");
 DEFINE_int32(nodes_per_update, 1, "New nodes between window solves.");
+DEFINE_bool(estimate_gyro_errors, false, "Estimate the gyro errors in the window.");
 DEFINE_double(max_us_per_sample, 1.5, "Speed budget: windows whose lag-0 or lag-1 s time on the "
               "longest recording exceeds it are left out of the budgeted choice [us/sample].");
 DEFINE_double(memory_hours, 1.0, "Hours of simulated data fed to measure resident memory (0: "
@@ -301,6 +302,7 @@ int Run() {
           options.window_s = windows[w];
           options.max_iterations = FLAGS_max_iterations;
           options.nodes_per_update = FLAGS_nodes_per_update;
+          options.estimate_gyro_errors = FLAGS_estimate_gyro_errors;
           if (!RunOnline(recordings[members[i]], options, &scores[i], &error)) {
             return Fail(kTool, recordings[members[i]].name + ": " + error);
           }

@@ -18,6 +18,7 @@
 #include "estimator/preintegration.h"
 #include "estimator/trajectory_problem.h"
 #include "manifold/so3_manifold.h"
+#include "residuals/diagonal_prior_residual.h"
 #include "residuals/marginal_prior_residual.h"
 
 namespace orientrack {
@@ -252,6 +253,19 @@ struct OnlineEstimator::Impl {
           Eigen::Map<const Eigen::Matrix<double, 6, 1>>(model.accel_error_prior_mean.data());
     }
     gyro_error_matrix = orientrack::GyroErrorMatrix(theta);
+    theta_mean = theta;
+    if (online.estimate_gyro_errors) {
+      theta_sigma << Eigen::Vector3d::Constant(model.gyro_scale_prior_sigma),
+          Eigen::Vector3d::Constant(model.gyro_misalignment_prior_sigma_rad),
+          Eigen::Vector3d::Constant(model.gyro_rotation_prior_sigma_rad);
+      std::vector<int> held;
+      for (int k = 0; k < 9; ++k) {
+        if (!(theta_sigma[k] > 0)) held.push_back(k);
+      }
+      if (held.size() < 9) {
+        theta_manifold = std::make_unique<ceres::SubsetManifold>(9, held);
+      }
+    }
     velocity_model = model.accel_model == AccelModel::kVelocity;
   }
 
@@ -522,8 +536,20 @@ struct OnlineEstimator::Impl {
   // gauge and bias prior while the first node and knot are in it, the marginal prior.
   void BuildProblem(ceres::Problem* problem) {
     const ModelOptions& model = options.model;
-    problem->AddParameterBlock(theta.data(), 9);
-    problem->SetParameterBlockConstant(theta.data());
+    if (theta_manifold) {
+      // The log's gyro errors estimated in the window, around the device's with the preset's
+      // group priors; carried by the marginal prior as the window slides.
+      problem->AddParameterBlock(theta.data(), 9, theta_manifold.get());
+      Eigen::Matrix<double, 9, 1> sqrt_info = Eigen::Matrix<double, 9, 1>::Zero();
+      for (int k = 0; k < 9; ++k) {
+        if (theta_sigma[k] > 0) sqrt_info[k] = 1.0 / theta_sigma[k];
+      }
+      problem->AddResidualBlock(DiagonalPriorResidual<9>::Create(theta_mean, sqrt_info), nullptr,
+                                theta.data());
+    } else {
+      problem->AddParameterBlock(theta.data(), 9);
+      problem->SetParameterBlockConstant(theta.data());
+    }
     if (velocity_model) {
       problem->AddParameterBlock(accel_errors.data(), 6);
       problem->SetParameterBlockConstant(accel_errors.data());
@@ -618,6 +644,7 @@ struct OnlineEstimator::Impl {
       BuildProblem(&next);
       if (!Marginalise(&next, error)) return false;
     }
+    if (theta_manifold) gyro_error_matrix = orientrack::GyroErrorMatrix(theta);
     forward_cache.clear();
     ResetPropagation();
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -735,8 +762,9 @@ struct OnlineEstimator::Impl {
       *error = "online marginalisation: the terms could not be evaluated";
       return false;
     }
-    const int nd = 3 * static_cast<int>(dropped.size());
-    const int nk = 3 * static_cast<int>(kept.size());
+    int nd = 0, nk = 0;
+    for (double* block : dropped) nd += problem->ParameterBlockTangentSize(block);
+    for (double* block : kept) nk += problem->ParameterBlockTangentSize(block);
     const Eigen::MatrixXd& h = linear.h;
     const Eigen::VectorXd& g = linear.g;
     const Eigen::LDLT<Eigen::MatrixXd> hdd(h.topLeftCorner(nd, nd));
@@ -770,7 +798,12 @@ struct OnlineEstimator::Impl {
         if (lin.quaternion) {
           lin.q_lin = Eigen::Map<const Eigen::Quaterniond>(block);
         } else {
-          lin.x_lin = Eigen::Map<const Eigen::Vector3d>(block);
+          const int size = problem->ParameterBlockSize(block);
+          lin.x_lin = Eigen::Map<const Eigen::VectorXd>(block, size);
+          // The free entries: all, or those the theta block's SubsetManifold leaves.
+          for (int k = 0; k < size; ++k) {
+            if (block != theta.data() || theta_sigma[k] > 0) lin.free.push_back(k);
+          }
         }
         next.linearisation.push_back(lin);
       }
@@ -928,6 +961,9 @@ struct OnlineEstimator::Impl {
   bool finished = false;
   bool velocity_model = true;
   Eigen::Matrix<double, 9, 1> theta = Eigen::Matrix<double, 9, 1>::Zero();
+  Eigen::Matrix<double, 9, 1> theta_mean = Eigen::Matrix<double, 9, 1>::Zero();
+  Eigen::Matrix<double, 9, 1> theta_sigma = Eigen::Matrix<double, 9, 1>::Zero();  // 0: held
+  std::unique_ptr<ceres::SubsetManifold> theta_manifold;  // null: theta held at the device's
   Eigen::Matrix<double, 6, 1> accel_errors = Eigen::Matrix<double, 6, 1>::Zero();
   Eigen::Matrix3d gyro_error_matrix = Eigen::Matrix3d::Zero();
   RightQuaternionManifold manifold;

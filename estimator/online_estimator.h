@@ -51,6 +51,10 @@ struct OnlineOptions {
   // The window is solved every this many new nodes (between solves the newest node is
   // predicted with the gyro). Default 1.
   int nodes_per_update = 1;
+  // Estimate the log's gyro error parameters in the window (the preset's group priors around
+  // the device calibration, carried by the marginal prior) instead of holding the device's.
+  // Default false.
+  bool estimate_gyro_errors = false;
   [[nodiscard]] bool IsValid(std::string* error) const;
 
   // The defaults of a sensor type, chosen by bench/online_bench on the shared recordings

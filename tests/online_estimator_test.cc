@@ -145,6 +145,44 @@ TEST(OnlineEstimator, MarginalisationKeepsWhatTheDroppedSamplesSaid) {
   EXPECT_LT(std::sqrt(sum / static_cast<double>(short_window.size())) * 180.0 / M_PI, 0.1);
 }
 
+TEST(OnlineEstimator, GyroErrorsEstimatedInTheWindowAreCarriedByThePrior) {
+  // A gyro that reads 0.8 % high on x and y: theta estimated in the window rides in the
+  // marginal prior as nodes leave, and ends where the batch's fit of the whole log does.
+  const Trajectory truth = Motion(60.0);
+  ImuSimulationOptions simulation;
+  simulation.rate_hz = 100.0;
+  simulation.gyro_noise_rad_s_sqrt_hz = 0.0005;
+  simulation.accel_noise_m_s2_sqrt_hz = 0.005;
+  simulation.gyro_error_matrix.diagonal() << 0.008, 0.008, 0.0;
+  ImuRecording imu;
+  std::string error;
+  ASSERT_TRUE(SimulateImu(truth, simulation, &imu, &error)) << error;
+  EstimatorOptions options = EstimatorOptions::ForSensor("si", true);
+  options.model.gyro_scale_prior_sigma = 0.02;
+  auto run = [&](bool estimate, Trajectory* rows, Eigen::Matrix3d* m) {
+    OnlineOptions online;
+    online.lag_s = 1.0;
+    online.estimate_gyro_errors = estimate;
+    OnlineEstimator estimator(options, online);
+    ASSERT_TRUE(estimator.Add(imu, rows, &error)) << error;
+    ASSERT_TRUE(estimator.Finish(rows, &error)) << error;
+    *m = estimator.GyroErrorMatrix();
+  };
+  Trajectory held, estimated;
+  Eigen::Matrix3d m_held, m_estimated;
+  run(false, &held, &m_held);
+  run(true, &estimated, &m_estimated);
+  ASSERT_EQ(estimated.size(), imu.size());
+  EstimatorResult batch;
+  ASSERT_TRUE(EstimateTrajectory(imu, options, &batch, &error)) << error;
+  EXPECT_TRUE(m_held.isZero(0.0));
+  // What the window and its priors learnt about theta is what the batch learns from the whole
+  // log (here little: the motion barely observes the scale; measured 1.86e-4 and 5.89e-4 on both).
+  EXPECT_GT(m_estimated.cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_LT((m_estimated - batch.gyro_error_matrix).cwiseAbs().maxCoeff(), 2e-5)
+      << "online\n" << m_estimated << "\nbatch\n" << batch.gyro_error_matrix;
+}
+
 TEST(OnlineEstimator, DuplicatesAreDroppedBadSamplesStopIt) {
   OnlineEstimator estimator(EstimatorOptions::ForSensor("si", true), OnlineOptions());
   Trajectory rows;
