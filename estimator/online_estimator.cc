@@ -536,7 +536,7 @@ struct OnlineEstimator::Impl {
   // gauge and bias prior while the first node and knot are in it, the marginal prior.
   void BuildProblem(ceres::Problem* problem) {
     const ModelOptions& model = options.model;
-    if (theta_manifold) {
+    if (EstimatingTheta()) {
       // The log's gyro errors estimated in the window, around the device's with the preset's
       // group priors; carried by the marginal prior as the window slides.
       problem->AddParameterBlock(theta.data(), 9, theta_manifold.get());
@@ -630,11 +630,13 @@ struct OnlineEstimator::Impl {
     ceres::Problem problem(EstimatorProblemOptions());
     BuildProblem(&problem);
     if (!Solve(problem, error)) return false;
+    // A rejected fit changes theta and the prior: the solved problem no longer describes them.
+    const bool rejected = EstimatingTheta() && CheckGyroErrors();
     for (Node& node : nodes) {
       Eigen::Map<Eigen::Quaterniond>(node.q.data()).normalize();
     }
     ++stats.updates;
-    for (bool first = true; CanMarginalise(); first = false) {
+    for (bool first = !rejected; CanMarginalise(); first = false) {
       if (first) {
         if (!Marginalise(&problem, error)) return false;
         continue;
@@ -644,7 +646,7 @@ struct OnlineEstimator::Impl {
       BuildProblem(&next);
       if (!Marginalise(&next, error)) return false;
     }
-    if (theta_manifold) gyro_error_matrix = orientrack::GyroErrorMatrix(theta);
+    if (EstimatingTheta()) gyro_error_matrix = orientrack::GyroErrorMatrix(theta);
     forward_cache.clear();
     ResetPropagation();
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -664,9 +666,16 @@ struct OnlineEstimator::Impl {
     blocks.erase(std::remove_if(blocks.begin(), blocks.end(),
                                 [&](double* block) { return problem.IsParameterBlockConstant(block); }),
                  blocks.end());
-    NormalEquations at_x, at_candidate;
+    NormalEquations& at_x = last_normal_equations;
+    NormalEquations at_candidate;
     std::vector<double> saved;
     linearisation.Prepare(problem, terms, blocks);
+    theta_offset = -1;
+    int tangent = 0;
+    for (double* block : blocks) {
+      if (block == theta.data()) theta_offset = tangent;
+      tangent += problem.ParameterBlockTangentSize(block);
+    }
     for (int iteration = 0; iteration < online.max_iterations; ++iteration) {
       if (!linearisation.Evaluate(/*with_jacobians=*/true, &at_x)) {
         *error = "online window: a term could not be evaluated";
@@ -704,6 +713,73 @@ struct OnlineEstimator::Impl {
       }
     }
     return true;
+  }
+
+  // The batch's check of a fitted gyro error model (ModelOptions::gyro_error_check_mean and
+  // _chi2), run after each window solve: the fit's distance from the device's in its posterior
+  // covariance (the window's normal equations, which hold the marginal prior: everything seen
+  // so far). Above the threshold the log's data pull theta further than they can support (on
+  // BROAD trial 15 linear acceleration read as gyro error): theta is held at the device's from
+  // here on, the marginal prior conditioned on it.
+  // True when it rejected the fit.
+  bool CheckGyroErrors() {
+    const ModelOptions& model = options.model;
+    if (model.gyro_error_check_mean.size() != 9 || !(model.gyro_error_check_chi2 > 0) ||
+        theta_offset < 0) {
+      return false;
+    }
+    std::vector<int> free;
+    for (int k = 0; k < 9; ++k) {
+      if (theta_sigma[k] > 0) free.push_back(k);
+    }
+    const int m = static_cast<int>(free.size());
+    const Eigen::MatrixXd& h = last_normal_equations.h;
+    const Eigen::LLT<Eigen::MatrixXd> llt(h);
+    if (llt.info() != Eigen::Success) return false;
+    Eigen::MatrixXd unit = Eigen::MatrixXd::Zero(h.rows(), m);
+    for (int a = 0; a < m; ++a) unit(theta_offset + a, a) = 1.0;
+    const Eigen::MatrixXd covariance = llt.solve(unit).middleRows(theta_offset, m);
+    Eigen::VectorXd d(m);
+    for (int a = 0; a < m; ++a) d[a] = theta[free[a]] - model.gyro_error_check_mean[free[a]];
+    gyro_check_chi2 = d.dot(covariance.ldlt().solve(d));
+    if (gyro_check_chi2 <= model.gyro_error_check_chi2) return false;
+    // Rejected: condition the prior on theta = the device's and hold it.
+    ++stats.gyro_error_rejections;
+    stats.gyro_error_rejected_at_s = last_t_s - t0_s;
+    stats.gyro_error_rejected_chi2 = gyro_check_chi2;
+    for (int k = 0; k < 9; ++k) theta[k] = model.gyro_error_check_mean[k];
+    if (prior) ConditionPriorOnTheta();
+    theta_rejected = true;  // the manifold stays: the solved problem still points to it
+    gyro_error_matrix = orientrack::GyroErrorMatrix(theta);
+    return true;
+  }
+
+  bool EstimatingTheta() const { return theta_manifold != nullptr && !theta_rejected; }
+
+  // The marginal prior with theta's columns replaced by their value at the held theta.
+  void ConditionPriorOnTheta() {
+    Prior& p = *prior;
+    int offset = 0;
+    for (size_t b = 0; b < p.blocks.size(); ++b) {
+      const int size = p.linearisation[b].TangentSize();
+      if (p.blocks[b] == theta.data()) {
+        Eigen::VectorXd dx(size);
+        for (int k = 0; k < size; ++k) {
+          const int entry = p.linearisation[b].free[k];
+          dx[k] = theta[entry] - p.linearisation[b].x_lin[entry];
+        }
+        p.offset += p.sqrt_information.middleCols(offset, size) * dx;
+        const Eigen::Index cols = p.sqrt_information.cols();
+        Eigen::MatrixXd rest(p.sqrt_information.rows(), cols - size);
+        rest << p.sqrt_information.leftCols(offset),
+            p.sqrt_information.rightCols(cols - offset - size);
+        p.sqrt_information = rest;
+        p.blocks.erase(p.blocks.begin() + static_cast<long>(b));
+        p.linearisation.erase(p.linearisation.begin() + static_cast<long>(b));
+        return;
+      }
+      offset += size;
+    }
   }
 
   bool CanMarginalise() const {
@@ -964,6 +1040,10 @@ struct OnlineEstimator::Impl {
   Eigen::Matrix<double, 9, 1> theta_mean = Eigen::Matrix<double, 9, 1>::Zero();
   Eigen::Matrix<double, 9, 1> theta_sigma = Eigen::Matrix<double, 9, 1>::Zero();  // 0: held
   std::unique_ptr<ceres::SubsetManifold> theta_manifold;  // null: theta held at the device's
+  NormalEquations last_normal_equations;  // of the last window solve
+  int theta_offset = -1;                  // theta's tangent offset in them (-1: held)
+  double gyro_check_chi2 = 0.0;
+  bool theta_rejected = false;
   Eigen::Matrix<double, 6, 1> accel_errors = Eigen::Matrix<double, 6, 1>::Zero();
   Eigen::Matrix3d gyro_error_matrix = Eigen::Matrix3d::Zero();
   RightQuaternionManifold manifold;

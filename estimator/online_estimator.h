@@ -52,8 +52,9 @@ struct OnlineOptions {
   // predicted with the gyro). Default 1.
   int nodes_per_update = 1;
   // Estimate the log's gyro error parameters in the window (the preset's group priors around
-  // the device calibration, carried by the marginal prior) instead of holding the device's.
-  // Default false.
+  // the device calibration, carried by the marginal prior) instead of holding the device's;
+  // with the preset's check (ModelOptions::gyro_error_check_*) after every window solve: once
+  // rejected, held at the device's. Default false.
   bool estimate_gyro_errors = false;
   [[nodiscard]] bool IsValid(std::string* error) const;
 
@@ -73,6 +74,11 @@ struct OnlineStats {
   size_t marginalised_nodes = 0;
   size_t rests = 0;               // rests seen
   size_t gyro_dropouts = 0;       // frozen-gyro stretches treated as gaps
+  // With estimate_gyro_errors and a check (ModelOptions::gyro_error_check_*): 1 once the fit
+  // was rejected and theta held at the device's, when and at which chi2.
+  size_t gyro_error_rejections = 0;
+  double gyro_error_rejected_at_s = 0.0;  // after the first sample
+  double gyro_error_rejected_chi2 = 0.0;
   size_t rows = 0;                // rows emitted
   double solve_time_s = 0.0;      // inside Add / Finish
 };
