@@ -183,6 +183,30 @@ TEST(OnlineEstimator, GyroErrorsEstimatedInTheWindowAreCarriedByThePrior) {
       << "online\n" << m_estimated << "\nbatch\n" << batch.gyro_error_matrix;
 }
 
+TEST(OnlineEstimator, ARejectedGyroErrorFitIsHeldAtTheDevicesFromThenOn) {
+  // A "device calibration" 6 % off in the x scale against a gyro without errors: the window's
+  // fit leaves it, the check rejects it, and theta is held at the device's for the rest.
+  const Trajectory truth = Motion(40.0);
+  const ImuRecording imu = Simulate(truth);
+  EstimatorOptions options = EstimatorOptions::ForSensor("si", true);
+  options.model.gyro_scale_prior_sigma = 0.05;
+  options.model.gyro_noise_rad_s_sqrt_hz = 0.001;  // the simulated gyro's: the scale observed
+  options.model.gyro_error_check_mean = {0.06, 0, 0, 0, 0, 0, 0, 0, 0};
+  options.model.gyro_error_check_chi2 = 4.0;
+  OnlineOptions online;
+  online.estimate_gyro_errors = true;
+  OnlineEstimator estimator(options, online);
+  Trajectory rows;
+  std::string error;
+  ASSERT_TRUE(estimator.Add(imu, &rows, &error)) << error;
+  ASSERT_TRUE(estimator.Finish(&rows, &error)) << error;
+  EXPECT_EQ(rows.size(), imu.size());
+  EXPECT_EQ(estimator.stats().gyro_error_rejections, 1u);
+  EXPECT_GT(estimator.stats().gyro_error_rejected_chi2, 4.0);
+  EXPECT_GT(estimator.stats().gyro_error_rejected_at_s, 2.0);
+  EXPECT_DOUBLE_EQ(estimator.GyroErrorMatrix()(0, 0), 0.06);
+}
+
 TEST(OnlineEstimator, DuplicatesAreDroppedBadSamplesStopIt) {
   OnlineEstimator estimator(EstimatorOptions::ForSensor("si", true), OnlineOptions());
   Trajectory rows;
