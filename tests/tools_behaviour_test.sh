@@ -245,12 +245,22 @@ stream_status=$?
   $(wc -l <"$work/bad_stream.csv") -ge 900 ]]
 check "solve_trajectory --online: a bad line mid-stream is one error naming it; rows stay" $? \
   "exit $stream_status: $(<"$work/bad_stream.err"); $(wc -l <"$work/bad_stream.csv") lines"
+{ head -501 "$work/stream.csv"; echo "0.5,0,0,0,0,0,9.8"; tail -n +502 "$work/stream.csv"; } \
+  >"$work/backwards.csv"
+run solve_trajectory --online --imu="$work/backwards.csv" --out="$work/backwards_out.csv"
+[[ $status == 1 && $err == *"backwards.csv"* && $err == *"backwards"* && ! -e $work/backwards_out.csv ]]
+check "solve_trajectory --online --imu=FILE with time going backwards: exit 1, nothing written" $? \
+  "exit $status: $err"
 run solve_trajectory --lag_s=1 --imu="$missing_input" --out="$work/x.csv"
 [[ $status == 2 && $err == *"--lag_s=1: needs --online"* ]]
 check "solve_trajectory --lag_s without --online is a bad flag" $? "exit $status: $err"
 run solve_trajectory --online --lag_s=-1 --imu="$missing_input" --out="$work/x.csv"
 [[ $status == 2 && $err == *"--lag_s=-1"* ]]
 check "solve_trajectory --online --lag_s=-1 is a bad flag" $? "exit $status: $err"
+run solve_trajectory --online --backend=pgd --imu="$missing_input" --out="$work/x.csv"
+[[ $status == 2 && $err == *"--online=true: needs a Ceres back-end"* ]]
+check "solve_trajectory --online --backend=pgd is a bad flag, before any input is read" $? \
+  "exit $status: $err"
 run solve_trajectory --online --imu=- --sensor=ece276a --out=- </dev/null
 [[ $status == 2 && $err == *"--sensor=ece276a"* ]]
 check "solve_trajectory --online --imu=- takes SI sensors only" $? "exit $status: $err"

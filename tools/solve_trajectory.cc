@@ -650,6 +650,16 @@ int Run() {
   EstimatorOptions options;  // flags checked before any file is read, then per sensor
   if (const int status = EstimatorOptionsFromFlags(kTool, "", &options); status != 0) return status;
   const bool batch = !FLAGS_out_dir.empty();
+  if (FLAGS_online && options.solver.backend != Backend::kCeresLm &&
+      options.solver.backend != Backend::kCeresDogleg) {
+    return FailFlag(kTool, "online", "true",
+                    std::string("needs a Ceres back-end (ceres_lm or ceres_dogleg), not "
+                                "--backend=") +
+                        BackendName(options.solver.backend));
+  }
+  if (FLAGS_online && options.model.cost_model != CostModel::kWeighted) {
+    return FailFlag(kTool, "online", "true", "needs the weighted cost (--cost=weighted)");
+  }
   if (FLAGS_uncertainty && options.solver.backend != Backend::kCeresLm &&
       options.solver.backend != Backend::kCeresDogleg) {
     return FailFlag(kTool, "uncertainty", "true",
