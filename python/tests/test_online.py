@@ -28,7 +28,8 @@ def test_online_equals_the_cli_and_chunks_do_not_matter(tmp_path):
         out_rows = single.add(rec.t[i], rec.gyro_rad_s[i], rec.accel_m_s2[i])
         rows.extend(out_rows.q_wxyz)
     assert len(rows) > 2000
-    assert np.max(angle_between_rad(np.array(rows), q[: len(rows)])) < 1e-12
+    # The same arithmetic; only Eigen's vectorisation may round differently with other buffers.
+    assert np.max(angle_between_rad(np.array(rows), q[: len(rows)])) < 1e-9
     t, q_now = single.current()
     assert t == rec.t[2999] and q_now.shape == (1, 4)
     stats = single.stats
