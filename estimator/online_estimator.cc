@@ -81,7 +81,8 @@ struct FrozenRun {
   Eigen::Vector3d rate = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_min = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_max = Eigen::Vector3d::Zero();
-  bool declared = false;  // a dropout
+  size_t next_check_end = 0;  // the mismatch is tested again once `end` reaches this
+  bool declared = false;      // a dropout
 };
 
 struct Prior {
@@ -392,16 +393,15 @@ struct OnlineEstimator::Impl {
       if (duration_s < model.gyro_dropout_min_s ||
           frozen->rate.norm() < model.gyro_dropout_min_rate_rad_s ||
           (frozen->accel_max - frozen->accel_min).maxCoeff() <= model.gyro_dropout_accel_g ||
-          frozen->begin < first_sample) {
+          frozen->begin < first_sample || frozen->end < frozen->next_check_end) {
         return;
       }
-      ImuRecording run;
-      for (size_t k = frozen->begin; k <= i; ++k) {
-        run.timestamp_s.push_back(SampleAt(k).t_s);
-        run.gyro_rad_s.push_back(SampleAt(k).gyro_rad_s);
-        run.accel_g.push_back(SampleAt(k).accel_g);
-      }
-      if (!GyroContradictsAccelerometer(run, 0, run.size(), model.gyro_dropout_mismatch_rad)) {
+      // The mismatch test reads the whole run: repeated as the run grows by a tenth, so a long
+      // steady rotation costs linear time, not quadratic.
+      frozen->next_check_end = frozen->end + std::max<size_t>(1, (frozen->end - frozen->begin) / 10);
+      const ImuRecording samples_of_run = RecordingOf(frozen->begin, i);
+      if (!GyroContradictsAccelerometer(samples_of_run, 0, samples_of_run.size(),
+                                        model.gyro_dropout_mismatch_rad)) {
         return;
       }
       frozen->declared = true;
@@ -475,20 +475,31 @@ struct OnlineEstimator::Impl {
     return knot_s > 0 ? static_cast<int>((t_s - t0_s) / knot_s) : 0;
   }
 
+  // Global samples [begin, last] as a recording, for the batch's functions.
+  ImuRecording RecordingOf(size_t begin, size_t last) const {
+    ImuRecording recording;
+    for (size_t s = begin; s <= last; ++s) {
+      const Sample& sample = SampleAt(s);
+      recording.timestamp_s.push_back(sample.t_s);
+      recording.gyro_rad_s.push_back(sample.gyro_rad_s);
+      recording.accel_g.push_back(sample.accel_g);
+    }
+    return recording;
+  }
+
+  // The two-node segment list of global samples [begin, end] (a node at each end).
+  static std::vector<NodeSegment> SegmentOf(size_t begin, size_t end) {
+    std::vector<NodeSegment> two(2);
+    two[0].end = end - begin;
+    two[1].begin = two[1].end = two[0].end;
+    return two;
+  }
+
   // The node's segment to global sample `end` (the next node's sample) preintegrated, with the
   // bias linearised at zero as in the batch.
   void PreintegrateSegment(Node* node, size_t end) {
-    ImuRecording segment;
-    for (size_t s = node->sample; s <= end; ++s) {
-      const Sample& sample = SampleAt(s);
-      segment.timestamp_s.push_back(sample.t_s);
-      segment.gyro_rad_s.push_back(sample.gyro_rad_s);
-      segment.accel_g.push_back(sample.accel_g);
-    }
-    std::vector<NodeSegment> two(2);
-    two[0].begin = 0;
-    two[0].end = end - node->sample;
-    two[1].begin = two[1].end = two[0].end;
+    const ImuRecording segment = RecordingOf(node->sample, end);
+    std::vector<NodeSegment> two = SegmentOf(node->sample, end);
     Preintegrate(segment, options.model, {Eigen::Vector3d::Zero()}, &two);
     const bool in_dropout = node->segment.in_gyro_dropout;
     node->segment = two[0];
@@ -615,7 +626,6 @@ struct OnlineEstimator::Impl {
                                                              prior->offset),
                                nullptr, prior->blocks);
     }
-
   }
 
   bool Update(std::string* error) {
@@ -961,25 +971,17 @@ struct OnlineEstimator::Impl {
     size_t k = 0;
     while (k + 1 < nodes.size() && nodes[k + 1].sample <= i) ++k;
     const Node& node = nodes[k];
-    const size_t key = node.sample;
-    auto cached = forward_cache.find(key);
+    auto cached = forward_cache.find(node.sample);
     if (cached == forward_cache.end()) {
       const size_t end = nodes[k + 1].sample;
-      std::vector<Eigen::Quaterniond> forward;
-      Eigen::Quaterniond q = QuaternionOf(node.q);
-      for (size_t s = node.sample; s < end; ++s) {
-        forward.push_back(q);
-        const double dt_s = SampleAt(s + 1).t_s - SampleAt(s).t_s;
-        q = (q * Exp<double>(CorrectedRate(s + 1, node.knot) * dt_s)).normalized();
-      }
-      const Eigen::Vector3d mismatch = Log<double>(q.conjugate() * QuaternionOf(nodes[k + 1].q));
-      const double t_begin = SampleAt(node.sample).t_s;
-      const double duration_s = SampleAt(end).t_s - t_begin;
-      for (size_t s = node.sample; s < end; ++s) {
-        const double f = duration_s > 0 ? (SampleAt(s).t_s - t_begin) / duration_s : 0.0;
-        forward[s - node.sample] = (forward[s - node.sample] * Exp<double>(f * mismatch)).normalized();
-      }
-      cached = forward_cache.emplace(key, std::move(forward)).first;
+      cached = forward_cache
+                   .emplace(node.sample,
+                            InterpolateSamples(RecordingOf(node.sample, end),
+                                               SegmentOf(node.sample, end),
+                                               {QuaternionOf(node.q), QuaternionOf(nodes[k + 1].q)},
+                                               {KnotBias(node.knot)}, gyro_error_matrix)
+                                .q_world_body)
+                   .first;
     }
     return cached->second[i - node.sample];
   }
@@ -1068,7 +1070,7 @@ struct OnlineEstimator::Impl {
   size_t next_row = 0;  // global index of the next row to emit
   Eigen::Quaterniond propagated_q = Eigen::Quaterniond::Identity();
   size_t propagated_sample = 0;
-  std::map<size_t, std::vector<Eigen::Quaterniond>> forward_cache;
+  std::map<size_t, QuaternionVector> forward_cache;  // a segment's rows by its node's sample
   OnlineStats stats;
   std::vector<size_t> histogram;
 };

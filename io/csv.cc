@@ -110,8 +110,15 @@ bool ParseNumber(const std::string& where, const std::string& column_name, const
   return false;
 }
 
-// The next line of `text` from *start (advanced past it): its '\r' before '\n' dropped, and on
-// the first line (*line_number 0 -> 1) a UTF-8 byte-order mark. False at the end of the text.
+// A line as read, without its '\n': a '\r' before it dropped, and on line 1 a UTF-8
+// byte-order mark.
+void CleanLine(size_t line_number, std::string* line) {
+  if (!line->empty() && line->back() == '\r') line->pop_back();
+  if (line_number == 1 && line->compare(0, 3, "\xEF\xBB\xBF") == 0) line->erase(0, 3);  // BOM
+}
+
+// The next line of `text` from *start (advanced past it), CleanLine'd (*line_number 0 -> 1 on the
+// first). False at the end of the text.
 bool NextLine(const std::string& text, size_t* start, size_t* line_number, std::string* line) {
   if (*start >= text.size()) return false;
   size_t newline = text.find('\n', *start);
@@ -119,8 +126,7 @@ bool NextLine(const std::string& text, size_t* start, size_t* line_number, std::
   *line = text.substr(*start, newline - *start);
   *start = newline + 1;
   ++*line_number;
-  if (!line->empty() && line->back() == '\r') line->pop_back();
-  if (*line_number == 1 && line->compare(0, 3, "\xEF\xBB\xBF") == 0) line->erase(0, 3);  // BOM
+  CleanLine(*line_number, line);
   return true;
 }
 
@@ -411,8 +417,7 @@ bool ImuCsvLineReader::Read(std::string line, bool* sample, double* t_s,
                             Eigen::Vector3d* gyro_rad_s, Eigen::Vector3d* accel_g,
                             std::string* error) {
   ++line_number_;
-  if (!line.empty() && line.back() == '\r') line.pop_back();
-  if (line_number_ == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // BOM
+  CleanLine(line_number_, &line);
   *sample = false;
   switch (table_->Read(line, line_number_, error)) {
     case TableLineReader::Line::kError:

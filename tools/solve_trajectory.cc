@@ -605,7 +605,8 @@ int CheckOnlineFlags() {
   }
   OnlineOptions online;
   online.lag_s = FLAGS_lag_s;
-  online.window_s = FLAGS_window_s == 0.0 ? 0.6 : FLAGS_window_s;  // 0: the sensor's, later
+  // 0: the sensor's, resolved once the sensor is known; checked here as the generic default.
+  if (FLAGS_window_s != 0.0) online.window_s = FLAGS_window_s;
   std::string error;
   if (!online.IsValid(&error)) {
     std::string value;
