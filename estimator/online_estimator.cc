@@ -396,9 +396,9 @@ struct OnlineEstimator::Impl {
           frozen->begin < first_sample || frozen->end < frozen->next_check_end) {
         return;
       }
-      // The mismatch test reads the whole run: repeated as the run grows by a tenth, so a long
+      // The mismatch test reads the whole run: repeated as the run grows by a fiftieth, so a long
       // steady rotation costs linear time, not quadratic.
-      frozen->next_check_end = frozen->end + std::max<size_t>(1, (frozen->end - frozen->begin) / 10);
+      frozen->next_check_end = frozen->end + std::max<size_t>(1, (frozen->end - frozen->begin) / 50);
       const ImuRecording samples_of_run = RecordingOf(frozen->begin, i);
       if (!GyroContradictsAccelerometer(samples_of_run, 0, samples_of_run.size(),
                                         model.gyro_dropout_mismatch_rad)) {
