@@ -52,7 +52,7 @@ endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.0 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d stitching)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio features2d calib3d stitching)
 find_package(gflags REQUIRED)
 find_package(glog REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

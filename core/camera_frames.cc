@@ -1,5 +1,6 @@
 #include "core/camera_frames.h"
 
+#include <algorithm>
 #include <cstring>
 
 #if defined(__SSE2__)
@@ -113,6 +114,36 @@ void StoreFrames(const std::vector<const uint8_t*>& src, int64_t first, int row_
       }
     }
   }
+}
+
+bool ReadFrames(const CameraRecording& camera, int64_t first, const std::vector<uint8_t*>& dst,
+                std::string* error) {
+  if (camera.decoder != nullptr) return camera.decoder->Decode(first, dst, error);
+  ExtractFrames(camera.frames, first, dst, 0, static_cast<int>(camera.frames.shape[0]));
+  return true;
+}
+
+bool DecodeAllFrames(CameraRecording* camera, std::string* error) {
+  if (camera->decoder == nullptr) return true;
+  const int rows = static_cast<int>(camera->frames.shape[0]);
+  const int cols = static_cast<int>(camera->frames.shape[1]);
+  const int64_t num_frames = camera->NumFrames();
+  CameraRecording decoded = MakeCameraRecording(rows, cols, num_frames);
+  // A batch at a time: StoreFrames writes a C-order batch's bytes of one sample together.
+  constexpr int64_t kBatch = 64;
+  std::vector<std::vector<uint8_t>> buffers(kBatch,
+                                            std::vector<uint8_t>(static_cast<size_t>(rows) * cols * 3));
+  for (int64_t first = 0; first < num_frames; first += kBatch) {
+    const int64_t count = std::min(kBatch, num_frames - first);
+    std::vector<uint8_t*> dst(count);
+    std::vector<const uint8_t*> src(count);
+    for (int64_t j = 0; j < count; ++j) src[j] = dst[j] = buffers[j].data();
+    if (!camera->decoder->Decode(first, dst, error)) return false;
+    StoreFrames(src, first, 0, rows, &decoded.frames);
+  }
+  camera->frames = std::move(decoded.frames);
+  camera->decoder.reset();
+  return true;
 }
 
 }  // namespace orientrack

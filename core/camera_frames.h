@@ -5,6 +5,7 @@
 #define ORIENTRACK_CORE_CAMERA_FRAMES_H_
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "core/recordings.h"
@@ -23,6 +24,28 @@ void ExtractFrames(const NdArray& frames, int64_t first, const std::vector<uint8
 // The inverse: stores interleaved RGB buffers as frames [first, first + src.size()).
 void StoreFrames(const std::vector<const uint8_t*>& src, int64_t first, int row_begin,
                  int row_end, NdArray* frames);
+
+// The pixels of a recording that stays in its file (a video), decoded on demand. Reads go
+// forward; reading an earlier frame starts the file again. One reader at a time (not
+// thread-safe: the callers read a batch, then work on it in parallel).
+class FrameDecoder {
+ public:
+  virtual ~FrameDecoder() = default;
+  // Frames [first, first + dst.size()) into interleaved row-major RGB buffers (rows * cols * 3
+  // bytes each). False with *error naming the file and the frame.
+  [[nodiscard]] virtual bool Decode(int64_t first, const std::vector<uint8_t*>& dst,
+                                    std::string* error) = 0;
+};
+
+// Frames [first, first + dst.size()) of a validated recording, whole, into interleaved RGB
+// buffers: copied (ExtractFrames) or decoded (camera.decoder). False with *error only when
+// decoding fails.
+[[nodiscard]] bool ReadFrames(const CameraRecording& camera, int64_t first,
+                              const std::vector<uint8_t*>& dst, std::string* error);
+
+// A recording whose pixels are decoded on demand, decoded into memory (for callers that need
+// every frame at once, e.g. a numpy array or a camera file written out). No-op for others.
+[[nodiscard]] bool DecodeAllFrames(CameraRecording* camera, std::string* error);
 
 }  // namespace orientrack
 

@@ -3,6 +3,7 @@
 #define ORIENTRACK_CORE_RECORDINGS_H_
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -73,8 +74,13 @@ struct Trajectory {
 GroundTruth GroundTruthFromTrajectory(const Trajectory& trajectory, const std::string& source);
 
 // Camera frames as the course stores them: uint8 (rows, cols, 3, K), RGB.
+class FrameDecoder;  // core/camera_frames.h
+
 struct CameraRecording {
-  NdArray frames;                   // dtype u1, shape (rows, cols, 3, K)
+  // dtype u1, shape (rows, cols, 3, K). With a decoder (a video) it holds the shape only, no
+  // bytes: the pixels are decoded from the file when read (ReadFrames, core/camera_frames.h).
+  NdArray frames;
+  std::shared_ptr<FrameDecoder> decoder;
   std::vector<double> timestamp_s;  // K entries
   std::string source;
   int64_t NumFrames() const { return frames.Rank() == 4 ? frames.shape[3] : 0; }

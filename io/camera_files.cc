@@ -17,6 +17,7 @@
 
 #include "core/atomic_file.h"
 #include "core/camera_frames.h"
+#include "io/camera_video.h"
 #include "io/load.h"
 #include "io/parse_number.h"
 #include "io/pickle.h"
@@ -119,11 +120,35 @@ std::string FrameFileName(int64_t k) {
   return name;
 }
 
-bool ReadCameraFolder(const std::string& folder, CameraRecording* camera, std::string* error) {
+// A video's frame list: `frame,t` with frame k on row k (frame numbers from 0, in order).
+bool ReadVideoTimestamps(const std::string& csv_path, std::vector<double>* timestamps_s,
+                         std::string* error) {
+  if (!IsFile(csv_path)) {
+    *error = csv_path + ": cannot open the video's timestamps (missing or not a regular file)";
+    return false;
+  }
+  std::vector<std::string> names;
+  if (!ReadFrameList(csv_path, /*asl=*/false, &names, timestamps_s, error)) return false;
+  for (size_t k = 0; k < names.size(); ++k) {
+    if (names[k] != std::to_string(k)) {
+      *error = csv_path + ": row " + std::to_string(k + 1) + ": field 'frame': '" + names[k] +
+               "', expected " + std::to_string(k) + " (a video's frames are listed in order, " +
+               "every frame, numbered from 0)";
+      return false;
+    }
+  }
+  return true;
+}
+
+bool ReadCameraFolder(const std::string& folder, const std::string& timestamps_path,
+                      CameraRecording* camera, std::string* error) {
   std::vector<std::string> names;
   std::vector<double> timestamps_s;
-  std::string csv_path = JoinPath(folder, "timestamps.csv");
-  if (!IsFile(csv_path) && IsFile(JoinPath(folder, "data.csv"))) {  // the ASL layout
+  std::string csv_path = timestamps_path.empty() ? JoinPath(folder, "timestamps.csv")
+                                                 : timestamps_path;
+  if (!timestamps_path.empty()) {
+    if (!ReadFrameList(csv_path, /*asl=*/false, &names, &timestamps_s, error)) return false;
+  } else if (!IsFile(csv_path) && IsFile(JoinPath(folder, "data.csv"))) {  // the ASL layout
     csv_path = JoinPath(folder, "data.csv");
     if (!ReadFrameList(csv_path, /*asl=*/true, &names, &timestamps_s, error)) return false;
   } else if (!ReadFrameList(csv_path, /*asl=*/false, &names, &timestamps_s, error)) {
@@ -190,13 +215,33 @@ bool ReadCameraFolder(const std::string& folder, CameraRecording* camera, std::s
 }  // namespace
 
 bool LoadCameraFrames(const std::string& path, CameraRecording* camera, std::string* error) {
-  if (IsDirectory(path)) return ReadCameraFolder(path, camera, error);
+  return LoadCameraFrames(path, "", camera, error);
+}
+
+bool LoadCameraFrames(const std::string& path, const std::string& timestamps_path,
+                      CameraRecording* camera, std::string* error) {
+  if (IsDirectory(path)) return ReadCameraFolder(path, timestamps_path, camera, error);
+  if (!timestamps_path.empty()) {
+    std::vector<double> timestamps_s;
+    if (!ReadVideoTimestamps(timestamps_path, &timestamps_s, error)) return false;
+    return OpenCameraVideo(path, timestamps_s, timestamps_path, camera, error);
+  }
+  if (HasVideoExtension(path)) {
+    *error = path + ": a video needs its frames' timestamps (--cam_timestamps=FILE, header " +
+             "frame,t: frame 0, 1, ... and seconds)";
+    return false;
+  }
   return LoadCameraPickle(path, camera, error);
 }
 
 bool WriteCameraPickle(const std::string& path, const CameraRecording& camera,
                        std::string* error) {
   ArrayDict arrays;
+  if (camera.decoder != nullptr) {  // a video: its pixels decoded first
+    CameraRecording decoded = camera;
+    if (!DecodeAllFrames(&decoded, error)) return false;
+    return WriteCameraPickle(path, decoded, error);
+  }
   arrays["cam"] = camera.frames;
   NdArray ts;
   ts.dtype = DType::kFloat64;
@@ -222,7 +267,7 @@ bool WriteCameraFolder(const std::string& folder, const CameraRecording& camera,
   std::ostringstream csv;
   csv << "frame,t\n";
   for (int64_t k = 0; k < camera.NumFrames(); ++k) {
-    ExtractFrames(frames, k, {rgb.ptr<uint8_t>()}, 0, rows);
+    if (!ReadFrames(camera, k, {rgb.ptr<uint8_t>()}, error)) return false;
     cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
     std::vector<uint8_t> png;
     try {

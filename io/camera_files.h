@@ -1,5 +1,6 @@
 // Camera recordings in and out: the course's camN.p pickle, a folder of images with
-// timestamps.csv (header `frame,t`: an image file name relative to the folder, seconds), or a
+// timestamps.csv (header `frame,t`: an image file name relative to the folder, seconds), a video
+// file with such a timestamp file (frame numbers), or a
 // camera folder of the ASL dataset layout (cam0/: data.csv with header `#timestamp [ns],filename`,
 // the images in data/). Images of any size (all of a recording's the same), grey or colour,
 // are stored RGB.
@@ -16,6 +17,12 @@ namespace orientrack {
 // OpenCV, stored RGB). Errors name the file.
 [[nodiscard]] bool LoadCameraFrames(const std::string& path, CameraRecording* camera,
                                     std::string* error);
+// The same with a timestamp file: for a folder, it replaces the folder's timestamps.csv; a file
+// path is then a video (io/camera_video.h) whose frames the timestamp file lists, header
+// `frame,t`, frame 0, 1, ... in order, every frame once. A video without a timestamp file is an
+// error that says so.
+[[nodiscard]] bool LoadCameraFrames(const std::string& path, const std::string& timestamps_path,
+                                    CameraRecording* camera, std::string* error);
 
 // {'cam': uint8 (rows, cols, 3, K), 'ts': float64 (1, K)} through WritePickleProtocol4 (atomic;
 // the frame bytes plus a few hundred; Python 3 loads it with pickle.load).

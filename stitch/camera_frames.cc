@@ -26,7 +26,8 @@ bool ValidateCameraRecording(const CameraRecording& camera, const CameraModel& m
     *error = name + ": key 'cam': the recording has no frames";
     return false;
   }
-  if (static_cast<int64_t>(frames.bytes.size()) != frames.NumElements()) {
+  if (camera.decoder == nullptr &&  // a video's pixels stay in its file
+      static_cast<int64_t>(frames.bytes.size()) != frames.NumElements()) {
     *error = name + ": key 'cam': data size does not match shape " + frames.ShapeString();
     return false;
   }

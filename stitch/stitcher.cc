@@ -243,9 +243,14 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
     std::vector<uint8_t*> destinations(count);
     for (int j = 0; j < count; ++j) destinations[j] = buffers[j].data();
     std::vector<detail::FrameWarp> batch_warps(count);
+    // A video decodes forward, one reader: the batch first. In memory: a band of rows per thread.
+    const bool decoded = camera_recording.decoder != nullptr;
+    if (decoded && !ReadFrames(camera_recording, first, destinations, error)) return false;
     RunParallel(num_threads, [&](int t) {
       const int row_begin = rows * t / num_threads, row_end = rows * (t + 1) / num_threads;
-      ExtractFrames(camera_recording.frames, first, destinations, row_begin, row_end);
+      if (!decoded) {
+        ExtractFrames(camera_recording.frames, first, destinations, row_begin, row_end);
+      }
       for (int j = t; j < count; j += num_threads) {
         if (usable[first + j]) {
           batch_warps[j] =

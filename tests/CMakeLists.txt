@@ -51,6 +51,7 @@ orientrack_test(camera_model_test orientrack_stitch opencv_calib3d)
 orientrack_test(camera_calibration_test orientrack_stitch orientrack_io)
 orientrack_test(panorama_test orientrack_stitch)
 orientrack_test(camera_simulator_test orientrack_stitch orientrack_io)
+orientrack_test(camera_video_test orientrack_stitch orientrack_io)
 # vision
 orientrack_test(rotation_ransac_test orientrack_vision)
 orientrack_test(frame_consistency_test orientrack_vision)

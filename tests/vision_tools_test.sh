@@ -211,6 +211,41 @@ else
     "exit $status, check $check_time s, then $(json_value consistency_check_s)"
 fi
 
+# A video of the same frames (Motion JPEG, its timestamps as frame,t beside it): the same solve
+# within the codec's loss, and stitch_panorama reads it too.
+render "$photo" "$work/traj_10s.csv" "$work/clip.avi" "${rig[@]}"
+solve "$work/clip.avi" --cam_timestamps="$work/clip.csv"
+offset_video=$(json_value camera_time_offset_s)
+if ((status == 0)) && [[ $(json_value vision_used) == true ]] && ((${#stderr_lines[@]} == 0)) &&
+  awk -v o="$offset" -v v="$offset_video" 'BEGIN { d = o - v; exit !(d < 0.002 && d > -0.002) }'; then
+  report OK "video frames (--cam=clip.avi --cam_timestamps)" "time offset $offset_video s (frames in memory $offset s)"
+else
+  report FAIL "video frames (--cam=clip.avi --cam_timestamps)" \
+    "exit $status, vision_used $(json_value vision_used), offset $offset_video vs $offset, stderr: ${stderr_lines[*]:0:2}"
+fi
+if "$bin/stitch_panorama" --cam="$work/clip.avi" --cam_timestamps="$work/clip.csv" \
+    --trajectory="$out/camera.csv" --out="$work/clip.png" >"$work/stitch.json" 2>"$work/stderr" &&
+  [[ -s $work/clip.png ]] && grep -q '"frames_used":' "$work/stitch.json"; then
+  report OK "stitch_panorama from a video" "$(grep -o '"frames_used":[0-9]*' "$work/stitch.json")"
+else
+  report FAIL "stitch_panorama from a video" "$(head -c 300 "$work/stderr")"
+fi
+check_fails "a video without --cam_timestamps" 1 "clip.avi: a video needs its frames' timestamps" \
+  --imu="$imu" --cam="$work/clip.avi" --out="$out/traj.csv"
+head -n 20 "$work/clip.csv" >"$work/clip_short.csv"
+check_fails "a short timestamp file" 1 "clip.avi: $frames frames but $work/clip_short.csv lists 19" \
+  --imu="$imu" --cam="$work/clip.avi" --cam_timestamps="$work/clip_short.csv" --out="$out/traj.csv"
+# Cut short: its header still counts 50 frames; decoding finds the end (after the IMU's solve).
+head -c 50000 "$work/clip.avi" >"$work/clip_cut.mp4"
+check_fails "a video cut short" 1 "clip_cut.mp4: the video ends after" \
+  --imu="$imu" --cam="$work/clip_cut.mp4" --cam_timestamps="$work/clip.csv" --out="$out/traj.csv" \
+  --quiet
+printf 'not a video\n' >"$work/text.mp4"
+check_fails "not a video" 1 "text.mp4: cannot open video" \
+  --imu="$imu" --cam="$work/text.mp4" --cam_timestamps="$work/clip.csv" --out="$out/traj.csv"
+check_fails "--cam_timestamps without --cam" 2 "--cam_timestamps" \
+  --imu="$imu" --out="$out/traj.csv" --cam_timestamps="$work/clip.csv"
+
 check_fallback "another recording's frames (+1000 s)" "$work/cam_later.p" "do not overlap"
 check_fallback "uniform grey world" "$work/cam_grey.p" "no features in any frame"
 check_fallback "black world" "$work/cam_black.p" "no features in any frame"

@@ -15,6 +15,7 @@
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "io/camera_files.h"
+#include "io/camera_video.h"
 #include "io/csv.h"
 #include "io/load.h"
 #include "stitch/camera_calibration.h"
@@ -528,6 +529,78 @@ TEST(SolveVisualInertial, RepeatedFramesAreDroppedAndNamed) {
   double vision_rms_deg = 0.0, imu_rms_deg = 0.0;
   ASSERT_NO_FATAL_FAILURE(CameraErrors(scene, solution, &vision_rms_deg, &imu_rms_deg));
   EXPECT_LT(vision_rms_deg, imu_rms_deg);
+}
+
+// A video decoded a batch at a time gives the solve of its pixels decoded into memory, repeats
+// found across the batches included; and Motion JPEG's loss costs the camera almost nothing.
+TEST(SolveVisualInertial, VideoFramesSolveAsTheirPixelsInMemory) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  std::string error;
+  cv::Mat world;
+  ASSERT_TRUE(IndoorWorld(&world, &error)) << error;
+  Scene scene;
+  ASSERT_TRUE(MakeScene(world, kRig, &scene, &error)) << error;
+  const int rows = static_cast<int>(scene.camera.frames.shape[0]);
+  const int cols = static_cast<int>(scene.camera.frames.shape[1]);
+  std::vector<uint8_t> frame(static_cast<size_t>(rows) * cols * 3);
+  ASSERT_EQ(scene.camera.NumFrames(), 32);
+  ExtractFrames(scene.camera.frames, 28, {frame.data()}, 0, rows);
+  StoreFrames({frame.data()}, 29, 0, rows, &scene.camera.frames);
+  StoreFrames({frame.data()}, 30, 0, rows, &scene.camera.frames);
+  const std::string video = testing::TempPath("visual_inertial_clip.avi");
+  const std::string timestamps = testing::TempPath("visual_inertial_clip.csv");
+  ASSERT_TRUE(WriteCameraVideo(video, timestamps, scene.camera, &error)) << error;
+  CameraRecording from_video, in_memory;
+  ASSERT_TRUE(LoadCameraFrames(video, timestamps, &from_video, &error)) << error;
+  in_memory = from_video;
+  ASSERT_TRUE(DecodeAllFrames(&in_memory, &error)) << error;
+  ASSERT_NE(from_video.decoder, nullptr);
+  struct Solved {
+    EstimatorResult result;
+    CameraSolution solution;
+    VisualInertialReport report;
+  };
+  auto solve = [&](const CameraRecording& camera, Solved* solved) {
+    ASSERT_TRUE(SolveVisualInertial(scene.imu, camera, CourseCamera(), scene.options,
+                                    VisualInertialOptions(), &solved->result, &solved->solution,
+                                    &solved->report, &error))
+        << error;
+    ASSERT_TRUE(solved->report.vision_used) << solved->report.vision_skipped_reason;
+  };
+  Solved video_solve, memory_solve, original_solve;
+  ASSERT_NO_FATAL_FAILURE(solve(from_video, &video_solve));
+  ASSERT_NO_FATAL_FAILURE(solve(in_memory, &memory_solve));
+  ASSERT_NO_FATAL_FAILURE(solve(scene.camera, &original_solve));
+  EXPECT_EQ(video_solve.report.frames_dropped, memory_solve.report.frames_dropped);
+  EXPECT_EQ(video_solve.report.frame_pairs, memory_solve.report.frame_pairs);
+  // The front end is deterministic; the joint solve's threads sum in their own order (two runs
+  // on the same pixels differ by ~5e-5 deg after the one world rotation and the rig by up to
+  // 0.004 deg, measured).
+  ASSERT_EQ(video_solve.solution.camera_trajectory.size(),
+            memory_solve.solution.camera_trajectory.size());
+  EXPECT_LT(AlignedRmsDeg(video_solve.solution.camera_trajectory.q_world_body,
+                          memory_solve.solution.camera_trajectory.q_world_body),
+            1e-3);
+  EXPECT_LT(AngleBetween(video_solve.solution.q_body_camera, memory_solve.solution.q_body_camera),
+            0.01 * kDegToRad);
+  EXPECT_NEAR(video_solve.report.camera_time_offset_s, memory_solve.report.camera_time_offset_s,
+              1e-5);
+  int repeats = 0;
+  for (const auto& [frame_index, reason] : video_solve.report.frames_dropped) {
+    if (reason == "repeats frame 28") {
+      EXPECT_TRUE(frame_index == 29 || frame_index == 30) << frame_index;
+      ++repeats;
+    }
+  }
+  EXPECT_EQ(repeats, 2) << ::testing::PrintToString(video_solve.report.frames_dropped);
+  double video_rms_deg = 0.0, original_rms_deg = 0.0, imu_rms_deg = 0.0;
+  ASSERT_NO_FATAL_FAILURE(CameraErrors(scene, video_solve.solution, &video_rms_deg, &imu_rms_deg));
+  ASSERT_NO_FATAL_FAILURE(
+      CameraErrors(scene, original_solve.solution, &original_rms_deg, &imu_rms_deg));
+  EXPECT_LT(video_rms_deg, original_rms_deg + 0.02) << "uncompressed " << original_rms_deg;
+  EXPECT_LT(video_rms_deg, imu_rms_deg);
+  std::remove(video.c_str());
+  std::remove(timestamps.c_str());
 }
 
 // A world with no texture: no features anywhere, the IMU-only answer stands, with the reason.

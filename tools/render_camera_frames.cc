@@ -18,6 +18,7 @@
 
 #include "core/units.h"
 #include "io/camera_files.h"
+#include "io/camera_video.h"
 #include "io/json.h"
 #include "io/load.h"
 #include "stitch/report_json.h"
@@ -31,8 +32,9 @@
 DEFINE_string(world, "", "equirectangular world photograph (2:1)");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
 DEFINE_string(out, "",
-              "output camN.p (a protocol 4 pickle, loaded by Python 3's pickle.load), or a folder "
-              "(ending in / or existing) for PNGs and timestamps.csv");
+              "output camN.p (a protocol 4 pickle, loaded by Python 3's pickle.load), a folder "
+              "(ending in / or existing) for PNGs and timestamps.csv, or a video (.avi: Motion "
+              "JPEG, .mp4: MPEG-4; lossy) with its timestamps beside it as NAME.csv (frame,t)");
 DEFINE_double(rate_hz, 10.0, "frame rate [Hz]");
 DEFINE_double(noise_std, 0.0, "Gaussian pixel noise, standard deviation [8-bit levels]");
 DEFINE_uint64(seed, 1, "noise seed");
@@ -153,15 +155,19 @@ int Run() {
     return Fail(kTool, FLAGS_world + ": " + error);
   }
   if (InterruptRequested()) return FailInterrupted(kTool);
+  const bool out_video = !out_folder && HasVideoExtension(FLAGS_out);
+  const std::string timestamps_out = FLAGS_out.substr(0, FLAGS_out.find_last_of('.')) + ".csv";
   if (out_folder ? !WriteCameraFolder(FLAGS_out, camera, &error)
-                 : !WriteCameraPickle(FLAGS_out, camera, &error)) {
+      : out_video ? !WriteCameraVideo(FLAGS_out, timestamps_out, camera, &error)
+                  : !WriteCameraPickle(FLAGS_out, camera, &error)) {
     return Fail(kTool, error);
   }
   nlohmann::ordered_json summary;
   summary["world"] = FLAGS_world;
   summary["trajectory"] = FLAGS_trajectory;
   summary["out"] = FLAGS_out;
-  summary["format"] = out_folder ? "png_folder" : "pickle";
+  summary["format"] = out_folder ? "png_folder" : out_video ? "video" : "pickle";
+  if (out_video) summary["timestamps"] = timestamps_out;
   summary.update(stitch::ToJson(report, options));
   std::printf("%s\n", JsonToText(summary, /*one_line=*/true).c_str());
   return 0;

@@ -83,9 +83,13 @@ DEFINE_string(calibration_mode, "fixed",
               "hierarchical (a prior with the file's between-recording spread, "
               "gyro_error_spread: the log's own gyro errors move from the device's only as far "
               "as its data say).");
-DEFINE_string(cam, "", "Optional camera frames (camN.p, or a folder of PNGs with timestamps.csv): "
-                       "the frames join the solve as rotation-only bearing residuals, and the "
+DEFINE_string(cam, "", "Optional camera frames (camN.p, a folder of PNGs with timestamps.csv, "
+                       "the ASL layout's cam0/, or a video file with --cam_timestamps): the "
+                       "frames join the solve as rotation-only bearing residuals, and the "
                        "camera's mounting and clock offset are estimated with it.");
+DEFINE_string(cam_timestamps, "", "With --cam: the frames' timestamps, CSV with header frame,t "
+                                  "(t in seconds). Needed for a video (frame 0, 1, ... in order, "
+                                  "every frame once); for a folder it replaces timestamps.csv.");
 DEFINE_string(camera_out, "", "With --cam: camera trajectory CSV, one row per frame (t = the "
                               "frame's timestamp as in the camera file, q = world <- camera), "
                               "which stitch_panorama --trajectory takes as it is.");
@@ -135,6 +139,7 @@ struct SolvedRecording {
 // The camera inputs of a vision-aided solve (--cam), checked before any file is read.
 struct CameraInputs {
   std::string path;
+  std::string timestamps_path;  // --cam_timestamps, "" for the folder's own
   std::string camera_out;  // "" for none
   stitch::CameraModelOptions model;
   vision::VisualInertialOptions vio;
@@ -243,7 +248,9 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
   CameraRecording frames;
   std::optional<stitch::CameraModel> model;
   if (camera != nullptr) {
-    if (!LoadCameraFrames(camera->path, &frames, error)) return kExitBadInput;
+    if (!LoadCameraFrames(camera->path, camera->timestamps_path, &frames, error)) {
+      return kExitBadInput;
+    }
     stitch::CameraModelOptions model_options;
     if (!stitch::CameraModelForRecording(
             frames, camera->model, camera->calibration_intrinsics ? &*camera->calibration : nullptr,
@@ -372,6 +379,7 @@ int RunOne(TrajectoryCsvFormat format, const OptionsBySensor& options_by_sensor)
       return status;
     }
     camera.path = FLAGS_cam;
+    camera.timestamps_path = FLAGS_cam_timestamps;
     camera.camera_out = FLAGS_camera_out;
     if (const int status = CameraCalibrationFromFlags(kTool, FLAGS_cam, &camera.calibration);
         status != 0) {
@@ -614,7 +622,7 @@ int CheckOnlineFlags() {
     gflags::GetCommandLineOption(flag, &value);
     return FailFlag(kTool, flag, value, "must be >= 0");
   }
-  for (const char* flag : {"out_dir", "cam", "camera_out"}) {
+  for (const char* flag : {"out_dir", "cam", "cam_timestamps", "camera_out"}) {
     if (given(flag)) {
       std::string value;
       gflags::GetCommandLineOption(flag, &value);
@@ -671,6 +679,9 @@ int Run() {
   if (FLAGS_uncertainty && !FLAGS_cam.empty()) {
     return FailFlag(kTool, "uncertainty", "true",
                     "is not computed for the vision-aided solve (--cam) yet");
+  }
+  if (!FLAGS_cam_timestamps.empty() && FLAGS_cam.empty()) {
+    return FailFlag(kTool, "cam_timestamps", FLAGS_cam_timestamps, "is taken with --cam only");
   }
   if (batch && !FLAGS_cam.empty()) {
     return FailFlag(kTool, "cam", FLAGS_cam, "takes one recording (--out), not a batch");

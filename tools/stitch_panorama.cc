@@ -26,7 +26,11 @@
 #include "tools/output_paths.h"
 #include "tools/tool_flags.h"
 
-DEFINE_string(cam, "", "camera frames: camN.p, or a folder of images with timestamps.csv");
+DEFINE_string(cam, "", "camera frames: camN.p, a folder of images with timestamps.csv (or the "
+                       "ASL layout's cam0/), or a video file with --cam_timestamps");
+DEFINE_string(cam_timestamps, "", "the frames' timestamps, CSV with header frame,t (t in "
+                                  "seconds): needed for a video (frame 0, 1, ... in order, every "
+                                  "frame once); for a folder it replaces timestamps.csv");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
 DEFINE_string(out, "", "output panorama PNG (RGBA, written atomically); must end in .png");
 DEFINE_int32(width_px, 1920, "panorama width [px], even, in [8, 65536]");
@@ -90,7 +94,9 @@ int Run() {
     }
   }
   CameraRecording camera;
-  if (!LoadCameraFrames(FLAGS_cam, &camera, &error)) return Fail(kTool, error);
+  if (!LoadCameraFrames(FLAGS_cam, FLAGS_cam_timestamps, &camera, &error)) {
+    return Fail(kTool, error);
+  }
   if (camera.source.empty()) camera.source = FLAGS_cam;
   Trajectory trajectory;
   if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);

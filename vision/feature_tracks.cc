@@ -177,7 +177,7 @@ bool FramesFromRecording(const CameraRecording& camera, const stitch::CameraMode
     for (int64_t k = first; k < std::min(count, first + kBatch); ++k) {
       batch.push_back((*frames)[k].data);
     }
-    ExtractFrames(camera.frames, first, batch, 0, model.rows());
+    if (!ReadFrames(camera, first, batch, error)) return false;
   }
   return true;
 }
@@ -195,36 +195,37 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
                         const std::vector<int>& prior_segment, const FrontEndOptions& options,
                         FeatureTracks* tracks, std::string* error,
                         const CancelledCallback& cancelled) {
+  const FrameBatchReader read = [&frames](int first, int count, std::vector<cv::Mat>* batch,
+                                          std::string*) {
+    batch->assign(frames.begin() + first, frames.begin() + first + count);
+    return true;
+  };
+  return BuildFeatureTracks(static_cast<int>(frames.size()), read, model, q_world_camera_prior,
+                            prior_segment, options, tracks, error, cancelled);
+}
+
+bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
+                        const stitch::CameraModel& model,
+                        const QuaternionVector& q_world_camera_prior,
+                        const std::vector<int>& prior_segment, const FrontEndOptions& options,
+                        FeatureTracks* tracks, std::string* error,
+                        const CancelledCallback& cancelled) {
   if (!options.IsValid(error)) return false;
-  if (frames.size() != q_world_camera_prior.size()) {
-    return Fail("BuildFeatureTracks: " + std::to_string(frames.size()) + " frames but " +
+  if (num_frames < 0 || static_cast<size_t>(num_frames) != q_world_camera_prior.size()) {
+    return Fail("BuildFeatureTracks: " + std::to_string(num_frames) + " frames but " +
                     std::to_string(q_world_camera_prior.size()) + " orientation priors",
                 error);
   }
-  if (!prior_segment.empty() && prior_segment.size() != frames.size()) {
-    return Fail("BuildFeatureTracks: " + std::to_string(frames.size()) + " frames but " +
+  if (!prior_segment.empty() && prior_segment.size() != static_cast<size_t>(num_frames)) {
+    return Fail("BuildFeatureTracks: " + std::to_string(num_frames) + " frames but " +
                     std::to_string(prior_segment.size()) + " prior segment ids",
                 error);
   }
   auto same_segment = [&prior_segment](int i, int j) {
     return prior_segment.empty() || prior_segment[i] == prior_segment[j];
   };
-  const int num_frames = static_cast<int>(frames.size());
   std::vector<Eigen::Matrix3d> R_world_camera(num_frames);
   for (int k = 0; k < num_frames; ++k) {
-    const cv::Mat& frame = frames[k];
-    if (frame.rows != model.rows() || frame.cols != model.cols()) {
-      std::ostringstream message;
-      message << "BuildFeatureTracks: frame " << k << ": expected " << model.rows() << " x "
-              << model.cols() << " pixels, got " << frame.rows << " x " << frame.cols;
-      return Fail(message.str(), error);
-    }
-    if (frame.type() != CV_8UC3 && frame.type() != CV_8UC1) {
-      return Fail("BuildFeatureTracks: frame " + std::to_string(k) +
-                      ": expected 8-bit RGB (CV_8UC3) or gray (CV_8UC1), got OpenCV type " +
-                      std::to_string(frame.type()),
-                  error);
-    }
     const double norm = q_world_camera_prior[k].norm();
     if (!std::isfinite(norm) || norm < 1e-6) {
       return Fail(
@@ -238,20 +239,54 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
   num_threads = std::clamp(num_threads, 1, 64);
   *tracks = FeatureTracks();
 
-  // Features.
-  auto start = std::chrono::steady_clock::now();
+  // Features, a batch of frames at a time: only the batch's images are held.
+  constexpr int kFramesPerBatch = 32;
+  double features_s = 0.0, read_s = 0.0;
   std::vector<detail::FrameFeatures> features(num_frames);
-  const bool detected = ParallelFor(num_frames, num_threads, cancelled, [&](int k) {
-    detail::DetectFrameFeatures(frames[k], model, q_world_camera_prior[k], options, &features[k]);
-  });
-  if (!detected) return Fail("interrupted", error);
+  std::vector<cv::Mat> batch;
+  for (int first = 0; first < num_frames; first += kFramesPerBatch) {
+    const int count = std::min(kFramesPerBatch, num_frames - first);
+    auto start = std::chrono::steady_clock::now();
+    batch.clear();
+    if (!read_frames(first, count, &batch, error)) return false;
+    read_s += SecondsSince(start);
+    start = std::chrono::steady_clock::now();
+    if (static_cast<int>(batch.size()) != count) {
+      return Fail("BuildFeatureTracks: asked for " + std::to_string(count) + " frames from " +
+                      std::to_string(first) + ", got " + std::to_string(batch.size()),
+                  error);
+    }
+    for (int j = 0; j < count; ++j) {
+      const cv::Mat& frame = batch[j];
+      if (frame.rows != model.rows() || frame.cols != model.cols()) {
+        std::ostringstream message;
+        message << "BuildFeatureTracks: frame " << first + j << ": expected " << model.rows()
+                << " x " << model.cols() << " pixels, got " << frame.rows << " x " << frame.cols;
+        return Fail(message.str(), error);
+      }
+      if (frame.type() != CV_8UC3 && frame.type() != CV_8UC1) {
+        return Fail("BuildFeatureTracks: frame " + std::to_string(first + j) +
+                        ": expected 8-bit RGB (CV_8UC3) or gray (CV_8UC1), got OpenCV type " +
+                        std::to_string(frame.type()),
+                    error);
+      }
+    }
+    const bool detected = ParallelFor(count, num_threads, cancelled, [&](int j) {
+      detail::DetectFrameFeatures(batch[j], model, q_world_camera_prior[first + j], options,
+                                  &features[first + j]);
+    });
+    if (!detected) return Fail("interrupted", error);
+    features_s += SecondsSince(start);
+  }
+  batch.clear();
   tracks->features_per_frame.resize(num_frames);
   for (int k = 0; k < num_frames; ++k)
     tracks->features_per_frame[k] = static_cast<int>(features[k].size());
-  tracks->features_time_s = SecondsSince(start);
+  tracks->features_time_s = features_s;
+  tracks->frames_read_time_s = read_s;
 
   // Pairs.
-  start = std::chrono::steady_clock::now();
+  auto start = std::chrono::steady_clock::now();
   std::vector<detail::FeatureGrid> grids;
   grids.reserve(num_frames);
   for (int k = 0; k < num_frames; ++k)

@@ -61,6 +61,7 @@ struct FeatureTracks {
   std::vector<std::pair<int, std::string>> frames_dropped;
   double features_time_s = 0.0;  // corners, sub-pixel refinement, bearings, descriptors [s]
   double matching_time_s = 0.0;  // pair selection, guided matching, RANSAC, tracks [s]
+  double frames_read_time_s = 0.0;  // reading (decoding) the frames, not in features_time_s [s]
 };
 
 // frames: K images (CV_8UC3 RGB or CV_8UC1), all model.rows() x model.cols().
@@ -84,6 +85,20 @@ struct FeatureTracks {
 // prior-deviation test, and the next near_pairs frames are tried whatever their predicted
 // overlap.
 [[nodiscard]] bool BuildFeatureTracks(const std::vector<cv::Mat>& frames,
+                                      const stitch::CameraModel& model,
+                                      const QuaternionVector& q_world_camera_prior,
+                                      const std::vector<int>& prior_segment,
+                                      const FrontEndOptions& options, FeatureTracks* tracks,
+                                      std::string* error, const CancelledCallback& cancelled = {});
+
+// Fills *frames with frames [first, first + count) (CV_8UC3 RGB or CV_8UC1); called batch after
+// batch with first increasing. False with *error to stop.
+using FrameBatchReader =
+    std::function<bool(int first, int count, std::vector<cv::Mat>* frames, std::string* error)>;
+
+// The same with the frames read a batch at a time (and let go once their features are found):
+// num_frames frames, one prior (and segment) per frame.
+[[nodiscard]] bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
                                       const stitch::CameraModel& model,
                                       const QuaternionVector& q_world_camera_prior,
                                       const std::vector<int>& prior_segment,

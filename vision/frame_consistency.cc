@@ -13,8 +13,24 @@
 namespace orientrack::vision {
 namespace {
 
-// Mean absolute difference of two frames over every 4th pixel of every 4th row, all channels.
-double MeanAbsDiff(const cv::Mat& a, const cv::Mat& b) {
+// The body's orientation at t, clamped to the trajectory's span.
+Eigen::Quaterniond BodyAt(const Trajectory& body, double t_s) {
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  (void)body.Interpolate(std::clamp(t_s, body.timestamp_s.front(), body.timestamp_s.back()), &q);
+  return q;
+}
+
+// The body's turn rate at t [rad/s], over +-5 ms.
+double RateAt(const Trajectory& body, double t_s) {
+  constexpr double kHalfWindowS = 5e-3;
+  return AngleBetween(BodyAt(body, t_s - kHalfWindowS), BodyAt(body, t_s + kHalfWindowS)) /
+         (2.0 * kHalfWindowS);
+}
+
+}  // namespace
+
+double FrameDifference(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type() || a.depth() != CV_8U) return -1.0;
   constexpr int kStride = 4;
   const int channels = a.channels();
   double sum = 0.0;
@@ -31,22 +47,6 @@ double MeanAbsDiff(const cv::Mat& a, const cv::Mat& b) {
   }
   return count > 0 ? sum / static_cast<double>(count) : 0.0;
 }
-
-// The body's orientation at t, clamped to the trajectory's span.
-Eigen::Quaterniond BodyAt(const Trajectory& body, double t_s) {
-  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-  (void)body.Interpolate(std::clamp(t_s, body.timestamp_s.front(), body.timestamp_s.back()), &q);
-  return q;
-}
-
-// The body's turn rate at t [rad/s], over +-5 ms.
-double RateAt(const Trajectory& body, double t_s) {
-  constexpr double kHalfWindowS = 5e-3;
-  return AngleBetween(BodyAt(body, t_s - kHalfWindowS), BodyAt(body, t_s + kHalfWindowS)) /
-         (2.0 * kHalfWindowS);
-}
-
-}  // namespace
 
 bool FrameConsistencyOptions::IsValid(std::string* error) const {
   constexpr char kType[] = "FrameConsistencyOptions";
@@ -79,10 +79,24 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
                            const Trajectory& body, double time_offset_s, double pixel_angle_rad,
                            const FrameConsistencyOptions& options, FrameConsistencyReport* report,
                            std::string* error) {
+  std::vector<double> difference(frames.size(), -1.0);
+  for (size_t k = 1; k < frames.size(); ++k) {
+    difference[k] = FrameDifference(frames[k], frames[k - 1]);
+  }
+  return CheckFrameConsistency(difference, frame_timestamp_s, prior_segment, tracks, body,
+                               time_offset_s, pixel_angle_rad, options, report, error);
+}
+
+bool CheckFrameConsistency(const std::vector<double>& difference_to_previous,
+                           const std::vector<double>& frame_timestamp_s,
+                           const std::vector<int>& prior_segment, const FeatureTracks& tracks,
+                           const Trajectory& body, double time_offset_s, double pixel_angle_rad,
+                           const FrameConsistencyOptions& options, FrameConsistencyReport* report,
+                           std::string* error) {
   const auto start = std::chrono::steady_clock::now();
   *report = FrameConsistencyReport();
   if (!options.IsValid(error)) return false;
-  const size_t n = frames.size();
+  const size_t n = difference_to_previous.size();
   if (frame_timestamp_s.size() != n || (!prior_segment.empty() && prior_segment.size() != n) ||
       body.size() < 2 || !(pixel_angle_rad > 0)) {
     *error = "CheckFrameConsistency: " + std::to_string(n) + " frames, " +
@@ -98,13 +112,11 @@ bool CheckFrameConsistency(const std::vector<cv::Mat>& frames,
   std::vector<int> repeats(n, -1);
   for (size_t k = 1; k < n; ++k) {
     if (segment(static_cast<int>(k)) != segment(static_cast<int>(k - 1))) continue;
-    if (frames[k].size() != frames[k - 1].size() || frames[k].type() != frames[k - 1].type()) {
-      continue;
-    }
+    if (difference_to_previous[k] < 0.0) continue;
     const double turn_rad =
         AngleBetween(capture(static_cast<int>(k - 1)), capture(static_cast<int>(k)));
     if (turn_rad <= options.repeat_min_turn_px * pixel_angle_rad) continue;
-    if (MeanAbsDiff(frames[k], frames[k - 1]) > options.repeat_max_mean_abs_diff) continue;
+    if (difference_to_previous[k] > options.repeat_max_mean_abs_diff) continue;
     repeats[k] = repeats[k - 1] >= 0 ? repeats[k - 1] : static_cast<int>(k - 1);
   }
 

@@ -112,6 +112,20 @@ struct FrameConsistencyReport {
                                          const FrameConsistencyOptions& options,
                                          FrameConsistencyReport* report, std::string* error);
 
+// The same from each frame's difference to the frame before it (FrameDifference; entry 0 and
+// negative entries: not comparable), for frames read a batch at a time and let go.
+[[nodiscard]] bool CheckFrameConsistency(const std::vector<double>& difference_to_previous,
+                                         const std::vector<double>& frame_timestamp_s,
+                                         const std::vector<int>& prior_segment,
+                                         const FeatureTracks& tracks, const Trajectory& body,
+                                         double time_offset_s, double pixel_angle_rad,
+                                         const FrameConsistencyOptions& options,
+                                         FrameConsistencyReport* report, std::string* error);
+
+// The mean absolute difference of two frames over a grid of every 4th pixel of every 4th row,
+// all channels (grey levels); -1 for frames of different sizes or types.
+double FrameDifference(const cv::Mat& a, const cv::Mat& b);
+
 // The tracks without the given frames: their observations, and the pairs they are in, removed
 // (tracks left with fewer than two observations are then skipped by the track selection). The
 // per-frame counts (features_per_frame) stay.

@@ -8,10 +8,12 @@
 #include <sstream>
 #include <thread>
 
+#include "core/camera_frames.h"
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "estimator/rotation_averaging.h"
 #include "estimator/time_offset_search.h"
+#include "stitch/camera_frames.h"
 #include "vision/feature_tracks.h"
 #include "vision/frame_consistency.h"
 
@@ -340,9 +342,8 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   if (!vio.IsValid(error)) return false;
   *report = VisualInertialReport();
   *camera_solution = CameraSolution();
-  std::vector<cv::Mat> all_frames;
-  if (!FramesFromRecording(camera, model, &all_frames, error)) return false;
-  report->frames = static_cast<int>(all_frames.size());
+  if (!stitch::ValidateCameraRecording(camera, model, error)) return false;
+  report->frames = static_cast<int>(camera.NumFrames());
 
   EstimatorResult imu_only;
   if (!EstimateTrajectory(imu, options, &imu_only, error, on_iteration)) return false;
@@ -380,13 +381,38 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     return skip(reason.str());
   }
 
-  std::vector<cv::Mat> frames;
-  for (const int j : inside) frames.push_back(all_frames[j]);
+  // The frames inside the IMU recording, read (a video: decoded) a batch at a time and let go
+  // once their features are found; each one's difference to the one before, for the repeat test.
+  const int num_inside = static_cast<int>(inside.size());
+  std::vector<double> difference_to_previous(num_inside, -1.0);
+  cv::Mat previous;
+  const FrameBatchReader read_inside = [&](int first, int count, std::vector<cv::Mat>* batch,
+                                           std::string* read_error) {
+    for (int j = 0; j < count;) {
+      int run = 1;  // recording frames in a row: one read
+      while (j + run < count && inside[first + j + run] == inside[first + j] + run) ++run;
+      std::vector<uint8_t*> destinations;
+      for (int r = 0; r < run; ++r) {
+        batch->emplace_back(model.rows(), model.cols(), CV_8UC3);
+        destinations.push_back(batch->back().data);
+      }
+      if (!ReadFrames(camera, inside[first + j], destinations, read_error)) return false;
+      j += run;
+    }
+    for (int j = 0; j < count; ++j) {
+      if (!previous.empty()) difference_to_previous[first + j] = FrameDifference((*batch)[j], previous);
+      previous = (*batch)[j];
+    }
+    return true;
+  };
   FeatureTracks tracks;
   const std::vector<int> prior_segment = PriorSegments(
       predicted.timestamp_s, imu_only.blind_intervals_s, vio.rig.time_offset_sigma_s);
-  if (!BuildFeatureTracks(frames, model, predicted.q_world_body, prior_segment, vio.front_end,
-                          &tracks, error, options.solver.cancelled)) {
+  const bool built = BuildFeatureTracks(num_inside, read_inside, model, predicted.q_world_body,
+                                        prior_segment, vio.front_end, &tracks, error,
+                                        options.solver.cancelled);
+  previous.release();
+  if (!built) {
     if (IsCancelled(options.solver.cancelled)) *error = "interrupted";
     return false;
   }
@@ -407,7 +433,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     int featureless = 0;
     for (const int n : tracks.features_per_frame) featureless += n == 0 ? 1 : 0;
     std::ostringstream reason;
-    if (featureless == static_cast<int>(frames.size())) {
+    if (featureless == num_inside) {
       reason << "no features in any frame (no texture, or black frames)";
     } else {
       reason << tracks.frame_pairs << " verified frame pairs (at least " << vio.min_frame_pairs
@@ -421,13 +447,13 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   // The offset searched on the pairs: reused while the pairs stay the same, else where the
   // search on the consistent pairs starts.
   SearchedOffset searched;
-  std::vector<bool> inconsistent(frames.size(), false);
+  std::vector<bool> inconsistent(num_inside, false);
   if (vio.check_consistency) {
     const auto check_start = Clock::now();
     const double offset_s = PairsTimeOffset(imu_only.trajectory, tracks, predicted.timestamp_s,
                                             prior_segment, vio.rig);
     FrameConsistencyReport consistency;
-    if (!CheckFrameConsistency(frames, predicted.timestamp_s, prior_segment, tracks,
+    if (!CheckFrameConsistency(difference_to_previous, predicted.timestamp_s, prior_segment, tracks,
                                imu_only.trajectory, offset_s, model.PixelAngleRad(),
                                vio.consistency, &consistency, error)) {
       return false;

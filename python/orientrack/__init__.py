@@ -309,10 +309,14 @@ def load_trajectory(path):
     return _ext.load_trajectory(_path(path))
 
 
-def load_camera(path):
-    """Camera frames: a camN.p pickle ({'cam': uint8 (rows, cols, 3, K), 'ts': (1, K)}) or a folder
-    of images with timestamps.csv. Returns a Camera."""
-    return _ext.load_camera(_path(path))
+def load_camera(path, timestamps=None):
+    """Camera frames: a camN.p pickle ({'cam': uint8 (rows, cols, 3, K), 'ts': (1, K)}), a folder
+    of images with timestamps.csv (or the ASL layout's cam0/), or a video file (anything OpenCV's
+    video I/O reads) with `timestamps`, a CSV with header frame,t listing frame 0, 1, ... in
+    order (for a folder, `timestamps` replaces its timestamps.csv). A video is decoded whole
+    here: a Camera's frames are one numpy array (the command-line tools decode a batch at a
+    time). Returns a Camera."""
+    return _ext.load_camera(_path(path), "" if timestamps is None else _path(timestamps, "timestamps"))
 
 
 def load_pickle(path):
@@ -349,8 +353,10 @@ def save_trajectory(path, trajectory, format="quaternion"):
 
 def save_camera(path, camera, folder=None):
     """Writes camera frames as render_camera_frames --out does: a protocol 4 camN.p pickle (Python's
-    pickle.load reads it), or, for a path ending in "/" or an existing folder (or folder=True),
-    frame_000000.png ... and timestamps.csv. Each file is written atomically."""
+    pickle.load reads it), for a path ending in "/" or an existing folder (or folder=True),
+    frame_000000.png ... and timestamps.csv, or for a video name (clip.avi: Motion JPEG, clip.mp4:
+    MPEG-4; lossy) the video and its timestamps as clip.csv (frame,t). Each file is written
+    atomically."""
     path = _path(path)
     if folder is None:
         folder = path.endswith("/") or os.path.isdir(path)

@@ -18,6 +18,7 @@
 #include "core/nd_array.h"
 #include "core/units.h"
 #include "io/camera_files.h"
+#include "io/camera_video.h"
 #include "io/csv.h"
 #include "io/load.h"
 #include "io/pickle.h"
@@ -541,19 +542,21 @@ void RegisterTypesAndIo(py::module_& m) {
       py::arg("path"));
   m.def(
       "load_camera",
-      [](const std::string& path) {
+      [](const std::string& path, const std::string& timestamps) {
         PyCamera camera;
         std::string error;
         bool ok;
         {
           py::gil_scoped_release release;
-          ok = LoadCameraFrames(path, &camera.camera, &error);
+          // A video is decoded whole: Python's frames are one numpy array.
+          ok = LoadCameraFrames(path, timestamps, &camera.camera, &error) &&
+               DecodeAllFrames(&camera.camera, &error);
         }
         if (!ok) ThrowFileError(path, error, /*folder_allowed=*/true);
         if (camera.camera.source.empty()) camera.camera.source = path;
         return camera;
       },
-      py::arg("path"));
+      py::arg("path"), py::arg("timestamps") = "");
   m.def(
       "load_pickle",
       [](const std::string& path) {
@@ -622,8 +625,11 @@ void RegisterTypesAndIo(py::module_& m) {
         bool ok;
         {
           py::gil_scoped_release release;
-          ok = folder ? WriteCameraFolder(path, camera.camera, &error)
-                      : WriteCameraPickle(path, camera.camera, &error);
+          const bool video = !folder && HasVideoExtension(path);
+          ok = folder  ? WriteCameraFolder(path, camera.camera, &error)
+               : video ? WriteCameraVideo(path, path.substr(0, path.find_last_of('.')) + ".csv",
+                                          camera.camera, &error)
+                       : WriteCameraPickle(path, camera.camera, &error);
         }
         if (!ok) ThrowError(PyExc_OSError, error);
       },

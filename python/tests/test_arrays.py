@@ -201,6 +201,13 @@ def test_camera_arrays_and_files_round_trip(tmp_path):
         back = orientrack.load_camera(path)
         np.testing.assert_array_equal(back.frames, frames)
         np.testing.assert_allclose(back.t, t, atol=1e-9)
+    # A video and its timestamps: lossy pixels, the same shape and times.
+    orientrack.save_camera(tmp_path / "clip.avi", camera)
+    video = orientrack.load_camera(tmp_path / "clip.avi", timestamps=tmp_path / "clip.csv")
+    assert video.frames.shape == frames.shape
+    np.testing.assert_allclose(video.t, t, atol=1e-9)
+    with pytest.raises(ValueError, match="a video needs its frames' timestamps"):
+        orientrack.load_camera(tmp_path / "clip.avi")
     with pytest.raises(ValueError, match="expected uint8"):
         orientrack.Camera.from_arrays(frames.astype(np.float64), t)
     with pytest.raises(ValueError, match="expected 5 timestamps"):
