@@ -23,8 +23,11 @@ deps:
 # The Python package is built for Debian's interpreter (the one python3-numpy is for).
 PYTHON ?= /usr/bin/python3
 
+# The benchmarks are built by `make bench` (the first one turns them on in the build tree):
+# `make test` and CI build what the tests run.
 $(BUILD_DIR)/CMakeCache.txt: | deps
-	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(if $(wildcard $(PYTHON)),-DPython3_EXECUTABLE=$(PYTHON))
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release -DORIENTRACK_BUILD_BENCH=OFF \
+	  $(if $(wildcard $(PYTHON)),-DPython3_EXECUTABLE=$(PYTHON))
 
 build: deps $(BUILD_DIR)/CMakeCache.txt
 	cmake --build $(BUILD_DIR) -j$(JOBS)
@@ -35,7 +38,9 @@ test: build
 demo: build
 	bash tools/demo.sh $(BUILD_DIR)/bin $(OUT)
 
-bench: build
+bench: deps $(BUILD_DIR)/CMakeCache.txt
+	cmake -S . -B $(BUILD_DIR) -DORIENTRACK_BUILD_BENCH=ON >/dev/null
+	cmake --build $(BUILD_DIR) -j$(JOBS)
 	bash bench/run_all.sh $(BUILD_DIR)/bin
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build and test run (CI runs it too). The
