@@ -33,8 +33,8 @@
 #include "core/units.h"
 #include "estimator/estimator.h"
 #include "io/load.h"
-#include "stitch/camera_frames.h"
-#include "stitch/simulator.h"
+#include "camera/recording_checks.h"
+#include "camera/simulator.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
 #include "vision/visual_inertial.h"
@@ -130,7 +130,7 @@ double ErrorOn(const Trajectory& camera_trajectory, const Trajectory& truth,
 }
 
 bool RunRecording(const cv::Mat& world, const std::string& photo, const std::string& recording,
-                  const stitch::RenderOptions& render, std::vector<Outcome>* outcomes,
+                  const camera::RenderOptions& render, std::vector<Outcome>* outcomes,
                   std::string* error) {
   const std::string ece = FLAGS_data_dir + "/ece276a/";
   Trajectory vicon;
@@ -185,7 +185,7 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
   // horizontal axis (a sub-trajectory around them, so that only those frames are rendered).
   Case wrong{"wrong_view", clean, {}, true};
   {
-    stitch::RenderOptions turned = render;
+    camera::RenderOptions turned = render;
     turned.camera_rotation_deg += Eigen::Vector3d(0.0, FLAGS_wrong_view_deg, 0.0);
     const double first_s = clean.timestamp_s[wrong_at - 1] - render.time_offset_s;
     const double last_s =
@@ -210,8 +210,8 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
     window.timestamp_s.push_back(last_s);
     window.q_world_body.push_back(q);
     CameraRecording views;
-    stitch::RenderReport report;
-    if (!stitch::RenderCameraFrames(world, window, turned, &views, &report, error)) return false;
+    camera::RenderReport report;
+    if (!camera::RenderCameraFrames(world, window, turned, &views, &report, error)) return false;
     for (int64_t v = 0; v < views.NumFrames(); ++v) {
       for (int64_t k = wrong_at; k < wrong_at + FLAGS_wrong_view_frames; ++k) {
         if (std::abs(views.timestamp_s[v] - clean.timestamp_s[k]) > 1e-6) continue;
@@ -228,7 +228,7 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
   cases.push_back(std::move(wrong));
   cases.push_back(std::move(dropped));
 
-  const stitch::CameraModel model{stitch::CameraModelOptions()};
+  const camera::CameraModel model{camera::CameraModelOptions()};
   const EstimatorOptions options =
       EstimatorOptions::ForSensor("ece276a", calibration.static_period.found);
   Trajectory clean_trajectory;
@@ -296,7 +296,7 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
 }
 
 int Run() {
-  stitch::RenderOptions render;
+  camera::RenderOptions render;
   render.rate_hz = FLAGS_rate_hz;
   render.noise_std = FLAGS_noise_std;
   render.time_offset_s = FLAGS_time_offset_s;
@@ -323,7 +323,7 @@ int Run() {
               FLAGS_wrong_view_deg, FLAGS_dropped_frames);
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
     cv::Mat world;
-    if (!stitch::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
+    if (!camera::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
       return Fail(kTool, error);
     }
     std::printf("\n## %s\n%-4s %-16s %6s %6s %7s %4s %6s %6s %6s %9s %9s %9s %9s %8s %8s %4s\n",

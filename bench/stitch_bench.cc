@@ -21,7 +21,7 @@
 #include "io/csv.h"
 #include "io/load.h"
 #include "stitch/quality.h"
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
@@ -95,7 +95,7 @@ int Run() {
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
     std::string error;
     cv::Mat world;
-    if (!stitch::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
+    if (!camera::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
       std::fprintf(stderr, "stitch_bench: error: %s\n", error.c_str());
       return 1;
     }
@@ -111,12 +111,12 @@ int Run() {
         std::fprintf(stderr, "stitch_bench: error: %s\n", error.c_str());
         return 1;
       }
-      stitch::RenderOptions render;
+      camera::RenderOptions render;
       render.rate_hz = FLAGS_rate_hz;
       render.noise_std = FLAGS_noise_std;
       CameraRecording camera;
-      stitch::RenderReport render_report;
-      if (!stitch::RenderCameraFrames(world, vicon, render, &camera, &render_report, &error)) {
+      camera::RenderReport render_report;
+      if (!camera::RenderCameraFrames(world, vicon, render, &camera, &render_report, &error)) {
         std::fprintf(stderr, "stitch_bench: error: %s\n", error.c_str());
         return 1;
       }

@@ -57,9 +57,9 @@
 #include "eval/metrics.h"
 #include "io/camera_files.h"
 #include "io/load.h"
-#include "stitch/camera_frames.h"
+#include "camera/recording_checks.h"
 #include "stitch/quality.h"
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
@@ -247,7 +247,7 @@ bool Psnr(const CameraRecording& camera, const Trajectory& camera_trajectory,
 }
 
 bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::string& photo,
-                  const std::string& recording, const stitch::RenderOptions& render,
+                  const std::string& recording, const camera::RenderOptions& render,
                   int observations_per_frame, Row* row, std::string* error) {
   row->recording = recording;
   const std::string ece = FLAGS_data_dir + "/ece276a/";
@@ -283,8 +283,8 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   }
   const CameraRecording camera = TrustedFrames(rendered, TrustedTruthSpans(vicon), render);
   row->frames_untrusted_truth = rendered.NumFrames() - camera.NumFrames();
-  const stitch::CameraModel model{stitch::CameraModelOptions()};
-  if (!stitch::ValidateCameraRecording(camera, model, error)) return false;
+  const camera::CameraModel model{camera::CameraModelOptions()};
+  if (!camera::ValidateCameraRecording(camera, model, error)) return false;
 
   // The truth camera trajectory at the frames' file timestamps.
   const Eigen::Quaterniond q_body_camera_true =
@@ -615,7 +615,7 @@ int Run() {
   if (FLAGS_imu != "course" && FLAGS_imu != "simulated") {
     return FailFlag(kTool, "imu", FLAGS_imu, "must be course or simulated");
   }
-  stitch::RenderOptions render;
+  camera::RenderOptions render;
   render.rate_hz = FLAGS_rate_hz;
   render.noise_std = FLAGS_noise_std;
   render.time_offset_s = FLAGS_time_offset_s;
@@ -656,7 +656,7 @@ int Run() {
                                           FLAGS_width_px, 0);
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
     cv::Mat world, reference;
-    if (!stitch::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error) ||
+    if (!camera::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error) ||
         !stitch::MakeReferencePanorama(world, geometry, &reference, &error)) {
       return Fail(kTool, error);
     }

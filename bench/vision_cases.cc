@@ -51,7 +51,7 @@ AlignedError ScoreTrajectory(const Trajectory& estimate, const Trajectory& truth
 }
 
 bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::string& recording,
-                  const Trajectory& vicon, const stitch::RenderOptions& render,
+                  const Trajectory& vicon, const camera::RenderOptions& render,
                   const std::string& cache_dir, CameraRecording* camera, double* render_s,
                   std::string* error) {
   char key[256];
@@ -62,8 +62,8 @@ bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::str
   const std::string cached = cache_dir.empty() ? std::string() : cache_dir + key;
   *render_s = 0.0;
   if (!cached.empty() && Exists(cached)) return LoadCameraFrames(cached, camera, error);
-  stitch::RenderReport report;
-  if (!stitch::RenderCameraFrames(world, vicon, render, camera, &report, error)) return false;
+  camera::RenderReport report;
+  if (!camera::RenderCameraFrames(world, vicon, render, camera, &report, error)) return false;
   *render_s = report.render_time_s;
   camera->source = "rendered from " + photo + " along viconRot" + recording;
   return cached.empty() || WriteCameraPickle(cached, *camera, error);
@@ -89,7 +89,7 @@ std::vector<std::pair<double, double>> TrustedTruthSpans(const Trajectory& vicon
 
 CameraRecording TrustedFrames(const CameraRecording& camera,
                               const std::vector<std::pair<double, double>>& spans,
-                              const stitch::RenderOptions& render) {
+                              const camera::RenderOptions& render) {
   std::vector<int64_t> keep;
   for (int64_t k = 0; k < camera.NumFrames(); ++k) {
     const double end_s = camera.timestamp_s[k] - render.time_offset_s;
@@ -115,7 +115,7 @@ CameraRecording TrustedFrames(const CameraRecording& camera,
 }
 
 Trajectory CameraTruth(const Trajectory& vicon, const std::vector<double>& frame_timestamp_s,
-                       const stitch::RenderOptions& render) {
+                       const camera::RenderOptions& render) {
   const Eigen::Quaterniond q_body_camera =
       Exp<double>(Eigen::Vector3d(kDegToRad * render.camera_rotation_deg));
   Trajectory truth;

@@ -12,7 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/recordings.h"
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 
 namespace orientrack::bench {
 
@@ -35,7 +35,7 @@ AlignedError ScoreTrajectory(const Trajectory& estimate, const Trajectory& truth
 // earlier run with the same photo, recording and render options left them. *render_s: the
 // render's time (0 when read).
 bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::string& recording,
-                  const Trajectory& vicon, const stitch::RenderOptions& render,
+                  const Trajectory& vicon, const camera::RenderOptions& render,
                   const std::string& cache_dir, CameraRecording* camera, double* render_s,
                   std::string* error);
 
@@ -51,12 +51,12 @@ std::vector<std::pair<double, double>> TrustedTruthSpans(const Trajectory& vicon
 // a trusted span, as a new recording.
 CameraRecording TrustedFrames(const CameraRecording& camera,
                               const std::vector<std::pair<double, double>>& spans,
-                              const stitch::RenderOptions& render);
+                              const camera::RenderOptions& render);
 
 // The true camera trajectory at the frames' file timestamps: R_world_body(t_file - offset)
 // R_body_camera for the rendered rig (frames outside VICON skipped).
 Trajectory CameraTruth(const Trajectory& vicon, const std::vector<double>& frame_timestamp_s,
-                       const stitch::RenderOptions& render);
+                       const camera::RenderOptions& render);
 
 }  // namespace orientrack::bench
 

@@ -26,8 +26,8 @@
 #include "core/units.h"
 #include "io/camera_files.h"
 #include "io/load.h"
-#include "stitch/camera_calibration.h"
-#include "stitch/simulator.h"
+#include "camera/camera_calibration.h"
+#include "camera/simulator.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
 #include "vision/feature_tracks.h"
@@ -92,14 +92,14 @@ double Percentile(std::vector<double> values, double fraction) {
 }
 
 // The camera a --cameras name stands for.
-bool CameraByName(const std::string& name, stitch::CameraModelOptions* camera, std::string* error) {
+bool CameraByName(const std::string& name, camera::CameraModelOptions* camera, std::string* error) {
   if (name == "course") {
-    *camera = stitch::CameraModelOptions();
+    *camera = camera::CameraModelOptions();
     return true;
   }
   if (name == "euroc") {
-    stitch::CameraCalibration calibration;
-    if (!stitch::ReadCameraCalibration(FLAGS_data_dir + "/euroc_micro/mav0/cam0/sensor.yaml",
+    camera::CameraCalibration calibration;
+    if (!camera::ReadCameraCalibration(FLAGS_data_dir + "/euroc_micro/mav0/cam0/sensor.yaml",
                                        &calibration, error)) {
       return false;
     }
@@ -129,27 +129,27 @@ int Run() {
               "render_s", "feat_ms/f", "match_ms/f");
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
     cv::Mat world;
-    if (!stitch::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
+    if (!camera::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
       return Fail("vision_frontend_bench", error);
     }
     for (const std::string& recording : SplitCommaList(FLAGS_recordings)) {
      for (const std::string& camera_name : SplitCommaList(FLAGS_cameras)) {
-      stitch::CameraModelOptions camera_options;
+      camera::CameraModelOptions camera_options;
       if (!CameraByName(camera_name, &camera_options, &error)) {
         return Fail("vision_frontend_bench", error);
       }
-      const stitch::CameraModel model(camera_options);
+      const camera::CameraModel model(camera_options);
       Trajectory vicon;
       if (!LoadTrajectory(FLAGS_data_dir + "/ece276a/viconRot" + recording + ".p", &vicon,
                           &error)) {
         return Fail("vision_frontend_bench", error);
       }
-      stitch::RenderOptions render;
+      camera::RenderOptions render;
       render.camera = camera_options;
       render.rate_hz = FLAGS_rate_hz;
       render.noise_std = FLAGS_noise_std;
       CameraRecording camera;
-      stitch::RenderReport render_report;
+      camera::RenderReport render_report;
       const std::string cached = FLAGS_cache_dir.empty()
                                      ? std::string()
                                      : FLAGS_cache_dir + "/" + photo + "_" + recording + "_" +
@@ -157,7 +157,7 @@ int Run() {
                                            std::to_string(FLAGS_rate_hz) + "_" +
                                            std::to_string(FLAGS_noise_std) + ".p";
       if (cached.empty() || !LoadCameraFrames(cached, &camera, &error)) {
-        if (!stitch::RenderCameraFrames(world, vicon, render, &camera, &render_report, &error)) {
+        if (!camera::RenderCameraFrames(world, vicon, render, &camera, &render_report, &error)) {
           return Fail("vision_frontend_bench", error);
         }
         if (!cached.empty() && !WriteCameraPickle(cached, camera, &error)) {

@@ -11,7 +11,7 @@
 
 #include "core/quaternion.h"
 #include "core/units.h"
-#include "stitch/fast_math.h"
+#include "camera/fast_math.h"
 
 namespace orientrack::stitch {
 
@@ -152,18 +152,18 @@ AlignmentLevel MakeLevel(const cv::Mat& panorama_rgba, const cv::Mat& reference_
 double RotatedMse(const AlignmentLevel& level, const Eigen::Matrix3d& R) {
   const cv::Mat& reference = level.reference;
   const int width = reference.cols, height = reference.rows;
-  const float u_scale = width / (2.0f * detail::kPiF), v_scale = height / detail::kPiF;
+  const float u_scale = width / (2.0f * camera::detail::kPiF), v_scale = height / camera::detail::kPiF;
   const Eigen::Matrix3f Rf = R.cast<float>();
   double sum = 0.0;
   for (const RaySample& s : level.samples) {
     const float x = Rf(0, 0) * s.x + Rf(0, 1) * s.y + Rf(0, 2) * s.z;
     const float y = Rf(1, 0) * s.x + Rf(1, 1) * s.y + Rf(1, 2) * s.z;
     const float z = Rf(2, 0) * s.x + Rf(2, 1) * s.y + Rf(2, 2) * s.z;
-    const float azimuth = detail::FastAtan2(y, x);
-    const float elevation = detail::FastAtan2(z, std::sqrt(x * x + y * y));
+    const float azimuth = camera::detail::FastAtan2(y, x);
+    const float elevation = camera::detail::FastAtan2(z, std::sqrt(x * x + y * y));
     // Pixel-centre coordinates of the equirectangular reference (ColumnOfAzimuth - 0.5).
-    const float fu = (detail::kPiF - azimuth) * u_scale - 0.5f;
-    const float fv = std::clamp((0.5f * detail::kPiF - elevation) * v_scale - 0.5f, 0.0f,
+    const float fu = (camera::detail::kPiF - azimuth) * u_scale - 0.5f;
+    const float fv = std::clamp((0.5f * camera::detail::kPiF - elevation) * v_scale - 0.5f, 0.0f,
                                 static_cast<float>(height - 1));
     const float u_floor = std::floor(fu), v_floor = std::floor(fv);
     const float a = fu - u_floor, b = fv - v_floor;

@@ -22,7 +22,7 @@ nlohmann::ordered_json ToJson(const StitchReport& report, const StitchOptions& o
   return json;
 }
 
-nlohmann::ordered_json ToJson(const RenderReport& report, const RenderOptions& options) {
+nlohmann::ordered_json ToJson(const camera::RenderReport& report, const camera::RenderOptions& options) {
   nlohmann::ordered_json json;
   json["frames"] = report.frames;
   json["rate_hz"] = options.rate_hz;

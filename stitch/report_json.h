@@ -6,7 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 
 namespace orientrack::stitch {
@@ -19,7 +19,7 @@ nlohmann::ordered_json ToJson(const StitchReport& report, const StitchOptions& o
 // frames, rate_hz, noise_std, supersampling, world_width_px, camera_rotation_deg ([x, y, z],
 // the rig's rotation vector), time_offset_s, exposure_s, max_subviews, mean_subviews,
 // frames_at_subview_cap, render_time_s.
-nlohmann::ordered_json ToJson(const RenderReport& report, const RenderOptions& options);
+nlohmann::ordered_json ToJson(const camera::RenderReport& report, const camera::RenderOptions& options);
 
 }  // namespace orientrack::stitch
 

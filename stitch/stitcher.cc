@@ -22,7 +22,7 @@
 #include "core/camera_frames.h"
 #include "core/option_error.h"
 #include "core/units.h"
-#include "stitch/camera_frames.h"
+#include "camera/recording_checks.h"
 #include "stitch/multiband.h"
 #include "stitch/warp.h"
 
@@ -98,7 +98,7 @@ bool OwnsRow(int v, int thread, int num_threads) {
 }
 
 // sum/weight accumulation for kAverage and kFeather: buffer of (r, g, b, w) floats per pixel.
-void AccumulateFrames(const CameraModel& camera, const PanoramaGeometry& geometry,
+void AccumulateFrames(const camera::CameraModel& camera, const PanoramaGeometry& geometry,
                       const std::vector<detail::FrameWarp>& warps, bool feather, int thread,
                       int num_threads, float* accumulator) {
   detail::RowSamples samples;
@@ -125,7 +125,7 @@ void AccumulateFrames(const CameraModel& camera, const PanoramaGeometry& geometr
 // One frame warped into its (padded, aligned) box for the multiband blender: CV_32FC3 colour and
 // CV_32F feathered weight (0 outside the frame), marked in the coverage map. Outside the frame
 // the box holds the frame's edge extended, so that the pyramids see no artificial black border.
-void WarpFrameToImage(const CameraModel& camera, const PanoramaGeometry& geometry,
+void WarpFrameToImage(const camera::CameraModel& camera, const PanoramaGeometry& geometry,
                       const detail::FrameWarp& warp, int thread, int num_threads, cv::Mat* image,
                       cv::Mat* weight, uint8_t* coverage) {
   detail::RowSamples samples;
@@ -176,8 +176,8 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
                 std::string* error) {
   const auto start = std::chrono::steady_clock::now();
   if (!options.IsValid(error)) return false;
-  const CameraModel camera(options.camera);
-  if (!ValidateCameraRecording(camera_recording, camera, error)) return false;
+  const camera::CameraModel camera(options.camera);
+  if (!camera::ValidateCameraRecording(camera_recording, camera, error)) return false;
   const PanoramaGeometry geometry(options.projection, options.width_px,
                                   options.cylindrical_max_elevation_deg * kDegToRad);
   const int width = geometry.width_px(), height = geometry.height_px();

@@ -19,7 +19,7 @@
 
 #include "core/cancellation.h"
 #include "core/recordings.h"
-#include "stitch/camera_model.h"
+#include "camera/camera_model.h"
 #include "stitch/panorama_geometry.h"
 
 namespace orientrack::stitch {
@@ -33,7 +33,7 @@ const char* BlendModeName(BlendMode mode);
 [[nodiscard]] bool ParseBlendMode(const std::string& name, BlendMode* mode);
 
 struct StitchOptions {
-  CameraModelOptions camera;  // the camera that took the frames. Default: the course's.
+  camera::CameraModelOptions camera;  // the camera that took the frames. Default: the course's.
   PanoramaProjection projection = PanoramaProjection::kEquirectangular;
   int width_px = 1920;  // panorama width [px], even, in [8, 65536]. Default 1920.
   // Vertical extent of the cylindrical panorama, +-this elevation [deg], in (0, 89].
@@ -66,7 +66,7 @@ struct StitchReport {
 };
 
 // panorama_rgba: CV_8UC4 in R, G, B, A order; alpha 255 where any frame contributed, else 0
-// (colour 0 there). The camera must be valid for options.camera (ValidateCameraRecording).
+// (colour 0 there). The camera must be valid for options.camera (camera::ValidateCameraRecording).
 // Fails on invalid options, bad frames, when no frame lies within the trajectory, on
 // options.cancelled ("interrupted") and on OpenCV errors (in words, nothing thrown).
 [[nodiscard]] bool StitchPanorama(const CameraRecording& camera, const Trajectory& trajectory,

@@ -10,7 +10,7 @@
 #endif
 
 #include "core/units.h"
-#include "stitch/fast_math.h"
+#include "camera/fast_math.h"
 
 namespace orientrack::stitch::detail {
 namespace {
@@ -28,19 +28,19 @@ struct RowMapping {
   float col_per_rad = 0.0f;  // equiangular
   float row_per_rad = 0.0f;
   float fx = 0.0f, fy = 0.0f;  // pinhole
-  const CameraModel* camera = nullptr;  // distorted pinhole: mapped exactly, in double
+  const camera::CameraModel* camera = nullptr;  // distorted pinhole: mapped exactly, in double
 };
 
 // How a camera ray becomes pixel coordinates.
 enum class MappingKind { kEquiangular, kPinhole, kDistorted };
 
-MappingKind KindOf(const CameraModel& camera) {
-  if (camera.projection() == CameraProjection::kEquiangular) return MappingKind::kEquiangular;
-  return camera.distortion() == LensDistortion::kNone ? MappingKind::kPinhole
+MappingKind KindOf(const camera::CameraModel& camera) {
+  if (camera.projection() == camera::CameraProjection::kEquiangular) return MappingKind::kEquiangular;
+  return camera.distortion() == camera::LensDistortion::kNone ? MappingKind::kPinhole
                                                       : MappingKind::kDistorted;
 }
 
-RowMapping MakeRowMapping(const CameraModel& camera, const PanoramaGeometry& geometry,
+RowMapping MakeRowMapping(const camera::CameraModel& camera, const PanoramaGeometry& geometry,
                           const FrameWarp& warp, int v) {
   const float* R = warp.R_camera_world;
   const float ce = geometry.cos_elevation()[v], se = geometry.sin_elevation()[v];
@@ -51,7 +51,7 @@ RowMapping MakeRowMapping(const CameraModel& camera, const PanoramaGeometry& geo
   const float rows = static_cast<float>(camera.rows()), cols = static_cast<float>(camera.cols());
   m.col0 = 0.5f * cols - 0.5f;
   m.row0 = 0.5f * rows - 0.5f;
-  if (camera.projection() == CameraProjection::kPinhole) {
+  if (camera.projection() == camera::CameraProjection::kPinhole) {
     m.fx = static_cast<float>(camera.fx_px());
     m.fy = static_cast<float>(camera.fy_px());
     m.col0 = static_cast<float>(camera.cx_px());
@@ -70,8 +70,8 @@ inline void MapEquiangular(const RowMapping& m, float ca, float sa, float* row, 
   const float x = m.ax * ca + m.bx * sa + m.zx;
   const float y = m.ay * ca + m.by * sa + m.zy;
   const float z = m.az * ca + m.bz * sa + m.zz;
-  const float azimuth = FastAtan2(y, x);
-  const float elevation = FastAtan2(z, std::sqrt(x * x + y * y));
+  const float azimuth = camera::detail::FastAtan2(y, x);
+  const float elevation = camera::detail::FastAtan2(z, std::sqrt(x * x + y * y));
   *col = m.col0 - azimuth * m.col_per_rad;
   *row = m.row0 - elevation * m.row_per_rad;
   *x_out = x;
@@ -148,7 +148,7 @@ void ReserveSamples(int n, RowSamples* samples) {
 }  // namespace
 
 FrameWarp MakeFrameWarp(const Eigen::Quaterniond& q_world_body, const uint8_t* rgb,
-                        const CameraModel& camera, const PanoramaGeometry& geometry) {
+                        const camera::CameraModel& camera, const PanoramaGeometry& geometry) {
   FrameWarp warp;
   const Eigen::Matrix3d R_world_camera = q_world_body.normalized().toRotationMatrix();
   const Eigen::Matrix3d R_camera_world = R_world_camera.transpose();
@@ -169,7 +169,7 @@ FrameWarp MakeFrameWarp(const Eigen::Quaterniond& q_world_body, const uint8_t* r
 }
 
 
-Footprint ComputeFootprint(const CameraModel& camera, const PanoramaGeometry& geometry,
+Footprint ComputeFootprint(const camera::CameraModel& camera, const PanoramaGeometry& geometry,
                            const Eigen::Matrix3d& R_world_camera) {
   const int width = geometry.width_px(), height = geometry.height_px();
   const double rows = camera.rows(), cols = camera.cols();
@@ -230,7 +230,7 @@ Footprint ComputeFootprint(const CameraModel& camera, const PanoramaGeometry& ge
   return footprint;
 }
 
-void MapRowSegment(const CameraModel& camera, const PanoramaGeometry& geometry,
+void MapRowSegment(const camera::CameraModel& camera, const PanoramaGeometry& geometry,
                    const FrameWarp& warp, int v, int col_begin, int col_end,
                    RowSamples* samples, bool keep_outside) {
   const int n = col_end - col_begin;
@@ -268,7 +268,7 @@ void MapRowSegment(const CameraModel& camera, const PanoramaGeometry& geometry,
   samples->count = count;
 }
 
-void MapRowSegmentFast(const CameraModel& camera, const PanoramaGeometry& geometry,
+void MapRowSegmentFast(const camera::CameraModel& camera, const PanoramaGeometry& geometry,
                        const FrameWarp& warp, int v, int col_begin, int col_end,
                        RowSamples* samples, bool keep_outside) {
   const int n = col_end - col_begin;

@@ -12,7 +12,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "stitch/camera_model.h"
+#include "camera/camera_model.h"
 #include "stitch/panorama_geometry.h"
 
 namespace orientrack::stitch::detail {
@@ -26,7 +26,7 @@ struct Footprint {
   bool empty() const { return row_end <= row_begin || col_end <= col_begin; }
 };
 
-Footprint ComputeFootprint(const CameraModel& camera, const PanoramaGeometry& geometry,
+Footprint ComputeFootprint(const camera::CameraModel& camera, const PanoramaGeometry& geometry,
                            const Eigen::Matrix3d& R_world_camera);
 
 // Everything one frame's warp needs, in float.
@@ -41,7 +41,7 @@ struct FrameWarp {
 
 // The warp of a frame taken at q_world_body (normalised here) with interleaved RGB pixels `rgb`.
 FrameWarp MakeFrameWarp(const Eigen::Quaterniond& q_world_body, const uint8_t* rgb,
-                        const CameraModel& camera, const PanoramaGeometry& geometry);
+                        const camera::CameraModel& camera, const PanoramaGeometry& geometry);
 
 // Samples of one panorama row segment: columns [col_begin, col_end) in [0, W).
 struct RowSamples {
@@ -58,7 +58,7 @@ struct RowSamples {
 // Maps panorama row `v`, columns [col_begin, col_end) (within [0, W)) into the camera; keeps the
 // pixels that land inside the image, or with keep_outside all of them, those outside clamped to
 // the image border (an edge-extended fill for pyramid blending) and flagged in `inside`.
-void MapRowSegment(const CameraModel& camera, const PanoramaGeometry& geometry,
+void MapRowSegment(const camera::CameraModel& camera, const PanoramaGeometry& geometry,
                    const FrameWarp& warp, int v, int col_begin, int col_end,
                    RowSamples* samples, bool keep_outside = false);
 
@@ -76,7 +76,7 @@ void MapRowSegment(const CameraModel& camera, const PanoramaGeometry& geometry,
 constexpr int kKnotSpacingPx = 8;
 constexpr float kMaxInterpolationErrorPx = 0.01f;
 constexpr float kBorderBandPx = 0.05f;
-void MapRowSegmentFast(const CameraModel& camera, const PanoramaGeometry& geometry,
+void MapRowSegmentFast(const camera::CameraModel& camera, const PanoramaGeometry& geometry,
                        const FrameWarp& warp, int v, int col_begin, int col_end,
                        RowSamples* samples, bool keep_outside = false);
 

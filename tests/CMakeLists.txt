@@ -48,10 +48,10 @@ orientrack_test(plots_test orientrack_eval)
 # stitch
 orientrack_test(imu_simulator_test orientrack_core)
 orientrack_test(camera_model_test orientrack_stitch opencv_calib3d)
-orientrack_test(camera_calibration_test orientrack_stitch orientrack_io)
+orientrack_test(camera_calibration_test orientrack_camera orientrack_io)
 orientrack_test(panorama_test orientrack_stitch)
 orientrack_test(camera_simulator_test orientrack_stitch orientrack_io)
-orientrack_test(camera_video_test orientrack_stitch orientrack_io)
+orientrack_test(camera_video_test orientrack_camera orientrack_io)
 # vision
 orientrack_test(rotation_ransac_test orientrack_vision)
 orientrack_test(frame_consistency_test orientrack_vision)

@@ -1,6 +1,6 @@
 // Calibration YAML files (ASL sensor.yaml, Kalibr camchain.yaml) and the ASL dataset layout's
 // CSVs and camera folders.
-#include "stitch/camera_calibration.h"
+#include "camera/camera_calibration.h"
 
 #include <sys/stat.h>
 
@@ -14,7 +14,7 @@
 #include "io/camera_files.h"
 #include "io/csv.h"
 #include "io/parse_number.h"
-#include "stitch/camera_frames.h"
+#include "camera/recording_checks.h"
 #include "tests/calibration_files.h"
 #include "tests/test_data.h"
 
@@ -49,16 +49,16 @@ void ExpectOurAxesInBody(const Eigen::Matrix3d& R_body_camera, const Eigen::Matr
 TEST(CameraCalibration, ReadsTheEurocSensorYaml) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   const std::string path = testing::SharedDataPath("euroc_micro/mav0/cam0/sensor.yaml");
-  stitch::CameraCalibration calibration;
+  camera::CameraCalibration calibration;
   std::string error;
-  ASSERT_TRUE(stitch::ReadCameraCalibration(path, &calibration, &error)) << error;
+  ASSERT_TRUE(camera::ReadCameraCalibration(path, &calibration, &error)) << error;
   EXPECT_EQ(calibration.format, "asl");
-  EXPECT_EQ(calibration.model.projection, stitch::CameraProjection::kPinhole);
+  EXPECT_EQ(calibration.model.projection, camera::CameraProjection::kPinhole);
   EXPECT_EQ(calibration.model.cols, 752);
   EXPECT_EQ(calibration.model.rows, 480);
   EXPECT_DOUBLE_EQ(calibration.model.fx_px, 458.654);
   EXPECT_DOUBLE_EQ(calibration.model.cy_px, 248.375);
-  EXPECT_EQ(calibration.model.distortion, stitch::LensDistortion::kRadialTangential);
+  EXPECT_EQ(calibration.model.distortion, camera::LensDistortion::kRadialTangential);
   EXPECT_DOUBLE_EQ(calibration.model.distortion_coefficients[0], -0.28340811);
   EXPECT_DOUBLE_EQ(calibration.model.distortion_coefficients[3], 1.76187114e-05);
   EXPECT_EQ(calibration.model.distortion_coefficients[4], 0.0);
@@ -66,7 +66,7 @@ TEST(CameraCalibration, ReadsTheEurocSensorYaml) {
   // imu0/sensor.yaml beside it has T_BS = identity: the rig is the camera's T_BS.
   ExpectOurAxesInBody(*calibration.R_body_camera, EurocRotationBodyOpenCv());
   EXPECT_FALSE(calibration.time_offset_s.has_value());
-  EXPECT_EQ(stitch::FindCameraCalibration(testing::SharedDataPath("euroc_micro/mav0/cam0")), path);
+  EXPECT_EQ(camera::FindCameraCalibration(testing::SharedDataPath("euroc_micro/mav0/cam0")), path);
 }
 
 std::string KalibrCamchain(double timeshift_s) {
@@ -78,12 +78,12 @@ std::string KalibrCamchain(double timeshift_s) {
 TEST(CameraCalibration, ReadsAKalibrCamchainOfTheSameCamera) {
   const std::string path = TempPath("camchain.yaml");
   WriteBytes(path, KalibrCamchain(0.0031));
-  stitch::CameraCalibration calibration;
+  camera::CameraCalibration calibration;
   std::string error;
-  ASSERT_TRUE(stitch::ReadCameraCalibration(path, &calibration, &error)) << error;
+  ASSERT_TRUE(camera::ReadCameraCalibration(path, &calibration, &error)) << error;
   EXPECT_EQ(calibration.format, "kalibr");
   EXPECT_EQ(calibration.model.cols, 752);
-  EXPECT_EQ(calibration.model.distortion, stitch::LensDistortion::kRadialTangential);
+  EXPECT_EQ(calibration.model.distortion, camera::LensDistortion::kRadialTangential);
   EXPECT_DOUBLE_EQ(calibration.model.distortion_coefficients[1], 0.07395907);
   ASSERT_TRUE(calibration.R_body_camera.has_value());
   ExpectOurAxesInBody(*calibration.R_body_camera, EurocRotationBodyOpenCv());
@@ -95,9 +95,9 @@ TEST(CameraCalibration, ReadsAKalibrCamchainOfTheSameCamera) {
 void ExpectRefused(const std::string& text, const std::string& expected) {
   const std::string path = TempPath("bad_calibration.yaml");
   WriteBytes(path, text);
-  stitch::CameraCalibration calibration;
+  camera::CameraCalibration calibration;
   std::string error;
-  EXPECT_FALSE(stitch::ReadCameraCalibration(path, &calibration, &error)) << text;
+  EXPECT_FALSE(camera::ReadCameraCalibration(path, &calibration, &error)) << text;
   EXPECT_NE(error.find(path), std::string::npos) << error;
   EXPECT_NE(error.find(expected), std::string::npos) << error;
   EXPECT_EQ(error.find('\n'), std::string::npos) << error;
@@ -136,9 +136,9 @@ TEST(CameraCalibration, BadFilesGetOneLineNamingTheKey) {
   // Malicious nesting is refused before the (recursive) parser sees it.
   ExpectRefused("cam0: " + std::string(100000, '[') + "\n", "nested too deeply");
   ExpectRefused("cam0:\n" + std::string(5000, ' ') + "camera_model: pinhole\n", "nested too deeply");
-  stitch::CameraCalibration calibration;
+  camera::CameraCalibration calibration;
   std::string error;
-  EXPECT_FALSE(stitch::ReadCameraCalibration(TempPath("no_such.yaml"), &calibration, &error));
+  EXPECT_FALSE(camera::ReadCameraCalibration(TempPath("no_such.yaml"), &calibration, &error));
   EXPECT_NE(error.find("cannot open"), std::string::npos) << error;
 }
 
@@ -229,8 +229,8 @@ TEST(AslCameraFolder, GreyFramesOfAnySizeWithNanosecondStamps) {
   EXPECT_EQ(rgb[0], 90);  // grey replicated to R, G, B
   EXPECT_EQ(rgb[2], 90);
   // The camera model takes the frames' size.
-  stitch::CameraModelOptions model;
-  ASSERT_TRUE(stitch::CameraModelForRecording(camera, stitch::CameraModelOptions(), nullptr,
+  camera::CameraModelOptions model;
+  ASSERT_TRUE(camera::CameraModelForRecording(camera, camera::CameraModelOptions(), nullptr,
                                               &model, &error))
       << error;
   EXPECT_EQ(model.rows, 30);

@@ -1,5 +1,5 @@
 #include "core/units.h"
-#include "stitch/camera_model.h"
+#include "camera/camera_model.h"
 
 #include <cmath>
 #include <random>
@@ -8,7 +8,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
-#include "stitch/fast_math.h"
+#include "camera/fast_math.h"
 #include "stitch/panorama_geometry.h"
 
 namespace orientrack::stitch {
@@ -24,7 +24,7 @@ Eigen::Vector3d RayOf(double azimuth_rad, double elevation_rad) {
 }
 
 TEST(CameraModel, CourseCameraFormulaAtSpecificPixels) {
-  const CameraModel camera{CameraModelOptions{}};
+  const camera::CameraModel camera{camera::CameraModelOptions{}};
   ASSERT_EQ(camera.rows(), 240);
   ASSERT_EQ(camera.cols(), 320);
   // Pixel (0, 0): azimuth = (160 - 0.5) * 60/320 deg, elevation = (120 - 0.5) * 45/240 deg.
@@ -53,14 +53,14 @@ TEST(CameraModel, CourseCameraFormulaAtSpecificPixels) {
 
 TEST(CameraModel, PixelRayRoundTripBothModels) {
   std::mt19937 rng(3);
-  for (const CameraProjection projection :
-       {CameraProjection::kEquiangular, CameraProjection::kPinhole}) {
-    CameraModelOptions options;
+  for (const camera::CameraProjection projection :
+       {camera::CameraProjection::kEquiangular, camera::CameraProjection::kPinhole}) {
+    camera::CameraModelOptions options;
     options.projection = projection;
     options.rows = 100;
     options.cols = 150;
     options.hfov_deg = 80;
-    const CameraModel camera(options);
+    const camera::CameraModel camera(options);
     std::uniform_real_distribution<double> row_dist(-0.5, 99.5), col_dist(-0.5, 149.5);
     for (int i = 0; i < 1000; ++i) {
       const double row = row_dist(rng), col = col_dist(rng);
@@ -68,7 +68,7 @@ TEST(CameraModel, PixelRayRoundTripBothModels) {
       EXPECT_NEAR(ray.norm(), 1.0, 1e-12);
       double row_back = 0, col_back = 0;
       ASSERT_TRUE(camera.RayToPixel(3.0 * ray, &row_back, &col_back))
-          << CameraProjectionName(projection) << " " << row << " " << col;
+          << camera::CameraProjectionName(projection) << " " << row << " " << col;
       EXPECT_NEAR(row_back, row, kTolerancePx);
       EXPECT_NEAR(col_back, col, kTolerancePx);
     }
@@ -76,7 +76,7 @@ TEST(CameraModel, PixelRayRoundTripBothModels) {
 }
 
 TEST(CameraModel, RaysOutsideTheFieldOfViewMissTheImage) {
-  const CameraModel camera{CameraModelOptions{}};
+  const camera::CameraModel camera{camera::CameraModelOptions{}};
   double row = 0, col = 0;
   EXPECT_FALSE(camera.RayToPixel(RayOf(31 * kDeg, 0), &row, &col));
   EXPECT_FALSE(camera.RayToPixel(RayOf(0, -23 * kDeg), &row, &col));
@@ -85,9 +85,9 @@ TEST(CameraModel, RaysOutsideTheFieldOfViewMissTheImage) {
 }
 
 TEST(CameraModel, PinholeDefaultFocalLengthGivesTheHorizontalFieldOfView) {
-  CameraModelOptions options;
-  options.projection = CameraProjection::kPinhole;
-  const CameraModel camera(options);
+  camera::CameraModelOptions options;
+  options.projection = camera::CameraProjection::kPinhole;
+  const camera::CameraModel camera(options);
   EXPECT_NEAR(camera.focal_length_px(), 160.0 / std::tan(30 * kDeg), 1e-9);
   EXPECT_NEAR(camera.hfov_rad(), 60 * kDeg, 1e-12);
   const Eigen::Vector3d edge = camera.PixelToRay(119.5, -0.5);
@@ -96,58 +96,58 @@ TEST(CameraModel, PinholeDefaultFocalLengthGivesTheHorizontalFieldOfView) {
 
 TEST(CameraModelOptions, RejectsBadFieldsNamingThem) {
   std::string error;
-  CameraModelOptions options;
+  camera::CameraModelOptions options;
   EXPECT_TRUE(options.IsValid(&error));
   options.hfov_deg = 200;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "CameraModelOptions::hfov_deg = 200: must be in (0, 180)");
-  options = CameraModelOptions();
+  options = camera::CameraModelOptions();
   options.rows = 0;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("rows"), std::string::npos);
-  CameraProjection projection;
-  EXPECT_TRUE(ParseCameraProjection("pinhole", &projection));
-  EXPECT_EQ(projection, CameraProjection::kPinhole);
-  EXPECT_FALSE(ParseCameraProjection("fisheye", &projection));
+  camera::CameraProjection projection;
+  EXPECT_TRUE(camera::ParseCameraProjection("pinhole", &projection));
+  EXPECT_EQ(projection, camera::CameraProjection::kPinhole);
+  EXPECT_FALSE(camera::ParseCameraProjection("fisheye", &projection));
 }
 
 // EuRoC's cam0 (../shared/data/euroc_micro/mav0/cam0/sensor.yaml): 752 x 480, radial-tangential.
-CameraModelOptions EurocCamera() {
-  CameraModelOptions options;
-  options.projection = CameraProjection::kPinhole;
+camera::CameraModelOptions EurocCamera() {
+  camera::CameraModelOptions options;
+  options.projection = camera::CameraProjection::kPinhole;
   options.rows = 480;
   options.cols = 752;
   options.fx_px = 458.654;
   options.fy_px = 457.296;
   options.cx_px = 367.215;
   options.cy_px = 248.375;
-  options.distortion = LensDistortion::kRadialTangential;
+  options.distortion = camera::LensDistortion::kRadialTangential;
   options.distortion_coefficients = {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05, 0.0};
   return options;
 }
 
 // A fisheye lens (Kalibr's equidistant model, TUM-VI-like coefficients), 512 x 512.
-CameraModelOptions FisheyeCamera() {
-  CameraModelOptions options;
-  options.projection = CameraProjection::kPinhole;
+camera::CameraModelOptions FisheyeCamera() {
+  camera::CameraModelOptions options;
+  options.projection = camera::CameraProjection::kPinhole;
   options.rows = 512;
   options.cols = 512;
   options.fx_px = 190.978;
   options.fy_px = 190.973;
   options.cx_px = 254.932;
   options.cy_px = 256.897;
-  options.distortion = LensDistortion::kEquidistant;
+  options.distortion = camera::LensDistortion::kEquidistant;
   options.distortion_coefficients = {0.0034823894, 0.00071520687, -0.0020532361, 0.00020293673, 0};
   return options;
 }
 
-cv::Mat CameraMatrix(const CameraModel& camera) {
+cv::Mat CameraMatrix(const camera::CameraModel& camera) {
   return (cv::Mat_<double>(3, 3) << camera.fx_px(), 0, camera.cx_px(), 0, camera.fy_px(),
           camera.cy_px(), 0, 0, 1);
 }
 
 // Random rays in OpenCV's axes that land inside the image (by our model), as cv points, and ours.
-void RandomRaysInside(const CameraModel& camera, int count, std::vector<cv::Point3d>* cv_points,
+void RandomRaysInside(const camera::CameraModel& camera, int count, std::vector<cv::Point3d>* cv_points,
                       std::vector<Eigen::Vector3d>* rays) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> row_dist(-0.5, camera.rows() - 0.5);
@@ -161,7 +161,7 @@ void RandomRaysInside(const CameraModel& camera, int count, std::vector<cv::Poin
 }
 
 TEST(CameraModel, RadialTangentialProjectionMatchesOpenCv) {
-  const CameraModel camera(EurocCamera());
+  const camera::CameraModel camera(EurocCamera());
   std::vector<cv::Point3d> cv_points;
   std::vector<Eigen::Vector3d> rays;
   RandomRaysInside(camera, 2000, &cv_points, &rays);
@@ -196,7 +196,7 @@ TEST(CameraModel, RadialTangentialProjectionMatchesOpenCv) {
 }
 
 TEST(CameraModel, EquidistantProjectionMatchesOpenCvFisheye) {
-  const CameraModel camera(FisheyeCamera());
+  const camera::CameraModel camera(FisheyeCamera());
   EXPECT_GT(camera.MaxImageAngleRad(), 85 * kDeg);  // a fisheye: corners near 90 deg off axis
   std::vector<cv::Point3d> cv_points;
   std::vector<Eigen::Vector3d> rays;
@@ -232,8 +232,8 @@ TEST(CameraModel, EquidistantProjectionMatchesOpenCvFisheye) {
 }
 
 TEST(CameraModel, DistortedRoundTripAndFieldLimits) {
-  for (const CameraModelOptions& options : {EurocCamera(), FisheyeCamera()}) {
-    const CameraModel camera(options);
+  for (const camera::CameraModelOptions& options : {EurocCamera(), FisheyeCamera()}) {
+    const camera::CameraModel camera(options);
     EXPECT_FALSE(camera.IsCentredUndistorted());
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> row_dist(-0.5, options.rows - 0.5);
@@ -254,7 +254,7 @@ TEST(CameraModel, DistortedRoundTripAndFieldLimits) {
   }
   // EuRoC's lens: the corners lie ~50 deg off axis; the fields of view cover the principal point
   // off centre.
-  const CameraModel euroc(EurocCamera());
+  const camera::CameraModel euroc(EurocCamera());
   EXPECT_NEAR(euroc.PixelAngleRad(), 1.0 / 458.654, 1e-12);
   EXPECT_GT(euroc.hfov_rad(), 2.0 * std::atan(376.0 / 458.654));  // barrel distortion widens it
   double row = 0, col = 0;
@@ -265,7 +265,7 @@ TEST(CameraModel, DistortedRoundTripAndFieldLimits) {
 
 TEST(CameraModelOptions, RejectsDistortionsThatFoldInsideTheImage) {
   std::string error;
-  CameraModelOptions options = EurocCamera();
+  camera::CameraModelOptions options = EurocCamera();
   EXPECT_TRUE(options.IsValid(&error)) << error;
   options.distortion_coefficients = {-0.9, 0.0, 0.0, 0.0, 0.0};  // r (1 - 0.9 r^2) peaks at r=0.61
   EXPECT_FALSE(options.IsValid(&error));
@@ -275,19 +275,19 @@ TEST(CameraModelOptions, RejectsDistortionsThatFoldInsideTheImage) {
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "CameraModelOptions::cx_px = 800: must lie inside the image, [-0.5, cols - 0.5]");
   options = EurocCamera();
-  options.distortion = LensDistortion::kEquidistant;
+  options.distortion = camera::LensDistortion::kEquidistant;
   options.distortion_coefficients[4] = 0.1;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("takes 4 coefficients"), std::string::npos) << error;
   options = EurocCamera();
-  options.projection = CameraProjection::kEquiangular;
+  options.projection = camera::CameraProjection::kEquiangular;
   EXPECT_FALSE(options.IsValid(&error));
-  LensDistortion distortion;
-  EXPECT_TRUE(ParseLensDistortion("radtan", &distortion));
-  EXPECT_EQ(distortion, LensDistortion::kRadialTangential);
-  EXPECT_TRUE(ParseLensDistortion("equidistant", &distortion));
-  EXPECT_EQ(distortion, LensDistortion::kEquidistant);
-  EXPECT_FALSE(ParseLensDistortion("kannala", &distortion));
+  camera::LensDistortion distortion;
+  EXPECT_TRUE(camera::ParseLensDistortion("radtan", &distortion));
+  EXPECT_EQ(distortion, camera::LensDistortion::kRadialTangential);
+  EXPECT_TRUE(camera::ParseLensDistortion("equidistant", &distortion));
+  EXPECT_EQ(distortion, camera::LensDistortion::kEquidistant);
+  EXPECT_FALSE(camera::ParseLensDistortion("kannala", &distortion));
 }
 
 TEST(FastAtan2, MatchesLibraryWithinAMicroradian) {
@@ -296,12 +296,12 @@ TEST(FastAtan2, MatchesLibraryWithinAMicroradian) {
   double max_error = 0.0;
   for (int i = 0; i < 100000; ++i) {
     const float y = dist(rng), x = dist(rng);
-    max_error = std::max(max_error, std::fabs(static_cast<double>(detail::FastAtan2(y, x)) -
+    max_error = std::max(max_error, std::fabs(static_cast<double>(camera::detail::FastAtan2(y, x)) -
                                               std::atan2(static_cast<double>(y), x)));
   }
   EXPECT_LT(max_error, 1e-6);
-  EXPECT_NEAR(detail::FastAtan2(0.0f, -1.0f), kPi, 1e-6);
-  EXPECT_NEAR(detail::FastAtan2(1.0f, 0.0f), kPi / 2, 1e-6);
+  EXPECT_NEAR(camera::detail::FastAtan2(0.0f, -1.0f), kPi, 1e-6);
+  EXPECT_NEAR(camera::detail::FastAtan2(1.0f, 0.0f), kPi / 2, 1e-6);
 }
 
 TEST(PanoramaGeometry, EquirectangularConventionMatchesThePhotographs) {

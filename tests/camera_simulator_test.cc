@@ -14,8 +14,8 @@
 #include "core/recordings.h"
 #include "core/units.h"
 #include "io/camera_files.h"
-#include "stitch/camera_frames.h"
-#include "stitch/simulator.h"
+#include "camera/recording_checks.h"
+#include "camera/simulator.h"
 
 namespace orientrack::stitch {
 namespace {
@@ -28,8 +28,8 @@ Trajectory IdentityTrajectory(double t0_s, double t1_s) {
   return trajectory;
 }
 
-CameraModelOptions TinyCamera() {
-  CameraModelOptions camera;
+camera::CameraModelOptions TinyCamera() {
+  camera::CameraModelOptions camera;
   camera.rows = 24;
   camera.cols = 32;
   return camera;
@@ -47,13 +47,13 @@ uint8_t Pixel(const CameraRecording& camera, int64_t r, int64_t c, int64_t ch, i
 
 TEST(RenderCameraFrames, FramesAtRateWithinTheTrajectorySpan) {
   const cv::Mat world(64, 128, CV_8UC3, cv::Scalar(10, 20, 30));
-  RenderOptions options;
+  camera::RenderOptions options;
   options.camera = TinyCamera();
   options.rate_hz = 4;
   CameraRecording camera;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, IdentityTrajectory(100.0, 102.6), options, &camera,
+  ASSERT_TRUE(camera::RenderCameraFrames(world, IdentityTrajectory(100.0, 102.6), options, &camera,
                                  &report, &error))
       << error;
   // t0 + k / rate for k = 0..10 (102.5 <= 102.6 < 102.75).
@@ -75,16 +75,16 @@ TEST(RenderCameraFrames, WorldDirectionsLandWhereTheConventionSays) {
   cv::Mat world(512, 1024, CV_8UC3, cv::Scalar(0, 0, 0));
   cv::circle(world, cv::Point(512, 256), 6, cv::Scalar(255, 0, 0), cv::FILLED);  // az 0
   cv::circle(world, cv::Point(256, 256), 6, cv::Scalar(0, 0, 255), cv::FILLED);  // az +90 (left)
-  RenderOptions options;  // the course's camera
+  camera::RenderOptions options;  // the course's camera
   options.rate_hz = 1;
   Trajectory trajectory = IdentityTrajectory(0.0, 1.0);
   trajectory.q_world_body[1] =
       Eigen::Quaterniond(Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()));
   trajectory.timestamp_s[1] = 1.0;
   CameraRecording camera;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, trajectory, options, &camera, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, trajectory, options, &camera, &report, &error)) << error;
   ASSERT_EQ(camera.NumFrames(), 2);
   EXPECT_GT(Pixel(camera, 119, 159, 0, 0), 200);  // red at the centre of frame 0
   EXPECT_LT(Pixel(camera, 119, 159, 2, 0), 50);
@@ -95,7 +95,7 @@ TEST(RenderCameraFrames, WorldDirectionsLandWhereTheConventionSays) {
 
 TEST(RenderCameraFrames, NoiseIsSeededAndHasTheRequestedSpread) {
   const cv::Mat world(128, 256, CV_8UC3, cv::Scalar(128, 128, 128));
-  RenderOptions options;
+  camera::RenderOptions options;
   options.camera = TinyCamera();
   options.camera.rows = 60;
   options.camera.cols = 80;
@@ -103,14 +103,14 @@ TEST(RenderCameraFrames, NoiseIsSeededAndHasTheRequestedSpread) {
   options.noise_std = 3.0;
   options.seed = 7;
   CameraRecording a, b, c;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
   const Trajectory trajectory = IdentityTrajectory(0.0, 2.0);
-  ASSERT_TRUE(RenderCameraFrames(world, trajectory, options, &a, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, trajectory, options, &a, &report, &error)) << error;
   options.num_threads = 1;  // the thread count does not change the noise
-  ASSERT_TRUE(RenderCameraFrames(world, trajectory, options, &b, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, trajectory, options, &b, &report, &error)) << error;
   options.seed = 8;
-  ASSERT_TRUE(RenderCameraFrames(world, trajectory, options, &c, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, trajectory, options, &c, &report, &error)) << error;
   EXPECT_EQ(a.frames.bytes, b.frames.bytes);
   EXPECT_NE(a.frames.bytes, c.frames.bytes);
   double sum = 0, sum_squared = 0;
@@ -125,20 +125,20 @@ TEST(RenderCameraFrames, NoiseIsSeededAndHasTheRequestedSpread) {
 }
 
 TEST(RenderOptions, RejectsBadFieldsNamingThem) {
-  RenderOptions options;
+  camera::RenderOptions options;
   std::string error;
   EXPECT_TRUE(options.IsValid(&error));
   options.rate_hz = 0;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "RenderOptions::rate_hz = 0: must be in (0, 10000]");
-  options = RenderOptions();
+  options = camera::RenderOptions();
   options.noise_std = -1;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("noise_std"), std::string::npos);
 }
 
 TEST(RenderOptions, RejectsBadRigOffsetAndExposureNamingThem) {
-  RenderOptions options;
+  camera::RenderOptions options;
   std::string error;
   options.camera_rotation_deg = Eigen::Vector3d(0.0, 120.0, 160.0);
   EXPECT_FALSE(options.IsValid(&error));
@@ -151,7 +151,7 @@ TEST(RenderOptions, RejectsBadRigOffsetAndExposureNamingThem) {
   options.camera_rotation_deg = Eigen::Vector3d(100.0, -100.0, 100.0);  // 173 deg: fine
   EXPECT_TRUE(options.IsValid(&error)) << error;
 
-  options = RenderOptions();
+  options = camera::RenderOptions();
   options.time_offset_s = 10.5;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "RenderOptions::time_offset_s = 10.5: must be finite with |offset| <= 10 s");
@@ -160,7 +160,7 @@ TEST(RenderOptions, RejectsBadRigOffsetAndExposureNamingThem) {
   options.time_offset_s = std::numeric_limits<double>::infinity();
   EXPECT_FALSE(options.IsValid(&error));
 
-  options = RenderOptions();
+  options = camera::RenderOptions();
   options.exposure_s = -0.01;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "RenderOptions::exposure_s = -0.01: must be in [0, 1) s");
@@ -264,19 +264,19 @@ TEST(RenderCameraFrames, RigRotationRendersLikeTheRotatedTrajectory) {
   Trajectory camera_trajectory = body;
   for (Eigen::Quaterniond& q : camera_trajectory.q_world_body) q = q * q_body_camera;
 
-  RenderOptions options;
+  camera::RenderOptions options;
   options.camera = TinyCamera();
   options.camera.rows = 60;
   options.camera.cols = 80;
   options.rate_hz = 2;  // frames at the samples and halfway between them
   CameraRecording with_rig, rotated, without_rig;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, camera_trajectory, options, &rotated, &report, &error))
+  ASSERT_TRUE(camera::RenderCameraFrames(world, camera_trajectory, options, &rotated, &report, &error))
       << error;
-  ASSERT_TRUE(RenderCameraFrames(world, body, options, &without_rig, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, body, options, &without_rig, &report, &error)) << error;
   options.camera_rotation_deg = rig_deg;
-  ASSERT_TRUE(RenderCameraFrames(world, body, options, &with_rig, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, body, options, &with_rig, &report, &error)) << error;
   ASSERT_EQ(with_rig.NumFrames(), 5);
   ASSERT_EQ(rotated.NumFrames(), 5);
   for (int64_t k = 0; k < 5; ++k) {
@@ -292,14 +292,14 @@ TEST(RenderCameraFrames, RigRotationTurnsTheCameraAgainstTheBody) {
   cv::Mat world(512, 1024, CV_8UC3, cv::Scalar(0, 0, 0));
   cv::circle(world, cv::Point(512, 256), 6, cv::Scalar(255, 0, 0), cv::FILLED);  // az 0
   cv::circle(world, cv::Point(256, 256), 6, cv::Scalar(0, 0, 255), cv::FILLED);  // az +90
-  RenderOptions options;
+  camera::RenderOptions options;
   options.rate_hz = 1;
   options.camera_rotation_deg = Eigen::Vector3d(0.0, 0.0, 90.0);
   CameraRecording camera;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
   ASSERT_TRUE(
-      RenderCameraFrames(world, IdentityTrajectory(0.0, 1.0), options, &camera, &report, &error))
+      camera::RenderCameraFrames(world, IdentityTrajectory(0.0, 1.0), options, &camera, &report, &error))
       << error;
   EXPECT_GT(Pixel(camera, 120, 160, 2, 0), 200);  // blue at the centre
   EXPECT_LT(Pixel(camera, 120, 160, 0, 0), 50);
@@ -308,15 +308,15 @@ TEST(RenderCameraFrames, RigRotationTurnsTheCameraAgainstTheBody) {
 TEST(RenderCameraFrames, TimeOffsetShiftsTimestampsAndRendersAtTheCaptureInstant) {
   const cv::Mat world = TexturedWorld();
   const Trajectory trajectory = YawingTrajectory(0.8, 3.0);
-  RenderOptions options;
+  camera::RenderOptions options;
   options.camera = TinyCamera();
   options.rate_hz = 3;
   CameraRecording plain, offset;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, trajectory, options, &plain, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, trajectory, options, &plain, &report, &error)) << error;
   options.time_offset_s = -0.37;
-  ASSERT_TRUE(RenderCameraFrames(world, trajectory, options, &offset, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, trajectory, options, &offset, &report, &error)) << error;
   ASSERT_EQ(offset.NumFrames(), plain.NumFrames());
   ASSERT_EQ(offset.NumFrames(), 10);
   for (int64_t k = 0; k < offset.NumFrames(); ++k) {
@@ -329,14 +329,14 @@ TEST(RenderCameraFrames, TimeOffsetShiftsTimestampsAndRendersAtTheCaptureInstant
 
 TEST(RenderCameraFrames, FramesOnlyWhereTheWholeExposureFitsTheSpan) {
   const cv::Mat world(64, 128, CV_8UC3, cv::Scalar(10, 20, 30));
-  RenderOptions options;
+  camera::RenderOptions options;
   options.camera = TinyCamera();
   options.rate_hz = 4;
   options.exposure_s = 0.2;
   CameraRecording camera;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, IdentityTrajectory(100.0, 102.6), options, &camera, &report,
+  ASSERT_TRUE(camera::RenderCameraFrames(world, IdentityTrajectory(100.0, 102.6), options, &camera, &report,
                                  &error))
       << error;
   // Instants 100 + k / 4 with [t - 0.1, t + 0.1] in [100, 102.6]: k = 1 .. 10.
@@ -345,7 +345,7 @@ TEST(RenderCameraFrames, FramesOnlyWhereTheWholeExposureFitsTheSpan) {
   options.rate_hz = 5;
   options.exposure_s = 0.15;
   EXPECT_FALSE(
-      RenderCameraFrames(world, IdentityTrajectory(0.0, 0.1), options, &camera, &report, &error));
+      camera::RenderCameraFrames(world, IdentityTrajectory(0.0, 0.1), options, &camera, &report, &error));
   EXPECT_EQ(error,
             "trajectory: its span 0.1 s holds no whole exposure of 0.15 s at a frame instant");
 }
@@ -353,17 +353,17 @@ TEST(RenderCameraFrames, FramesOnlyWhereTheWholeExposureFitsTheSpan) {
 TEST(RenderCameraFrames, ExposureOfAStillCameraEqualsNoBlur) {
   const cv::Mat world = TexturedWorld();
   const Trajectory still = IdentityTrajectory(0.0, 2.0);
-  RenderOptions options;
+  camera::RenderOptions options;
   options.camera = TinyCamera();
   options.camera.rows = 60;
   options.camera.cols = 80;
   options.rate_hz = 4;
   CameraRecording sharp, exposed, forced;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, still, options, &sharp, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, still, options, &sharp, &report, &error)) << error;
   options.exposure_s = 0.1;
-  ASSERT_TRUE(RenderCameraFrames(world, still, options, &exposed, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, still, options, &exposed, &report, &error)) << error;
   EXPECT_EQ(report.max_subviews, 1);  // no motion: one view is the exposure's mean
   // The first and last instants (0 and 2 s) have no whole exposure in the span.
   ASSERT_EQ(sharp.NumFrames(), 9);
@@ -374,7 +374,7 @@ TEST(RenderCameraFrames, ExposureOfAStillCameraEqualsNoBlur) {
   }
   // Eight identical sub-views: the same image up to float rounding of the mean.
   options.exposure_subviews = 8;
-  ASSERT_TRUE(RenderCameraFrames(world, still, options, &forced, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, still, options, &forced, &report, &error)) << error;
   EXPECT_EQ(report.max_subviews, 8);
   for (int64_t k = 0; k < 7; ++k) EXPECT_LE(MaxFrameDifference(forced, k, sharp, 1), 1);
 }
@@ -386,26 +386,26 @@ TEST(RenderCameraFrames, ExposureOfATurningCameraIsTheMeanOfItsSubviews) {
   const cv::Mat world = TexturedWorld();
   const double yaw_rate_rad_s = 0.5;
   const Trajectory turning = YawingTrajectory(yaw_rate_rad_s, 2.0);
-  RenderOptions options;
+  camera::RenderOptions options;
   options.camera.rows = 60;  // the course's 60 x 45 deg field of view, at a quarter of the pixels
   options.camera.cols = 80;
   options.rate_hz = 2;
   options.exposure_s = 0.16;
   options.exposure_subviews = 5;
   CameraRecording blurred;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, turning, options, &blurred, &report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, turning, options, &blurred, &report, &error)) << error;
   ASSERT_EQ(blurred.NumFrames(), 3);  // at 0.5, 1.0, 1.5 s
   std::vector<double> mean(blurred.frames.bytes.size(), 0.0);
   const int n = options.exposure_subviews;
-  RenderOptions sharp_options = options;
+  camera::RenderOptions sharp_options = options;
   sharp_options.exposure_s = 0.0;
   for (int i = 0; i < n; ++i) {
     const double dt_s = options.exposure_s * ((i + 0.5) / n - 0.5);
     sharp_options.camera_rotation_deg = Eigen::Vector3d(0, 0, yaw_rate_rad_s * dt_s * 180.0 / kPi);
     CameraRecording sharp;
-    ASSERT_TRUE(RenderCameraFrames(world, turning, sharp_options, &sharp, &report, &error))
+    ASSERT_TRUE(camera::RenderCameraFrames(world, turning, sharp_options, &sharp, &report, &error))
         << error;
     ASSERT_EQ(sharp.NumFrames(), 5);  // at 0, 0.5, ..., 2 s
     for (int64_t k = 0; k < 3; ++k) {
@@ -439,22 +439,22 @@ TEST(RenderCameraFrames, ExposureOfATurningCameraBlursAlongTheMotion) {
   cv::repeat(column, 1, 1024, elevation_bands);  // value by row (elevation) only
   const double yaw_rate_rad_s = 0.5;
   const Trajectory turning = YawingTrajectory(yaw_rate_rad_s, 2.0);
-  RenderOptions options;
+  camera::RenderOptions options;
   options.rate_hz = 2;
   CameraRecording sharp_azimuth, sharp_elevation, blurred_azimuth, blurred_elevation;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(azimuth_bands, turning, options, &sharp_azimuth, &report, &error))
+  ASSERT_TRUE(camera::RenderCameraFrames(azimuth_bands, turning, options, &sharp_azimuth, &report, &error))
       << error;
   ASSERT_TRUE(
-      RenderCameraFrames(elevation_bands, turning, options, &sharp_elevation, &report, &error))
+      camera::RenderCameraFrames(elevation_bands, turning, options, &sharp_elevation, &report, &error))
       << error;
   options.exposure_s = 0.04;
   ASSERT_TRUE(
-      RenderCameraFrames(elevation_bands, turning, options, &blurred_elevation, &report, &error))
+      camera::RenderCameraFrames(elevation_bands, turning, options, &blurred_elevation, &report, &error))
       << error;
   ASSERT_TRUE(
-      RenderCameraFrames(azimuth_bands, turning, options, &blurred_azimuth, &report, &error))
+      camera::RenderCameraFrames(azimuth_bands, turning, options, &blurred_azimuth, &report, &error))
       << error;
   const double pixel_rad = 60.0 / 320.0 * kPi / 180.0;
   const int expected_subviews = static_cast<int>(
@@ -479,9 +479,9 @@ TEST(RenderCameraFrames, RejectsTooShortTrajectory) {
   one.timestamp_s = {1.0};
   one.q_world_body = {Eigen::Quaterniond::Identity()};
   CameraRecording camera;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  EXPECT_FALSE(RenderCameraFrames(world, one, RenderOptions(), &camera, &report, &error));
+  EXPECT_FALSE(camera::RenderCameraFrames(world, one, camera::RenderOptions(), &camera, &report, &error));
   EXPECT_NE(error.find("at least two samples"), std::string::npos) << error;
 }
 
@@ -524,13 +524,13 @@ TEST(CameraFiles, PickleAndFolderRoundTrip) {
   const cv::Mat world(64, 128, CV_8UC3, cv::Scalar(0, 0, 0));
   cv::Mat textured = world.clone();
   cv::randu(textured, cv::Scalar::all(0), cv::Scalar::all(255));
-  RenderOptions options;
+  camera::RenderOptions options;
   options.camera = TinyCamera();
   options.rate_hz = 3;
   CameraRecording camera;
-  RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(textured, IdentityTrajectory(5.0, 6.0), options, &camera,
+  ASSERT_TRUE(camera::RenderCameraFrames(textured, IdentityTrajectory(5.0, 6.0), options, &camera,
                                  &report, &error));
   const std::string dir = TempDir();
   const std::string pickle_path = dir + "/cam.p";

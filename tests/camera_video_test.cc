@@ -15,8 +15,8 @@
 
 #include "core/camera_frames.h"
 #include "io/camera_files.h"
-#include "stitch/camera_frames.h"
-#include "stitch/simulator.h"
+#include "camera/recording_checks.h"
+#include "camera/simulator.h"
 
 namespace orientrack {
 namespace {
@@ -42,14 +42,14 @@ CameraRecording TexturedFrames() {
     turn.timestamp_s.push_back(100.0 + 0.1 * k);
     turn.q_world_body.push_back(Eigen::Quaterniond(Eigen::AngleAxisd(0.05 * k, Eigen::Vector3d::UnitZ())));
   }
-  stitch::RenderOptions options;
+  camera::RenderOptions options;
   options.camera.rows = 48;
   options.camera.cols = 64;
   options.rate_hz = 10;
   CameraRecording camera;
-  stitch::RenderReport report;
+  camera::RenderReport report;
   std::string error;
-  EXPECT_TRUE(stitch::RenderCameraFrames(world, turn, options, &camera, &report, &error)) << error;
+  EXPECT_TRUE(camera::RenderCameraFrames(world, turn, options, &camera, &report, &error)) << error;
   return camera;
 }
 
@@ -85,12 +85,12 @@ TEST_F(CameraVideo, WrittenAndReadBackFrameByFrameInAnyOrder) {
   for (size_t k = 0; k < camera.timestamp_s.size(); ++k) {
     EXPECT_NEAR(camera.timestamp_s[k], frames_.timestamp_s[k], 1e-9);
   }
-  const stitch::CameraModel model(stitch::CameraModelOptions{});
-  stitch::CameraModelOptions options;
-  ASSERT_TRUE(stitch::CameraModelForRecording(camera, stitch::CameraModelOptions(), nullptr,
+  const camera::CameraModel model(camera::CameraModelOptions{});
+  camera::CameraModelOptions options;
+  ASSERT_TRUE(camera::CameraModelForRecording(camera, camera::CameraModelOptions(), nullptr,
                                               &options, &error))
       << error;
-  EXPECT_TRUE(stitch::ValidateCameraRecording(camera, stitch::CameraModel(options), &error))
+  EXPECT_TRUE(camera::ValidateCameraRecording(camera, camera::CameraModel(options), &error))
       << error;
 
   const size_t frame_bytes = 48 * 64 * 3;

@@ -12,7 +12,7 @@
 
 #include "core/units.h"
 #include "io/load.h"
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 #include "tests/test_data.h"
 
 namespace orientrack::vision {
@@ -21,8 +21,8 @@ namespace {
 // Verified relative rotations against the truth (one pixel of the course camera is 0.19 deg).
 constexpr double kPairToleranceDeg = 0.1;
 
-const stitch::CameraModel& CourseCamera() {
-  static const stitch::CameraModel model{stitch::CameraModelOptions()};
+const camera::CameraModel& CourseCamera() {
+  static const camera::CameraModel model{camera::CameraModelOptions()};
   return model;
 }
 
@@ -34,12 +34,12 @@ struct RenderedScene {
 
 bool Render(const cv::Mat& world, const Trajectory& trajectory, RenderedScene* scene,
             std::string* error) {
-  stitch::RenderOptions options;
+  camera::RenderOptions options;
   options.rate_hz = 10.0;
   options.noise_std = 1.5;
   CameraRecording camera;
-  stitch::RenderReport report;
-  if (!stitch::RenderCameraFrames(world, trajectory, options, &camera, &report, error))
+  camera::RenderReport report;
+  if (!camera::RenderCameraFrames(world, trajectory, options, &camera, &report, error))
     return false;
   if (!FramesFromRecording(camera, CourseCamera(), &scene->frames, error)) return false;
   scene->timestamp_s = camera.timestamp_s;
@@ -75,7 +75,7 @@ const RenderedScene& ViconScene() {
     std::string error;
     cv::Mat world;
     Trajectory vicon;
-    if (!stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"), &world,
+    if (!camera::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"), &world,
                                 &error) ||
         !LoadTrajectory(testing::SharedDataPath("ece276a/viconRot1.p"), &vicon, &error)) {
       ADD_FAILURE() << error;
@@ -196,7 +196,7 @@ TEST(BuildFeatureTracks, ReturningToTheSameViewGivesLoopPairs) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   cv::Mat world;
   std::string error;
-  ASSERT_TRUE(stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
+  ASSERT_TRUE(camera::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"),
                                      &world, &error))
       << error;
   // Yaw 0 -> 100 deg -> 0 over 4 s with a little pitch: the camera leaves its first view and comes

@@ -11,9 +11,9 @@
 #include "core/camera_frames.h"
 #include "core/recordings.h"
 #include "core/units.h"
-#include "stitch/camera_frames.h"
+#include "camera/recording_checks.h"
 #include "stitch/quality.h"
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 #include "stitch/warp.h"
 
@@ -63,8 +63,8 @@ Trajectory FixedTrajectory(const Eigen::Quaterniond& q, double t0_s, double t1_s
   return trajectory;
 }
 
-CameraModelOptions SmallCamera() {
-  CameraModelOptions camera;
+camera::CameraModelOptions SmallCamera() {
+  camera::CameraModelOptions camera;
   camera.rows = 120;
   camera.cols = 160;
   return camera;
@@ -78,13 +78,13 @@ struct RoundTrip {
 void StitchRoundTrip(BlendMode blend, RoundTrip* result) {
   result->world = CheckerboardWorld(1024);
   const Trajectory trajectory = SweepTrajectory();
-  RenderOptions render;
+  camera::RenderOptions render;
   render.camera = SmallCamera();
   render.rate_hz = 10;
   CameraRecording camera;
-  RenderReport render_report;
+  camera::RenderReport render_report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(result->world, trajectory, render, &camera, &render_report, &error))
+  ASSERT_TRUE(camera::RenderCameraFrames(result->world, trajectory, render, &camera, &render_report, &error))
       << error;
   StitchOptions options;
   options.camera = SmallCamera();
@@ -121,13 +121,13 @@ TEST(StitchPanorama, RoundTripReproducesTheWorldForEveryBlend) {
 TEST(StitchPanorama, FrameStraddlingAzimuth180HasNoSeamOrGap) {
   const cv::Mat world = CheckerboardWorld(1024);
   const Trajectory trajectory = FixedTrajectory(YawPitch(kPi, 0), 0.0, 1.0);
-  RenderOptions render;
+  camera::RenderOptions render;
   render.camera = SmallCamera();
   render.rate_hz = 1;
   CameraRecording camera;
-  RenderReport render_report;
+  camera::RenderReport render_report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, trajectory, render, &camera, &render_report, &error)) << error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, trajectory, render, &camera, &render_report, &error)) << error;
   for (const BlendMode blend : {BlendMode::kFeather, BlendMode::kMultiband}) {
     StitchOptions options;
     options.camera = SmallCamera();
@@ -170,8 +170,8 @@ TEST(StitchPanorama, FrameStraddlingAzimuth180HasNoSeamOrGap) {
 // Alpha is 255 exactly where a frame's field of view reaches (checked with the double-precision
 // camera model, a hair's breadth allowed at the image border).
 TEST(StitchPanorama, AlphaMarksExactlyTheCoveredPixels) {
-  CameraModelOptions camera_options = SmallCamera();
-  const CameraModel model(camera_options);
+  camera::CameraModelOptions camera_options = SmallCamera();
+  const camera::CameraModel model(camera_options);
   const std::vector<Eigen::Quaterniond, Eigen::aligned_allocator<Eigen::Quaterniond>> poses = {
       YawPitch(0.3, 0.2), YawPitch(-2.0, -0.6) * Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX())),
       YawPitch(2.9, -1.3)};  // the last one sees the north pole
@@ -227,13 +227,13 @@ TEST(StitchPanorama, AlphaMarksExactlyTheCoveredPixels) {
 TEST(StitchPanorama, SingleFrameAverageAndFeatherAgree) {
   const cv::Mat world = CheckerboardWorld(512);
   const Trajectory trajectory = FixedTrajectory(YawPitch(1.0, 0.3), 5.0, 6.0);
-  RenderOptions render;
+  camera::RenderOptions render;
   render.camera = SmallCamera();
   render.rate_hz = 1;
   CameraRecording camera;
-  RenderReport render_report;
+  camera::RenderReport render_report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(world, trajectory, render, &camera, &render_report, &error));
+  ASSERT_TRUE(camera::RenderCameraFrames(world, trajectory, render, &camera, &render_report, &error));
   cv::Mat average, feather;
   StitchReport report;
   StitchOptions options;
@@ -318,13 +318,13 @@ TEST(StitchPanorama, CylindricalProjectionMatchesItsReference) {
   RoundTrip trip;
   trip.world = CheckerboardWorld(1024);
   const Trajectory trajectory = SweepTrajectory();
-  RenderOptions render;
+  camera::RenderOptions render;
   render.camera = SmallCamera();
   render.rate_hz = 5;
   CameraRecording camera;
-  RenderReport render_report;
+  camera::RenderReport render_report;
   std::string error;
-  ASSERT_TRUE(RenderCameraFrames(trip.world, trajectory, render, &camera, &render_report, &error));
+  ASSERT_TRUE(camera::RenderCameraFrames(trip.world, trajectory, render, &camera, &render_report, &error));
   StitchOptions options;
   options.camera = SmallCamera();
   options.width_px = 960;
@@ -345,7 +345,7 @@ TEST(StitchPanorama, CylindricalProjectionMatchesItsReference) {
 TEST(AlignedCoveredPsnr, FindsTheConstantRotationOfThePanorama) {
   cv::Mat world;
   std::string error;
-  ASSERT_TRUE(LoadWorldImage(std::string(ORIENTRACK_SOURCE_DIR) + "/data/indoor_kiara_2k.jpg",
+  ASSERT_TRUE(camera::LoadWorldImage(std::string(ORIENTRACK_SOURCE_DIR) + "/data/indoor_kiara_2k.jpg",
                              &world, &error))
       << error;
   const PanoramaGeometry geometry(PanoramaProjection::kEquirectangular, 1024, 0.0);
@@ -432,13 +432,13 @@ std::vector<Eigen::Quaterniond> MappingTestPoses() {
 // pixels land inside the image, at camera coordinates within 0.05 px (also with keep_outside,
 // which keeps and clamps the pixels outside).
 TEST(StitchWarp, FastRowMappingAgreesWithTheExactOneWithinFiveHundredthsOfAPixel) {
-  CameraModelOptions pinhole;
-  pinhole.projection = CameraProjection::kPinhole;
-  CameraModelOptions wide;
+  camera::CameraModelOptions pinhole;
+  pinhole.projection = camera::CameraProjection::kPinhole;
+  camera::CameraModelOptions wide;
   wide.hfov_deg = 120;
   wide.vfov_deg = 90;
-  for (const CameraModelOptions& camera_options : {CameraModelOptions(), pinhole, wide}) {
-    const CameraModel camera(camera_options);
+  for (const camera::CameraModelOptions& camera_options : {camera::CameraModelOptions(), pinhole, wide}) {
+    const camera::CameraModel camera(camera_options);
     for (const int width : {480, 1920, 3000}) {
       const PanoramaGeometry geometry(PanoramaProjection::kEquirectangular, width, 0);
       double max_error_px = 0.0;
@@ -471,7 +471,7 @@ TEST(StitchWarp, FastRowMappingAgreesWithTheExactOneWithinFiveHundredthsOfAPixel
         }
       }
       std::printf("%s %dx%d, panorama width %d: %lld pixels inside, max error %.4f px\n",
-                  CameraProjectionName(camera_options.projection), camera_options.cols,
+                  camera::CameraProjectionName(camera_options.projection), camera_options.cols,
                   camera_options.rows, width, static_cast<long long>(inside), max_error_px);
       EXPECT_GT(inside, 0);
       EXPECT_LE(max_error_px, 0.05) << "width " << width;

@@ -18,8 +18,8 @@
 #include "io/camera_video.h"
 #include "io/csv.h"
 #include "io/load.h"
-#include "stitch/camera_calibration.h"
-#include "stitch/simulator.h"
+#include "camera/camera_calibration.h"
+#include "camera/simulator.h"
 #include "tests/calibration_files.h"
 #include "tests/test_data.h"
 
@@ -49,12 +49,12 @@ constexpr double kImuEndS = 18.0;
 
 // The indoor photograph the scenes are rendered from.
 bool IndoorWorld(cv::Mat* world, std::string* error) {
-  return stitch::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"), world,
+  return camera::LoadWorldImage(testing::SharedDataPath("panorama/indoor_kiara_2k.jpg"), world,
                                 error);
 }
 
-const stitch::CameraModel& CourseCamera() {
-  static const stitch::CameraModel model{stitch::CameraModelOptions()};
+const camera::CameraModel& CourseCamera() {
+  static const camera::CameraModel model{camera::CameraModelOptions()};
   return model;
 }
 
@@ -90,7 +90,7 @@ struct Scene {
 // Recording 1's IMU up to kImuEndS and 8 s of its VICON motion rendered from `world` (4 Hz,
 // pixel noise 1.5 levels) with `rig`. False with *error when a shared file is missing.
 bool MakeScene(const cv::Mat& world, const Rig& rig, Scene* scene, std::string* error,
-               const stitch::CameraModelOptions& camera = stitch::CameraModelOptions()) {
+               const camera::CameraModelOptions& camera = camera::CameraModelOptions()) {
   CalibrationReport calibration;
   Trajectory vicon;
   if (!LoadImu(testing::SharedDataPath("ece276a/imuRaw1.p"), "auto", StaticDetectorOptions(),
@@ -116,14 +116,23 @@ bool MakeScene(const cv::Mat& world, const Rig& rig, Scene* scene, std::string* 
       piece.q_world_body.push_back(vicon.q_world_body[k]);
     }
   }
-  stitch::RenderOptions render;
+  camera::RenderOptions render;
   render.camera = camera;
   render.rate_hz = 4.0;
   render.noise_std = 1.5;
   render.camera_rotation_deg = rig.rotation_deg;
   render.time_offset_s = rig.time_offset_s;
-  stitch::RenderReport report;
-  return stitch::RenderCameraFrames(world, piece, render, &scene->camera, &report, error);
+  camera::RenderReport report;
+  return camera::RenderCameraFrames(world, piece, render, &scene->camera, &report, error);
+}
+
+// Frames `copies` of a recording replaced by frame `source`: a stalled driver's repeats.
+void RepeatFrame(int64_t source, std::initializer_list<int64_t> copies, CameraRecording* camera) {
+  const int rows = static_cast<int>(camera->frames.shape[0]);
+  const int cols = static_cast<int>(camera->frames.shape[1]);
+  std::vector<uint8_t> frame(static_cast<size_t>(rows) * cols * 3);
+  ExtractFrames(camera->frames, source, {frame.data()}, 0, rows);
+  for (const int64_t k : copies) StoreFrames({frame.data()}, k, 0, rows, &camera->frames);
 }
 
 // The true camera orientation at each of `camera`'s frames: R_world_body(t - offset) R_body_camera,
@@ -227,25 +236,25 @@ TEST(SolveVisualInertial, DistortedFramesSolveAsWellAsUndistortedOnes) {
   std::string error;
   cv::Mat world;
   ASSERT_TRUE(IndoorWorld(&world, &error)) << error;
-  stitch::CameraModelOptions undistorted;
-  undistorted.projection = stitch::CameraProjection::kPinhole;  // 60 deg wide, f = 277 px
-  stitch::CameraModelOptions distorted = undistorted;
+  camera::CameraModelOptions undistorted;
+  undistorted.projection = camera::CameraProjection::kPinhole;  // 60 deg wide, f = 277 px
+  camera::CameraModelOptions distorted = undistorted;
   distorted.fx_px = 277.1;
   distorted.fy_px = 276.3;
   distorted.cx_px = 165.2;
   distorted.cy_px = 116.4;
-  distorted.distortion = stitch::LensDistortion::kRadialTangential;
+  distorted.distortion = camera::LensDistortion::kRadialTangential;
   distorted.distortion_coefficients = {-0.28, 0.074, 2e-4, -3e-4, 0.0};
   double rms_deg[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
     SCOPED_TRACE(k);
-    const stitch::CameraModelOptions& camera = k == 0 ? undistorted : distorted;
+    const camera::CameraModelOptions& camera = k == 0 ? undistorted : distorted;
     Scene scene;
     ASSERT_TRUE(MakeScene(world, kRig, &scene, &error, camera)) << error;
     EstimatorResult result;
     CameraSolution solution;
     VisualInertialReport report;
-    ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, stitch::CameraModel(camera),
+    ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, camera::CameraModel(camera),
                                     scene.options, VisualInertialOptions(), &result, &solution,
                                     &report, &error))
         << error;
@@ -277,28 +286,28 @@ TEST(SolveVisualInertial, EurocFramesAsRecordedWithTheirCalibration) {
   CameraRecording camera;
   ASSERT_TRUE(LoadCameraFrames(mav0 + "/cam0", &camera, &error)) << error;
   ASSERT_EQ(camera.NumFrames(), 95);
-  stitch::CameraCalibration asl;
-  ASSERT_TRUE(stitch::ReadCameraCalibration(mav0 + "/cam0/sensor.yaml", &asl, &error)) << error;
+  camera::CameraCalibration asl;
+  ASSERT_TRUE(camera::ReadCameraCalibration(mav0 + "/cam0/sensor.yaml", &asl, &error)) << error;
   // The same camera as Kalibr writes it: T_cam_imu = T_BS^-1, in OpenCV's camera axes.
-  const Eigen::Matrix3d R_imu_cv = *asl.R_body_camera * stitch::OpenCvFromOurCameraAxes().transpose();
+  const Eigen::Matrix3d R_imu_cv = *asl.R_body_camera * camera::OpenCvFromOurCameraAxes().transpose();
   const std::string camchain =
       testing::KalibrCamchain(testing::kEurocKalibrCamera, R_imu_cv.transpose(), 0.0);
   testing::WriteBytes(testing::TempPath("euroc_camchain.yaml"), camchain);
-  stitch::CameraCalibration kalibr;
-  ASSERT_TRUE(stitch::ReadCameraCalibration(testing::TempPath("euroc_camchain.yaml"), &kalibr,
+  camera::CameraCalibration kalibr;
+  ASSERT_TRUE(camera::ReadCameraCalibration(testing::TempPath("euroc_camchain.yaml"), &kalibr,
                                             &error))
       << error;
   const EstimatorOptions options =
       EstimatorOptions::ForSensor(imu_report.sensor, imu_report.static_period.found);
   CameraSolution solutions[2];
   for (int k = 0; k < 2; ++k) {
-    const stitch::CameraCalibration& calibration = k == 0 ? asl : kalibr;
+    const camera::CameraCalibration& calibration = k == 0 ? asl : kalibr;
     SCOPED_TRACE(calibration.format);
     VisualInertialOptions vio;
     ApplyCalibrationPriors(calibration, false, false, &vio.rig);
     EstimatorResult result;
     VisualInertialReport report;
-    ASSERT_TRUE(SolveVisualInertial(imu, camera, stitch::CameraModel(calibration.model), options,
+    ASSERT_TRUE(SolveVisualInertial(imu, camera, camera::CameraModel(calibration.model), options,
                                     vio, &result, &solutions[k], &report, &error))
         << error;
     ASSERT_TRUE(report.vision_used) << report.vision_skipped_reason;
@@ -346,12 +355,12 @@ TEST(SolveVisualInertial, CalibrationFileRigInOpenCvAxesIsOurs) {
       "  distortion_model: none\n  resolution: [320, 240]\n",
       R_cam_imu, 0.0);
   testing::WriteBytes(testing::TempPath("sideways_camchain.yaml"), camchain);
-  stitch::CameraCalibration calibration;
-  ASSERT_TRUE(stitch::ReadCameraCalibration(testing::TempPath("sideways_camchain.yaml"),
+  camera::CameraCalibration calibration;
+  ASSERT_TRUE(camera::ReadCameraCalibration(testing::TempPath("sideways_camchain.yaml"),
                                             &calibration, &error))
       << error;
   // The frames were rendered with the course camera; the file's pinhole must be rendered too.
-  stitch::RenderOptions render;
+  camera::RenderOptions render;
   render.camera = calibration.model;
   render.rate_hz = 4.0;
   render.noise_std = 1.5;
@@ -365,8 +374,8 @@ TEST(SolveVisualInertial, CalibrationFileRigInOpenCvAxesIsOurs) {
       piece.q_world_body.push_back(scene.vicon.q_world_body[k]);
     }
   }
-  stitch::RenderReport render_report;
-  ASSERT_TRUE(stitch::RenderCameraFrames(world, piece, render, &scene.camera, &render_report,
+  camera::RenderReport render_report;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, piece, render, &scene.camera, &render_report,
                                          &error))
       << error;
   VisualInertialOptions vio;
@@ -374,7 +383,7 @@ TEST(SolveVisualInertial, CalibrationFileRigInOpenCvAxesIsOurs) {
   EstimatorResult result;
   CameraSolution solution;
   VisualInertialReport report;
-  ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, stitch::CameraModel(calibration.model),
+  ASSERT_TRUE(SolveVisualInertial(scene.imu, scene.camera, camera::CameraModel(calibration.model),
                                   scene.options, vio, &result, &solution, &report, &error))
       << error;
   ASSERT_TRUE(report.vision_used) << report.vision_skipped_reason;
@@ -499,12 +508,7 @@ TEST(SolveVisualInertial, RepeatedFramesAreDroppedAndNamed) {
   ASSERT_TRUE(IndoorWorld(&world, &error)) << error;
   Scene scene;
   ASSERT_TRUE(MakeScene(world, kRig, &scene, &error)) << error;
-  const int rows = static_cast<int>(scene.camera.frames.shape[0]);
-  const int cols = static_cast<int>(scene.camera.frames.shape[1]);
-  std::vector<uint8_t> frame(static_cast<size_t>(rows) * cols * 3);
-  ExtractFrames(scene.camera.frames, 11, {frame.data()}, 0, rows);
-  StoreFrames({frame.data()}, 12, 0, rows, &scene.camera.frames);
-  StoreFrames({frame.data()}, 13, 0, rows, &scene.camera.frames);
+  RepeatFrame(11, {12, 13}, &scene.camera);
   EstimatorResult result;
   CameraSolution solution;
   VisualInertialReport report;
@@ -531,8 +535,8 @@ TEST(SolveVisualInertial, RepeatedFramesAreDroppedAndNamed) {
   EXPECT_LT(vision_rms_deg, imu_rms_deg);
 }
 
-// A video decoded a batch at a time gives the solve of its pixels decoded into memory, repeats
-// found across the batches included; and Motion JPEG's loss costs the camera almost nothing.
+// A video decoded a batch at a time gives the solve of its pixels decoded into memory, its
+// repeats named alike; and Motion JPEG's loss costs the camera almost nothing.
 TEST(SolveVisualInertial, VideoFramesSolveAsTheirPixelsInMemory) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   std::string error;
@@ -540,13 +544,8 @@ TEST(SolveVisualInertial, VideoFramesSolveAsTheirPixelsInMemory) {
   ASSERT_TRUE(IndoorWorld(&world, &error)) << error;
   Scene scene;
   ASSERT_TRUE(MakeScene(world, kRig, &scene, &error)) << error;
-  const int rows = static_cast<int>(scene.camera.frames.shape[0]);
-  const int cols = static_cast<int>(scene.camera.frames.shape[1]);
-  std::vector<uint8_t> frame(static_cast<size_t>(rows) * cols * 3);
   ASSERT_EQ(scene.camera.NumFrames(), 32);
-  ExtractFrames(scene.camera.frames, 28, {frame.data()}, 0, rows);
-  StoreFrames({frame.data()}, 29, 0, rows, &scene.camera.frames);
-  StoreFrames({frame.data()}, 30, 0, rows, &scene.camera.frames);
+  RepeatFrame(28, {29, 30}, &scene.camera);
   const std::string video = testing::TempPath("visual_inertial_clip.avi");
   const std::string timestamps = testing::TempPath("visual_inertial_clip.csv");
   ASSERT_TRUE(WriteCameraVideo(video, timestamps, scene.camera, &error)) << error;

@@ -2,10 +2,10 @@
 // Defaults are CameraModelOptions' own (a header-only struct: nothing of stitch is linked here).
 #include <gflags/gflags.h>
 
-#include "stitch/camera_model.h"
+#include "camera/camera_model.h"
 
 namespace {
-const orientrack::stitch::CameraModelOptions kCameraDefaults;
+const orientrack::camera::CameraModelOptions kCameraDefaults;
 }  // namespace
 
 DEFINE_string(camera_calibration, "",

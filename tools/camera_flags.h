@@ -1,6 +1,6 @@
 // The camera model's flags, shared by the tools that render or stitch camera frames
 // (render_camera_frames, stitch_panorama): one flag per CameraModelOptions field, same name and
-// default (stitch/camera_model.h), and --camera_calibration (a calibration YAML file). Defined
+// default (camera/camera_model.h), and --camera_calibration (a calibration YAML file). Defined
 // once in camera_flags.cc; the image size (rows, cols) is not among them: it is the frames'.
 #ifndef ORIENTRACK_TOOLS_CAMERA_FLAGS_H_
 #define ORIENTRACK_TOOLS_CAMERA_FLAGS_H_
@@ -10,8 +10,8 @@
 
 #include <gflags/gflags.h>
 
-#include "stitch/camera_calibration.h"
-#include "stitch/camera_model.h"
+#include "camera/camera_calibration.h"
+#include "camera/camera_model.h"
 #include "tools/cli.h"
 
 DECLARE_string(camera_calibration);
@@ -26,8 +26,8 @@ namespace orientrack {
 // are left as they are). Returns 0, or kExitBadFlags after "tool: error: --camera_model=...: ..."
 // on stderr. The values' ranges are CameraModelOptions::IsValid()'s to check.
 [[nodiscard]] inline int CameraModelOptionsFromFlags(const char* tool,
-                                                     stitch::CameraModelOptions* options) {
-  if (!stitch::ParseCameraProjection(FLAGS_camera_model, &options->projection)) {
+                                                     camera::CameraModelOptions* options) {
+  if (!camera::ParseCameraProjection(FLAGS_camera_model, &options->projection)) {
     return FailFlag(tool, "camera_model", FLAGS_camera_model, "must be equiangular or pinhole");
   }
   options->hfov_deg = FLAGS_hfov_deg;
@@ -46,18 +46,18 @@ inline bool CameraModelFlagsGiven() {
 }
 
 // The calibration file --camera_calibration names: FILE, or (default "") the one beside the
-// camera folder camera_path (sensor.yaml, camchain.yaml; stitch::FindCameraCalibration), or
+// camera folder camera_path (sensor.yaml, camchain.yaml; camera::FindCameraCalibration), or
 // none ("none"). *calibration is empty when there is none. Returns 0, or kExitBadInput after
 // "tool: error: FILE: key ...: ..." on stderr.
 [[nodiscard]] inline int CameraCalibrationFromFlags(
     const char* tool, const std::string& camera_path,
-    std::optional<stitch::CameraCalibration>* calibration) {
+    std::optional<camera::CameraCalibration>* calibration) {
   calibration->reset();
-  const std::string path = stitch::CameraCalibrationPath(FLAGS_camera_calibration, camera_path);
+  const std::string path = camera::CameraCalibrationPath(FLAGS_camera_calibration, camera_path);
   if (path.empty()) return 0;
   std::string error;
-  stitch::CameraCalibration read;
-  if (!stitch::ReadCameraCalibration(path, &read, &error)) return Fail(tool, error);
+  camera::CameraCalibration read;
+  if (!camera::ReadCameraCalibration(path, &read, &error)) return Fail(tool, error);
   *calibration = read;
   return 0;
 }

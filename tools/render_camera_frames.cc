@@ -22,7 +22,7 @@
 #include "io/json.h"
 #include "io/load.h"
 #include "stitch/report_json.h"
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 #include "tools/camera_flags.h"
 #include "tools/cli.h"
 #include "tools/interrupt.h"
@@ -77,14 +77,14 @@ int Run() {
       status != 0) {
     return status;
   }
-  stitch::RenderOptions options;
+  camera::RenderOptions options;
   if (const int status = CameraModelOptionsFromFlags(kTool, &options.camera); status != 0) {
     return status;
   }
   options.camera.rows = FLAGS_rows;
   options.camera.cols = FLAGS_cols;
   // A calibration file renders its camera (intrinsics, lens, resolution) with its rig.
-  std::optional<stitch::CameraCalibration> calibration;
+  std::optional<camera::CameraCalibration> calibration;
   if (!FLAGS_camera_calibration.empty()) {
     if (const int status = CameraCalibrationFromFlags(kTool, "", &calibration); status != 0) {
       return status;
@@ -126,7 +126,7 @@ int Run() {
   }
   InstallInterruptHandler();
   cv::Mat world;
-  if (!stitch::LoadWorldImage(FLAGS_world, &world, &error)) return Fail(kTool, error);
+  if (!camera::LoadWorldImage(FLAGS_world, &world, &error)) return Fail(kTool, error);
   Trajectory trajectory;
   if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
   if (trajectory.size() < 2) {
@@ -143,9 +143,9 @@ int Run() {
     }
   };
   CameraRecording camera;
-  stitch::RenderReport report;
+  camera::RenderReport report;
   options.cancelled = InterruptRequested;
-  if (!stitch::RenderCameraFrames(world, trajectory, options, &camera, &report, &error)) {
+  if (!camera::RenderCameraFrames(world, trajectory, options, &camera, &report, &error)) {
     if (InterruptRequested()) return FailInterrupted(kTool);
     // Name the file the problem is in: "trajectory: ..." is about --trajectory.
     const std::string kTrajectoryPrefix = "trajectory: ";

@@ -29,8 +29,8 @@
 #include "io/csv.h"
 #include "io/json.h"
 #include "io/load.h"
-#include "stitch/camera_frames.h"
-#include "stitch/camera_model.h"
+#include "camera/recording_checks.h"
+#include "camera/camera_model.h"
 #include "tools/camera_flags.h"
 #include "tools/cli.h"
 #include "tools/estimator_flags.h"
@@ -141,11 +141,11 @@ struct CameraInputs {
   std::string path;
   std::string timestamps_path;  // --cam_timestamps, "" for the folder's own
   std::string camera_out;  // "" for none
-  stitch::CameraModelOptions model;
+  camera::CameraModelOptions model;
   vision::VisualInertialOptions vio;
   // --camera_calibration (or the file beside the frames); its intrinsics are the camera's unless
   // the camera model flags are given.
-  std::optional<stitch::CameraCalibration> calibration;
+  std::optional<camera::CameraCalibration> calibration;
   bool calibration_intrinsics = false;
 };
 
@@ -246,19 +246,19 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
                    const CameraInputs* camera, SolvedRecording* solved, std::string* error) {
   // The camera file first: a bad one is reported before the IMU is read and solved.
   CameraRecording frames;
-  std::optional<stitch::CameraModel> model;
+  std::optional<camera::CameraModel> model;
   if (camera != nullptr) {
     if (!LoadCameraFrames(camera->path, camera->timestamps_path, &frames, error)) {
       return kExitBadInput;
     }
-    stitch::CameraModelOptions model_options;
-    if (!stitch::CameraModelForRecording(
+    camera::CameraModelOptions model_options;
+    if (!camera::CameraModelForRecording(
             frames, camera->model, camera->calibration_intrinsics ? &*camera->calibration : nullptr,
             &model_options, error)) {
       return kExitBadInput;
     }
     model.emplace(model_options);
-    if (!stitch::ValidateCameraRecording(frames, *model, error)) return kExitBadInput;
+    if (!camera::ValidateCameraRecording(frames, *model, error)) return kExitBadInput;
   }
   ImuRecording imu;
   CalibrationReport calibration;
@@ -330,7 +330,7 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
 
 // The --cam flags, checked before any file is read.
 int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
-                           stitch::CameraModelOptions* camera) {
+                           camera::CameraModelOptions* camera) {
   if (const int status = CameraModelOptionsFromFlags(kTool, camera); status != 0) return status;
   std::string error;
   Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();

@@ -15,10 +15,10 @@
 #include "io/camera_files.h"
 #include "io/json.h"
 #include "io/load.h"
-#include "stitch/camera_frames.h"
+#include "camera/recording_checks.h"
 #include "stitch/quality.h"
 #include "stitch/report_json.h"
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 #include "tools/camera_flags.h"
 #include "tools/cli.h"
@@ -86,7 +86,7 @@ int Run() {
   cv::Mat reference;  // in the panorama's geometry
   cv::Mat world;
   if (!FLAGS_reference.empty()) {
-    if (!stitch::LoadWorldImage(FLAGS_reference, &world, &error)) return Fail(kTool, error);
+    if (!camera::LoadWorldImage(FLAGS_reference, &world, &error)) return Fail(kTool, error);
     const stitch::PanoramaGeometry geometry(options.projection, options.width_px,
                                             kDegToRad * options.cylindrical_max_elevation_deg);
     if (!stitch::MakeReferencePanorama(world, geometry, &reference, &error)) {
@@ -104,14 +104,14 @@ int Run() {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - read_start).count();
   // The camera: the calibration file's (--camera_calibration, or the one beside the frames)
   // unless the camera model flags are given; else the flags' at the frames' size.
-  std::optional<stitch::CameraCalibration> calibration;
+  std::optional<camera::CameraCalibration> calibration;
   if (const int status = CameraCalibrationFromFlags(kTool, FLAGS_cam, &calibration); status != 0) {
     return status;
   }
-  if (!stitch::CameraModelForRecording(
+  if (!camera::CameraModelForRecording(
           camera, options.camera, calibration && !CameraModelFlagsGiven() ? &*calibration : nullptr,
           &options.camera, &error) ||
-      !stitch::ValidateCameraRecording(camera, stitch::CameraModel(options.camera), &error)) {
+      !camera::ValidateCameraRecording(camera, camera::CameraModel(options.camera), &error)) {
     return Fail(kTool, error);
   }
 

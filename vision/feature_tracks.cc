@@ -11,7 +11,7 @@
 
 #include "core/camera_frames.h"
 #include "core/units.h"
-#include "stitch/camera_frames.h"
+#include "camera/recording_checks.h"
 #include "vision/frame_features.h"
 #include "vision/guided_matching.h"
 #include "vision/pair_selection.h"
@@ -76,7 +76,7 @@ struct PairResult {
 // one that found a consistent set by chance (repetitive texture, a prior off by more than the
 // window) matches few.
 double MatchFraction(const detail::FrameFeatures& a, const detail::FrameFeatures& b,
-                     const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model, int inliers) {
+                     const Eigen::Matrix3d& R_a_b, const camera::CameraModel& model, int inliers) {
   auto count_inside = [&](const detail::FrameFeatures& from, const Eigen::Matrix3d& R_to_from) {
     int inside = 0;
     double row = 0.0, col = 0.0;
@@ -93,7 +93,7 @@ double MatchFraction(const detail::FrameFeatures& a, const detail::FrameFeatures
 // matching again around the RANSAC rotation, RANSAC.
 PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid& grid_a,
                       const detail::FrameFeatures& b, const Eigen::Matrix3d& R_a_b_prior,
-                      bool prior_known, const stitch::CameraModel& model,
+                      bool prior_known, const camera::CameraModel& model,
                       const FrontEndOptions& options, uint64_t seed) {
   PairResult result;
   RotationRansacOptions ransac;
@@ -163,9 +163,9 @@ int Find(std::vector<int>* parent, int x) {
 
 }  // namespace
 
-bool FramesFromRecording(const CameraRecording& camera, const stitch::CameraModel& model,
+bool FramesFromRecording(const CameraRecording& camera, const camera::CameraModel& model,
                          std::vector<cv::Mat>* frames, std::string* error) {
-  if (!stitch::ValidateCameraRecording(camera, model, error)) return false;
+  if (!camera::ValidateCameraRecording(camera, model, error)) return false;
   const int64_t count = camera.NumFrames();
   frames->assign(count, cv::Mat());
   for (cv::Mat& frame : *frames) frame.create(model.rows(), model.cols(), CV_8UC3);
@@ -182,7 +182,7 @@ bool FramesFromRecording(const CameraRecording& camera, const stitch::CameraMode
   return true;
 }
 
-bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::CameraModel& model,
+bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const camera::CameraModel& model,
                         const QuaternionVector& q_world_camera_prior,
                         const FrontEndOptions& options, FeatureTracks* tracks, std::string* error,
                         const CancelledCallback& cancelled) {
@@ -190,7 +190,7 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
                             tracks, error, cancelled);
 }
 
-bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::CameraModel& model,
+bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const camera::CameraModel& model,
                         const QuaternionVector& q_world_camera_prior,
                         const std::vector<int>& prior_segment, const FrontEndOptions& options,
                         FeatureTracks* tracks, std::string* error,
@@ -205,7 +205,7 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const stitch::Camera
 }
 
 bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
-                        const stitch::CameraModel& model,
+                        const camera::CameraModel& model,
                         const QuaternionVector& q_world_camera_prior,
                         const std::vector<int>& prior_segment, const FrontEndOptions& options,
                         FeatureTracks* tracks, std::string* error,

@@ -18,7 +18,7 @@
 
 #include "core/cancellation.h"
 #include "core/recordings.h"
-#include "stitch/camera_model.h"
+#include "camera/camera_model.h"
 #include "vision/front_end_options.h"
 
 namespace orientrack::vision {
@@ -73,7 +73,7 @@ struct FeatureTracks {
 // texture or without any verified pair are not errors: they are listed in frames_dropped, and
 // zero verified pairs give empty tracks (the caller falls back to the IMU alone).
 [[nodiscard]] bool BuildFeatureTracks(const std::vector<cv::Mat>& frames,
-                                      const stitch::CameraModel& model,
+                                      const camera::CameraModel& model,
                                       const QuaternionVector& q_world_camera_prior,
                                       const FrontEndOptions& options, FeatureTracks* tracks,
                                       std::string* error, const CancelledCallback& cancelled = {});
@@ -85,7 +85,7 @@ struct FeatureTracks {
 // prior-deviation test, and the next near_pairs frames are tried whatever their predicted
 // overlap.
 [[nodiscard]] bool BuildFeatureTracks(const std::vector<cv::Mat>& frames,
-                                      const stitch::CameraModel& model,
+                                      const camera::CameraModel& model,
                                       const QuaternionVector& q_world_camera_prior,
                                       const std::vector<int>& prior_segment,
                                       const FrontEndOptions& options, FeatureTracks* tracks,
@@ -99,16 +99,16 @@ using FrameBatchReader =
 // The same with the frames read a batch at a time (and let go once their features are found):
 // num_frames frames, one prior (and segment) per frame.
 [[nodiscard]] bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
-                                      const stitch::CameraModel& model,
+                                      const camera::CameraModel& model,
                                       const QuaternionVector& q_world_camera_prior,
                                       const std::vector<int>& prior_segment,
                                       const FrontEndOptions& options, FeatureTracks* tracks,
                                       std::string* error, const CancelledCallback& cancelled = {});
 
 // The frames of a camera recording as RGB cv::Mat (CV_8UC3, each its own buffer), checked against
-// the model (stitch::ValidateCameraRecording).
+// the model (camera::ValidateCameraRecording).
 [[nodiscard]] bool FramesFromRecording(const CameraRecording& camera,
-                                       const stitch::CameraModel& model,
+                                       const camera::CameraModel& model,
                                        std::vector<cv::Mat>* frames, std::string* error);
 
 }  // namespace orientrack::vision

@@ -12,7 +12,7 @@ namespace {
 
 // Angle [deg, OpenCV keypoint convention: x = col right, y = row down] of the world-up direction
 // in the image at a pixel, i.e. where a ray through the pixel moves when tilted towards world up.
-float UpAngleDeg(const stitch::CameraModel& model, const Eigen::Vector3d& bearing,
+float UpAngleDeg(const camera::CameraModel& model, const Eigen::Vector3d& bearing,
                  const Eigen::Vector3d& up_camera, double row, double col, float fallback_deg) {
   Eigen::Vector3d tangent = up_camera - up_camera.dot(bearing) * bearing;
   const double norm = tangent.norm();
@@ -86,7 +86,7 @@ void SelectCorners(const cv::Mat& gray, int margin, const FrontEndOptions& optio
 
 }  // namespace
 
-void DetectFrameFeatures(const cv::Mat& frame, const stitch::CameraModel& model,
+void DetectFrameFeatures(const cv::Mat& frame, const camera::CameraModel& model,
                          const Eigen::Quaterniond& q_world_camera_prior,
                          const FrontEndOptions& options, FrameFeatures* features) {
   features->pixel_rc.clear();

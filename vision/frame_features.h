@@ -9,7 +9,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "stitch/camera_model.h"
+#include "camera/camera_model.h"
 #include "vision/front_end_options.h"
 
 namespace orientrack::vision::detail {
@@ -25,7 +25,7 @@ struct FrameFeatures {
 // (selected as cv::goodFeaturesToTrack does) above options.min_corner_response, refined by
 // cv::cornerSubPix, described by ORB at the angle of world up (from q_world_camera_prior) in the
 // image.
-void DetectFrameFeatures(const cv::Mat& frame, const stitch::CameraModel& model,
+void DetectFrameFeatures(const cv::Mat& frame, const camera::CameraModel& model,
                          const Eigen::Quaterniond& q_world_camera_prior,
                          const FrontEndOptions& options, FrameFeatures* features);
 

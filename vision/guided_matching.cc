@@ -110,7 +110,7 @@ void MatchAmong(const FrameFeatures& a, const FrameFeatures& b, const GuidedMatc
 }  // namespace
 
 void MatchGuided(const FrameFeatures& a, const FeatureGrid& grid_a, const FrameFeatures& b,
-                 const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model,
+                 const Eigen::Matrix3d& R_a_b, const camera::CameraModel& model,
                  const GuidedMatchOptions& options, std::vector<std::pair<int, int>>* matches) {
   MatchAmong(
       a, b, options,

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "stitch/camera_model.h"
+#include "camera/camera_model.h"
 #include "vision/frame_features.h"
 
 namespace orientrack::vision::detail {
@@ -40,7 +40,7 @@ struct GuidedMatchOptions {
 // within the window, kept when it passes the distance and ratio tests; each feature of a keeps
 // only its closest b. Output pairs (index in a, index in b), ordered by index in b.
 void MatchGuided(const FrameFeatures& a, const FeatureGrid& grid_a, const FrameFeatures& b,
-                 const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model,
+                 const Eigen::Matrix3d& R_a_b, const camera::CameraModel& model,
                  const GuidedMatchOptions& options, std::vector<std::pair<int, int>>* matches);
 
 // The same tests without a prediction: each feature of b against every feature of a (for frame

@@ -8,7 +8,7 @@ namespace {
 
 constexpr int kOverlapGrid = 5;
 
-std::vector<Eigen::Vector3d> GridRays(const stitch::CameraModel& model) {
+std::vector<Eigen::Vector3d> GridRays(const camera::CameraModel& model) {
   std::vector<Eigen::Vector3d> rays;
   for (int r = 0; r < kOverlapGrid; ++r) {
     for (int c = 0; c < kOverlapGrid; ++c) {
@@ -23,9 +23,9 @@ std::vector<Eigen::Vector3d> GridRays(const stitch::CameraModel& model) {
 // |atan2(y, x)| <= hfov / 2 and, equiangular, |asin(z)| <= vfov / 2 or, pinhole,
 // |z| / x <= tan(vfov / 2). Other cameras (decentred, distorted): the model's own projection.
 struct ImageCone {
-  explicit ImageCone(const stitch::CameraModel& model)
+  explicit ImageCone(const camera::CameraModel& model)
       : general(model.IsCentredUndistorted() ? nullptr : &model),
-        pinhole(model.projection() == stitch::CameraProjection::kPinhole),
+        pinhole(model.projection() == camera::CameraProjection::kPinhole),
         tan_half_h(std::tan(0.5 * model.hfov_rad())),
         half_v(pinhole ? std::tan(0.5 * model.vfov_rad()) : std::sin(0.5 * model.vfov_rad())) {}
   bool Contains(const Eigen::Vector3d& ray) const {
@@ -36,12 +36,12 @@ struct ImageCone {
     if (!(ray.x() > 0.0) || std::abs(ray.y()) > tan_half_h * ray.x()) return false;
     return pinhole ? std::abs(ray.z()) <= half_v * ray.x() : std::abs(ray.z()) <= half_v;
   }
-  const stitch::CameraModel* general;
+  const camera::CameraModel* general;
   bool pinhole;
   double tan_half_h, half_v;
 };
 
-double Overlap(const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model,
+double Overlap(const Eigen::Matrix3d& R_a_b, const camera::CameraModel& model,
                const std::vector<Eigen::Vector3d>& rays) {
   const ImageCone cone(model);
   int inside = 0;
@@ -53,12 +53,12 @@ double Overlap(const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model,
 
 }  // namespace
 
-double PredictedOverlap(const Eigen::Matrix3d& R_a_b, const stitch::CameraModel& model) {
+double PredictedOverlap(const Eigen::Matrix3d& R_a_b, const camera::CameraModel& model) {
   return Overlap(R_a_b, model, GridRays(model));
 }
 
 std::vector<std::pair<int, int>> SelectFramePairs(
-    const std::vector<Eigen::Matrix3d>& R_world_camera, const stitch::CameraModel& model,
+    const std::vector<Eigen::Matrix3d>& R_world_camera, const camera::CameraModel& model,
     const FrontEndOptions& options) {
   const int num_frames = static_cast<int>(R_world_camera.size());
   const std::vector<Eigen::Vector3d> rays = GridRays(model);

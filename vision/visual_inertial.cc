@@ -13,7 +13,7 @@
 #include "core/units.h"
 #include "estimator/rotation_averaging.h"
 #include "estimator/time_offset_search.h"
-#include "stitch/camera_frames.h"
+#include "camera/recording_checks.h"
 #include "vision/feature_tracks.h"
 #include "vision/frame_consistency.h"
 
@@ -323,7 +323,7 @@ void AddToSolveSummary(const VisualInertialReport& report, const std::string& ca
   }
 }
 
-void ApplyCalibrationPriors(const stitch::CameraCalibration& calibration, bool rotation_given,
+void ApplyCalibrationPriors(const camera::CameraCalibration& calibration, bool rotation_given,
                             bool time_offset_given, CameraRigOptions* rig) {
   if (calibration.R_body_camera && !rotation_given) {
     const Eigen::AngleAxisd rotation(*calibration.R_body_camera);
@@ -335,14 +335,14 @@ void ApplyCalibrationPriors(const stitch::CameraCalibration& calibration, bool r
 }
 
 bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
-                         const stitch::CameraModel& model, const EstimatorOptions& options,
+                         const camera::CameraModel& model, const EstimatorOptions& options,
                          const VisualInertialOptions& vio, EstimatorResult* result,
                          CameraSolution* camera_solution, VisualInertialReport* report,
                          std::string* error, const ProgressCallback& on_iteration) {
   if (!vio.IsValid(error)) return false;
   *report = VisualInertialReport();
   *camera_solution = CameraSolution();
-  if (!stitch::ValidateCameraRecording(camera, model, error)) return false;
+  if (!camera::ValidateCameraRecording(camera, model, error)) return false;
   report->frames = static_cast<int>(camera.NumFrames());
 
   EstimatorResult imu_only;

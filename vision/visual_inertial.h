@@ -21,8 +21,8 @@
 #include "core/recordings.h"
 #include "estimator/camera_tracks.h"
 #include "estimator/estimator.h"
-#include "stitch/camera_calibration.h"
-#include "stitch/camera_model.h"
+#include "camera/camera_calibration.h"
+#include "camera/camera_model.h"
 #include "vision/frame_consistency.h"
 #include "vision/front_end_options.h"
 
@@ -109,7 +109,7 @@ void AddToSolveSummary(const VisualInertialReport& report, const std::string& ca
 
 // A calibration file's extrinsic and time shift become the rig's priors (R_body_camera's mean,
 // the time offset's mean), each unless the caller's own was given explicitly.
-void ApplyCalibrationPriors(const stitch::CameraCalibration& calibration, bool rotation_given,
+void ApplyCalibrationPriors(const camera::CameraCalibration& calibration, bool rotation_given,
                             bool time_offset_given, CameraRigOptions* rig);
 
 // camera: frames validated against `model`; its timestamps on the camera clock. On success
@@ -117,7 +117,7 @@ void ApplyCalibrationPriors(const stitch::CameraCalibration& calibration, bool r
 // camera trajectory (with vision off: the IMU-only trajectory at the frames, prior rig). False
 // with *error only for invalid options or input, a solver failure, or cancellation.
 [[nodiscard]] bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
-                                       const stitch::CameraModel& model,
+                                       const camera::CameraModel& model,
                                        const EstimatorOptions& options,
                                        const VisualInertialOptions& vio, EstimatorResult* result,
                                        CameraSolution* camera_solution,

@@ -22,12 +22,12 @@
 #include "estimator/solve_summary.h"
 #include "eval/metrics.h"
 #include "python/src/bindings.h"
-#include "stitch/camera_frames.h"
-#include "stitch/camera_model.h"
+#include "camera/recording_checks.h"
+#include "camera/camera_model.h"
 #include "stitch/panorama_geometry.h"
 #include "stitch/quality.h"
 #include "stitch/report_json.h"
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 #include "vision/visual_inertial.h"
 
@@ -46,11 +46,11 @@ std::string Vector3Text(const std::array<double, 3>& v) {
 
 // The camera model keywords (the tools' --camera_model, --hfov_deg, --vfov_deg,
 // --focal_length_px); rows and cols are the frames'.
-stitch::CameraModelOptions CameraModelFromKeywords(const std::string& camera_model, double hfov_deg,
+camera::CameraModelOptions CameraModelFromKeywords(const std::string& camera_model, double hfov_deg,
                                                    double vfov_deg, double focal_length_px,
                                                    int64_t rows, int64_t cols) {
-  stitch::CameraModelOptions options;
-  if (!stitch::ParseCameraProjection(camera_model, &options.projection)) {
+  camera::CameraModelOptions options;
+  if (!camera::ParseCameraProjection(camera_model, &options.projection)) {
     ThrowValueError("camera_model=" + camera_model + ": must be equiangular or pinhole");
   }
   if (rows < 1 || cols < 1 || rows > (1 << 20) || cols > (1 << 20)) {
@@ -70,25 +70,25 @@ stitch::CameraModelOptions CameraModelFromKeywords(const std::string& camera_mod
 // The camera of `camera`'s frames: the calibration file's (camera_calibration: a path, "" for the
 // one beside the frames if any, "none") unless camera_model_given, else the keywords' at the
 // frames' size (solve_trajectory's and stitch_panorama's rule). *calibration: the file read.
-stitch::CameraModelOptions CameraForFrames(const PyCamera& camera, const std::string& camera_model,
+camera::CameraModelOptions CameraForFrames(const PyCamera& camera, const std::string& camera_model,
                                            double hfov_deg, double vfov_deg,
                                            double focal_length_px,
                                            const std::string& camera_calibration,
                                            bool camera_model_given,
-                                           std::optional<stitch::CameraCalibration>* calibration) {
+                                           std::optional<camera::CameraCalibration>* calibration) {
   std::string error;
   const std::string path =
-      stitch::CameraCalibrationPath(camera_calibration, camera.camera.source);
+      camera::CameraCalibrationPath(camera_calibration, camera.camera.source);
   calibration->reset();
   if (!path.empty()) {
     calibration->emplace();
-    if (!stitch::ReadCameraCalibration(path, &**calibration, &error)) ThrowValueError(error);
+    if (!camera::ReadCameraCalibration(path, &**calibration, &error)) ThrowValueError(error);
   }
-  const stitch::CameraModelOptions keywords =
+  const camera::CameraModelOptions keywords =
       CameraModelFromKeywords(camera_model, hfov_deg, vfov_deg, focal_length_px,
                               camera.camera.frames.shape[0], camera.camera.frames.shape[1]);
-  stitch::CameraModelOptions model;
-  if (!stitch::CameraModelForRecording(
+  camera::CameraModelOptions model;
+  if (!camera::CameraModelForRecording(
           camera.camera, keywords, *calibration && !camera_model_given ? &**calibration : nullptr,
           &model, &error)) {
     ThrowValueError(error);
@@ -303,15 +303,15 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
                             values, &options, &error)) {
     ThrowValueError(OptionErrorAsKeyword(error));
   }
-  std::optional<stitch::CameraModel> model;
+  std::optional<camera::CameraModel> model;
   vision::VisualInertialOptions vio;
-  std::optional<stitch::CameraCalibration> calibration;
+  std::optional<camera::CameraCalibration> calibration;
   if (camera != nullptr) {
-    const stitch::CameraModelOptions model_options =
+    const camera::CameraModelOptions model_options =
         CameraForFrames(*camera, camera_model, hfov_deg, vfov_deg, focal_length_px,
                         camera_calibration, camera_model_given, &calibration);
     model.emplace(model_options);
-    if (!stitch::ValidateCameraRecording(camera->camera, *model, &error)) ThrowValueError(error);
+    if (!camera::ValidateCameraRecording(camera->camera, *model, &error)) ThrowValueError(error);
     vio = RigFromKeywords(camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
                           feature_sigma_px, vision_start_from_pairs, vision_check_consistency);
     vio.rig.time_offset_prior_s = time_offset_s;
@@ -437,7 +437,7 @@ py::tuple Stitch(const PyCamera& camera, const PyTrajectory& trajectory, int wid
   if (!stitch::ParseBlendMode(blend, &options.blend)) {
     ThrowValueError("blend=" + blend + ": must be average, feather or multiband");
   }
-  std::optional<stitch::CameraCalibration> calibration;
+  std::optional<camera::CameraCalibration> calibration;
   options.camera = CameraForFrames(camera, camera_model, hfov_deg, vfov_deg, focal_length_px,
                                    camera_calibration, camera_model_given, &calibration);
   options.width_px = width_px;
@@ -446,7 +446,7 @@ py::tuple Stitch(const PyCamera& camera, const PyTrajectory& trajectory, int wid
   options.num_threads = num_threads;
   std::string error;
   if (!options.IsValid(&error)) ThrowValueError(OptionErrorAsKeyword(error));
-  if (!stitch::ValidateCameraRecording(camera.camera, stitch::CameraModel(options.camera),
+  if (!camera::ValidateCameraRecording(camera.camera, camera::CameraModel(options.camera),
                                        &error)) {
     ThrowValueError(error);
   }
@@ -493,7 +493,7 @@ py::dict CoveredPsnr(const py::array_t<uint8_t, py::array::c_style>& panorama_rg
   std::string error;
   if (!geometry_options.IsValid(&error))
     ThrowValueError("panorama: " + OptionErrorAsKeyword(error));
-  if (!stitch::CheckWorldImage(world, world_name, &error)) ThrowValueError(error);
+  if (!camera::CheckWorldImage(world, world_name, &error)) ThrowValueError(error);
   const stitch::PanoramaGeometry geometry(geometry_options.projection, panorama.cols,
                                           kDegToRad * cylindrical_max_elevation_deg);
   if (geometry.height_px() != panorama.rows) {
@@ -536,8 +536,8 @@ py::tuple Render(const py::array_t<uint8_t, py::array::c_style>& world_rgb,
                  double focal_length_px) {
   const cv::Mat world = MatOver(world_rgb, 3, world_name);
   std::string error;
-  if (!stitch::CheckWorldImage(world, world_name, &error)) ThrowValueError(error);
-  stitch::RenderOptions options;
+  if (!camera::CheckWorldImage(world, world_name, &error)) ThrowValueError(error);
+  camera::RenderOptions options;
   options.camera =
       CameraModelFromKeywords(camera_model, hfov_deg, vfov_deg, focal_length_px, rows, cols);
   options.rate_hz = rate_hz;
@@ -558,11 +558,11 @@ py::tuple Render(const py::array_t<uint8_t, py::array::c_style>& world_rgb,
   Interruptible interrupt;
   options.cancelled = interrupt.Callback();
   PyCamera camera;
-  stitch::RenderReport report;
+  camera::RenderReport report;
   bool ok;
   {
     py::gil_scoped_release release;
-    ok = stitch::RenderCameraFrames(world, trajectory.trajectory, options, &camera.camera, &report,
+    ok = camera::RenderCameraFrames(world, trajectory.trajectory, options, &camera.camera, &report,
                                     &error);
   }
   interrupt.RethrowIfInterrupted();

@@ -23,7 +23,7 @@
 #include "io/load.h"
 #include "io/pickle.h"
 #include "python/src/bindings.h"
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 
 namespace orientrack::python {
 
@@ -595,7 +595,7 @@ void RegisterTypesAndIo(py::module_& m) {
         bool ok;
         {
           py::gil_scoped_release release;
-          ok = stitch::LoadWorldImage(path, &world, &error);
+          ok = camera::LoadWorldImage(path, &world, &error);
         }
         if (!ok) ThrowFileError(path, error);
         return MatToNumpy(world);

@@ -1,14 +1,14 @@
 // Checks that a camera recording fits the camera model the stitcher and the vision front end use.
-#ifndef ORIENTRACK_STITCH_CAMERA_FRAMES_H_
-#define ORIENTRACK_STITCH_CAMERA_FRAMES_H_
+#ifndef ORIENTRACK_CAMERA_RECORDING_CHECKS_H_
+#define ORIENTRACK_CAMERA_RECORDING_CHECKS_H_
 
 #include <string>
 
 #include "core/recordings.h"
-#include "stitch/camera_calibration.h"
-#include "stitch/camera_model.h"
+#include "camera/camera_calibration.h"
+#include "camera/camera_model.h"
 
-namespace orientrack::stitch {
+namespace orientrack::camera {
 
 // Frames must be uint8 (rows, cols, 3, K) with the model's rows and cols, K >= 1, and exactly K
 // finite timestamps. E.g. "cam3.p: key 'cam': expected frames of 240 x 320 x 3, got shape
@@ -25,6 +25,6 @@ namespace orientrack::stitch {
                                            const CameraCalibration* calibration,
                                            CameraModelOptions* model, std::string* error);
 
-}  // namespace orientrack::stitch
+}  // namespace orientrack::camera
 
-#endif  // ORIENTRACK_STITCH_CAMERA_FRAMES_H_
+#endif  // ORIENTRACK_CAMERA_RECORDING_CHECKS_H_

@@ -1,9 +1,9 @@
-#include "stitch/camera_frames.h"
+#include "camera/recording_checks.h"
 
 #include <cmath>
 #include <sstream>
 
-namespace orientrack::stitch {
+namespace orientrack::camera {
 
 bool ValidateCameraRecording(const CameraRecording& camera, const CameraModel& model,
                              std::string* error) {
@@ -82,4 +82,4 @@ bool CameraModelForRecording(const CameraRecording& camera, const CameraModelOpt
   return model->IsValid(error);
 }
 
-}  // namespace orientrack::stitch
+}  // namespace orientrack::camera

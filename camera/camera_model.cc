@@ -1,4 +1,4 @@
-#include "stitch/camera_model.h"
+#include "camera/camera_model.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include "core/option_error.h"
 #include "core/units.h"
 
-namespace orientrack::stitch {
+namespace orientrack::camera {
 namespace {
 
 bool Fail(const std::string& field, double value, const std::string& rule, std::string* error) {
@@ -420,4 +420,4 @@ bool CameraModel::ProjectRay(const Eigen::Vector3d& ray_camera, double* row, dou
   return true;
 }
 
-}  // namespace orientrack::stitch
+}  // namespace orientrack::camera

@@ -25,15 +25,15 @@
 // Unprojection inverts the distortion exactly (Newton's method to 1e-12 px), not with a remap.
 // Distortion polynomials fold back beyond the lens's field of view: rays further from the axis
 // than the image's corners (plus 5 %) are outside the image.
-#ifndef ORIENTRACK_STITCH_CAMERA_MODEL_H_
-#define ORIENTRACK_STITCH_CAMERA_MODEL_H_
+#ifndef ORIENTRACK_CAMERA_CAMERA_MODEL_H_
+#define ORIENTRACK_CAMERA_CAMERA_MODEL_H_
 
 #include <array>
 #include <string>
 
 #include <Eigen/Core>
 
-namespace orientrack::stitch {
+namespace orientrack::camera {
 
 // Image sizes a camera may have, rows and cols each [px].
 inline constexpr int kMinImageSize = 16;
@@ -150,6 +150,6 @@ class CameraModel {
   double max_ray_angle_rad_ = 0.0;
 };
 
-}  // namespace orientrack::stitch
+}  // namespace orientrack::camera
 
-#endif  // ORIENTRACK_STITCH_CAMERA_MODEL_H_
+#endif  // ORIENTRACK_CAMERA_CAMERA_MODEL_H_

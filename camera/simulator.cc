@@ -1,4 +1,4 @@
-#include "stitch/simulator.h"
+#include "camera/simulator.h"
 
 #include <sys/stat.h>
 
@@ -17,9 +17,9 @@
 #include "core/camera_frames.h"
 #include "core/option_error.h"
 #include "core/units.h"
-#include "stitch/fast_math.h"
+#include "camera/fast_math.h"
 
-namespace orientrack::stitch {
+namespace orientrack::camera {
 namespace {
 
 constexpr int kFramesPerBatch = 16;
@@ -475,4 +475,4 @@ bool RenderCameraFrames(const cv::Mat& world_rgb, const Trajectory& trajectory,
   return false;
 }
 
-}  // namespace orientrack::stitch
+}  // namespace orientrack::camera

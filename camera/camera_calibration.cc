@@ -1,4 +1,4 @@
-#include "stitch/camera_calibration.h"
+#include "camera/camera_calibration.h"
 
 #include <sys/stat.h>
 
@@ -14,7 +14,7 @@
 
 #include "core/nearest_rotation.h"
 
-namespace orientrack::stitch {
+namespace orientrack::camera {
 namespace {
 
 // Whether `path` is a regular file; its size in *bytes.
@@ -320,4 +320,4 @@ std::string CameraCalibrationPath(const std::string& requested, const std::strin
   return requested.empty() ? FindCameraCalibration(camera_path) : requested;
 }
 
-}  // namespace orientrack::stitch
+}  // namespace orientrack::camera

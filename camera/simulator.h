@@ -1,4 +1,4 @@
-// stitch::RenderCameraFrames: the camera simulator. Renders what the camera sees along an
+// camera::RenderCameraFrames: the camera simulator. Renders what the camera sees along an
 // orientation trajectory from an equirectangular world image (the panorama convention of
 // panorama_geometry.h), at the capture instants t_k = t0 + k / rate_hz whose whole exposure
 // [t_k - exposure_s / 2, t_k + exposure_s / 2] lies within the trajectory's span [t0, t1].
@@ -14,8 +14,8 @@
 // Anti-aliasing: each camera pixel is the mean of s x s bilinear samples spread over the pixel
 // (a box filter, like the reference photograph's area resampling); a world image more than twice
 // finer than the camera is first area-reduced to twice the camera's resolution.
-#ifndef ORIENTRACK_STITCH_SIMULATOR_H_
-#define ORIENTRACK_STITCH_SIMULATOR_H_
+#ifndef ORIENTRACK_CAMERA_SIMULATOR_H_
+#define ORIENTRACK_CAMERA_SIMULATOR_H_
 
 #include <cstdint>
 #include <functional>
@@ -26,9 +26,9 @@
 
 #include "core/cancellation.h"
 #include "core/recordings.h"
-#include "stitch/camera_model.h"
+#include "camera/camera_model.h"
 
-namespace orientrack::stitch {
+namespace orientrack::camera {
 
 // Cap of the automatic sub-view count per frame (RenderOptions::exposure_subviews = 0): the
 // render time grows with it. A camera turning faster than 32 px per exposure gets sub-views
@@ -91,6 +91,6 @@ struct RenderReport {
                                       const RenderOptions& options, CameraRecording* camera,
                                       RenderReport* report, std::string* error);
 
-}  // namespace orientrack::stitch
+}  // namespace orientrack::camera
 
-#endif  // ORIENTRACK_STITCH_SIMULATOR_H_
+#endif  // ORIENTRACK_CAMERA_SIMULATOR_H_

@@ -8,19 +8,19 @@
 //     `distortion_coeffs`, `resolution`, `T_cam_imu` (4 x 4, IMU -> camera), `timeshift_cam_imu`
 //     (t_imu = t_cam + shift)); the first camera, cam0, is read.
 // Camera models: pinhole; distortion models: none, radtan / radial-tangential, equidistant (see
-// stitch/camera_model.h). The extrinsics are in OpenCV's camera axes (x right, y down, z
+// camera/camera_model.h). The extrinsics are in OpenCV's camera axes (x right, y down, z
 // forward); CameraCalibration holds ours (converted with camera_model.h's OpenCvFromOurAxes).
-#ifndef ORIENTRACK_STITCH_CAMERA_CALIBRATION_H_
-#define ORIENTRACK_STITCH_CAMERA_CALIBRATION_H_
+#ifndef ORIENTRACK_CAMERA_CAMERA_CALIBRATION_H_
+#define ORIENTRACK_CAMERA_CAMERA_CALIBRATION_H_
 
 #include <optional>
 #include <string>
 
 #include <Eigen/Core>
 
-#include "stitch/camera_model.h"
+#include "camera/camera_model.h"
 
-namespace orientrack::stitch {
+namespace orientrack::camera {
 
 struct CameraCalibration {
   std::string file;    // the file read
@@ -50,6 +50,6 @@ std::string FindCameraCalibration(const std::string& camera_path);
 // or for "none" no file (""), which is also the answer when none lies beside them.
 std::string CameraCalibrationPath(const std::string& requested, const std::string& camera_path);
 
-}  // namespace orientrack::stitch
+}  // namespace orientrack::camera
 
-#endif  // ORIENTRACK_STITCH_CAMERA_CALIBRATION_H_
+#endif  // ORIENTRACK_CAMERA_CAMERA_CALIBRATION_H_

@@ -1,12 +1,12 @@
 // Branch-light float arctangents for the per-pixel inner loops (the library's are ~10x slower and
 // block vectorisation). Max error 1e-6 rad (Abramowitz & Stegun 4.4.49, |error| <= 2e-8 rad on
 // [-1, 1], plus float rounding): a thousandth of a camera pixel.
-#ifndef ORIENTRACK_STITCH_FAST_MATH_H_
-#define ORIENTRACK_STITCH_FAST_MATH_H_
+#ifndef ORIENTRACK_CAMERA_FAST_MATH_H_
+#define ORIENTRACK_CAMERA_FAST_MATH_H_
 
 #include <cmath>
 
-namespace orientrack::stitch::detail {
+namespace orientrack::camera::detail {
 
 constexpr float kPiF = 3.14159265358979323846f;
 
@@ -38,6 +38,6 @@ inline float FastAtan2(float y, float x) {
   return y < 0.0f ? -angle : angle;
 }
 
-}  // namespace orientrack::stitch::detail
+}  // namespace orientrack::camera::detail
 
-#endif  // ORIENTRACK_STITCH_FAST_MATH_H_
+#endif  // ORIENTRACK_CAMERA_FAST_MATH_H_
