@@ -1,5 +1,6 @@
 orientrack_library(orientrack_estimator
-                   SOURCES camera_anchor.cc estimator.cc estimator_options.cc online_estimator.cc preintegration.cc
+                   SOURCES camera_anchor.cc ceres_solve.cc estimator.cc estimator_options.cc online_estimator.cc
+                           preintegration.cc visual_inertial_problem.cc
                            solve_summary.cc
                            device_calibration.cc rotation_averaging.cc time_offset_search.cc trajectory_problem.cc
                            uncertainty.cc

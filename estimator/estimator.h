@@ -23,7 +23,6 @@
 #include <Eigen/Core>
 
 #include "core/recordings.h"
-#include "estimator/camera_tracks.h"
 #include "estimator/estimator_options.h"
 
 namespace orientrack {
@@ -92,21 +91,6 @@ using ProgressCallback = std::function<void(int iteration, double cost)>;
 [[nodiscard]] bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options,
                                       EstimatorResult* result, std::string* error,
                                       const ProgressCallback& on_iteration = {});
-
-// The same problem with the camera's feature tracks added (estimator/camera_tracks.h): one solve
-// over the trajectory, the track directions, R_body_camera and the camera's time offset.
-// `imu_only` is EstimateTrajectory's result for the same imu and options (the front end's
-// predictions came from it; the solve starts there). Needs a Ceres back-end and the weighted cost.
-// *result is the body trajectory as from EstimateTrajectory (iterations and costs summed over the
-// relinearisations), *camera the rig and the camera trajectory. False with *error on invalid
-// tracks or options, a solver failure, or cancellation ("interrupted").
-[[nodiscard]] bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& tracks,
-                                                const CameraRigOptions& rig,
-                                                const EstimatorOptions& options,
-                                                const EstimatorResult& imu_only,
-                                                EstimatorResult* result, CameraSolution* camera,
-                                                std::string* error,
-                                                const ProgressCallback& on_iteration = {});
 
 }  // namespace orientrack
 

@@ -409,7 +409,7 @@ bool ParseImuCsv(const std::string& text, const std::string& name, ImuRecording*
 }
 
 ImuCsvLineReader::ImuCsvLineReader(const std::string& name)
-    : table_(std::make_unique<TableLineReader>(name, ImuCsvColumns())) {}
+    : table_(std::make_unique<TableLineReader>(name, ImuCsvColumns())), name_(name) {}
 
 ImuCsvLineReader::~ImuCsvLineReader() = default;
 
@@ -419,6 +419,17 @@ bool ImuCsvLineReader::Read(std::string line, bool* sample, double* t_s,
   ++line_number_;
   CleanLine(line_number_, &line);
   *sample = false;
+  // The whole-file reader takes a first line '#timestamp...' for the ASL layout (AslColumns);
+  // the stream reads our layout only, and says so rather than skip it as a comment.
+  if (!content_seen_ && line.find_first_not_of(" \t") != std::string::npos) {
+    content_seen_ = true;
+    if (line.rfind("#timestamp", 0) == 0) {
+      *error = name_ + ":" + std::to_string(line_number_) +
+               ": an ASL CSV ('#timestamp [ns],...'): a stream is read in the "
+               "t,gx,gy,gz,ax,ay,az layout (give an ASL file itself as --imu=FILE)";
+      return false;
+    }
+  }
   switch (table_->Read(line, line_number_, error)) {
     case TableLineReader::Line::kError:
       return false;

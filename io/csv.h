@@ -44,7 +44,9 @@ class ImuCsvLineReader {
 
  private:
   std::unique_ptr<TableLineReader> table_;
+  std::string name_;
   size_t line_number_ = 0;
+  bool content_seen_ = false;  // a line that is not blank so far
 };
 
 // Trajectory CSV with header `t,qw,qx,qy,qz` (world <- body, Hamilton, w first), or

@@ -61,6 +61,50 @@ TEST(ImuCsv, ToleratesCrlfCommentsBlankLinesAndBom) {
   EXPECT_EQ(imu.gyro_rad_s[1].z(), 3.0);
 }
 
+// The stream reader, a line at a time: the whole-file reader's samples, and its refusals.
+bool StreamImuCsv(const std::string& text, ImuRecording* imu, std::string* error) {
+  ImuCsvLineReader reader("stdin");
+  size_t start = 0;
+  while (start < text.size()) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    bool sample = false;
+    double t_s = 0.0;
+    Eigen::Vector3d gyro, accel;
+    if (!reader.Read(text.substr(start, end - start), &sample, &t_s, &gyro, &accel, error)) {
+      return false;
+    }
+    if (sample) {
+      imu->timestamp_s.push_back(t_s);
+      imu->gyro_rad_s.push_back(gyro);
+      imu->accel_g.push_back(accel);
+    }
+    start = end + 1;
+  }
+  return reader.Finish(error);
+}
+
+TEST(ImuCsvLineReader, ReadsWhatTheWholeFileReaderReads) {
+  const std::string text =
+      "\xEF\xBB\xBF# recorded 2024\r\nt,gx,gy,gz,ax,ay,az\r\n\r\n0,1,2,3,4,5,6\r\n# a pause\r\n1,1,2,3,4,5,6";
+  ImuRecording whole, streamed;
+  std::string error;
+  ASSERT_TRUE(ParseImuCsv(text, "imu.csv", &whole, &error)) << error;
+  ASSERT_TRUE(StreamImuCsv(text, &streamed, &error)) << error;
+  EXPECT_EQ(streamed.timestamp_s, whole.timestamp_s);
+  EXPECT_EQ(streamed.gyro_rad_s, whole.gyro_rad_s);
+  EXPECT_EQ(streamed.accel_g, whole.accel_g);
+  // A first line '#timestamp' makes the text an ASL CSV for the whole-file reader (here not an
+  // IMU one); the stream does not skip it as a comment and read on (found by csv_fuzzer).
+  const std::string asl_first =
+      "#timestamp, p_RS_R_x [m]\nt,gx,gy,gz,ax,ay,az\n0.00,0.01,-0.02,0.003,0.1,0.2,9.81\n";
+  EXPECT_FALSE(ParseImuCsv(asl_first, "imu.csv", &whole, &error));
+  streamed = ImuRecording();
+  EXPECT_FALSE(StreamImuCsv(asl_first, &streamed, &error));
+  EXPECT_THAT(error, HasSubstr("stdin:1: an ASL CSV"));
+  EXPECT_TRUE(streamed.timestamp_s.empty());
+}
+
 TEST(ImuCsv, RejectsNanWithLineAndColumn) {
   ImuRecording imu;
   std::string error;

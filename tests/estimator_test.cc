@@ -11,6 +11,7 @@
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "estimator/preintegration.h"
+#include "estimator/visual_inertial_problem.h"
 
 namespace orientrack {
 namespace {

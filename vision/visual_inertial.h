@@ -19,7 +19,7 @@
 
 #include "core/cancellation.h"
 #include "core/recordings.h"
-#include "estimator/camera_tracks.h"
+#include "estimator/visual_inertial_problem.h"
 #include "estimator/estimator.h"
 #include "camera/camera_calibration.h"
 #include "camera/camera_model.h"

@@ -1,15 +1,23 @@
-// What the camera adds to the orientation problem: feature tracks as unit bearings (the vision
-// front end's output, no image types here), the rig's unknowns and what the solve found.
+// The visual-inertial problem, in one place: what the camera adds to the orientation problem
+// (feature tracks as unit bearings, no image types here), the rig's unknowns, the camera terms'
+// builders and the joint solve. The pipeline around it, in the order it runs:
+//   1. vision/feature_tracks.h: corners, IMU-guided matching, rotation RANSAC, tracks;
+//   2. vision/frame_consistency.h: frames whose content contradicts the gyro leave;
+//   3. estimator/rotation_averaging.h: R_body_camera from the verified pairs (the start);
+//   4. estimator/time_offset_search.h: the camera clock's offset from the pairs (the start);
+//   5. here: the tracks as bearing residuals in the IMU's Ceres problem, solved with the rig;
+// vision/visual_inertial.h (SolveVisualInertial) runs them; camera/ holds the camera models.
 //
 // Model (residuals/camera_bearing_residual.h): each track is a world direction l (unit,
 // ceres::SphereManifold<3>); an observation of it at frame j is a bearing residual against
 //   R_world_camera(j) = R_world_body(t_j - dt) * R_body_camera,
-// with R_world_body at any instant from the nodes and the preintegrated gyro, dt the camera clock
-// minus the IMU clock, and R_body_camera the camera's mounting. Both are estimated in the same
-// solve, each with a prior.
-#ifndef ORIENTRACK_ESTIMATOR_CAMERA_TRACKS_H_
-#define ORIENTRACK_ESTIMATOR_CAMERA_TRACKS_H_
+// with R_world_body at any instant from the nodes and the preintegrated gyro
+// (estimator/camera_anchor.h), dt the camera clock minus the IMU clock, and R_body_camera the
+// camera's mounting. Both are estimated in the same solve, each with a prior.
+#ifndef ORIENTRACK_ESTIMATOR_VISUAL_INERTIAL_PROBLEM_H_
+#define ORIENTRACK_ESTIMATOR_VISUAL_INERTIAL_PROBLEM_H_
 
+#include <array>
 #include <cstdint>
 #include <cmath>
 #include <optional>
@@ -18,8 +26,11 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <ceres/ceres.h>
 
 #include "core/recordings.h"
+#include "estimator/camera_anchor.h"
+#include "estimator/estimator.h"
 
 namespace orientrack {
 
@@ -99,6 +110,53 @@ struct CameraSolution {
   std::vector<double> time_offset_history_s;
 };
 
+// The IMU's problem with the camera's feature tracks added: one solve over the trajectory, the track directions, R_body_camera and the camera's time offset.
+// `imu_only` is EstimateTrajectory's result for the same imu and options (the front end's
+// predictions came from it; the solve starts there). Needs a Ceres back-end and the weighted cost.
+// *result is the body trajectory as from EstimateTrajectory (iterations and costs summed over the
+// relinearisations), *camera the rig and the camera trajectory. False with *error on invalid
+// tracks or options, a solver failure, or cancellation ("interrupted").
+[[nodiscard]] bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& tracks,
+                                                const CameraRigOptions& rig,
+                                                const EstimatorOptions& options,
+                                                const EstimatorResult& imu_only,
+                                                EstimatorResult* result, CameraSolution* camera,
+                                                std::string* error,
+                                                const ProgressCallback& on_iteration = {});
+
+namespace detail {
+
+class TrajectoryProblem;
+
+// The camera's unknowns between relinearisations; Ceres blocks point into it.
+struct CameraState {
+  std::array<double, 4> q_body_camera{0, 0, 0, 1};  // xyzw
+  double time_offset_s = 0.0;
+  std::vector<std::array<double, 3>> landmarks;      // one unit direction per track
+  std::vector<uint8_t> observation_active;           // one per observation: 0 once an outlier
+};
+
+// Each frame's anchor (estimator/camera_anchor.h) at a time offset; node -1 where the capture
+// instant is outside the node span.
+struct FrameAnchors {
+  std::vector<long> node;
+  std::vector<CameraFrameAnchor> anchor;
+};
+
+// The camera terms, built like the IMU's (estimator/trajectory_problem.h): the rig's priors on
+// R_body_camera and the time offset;
+void AddCameraRigPriors(const CameraRigOptions& rig, CameraState* state, TrajectoryProblem* problem);
+// and the bearing residuals of the active observations whose frames anchor in node segments
+// [node_begin, node_end) and whose tracks have at least two such observations, under `loss`
+// (owned by the caller until one residual takes it: returns whether any did); each track
+// direction used joins `ordering`'s group 0 (eliminated first).
+bool AddCameraBearingTerms(const CameraTracks& tracks, const FrameAnchors& anchors,
+                           size_t node_begin, size_t node_end, ceres::LossFunction* loss,
+                           CameraState* state, TrajectoryProblem* problem,
+                           ceres::ParameterBlockOrdering* ordering);
+
+}  // namespace detail
+
 }  // namespace orientrack
 
-#endif  // ORIENTRACK_ESTIMATOR_CAMERA_TRACKS_H_
+#endif  // ORIENTRACK_ESTIMATOR_VISUAL_INERTIAL_PROBLEM_H_
