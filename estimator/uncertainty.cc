@@ -7,6 +7,7 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
+#include <thread>
 #include <unordered_map>
 #include <utility>
 
@@ -67,6 +68,9 @@ bool NormalMatrix(ceres::Problem* problem, SparseMatrix* h,
   std::vector<double*> all_blocks;
   problem->GetParameterBlocks(&all_blocks);
   ceres::Problem::EvaluateOptions evaluate;
+  // Each residual block's Jacobian is its own: evaluated on every core, the same matrix (on the
+  // demo's vision solve, 89k rows: 0.20 s on one thread of the 0.44 s the rig's covariance took).
+  evaluate.num_threads = static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 64u));
   int columns = 0;
   for (double* block : all_blocks) {
     if (problem->IsParameterBlockConstant(block) && block != also_constant) continue;
