@@ -43,6 +43,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <map>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -170,6 +171,18 @@ double MeasureImuLag(const Trajectory& imu_only, const Trajectory& vicon) {
   return best_s;
 }
 
+// The samples of `truth` at the timestamps `frames` has (the same file timestamps).
+Trajectory AtFrames(const Trajectory& truth, const Trajectory& frames) {
+  const std::set<double> kept(frames.timestamp_s.begin(), frames.timestamp_s.end());
+  Trajectory out;
+  for (size_t k = 0; k < truth.size(); ++k) {
+    if (kept.count(truth.timestamp_s[k]) == 0) continue;
+    out.timestamp_s.push_back(truth.timestamp_s[k]);
+    out.q_world_body.push_back(truth.q_world_body[k]);
+  }
+  return out;
+}
+
 // One line per truth frame: t, error of each estimate after its world alignment [deg], the true
 // rotation since the previous frame [deg].
 void DumpFrames(const std::string& path, const Trajectory& truth, const Trajectory& imu,
@@ -204,8 +217,9 @@ void DumpFrames(const std::string& path, const Trajectory& truth, const Trajecto
 
 struct Row {
   std::string recording;
-  // A
+  // A, over the frames the vision solve used (AtFrames)
   AlignedError camera_imu, camera_vision;
+  int frames_scored = 0;
   ErrorFigures body_imu, body_vision;
   AlignedError body_imu_world, body_vision_world;
   // After the IMU's clock lag, a constant world and a constant body rotation.
@@ -321,8 +335,13 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
     camera_imu.q_world_body.push_back(
         (q * Exp<double>(vio.rig.camera_rotation_prior_rad)).normalized());
   }
-  row->camera_imu = ScoreTrajectory(camera_imu, camera_truth);
-  row->camera_vision = ScoreTrajectory(solution.camera_trajectory, camera_truth);
+  // Both scored on the frames the vision solve used (its camera trajectory's rows, what a user
+  // gets): a dropped frame is not scored by interpolation (recording 7's four sit where VICON
+  // itself jitters by up to 1.9 deg, which their images show and the gyro does not).
+  const Trajectory scored_truth = AtFrames(camera_truth, solution.camera_trajectory);
+  row->frames_scored = static_cast<int>(scored_truth.size());
+  row->camera_imu = ScoreTrajectory(camera_imu, scored_truth);
+  row->camera_vision = ScoreTrajectory(solution.camera_trajectory, scored_truth);
   if (!FLAGS_dump_dir.empty()) {
     DumpFrames(FLAGS_dump_dir + "/frames_" + recording + ".csv", camera_truth, camera_imu,
                row->camera_imu.q_alignment, solution.camera_trajectory,
@@ -456,7 +475,7 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
   std::vector<Row> all = rows;
   all.push_back(MeanRow(rows));
   std::printf(
-      "\n== %s: A. accuracy [deg RMS] (cam: vs R_world_body(t - offset) R_body_camera; "
+      "\n== %s: A. accuracy [deg RMS] (cam: vs R_world_body(t - offset) R_body_camera, on the frames the vision solve used; "
       "body: vs VICON, tot/inc/hdg as evaluate_trajectory; _w: after the best constant "
       "world rotation; _wb: after the IMU's clock lag and constant world and body "
       "rotations)\n",
@@ -670,9 +689,10 @@ int Run() {
         }
         std::fprintf(stderr,
                      "%s: %s recording %s (observations_per_frame %d): camera %.3f -> %.3f deg "
-                     "(world-aligned), PSNR %.2f -> %.2f dB, e2e %.2f s\n",
+                     "(world-aligned, %d frames used), PSNR %.2f -> %.2f dB, e2e %.2f s\n",
                      kTool, photo.c_str(), recording.c_str(), value,
                      row.camera_imu.aligned_rms_deg, row.camera_vision.aligned_rms_deg,
+                     row.frames_scored,
                      row.psnr_imu_aligned_db, row.psnr_vision_aligned_db, row.end_to_end_s);
         rows.push_back(std::move(row));
       }
