@@ -140,6 +140,17 @@ bool ReadVideoTimestamps(const std::string& csv_path, std::vector<double>* times
   return true;
 }
 
+// Whether the file starts as a pickle does (protocol 2+: 0x80; the course's Python 2 files:
+// '(' or '}' of protocol 0/1), or is named like one.
+bool LooksLikePickle(const std::string& path) {
+  const size_t dot = path.find_last_of('.');
+  const std::string extension = dot == std::string::npos ? "" : path.substr(dot);
+  if (extension == ".p" || extension == ".pkl" || extension == ".pickle") return true;
+  std::ifstream in(path, std::ios::binary);
+  const int first = in.get();
+  return first == 0x80 || first == '(' || first == '}';
+}
+
 bool ReadCameraFolder(const std::string& folder, const std::string& timestamps_path,
                       CameraRecording* camera, std::string* error) {
   std::vector<std::string> names;
@@ -222,6 +233,11 @@ bool LoadCameraFrames(const std::string& path, const std::string& timestamps_pat
                       CameraRecording* camera, std::string* error) {
   if (IsDirectory(path)) return ReadCameraFolder(path, timestamps_path, camera, error);
   if (!timestamps_path.empty()) {
+    if (!HasVideoExtension(path) && LooksLikePickle(path)) {
+      *error = path + ": a camN.p pickle holds its own timestamps ('ts'); --cam_timestamps is for "
+               "a video or a folder of images";
+      return false;
+    }
     std::vector<double> timestamps_s;
     if (!ReadVideoTimestamps(timestamps_path, &timestamps_s, error)) return false;
     return OpenCameraVideo(path, timestamps_s, timestamps_path, camera, error);

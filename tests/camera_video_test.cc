@@ -184,6 +184,11 @@ TEST_F(CameraVideo, UnreadableVideosAreOneLineErrors) {
   }
   EXPECT_NE(error.find("cut.avi"), std::string::npos) << error;
   EXPECT_EQ(error.find('\n'), std::string::npos) << error;
+  // A pickle holds its own timestamps: a timestamp file with it is refused, naming why.
+  ASSERT_TRUE(WriteCameraPickle(dir_ + "/cam.p", frames_, &error)) << error;
+  EXPECT_FALSE(LoadCameraFrames(dir_ + "/cam.p", dir_ + "/one.csv", &camera, &error));
+  EXPECT_NE(error.find("cam.p: a camN.p pickle holds its own timestamps"), std::string::npos)
+      << error;
   EXPECT_FALSE(LoadCameraFrames(dir_ + "/none.mp4", dir_ + "/one.csv", &camera, &error));
   EXPECT_NE(error.find("none.mp4: cannot open video"), std::string::npos) << error;
   // Writing: an extension without an encoder is refused before any file is made.
