@@ -28,13 +28,13 @@
 #include <gflags/gflags.h>
 
 #include "bench/vision_cases.h"
+#include "camera/recording_checks.h"
+#include "camera/simulator.h"
 #include "core/camera_frames.h"
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "estimator/estimator.h"
 #include "io/load.h"
-#include "camera/recording_checks.h"
-#include "camera/simulator.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
 #include "vision/visual_inertial.h"

@@ -18,10 +18,10 @@
 
 #include <gflags/gflags.h>
 
+#include "camera/simulator.h"
 #include "io/csv.h"
 #include "io/load.h"
 #include "stitch/quality.h"
-#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"

@@ -48,6 +48,9 @@
 #include <utility>
 #include <vector>
 
+#include "bench/vision_cases.h"
+#include "camera/recording_checks.h"
+#include "camera/simulator.h"
 #include "core/calibration.h"
 #include "core/camera_frames.h"
 #include "core/imu_simulator.h"
@@ -58,13 +61,10 @@
 #include "eval/metrics.h"
 #include "io/camera_files.h"
 #include "io/load.h"
-#include "camera/recording_checks.h"
 #include "stitch/quality.h"
-#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
-#include "bench/vision_cases.h"
 #include "vision/visual_inertial.h"
 
 DEFINE_string(data_dir, ORIENTRACK_SHARED_DATA_DIR, "shared data folder");
@@ -475,7 +475,8 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
   std::vector<Row> all = rows;
   all.push_back(MeanRow(rows));
   std::printf(
-      "\n== %s: A. accuracy [deg RMS] (cam: vs R_world_body(t - offset) R_body_camera, on the frames the vision solve used; "
+      "\n== %s: A. accuracy [deg RMS] (cam: vs R_world_body(t - offset) R_body_camera, on the "
+      "frames the vision solve used; "
       "body: vs VICON, tot/inc/hdg as evaluate_trajectory; _w: after the best constant "
       "world rotation; _wb: after the IMU's clock lag and constant world and body "
       "rotations)\n",

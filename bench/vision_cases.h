@@ -11,8 +11,8 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
-#include "core/recordings.h"
 #include "camera/simulator.h"
+#include "core/recordings.h"
 
 namespace orientrack::bench {
 

@@ -23,11 +23,11 @@
 #include <string>
 #include <vector>
 
+#include "camera/camera_calibration.h"
+#include "camera/simulator.h"
 #include "core/units.h"
 #include "io/camera_files.h"
 #include "io/load.h"
-#include "camera/camera_calibration.h"
-#include "camera/simulator.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
 #include "vision/feature_tracks.h"

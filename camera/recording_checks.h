@@ -4,9 +4,9 @@
 
 #include <string>
 
-#include "core/recordings.h"
 #include "camera/camera_calibration.h"
 #include "camera/camera_model.h"
+#include "core/recordings.h"
 
 namespace orientrack::camera {
 

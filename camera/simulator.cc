@@ -14,10 +14,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "camera/fast_math.h"
 #include "core/camera_frames.h"
 #include "core/option_error.h"
 #include "core/units.h"
-#include "camera/fast_math.h"
 
 namespace orientrack::camera {
 namespace {

@@ -24,9 +24,9 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include "camera/camera_model.h"
 #include "core/cancellation.h"
 #include "core/recordings.h"
-#include "camera/camera_model.h"
 
 namespace orientrack::camera {
 

@@ -123,6 +123,26 @@ bool ReadFrames(const CameraRecording& camera, int64_t first, const std::vector<
   return true;
 }
 
+bool VisitFrames(const CameraRecording& camera,
+                 const std::function<bool(int64_t, const uint8_t*, std::string*)>& visit,
+                 std::string* error) {
+  const size_t frame_bytes =
+      static_cast<size_t>(camera.frames.shape[0]) * camera.frames.shape[1] * 3;
+  constexpr int64_t kBatch = 64;
+  std::vector<std::vector<uint8_t>> buffers(std::min(kBatch, camera.NumFrames()),
+                                            std::vector<uint8_t>(frame_bytes));
+  for (int64_t first = 0; first < camera.NumFrames(); first += kBatch) {
+    const int64_t count = std::min(kBatch, camera.NumFrames() - first);
+    std::vector<uint8_t*> dst(count);
+    for (int64_t j = 0; j < count; ++j) dst[j] = buffers[j].data();
+    if (!ReadFrames(camera, first, dst, error)) return false;
+    for (int64_t j = 0; j < count; ++j) {
+      if (!visit(first + j, dst[j], error)) return false;
+    }
+  }
+  return true;
+}
+
 bool DecodeAllFrames(CameraRecording* camera, std::string* error) {
   if (camera->decoder == nullptr) return true;
   const int rows = static_cast<int>(camera->frames.shape[0]);
@@ -131,8 +151,8 @@ bool DecodeAllFrames(CameraRecording* camera, std::string* error) {
   CameraRecording decoded = MakeCameraRecording(rows, cols, num_frames);
   // A batch at a time: StoreFrames writes a C-order batch's bytes of one sample together.
   constexpr int64_t kBatch = 64;
-  std::vector<std::vector<uint8_t>> buffers(kBatch,
-                                            std::vector<uint8_t>(static_cast<size_t>(rows) * cols * 3));
+  std::vector<std::vector<uint8_t>> buffers(
+      kBatch, std::vector<uint8_t>(static_cast<size_t>(rows) * cols * 3));
   for (int64_t first = 0; first < num_frames; first += kBatch) {
     const int64_t count = std::min(kBatch, num_frames - first);
     std::vector<uint8_t*> dst(count);

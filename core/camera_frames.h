@@ -5,6 +5,7 @@
 #define ORIENTRACK_CORE_CAMERA_FRAMES_H_
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,14 @@ class FrameDecoder {
 // decoding fails.
 [[nodiscard]] bool ReadFrames(const CameraRecording& camera, int64_t first,
                               const std::vector<uint8_t*>& dst, std::string* error);
+
+// Every frame of a validated recording in order, as interleaved RGB (rows * cols * 3 bytes):
+// visit(k, rgb, error), read a batch at a time (one frame at a time would read a C-order
+// recording whole once per frame). Stops at the first false: visit's, or a read's (*error set).
+[[nodiscard]] bool VisitFrames(
+    const CameraRecording& camera,
+    const std::function<bool(int64_t k, const uint8_t* rgb, std::string* error)>& visit,
+    std::string* error);
 
 // A recording whose pixels are decoded on demand, decoded into memory (for callers that need
 // every frame at once, e.g. a numpy array or a camera file written out). No-op for others.

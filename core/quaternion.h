@@ -14,6 +14,7 @@
 #define ORIENTRACK_CORE_QUATERNION_H_
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <Eigen/Core>
@@ -97,6 +98,11 @@ inline Eigen::Matrix3d RightJacobianInverse(const Eigen::Vector3d& v) {
   const double t = std::sqrt(t2);
   return Eigen::Matrix3d::Identity() + 0.5 * s +
          (1.0 / t2 - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t))) * s * s;
+}
+
+// A quaternion parameter block (Ceres' memory order, [x, y, z, w]) as a unit quaternion.
+inline Eigen::Quaterniond QuaternionOfBlock(const std::array<double, 4>& xyzw) {
+  return Eigen::Map<const Eigen::Quaterniond>(xyzw.data()).normalized();
 }
 
 // Error of an estimated orientation against truth as one rotation angle [rad] in [0, pi].

@@ -92,10 +92,6 @@ struct Prior {
   Eigen::VectorXd offset;
 };
 
-Eigen::Quaterniond QuaternionOf(const std::array<double, 4>& xyzw) {
-  return Eigen::Map<const Eigen::Quaterniond>(xyzw.data()).normalized();
-}
-
 
 // The normal equations 1/2 |r|^2 ~ 1/2 dx^T H dx + g^T dx + cost of residual blocks over an
 // ordered list of parameter blocks (tangent coordinates: each manifold's PlusJacobian applied;
@@ -524,7 +520,7 @@ struct OnlineEstimator::Impl {
     }
     const Eigen::Vector3d& bias = KnotBias(previous.knot);
     const NodeSegment& seg = previous.segment;
-    const Eigen::Quaterniond q_previous = QuaternionOf(previous.q);
+    const Eigen::Quaterniond q_previous = QuaternionOfBlock(previous.q);
     const Eigen::Quaterniond q_next =
         (q_previous * seg.delta_q * Exp<double>(Eigen::Vector3d(seg.j_bias * bias))).normalized();
     Eigen::Map<Eigen::Quaterniond>(next.q.data()) = q_next;
@@ -935,7 +931,7 @@ struct OnlineEstimator::Impl {
   // The newest node's state propagated with the gyro to global sample i.
   void ResetPropagation() {
     const Node& newest = nodes.back();
-    propagated_q = QuaternionOf(newest.q);
+    propagated_q = QuaternionOfBlock(newest.q);
     propagated_sample = newest.sample;
   }
 
@@ -961,7 +957,7 @@ struct OnlineEstimator::Impl {
     if (i >= nodes.back().sample) {
       if (i == propagated_sample) return propagated_q;
       const int knot = nodes.back().knot;
-      Eigen::Quaterniond q = QuaternionOf(nodes.back().q);
+      Eigen::Quaterniond q = QuaternionOfBlock(nodes.back().q);
       for (size_t s = nodes.back().sample + 1; s <= i; ++s) {
         const double dt_s = SampleAt(s).t_s - SampleAt(s - 1).t_s;
         q = (q * Exp<double>(CorrectedRate(s, knot) * dt_s)).normalized();
@@ -978,7 +974,7 @@ struct OnlineEstimator::Impl {
                    .emplace(node.sample,
                             InterpolateSamples(RecordingOf(node.sample, end),
                                                SegmentOf(node.sample, end),
-                                               {QuaternionOf(node.q), QuaternionOf(nodes[k + 1].q)},
+                                               {QuaternionOfBlock(node.q), QuaternionOfBlock(nodes[k + 1].q)},
                                                {KnotBias(node.knot)}, gyro_error_matrix)
                                 .q_world_body)
                    .first;

@@ -46,10 +46,6 @@ bool CheckCameraTracks(const CameraTracks& tracks, std::string* error) {
   return true;
 }
 
-Eigen::Quaterniond QuaternionOf(const std::array<double, 4>& xyzw) {
-  return Eigen::Map<const Eigen::Quaterniond>(xyzw.data()).normalized();
-}
-
 // Anchors of every frame at the current time offset, bias and gyro errors.
 FrameAnchors AnchorFrames(const ImuRecording& data, const std::vector<NodeSegment>& nodes,
                           const std::vector<Eigen::Vector3d>& bias, const Eigen::Matrix3d& m,
@@ -109,7 +105,8 @@ bool AddCameraBearingTerms(const CameraTracks& tracks, const FrameAnchors& ancho
   static ceres::SphereManifold<3> sphere_manifold;
   ceres::Problem& p = problem->problem();
   const std::vector<double*> node_blocks = problem->NodeBlocks();
-  const std::vector<int> count = ObservationsPerTrack(tracks, anchors, node_begin, node_end, *state);
+  const std::vector<int> count =
+      ObservationsPerTrack(tracks, anchors, node_begin, node_end, *state);
   const double sqrt_info = 1.0 / tracks.bearing_sigma_rad;
   bool loss_used = false;
   for (size_t i = 0; i < tracks.observations.size(); ++i) {
@@ -202,7 +199,8 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
                                   CameraSolution* camera, std::string* error,
                                   const ProgressCallback& on_iteration) {
   if (!options_in.IsValid(error) || !rig.IsValid(error)) return false;
-  if (options_in.solver.backend != Backend::kCeresLm && options_in.solver.backend != Backend::kCeresDogleg) {
+  if (options_in.solver.backend != Backend::kCeresLm &&
+      options_in.solver.backend != Backend::kCeresDogleg) {
     *error = std::string("camera terms need a Ceres back-end (ceres_lm or ceres_dogleg), not ") +
              BackendName(options_in.solver.backend);
     return false;
@@ -219,7 +217,8 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
   // The IMU-only solve's gyro error model carries over: a fit its check rejected stays held at
   // the device's here too (the check itself needs the IMU-only fit, so it is not repeated).
   EstimatorOptions options = options_in;
-  if (imu_only.gyro_error_model.model == "device" && options.model.gyro_error_check_mean.size() == 9) {
+  if (imu_only.gyro_error_model.model == "device" &&
+      options.model.gyro_error_check_mean.size() == 9) {
     options.model.gyro_error_prior_mean = options.model.gyro_error_check_mean;
     options.model.gyro_error_prior_sigma.assign(9, 0.0);
   }
@@ -278,12 +277,12 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     q_nodes.assign(nodes.size(), Eigen::Quaterniond::Identity());
     for (size_t k = 0; k < nodes.size(); ++k) q_nodes[k] = body.q_world_body[nodes[k].begin];
     bias.resize(prepared->num_knots, bias.empty() ? Eigen::Vector3d::Zero() : bias.back());
-    const FrameAnchors anchors = detail::AnchorFrames(data, nodes, bias, GyroErrorMatrix(theta), tracks,
-                                              state.time_offset_s);
+    const FrameAnchors anchors = detail::AnchorFrames(data, nodes, bias, GyroErrorMatrix(theta),
+                                                      tracks, state.time_offset_s);
     if (round == 0) {
       // Track directions from the IMU-only camera orientations: the mean world ray.
       std::vector<Eigen::Vector3d> sum(tracks.num_tracks, Eigen::Vector3d::Zero());
-      const Eigen::Quaterniond q_bc = detail::QuaternionOf(state.q_body_camera);
+      const Eigen::Quaterniond q_bc = QuaternionOfBlock(state.q_body_camera);
       for (const TrackObservation& o : tracks.observations) {
         const long k = anchors.node[o.frame];
         if (k < 0) continue;
@@ -297,7 +296,8 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
         }
       }
     }
-    const std::vector<int> count = detail::ObservationsPerTrack(tracks, anchors, 0, nodes.size(), state);
+    const std::vector<int> count =
+        detail::ObservationsPerTrack(tracks, anchors, 0, nodes.size(), state);
     TrajectoryProblem problem(options, nodes, prepared->rests, data, prepared->num_knots, q_nodes,
                               /*use_manifold=*/true);
     problem.WarmStart(bias, theta);
@@ -320,14 +320,14 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     if (round == 0) result->initial_cost = round_result.iteration_costs.front();
     EstimatorOptions round_options = options;
     if (round > 0 || rig.start_near_solution) {
-      round_options.solver.initial_trust_region_radius =
-          std::min(options.solver.initial_trust_region_radius, rig.refine_initial_trust_region_radius);
+      round_options.solver.initial_trust_region_radius = std::min(
+          options.solver.initial_trust_region_radius, rig.refine_initial_trust_region_radius);
     }
     // The orientation-tolerance stop also waits for R_body_camera and the time offset, which
     // move while the nodes hardly do.
-    if (!detail::SolveWithCeres(round_options, &problem, &round_result, error, on_iteration, ordering,
-                        {state.q_body_camera.data()},
-                        {{&state.time_offset_s, detail::kTimeOffsetToleranceS}})) {
+    if (!detail::SolveWithCeres(round_options, &problem, &round_result, error, on_iteration,
+                                ordering, {state.q_body_camera.data()},
+                                {{&state.time_offset_s, detail::kTimeOffsetToleranceS}})) {
       return false;
     }
     iterations += round_result.iterations;
@@ -357,7 +357,8 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
       // The rig's uncertainty at the solution, with everything else marginalised.
       Eigen::MatrixXd covariance;
       std::string covariance_error;
-      if (detail::ComputeBlockCovariance(&problem.problem(), {state.q_body_camera.data(), &state.time_offset_s},
+      if (detail::ComputeBlockCovariance(&problem.problem(),
+                                         {state.q_body_camera.data(), &state.time_offset_s},
                                          &covariance, &covariance_error)) {
         camera->camera_rotation_sigma_rad = covariance.diagonal().head<3>().cwiseSqrt();
         camera->time_offset_sigma_s = std::sqrt(covariance(3, 3));
@@ -365,7 +366,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     }
 
     // Bearing errors at the solution (same anchors: the model just solved); outliers leave.
-    const Eigen::Quaterniond q_bc = detail::QuaternionOf(state.q_body_camera);
+    const Eigen::Quaterniond q_bc = QuaternionOfBlock(state.q_body_camera);
     double sum_sq = 0.0;
     size_t used = 0, rejected = 0, tracks_used = 0;
     for (int t = 0; t < tracks.num_tracks; ++t) tracks_used += count[t] >= 2 ? 1 : 0;
@@ -409,9 +410,10 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
   const std::vector<NodeSegment>& nodes = prepared->nodes;
   result->trajectory = body;
 
-  camera->q_body_camera = detail::QuaternionOf(state.q_body_camera);
+  camera->q_body_camera = QuaternionOfBlock(state.q_body_camera);
   camera->time_offset_s = state.time_offset_s;
-  const FrameAnchors anchors = detail::AnchorFrames(data, nodes, bias, m, tracks, state.time_offset_s);
+  const FrameAnchors anchors =
+      detail::AnchorFrames(data, nodes, bias, m, tracks, state.time_offset_s);
   for (size_t j = 0; j < tracks.frame_timestamp_s.size(); ++j) {
     const long k = anchors.node[j];
     if (k < 0) {

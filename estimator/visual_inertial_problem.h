@@ -110,12 +110,13 @@ struct CameraSolution {
   std::vector<double> time_offset_history_s;
 };
 
-// The IMU's problem with the camera's feature tracks added: one solve over the trajectory, the track directions, R_body_camera and the camera's time offset.
-// `imu_only` is EstimateTrajectory's result for the same imu and options (the front end's
-// predictions came from it; the solve starts there). Needs a Ceres back-end and the weighted cost.
-// *result is the body trajectory as from EstimateTrajectory (iterations and costs summed over the
-// relinearisations), *camera the rig and the camera trajectory. False with *error on invalid
-// tracks or options, a solver failure, or cancellation ("interrupted").
+// The IMU's problem with the camera's feature tracks added: one solve over the trajectory, the
+// track directions, R_body_camera and the camera's time offset. `imu_only` is EstimateTrajectory's
+// result for the same imu and options (the front end's predictions came from it; the solve starts
+// there). Needs a Ceres back-end and the weighted cost. *result is the body trajectory as from
+// EstimateTrajectory (iterations and costs summed over the relinearisations), *camera the rig and
+// the camera trajectory. False with *error on invalid tracks or options, a solver failure, or
+// cancellation ("interrupted").
 [[nodiscard]] bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& tracks,
                                                 const CameraRigOptions& rig,
                                                 const EstimatorOptions& options,
@@ -145,7 +146,8 @@ struct FrameAnchors {
 
 // The camera terms, built like the IMU's (estimator/trajectory_problem.h): the rig's priors on
 // R_body_camera and the time offset;
-void AddCameraRigPriors(const CameraRigOptions& rig, CameraState* state, TrajectoryProblem* problem);
+void AddCameraRigPriors(const CameraRigOptions& rig, CameraState* state,
+                        TrajectoryProblem* problem);
 // and the bearing residuals of the active observations whose frames anchor in node segments
 // [node_begin, node_end) and whose tracks have at least two such observations, under `loss`
 // (owned by the caller until one residual takes it: returns whether any did); each track

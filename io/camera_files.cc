@@ -140,17 +140,6 @@ bool ReadVideoTimestamps(const std::string& csv_path, std::vector<double>* times
   return true;
 }
 
-// Whether the file starts as a pickle does (protocol 2+: 0x80; the course's Python 2 files:
-// '(' or '}' of protocol 0/1), or is named like one.
-bool LooksLikePickle(const std::string& path) {
-  const size_t dot = path.find_last_of('.');
-  const std::string extension = dot == std::string::npos ? "" : path.substr(dot);
-  if (extension == ".p" || extension == ".pkl" || extension == ".pickle") return true;
-  std::ifstream in(path, std::ios::binary);
-  const int first = in.get();
-  return first == 0x80 || first == '(' || first == '}';
-}
-
 bool ReadCameraFolder(const std::string& folder, const std::string& timestamps_path,
                       CameraRecording* camera, std::string* error) {
   std::vector<std::string> names;
@@ -233,7 +222,8 @@ bool LoadCameraFrames(const std::string& path, const std::string& timestamps_pat
                       CameraRecording* camera, std::string* error) {
   if (IsDirectory(path)) return ReadCameraFolder(path, timestamps_path, camera, error);
   if (!timestamps_path.empty()) {
-    if (!HasVideoExtension(path) && LooksLikePickle(path)) {
+    const std::string extension = FileExtension(path);
+    if (extension == ".p" || extension == ".pkl" || extension == ".pickle") {
       *error = path + ": a camN.p pickle holds its own timestamps ('ts'); --cam_timestamps is for "
                "a video or a folder of images";
       return false;
@@ -276,34 +266,35 @@ bool WriteCameraFolder(const std::string& folder, const CameraRecording& camera,
     *error = folder + ": cannot create folder: " + std::strerror(errno);
     return false;
   }
-  const NdArray& frames = camera.frames;
-  const int rows = static_cast<int>(frames.shape[0]);
-  const int cols = static_cast<int>(frames.shape[1]);
-  cv::Mat rgb(rows, cols, CV_8UC3), bgr;
+  const int rows = static_cast<int>(camera.frames.shape[0]);
+  const int cols = static_cast<int>(camera.frames.shape[1]);
+  cv::Mat bgr;
   std::ostringstream csv;
   csv << "frame,t\n";
-  for (int64_t k = 0; k < camera.NumFrames(); ++k) {
-    if (!ReadFrames(camera, k, {rgb.ptr<uint8_t>()}, error)) return false;
-    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  auto write_frame = [&](int64_t k, const uint8_t* rgb, std::string* frame_error) {
+    cv::cvtColor(cv::Mat(rows, cols, CV_8UC3, const_cast<uint8_t*>(rgb)), bgr, cv::COLOR_RGB2BGR);
     std::vector<uint8_t> png;
     try {
       if (!cv::imencode(".png", bgr, png)) {
-        *error = folder + ": cannot encode frame " + std::to_string(k) + " as PNG";
+        *frame_error = folder + ": cannot encode frame " + std::to_string(k) + " as PNG";
         return false;
       }
     } catch (const cv::Exception& e) {
-      *error = folder + ": cannot encode frame " + std::to_string(k) + ": " + e.what();
+      *frame_error = folder + ": cannot encode frame " + std::to_string(k) + ": " + e.what();
       return false;
     }
     const std::string name = FrameFileName(k);
-    if (!WriteFileAtomically(JoinPath(folder, name), std::string(png.begin(), png.end()), error)) {
+    if (!WriteFileAtomically(JoinPath(folder, name), std::string(png.begin(), png.end()),
+                             frame_error)) {
       return false;
     }
     char t_text[64];
     std::snprintf(t_text, sizeof(t_text), "%.9f", camera.timestamp_s[k]);
     csv << name << "," << t_text << "\n";
-  }
-  return WriteFileAtomically(JoinPath(folder, "timestamps.csv"), csv.str(), error);
+    return true;
+  };
+  return VisitFrames(camera, write_frame, error) &&
+         WriteFileAtomically(JoinPath(folder, "timestamps.csv"), csv.str(), error);
 }
 
 }  // namespace orientrack

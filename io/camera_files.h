@@ -19,8 +19,8 @@ namespace orientrack {
                                     std::string* error);
 // The same with a timestamp file: for a folder, it replaces the folder's timestamps.csv; a file
 // path is then a video (io/camera_video.h) whose frames the timestamp file lists, header
-// `frame,t`, frame 0, 1, ... in order, every frame once. A video without a timestamp file is an
-// error that says so.
+// `frame,t`, frame 0, 1, ... in order, every frame once. A video without a timestamp file, or a
+// .p pickle with one (it has its own), is an error that says so.
 [[nodiscard]] bool LoadCameraFrames(const std::string& path, const std::string& timestamps_path,
                                     CameraRecording* camera, std::string* error);
 

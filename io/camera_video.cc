@@ -137,14 +137,24 @@ class VideoDecoder : public FrameDecoder {
 
 }  // namespace
 
-bool HasVideoExtension(const std::string& path) {
+std::string FileExtension(const std::string& path) {
   const size_t dot = path.find_last_of('.');
-  if (dot == std::string::npos || path.find('/', dot) != std::string::npos) return false;
-  std::string extension = path.substr(dot + 1);
+  if (dot == std::string::npos || path.find('/', dot) != std::string::npos) return "";
+  std::string extension = path.substr(dot);
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  static const char* const kExtensions[] = {"mp4", "m4v", "mov", "avi", "mkv", "webm", "mpg",
-                                            "mpeg", "ts", "ogv", "wmv", "flv", "mjpeg", "h264"};
+  return extension;
+}
+
+std::string VideoTimestampsPath(const std::string& video_path) {
+  return video_path.substr(0, video_path.size() - FileExtension(video_path).size()) + ".csv";
+}
+
+bool HasVideoExtension(const std::string& path) {
+  static const char* const kExtensions[] = {".mp4", ".m4v", ".mov", ".avi", ".mkv", ".webm",
+                                            ".mpg", ".mpeg", ".ts", ".ogv", ".wmv", ".flv",
+                                            ".mjpeg", ".h264"};
+  const std::string extension = FileExtension(path);
   return std::find(std::begin(kExtensions), std::end(kExtensions), extension) !=
          std::end(kExtensions);
 }
@@ -208,10 +218,7 @@ bool WriteCameraVideo(const std::string& path, const std::string& timestamps_pat
     *error = path + ": no frames to write, or not one timestamp per frame";
     return false;
   }
-  const size_t dot = path.find_last_of('.');
-  std::string extension = dot == std::string::npos ? "" : path.substr(dot);
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string extension = FileExtension(path);
   int fourcc, api;
   if (extension == ".avi") {  // OpenCV's own Motion JPEG writer: no FFmpeg needed, quality set
     fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
@@ -231,7 +238,8 @@ bool WriteCameraVideo(const std::string& path, const std::string& timestamps_pat
   const int rows = static_cast<int>(camera.frames.shape[0]);
   const int cols = static_cast<int>(camera.frames.shape[1]);
   // The temporary name keeps the extension: it picks the container.
-  const std::string temp_path = path.substr(0, dot) + ".tmp" + std::to_string(getpid()) + extension;
+  const std::string temp_path = path.substr(0, path.size() - extension.size()) + ".tmp" +
+                                std::to_string(getpid()) + extension;
   {
     QuietVideoIo quiet;
     cv::VideoWriter writer;
@@ -242,14 +250,19 @@ bool WriteCameraVideo(const std::string& path, const std::string& timestamps_pat
         return false;
       }
       writer.set(cv::VIDEOWRITER_PROP_QUALITY, kJpegQuality);
-      cv::Mat rgb(rows, cols, CV_8UC3), bgr;
-      for (int64_t k = 0; k < num_frames; ++k) {
-        if (!ReadFrames(camera, k, {rgb.data}, error)) {
-          std::remove(temp_path.c_str());
-          return false;
-        }
-        cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-        writer.write(bgr);
+      cv::Mat bgr;
+      const bool written = VisitFrames(
+          camera,
+          [&](int64_t, const uint8_t* rgb, std::string*) {
+            cv::cvtColor(cv::Mat(rows, cols, CV_8UC3, const_cast<uint8_t*>(rgb)), bgr,
+                         cv::COLOR_RGB2BGR);
+            writer.write(bgr);
+            return true;
+          },
+          error);
+      if (!written) {
+        std::remove(temp_path.c_str());
+        return false;
       }
     } catch (const cv::Exception& e) {
       std::remove(temp_path.c_str());

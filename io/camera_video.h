@@ -12,6 +12,13 @@
 
 namespace orientrack {
 
+// The file name's extension with its dot, in lower case ("clip.MP4" -> ".mp4"); "" for none.
+std::string FileExtension(const std::string& path);
+
+// Where a written video's timestamps go: the video's name with .csv ("run/clip.avi" ->
+// "run/clip.csv").
+std::string VideoTimestampsPath(const std::string& video_path);
+
 // True for a file name ending in a video container's extension (.mp4, .avi, .mkv, .mov, ...,
 // any case): the name LoadCameraFrames asks a timestamp file for.
 bool HasVideoExtension(const std::string& path);

@@ -9,9 +9,9 @@
 #include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
+#include "camera/fast_math.h"
 #include "core/quaternion.h"
 #include "core/units.h"
-#include "camera/fast_math.h"
 
 namespace orientrack::stitch {
 

@@ -18,11 +18,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "camera/recording_checks.h"
 #include "core/atomic_file.h"
 #include "core/camera_frames.h"
 #include "core/option_error.h"
 #include "core/units.h"
-#include "camera/recording_checks.h"
 #include "stitch/multiband.h"
 #include "stitch/warp.h"
 

@@ -17,9 +17,9 @@
 
 #include <opencv2/core.hpp>
 
+#include "camera/camera_model.h"
 #include "core/cancellation.h"
 #include "core/recordings.h"
-#include "camera/camera_model.h"
 #include "stitch/panorama_geometry.h"
 
 namespace orientrack::stitch {

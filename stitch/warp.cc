@@ -9,8 +9,8 @@
 #include <emmintrin.h>
 #endif
 
-#include "core/units.h"
 #include "camera/fast_math.h"
+#include "core/units.h"
 
 namespace orientrack::stitch::detail {
 namespace {

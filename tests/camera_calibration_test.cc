@@ -10,11 +10,11 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "camera/recording_checks.h"
 #include "core/camera_frames.h"
 #include "io/camera_files.h"
 #include "io/csv.h"
 #include "io/parse_number.h"
-#include "camera/recording_checks.h"
 #include "tests/calibration_files.h"
 #include "tests/test_data.h"
 

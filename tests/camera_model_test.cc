@@ -1,5 +1,5 @@
-#include "core/units.h"
 #include "camera/camera_model.h"
+#include "core/units.h"
 
 #include <cmath>
 #include <random>

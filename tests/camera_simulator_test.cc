@@ -10,12 +10,12 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include "camera/recording_checks.h"
+#include "camera/simulator.h"
 #include "core/camera_frames.h"
 #include "core/recordings.h"
 #include "core/units.h"
 #include "io/camera_files.h"
-#include "camera/recording_checks.h"
-#include "camera/simulator.h"
 
 namespace orientrack::stitch {
 namespace {

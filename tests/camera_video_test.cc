@@ -13,10 +13,10 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "core/camera_frames.h"
-#include "io/camera_files.h"
 #include "camera/recording_checks.h"
 #include "camera/simulator.h"
+#include "core/camera_frames.h"
+#include "io/camera_files.h"
 
 namespace orientrack {
 namespace {

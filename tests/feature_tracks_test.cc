@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "camera/simulator.h"
 #include "core/units.h"
 #include "io/load.h"
-#include "camera/simulator.h"
 #include "tests/test_data.h"
 
 namespace orientrack::vision {

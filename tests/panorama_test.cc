@@ -8,12 +8,12 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include "camera/recording_checks.h"
+#include "camera/simulator.h"
 #include "core/camera_frames.h"
 #include "core/recordings.h"
 #include "core/units.h"
-#include "camera/recording_checks.h"
 #include "stitch/quality.h"
-#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 #include "stitch/warp.h"
 

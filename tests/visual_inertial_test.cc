@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "camera/camera_calibration.h"
+#include "camera/simulator.h"
 #include "core/camera_frames.h"
 #include "core/imu_simulator.h"
 #include "core/quaternion.h"
@@ -18,8 +20,6 @@
 #include "io/camera_video.h"
 #include "io/csv.h"
 #include "io/load.h"
-#include "camera/camera_calibration.h"
-#include "camera/simulator.h"
 #include "tests/calibration_files.h"
 #include "tests/test_data.h"
 

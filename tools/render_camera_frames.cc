@@ -16,13 +16,13 @@
 #include <Eigen/Geometry>
 #include <gflags/gflags.h>
 
+#include "camera/simulator.h"
 #include "core/units.h"
 #include "io/camera_files.h"
 #include "io/camera_video.h"
 #include "io/json.h"
 #include "io/load.h"
 #include "stitch/report_json.h"
-#include "camera/simulator.h"
 #include "tools/camera_flags.h"
 #include "tools/cli.h"
 #include "tools/interrupt.h"
@@ -156,7 +156,7 @@ int Run() {
   }
   if (InterruptRequested()) return FailInterrupted(kTool);
   const bool out_video = !out_folder && HasVideoExtension(FLAGS_out);
-  const std::string timestamps_out = FLAGS_out.substr(0, FLAGS_out.find_last_of('.')) + ".csv";
+  const std::string timestamps_out = VideoTimestampsPath(FLAGS_out);
   if (out_folder ? !WriteCameraFolder(FLAGS_out, camera, &error)
       : out_video ? !WriteCameraVideo(FLAGS_out, timestamps_out, camera, &error)
                   : !WriteCameraPickle(FLAGS_out, camera, &error)) {

@@ -20,6 +20,8 @@
 
 #include <gflags/gflags.h>
 
+#include "camera/camera_model.h"
+#include "camera/recording_checks.h"
 #include "core/atomic_file.h"
 #include "core/units.h"
 #include "estimator/device_calibration.h"
@@ -29,8 +31,6 @@
 #include "io/csv.h"
 #include "io/json.h"
 #include "io/load.h"
-#include "camera/recording_checks.h"
-#include "camera/camera_model.h"
 #include "tools/camera_flags.h"
 #include "tools/cli.h"
 #include "tools/estimator_flags.h"

@@ -10,15 +10,15 @@
 
 #include <gflags/gflags.h>
 
+#include "camera/recording_checks.h"
+#include "camera/simulator.h"
 #include "core/atomic_file.h"
 #include "core/units.h"
 #include "io/camera_files.h"
 #include "io/json.h"
 #include "io/load.h"
-#include "camera/recording_checks.h"
 #include "stitch/quality.h"
 #include "stitch/report_json.h"
-#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 #include "tools/camera_flags.h"
 #include "tools/cli.h"

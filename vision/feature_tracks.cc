@@ -9,9 +9,9 @@
 #include <sstream>
 #include <thread>
 
+#include "camera/recording_checks.h"
 #include "core/camera_frames.h"
 #include "core/units.h"
-#include "camera/recording_checks.h"
 #include "vision/frame_features.h"
 #include "vision/guided_matching.h"
 #include "vision/pair_selection.h"

@@ -16,9 +16,9 @@
 #include <utility>
 #include <vector>
 
+#include "camera/camera_model.h"
 #include "core/cancellation.h"
 #include "core/recordings.h"
-#include "camera/camera_model.h"
 #include "vision/front_end_options.h"
 
 namespace orientrack::vision {

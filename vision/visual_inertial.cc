@@ -8,12 +8,12 @@
 #include <sstream>
 #include <thread>
 
+#include "camera/recording_checks.h"
 #include "core/camera_frames.h"
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "estimator/rotation_averaging.h"
 #include "estimator/time_offset_search.h"
-#include "camera/recording_checks.h"
 #include "vision/feature_tracks.h"
 #include "vision/frame_consistency.h"
 
@@ -400,7 +400,9 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
       j += run;
     }
     for (int j = 0; j < count; ++j) {
-      if (!previous.empty()) difference_to_previous[first + j] = FrameDifference((*batch)[j], previous);
+      if (!previous.empty()) {
+        difference_to_previous[first + j] = FrameDifference((*batch)[j], previous);
+      }
       previous = (*batch)[j];
     }
     return true;

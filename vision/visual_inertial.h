@@ -17,12 +17,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/cancellation.h"
-#include "core/recordings.h"
-#include "estimator/visual_inertial_problem.h"
-#include "estimator/estimator.h"
 #include "camera/camera_calibration.h"
 #include "camera/camera_model.h"
+#include "core/cancellation.h"
+#include "core/recordings.h"
+#include "estimator/estimator.h"
+#include "estimator/visual_inertial_problem.h"
 #include "vision/frame_consistency.h"
 #include "vision/front_end_options.h"
 

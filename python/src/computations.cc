@@ -14,6 +14,9 @@
 #include <opencv2/core.hpp>
 #include <pybind11/stl.h>
 
+#include "camera/camera_model.h"
+#include "camera/recording_checks.h"
+#include "camera/simulator.h"
 #include "core/imu_simulator.h"
 #include "core/units.h"
 #include "estimator/estimator.h"
@@ -22,12 +25,9 @@
 #include "estimator/solve_summary.h"
 #include "eval/metrics.h"
 #include "python/src/bindings.h"
-#include "camera/recording_checks.h"
-#include "camera/camera_model.h"
 #include "stitch/panorama_geometry.h"
 #include "stitch/quality.h"
 #include "stitch/report_json.h"
-#include "camera/simulator.h"
 #include "stitch/stitcher.h"
 #include "vision/visual_inertial.h"
 

@@ -14,6 +14,7 @@
 #include <opencv2/core.hpp>
 #include <pybind11/stl.h>
 
+#include "camera/simulator.h"
 #include "core/camera_frames.h"
 #include "core/nd_array.h"
 #include "core/units.h"
@@ -23,7 +24,6 @@
 #include "io/load.h"
 #include "io/pickle.h"
 #include "python/src/bindings.h"
-#include "camera/simulator.h"
 
 namespace orientrack::python {
 
@@ -627,7 +627,7 @@ void RegisterTypesAndIo(py::module_& m) {
           py::gil_scoped_release release;
           const bool video = !folder && HasVideoExtension(path);
           ok = folder  ? WriteCameraFolder(path, camera.camera, &error)
-               : video ? WriteCameraVideo(path, path.substr(0, path.find_last_of('.')) + ".csv",
+               : video ? WriteCameraVideo(path, VideoTimestampsPath(path),
                                           camera.camera, &error)
                        : WriteCameraPickle(path, camera.camera, &error);
         }
