@@ -88,6 +88,7 @@ int Run() {
     const size_t n = rows.size();
     std::vector<Score> per_log(n), off(n), device(n), hier(n);
     std::vector<double> chi2(n);
+    std::vector<std::vector<Score>> partial(n);  // [recording][threshold]
     std::printf("\n== %s: %zu recordings, device calibrated on the others ==\n", dataset.c_str(),
                 n);
     std::printf("%-40s %12s %12s %12s %12s %9s\n", "recording", "per_log", "gyro_off", "device",
@@ -124,30 +125,44 @@ int Run() {
         return Fail(kTool, error);
       }
       chi2[i] = result.gyro_error_model.deviation_chi2;
+      // Held in part: at each threshold the check rejects, the entries it holds.
+      partial[i].resize(thresholds.size());
+      for (size_t t = 0; t < thresholds.size(); ++t) {
+        if (!(chi2[i] > thresholds[t])) {
+          partial[i][t] = per_log[i];
+          continue;
+        }
+        EstimatorOptions part = checked;
+        part.model.gyro_error_check_chi2 = thresholds[t];
+        part.model.gyro_error_check_hold_all = false;
+        if (!Solve(r, part, &partial[i][t], &result, &error)) return Fail(kTool, error);
+      }
       std::printf("%-40.40s %6.2f/%5.2f %6.2f/%5.2f %6.2f/%5.2f %6.2f/%5.2f %9.2f\n",
                   r.name.c_str(), per_log[i].total, per_log[i].inclination, off[i].total,
                   off[i].inclination, device[i].total, device[i].inclination, hier[i].total,
                   hier[i].inclination, chi2[i]);
       std::fflush(stdout);
     }
-    // The checked model at a threshold: the log's fit unless its chi2 is above it.
-    auto checked_score = [&](size_t i, double threshold) {
-      return chi2[i] > threshold ? device[i] : per_log[i];
+    // The checked model at threshold index t: the log's fit unless its chi2 is above it, then
+    // every entry held at the device's (hold_all) or the entries the check picks.
+    auto checked_score = [&](bool hold_all, size_t i, size_t t) {
+      return hold_all ? (chi2[i] > thresholds[t] ? device[i] : per_log[i]) : partial[i][t];
     };
-    auto mean_over = [&](double threshold, size_t left_out) {
+    auto mean_over = [&](bool hold_all, size_t t, size_t left_out) {
       double sum = 0.0;
       size_t count = 0;
       for (size_t i = 0; i < n; ++i) {
         if (i == left_out) continue;
-        sum += checked_score(i, threshold).total;
+        sum += checked_score(hold_all, i, t).total;
         ++count;
       }
       return sum / static_cast<double>(count);
     };
-    auto best_threshold = [&](size_t left_out) {
-      double best = thresholds.front(), best_mean = mean_over(best, left_out);
-      for (double t : thresholds) {  // ascending: a tie keeps the stricter
-        const double m = mean_over(t, left_out);
+    auto best_threshold = [&](bool hold_all, size_t left_out) {
+      size_t best = 0;
+      double best_mean = mean_over(hold_all, 0, left_out);
+      for (size_t t = 1; t < thresholds.size(); ++t) {  // ascending: a tie keeps the stricter
+        const double m = mean_over(hold_all, t, left_out);
         if (m < best_mean - 1e-12) {
           best = t;
           best_mean = m;
@@ -157,17 +172,28 @@ int Run() {
     };
     std::printf("\n%-24s", "threshold");
     for (double t : thresholds) std::printf(" %9g", t);
-    std::printf("\n%-24s", "checked mean total");
-    for (double t : thresholds) std::printf(" %9.3f", mean_over(t, n));
+    std::printf("\n%-24s", "checked, all held");
+    for (size_t t = 0; t < thresholds.size(); ++t) std::printf(" %9.3f", mean_over(true, t, n));
+    std::printf("\n%-24s", "checked, entries held");
+    for (size_t t = 0; t < thresholds.size(); ++t) std::printf(" %9.3f", mean_over(false, t, n));
     std::printf("\n");
-    const double in_sample_threshold = best_threshold(n);
-    std::vector<Score> loo(n), in_sample(n);
-    for (size_t i = 0; i < n; ++i) {
-      const double t = best_threshold(i);
-      loo[i] = checked_score(i, t);
-      in_sample[i] = checked_score(i, in_sample_threshold);
-      std::printf("  left out %-40.40s threshold %g -> %s\n", recordings[rows[i]].name.c_str(), t,
-                  chi2[i] > t ? "device" : "own fit");
+    struct Checked {
+      size_t in_sample_threshold = 0;
+      std::vector<Score> loo, in_sample;
+    } checked_models[2];  // [0] entries held, [1] all held
+    for (int hold_all = 0; hold_all < 2; ++hold_all) {
+      Checked& c = checked_models[hold_all];
+      c.in_sample_threshold = best_threshold(hold_all, n);
+      c.loo.resize(n);
+      c.in_sample.resize(n);
+      for (size_t i = 0; i < n; ++i) {
+        const size_t t = best_threshold(hold_all, i);
+        c.loo[i] = checked_score(hold_all, i, t);
+        c.in_sample[i] = checked_score(hold_all, i, c.in_sample_threshold);
+        std::printf("  %s left out %-40.40s threshold %g -> %s\n",
+                    hold_all ? "all held:    " : "entries held:", recordings[rows[i]].name.c_str(),
+                    thresholds[t], chi2[i] > thresholds[t] ? "held" : "own fit");
+      }
     }
     auto summary = [&](const char* name, const std::vector<Score>& s) {
       double total = 0, inclination = 0;
@@ -179,20 +205,26 @@ int Run() {
         if (s[i].total - off[i].total > s[worst_vs_off].total - off[worst_vs_off].total)
           worst_vs_off = i;
       }
-      std::printf("%-28s %8.3f %8.3f  worst %s (%.2f); most above gyro_off: %s (%+.2f)\n", name,
+      std::printf("%-36s %8.3f %8.3f  worst %s (%.2f); most above gyro_off: %s (%+.2f)\n", name,
                   total / n, inclination / n, recordings[rows[worst]].name.c_str(), s[worst].total,
                   recordings[rows[worst_vs_off]].name.c_str(),
                   s[worst_vs_off].total - off[worst_vs_off].total);
     };
-    std::printf("\n%-28s %8s %8s\n", "model", "total", "inclin");
+    std::printf("\n%-36s %8s %8s\n", "model", "total", "inclin");
     summary("per_log", per_log);
     summary("gyro_off", off);
     summary("device (LOO)", device);
     summary("hier (LOO)", hier);
-    char name[64];
-    std::snprintf(name, sizeof(name), "checked in-sample (%g)", in_sample_threshold);
-    summary(name, in_sample);
-    summary("checked leave-one-out", loo);
+    for (int hold_all = 1; hold_all >= 0; --hold_all) {
+      const Checked& c = checked_models[hold_all];
+      const char* what = hold_all ? "all held" : "entries held";
+      char name[64];
+      std::snprintf(name, sizeof(name), "checked %s, in-sample (%g)", what,
+                    thresholds[c.in_sample_threshold]);
+      summary(name, c.in_sample);
+      std::snprintf(name, sizeof(name), "checked %s, LOO", what);
+      summary(name, c.loo);
+    }
     std::fflush(stdout);
   }
   return 0;

@@ -69,6 +69,8 @@ const std::map<std::string, double ModelOptions::*> kFields = {
     {"gyro_noise_rad_s_sqrt_hz", &ModelOptions::gyro_noise_rad_s_sqrt_hz},
     {"accel_noise_m_s2_sqrt_hz", &ModelOptions::accel_noise_m_s2_sqrt_hz},
     {"velocity_sigma_m_s", &ModelOptions::velocity_sigma_m_s},
+    {"velocity_correlation_s", &ModelOptions::velocity_correlation_s},
+    {"accel_magnitude_tolerance_g", &ModelOptions::accel_magnitude_tolerance_g},
     {"node_spacing_s", &ModelOptions::node_spacing_s},
     {"bias_knot_spacing_s", &ModelOptions::bias_knot_spacing_s},
     {"bias_prior_sigma_rad_s", &ModelOptions::bias_prior_sigma_rad_s},

@@ -3,5 +3,5 @@ orientrack_library(orientrack_estimator
                            preintegration.cc visual_inertial_problem.cc
                            solve_summary.cc
                            device_calibration.cc rotation_averaging.cc time_offset_search.cc trajectory_problem.cc
-                           uncertainty.cc
+                           gyro_error_check.cc uncertainty.cc
                    DEPS orientrack_core orientrack_manifold orientrack_residuals Ceres::ceres)

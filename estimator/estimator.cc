@@ -12,6 +12,7 @@
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "estimator/ceres_solve.h"
+#include "estimator/gyro_error_check.h"
 #include "estimator/preintegration.h"
 #include "estimator/trajectory_problem.h"
 #include "estimator/uncertainty.h"
@@ -162,36 +163,53 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
       options.model.gyro_error_check_chi2 > 0) {
     Eigen::Matrix<double, 9, 9> covariance;
     if (!detail::ComputeGyroErrorCovariance(&problem, &covariance, error)) return false;
-    std::vector<int> entries;
-    for (int k = 0; k < 9; ++k) {
-      if (covariance(k, k) > 0) entries.push_back(k);
-    }
-    const int m = static_cast<int>(entries.size());
-    Eigen::MatrixXd c(m, m);
-    Eigen::VectorXd d(m);
-    for (int a = 0; a < m; ++a) {
-      d[a] = problem.GyroErrorTheta()[entries[a]] - options.model.gyro_error_check_mean[entries[a]];
-      for (int b = 0; b < m; ++b) c(a, b) = covariance(entries[a], entries[b]);
-    }
+    const Eigen::Matrix<double, 9, 1> device_theta(options.model.gyro_error_check_mean.data());
+    const detail::GyroErrorCheck check =
+        detail::CheckGyroErrorFit(problem.GyroErrorTheta(), device_theta, covariance,
+                                  options.model.gyro_error_check_chi2,
+                                  options.model.gyro_error_check_hold_all);
     model.checked = true;
-    model.deviation_chi2 = m > 0 ? d.dot(c.ldlt().solve(d)) : 0.0;
+    model.deviation_chi2 = check.chi2;
     model.threshold_chi2 = options.model.gyro_error_check_chi2;
     std::ostringstream reason;
-    reason << "the log's fit is " << model.deviation_chi2 << " (chi2, " << m
+    reason << "the log's fit is " << model.deviation_chi2 << " (chi2, " << check.entries.size()
            << " entries) from the device's gyro errors";
-    if (model.deviation_chi2 > model.threshold_chi2) {
-      reason << ", above " << model.threshold_chi2
-             << ": its data pull further than they can support, so theta is held at the device's";
+    if (!check.held.empty()) {
+      // Solved again: the held entries at the device's, the others with the fit's own priors.
       EstimatorOptions device = options_in;
-      device.model.gyro_error_prior_mean = options.model.gyro_error_check_mean;
-      device.model.gyro_error_prior_sigma.assign(9, 0.0);
+      Eigen::Matrix<double, 9, 1> mean = Eigen::Matrix<double, 9, 1>::Zero();
+      if (options.model.gyro_error_prior_mean.size() == 9) {
+        mean = Eigen::Matrix<double, 9, 1>(options.model.gyro_error_prior_mean.data());
+      }
+      Eigen::Matrix<double, 9, 1> sigma = problem.errors().gyro_sigma();
+      for (int k : check.held) {
+        mean[k] = device_theta[k];
+        sigma[k] = 0.0;
+      }
+      device.model.gyro_error_prior_mean.assign(mean.data(), mean.data() + 9);
+      device.model.gyro_error_prior_sigma.assign(sigma.data(), sigma.data() + 9);
       device.model.gyro_error_check_mean.clear();
+      const bool all_held = check.held.size() == check.entries.size();
+      reason << ", above " << model.threshold_chi2
+             << ": its data pull further than they can support, so ";
+      if (all_held) {
+        reason << "theta is held at the device's";
+      } else {
+        reason << "theta";
+        for (size_t h = 0; h < check.held.size(); ++h) {
+          reason << (h == 0 ? "[" : ", ") << check.held[h];
+        }
+        reason << "] (chi2 " << check.chi2_held << ") " << (check.held.size() == 1 ? "is" : "are")
+               << " held at the device's and the rest fitted (chi2 " << check.chi2_rest << ")";
+      }
       const double first_solve_s = std::chrono::duration<double>(Clock::now() - start).count();
-      const GyroErrorModelReport report = model;
+      GyroErrorModelReport report = model;
+      report.model = all_held ? "device" : "partial";
+      report.held_entries = check.held;
+      report.fitted_entries -= static_cast<int>(check.held.size());
+      report.reason = reason.str();
       if (!EstimateTrajectory(imu, device, result, error, on_iteration)) return false;
       result->gyro_error_model = report;
-      result->gyro_error_model.model = "device";
-      result->gyro_error_model.reason = reason.str();
       result->solve_time_s += first_solve_s;
       return true;
     }

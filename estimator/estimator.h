@@ -31,12 +31,14 @@ namespace orientrack {
 struct GyroErrorModelReport {
   // "none" (no gyro error terms), "fixed" (held at the options' means: a device calibration),
   // "fitted" (the log's own fit, no check asked for or passed), "device" (the check rejected the
-  // log's own fit: held at ModelOptions::gyro_error_check_mean).
+  // log's own fit: held at ModelOptions::gyro_error_check_mean), "partial" (the check held the
+  // entries held_entries at the device's, the others fitted).
   std::string model = "none";
   bool checked = false;
   double deviation_chi2 = 0.0;  // the fit's distance from the device (checked only)
   double threshold_chi2 = 0.0;
   int fitted_entries = 0;       // free entries of theta in the fit
+  std::vector<int> held_entries;  // entries of theta (GyroErrorBasis order) the check held
   std::string reason;           // in words
 };
 

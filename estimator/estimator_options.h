@@ -143,6 +143,12 @@ struct ModelOptions {
   // EstimatorOptionFields.
   std::vector<double> gyro_error_check_mean;
   double gyro_error_check_chi2 = 0.0;
+  // What a rejected fit holds at the device's: true (default) every entry; false only the
+  // entries that deviate, one at a time the one that carries the most chi2, until the rest's chi2
+  // given them is within the threshold (CheckGyroErrorFit, estimator/gyro_error_check.h). By
+  // leave-one-recording-out over BROAD 17 (bench/gyro_model_loo) holding every entry generalises
+  // (total 0.970 against 1.127: the entries left free take up what the held one carried).
+  bool gyro_error_check_hold_all = true;
 
   // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
   // when the body does not turn), which makes the vertical bias observable.

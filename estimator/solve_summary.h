@@ -54,7 +54,7 @@ struct SolveSummary {
   std::vector<double> iteration_costs;   // [0] = initial, then one per iteration
   std::vector<double> iteration_time_s;  // cumulative solver time at each entry
   // Written (key gyro_error_model: model, checked, deviation_chi2, threshold_chi2,
-  // fitted_entries, reason), not read back.
+  // fitted_entries, held_entries, reason), not read back.
   GyroErrorModelReport gyro_error_model;
   // With the uncertainty (SolverControls::compute_uncertainty): keys final_tilt_sigma_deg,
   // final_heading_sigma_deg (the last sample's) and uncertainty_time_s, written only then and

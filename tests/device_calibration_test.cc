@@ -2,6 +2,7 @@
 // calibration file's schema.
 #include "estimator/device_calibration.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -12,6 +13,7 @@
 
 #include "core/quaternion.h"
 #include "core/units.h"
+#include "estimator/gyro_error_check.h"
 #include "estimator/preintegration.h"
 #include "io/json.h"
 
@@ -403,10 +405,69 @@ TEST(GyroErrorCheck, RejectsAFitFarFromTheDeviceAndKeepsOneNearIt) {
   EXPECT_THAT(rejected.gyro_error_model.reason, HasSubstr("held at the device's"));
   EXPECT_TRUE(rejected.gyro_error_theta.isZero(0.0));
 
+  // Held in part: only the entries the check picks stay at the device's (here zero), the
+  // others are fitted.
+  EstimatorOptions part = far;
+  part.model.gyro_error_check_hold_all = false;
+  EstimatorResult partial;
+  ASSERT_TRUE(EstimateTrajectory(s.imu, part, &partial, &error)) << error;
+  EXPECT_EQ(partial.gyro_error_model.deviation_chi2, rejected.gyro_error_model.deviation_chi2);
+  ASSERT_EQ(partial.gyro_error_model.model, "partial") << partial.gyro_error_model.reason;
+  const std::vector<int>& held = partial.gyro_error_model.held_entries;
+  ASSERT_FALSE(held.empty());
+  EXPECT_LT(held.size(), 6u);
+  EXPECT_EQ(partial.gyro_error_model.fitted_entries, 6 - static_cast<int>(held.size()));
+  for (int k = 0; k < 6; ++k) {
+    const bool is_held = std::find(held.begin(), held.end(), k) != held.end();
+    if (is_held) {
+      EXPECT_EQ(partial.gyro_error_theta[k], 0.0) << k;
+    } else {
+      EXPECT_NE(partial.gyro_error_theta[k], 0.0) << k;
+    }
+  }
+
   EstimatorOptions bad = near;
   bad.model.gyro_error_check_mean.assign(3, 0.0);
   EXPECT_FALSE(EstimateTrajectory(s.imu, bad, &rejected, &error));
   EXPECT_THAT(error, HasSubstr("gyro_error_check_mean"));
+}
+
+// The chi2 splits into the held entries' part and the rest's part given them; entries are held
+// most deviating first until the rest is within the threshold.
+TEST(GyroErrorCheck, HoldsTheDeviatingEntriesFirst) {
+  Eigen::Matrix<double, 9, 9> covariance = Eigen::Matrix<double, 9, 9>::Zero();
+  Eigen::Matrix<double, 9, 1> sigma;
+  sigma << 1e-3, 2e-3, 1e-3, 1e-3, 1e-3, 1e-3, 0, 0, 0;  // entries 6-8 not fitted
+  for (int k = 0; k < 9; ++k) covariance(k, k) = sigma[k] * sigma[k];
+  covariance(0, 1) = covariance(1, 0) = 0.5 * sigma[0] * sigma[1];
+  const Eigen::Matrix<double, 9, 1> device = Eigen::Matrix<double, 9, 1>::Constant(1e-3);
+  Eigen::Matrix<double, 9, 1> theta = device;
+  theta[4] += 5e-3;   // 5 sigma
+  theta[2] += 1.5e-3;  // 1.5 sigma
+  theta[7] = 0.3;     // not fitted: not seen
+
+  const detail::GyroErrorCheck kept =
+      detail::CheckGyroErrorFit(theta, device, covariance, 30.0, /*hold_all=*/false);
+  EXPECT_EQ(kept.entries, (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_NEAR(kept.chi2, 25.0 + 2.25, 1e-9);
+  EXPECT_TRUE(kept.held.empty());
+
+  const detail::GyroErrorCheck part =
+      detail::CheckGyroErrorFit(theta, device, covariance, 4.0, /*hold_all=*/false);
+  EXPECT_EQ(part.held, std::vector<int>{4});
+  EXPECT_NEAR(part.chi2_held, 25.0, 1e-9);
+  EXPECT_NEAR(part.chi2_rest, 2.25, 1e-9);
+
+  const detail::GyroErrorCheck both =
+      detail::CheckGyroErrorFit(theta, device, covariance, 1.0, /*hold_all=*/false);
+  EXPECT_EQ(both.held, (std::vector<int>{4, 2}));
+  EXPECT_NEAR(both.chi2_rest, 0.0, 1e-9);
+
+  const detail::GyroErrorCheck all =
+      detail::CheckGyroErrorFit(theta, device, covariance, 4.0, /*hold_all=*/true);
+  EXPECT_EQ(all.held.size(), 6u);
+  EXPECT_EQ(all.held.front(), 4);
+  EXPECT_EQ(all.chi2_rest, 0.0);
 }
 
 }  // namespace
