@@ -159,6 +159,53 @@ TEST(CheckFrameConsistency, AnIslandOfFramesIsDroppedWhenTheViewJumpsAtItsEnds) 
   }
 }
 
+// A burst that matches only itself (the front end verified no pair between it and any other
+// frame) while the frames on both sides match views as far away as the burst's ends: cut off,
+// dropped. Where a side's frame matches nothing that far (few features, or the burst's end is
+// further than any of its pairs), the burst may be a stretch the front end could not follow:
+// kept.
+TEST(CheckFrameConsistency, ABurstThatMatchesOnlyItselfIsDropped) {
+  Scene scene = MakeScene();
+  AddPairs(scene.frame_timestamp_s, &scene);
+  auto in_burst = [](int k) { return k >= 40 && k <= 49; };
+  FeatureTracks cut = scene.tracks;
+  cut.pairs.erase(std::remove_if(cut.pairs.begin(), cut.pairs.end(),
+                                 [&](const VerifiedPair& p) {
+                                   return in_burst(p.frame_a) != in_burst(p.frame_b);
+                                 }),
+                  cut.pairs.end());
+  FrameConsistencyReport report;
+  std::string error;
+  ASSERT_TRUE(CheckFrameConsistency(scene.frames, scene.frame_timestamp_s, {}, cut, scene.body,
+                                    0.0, kPixelAngleRad, FrameConsistencyOptions(), &report,
+                                    &error));
+  ASSERT_EQ(report.inconsistent.size(), 10u);
+  for (int k = 0; k < 10; ++k) {
+    EXPECT_EQ(report.inconsistent[k].frame, 40 + k);
+    EXPECT_EQ(report.inconsistent[k].reason, "inconsistent with the gyro");
+  }
+
+  // Frame 50 matched nothing (too few features): nothing says the burst should have matched it.
+  FeatureTracks weak = cut;
+  weak.pairs.erase(std::remove_if(weak.pairs.begin(), weak.pairs.end(),
+                                  [](const VerifiedPair& p) {
+                                    return p.frame_a == 50 || p.frame_b == 50;
+                                  }),
+                   weak.pairs.end());
+  ASSERT_TRUE(CheckFrameConsistency(scene.frames, scene.frame_timestamp_s, {}, weak, scene.body,
+                                    0.0, kPixelAngleRad, FrameConsistencyOptions(), &report,
+                                    &error));
+  EXPECT_TRUE(report.inconsistent.empty());
+
+  // Across a prior segment boundary the gyro predicts nothing: kept.
+  std::vector<int> segment(scene.frames.size(), 0);
+  for (int k = 40; k < static_cast<int>(segment.size()); ++k) segment[k] = 1;
+  ASSERT_TRUE(CheckFrameConsistency(scene.frames, scene.frame_timestamp_s, segment, cut,
+                                    scene.body, 0.0, kPixelAngleRad, FrameConsistencyOptions(),
+                                    &report, &error));
+  EXPECT_TRUE(report.inconsistent.empty());
+}
+
 TEST(CheckFrameConsistency, AFrameAtRestIsNoRepeat) {
   // Equal frames while the body does not turn: a camera at rest, not a stalled driver.
   Scene scene = MakeScene();

@@ -261,14 +261,56 @@ bool CheckFrameConsistency(const std::vector<double>& difference_to_previous,
     }
     return false;
   };
+  // Each frame's verified partners among the frames left, at any span (the front end tries the
+  // pairs the IMU predicts to overlap, and loop pairs).
+  std::vector<std::vector<int>> partners(n);
+  for (const VerifiedPair& pair : tracks.pairs) {
+    const int a = pair.frame_a, b = pair.frame_b;
+    if (a < 0 || b < 0 || a >= static_cast<int>(n) || b >= static_cast<int>(n)) continue;
+    if (removed[a] || removed[b] || repeats[a] >= 0 || repeats[b] >= 0) continue;
+    partners[a].push_back(b);
+    partners[b].push_back(a);
+  }
+  // Whether frame k, next to the run [first, last] at its end frame `end`, matches some frame
+  // outside the run that the gyro turned at least as far from it as `end`: its features match
+  // that far, yet not the run's frame next to it.
+  auto matches_as_far = [&](int k, int end, int first, int last) {
+    if (k < 0 || k >= static_cast<int>(n) || removed[k] || repeats[k] >= 0 ||
+        segment(k) != segment(end)) {
+      return false;
+    }
+    const double turn_rad = AngleBetween(capture(k), capture(end));
+    for (const int j : partners[k]) {
+      if ((j < first || j > last) && AngleBetween(capture(k), capture(j)) >= turn_rad) return true;
+    }
+    return false;
+  };
   for (int first = 0; first < static_cast<int>(n); ++first) {
     if (removed[first]) continue;
     // The run [first, last] grows one frame at a time; its pair counts follow the new frame's
     // pairs (a pair to a frame inside the run moves from across to inside).
     int inside = 0, across = 0, across_consistent = 0;
+    int lowest_partner = first, highest_partner = first;  // over the run's verified partners
     for (int last = first; last < static_cast<int>(n) && last - first < options.max_island_frames;
          ++last) {
       if (removed[last]) break;
+      for (const int j : partners[last]) {
+        lowest_partner = std::min(lowest_partner, j);
+        highest_partner = std::max(highest_partner, j);
+      }
+      // Cut off: the run's frames match only each other, while the frames on both sides match
+      // views as far from them as the run's ends (a burst showing another time's views).
+      if (last > first && lowest_partner >= first && highest_partner <= last &&
+          !partners[first].empty() && !partners[last].empty() &&
+          matches_as_far(first - 1, first, first, last) &&
+          matches_as_far(last + 1, last, first, last)) {
+        for (int k = first; k <= last; ++k) {
+          removed[k] = true;
+          inconsistent.insert(k);
+        }
+        first = last;
+        break;
+      }
       for (const int i : pairs_of[last]) {
         const Tested& t = tested[i];
         const int other = t.a == last ? t.b : t.a;

@@ -26,7 +26,10 @@
 //    of another time, can resemble the motion at its stamps) but matches none of the frames
 //    around it: a run of at most max_island_frames whose every pair across its ends is
 //    inconsistent, and whose end frames have no pair with the frames next to them (the view
-//    jumps in time at both ends), is an island and leaves too. "inconsistent with the gyro".
+//    jumps in time at both ends), is an island and leaves too; so is a run that matches only
+//    itself (no verified pair, at any span, to a frame outside it) while the frames on both
+//    sides match views the gyro turned at least as far from them as the run's ends: the front
+//    end found their features but not the view next to them. "inconsistent with the gyro".
 // Pairs between frames of different prior segments (the IMU was blind between them), and pairs
 // further apart than max_span_s, are not tested.
 #ifndef ORIENTRACK_VISION_FRAME_CONSISTENCY_H_
