@@ -197,6 +197,19 @@ TEST(CheckFrameConsistency, ABurstThatMatchesOnlyItselfIsDropped) {
                                     &error));
   EXPECT_TRUE(report.inconsistent.empty());
 
+  // Where consecutive frames often miss each other (fast motion, blur), a run cut off says
+  // nothing: every third consecutive pair missing, kept.
+  FeatureTracks unreliable = cut;
+  unreliable.pairs.erase(std::remove_if(unreliable.pairs.begin(), unreliable.pairs.end(),
+                                        [](const VerifiedPair& p) {
+                                          return p.frame_b == p.frame_a + 1 && p.frame_a % 3 == 0;
+                                        }),
+                         unreliable.pairs.end());
+  ASSERT_TRUE(CheckFrameConsistency(scene.frames, scene.frame_timestamp_s, {}, unreliable,
+                                    scene.body, 0.0, kPixelAngleRad, FrameConsistencyOptions(),
+                                    &report, &error));
+  EXPECT_TRUE(report.inconsistent.empty());
+
   // Across a prior segment boundary the gyro predicts nothing: kept.
   std::vector<int> segment(scene.frames.size(), 0);
   for (int k = 40; k < static_cast<int>(segment.size()); ++k) segment[k] = 1;
@@ -243,6 +256,10 @@ TEST(CheckFrameConsistency, RejectsBadOptionsAndSizes) {
   EXPECT_FALSE(CheckFrameConsistency(scene.frames, scene.frame_timestamp_s, {}, scene.tracks,
                                      scene.body, 0.0, kPixelAngleRad, options, &report, &error));
   EXPECT_EQ(error, "FrameConsistencyOptions::max_sigmas = 0: must be > 0");
+  options = FrameConsistencyOptions();
+  options.cut_off_min_match_fraction = 1.5;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "FrameConsistencyOptions::cut_off_min_match_fraction = 1.5: must be in [0, 1]");
   options = FrameConsistencyOptions();
   options.floor_rad = std::nan("");
   EXPECT_FALSE(options.IsValid(&error));

@@ -59,7 +59,8 @@ bool FrameConsistencyOptions::IsValid(std::string* error) const {
                     {"bias_sigma_rad_s", bias_sigma_rad_s, false},
                     {"max_span_s", max_span_s, true},
                     {"max_sigmas", max_sigmas, true},
-                    {"max_bridging_fraction", max_bridging_fraction, false}},
+                    {"max_bridging_fraction", max_bridging_fraction, false},
+                    {"cut_off_min_match_fraction", cut_off_min_match_fraction, false}},
                    error)) {
     return false;
   }
@@ -69,6 +70,10 @@ bool FrameConsistencyOptions::IsValid(std::string* error) const {
   if (max_bridging_fraction > 1.0) {
     return FailOption(kType, "max_bridging_fraction", max_bridging_fraction, "must be in [0, 1]",
                       error);
+  }
+  if (cut_off_min_match_fraction > 1.0) {
+    return FailOption(kType, "cut_off_min_match_fraction", cut_off_min_match_fraction,
+                      "must be in [0, 1]", error);
   }
   return true;
 }
@@ -271,19 +276,31 @@ bool CheckFrameConsistency(const std::vector<double>& difference_to_previous,
     partners[a].push_back(b);
     partners[b].push_back(a);
   }
-  // Whether frame k, next to the run [first, last] at its end frame `end`, matches some frame
-  // outside the run that the gyro turned at least as far from it as `end`: its features match
-  // that far, yet not the run's frame next to it.
-  auto matches_as_far = [&](int k, int end, int first, int last) {
+  // Whether frame k, next to the run [first, last] at its end frame `end`, should have matched
+  // it: k has features (some verified pair), and elsewhere in the recording consecutive frames
+  // that the gyro turned within a factor of two of the turn between k and `end` were verified
+  // (at least cut_off_min_match_fraction of them, and at least kMinConsecutive). Fast motion
+  // blurs and its frames often miss their neighbours: there a missing pair says nothing.
+  constexpr int kMinConsecutive = 10;
+  auto should_have_matched = [&](int k, int end, int first, int last) {
     if (k < 0 || k >= static_cast<int>(n) || removed[k] || repeats[k] >= 0 ||
-        segment(k) != segment(end)) {
+        partners[k].empty() || segment(k) != segment(end)) {
       return false;
     }
     const double turn_rad = AngleBetween(capture(k), capture(end));
-    for (const int j : partners[k]) {
-      if ((j < first || j > last) && AngleBetween(capture(k), capture(j)) >= turn_rad) return true;
+    int similar = 0, verified = 0;
+    for (int a = 0; a + 1 < static_cast<int>(n); ++a) {
+      if ((a >= first - 1 && a <= last) || partners[a].empty() || partners[a + 1].empty() ||
+          segment(a) != segment(a + 1)) {
+        continue;
+      }
+      const double turn_a_rad = AngleBetween(capture(a), capture(a + 1));
+      if (turn_a_rad < 0.5 * turn_rad || turn_a_rad > 2.0 * turn_rad) continue;
+      ++similar;
+      verified += std::count(partners[a].begin(), partners[a].end(), a + 1) > 0;
     }
-    return false;
+    return similar >= kMinConsecutive &&
+           verified >= options.cut_off_min_match_fraction * similar;
   };
   for (int first = 0; first < static_cast<int>(n); ++first) {
     if (removed[first]) continue;
@@ -298,12 +315,12 @@ bool CheckFrameConsistency(const std::vector<double>& difference_to_previous,
         lowest_partner = std::min(lowest_partner, j);
         highest_partner = std::max(highest_partner, j);
       }
-      // Cut off: the run's frames match only each other, while the frames on both sides match
-      // views as far from them as the run's ends (a burst showing another time's views).
+      // Cut off: the run's frames match only each other, while the frames on both sides should
+      // have matched its ends (a burst showing another time's views).
       if (last > first && lowest_partner >= first && highest_partner <= last &&
           !partners[first].empty() && !partners[last].empty() &&
-          matches_as_far(first - 1, first, first, last) &&
-          matches_as_far(last + 1, last, first, last)) {
+          should_have_matched(first - 1, first, first, last) &&
+          should_have_matched(last + 1, last, first, last)) {
         for (int k = first; k <= last; ++k) {
           removed[k] = true;
           inconsistent.insert(k);

@@ -28,8 +28,9 @@
 //    inconsistent, and whose end frames have no pair with the frames next to them (the view
 //    jumps in time at both ends), is an island and leaves too; so is a run that matches only
 //    itself (no verified pair, at any span, to a frame outside it) while the frames on both
-//    sides match views the gyro turned at least as far from them as the run's ends: the front
-//    end found their features but not the view next to them. "inconsistent with the gyro".
+//    sides have features and should have matched its ends: elsewhere in the recording
+//    consecutive frames turned by as much (within a factor of two) were verified nearly always.
+//    "inconsistent with the gyro".
 // Pairs between frames of different prior segments (the IMU was blind between them), and pairs
 // further apart than max_span_s, are not tested.
 #ifndef ORIENTRACK_VISION_FRAME_CONSISTENCY_H_
@@ -75,6 +76,11 @@ struct FrameConsistencyOptions {
   // The longest run of frames taken for a mis-stamped island (a run that matches itself but
   // none of the frames around it), >= 2. Default 30.
   int max_island_frames = 30;
+  // A run cut off from the frames on both sides is taken when consecutive frames turned by as
+  // much as between its ends and their neighbours were verified at least this often elsewhere
+  // (at least 10 such pairs), in [0, 1]. Default 0.95 (fast motion, whose blurred frames often
+  // miss their neighbours, verified 72-75 % on a recording where a cut-off run was clean).
+  double cut_off_min_match_fraction = 0.95;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 
