@@ -34,6 +34,7 @@
 // With several --observations_per_frame values: the three tables for each, then the
 // leave-one-recording-out choice among them (camera error, within the speed target).
 #include <gflags/gflags.h>
+#include <opencv2/imgproc.hpp>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -79,6 +80,12 @@ DEFINE_double(noise_std, 1.5, "rendered pixel noise [8-bit levels]");
 DEFINE_double(rate_hz, 10.0, "camera frame rate [Hz]");
 DEFINE_int32(width_px, 1920, "panorama width for the PSNR [px]");
 DEFINE_int32(num_threads, 0, "threads for rendering, the front end and stitching (0 = all)");
+DEFINE_bool(photometric_pairs, orientrack::vision::FrontEndOptions().photometric_pairs,
+            "frames without a verified pair aligned from their pixels");
+DEFINE_double(world_blur_deg, 0.0,
+              "Gaussian blur of the photograph (sigma, degrees of azimuth; 0 = none): a world "
+              "without corners");
+DEFINE_double(world_contrast, 1.0, "the photograph's grey levels scaled about their mean (0, 1]");
 DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames between runs");
 DEFINE_string(dump_dir, "",
               "optional folder: frames_<rec>.csv with each frame's camera error (IMU-only, "
@@ -311,6 +318,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   if (!EstimateTrajectory(imu, options, &imu_only, error)) return false;
   vision::VisualInertialOptions vio;
   vio.front_end.num_threads = FLAGS_num_threads;
+  vio.front_end.photometric_pairs = FLAGS_photometric_pairs;
   vio.initialise_from_pairs = FLAGS_initialise_from_pairs;
   vio.observations_per_frame = observations_per_frame;
   EstimatorResult joint;
@@ -545,6 +553,10 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
       std::printf("  recording %s: %d frame(s) dropped: %s\n", r.recording.c_str(), count,
                   reason.c_str());
     }
+    if (r.report.photometric_pairs > 0) {
+      std::printf("  recording %s: %d of %d verified pairs aligned from their pixels\n",
+                  r.recording.c_str(), r.report.photometric_pairs, r.report.frame_pairs);
+    }
     if (r.frames_untrusted_truth > 0) {
       std::printf("  recording %s: %lld rendered frame(s) left out: VICON gap or flip\n",
                   r.recording.c_str(), static_cast<long long>(r.frames_untrusted_truth));
@@ -676,8 +688,24 @@ int Run() {
                                           FLAGS_width_px, 0);
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
     cv::Mat world, reference;
-    if (!camera::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error) ||
-        !stitch::MakeReferencePanorama(world, geometry, &reference, &error)) {
+    if (!camera::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
+      return Fail(kTool, error);
+    }
+    // A world without corners: the photograph blurred and its contrast lowered (the frames'
+    // cache knows it by a name of its own).
+    std::string world_name = photo;
+    if (FLAGS_world_blur_deg > 0 || FLAGS_world_contrast != 1.0) {
+      if (FLAGS_world_blur_deg > 0) {
+        const double sigma_px = FLAGS_world_blur_deg / 360.0 * world.cols;
+        cv::GaussianBlur(world, world, cv::Size(0, 0), sigma_px, sigma_px, cv::BORDER_REFLECT);
+      }
+      const cv::Scalar mean = cv::mean(world);
+      world.convertTo(world, -1, FLAGS_world_contrast, 0.0);
+      world += (1.0 - FLAGS_world_contrast) * mean;
+      world_name += "_blur" + std::to_string(FLAGS_world_blur_deg) + "_contrast" +
+                    std::to_string(FLAGS_world_contrast);
+    }
+    if (!stitch::MakeReferencePanorama(world, geometry, &reference, &error)) {
       return Fail(kTool, error);
     }
     std::vector<std::vector<Row>> rows_by_value;
@@ -685,7 +713,7 @@ int Run() {
       std::vector<Row> rows;
       for (const std::string& recording : recordings) {
         Row row;
-        if (!RunRecording(world, reference, photo, recording, render, value, &row, &error)) {
+        if (!RunRecording(world, reference, world_name, recording, render, value, &row, &error)) {
           return Fail(kTool, photo + ", recording " + recording + ": " + error);
         }
         std::fprintf(stderr,

@@ -14,6 +14,7 @@
 // relative-rotation error of the verified pairs (median / 95th percentile / max, degrees) and the
 // time of each stage, also per frame [ms].
 #include <gflags/gflags.h>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -60,6 +61,13 @@ DEFINE_bool(verbose, false, "print the verified pairs whose error exceeds --verb
 DEFINE_double(verbose_above_deg, 0.3, "see --verbose [deg]");
 DEFINE_bool(verbose_tracks, false, "with --verbose: residuals of the shared tracks");
 DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames between runs");
+DEFINE_double(exposure_s, 0.0, "rendered exposure (motion blur) [s]");
+DEFINE_double(world_blur_deg, 0.0,
+              "Gaussian blur of the photograph (sigma, degrees of azimuth; 0 = none): a world "
+              "without corners");
+DEFINE_double(world_contrast, 1.0, "the photograph's grey levels scaled about their mean (0, 1]");
+DEFINE_bool(photometric_pairs, orientrack::vision::FrontEndOptions().photometric_pairs,
+            "frames without a verified pair aligned from their pixels");
 DEFINE_int32(repeats, 1, "front-end runs (the fastest is reported)");
 
 namespace orientrack {
@@ -119,6 +127,7 @@ int Run() {
   options.max_features_per_frame = FLAGS_max_features_per_frame;
   options.max_pairs_per_frame = FLAGS_max_pairs_per_frame;
   options.min_match_fraction = FLAGS_min_match_fraction;
+  options.photometric_pairs = FLAGS_photometric_pairs;
   std::string error;
   if (!options.IsValid(&error)) return FailOptions("vision_frontend_bench", error);
   std::printf(
@@ -131,6 +140,18 @@ int Run() {
     cv::Mat world;
     if (!camera::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
       return Fail("vision_frontend_bench", error);
+    }
+    std::string world_name = photo;
+    if (FLAGS_world_blur_deg > 0 || FLAGS_world_contrast != 1.0) {
+      if (FLAGS_world_blur_deg > 0) {
+        const double sigma_px = FLAGS_world_blur_deg / 360.0 * world.cols;
+        cv::GaussianBlur(world, world, cv::Size(0, 0), sigma_px, sigma_px, cv::BORDER_REFLECT);
+      }
+      const cv::Scalar mean = cv::mean(world);
+      world.convertTo(world, -1, FLAGS_world_contrast, 0.0);
+      world += (1.0 - FLAGS_world_contrast) * mean;
+      world_name += "_blur" + std::to_string(FLAGS_world_blur_deg) + "_contrast" +
+                    std::to_string(FLAGS_world_contrast);
     }
     for (const std::string& recording : SplitCommaList(FLAGS_recordings)) {
      for (const std::string& camera_name : SplitCommaList(FLAGS_cameras)) {
@@ -148,14 +169,16 @@ int Run() {
       render.camera = camera_options;
       render.rate_hz = FLAGS_rate_hz;
       render.noise_std = FLAGS_noise_std;
+      render.exposure_s = FLAGS_exposure_s;
       CameraRecording camera;
       camera::RenderReport render_report;
       const std::string cached = FLAGS_cache_dir.empty()
                                      ? std::string()
-                                     : FLAGS_cache_dir + "/" + photo + "_" + recording + "_" +
-                                           camera_name + "_" +
+                                     : FLAGS_cache_dir + "/" + world_name + "_" + recording +
+                                           "_" + camera_name + "_" +
                                            std::to_string(FLAGS_rate_hz) + "_" +
-                                           std::to_string(FLAGS_noise_std) + ".p";
+                                           std::to_string(FLAGS_noise_std) + "_" +
+                                           std::to_string(FLAGS_exposure_s) + ".p";
       if (cached.empty() || !LoadCameraFrames(cached, &camera, &error)) {
         if (!camera::RenderCameraFrames(world, vicon, render, &camera, &render_report, &error)) {
           return Fail("vision_frontend_bench", error);
@@ -187,12 +210,19 @@ int Run() {
         best_features_s = std::min(best_features_s, tracks.features_time_s);
         best_matching_s = std::min(best_matching_s, tracks.matching_time_s);
       }
-      std::vector<double> errors_deg, fractions;
+      std::vector<double> errors_deg, fractions, photometric_deg, photometric_sigmas;
       for (const vision::VerifiedPair& pair : tracks.pairs) {
         const Eigen::Matrix3d R_true =
             (truth[pair.frame_a].conjugate() * truth[pair.frame_b]).toRotationMatrix();
         errors_deg.push_back(Eigen::AngleAxisd(R_true.transpose() * pair.R_a_b).angle() /
                              kDegToRad);
+        if (pair.photometric) {
+          photometric_deg.push_back(errors_deg.back());
+          // Per axis sigma -> the angle's RMS: sqrt(3) sigma.
+          photometric_sigmas.push_back(errors_deg.back() /
+                                       (std::sqrt(3.0) * pair.rms_error_rad /
+                                        std::sqrt(static_cast<double>(pair.inliers)) / kDegToRad));
+        }
         fractions.push_back(pair.match_fraction);
         if (FLAGS_verbose && errors_deg.back() > FLAGS_verbose_above_deg) {
           const Eigen::Matrix3d R_wa = truth[pair.frame_a].toRotationMatrix();
@@ -251,6 +281,15 @@ int Run() {
           best_matching_s, best_cpu_s, render_report.render_time_s,
           1e3 * best_features_s / std::max<size_t>(1, frames.size()),
           1e3 * best_matching_s / std::max<size_t>(1, frames.size()));
+      if (tracks.photometric_tried > 0) {
+        std::printf(
+            "  photometric: %d of %d aligned pairs verified in %.3f s; error median / p95 / max "
+            "%.4f / %.4f / %.4f deg; error / (sqrt(3) sigma) median %.2f, p95 %.2f\n",
+            tracks.photometric_pairs, tracks.photometric_tried, tracks.photometric_time_s,
+            Percentile(photometric_deg, 0.5), Percentile(photometric_deg, 0.95),
+            Percentile(photometric_deg, 1.0), Percentile(photometric_sigmas, 0.5),
+            Percentile(photometric_sigmas, 0.95));
+      }
       std::fflush(stdout);
      }
     }

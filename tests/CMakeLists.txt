@@ -55,6 +55,7 @@ orientrack_test(camera_video_test orientrack_camera orientrack_io)
 # vision
 orientrack_test(rotation_ransac_test orientrack_vision)
 orientrack_test(frame_consistency_test orientrack_vision)
+orientrack_test(photometric_alignment_test orientrack_vision)
 orientrack_test(feature_tracks_test orientrack_vision orientrack_io)
 orientrack_test(visual_inertial_test orientrack_vision orientrack_io)
 # tools

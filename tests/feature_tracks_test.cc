@@ -262,6 +262,72 @@ TEST(BuildFeatureTracks, UniformWorldGivesNoFeaturesAndDroppedFrames) {
   }
 }
 
+// A world of soft blobs (random grey levels blurred) with the corner detector's floor set so
+// high that no corner passes: the frames of a plain scene. Without photometric pairs every frame
+// is dropped; with them frames one and two apart are aligned from their pixels (to within the
+// feature pairs' tolerance), each pair entering as bearings.
+TEST(BuildFeatureTracks, FramesWithoutCornersAreAlignedFromTheirPixels) {
+  cv::Mat noise(512, 1024, CV_8UC1);
+  cv::RNG rng(5);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat soft, world;
+  cv::GaussianBlur(noise, soft, cv::Size(0, 0), 8.0, 8.0, cv::BORDER_REFLECT);
+  cv::normalize(soft, soft, 40, 215, cv::NORM_MINMAX);
+  cv::cvtColor(soft, world, cv::COLOR_GRAY2RGB);
+  Trajectory trajectory;
+  for (int i = 0; i <= 300; ++i) {
+    const double t = 0.01 * i;
+    trajectory.timestamp_s.push_back(t);
+    trajectory.q_world_body.push_back(Eigen::Quaterniond(
+        Eigen::AngleAxisd(0.5 * t, Eigen::Vector3d(0.2, 0.3, 1.0).normalized())));
+  }
+  RenderedScene scene;
+  std::string error;
+  ASSERT_TRUE(Render(world, trajectory, &scene, &error)) << error;
+  ASSERT_GE(scene.frames.size(), 25u);
+  const QuaternionVector priors = Priors(scene);
+
+  FrontEndOptions plain;
+  plain.min_corner_response = 1.0;
+  FrontEndOptions off = plain;
+  off.photometric_pairs = false;
+  FeatureTracks tracks;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, off, &tracks, &error))
+      << error;
+  EXPECT_EQ(tracks.frame_pairs, 0);
+  EXPECT_EQ(tracks.frames_dropped.size(), scene.frames.size());
+
+  ASSERT_TRUE(
+      BuildFeatureTracks(scene.frames, CourseCamera(), priors, plain, &tracks, &error))
+      << error;
+  EXPECT_TRUE(tracks.frames_dropped.empty());
+  EXPECT_EQ(tracks.photometric_pairs, tracks.frame_pairs);
+  // (k, k + 1) and (k, k + 2) for every k.
+  EXPECT_EQ(tracks.photometric_pairs, 2 * static_cast<int>(scene.frames.size()) - 3);
+  EXPECT_EQ(tracks.photometric_tried, tracks.photometric_pairs);
+  ExpectEveryPairAccurate(tracks, scene.truth);
+  ExpectConsistentTracks(tracks);
+  for (const VerifiedPair& pair : tracks.pairs) {
+    EXPECT_TRUE(pair.photometric);
+    EXPECT_GE(pair.inliers, 3);
+    EXPECT_GT(pair.rms_error_rad, 0.0);
+  }
+  // Each pair's bearings carry its rotation exactly.
+  std::vector<std::vector<const BearingObservation*>> by_track(tracks.num_tracks);
+  for (const BearingObservation& o : tracks.observations) by_track[o.track].push_back(&o);
+  for (const VerifiedPair& pair : tracks.pairs) {
+    for (const auto& observations : by_track) {
+      if (observations.size() != 2 || observations[0]->frame != pair.frame_a ||
+          observations[1]->frame != pair.frame_b) {
+        continue;
+      }
+      EXPECT_NEAR((observations[0]->bearing_camera - pair.R_a_b * observations[1]->bearing_camera)
+                      .norm(),
+                  0.0, 1e-9);
+    }
+  }
+}
+
 TEST(BuildFeatureTracks, WrongPriorOnOneFrameGivesNoWrongPairs) {
   ORIENTRACK_REQUIRE_SHARED_DATA();
   const RenderedScene& scene = ViconScene();

@@ -112,6 +112,11 @@ DEFINE_bool(vision_check_consistency, true,
             "mis-stamped bursts, wrong views) before the joint solve, and leave them out of "
             "--camera_out; false: every frame that matches joins the solve.");
 
+DEFINE_bool(vision_photometric_pairs, true,
+            "With --cam: align frames without a verified feature pair (plain walls, sky, "
+            "blur) to their neighbours from their pixels, starting from the IMU's rotation; "
+            "false: such frames are left to the gyro.");
+
 namespace orientrack {
 namespace {
 
@@ -345,6 +350,7 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
   vio->feature_sigma_px = FLAGS_feature_sigma_px;
   vio->initialise_from_pairs = FLAGS_vision_start_from_pairs;
   vio->check_consistency = FLAGS_vision_check_consistency;
+  vio->front_end.photometric_pairs = FLAGS_vision_photometric_pairs;
   if (!vio->IsValid(&error)) {
     // CameraRigOptions / VisualInertialOptions fields in the flags' words and units.
     if (error.find("camera_rotation_sigma_rad") != std::string::npos) {

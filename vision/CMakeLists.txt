@@ -3,5 +3,5 @@
 orientrack_library(orientrack_vision
                    SOURCES feature_tracks.cc frame_features.cc front_end_options.cc
                            guided_matching.cc pair_selection.cc rotation_ransac.cc
-                           visual_inertial.cc frame_consistency.cc
+                           visual_inertial.cc frame_consistency.cc photometric_alignment.cc
                    DEPS orientrack_core orientrack_camera orientrack_estimator ${OpenCV_LIBS})

@@ -15,6 +15,7 @@
 #include "vision/frame_features.h"
 #include "vision/guided_matching.h"
 #include "vision/pair_selection.h"
+#include "vision/photometric_alignment.h"
 #include "vision/rotation_ransac.h"
 
 namespace orientrack::vision {
@@ -153,6 +154,89 @@ PairResult VerifyPair(const detail::FrameFeatures& a, const detail::FeatureGrid&
   return result;
 }
 
+// Bearings that carry a photometric pair's rotation into the joint solve: rays through a 3 x 3
+// grid of frame a (at a fifth, half and four fifths of each side) that land in frame b.
+struct PhotometricBearing {
+  Eigen::Vector3d ray_a;
+  Eigen::Vector2d pixel_a;  // (row, col)
+  Eigen::Vector3d ray_b;
+  Eigen::Vector2d pixel_b;
+};
+std::vector<PhotometricBearing> PhotometricBearings(const Eigen::Matrix3d& R_a_b,
+                                                    const camera::CameraModel& model) {
+  std::vector<PhotometricBearing> bearings;
+  constexpr double kFractions[] = {0.2, 0.5, 0.8};
+  for (const double fr : kFractions) {
+    for (const double fc : kFractions) {
+      PhotometricBearing b;
+      b.pixel_a = {fr * (model.rows() - 1), fc * (model.cols() - 1)};
+      b.ray_a = model.PixelToRay(b.pixel_a.x(), b.pixel_a.y());
+      b.ray_b = (R_a_b.transpose() * b.ray_a).normalized();
+      if (model.RayToPixel(b.ray_b, &b.pixel_b.x(), &b.pixel_b.y())) bearings.push_back(b);
+    }
+  }
+  return bearings;
+}
+
+// The least bearings a photometric pair must keep in both frames.
+constexpr int kMinPhotometricBearings = 3;
+
+// Photometric pairs between frames one or two apart, of one prior segment, where a frame at or
+// between them has no verified pair: aligned in parallel, the verified ones appended to
+// tracks->pairs. False when cancelled.
+template <typename SameSegment>
+bool AddPhotometricPairs(const std::vector<cv::Mat>& reduced, int scale,
+                         const camera::CameraModel& model,
+                         const std::vector<Eigen::Matrix3d>& R_world_camera,
+                         const SameSegment& same_segment, const FrontEndOptions& options,
+                         int num_threads, const CancelledCallback& cancelled,
+                         std::vector<int>* verified_pairs_per_frame, FeatureTracks* tracks) {
+  const auto start = std::chrono::steady_clock::now();
+  const int num_frames = static_cast<int>(reduced.size());
+  // (a, a + 1), and (a, a + 2) so that the consistency check sees pairs bridging a + 1.
+  const std::vector<int> no_pair_before = *verified_pairs_per_frame;
+  auto unpaired = [&no_pair_before](int k) { return no_pair_before[k] == 0; };
+  std::vector<std::pair<int, int>> candidates;
+  for (int a = 0; a + 1 < num_frames; ++a) {
+    if (same_segment(a, a + 1) && (unpaired(a) || unpaired(a + 1))) candidates.emplace_back(a, a + 1);
+    if (a + 2 < num_frames && same_segment(a, a + 2) &&
+        (unpaired(a) || unpaired(a + 1) || unpaired(a + 2))) {
+      candidates.emplace_back(a, a + 2);
+    }
+  }
+  std::vector<PhotometricPair> aligned(candidates.size());
+  const bool done = ParallelFor(static_cast<int>(candidates.size()), num_threads, cancelled,
+                                [&](int c) {
+                                  const auto [a, b] = candidates[c];
+                                  aligned[c] = AlignPhotometrically(
+                                      MakeAlignmentPyramid(reduced[a], scale, options.photometric),
+                                      MakeAlignmentPyramid(reduced[b], scale, options.photometric),
+                                      model, R_world_camera[a].transpose() * R_world_camera[b],
+                                      options.photometric);
+                                });
+  if (!done) return false;
+  for (size_t c = 0; c < candidates.size(); ++c) {
+    if (!aligned[c].verified) continue;
+    const int bearings = static_cast<int>(PhotometricBearings(aligned[c].R_a_b, model).size());
+    if (bearings < kMinPhotometricBearings) continue;
+    VerifiedPair pair;
+    pair.frame_a = candidates[c].first;
+    pair.frame_b = candidates[c].second;
+    pair.R_a_b = aligned[c].R_a_b;
+    pair.inliers = pair.candidates = bearings;
+    pair.rms_error_rad = aligned[c].sigma_rad * std::sqrt(static_cast<double>(bearings));
+    pair.match_fraction = aligned[c].ncc;
+    pair.photometric = true;
+    tracks->pairs.push_back(pair);
+    ++(*verified_pairs_per_frame)[pair.frame_a];
+    ++(*verified_pairs_per_frame)[pair.frame_b];
+    ++tracks->photometric_pairs;
+  }
+  tracks->photometric_tried = static_cast<int>(candidates.size());
+  tracks->photometric_time_s = SecondsSince(start);
+  return true;
+}
+
 int Find(std::vector<int>* parent, int x) {
   while ((*parent)[x] != x) {
     (*parent)[x] = (*parent)[(*parent)[x]];
@@ -243,6 +327,10 @@ bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
   constexpr int kFramesPerBatch = 32;
   double features_s = 0.0, read_s = 0.0;
   std::vector<detail::FrameFeatures> features(num_frames);
+  // With photometric pairs: each frame grey and reduced (a few tens of kB), for the frames that
+  // turn out to have no verified pair.
+  std::vector<cv::Mat> reduced(options.photometric_pairs ? num_frames : 0);
+  const int reduced_scale = AlignmentScale(model.cols(), options.photometric);
   std::vector<cv::Mat> batch;
   for (int first = 0; first < num_frames; first += kFramesPerBatch) {
     const int count = std::min(kFramesPerBatch, num_frames - first);
@@ -274,6 +362,10 @@ bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
     const bool detected = ParallelFor(count, num_threads, cancelled, [&](int j) {
       detail::DetectFrameFeatures(batch[j], model, q_world_camera_prior[first + j], options,
                                   &features[first + j]);
+      if (options.photometric_pairs) {
+        int scale = 1;
+        reduced[first + j] = ReduceForAlignment(batch[j], options.photometric, &scale);
+      }
     });
     if (!detected) return Fail("interrupted", error);
     features_s += SecondsSince(start);
@@ -355,6 +447,11 @@ bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
       if (root_i != root_j) parent[std::max(root_i, root_j)] = std::min(root_i, root_j);
     }
   }
+  if (options.photometric_pairs &&
+      !AddPhotometricPairs(reduced, reduced_scale, model, R_world_camera, same_segment, options,
+                           num_threads, cancelled, &verified_pairs_per_frame, tracks)) {
+    return Fail("interrupted", error);
+  }
   tracks->frame_pairs = static_cast<int>(tracks->pairs.size());
   tracks->inlier_ratio =
       total_candidates > 0 ? static_cast<double>(total_inliers) / total_candidates : 0.0;
@@ -392,15 +489,32 @@ bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
       ++observations_per_frame[k];
     }
   }
+  // A photometric pair's rotation enters as bearings: rays on a grid of frame a and where the
+  // rotation puts them in frame b, one track each.
+  for (const VerifiedPair& pair : tracks->pairs) {
+    if (!pair.photometric) continue;
+    for (const auto& [ray_a, pixel_a, ray_b, pixel_b] : PhotometricBearings(pair.R_a_b, model)) {
+      const int track = tracks->num_tracks++;
+      tracks->observations.push_back(
+          {pair.frame_a, track, pixel_a.x(), pixel_a.y(), ray_a});
+      tracks->observations.push_back(
+          {pair.frame_b, track, pixel_b.x(), pixel_b.y(), ray_b});
+      ++observations_per_frame[pair.frame_a];
+      ++observations_per_frame[pair.frame_b];
+    }
+  }
+  std::sort(tracks->pairs.begin(), tracks->pairs.end(),
+            [](const VerifiedPair& x, const VerifiedPair& y) {
+              return x.frame_a != y.frame_a ? x.frame_a < y.frame_a : x.frame_b < y.frame_b;
+            });
   std::stable_sort(tracks->observations.begin(), tracks->observations.end(),
                    [](const BearingObservation& x, const BearingObservation& y) {
                      return x.frame != y.frame ? x.frame < y.frame : x.track < y.track;
                    });
   for (int k = 0; k < num_frames; ++k) {
-    if (features[k].size() == 0) {
-      tracks->frames_dropped.emplace_back(k, "no features");
-    } else if (verified_pairs_per_frame[k] == 0) {
-      tracks->frames_dropped.emplace_back(k, "no verified pair");
+    if (verified_pairs_per_frame[k] == 0) {
+      tracks->frames_dropped.emplace_back(
+          k, features[k].size() == 0 ? "no features" : "no verified pair");
     } else if (observations_per_frame[k] == 0) {
       tracks->frames_dropped.emplace_back(k, "no track");
     }

@@ -42,6 +42,10 @@ struct VerifiedPair {
   // Inliers / features predicted to lie in the other frame (FrontEndOptions::min_match_fraction).
   double match_fraction = 0.0;
   bool loop = false;  // see FrontEndOptions::loop_away_angle_deg
+  // Aligned from the frames' pixels (FrontEndOptions::photometric_pairs): R_a_b is the
+  // alignment's, inliers the bearings entered as tracks, rms_error_rad its sigma times their
+  // square root (so that rms / sqrt(inliers) is the rotation's sigma), no matches.
+  bool photometric = false;
 };
 
 struct FeatureTracks {
@@ -53,6 +57,9 @@ struct FeatureTracks {
   int frame_pairs = 0;                  // verified pairs
   // Verified pairs between which the camera looked away (FrontEndOptions::loop_away_angle_deg).
   int loop_pairs = 0;
+  int photometric_pairs = 0;   // verified pairs aligned from their pixels
+  int photometric_tried = 0;   // frame pairs aligned
+  double photometric_time_s = 0.0;  // included in matching_time_s [s]
   // RANSAC inliers / candidate matches over all tried pairs (0 when none had candidates).
   double inlier_ratio = 0.0;
   int conflicting_tracks = 0;  // tracks dropped for holding two features of one frame

@@ -384,6 +384,9 @@ void RemoveFrames(const std::vector<InconsistentFrame>& frames, FeatureTracks* t
   tracks->frame_pairs = static_cast<int>(tracks->pairs.size());
   tracks->loop_pairs = static_cast<int>(std::count_if(
       tracks->pairs.begin(), tracks->pairs.end(), [](const VerifiedPair& p) { return p.loop; }));
+  tracks->photometric_pairs = static_cast<int>(
+      std::count_if(tracks->pairs.begin(), tracks->pairs.end(),
+                    [](const VerifiedPair& p) { return p.photometric; }));
 }
 
 }  // namespace orientrack::vision

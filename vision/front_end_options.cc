@@ -85,7 +85,7 @@ bool FrontEndOptions::IsValid(std::string* error) const {
   if (num_threads < 0 || num_threads > 64) {
     return Fail("num_threads", num_threads, "must be in [0, 64] (0: all cores)", error);
   }
-  return true;
+  return photometric.IsValid(error);
 }
 
 }  // namespace orientrack::vision

@@ -7,6 +7,36 @@
 
 namespace orientrack::vision {
 
+// Options of vision::AlignPhotometrically (vision/photometric_alignment.h).
+struct PhotometricOptions {
+  // The finest level's width at most [px], in [16, 4096]: the frame area-reduced by the smallest
+  // power of two that fits. Default 160.
+  int max_cols = 160;
+  // Pyramid levels (each half the one before), in [1, 8]. Default 3.
+  int levels = 3;
+  // Gauss-Newton steps per level, in [1, 100]. Default 15.
+  int max_iterations = 15;
+  // Pixels used: gradient magnitude at least this [grey levels per pixel of the level], >= 0.
+  // Default 1.5.
+  double min_gradient = 1.5;
+  // Pixels used per level at most (a regular subsample of the textured ones), >= 16.
+  // Default 2500.
+  int max_pixels = 2500;
+  // Fewer textured pixels of frame a landing in frame b at the finest level: not aligned,
+  // >= 6. Default 150.
+  int min_pixels = 150;
+  // Zero-mean normalised cross-correlation of the used pixels after alignment, in [0, 1].
+  // Default 0.9.
+  double min_ncc = 0.9;
+  // Largest move from the prior rotation [deg], > 0: the IMU's relative rotation over a frame
+  // interval is good to a fraction of a degree, a larger move is a false minimum. Default 2.
+  double max_correction_deg = 2.0;
+  // Largest sigma of the rotation about any axis [deg], > 0 (texture in one direction only, a
+  // horizon, leaves the rotation along it free). Default 0.3.
+  double max_sigma_deg = 0.3;
+  [[nodiscard]] bool IsValid(std::string* error) const;
+};
+
 struct FrontEndOptions {
   // Corners kept per frame (strongest first), in [1, 10000]. Default 300.
   int max_features_per_frame = 300;
@@ -74,6 +104,11 @@ struct FrontEndOptions {
   uint64_t ransac_seed = 1;  // RANSAC sampling seed (same seed, same tracks). Default 1.
   // Worker threads, in [0, 64]; 0 = all hardware threads. Default 0.
   int num_threads = 0;
+  // Consecutive frames of which one has no verified pair (of one prior segment) are aligned
+  // from their pixels (vision::AlignPhotometrically); a verified alignment joins the pairs
+  // (VerifiedPair::photometric) with a few bearings of its rotation as tracks. Default true.
+  bool photometric_pairs = true;
+  PhotometricOptions photometric;
   // On failure sets *error, e.g. "FrontEndOptions::min_inliers = 1: must be >= 2".
   [[nodiscard]] bool IsValid(std::string* error) const;
 };

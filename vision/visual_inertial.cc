@@ -300,6 +300,7 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
   json["features_per_frame"] = report.features_per_frame;
   json["frame_pairs"] = report.frame_pairs;
   json["loop_pairs"] = report.loop_pairs;
+  json["photometric_pairs"] = report.photometric_pairs;
   json["inlier_ratio"] = report.inlier_ratio;
   json["tracks"] = report.tracks;
   json["observations_used"] = report.observations_used;
@@ -426,6 +427,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
       tracks.features_per_frame.empty() ? 0.0 : feature_sum / tracks.features_per_frame.size();
   report->frame_pairs = tracks.frame_pairs;
   report->loop_pairs = tracks.loop_pairs;
+  report->photometric_pairs = tracks.photometric_pairs;
   report->inlier_ratio = tracks.inlier_ratio;
   report->tracks = tracks.num_tracks;
   for (const auto& [frame, reason] : tracks.frames_dropped) {
@@ -482,6 +484,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     RemoveFrames(consistency.inconsistent, &tracks);
     report->frame_pairs = tracks.frame_pairs;
     report->loop_pairs = tracks.loop_pairs;
+    report->photometric_pairs = tracks.photometric_pairs;
     if (tracks.frame_pairs < vio.min_frame_pairs) {
       std::ostringstream reason;
       reason << tracks.frame_pairs << " verified frame pairs between frames consistent with the "

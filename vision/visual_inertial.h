@@ -69,6 +69,7 @@ struct VisualInertialReport {
   double features_per_frame = 0.0;  // mean over the frames inside the IMU recording
   int frame_pairs = 0;
   int loop_pairs = 0;
+  int photometric_pairs = 0;  // of frame_pairs: aligned from the frames' pixels
   double inlier_ratio = 0.0;
   int tracks = 0;
   size_t observations_used = 0;
@@ -96,7 +97,8 @@ struct VisualInertialReport {
 // camera_body_rotation_sigma_deg, camera_time_offset_s, camera_time_offset_sigma_s,
 // camera_time_offset_search_s, frames, frames_used, frames_dropped
 // ([{frame, reason}, ...]), frames_dropped_by_reason ({reason: count}, "repeats frame N" under
-// "repeats frame"), features_per_frame, frame_pairs, loop_pairs, inlier_ratio, tracks,
+// "repeats frame"), features_per_frame, frame_pairs, loop_pairs, photometric_pairs,
+// inlier_ratio, tracks,
 // observations_used, observations_rejected, reprojection_rms_px and the stage times.
 nlohmann::ordered_json ToJson(const VisualInertialReport& report);
 

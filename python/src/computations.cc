@@ -98,12 +98,13 @@ camera::CameraModelOptions CameraForFrames(const PyCamera& camera, const std::st
 
 // The rig keywords in solve_trajectory's units (its --camera_rotation_deg,
 // --camera_rotation_sigma_deg, --time_offset_sigma_s, --feature_sigma_px,
-// --vision_start_from_pairs, --vision_check_consistency).
+// --vision_start_from_pairs, --vision_check_consistency, --vision_photometric_pairs).
 vision::VisualInertialOptions RigFromKeywords(const std::array<double, 3>& camera_rotation_deg,
                                               double camera_rotation_sigma_deg,
                                               double time_offset_sigma_s, double feature_sigma_px,
                                               bool vision_start_from_pairs,
-                                              bool vision_check_consistency) {
+                                              bool vision_check_consistency,
+                                              bool vision_photometric_pairs) {
   vision::VisualInertialOptions vio;
   const Eigen::Vector3d rotation_deg(camera_rotation_deg[0], camera_rotation_deg[1],
                                      camera_rotation_deg[2]);
@@ -117,6 +118,7 @@ vision::VisualInertialOptions RigFromKeywords(const std::array<double, 3>& camer
   vio.feature_sigma_px = feature_sigma_px;
   vio.initialise_from_pairs = vision_start_from_pairs;
   vio.check_consistency = vision_check_consistency;
+  vio.front_end.photometric_pairs = vision_photometric_pairs;
   std::string error;
   if (!vio.IsValid(&error)) {
     // The fields given in degrees, in the keywords' words and units.
@@ -294,7 +296,7 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
                double vfov_deg, double focal_length_px,
                const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
                double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs,
-               bool vision_check_consistency, bool uncertainty,
+               bool vision_check_consistency, bool vision_photometric_pairs, bool uncertainty,
                const std::string& camera_calibration, bool camera_model_given,
                bool camera_rotation_given, double time_offset_s, bool time_offset_given) {
   std::string error;
@@ -313,7 +315,8 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
     model.emplace(model_options);
     if (!camera::ValidateCameraRecording(camera->camera, *model, &error)) ThrowValueError(error);
     vio = RigFromKeywords(camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
-                          feature_sigma_px, vision_start_from_pairs, vision_check_consistency);
+                          feature_sigma_px, vision_start_from_pairs, vision_check_consistency,
+                          vision_photometric_pairs);
     vio.rig.time_offset_prior_s = time_offset_s;
     if (calibration) {
       vision::ApplyCalibrationPriors(*calibration, camera_rotation_given, time_offset_given,
@@ -637,13 +640,14 @@ void RegisterComputations(py::module_& m) {
          const std::string& camera_model, double hfov_deg, double vfov_deg, double focal_length_px,
          const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
          double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs,
-         bool vision_check_consistency, bool uncertainty, const std::string& camera_calibration,
+         bool vision_check_consistency, bool vision_photometric_pairs, bool uncertainty,
+         const std::string& camera_calibration,
          bool camera_model_given, bool camera_rotation_given, double time_offset_s,
          bool time_offset_given) {
         return Solve(recording, values, camera, camera_model, hfov_deg, vfov_deg, focal_length_px,
                      camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
                      feature_sigma_px, vision_start_from_pairs, vision_check_consistency,
-                     uncertainty, camera_calibration, camera_model_given, camera_rotation_given,
+                     vision_photometric_pairs, uncertainty, camera_calibration, camera_model_given, camera_rotation_given,
                      time_offset_s, time_offset_given);
       },
       py::arg("recording"), py::arg("options"), py::arg("camera").none(true),
@@ -651,7 +655,7 @@ void RegisterComputations(py::module_& m) {
       py::arg("camera_rotation_deg"), py::arg("camera_rotation_sigma_deg"),
       py::arg("time_offset_sigma_s"), py::arg("feature_sigma_px"),
       py::arg("vision_start_from_pairs"), py::arg("vision_check_consistency"),
-      py::arg("uncertainty"), py::arg("camera_calibration"), py::arg("camera_model_given"),
+      py::arg("vision_photometric_pairs"), py::arg("uncertainty"), py::arg("camera_calibration"), py::arg("camera_model_given"),
       py::arg("camera_rotation_given"), py::arg("time_offset_s"), py::arg("time_offset_given"));
   py::class_<PyOnlineEstimator>(m, "OnlineEstimator")
       .def(py::init<const std::string&, bool, const NamedOptionValues&, double, double>(),

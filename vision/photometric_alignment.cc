@@ -1,0 +1,287 @@
+#include "vision/photometric_alignment.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <opencv2/imgproc.hpp>
+
+#include "core/option_error.h"
+#include "core/quaternion.h"
+#include "core/units.h"
+
+namespace orientrack::vision {
+namespace {
+
+constexpr char kType[] = "PhotometricOptions";
+
+// Bilinear sample of a CV_32F image at continuous (row, col), pixel centres at integers; false
+// outside [0, rows - 1] x [0, cols - 1].
+bool Sample(const cv::Mat& image, double row, double col, double* value) {
+  if (!(row >= 0.0 && col >= 0.0 && row <= image.rows - 1 && col <= image.cols - 1)) return false;
+  const int r0 = std::min(static_cast<int>(row), image.rows - 2);
+  const int c0 = std::min(static_cast<int>(col), image.cols - 2);
+  const double fr = row - r0, fc = col - c0;
+  const float* top = image.ptr<float>(r0);
+  const float* bottom = image.ptr<float>(r0 + 1);
+  *value = (1 - fr) * ((1 - fc) * top[c0] + fc * top[c0 + 1]) +
+           fr * ((1 - fc) * bottom[c0] + fc * bottom[c0 + 1]);
+  return true;
+}
+
+// Level coordinates of full-resolution ones (pixel centres at integers at both), and back, for
+// a level reduced by `factor`.
+double ToLevel(double full, int factor) { return (full + 0.5) / factor - 0.5; }
+double ToFull(double level, int factor) { return (level + 0.5) * factor - 0.5; }
+
+struct UsedPixel {
+  Eigen::Vector3d ray_a;
+  double value_a;
+};
+
+// Frame a's textured pixels of one level, a regular subsample of at most max_pixels.
+std::vector<UsedPixel> TexturedPixels(const AlignmentPyramid& a, int level, int factor,
+                                      const camera::CameraModel& model,
+                                      const PhotometricOptions& options) {
+  const cv::Mat& image = a.image[level];
+  std::vector<cv::Point> textured;
+  const double min_sq = options.min_gradient * options.min_gradient;
+  for (int r = 1; r + 1 < image.rows; ++r) {
+    const float* gr = a.gradient_row[level].ptr<float>(r);
+    const float* gc = a.gradient_col[level].ptr<float>(r);
+    for (int c = 1; c + 1 < image.cols; ++c) {
+      if (gr[c] * gr[c] + gc[c] * gc[c] >= min_sq) textured.emplace_back(c, r);
+    }
+  }
+  const size_t stride =
+      std::max<size_t>(1, (textured.size() + options.max_pixels - 1) / options.max_pixels);
+  std::vector<UsedPixel> pixels;
+  pixels.reserve(textured.size() / stride + 1);
+  for (size_t i = 0; i < textured.size(); i += stride) {
+    const cv::Point& p = textured[i];
+    pixels.push_back({model.PixelToRay(ToFull(p.y, factor), ToFull(p.x, factor)),
+                      static_cast<double>(image.at<float>(p.y, p.x))});
+  }
+  return pixels;
+}
+
+struct Linearised {
+  Eigen::Matrix<double, 5, 5> H = Eigen::Matrix<double, 5, 5>::Zero();
+  Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
+  double weighted_sq = 0.0;  // sum of w e^2
+  int used = 0;
+  std::vector<double> residuals;
+  std::vector<double> a_values, b_values;  // the used pixels' grey levels
+};
+
+// Residuals g * I_b + o - I_a of the pixels landing in frame b at rotation R, with their
+// Jacobian in [rotation increment (R <- R Exp(d)), gain, offset], Huber-weighted at scale k.
+Linearised Linearise(const std::vector<UsedPixel>& pixels, const AlignmentPyramid& b, int level,
+                     int factor, const camera::CameraModel& model, const Eigen::Matrix3d& R,
+                     double gain, double offset, double huber_k) {
+  Linearised out;
+  out.residuals.reserve(pixels.size());
+  const Eigen::Matrix3d Rt = R.transpose();
+  constexpr double kStep = 1e-6;
+  for (const UsedPixel& pixel : pixels) {
+    const Eigen::Vector3d ray_b = Rt * pixel.ray_a;
+    double row = 0.0, col = 0.0;
+    if (!model.ProjectRay(ray_b, &row, &col)) continue;
+    const double lr = ToLevel(row, factor), lc = ToLevel(col, factor);
+    double value = 0.0, grad_r = 0.0, grad_c = 0.0;
+    if (!Sample(b.image[level], lr, lc, &value) ||
+        !Sample(b.gradient_row[level], lr, lc, &grad_r) ||
+        !Sample(b.gradient_col[level], lr, lc, &grad_c)) {
+      continue;
+    }
+    // d(level row, col) / d ray_b by forward differences of the projection.
+    Eigen::Matrix<double, 2, 3> d_pixel;
+    bool ok = true;
+    for (int k = 0; k < 3 && ok; ++k) {
+      Eigen::Vector3d moved = ray_b;
+      moved[k] += kStep;
+      double r2 = 0.0, c2 = 0.0;
+      ok = model.ProjectRay(moved, &r2, &c2);
+      d_pixel(0, k) = (r2 - row) / (kStep * factor);
+      d_pixel(1, k) = (c2 - col) / (kStep * factor);
+    }
+    if (!ok) continue;
+    // ray_b(d) = Exp(-d) R^T ray_a ~ ray_b + ray_b x d.
+    const Eigen::Matrix<double, 1, 3> d_rotation =
+        gain * Eigen::RowVector2d(grad_r, grad_c) * d_pixel * Skew<double>(ray_b);
+    Eigen::Matrix<double, 5, 1> j;
+    j << d_rotation.transpose(), value, 1.0;
+    const double e = gain * value + offset - pixel.value_a;
+    const double w = std::abs(e) <= huber_k ? 1.0 : huber_k / std::abs(e);
+    out.H += w * j * j.transpose();
+    out.g += w * j * e;
+    out.weighted_sq += w * e * e;
+    out.residuals.push_back(e);
+    out.a_values.push_back(pixel.value_a);
+    out.b_values.push_back(value);
+    ++out.used;
+  }
+  return out;
+}
+
+// Huber's scale from the residuals' median absolute deviation.
+double HuberScale(std::vector<double> residuals) {
+  if (residuals.empty()) return 1e9;
+  for (double& r : residuals) r = std::abs(r);
+  std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
+  return std::max(1.345 * 1.4826 * residuals[residuals.size() / 2], 0.5);
+}
+
+double Ncc(const std::vector<double>& x, const std::vector<double>& y) {
+  const size_t n = x.size();
+  if (n < 2) return 0.0;
+  double mx = 0, my = 0;
+  for (size_t i = 0; i < n; ++i) {
+    mx += x[i];
+    my += y[i];
+  }
+  mx /= n;
+  my /= n;
+  double sxy = 0, sxx = 0, syy = 0;
+  for (size_t i = 0; i < n; ++i) {
+    sxy += (x[i] - mx) * (y[i] - my);
+    sxx += (x[i] - mx) * (x[i] - mx);
+    syy += (y[i] - my) * (y[i] - my);
+  }
+  return sxx > 0 && syy > 0 ? sxy / std::sqrt(sxx * syy) : 0.0;
+}
+
+}  // namespace
+
+bool PhotometricOptions::IsValid(std::string* error) const {
+  if (max_cols < 16 || max_cols > 4096) {
+    return FailOption(kType, "max_cols", max_cols, "must be in [16, 4096]", error);
+  }
+  if (levels < 1 || levels > 8) return FailOption(kType, "levels", levels, "must be in [1, 8]", error);
+  if (max_iterations < 1 || max_iterations > 100) {
+    return FailOption(kType, "max_iterations", max_iterations, "must be in [1, 100]", error);
+  }
+  if (max_pixels < 16) return FailOption(kType, "max_pixels", max_pixels, "must be >= 16", error);
+  if (min_pixels < 6) return FailOption(kType, "min_pixels", min_pixels, "must be >= 6", error);
+  if (!CheckRanges(kType,
+                   {{"min_gradient", min_gradient, false},
+                    {"min_ncc", min_ncc, false},
+                    {"max_correction_deg", max_correction_deg, true},
+                    {"max_sigma_deg", max_sigma_deg, true}},
+                   error)) {
+    return false;
+  }
+  if (min_ncc > 1.0) return FailOption(kType, "min_ncc", min_ncc, "must be in [0, 1]", error);
+  return true;
+}
+
+int AlignmentScale(int cols, const PhotometricOptions& options) {
+  int scale = 1;
+  while (cols / scale > options.max_cols) scale *= 2;
+  return scale;
+}
+
+cv::Mat ReduceForAlignment(const cv::Mat& frame, const PhotometricOptions& options, int* scale) {
+  cv::Mat grey;
+  if (frame.channels() == 3) {
+    cv::cvtColor(frame, grey, cv::COLOR_RGB2GRAY);
+  } else {
+    grey = frame.clone();
+  }
+  *scale = AlignmentScale(frame.cols, options);
+  for (int s = 1; s < *scale; s *= 2) {
+    cv::resize(grey, grey, cv::Size(grey.cols / 2, grey.rows / 2), 0, 0, cv::INTER_AREA);
+  }
+  return grey;
+}
+
+AlignmentPyramid MakeAlignmentPyramid(const cv::Mat& reduced, int scale,
+                                      const PhotometricOptions& options) {
+  AlignmentPyramid pyramid;
+  pyramid.scale = scale;
+  cv::Mat level;
+  reduced.convertTo(level, CV_32F);
+  for (int l = 0; l < options.levels && level.cols >= 8 && level.rows >= 8; ++l) {
+    if (l > 0) {
+      cv::resize(level, level, cv::Size(level.cols / 2, level.rows / 2), 0, 0, cv::INTER_AREA);
+    }
+    cv::Mat gr, gc;
+    cv::Sobel(level, gr, CV_32F, 0, 1, 3, 1.0 / 8.0);
+    cv::Sobel(level, gc, CV_32F, 1, 0, 3, 1.0 / 8.0);
+    pyramid.image.push_back(level.clone());
+    pyramid.gradient_row.push_back(gr);
+    pyramid.gradient_col.push_back(gc);
+  }
+  return pyramid;
+}
+
+AlignmentPyramid MakeAlignmentPyramid(const cv::Mat& frame, const PhotometricOptions& options) {
+  int scale = 1;
+  const cv::Mat reduced = ReduceForAlignment(frame, options, &scale);
+  return MakeAlignmentPyramid(reduced, scale, options);
+}
+
+PhotometricPair AlignPhotometrically(const AlignmentPyramid& a, const AlignmentPyramid& b,
+                                     const camera::CameraModel& model,
+                                     const Eigen::Matrix3d& R_a_b_prior,
+                                     const PhotometricOptions& options) {
+  PhotometricPair out;
+  const int levels = static_cast<int>(std::min(a.image.size(), b.image.size()));
+  if (levels == 0 || a.scale != b.scale) {
+    out.reason = "no pyramid";
+    return out;
+  }
+  Eigen::Matrix3d R = R_a_b_prior;
+  double gain = 1.0, offset = 0.0;
+  Linearised last;
+  for (int level = levels - 1; level >= 0; --level) {
+    const int factor = a.scale << level;
+    const std::vector<UsedPixel> pixels = TexturedPixels(a, level, factor, model, options);
+    double huber_k = HuberScale(
+        Linearise(pixels, b, level, factor, model, R, gain, offset, 1e9).residuals);
+    for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
+      const Linearised lin = Linearise(pixels, b, level, factor, model, R, gain, offset, huber_k);
+      if (lin.used < 6) break;
+      Eigen::Matrix<double, 5, 5> H = lin.H;
+      H.diagonal() *= 1.0 + 1e-6;
+      const Eigen::Matrix<double, 5, 1> step = H.ldlt().solve(-lin.g);
+      if (!step.allFinite()) break;
+      R = R * Exp<double>(Eigen::Vector3d(step.head<3>()));
+      gain += step[3];
+      offset += step[4];
+      huber_k = HuberScale(lin.residuals);
+      if (step.head<3>().norm() < 1e-6) break;
+    }
+    if (level == 0) last = Linearise(pixels, b, level, factor, model, R, gain, offset, huber_k);
+  }
+  out.R_a_b = R;
+  out.pixels = last.used;
+  out.correction_rad = AngleBetween(Eigen::Quaterniond(R_a_b_prior), Eigen::Quaterniond(R));
+  out.ncc = Ncc(last.a_values, last.b_values);
+  if (last.used >= 6) {
+    const double variance = last.weighted_sq / std::max(last.used - 5, 1);
+    const Eigen::Matrix<double, 5, 5> covariance =
+        variance * last.H.ldlt().solve(Eigen::Matrix<double, 5, 5>::Identity());
+    const Eigen::Matrix3d rotation = covariance.topLeftCorner<3, 3>();
+    out.sigma_rad = std::sqrt(std::max(rotation.trace() / 3.0, 0.0));
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(rotation);
+    out.max_sigma_rad = std::sqrt(std::max(eigen.eigenvalues().maxCoeff(), 0.0));
+    if (!std::isfinite(out.max_sigma_rad)) out.max_sigma_rad = 1e9;
+  }
+  if (last.used < options.min_pixels) {
+    out.reason = "too few textured pixels in view (" + std::to_string(last.used) + ")";
+  } else if (!(out.ncc >= options.min_ncc)) {
+    out.reason = "correlation " + std::to_string(out.ncc) + " after alignment";
+  } else if (!(out.correction_rad <= options.max_correction_deg * kDegToRad)) {
+    out.reason = "moved " + std::to_string(out.correction_rad * kRadToDeg) + " deg from the prior";
+  } else if (!(out.max_sigma_rad <= options.max_sigma_deg * kDegToRad)) {
+    out.reason = "rotation undetermined about an axis (sigma " +
+                 std::to_string(out.max_sigma_rad * kRadToDeg) + " deg)";
+  } else {
+    out.verified = true;
+  }
+  return out;
+}
+
+}  // namespace orientrack::vision
