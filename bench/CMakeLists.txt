@@ -14,7 +14,8 @@ target_include_directories(orientrack_bench_vision PUBLIC ${PROJECT_SOURCE_DIR})
 orientrack_bench(compare_backends orientrack_io orientrack_estimator orientrack_eval)
 orientrack_bench(stitch_bench orientrack_io orientrack_stitch)
 orientrack_bench(loo_defaults orientrack_io orientrack_estimator orientrack_eval)
-orientrack_bench(vision_frontend_bench orientrack_io orientrack_stitch orientrack_vision)
+orientrack_bench(vision_frontend_bench orientrack_bench_vision orientrack_io orientrack_stitch
+                 orientrack_vision)
 orientrack_bench(vision_bench orientrack_bench_vision orientrack_io orientrack_estimator orientrack_eval
                  orientrack_stitch orientrack_vision)
 orientrack_bench(camera_fault_bench orientrack_bench_vision orientrack_io orientrack_estimator

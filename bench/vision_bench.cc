@@ -34,7 +34,6 @@
 // With several --observations_per_frame values: the three tables for each, then the
 // leave-one-recording-out choice among them (camera error, within the speed target).
 #include <gflags/gflags.h>
-#include <opencv2/imgproc.hpp>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -691,20 +690,9 @@ int Run() {
     if (!camera::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
       return Fail(kTool, error);
     }
-    // A world without corners: the photograph blurred and its contrast lowered (the frames'
-    // cache knows it by a name of its own).
-    std::string world_name = photo;
-    if (FLAGS_world_blur_deg > 0 || FLAGS_world_contrast != 1.0) {
-      if (FLAGS_world_blur_deg > 0) {
-        const double sigma_px = FLAGS_world_blur_deg / 360.0 * world.cols;
-        cv::GaussianBlur(world, world, cv::Size(0, 0), sigma_px, sigma_px, cv::BORDER_REFLECT);
-      }
-      const cv::Scalar mean = cv::mean(world);
-      world.convertTo(world, -1, FLAGS_world_contrast, 0.0);
-      world += (1.0 - FLAGS_world_contrast) * mean;
-      world_name += "_blur" + std::to_string(FLAGS_world_blur_deg) + "_contrast" +
-                    std::to_string(FLAGS_world_contrast);
-    }
+    // A world without corners (the frames' cache knows it by a name of its own).
+    const std::string world_name =
+        bench::LowerTexture(photo, FLAGS_world_blur_deg, FLAGS_world_contrast, &world);
     if (!stitch::MakeReferencePanorama(world, geometry, &reference, &error)) {
       return Fail(kTool, error);
     }

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/camera_frames.h"
 #include "core/nearest_rotation.h"
 #include "core/quaternion.h"
@@ -67,6 +69,20 @@ bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::str
   *render_s = report.render_time_s;
   camera->source = "rendered from " + photo + " along viconRot" + recording;
   return cached.empty() || WriteCameraPickle(cached, *camera, error);
+}
+
+std::string LowerTexture(const std::string& photo, double blur_deg, double contrast,
+                         cv::Mat* world_rgb) {
+  if (!(blur_deg > 0) && contrast == 1.0) return photo;
+  if (blur_deg > 0) {
+    const double sigma_px = blur_deg / 360.0 * world_rgb->cols;
+    cv::GaussianBlur(*world_rgb, *world_rgb, cv::Size(0, 0), sigma_px, sigma_px,
+                     cv::BORDER_REFLECT);
+  }
+  const cv::Scalar mean = cv::mean(*world_rgb);
+  world_rgb->convertTo(*world_rgb, -1, contrast, 0.0);
+  *world_rgb += (1.0 - contrast) * mean;
+  return photo + "_blur" + std::to_string(blur_deg) + "_contrast" + std::to_string(contrast);
 }
 
 std::vector<std::pair<double, double>> TrustedTruthSpans(const Trajectory& vicon) {

@@ -39,6 +39,12 @@ bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::str
                   const std::string& cache_dir, CameraRecording* camera, double* render_s,
                   std::string* error);
 
+// A world without corners made from a photograph: blurred (Gaussian, sigma blur_deg of azimuth;
+// 0 = none) and its grey levels scaled about their mean by contrast (1 = unchanged). Returns the
+// name a frame cache knows it by: `photo`, with the two figures appended when either applies.
+std::string LowerTexture(const std::string& photo, double blur_deg, double contrast,
+                         cv::Mat* world_rgb);
+
 // The spans of the VICON trajectory (valid samples only) that can be trusted as what a camera
 // saw: split where samples are missing (an interval over 30 ms: invalid samples were skipped) or
 // where one sample turns more than 8 deg (800 deg/s, twice the course gyro's range: a marker

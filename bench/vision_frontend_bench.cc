@@ -14,7 +14,6 @@
 // relative-rotation error of the verified pairs (median / 95th percentile / max, degrees) and the
 // time of each stage, also per frame [ms].
 #include <gflags/gflags.h>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -24,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/vision_cases.h"
 #include "camera/camera_calibration.h"
 #include "camera/simulator.h"
 #include "core/units.h"
@@ -141,18 +141,9 @@ int Run() {
     if (!camera::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
       return Fail("vision_frontend_bench", error);
     }
-    std::string world_name = photo;
-    if (FLAGS_world_blur_deg > 0 || FLAGS_world_contrast != 1.0) {
-      if (FLAGS_world_blur_deg > 0) {
-        const double sigma_px = FLAGS_world_blur_deg / 360.0 * world.cols;
-        cv::GaussianBlur(world, world, cv::Size(0, 0), sigma_px, sigma_px, cv::BORDER_REFLECT);
-      }
-      const cv::Scalar mean = cv::mean(world);
-      world.convertTo(world, -1, FLAGS_world_contrast, 0.0);
-      world += (1.0 - FLAGS_world_contrast) * mean;
-      world_name += "_blur" + std::to_string(FLAGS_world_blur_deg) + "_contrast" +
-                    std::to_string(FLAGS_world_contrast);
-    }
+    // A world without corners (the frames' cache knows it by a name of its own).
+    const std::string world_name =
+        bench::LowerTexture(photo, FLAGS_world_blur_deg, FLAGS_world_contrast, &world);
     for (const std::string& recording : SplitCommaList(FLAGS_recordings)) {
      for (const std::string& camera_name : SplitCommaList(FLAGS_cameras)) {
       camera::CameraModelOptions camera_options;
