@@ -217,6 +217,29 @@ def test_repeated_frames_are_named_unless_the_check_is_off(recording1, vicon1_pa
         orientrack.solve(imu, camera=camera, vision_check_consistency="no")
 
 
+def test_frames_without_corners_are_aligned_from_their_pixels(recording1, vicon1_path, world_path):
+    # 20 s of recording 1, frames at 3 Hz; frame 40's contrast cut to a tenth: no corner passes,
+    # its grey levels still vary.
+    n = 2000
+    imu = orientrack.Recording.from_arrays(recording1.t[:n], recording1.gyro_rad_s[:n],
+                                           recording1.accel_m_s2[:n], source="imuRaw1 (20 s)")
+    truth = orientrack.load_truth(vicon1_path)
+    keep = truth.valid & (truth.t <= imu.t[-1])
+    rendered = orientrack.render_camera_frames(world_path, (truth.t[keep], truth.q_wxyz[keep]), rate_hz=3)
+    frames = rendered.frames.copy()
+    frames[40] = (frames[40].astype(np.float64) * 0.1 + 115).astype(np.uint8)
+    camera = orientrack.Camera.from_arrays(frames, rendered.t, source="plain frame")
+    without = orientrack.solve(imu, camera=camera, vision_photometric_pairs=False)
+    assert without.summary["photometric_pairs"] == 0
+    assert 40 in {d["frame"] for d in without.summary["frames_dropped"]}
+    aligned = orientrack.solve(imu, camera=camera)
+    assert aligned.summary["photometric_pairs"] >= 1
+    assert 40 not in {d["frame"] for d in aligned.summary["frames_dropped"]}
+    assert np.any(np.isclose(aligned.camera_trajectory.t, rendered.t[40]))
+    with pytest.raises(ValueError, match="vision_photometric_pairs"):
+        orientrack.solve(imu, camera=camera, vision_photometric_pairs="yes")
+
+
 def test_vision_aided_solve_on_rendered_frames(recording1, vicon1_path, world_path):
     # 20 s of recording 1 and camera frames rendered at 3 Hz along its VICON truth.
     n = 2000
