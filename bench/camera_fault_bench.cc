@@ -48,6 +48,8 @@ DEFINE_double(time_offset_s, -0.020, "rendered camera clock minus VICON clock [s
 DEFINE_double(exposure_s, 0.008, "rendered exposure (motion blur) [s]");
 DEFINE_double(noise_std, 1.5, "rendered pixel noise [8-bit levels]");
 DEFINE_double(rate_hz, 10.0, "camera frame rate [Hz]");
+DEFINE_bool(photometric_pairs, orientrack::vision::FrontEndOptions().photometric_pairs,
+            "frames without a verified pair aligned from their pixels");
 DEFINE_int32(burst_frames, 10, "mis-stamped frames in the burst");
 DEFINE_double(burst_shift_s, 2.0, "the burst carries the images of the frames this much later [s]");
 DEFINE_int32(frozen_frames, 5, "frames repeating the frame before them");
@@ -242,6 +244,7 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
     vision::VisualInertialOptions vio;
     vio.front_end.num_threads = FLAGS_num_threads;
     vio.check_consistency = c.check;
+    vio.front_end.photometric_pairs = FLAGS_photometric_pairs;
     vio.consistency.max_sigmas = FLAGS_max_sigmas;
     EstimatorResult joint;
     CameraSolution solution;
@@ -255,8 +258,11 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
     out.vision_used = report.vision_used;
     out.frames = static_cast<int>(c.camera.NumFrames());
     out.faulty = static_cast<int>(c.faulty.size());
-    std::string false_flags;
+    std::string false_flags, unpaired;
     for (const auto& [frame, reason] : report.frames_dropped) {
+      if (reason == "no verified pair" || reason == "no features") {
+        unpaired += " " + std::to_string(frame);
+      }
       const bool faulty = c.faulty.count(frame) > 0;
       if (faulty) ++out.caught;
       if (!IsFaultReason(reason)) continue;
@@ -266,6 +272,10 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
       } else {
         false_flags += " " + std::to_string(frame);
       }
+    }
+    if (!unpaired.empty()) {
+      std::fprintf(stderr, "%s: recording %s %s: frames without a verified pair:%s\n", kTool,
+                   recording.c_str(), c.name.c_str(), unpaired.c_str());
     }
     if (!false_flags.empty()) {
       std::fprintf(stderr, "%s: recording %s %s: frames flagged but not faulty:%s\n", kTool,
