@@ -6,6 +6,7 @@
 #include <cmath>
 #include <mutex>
 #include <numeric>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -193,14 +194,19 @@ bool AddPhotometricPairs(const std::vector<cv::Mat>& reduced, int scale,
                          std::vector<int>* verified_pairs_per_frame, FeatureTracks* tracks) {
   const auto start = std::chrono::steady_clock::now();
   const int num_frames = static_cast<int>(reduced.size());
-  // (a, a + 1), and (a, a + 2) so that the consistency check sees pairs bridging a + 1.
-  const std::vector<int> no_pair_before = *verified_pairs_per_frame;
-  auto unpaired = [&no_pair_before](int k) { return no_pair_before[k] == 0; };
+  // (a, a + 1), and (a, a + 2) so that the consistency check sees pairs bridging a + 1; none
+  // where a feature pair joins the two already.
+  const std::vector<int> feature_pairs = *verified_pairs_per_frame;
+  auto unpaired = [&feature_pairs](int k) { return feature_pairs[k] == 0; };
+  std::set<std::pair<int, int>> verified;
+  for (const VerifiedPair& pair : tracks->pairs) verified.emplace(pair.frame_a, pair.frame_b);
   std::vector<std::pair<int, int>> candidates;
   for (int a = 0; a + 1 < num_frames; ++a) {
-    if (same_segment(a, a + 1) && (unpaired(a) || unpaired(a + 1))) candidates.emplace_back(a, a + 1);
+    if (same_segment(a, a + 1) && (unpaired(a) || unpaired(a + 1))) {
+      candidates.emplace_back(a, a + 1);
+    }
     if (a + 2 < num_frames && same_segment(a, a + 2) &&
-        (unpaired(a) || unpaired(a + 1) || unpaired(a + 2))) {
+        (unpaired(a) || unpaired(a + 1) || unpaired(a + 2)) && verified.count({a, a + 2}) == 0) {
       candidates.emplace_back(a, a + 2);
     }
   }
