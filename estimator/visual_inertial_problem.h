@@ -1,7 +1,8 @@
 // The visual-inertial problem, in one place: what the camera adds to the orientation problem
 // (feature tracks as unit bearings, no image types here), the rig's unknowns, the camera terms'
 // builders and the joint solve. The pipeline around it, in the order it runs:
-//   1. vision/feature_tracks.h: corners, IMU-guided matching, rotation RANSAC, tracks;
+//   1. vision/feature_tracks.h: corners, IMU-guided matching, rotation RANSAC, tracks; frames
+//      without a verified pair aligned from their pixels (vision/photometric_alignment.h);
 //   2. vision/frame_consistency.h: frames whose content contradicts the gyro leave;
 //   3. estimator/rotation_averaging.h: R_body_camera from the verified pairs (the start);
 //   4. estimator/time_offset_search.h: the camera clock's offset from the pairs (the start);
