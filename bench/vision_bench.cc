@@ -81,6 +81,9 @@ DEFINE_int32(width_px, 1920, "panorama width for the PSNR [px]");
 DEFINE_int32(num_threads, 0, "threads for rendering, the front end and stitching (0 = all)");
 DEFINE_bool(photometric_pairs, orientrack::vision::FrontEndOptions().photometric_pairs,
             "frames without a verified pair aligned from their pixels");
+DEFINE_double(photometric_min_gradient,
+              orientrack::vision::PhotometricOptions().min_gradient,
+              "photometric pairs: textured pixels' least gradient [levels per pixel]");
 DEFINE_double(world_blur_deg, 0.0,
               "Gaussian blur of the photograph (sigma, degrees of azimuth; 0 = none): a world "
               "without corners");
@@ -318,6 +321,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   vision::VisualInertialOptions vio;
   vio.front_end.num_threads = FLAGS_num_threads;
   vio.front_end.photometric_pairs = FLAGS_photometric_pairs;
+  vio.front_end.photometric.min_gradient = FLAGS_photometric_min_gradient;
   vio.initialise_from_pairs = FLAGS_initialise_from_pairs;
   vio.observations_per_frame = observations_per_frame;
   EstimatorResult joint;

@@ -17,8 +17,11 @@ struct PhotometricOptions {
   // Gauss-Newton steps per level, in [1, 100]. Default 15.
   int max_iterations = 15;
   // Pixels used: gradient magnitude at least this [grey levels per pixel of the level], >= 0.
-  // Default 1.5.
-  double min_gradient = 1.5;
+  // Default 0.75: by leave-one-recording-out over the nine course recordings, each rendered
+  // from the indoor and the outdoor photograph (vision_bench --photometric_min_gradient), 0.75
+  // in every fold among 0.5, 0.75 and 1.5 (camera error indoor 0.086 at all three, outdoor
+  // 0.106 / 0.106 / 0.112 deg: a sunrise sky's gradients are under 1.5).
+  double min_gradient = 0.75;
   // Pixels used per level at most (a regular subsample of the textured ones), >= 16.
   // Default 2500.
   int max_pixels = 2500;
