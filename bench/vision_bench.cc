@@ -695,8 +695,11 @@ int Run() {
       return Fail(kTool, error);
     }
     // A world without corners (the frames' cache knows it by a name of its own).
-    const std::string world_name =
-        bench::LowerTexture(photo, FLAGS_world_blur_deg, FLAGS_world_contrast, &world);
+    std::string world_name;
+    if (!bench::LowerTexture(photo, FLAGS_world_blur_deg, FLAGS_world_contrast, &world,
+                             &world_name, &error)) {
+      return Fail(kTool, error);
+    }
     if (!stitch::MakeReferencePanorama(world, geometry, &reference, &error)) {
       return Fail(kTool, error);
     }

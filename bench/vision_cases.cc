@@ -71,10 +71,19 @@ bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::str
   return cached.empty() || WriteCameraPickle(cached, *camera, error);
 }
 
-std::string LowerTexture(const std::string& photo, double blur_deg, double contrast,
-                         cv::Mat* world_rgb) {
-  if (!(blur_deg > 0) && contrast == 1.0) return photo;
-  if (blur_deg > 0) {
+bool LowerTexture(const std::string& photo, double blur_deg, double contrast, cv::Mat* world_rgb,
+                  std::string* name, std::string* error) {
+  if (!(blur_deg >= 0.0 && blur_deg <= 90.0)) {
+    *error = "--world_blur_deg=" + std::to_string(blur_deg) + ": must be in [0, 90]";
+    return false;
+  }
+  if (!(contrast > 0.0 && contrast <= 1.0)) {
+    *error = "--world_contrast=" + std::to_string(contrast) + ": must be in (0, 1]";
+    return false;
+  }
+  *name = photo;
+  if (blur_deg == 0.0 && contrast == 1.0) return true;
+  if (blur_deg > 0.0) {
     const double sigma_px = blur_deg / 360.0 * world_rgb->cols;
     cv::GaussianBlur(*world_rgb, *world_rgb, cv::Size(0, 0), sigma_px, sigma_px,
                      cv::BORDER_REFLECT);
@@ -82,7 +91,8 @@ std::string LowerTexture(const std::string& photo, double blur_deg, double contr
   const cv::Scalar mean = cv::mean(*world_rgb);
   world_rgb->convertTo(*world_rgb, -1, contrast, 0.0);
   *world_rgb += (1.0 - contrast) * mean;
-  return photo + "_blur" + std::to_string(blur_deg) + "_contrast" + std::to_string(contrast);
+  *name += "_blur" + std::to_string(blur_deg) + "_contrast" + std::to_string(contrast);
+  return true;
 }
 
 std::vector<std::pair<double, double>> TrustedTruthSpans(const Trajectory& vicon) {

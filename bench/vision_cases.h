@@ -40,10 +40,11 @@ bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::str
                   std::string* error);
 
 // A world without corners made from a photograph: blurred (Gaussian, sigma blur_deg of azimuth;
-// 0 = none) and its grey levels scaled about their mean by contrast (1 = unchanged). Returns the
-// name a frame cache knows it by: `photo`, with the two figures appended when either applies.
-std::string LowerTexture(const std::string& photo, double blur_deg, double contrast,
-                         cv::Mat* world_rgb);
+// 0 = none) and its grey levels scaled about their mean by contrast (1 = unchanged). *name: what
+// a frame cache knows it by, `photo` with the two figures appended when either applies. False
+// with *error naming the flag for a blur outside [0, 90] deg or a contrast outside (0, 1].
+bool LowerTexture(const std::string& photo, double blur_deg, double contrast, cv::Mat* world_rgb,
+                  std::string* name, std::string* error);
 
 // The spans of the VICON trajectory (valid samples only) that can be trusted as what a camera
 // saw: split where samples are missing (an interval over 30 ms: invalid samples were skipped) or

@@ -142,8 +142,11 @@ int Run() {
       return Fail("vision_frontend_bench", error);
     }
     // A world without corners (the frames' cache knows it by a name of its own).
-    const std::string world_name =
-        bench::LowerTexture(photo, FLAGS_world_blur_deg, FLAGS_world_contrast, &world);
+    std::string world_name;
+    if (!bench::LowerTexture(photo, FLAGS_world_blur_deg, FLAGS_world_contrast, &world,
+                             &world_name, &error)) {
+      return Fail("vision_frontend_bench", error);
+    }
     for (const std::string& recording : SplitCommaList(FLAGS_recordings)) {
      for (const std::string& camera_name : SplitCommaList(FLAGS_cameras)) {
       camera::CameraModelOptions camera_options;

@@ -182,6 +182,11 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
         mean = Eigen::Matrix<double, 9, 1>(options.model.gyro_error_prior_mean.data());
       }
       Eigen::Matrix<double, 9, 1> sigma = problem.errors().gyro_sigma();
+      const bool all_held = check.held.size() == check.entries.size();
+      if (all_held) {  // the whole of theta at the device's: a constant block
+        mean = device_theta;
+        sigma.setZero();
+      }
       for (int k : check.held) {
         mean[k] = device_theta[k];
         sigma[k] = 0.0;
@@ -189,7 +194,6 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
       device.model.gyro_error_prior_mean.assign(mean.data(), mean.data() + 9);
       device.model.gyro_error_prior_sigma.assign(sigma.data(), sigma.data() + 9);
       device.model.gyro_error_check_mean.clear();
-      const bool all_held = check.held.size() == check.entries.size();
       reason << ", above " << model.threshold_chi2
              << ": its data pull further than they can support, so ";
       if (all_held) {

@@ -282,6 +282,17 @@ bool CheckFrameConsistency(const std::vector<double>& difference_to_previous,
   // (at least cut_off_min_match_fraction of them, and at least kMinConsecutive). Fast motion
   // blurs and its frames often miss their neighbours: there a missing pair says nothing.
   constexpr int kMinConsecutive = 10;
+  // Per consecutive pair (a, a + 1) of frames with features in one segment: the gyro's turn
+  // between them (-1 otherwise), and whether they were verified.
+  std::vector<double> consecutive_turn_rad(n, -1.0);
+  std::vector<bool> consecutive_verified(n, false);
+  for (size_t a = 0; a + 1 < n; ++a) {
+    const int i = static_cast<int>(a);
+    if (partners[a].empty() || partners[a + 1].empty() || segment(i) != segment(i + 1)) continue;
+    consecutive_turn_rad[a] = AngleBetween(capture(i), capture(i + 1));
+    consecutive_verified[a] =
+        std::find(partners[a].begin(), partners[a].end(), i + 1) != partners[a].end();
+  }
   auto should_have_matched = [&](int k, int end, int first, int last) {
     if (k < 0 || k >= static_cast<int>(n) || removed[k] || repeats[k] >= 0 ||
         partners[k].empty() || segment(k) != segment(end)) {
@@ -290,14 +301,13 @@ bool CheckFrameConsistency(const std::vector<double>& difference_to_previous,
     const double turn_rad = AngleBetween(capture(k), capture(end));
     int similar = 0, verified = 0;
     for (int a = 0; a + 1 < static_cast<int>(n); ++a) {
-      if ((a >= first - 1 && a <= last) || partners[a].empty() || partners[a + 1].empty() ||
-          segment(a) != segment(a + 1)) {
+      const double turn_a_rad = consecutive_turn_rad[a];
+      if ((a >= first - 1 && a <= last) || turn_a_rad < 0.5 * turn_rad ||
+          turn_a_rad > 2.0 * turn_rad) {
         continue;
       }
-      const double turn_a_rad = AngleBetween(capture(a), capture(a + 1));
-      if (turn_a_rad < 0.5 * turn_rad || turn_a_rad > 2.0 * turn_rad) continue;
       ++similar;
-      verified += std::count(partners[a].begin(), partners[a].end(), a + 1) > 0;
+      verified += consecutive_verified[a] ? 1 : 0;
     }
     return similar >= kMinConsecutive &&
            verified >= options.cut_off_min_match_fraction * similar;

@@ -191,15 +191,20 @@ def assert_same_json(mine, theirs, what, atol):
         assert mine == theirs, what
 
 
-def test_repeated_frames_are_named_unless_the_check_is_off(recording1, vicon1_path, world_path):
-    # 20 s of recording 1, frames at 3 Hz along its VICON truth; frames 36 and 37 (in the motion
-    # after the 8 s rest) repeat 35.
+def first_20_s_with_frames(recording1, vicon1_path, world_path):
+    """20 s of recording 1 and camera frames rendered at 3 Hz along its VICON truth."""
     n = 2000
     imu = orientrack.Recording.from_arrays(recording1.t[:n], recording1.gyro_rad_s[:n],
                                            recording1.accel_m_s2[:n], source="imuRaw1 (20 s)")
     truth = orientrack.load_truth(vicon1_path)
     keep = truth.valid & (truth.t <= imu.t[-1])
-    rendered = orientrack.render_camera_frames(world_path, (truth.t[keep], truth.q_wxyz[keep]), rate_hz=3)
+    return imu, orientrack.render_camera_frames(world_path, (truth.t[keep], truth.q_wxyz[keep]), rate_hz=3)
+
+
+def test_repeated_frames_are_named_unless_the_check_is_off(recording1, vicon1_path, world_path):
+    # 20 s of recording 1, frames at 3 Hz along its VICON truth; frames 36 and 37 (in the motion
+    # after the 8 s rest) repeat 35.
+    imu, rendered = first_20_s_with_frames(recording1, vicon1_path, world_path)
     frames = rendered.frames.copy()
     frames[36] = frames[35]
     frames[37] = frames[35]
@@ -220,12 +225,7 @@ def test_repeated_frames_are_named_unless_the_check_is_off(recording1, vicon1_pa
 def test_frames_without_corners_are_aligned_from_their_pixels(recording1, vicon1_path, world_path):
     # 20 s of recording 1, frames at 3 Hz; frame 40's contrast cut to a tenth: no corner passes,
     # its grey levels still vary.
-    n = 2000
-    imu = orientrack.Recording.from_arrays(recording1.t[:n], recording1.gyro_rad_s[:n],
-                                           recording1.accel_m_s2[:n], source="imuRaw1 (20 s)")
-    truth = orientrack.load_truth(vicon1_path)
-    keep = truth.valid & (truth.t <= imu.t[-1])
-    rendered = orientrack.render_camera_frames(world_path, (truth.t[keep], truth.q_wxyz[keep]), rate_hz=3)
+    imu, rendered = first_20_s_with_frames(recording1, vicon1_path, world_path)
     frames = rendered.frames.copy()
     frames[40] = (frames[40].astype(np.float64) * 0.1 + 115).astype(np.uint8)
     camera = orientrack.Camera.from_arrays(frames, rendered.t, source="plain frame")
@@ -242,12 +242,8 @@ def test_frames_without_corners_are_aligned_from_their_pixels(recording1, vicon1
 
 def test_vision_aided_solve_on_rendered_frames(recording1, vicon1_path, world_path):
     # 20 s of recording 1 and camera frames rendered at 3 Hz along its VICON truth.
-    n = 2000
-    imu = orientrack.Recording.from_arrays(recording1.t[:n], recording1.gyro_rad_s[:n],
-                                           recording1.accel_m_s2[:n], source="imuRaw1 (20 s)")
+    imu, camera = first_20_s_with_frames(recording1, vicon1_path, world_path)
     truth = orientrack.load_truth(vicon1_path)
-    keep = truth.valid & (truth.t <= imu.t[-1])
-    camera = orientrack.render_camera_frames(world_path, (truth.t[keep], truth.q_wxyz[keep]), rate_hz=3)
     imu_only = orientrack.solve(imu)
     with_camera = orientrack.solve(imu, camera=camera, camera_rotation_sigma_deg=5.0)
     summary = with_camera.summary
