@@ -13,7 +13,7 @@
 #include "estimator/trajectory_problem.h"
 #include "estimator/uncertainty.h"
 #include "manifold/so3_manifold.h"
-#include "residuals/camera_bearing_residual.h"
+#include "residuals/camera_bearing_cost.h"
 #include "residuals/diagonal_prior_residual.h"
 #include "residuals/rotation_prior_residual.h"
 
@@ -121,7 +121,7 @@ bool AddCameraBearingTerms(const CameraTracks& tracks, const FrameAnchors& ancho
       p.AddParameterBlock(l, 3, &sphere_manifold);
       ordering->AddElementToGroup(l, 0);
     }
-    p.AddResidualBlock(CameraBearingResidual::Create(anchors.anchor[o.frame], o.bearing_camera,
+    p.AddResidualBlock(CameraBearingCost::Create(anchors.anchor[o.frame], o.bearing_camera,
                                                      sqrt_info),
                        loss, node_blocks[k], node_blocks[k + 1], state->q_body_camera.data(),
                        &state->time_offset_s, l);

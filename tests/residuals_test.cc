@@ -10,6 +10,7 @@
 #include "core/quaternion.h"
 #include "manifold/so3_manifold.h"
 #include "residuals/bias_random_walk_residual.h"
+#include "residuals/camera_bearing_cost.h"
 #include "residuals/camera_bearing_residual.h"
 #include "residuals/diagonal_prior_residual.h"
 #include "residuals/gravity_direction_residual.h"
@@ -380,6 +381,65 @@ TEST(CameraBearingResidual, JacobianMatchesNumericDiffAndTrueDirectionGivesZero)
   ASSERT_TRUE(cost->Evaluate(turned_parameters, residual.data(), nullptr));
   const double expected = 1000.0 * 1e-3 * u_camera.cross(Eigen::Vector3d::UnitZ()).norm();
   EXPECT_NEAR(residual.norm(), expected, 1e-3 * expected);
+}
+
+TEST(CameraBearingCost, AnalyticJacobiansMatchAutodiffAndNumericDiff) {
+  CameraFrameAnchor anchor;
+  anchor.delta_q_partial = Rotation(0.01, -0.02, 0.05);
+  anchor.delta_q_segment = Rotation(0.03, -0.05, 0.11);
+  anchor.rate_body_rad_s = Eigen::Vector3d(0.3, -0.2, 0.6);
+  anchor.fraction = 0.4;
+  anchor.duration_s = 0.2;
+  anchor.dt0_s = 0.02;
+  const Eigen::Vector3d u_camera = Eigen::Vector3d(0.2, 0.95, -0.1).normalized();
+  const std::unique_ptr<ceres::CostFunction> analytic(
+      CameraBearingCost::Create(anchor, u_camera, 1000.0));
+  const std::unique_ptr<ceres::CostFunction> autodiff(
+      CameraBearingResidual::Create(anchor, u_camera, 1000.0));
+  const RightQuaternionManifold manifold;
+  Eigen::Quaterniond q_k = Rotation(0.2, -0.1, 1.0);
+  Eigen::Quaterniond q_bc = Rotation(0.03, -0.02, 0.05);
+  // Node mismatch 0 to 0.3 rad, time offsets at and 8 ms off the anchor's, a ray 0 to 0.5 rad
+  // from where the camera looks (and not of unit length: the ambient Jacobian of l).
+  for (const double mismatch_rad : {0.0, 1e-3, 0.3}) {
+    for (double dt_s : {0.02, 0.028}) {
+      for (const double ray_error_rad : {0.0, 0.5}) {
+        Eigen::Quaterniond q_k1 =
+            q_k * anchor.delta_q_segment *
+            Rotation(mismatch_rad, -0.5 * mismatch_rad, 0.2 * mismatch_rad);
+        Eigen::Vector3d l = 1.3 * (q_k * anchor.delta_q_partial * q_bc *
+                                   Rotation(ray_error_rad, 0.0, -ray_error_rad) * u_camera);
+        double* parameters[] = {q_k.coeffs().data(), q_k1.coeffs().data(),
+                                q_bc.coeffs().data(), &dt_s, l.data()};
+        Eigen::Vector2d r_analytic, r_autodiff;
+        Eigen::Matrix<double, 2, 4, Eigen::RowMajor> a[3], d[3];
+        Eigen::Vector2d a_dt, d_dt;
+        Eigen::Matrix<double, 2, 3, Eigen::RowMajor> a_l, d_l;
+        double* analytic_jacobians[] = {a[0].data(), a[1].data(), a[2].data(), a_dt.data(),
+                                        a_l.data()};
+        double* autodiff_jacobians[] = {d[0].data(), d[1].data(), d[2].data(), d_dt.data(),
+                                        d_l.data()};
+        ASSERT_TRUE(analytic->Evaluate(parameters, r_analytic.data(), analytic_jacobians));
+        ASSERT_TRUE(autodiff->Evaluate(parameters, r_autodiff.data(), autodiff_jacobians));
+        EXPECT_LT((r_analytic - r_autodiff).norm(), 1e-9);
+        // Quaternion blocks compare on the tangent space (both lift through PlusJacobian).
+        for (int k = 0; k < 3; ++k) {
+          Eigen::Matrix<double, 4, 3, Eigen::RowMajor> plus;
+          ASSERT_TRUE(manifold.PlusJacobian(parameters[k], plus.data()));
+          EXPECT_LT((a[k] * plus - d[k] * plus).norm(), 1e-6 * (1.0 + (d[k] * plus).norm()))
+              << "block " << k << ", mismatch " << mismatch_rad << ", dt " << dt_s;
+        }
+        EXPECT_LT((a_dt - d_dt).norm(), 1e-6 * (1.0 + d_dt.norm())) << mismatch_rad;
+        EXPECT_LT((a_l - d_l).norm(), 1e-6 * (1.0 + d_l.norm())) << mismatch_rad;
+        if (mismatch_rad > 0.01 && ray_error_rad > 0) {
+          ExpectJacobiansMatchNumericDiff(*analytic,
+                                          {parameters[0], parameters[1], parameters[2],
+                                           parameters[3], parameters[4]},
+                                          {true, true, true, false, false});
+        }
+      }
+    }
+  }
 }
 
 TEST(RotationPriorResidual, ZeroAtThePriorAndJacobianMatchesNumericDiff) {
