@@ -88,7 +88,7 @@ class OrientationToleranceCallback final : public ceres::IterationCallback {
 bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
                     EstimatorResult* result, std::string* error,
                     const ProgressCallback& on_iteration,
-                    std::shared_ptr<ceres::ParameterBlockOrdering> landmark_ordering,
+                    const LandmarkElimination& landmarks,
                     const std::vector<double*>& watched_quaternions,
                     const std::vector<std::pair<double*, double>>& watched_scalars) {
   ceres::Solver::Options solver_options;
@@ -100,7 +100,7 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
   // simplicial Cholesky solves them in about half the time CHOLMOD's supernodal one takes here
   // (measured on BROAD trial 18: 1.9 vs 4.6 ms per iteration).
   solver_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
-  if (landmark_ordering) {
+  if (landmarks.ordering) {
     // Track directions eliminated first; the reduced system couples every pair of frames that
     // share a track (loops make it dense), so it is solved by conjugate gradients rather than
     // factorised. Measured on course recording 1 with 555 frames (loaded 2-core machine): joint
@@ -108,7 +108,8 @@ bool SolveWithCeres(const EstimatorOptions& options, TrajectoryProblem* problem,
     // with SPARSE_SCHUR; camera error 0.059 / 0.047 / 0.047 deg.
     solver_options.linear_solver_type = ceres::ITERATIVE_SCHUR;
     solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
-    solver_options.linear_solver_ordering = landmark_ordering;
+    solver_options.linear_solver_ordering = landmarks.ordering;
+    solver_options.max_linear_solver_iterations = landmarks.max_cg_iterations;
   }
   solver_options.max_num_iterations = options.solver.max_num_iterations;
   solver_options.initial_trust_region_radius = options.solver.initial_trust_region_radius;

@@ -190,6 +190,9 @@ bool CameraRigOptions::IsValid(std::string* error) const {
     return fail("refine_initial_trust_region_radius", refine_initial_trust_region_radius,
                 "must be > 0");
   }
+  if (max_cg_iterations < 1 || max_cg_iterations > 10000) {
+    return fail("max_cg_iterations", max_cg_iterations, "must be in [1, 10000]");
+  }
   return true;
 }
 
@@ -302,12 +305,15 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
                               /*use_manifold=*/true);
     problem.WarmStart(bias, theta);
     detail::AddCameraRigPriors(rig, &state, &problem);
-    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    detail::LandmarkElimination landmarks;
+    landmarks.ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    landmarks.max_cg_iterations = rig.max_cg_iterations;
+    ceres::ParameterBlockOrdering* ordering = landmarks.ordering.get();
     ceres::LossFunction* loss = new ceres::CauchyLoss(rig.robust_loss_sigmas);
     if (!detail::AddCameraBearingTerms(tracks, anchors, 0, nodes.size(), loss, &state, &problem,
-                               ordering.get())) {
+                               ordering)) {
       delete loss;
-      ordering.reset();
+      landmarks.ordering.reset();
     } else {
       std::vector<double*> all;
       problem.problem().GetParameterBlocks(&all);
@@ -326,7 +332,7 @@ bool EstimateTrajectoryWithCamera(const ImuRecording& imu, const CameraTracks& t
     // The orientation-tolerance stop also waits for R_body_camera and the time offset, which
     // move while the nodes hardly do.
     if (!detail::SolveWithCeres(round_options, &problem, &round_result, error, on_iteration,
-                                ordering, {state.q_body_camera.data()},
+                                landmarks, {state.q_body_camera.data()},
                                 {{&state.time_offset_s, detail::kTimeOffsetToleranceS}})) {
       return false;
     }

@@ -87,6 +87,13 @@ struct CameraRigOptions {
   // (vision::SolveVisualInertial's rotation averaging): the first solve, too, starts with the
   // refine radius, which takes fewer iterations for the same answer. Default false.
   bool start_near_solution = false;
+  // Conjugate-gradient iterations per Levenberg-Marquardt step at most, in [1, 10000]: the
+  // last steps of a solve, with the trust region wide open, took 140-230 iterations each on
+  // the fastest course motions (recordings 5 and 7) for a cost change of 1e-5. By
+  // vision_bench over the nine recordings (25 / 50 / 100 / 500): camera error mean 0.0859 /
+  // 0.0869 / 0.0867 / 0.0864 deg, no recording moved by more than 0.003 deg except
+  // recording 4 at 25 (0.110 -> 0.095), end to end 1.84 / 1.76 / 1.80 / 1.91 s. Default 50.
+  int max_cg_iterations = 50;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 

@@ -459,6 +459,10 @@ TEST(EstimateTrajectoryWithCamera, RejectsTracksThatPointOutsideTheFrames) {
   radius.refine_initial_trust_region_radius = -1.0;
   EXPECT_FALSE(radius.IsValid(&error));
   EXPECT_EQ(error, "CameraRigOptions::refine_initial_trust_region_radius = -1: must be > 0");
+  CameraRigOptions cg;
+  cg.max_cg_iterations = 0;
+  EXPECT_FALSE(cg.IsValid(&error));
+  EXPECT_EQ(error, "CameraRigOptions::max_cg_iterations = 0: must be in [1, 10000]");
 }
 
 }  // namespace
