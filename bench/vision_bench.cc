@@ -84,6 +84,9 @@ DEFINE_bool(photometric_pairs, orientrack::vision::FrontEndOptions().photometric
 DEFINE_double(photometric_min_gradient,
               orientrack::vision::PhotometricOptions().min_gradient,
               "photometric pairs: textured pixels' least gradient [levels per pixel]");
+DEFINE_double(photometric_max_correction_deg,
+              orientrack::vision::PhotometricOptions().max_correction_deg,
+              "photometric pairs: largest move from the IMU's relative rotation [deg]");
 DEFINE_double(world_blur_deg, 0.0,
               "Gaussian blur of the photograph (sigma, degrees of azimuth; 0 = none): a world "
               "without corners");
@@ -322,6 +325,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   vio.front_end.num_threads = FLAGS_num_threads;
   vio.front_end.photometric_pairs = FLAGS_photometric_pairs;
   vio.front_end.photometric.min_gradient = FLAGS_photometric_min_gradient;
+  vio.front_end.photometric.max_correction_deg = FLAGS_photometric_max_correction_deg;
   vio.initialise_from_pairs = FLAGS_initialise_from_pairs;
   vio.observations_per_frame = observations_per_frame;
   EstimatorResult joint;
