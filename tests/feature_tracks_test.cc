@@ -337,13 +337,10 @@ TEST(BuildFeatureTracks, WrongPriorOnOneFrameGivesNoWrongPairs) {
   priors[kBadFrame] =
       priors[kBadFrame] * Eigen::Quaterniond(Eigen::AngleAxisd(
                               12.0 * kDegToRad, Eigen::Vector3d(0.3, 1, 0.5).normalized()));
-  // The features' search windows miss where the prior is wrong.
-  FrontEndOptions features_only;
-  features_only.photometric_pairs = false;
   FeatureTracks tracks;
   std::string error;
   ASSERT_TRUE(
-      BuildFeatureTracks(scene.frames, CourseCamera(), priors, features_only, &tracks, &error))
+      BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error))
       << error;
   ExpectEveryPairAccurate(tracks, scene.truth);
   ExpectConsistentTracks(tracks);
@@ -355,14 +352,6 @@ TEST(BuildFeatureTracks, WrongPriorOnOneFrameGivesNoWrongPairs) {
   EXPECT_EQ(tracks.frames_dropped[0].first, kBadFrame);
   EXPECT_EQ(tracks.frames_dropped[0].second, "no verified pair");
   EXPECT_GE(tracks.frame_pairs, 50);  // the others still match
-  // The photometric alignment of the frame with its neighbours starts from the wrong prior and
-  // ends at the true rotation (within max_correction_deg of the prior): right pairs only.
-  FeatureTracks with_photometric;
-  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(),
-                                 &with_photometric, &error))
-      << error;
-  ExpectEveryPairAccurate(with_photometric, scene.truth);
-  EXPECT_GT(with_photometric.photometric_pairs, 0);
 }
 
 // Where the IMU was blind (a gyro dropout), its priors are a smooth guess: here frames 15-25
@@ -385,12 +374,10 @@ TEST(BuildFeatureTracks, FramesWherePriorsBreakAreMatchedWithoutThem) {
   for (size_t k = kLast + 1; k < segment.size(); ++k) segment[k] = kLast - kFirst + 2;
   std::string error;
   FeatureTracks guided, told;
-  FrontEndOptions features_only;  // the photometric pairs start from the priors too
-  features_only.photometric_pairs = false;
   ASSERT_TRUE(
-      BuildFeatureTracks(scene.frames, CourseCamera(), priors, features_only, &guided, &error))
+      BuildFeatureTracks(scene.frames, CourseCamera(), priors, FrontEndOptions(), &guided, &error))
       << error;
-  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, segment, features_only,
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, segment, FrontEndOptions(),
                                  &told, &error))
       << error;
   auto dropped_in_stretch = [](const FeatureTracks& tracks) {

@@ -182,8 +182,8 @@ std::vector<PhotometricBearing> PhotometricBearings(const Eigen::Matrix3d& R_a_b
 // The least bearings a photometric pair must keep in both frames.
 constexpr int kMinPhotometricBearings = 3;
 
-// Photometric pairs between consecutive frames without a verified pair between them, and between
-// frames two apart where a frame at or between them has no verified pair: aligned in parallel, the verified ones appended to
+// Photometric pairs between frames one or two apart, of one prior segment, where a frame at or
+// between them has no verified pair: aligned in parallel, the verified ones appended to
 // tracks->pairs. False when cancelled.
 template <typename SameSegment>
 bool AddPhotometricPairs(const std::vector<cv::Mat>& reduced, int scale,
@@ -194,17 +194,15 @@ bool AddPhotometricPairs(const std::vector<cv::Mat>& reduced, int scale,
                          std::vector<int>* verified_pairs_per_frame, FeatureTracks* tracks) {
   const auto start = std::chrono::steady_clock::now();
   const int num_frames = static_cast<int>(reduced.size());
-  // (a, a + 1) wherever no feature pair joins them (consecutive frames the features could not
-  // join: a gap the consistency check would otherwise read as a cut in the view), and (a, a + 2)
-  // where a frame at or between them has no feature pair, so that the check sees pairs bridging
-  // a + 1; none where a feature pair joins the two already.
+  // (a, a + 1), and (a, a + 2) so that the consistency check sees pairs bridging a + 1; none
+  // where a feature pair joins the two already.
   const std::vector<int> feature_pairs = *verified_pairs_per_frame;
   auto unpaired = [&feature_pairs](int k) { return feature_pairs[k] == 0; };
   std::set<std::pair<int, int>> verified;
   for (const VerifiedPair& pair : tracks->pairs) verified.emplace(pair.frame_a, pair.frame_b);
   std::vector<std::pair<int, int>> candidates;
   for (int a = 0; a + 1 < num_frames; ++a) {
-    if (same_segment(a, a + 1) && verified.count({a, a + 1}) == 0) {
+    if (same_segment(a, a + 1) && (unpaired(a) || unpaired(a + 1))) {
       candidates.emplace_back(a, a + 1);
     }
     if (a + 2 < num_frames && same_segment(a, a + 2) &&

@@ -31,14 +31,17 @@ struct PhotometricOptions {
   // Zero-mean normalised cross-correlation of the used pixels after alignment, in [0, 1].
   // Default 0.9.
   double min_ncc = 0.9;
-  // Largest move from the prior rotation [deg], > 0. The IMU's relative rotation over a frame
-  // interval is good to a fraction of a degree only at the right time offset: before the
-  // offset is known (its prior 35 ms off), fast turns moved 2-5 deg from it at a correlation of
-  // 0.999 (a world without corners, recording 3). By leave-one-recording-out over the nine
-  // recordings on both photographs (vision_bench --photometric_max_correction_deg, 2 / 3 / 5 /
-  // 8 / 12): camera error mean 0.097 / 0.089 / 0.073 / 0.070 / 0.069 deg, worst 0.35 / 0.30 /
-  // 0.21 / 0.19 / 0.19 (recording 5), 12 in every fold (leave-one-out 0.069). Default 12.
-  double max_correction_deg = 12.0;
+  // Largest move from the prior rotation [deg], > 0: the IMU's relative rotation over a frame
+  // interval is good to a fraction of a degree at the right time offset, a larger move is a
+  // false minimum or a frame of another time. Before the offset is known (its prior 35 ms off)
+  // fast turns moved 2-5 deg at a correlation of 0.999 (a world without corners, recording 3):
+  // by leave-one-recording-out over the nine recordings on both photographs (vision_bench
+  // --photometric_max_correction_deg, 2 / 3 / 5 / 8 / 12) the camera error mean goes 0.097 /
+  // 0.089 / 0.073 / 0.070 / 0.069 deg (12 in every fold), but at 12 the mis-stamped frames of
+  // camera_fault_bench verify pairs with their neighbours and escape the consistency check
+  // (caught of 15 on recordings 2-7: 14, 11, 13, 15, 14, 13 -> 10, 7, 12, 14, 13, 12). Kept at 2
+  // until the bound follows the prior's own uncertainty. Default 2.
+  double max_correction_deg = 2.0;
   // Largest sigma of the rotation about any axis [deg], > 0 (texture in one direction only, a
   // horizon, leaves the rotation along it free). Default 0.3.
   double max_sigma_deg = 0.3;
