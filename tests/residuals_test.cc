@@ -340,7 +340,8 @@ TEST(BiasResiduals, JacobiansMatchNumericDiff) {
   ExpectJacobiansMatchNumericDiff(*velocity, {b.data()}, {false});
 }
 
-TEST(CameraBearingResidual, JacobianMatchesNumericDiffAndTrueDirectionGivesZero) {
+// A frame 40 % into a 0.2 s node segment, anchored at a 20 ms time offset, the body turning.
+CameraFrameAnchor TestAnchor() {
   CameraFrameAnchor anchor;
   anchor.delta_q_partial = Rotation(0.01, -0.02, 0.05);
   anchor.delta_q_segment = Rotation(0.03, -0.05, 0.11);
@@ -348,6 +349,11 @@ TEST(CameraBearingResidual, JacobianMatchesNumericDiffAndTrueDirectionGivesZero)
   anchor.fraction = 0.4;
   anchor.duration_s = 0.2;
   anchor.dt0_s = 0.02;
+  return anchor;
+}
+
+TEST(CameraBearingResidual, JacobianMatchesNumericDiffAndTrueDirectionGivesZero) {
+  const CameraFrameAnchor anchor = TestAnchor();
   Eigen::Quaterniond q_k = Rotation(0.2, -0.1, 1.0);
   Eigen::Quaterniond q_k1 = q_k * anchor.delta_q_segment * Rotation(0.002, 0.001, -0.003);
   Eigen::Quaterniond q_bc = Rotation(0.03, -0.02, 0.05);
@@ -384,13 +390,7 @@ TEST(CameraBearingResidual, JacobianMatchesNumericDiffAndTrueDirectionGivesZero)
 }
 
 TEST(CameraBearingCost, AnalyticJacobiansMatchAutodiffAndNumericDiff) {
-  CameraFrameAnchor anchor;
-  anchor.delta_q_partial = Rotation(0.01, -0.02, 0.05);
-  anchor.delta_q_segment = Rotation(0.03, -0.05, 0.11);
-  anchor.rate_body_rad_s = Eigen::Vector3d(0.3, -0.2, 0.6);
-  anchor.fraction = 0.4;
-  anchor.duration_s = 0.2;
-  anchor.dt0_s = 0.02;
+  const CameraFrameAnchor anchor = TestAnchor();
   const Eigen::Vector3d u_camera = Eigen::Vector3d(0.2, 0.95, -0.1).normalized();
   const std::unique_ptr<ceres::CostFunction> analytic(
       CameraBearingCost::Create(anchor, u_camera, 1000.0));
