@@ -16,12 +16,6 @@
 
 namespace orientrack::detail {
 
-// Solves `problem` with options.solver; *result gets the costs, iterations and termination.
-// `landmarks.ordering`: when given, the Schur complement eliminates its group 0 first (track
-// directions; iterative Schur); else sparse normal Cholesky. The orientation-tolerance stop
-// (options.solver.orientation_tolerance_rad) watches the nodes, `watched_quaternions` and each of
-// `watched_scalars` against its own tolerance. False with *error when the solver fails or is
-// interrupted ("interrupted").
 // Track directions (the camera terms' landmarks) eliminated first: the reduced system is solved
 // by conjugate gradients (ITERATIVE_SCHUR, SCHUR_JACOBI), at most max_cg_iterations per step.
 struct LandmarkElimination {
@@ -29,6 +23,12 @@ struct LandmarkElimination {
   int max_cg_iterations = 500;                               // Ceres' default
 };
 
+// Solves `problem` with options.solver; *result gets the costs, iterations and termination.
+// `landmarks.ordering`: when given, the Schur complement eliminates its group 0 first (track
+// directions; iterative Schur); else sparse normal Cholesky. The orientation-tolerance stop
+// (options.solver.orientation_tolerance_rad) watches the nodes, `watched_quaternions` and each of
+// `watched_scalars` against its own tolerance. False with *error when the solver fails or is
+// interrupted ("interrupted").
 [[nodiscard]] bool SolveWithCeres(
     const EstimatorOptions& options, TrajectoryProblem* problem, EstimatorResult* result,
     std::string* error, const ProgressCallback& on_iteration,

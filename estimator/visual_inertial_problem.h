@@ -92,7 +92,10 @@ struct CameraRigOptions {
   // the fastest course motions (recordings 5 and 7) for a cost change of 1e-5. By
   // vision_bench over the nine recordings (25 / 50 / 100 / 500): camera error mean 0.0859 /
   // 0.0869 / 0.0867 / 0.0864 deg, no recording moved by more than 0.003 deg except
-  // recording 4 at 25 (0.110 -> 0.095), end to end 1.84 / 1.76 / 1.80 / 1.91 s. Default 50.
+  // recording 4 at 25 (0.110 -> 0.095), end to end 1.84 / 1.76 / 1.80 / 1.91 s. By accuracy
+  // alone leave-one-recording-out takes 25 in eight folds and 500 in recording 4's: 0.0876 deg
+  // (worst recording 5, 0.267), no better than 50's 0.0869: within one run's noise, and 50 is
+  // the fastest there. Default 50.
   int max_cg_iterations = 50;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };

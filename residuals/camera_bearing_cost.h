@@ -18,8 +18,6 @@
 #ifndef ORIENTRACK_RESIDUALS_CAMERA_BEARING_COST_H_
 #define ORIENTRACK_RESIDUALS_CAMERA_BEARING_COST_H_
 
-#include <cmath>
-
 #include <ceres/sized_cost_function.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -34,14 +32,10 @@ class CameraBearingCost final : public ceres::SizedCostFunction<2, 4, 4, 4, 1, 3
  public:
   CameraBearingCost(const CameraFrameAnchor& anchor, const Eigen::Vector3d& bearing_camera,
                     double sqrt_info)
-      : anchor_(anchor), u_(bearing_camera.normalized()), sqrt_info_(sqrt_info) {
-    // The tangent basis exactly as the functor's.
-    const Eigen::Vector3d seed =
-        std::abs(u_.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-    const Eigen::Vector3d b1 = (seed - seed.dot(u_) * u_).normalized();
-    basis_t_.row(0) = b1.transpose();
-    basis_t_.row(1) = u_.cross(b1).transpose();
-  }
+      : anchor_(anchor),
+        u_(bearing_camera.normalized()),
+        basis_t_(BearingTangentBasis(u_)),
+        sqrt_info_(sqrt_info) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
@@ -107,7 +101,7 @@ class CameraBearingCost final : public ceres::SizedCostFunction<2, 4, 4, 4, 1, 3
  private:
   const CameraFrameAnchor anchor_;
   const Eigen::Vector3d u_;
-  Eigen::Matrix<double, 2, 3> basis_t_;  // rows b1^T, b2^T
+  const Eigen::Matrix<double, 2, 3> basis_t_;  // rows b1^T, b2^T (the functor's)
   const double sqrt_info_;
 };
 

@@ -17,6 +17,8 @@
 #ifndef ORIENTRACK_RESIDUALS_CAMERA_BEARING_RESIDUAL_H_
 #define ORIENTRACK_RESIDUALS_CAMERA_BEARING_RESIDUAL_H_
 
+#include <cmath>
+
 #include <ceres/autodiff_cost_function.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -35,16 +37,26 @@ struct CameraFrameAnchor {
   double dt0_s = 0.0;       // the time offset the anchor was computed for
 };
 
+// B^T for the unit bearing u: rows b1, b2, an orthonormal basis of the plane orthogonal to u
+// (any unit vector not parallel to u, projected out, then the cross product completes it).
+inline Eigen::Matrix<double, 2, 3> BearingTangentBasis(const Eigen::Vector3d& u) {
+  const Eigen::Vector3d seed =
+      std::abs(u.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d b1 = (seed - seed.dot(u) * u).normalized();
+  Eigen::Matrix<double, 2, 3> basis_t;
+  basis_t.row(0) = b1.transpose();
+  basis_t.row(1) = u.cross(b1).transpose();
+  return basis_t;
+}
+
 class CameraBearingResidual {
  public:
   CameraBearingResidual(const CameraFrameAnchor& anchor, const Eigen::Vector3d& bearing_camera,
                         double sqrt_info)
       : anchor_(anchor), u_(bearing_camera.normalized()), sqrt_info_(sqrt_info) {
-    // Any unit vector not parallel to u, projected out, then the cross product completes B.
-    const Eigen::Vector3d seed =
-        std::abs(u_.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-    b1_ = (seed - seed.dot(u_) * u_).normalized();
-    b2_ = u_.cross(b1_);
+    const Eigen::Matrix<double, 2, 3> basis_t = BearingTangentBasis(u_);
+    b1_ = basis_t.row(0).transpose();
+    b2_ = basis_t.row(1).transpose();
   }
 
   template <typename T>
