@@ -50,6 +50,12 @@ DEFINE_double(noise_std, 1.5, "rendered pixel noise [8-bit levels]");
 DEFINE_double(rate_hz, 10.0, "camera frame rate [Hz]");
 DEFINE_bool(photometric_pairs, orientrack::vision::FrontEndOptions().photometric_pairs,
             "frames without a verified pair aligned from their pixels");
+DEFINE_bool(photometric_pairs_at_offset,
+            orientrack::vision::FrontEndOptions().photometric_pairs_at_offset,
+            "align the consecutive frames no pair joins again at the pairs' time offset");
+DEFINE_int32(max_bridged_run_frames,
+             orientrack::vision::FrameConsistencyOptions().max_bridged_run_frames,
+             "runs of at most this many frames the check drops get bridged (0 = none)");
 DEFINE_int32(burst_frames, 10, "mis-stamped frames in the burst");
 DEFINE_double(burst_shift_s, 2.0, "the burst carries the images of the frames this much later [s]");
 DEFINE_int32(frozen_frames, 5, "frames repeating the frame before them");
@@ -245,6 +251,8 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
     vio.front_end.num_threads = FLAGS_num_threads;
     vio.check_consistency = c.check;
     vio.front_end.photometric_pairs = FLAGS_photometric_pairs;
+    vio.front_end.photometric_pairs_at_offset = FLAGS_photometric_pairs_at_offset;
+    vio.consistency.max_bridged_run_frames = FLAGS_max_bridged_run_frames;
     vio.consistency.max_sigmas = FLAGS_max_sigmas;
     EstimatorResult joint;
     CameraSolution solution;

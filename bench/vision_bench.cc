@@ -81,6 +81,12 @@ DEFINE_int32(width_px, 1920, "panorama width for the PSNR [px]");
 DEFINE_int32(num_threads, 0, "threads for rendering, the front end and stitching (0 = all)");
 DEFINE_bool(photometric_pairs, orientrack::vision::FrontEndOptions().photometric_pairs,
             "frames without a verified pair aligned from their pixels");
+DEFINE_bool(photometric_pairs_at_offset,
+            orientrack::vision::FrontEndOptions().photometric_pairs_at_offset,
+            "align the consecutive frames no pair joins again at the pairs' time offset");
+DEFINE_int32(max_bridged_run_frames,
+             orientrack::vision::FrameConsistencyOptions().max_bridged_run_frames,
+             "runs of at most this many frames the check drops get bridged (0 = none)");
 DEFINE_double(photometric_min_gradient,
               orientrack::vision::PhotometricOptions().min_gradient,
               "photometric pairs: textured pixels' least gradient [levels per pixel]");
@@ -94,7 +100,8 @@ DEFINE_double(world_contrast, 1.0, "the photograph's grey levels scaled about th
 DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames between runs");
 DEFINE_string(dump_dir, "",
               "optional folder: frames_<rec>.csv with each frame's camera error (IMU-only, "
-              "vision, after each one's world alignment) and the true angular rate");
+              "vision, after each one's world alignment), the true angular rate and the true "
+              "camera orientation");
 DEFINE_string(observations_per_frame, "",
               "VisualInertialOptions::observations_per_frame (empty: its default); several, "
               "comma-separated: the tables for each, then the leave-one-recording-out choice "
@@ -204,7 +211,7 @@ void DumpFrames(const std::string& path, const Trajectory& truth, const Trajecto
   if (file == nullptr) return;
   std::fprintf(file,
                "t,err_imu_deg,err_vision_deg,true_step_deg,err_vision_x_deg,err_vision_y_deg,"
-               "err_vision_z_deg\n");
+               "err_vision_z_deg,true_qw,true_qx,true_qy,true_qz\n");
   for (size_t k = 0; k < truth.size(); ++k) {
     const double t = truth.timestamp_s[k];
     Eigen::Quaterniond qi, qv;
@@ -220,9 +227,11 @@ void DumpFrames(const std::string& path, const Trajectory& truth, const Trajecto
     const double ev = ev_camera.norm();
     const double step =
         k == 0 ? 0.0 : AngleBetween(truth.q_world_body[k - 1], truth.q_world_body[k]);
-    std::fprintf(file, "%.4f,%.4f,%.4f,%.3f,%.4f,%.4f,%.4f\n", t, ei * kRadToDeg, ev * kRadToDeg,
-                 step * kRadToDeg, ev_camera.x() * kRadToDeg, ev_camera.y() * kRadToDeg,
-                 ev_camera.z() * kRadToDeg);
+    const Eigen::Quaterniond& q_true = truth.q_world_body[k];
+    std::fprintf(file, "%.4f,%.4f,%.4f,%.3f,%.4f,%.4f,%.4f,%.9f,%.9f,%.9f,%.9f\n", t,
+                 ei * kRadToDeg, ev * kRadToDeg, step * kRadToDeg, ev_camera.x() * kRadToDeg,
+                 ev_camera.y() * kRadToDeg, ev_camera.z() * kRadToDeg, q_true.w(), q_true.x(),
+                 q_true.y(), q_true.z());
   }
   std::fclose(file);
 }
@@ -324,6 +333,8 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   vision::VisualInertialOptions vio;
   vio.front_end.num_threads = FLAGS_num_threads;
   vio.front_end.photometric_pairs = FLAGS_photometric_pairs;
+  vio.front_end.photometric_pairs_at_offset = FLAGS_photometric_pairs_at_offset;
+  vio.consistency.max_bridged_run_frames = FLAGS_max_bridged_run_frames;
   vio.front_end.photometric.min_gradient = FLAGS_photometric_min_gradient;
   vio.front_end.photometric.max_correction_deg = FLAGS_photometric_max_correction_deg;
   vio.initialise_from_pairs = FLAGS_initialise_from_pairs;
@@ -561,8 +572,10 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
                   reason.c_str());
     }
     if (r.report.photometric_pairs > 0) {
-      std::printf("  recording %s: %d of %d verified pairs aligned from their pixels\n",
-                  r.recording.c_str(), r.report.photometric_pairs, r.report.frame_pairs);
+      std::printf("  recording %s: %d of %d verified pairs aligned from their pixels (%d of them "
+                  "at the pairs' time offset, %d across frames the check dropped)\n",
+                  r.recording.c_str(), r.report.photometric_pairs, r.report.frame_pairs,
+                  r.report.photometric_pairs_at_offset, r.report.bridging_pairs);
     }
     if (r.frames_untrusted_truth > 0) {
       std::printf("  recording %s: %lld rendered frame(s) left out: VICON gap or flip\n",

@@ -266,24 +266,34 @@ TEST(BuildFeatureTracks, UniformWorldGivesNoFeaturesAndDroppedFrames) {
 // high that no corner passes: the frames of a plain scene. Without photometric pairs every frame
 // is dropped; with them frames one and two apart are aligned from their pixels (to within the
 // feature pairs' tolerance), each pair entering as bearings.
+// A world without corners (smooth noise), turned at 0.5 rad/s for 3 s.
+const RenderedScene& CornerlessScene() {
+  static const RenderedScene* scene = [] {
+    cv::Mat noise(512, 1024, CV_8UC1);
+    cv::RNG rng(5);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+    cv::Mat soft, world;
+    cv::GaussianBlur(noise, soft, cv::Size(0, 0), 8.0, 8.0, cv::BORDER_REFLECT);
+    cv::normalize(soft, soft, 40, 215, cv::NORM_MINMAX);
+    cv::cvtColor(soft, world, cv::COLOR_GRAY2RGB);
+    Trajectory trajectory;
+    for (int i = 0; i <= 300; ++i) {
+      const double t = 0.01 * i;
+      trajectory.timestamp_s.push_back(t);
+      trajectory.q_world_body.push_back(Eigen::Quaterniond(
+          Eigen::AngleAxisd(0.5 * t, Eigen::Vector3d(0.2, 0.3, 1.0).normalized())));
+    }
+    auto* rendered = new RenderedScene;
+    std::string error;
+    if (!Render(world, trajectory, rendered, &error)) ADD_FAILURE() << error;
+    return rendered;
+  }();
+  return *scene;
+}
+
 TEST(BuildFeatureTracks, FramesWithoutCornersAreAlignedFromTheirPixels) {
-  cv::Mat noise(512, 1024, CV_8UC1);
-  cv::RNG rng(5);
-  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
-  cv::Mat soft, world;
-  cv::GaussianBlur(noise, soft, cv::Size(0, 0), 8.0, 8.0, cv::BORDER_REFLECT);
-  cv::normalize(soft, soft, 40, 215, cv::NORM_MINMAX);
-  cv::cvtColor(soft, world, cv::COLOR_GRAY2RGB);
-  Trajectory trajectory;
-  for (int i = 0; i <= 300; ++i) {
-    const double t = 0.01 * i;
-    trajectory.timestamp_s.push_back(t);
-    trajectory.q_world_body.push_back(Eigen::Quaterniond(
-        Eigen::AngleAxisd(0.5 * t, Eigen::Vector3d(0.2, 0.3, 1.0).normalized())));
-  }
-  RenderedScene scene;
+  const RenderedScene& scene = CornerlessScene();
   std::string error;
-  ASSERT_TRUE(Render(world, trajectory, &scene, &error)) << error;
   ASSERT_GE(scene.frames.size(), 25u);
   const QuaternionVector priors = Priors(scene);
 
@@ -326,6 +336,97 @@ TEST(BuildFeatureTracks, FramesWithoutCornersAreAlignedFromTheirPixels) {
                   0.0, 1e-9);
     }
   }
+}
+
+// The priors' relative rotations 3 deg off (a time offset not yet known, in a fast turn): the
+// front end's alignments move beyond their 2 deg and fail; at the right priors they succeed.
+TEST(AddPhotometricPairsAtPriors, AlignsAgainWhatWrongPriorsMissed) {
+  const RenderedScene& scene = CornerlessScene();
+  std::string error;
+  ASSERT_GE(scene.frames.size(), 25u);
+  const QuaternionVector priors = Priors(scene);
+  QuaternionVector drifting = priors;
+  for (size_t k = 0; k < drifting.size(); ++k) {
+    drifting[k] = drifting[k] * Eigen::Quaterniond(Eigen::AngleAxisd(
+                                    3.0 * kDegToRad * k, Eigen::Vector3d(0.0, 0.6, 0.8)));
+  }
+  FrontEndOptions options;
+  options.min_corner_response = 1.0;  // no corners: every pair is photometric
+  const int num_frames = static_cast<int>(scene.frames.size());
+  FeatureTracks tracks;
+  ASSERT_TRUE(
+      BuildFeatureTracks(scene.frames, CourseCamera(), drifting, options, &tracks, &error))
+      << error;
+  EXPECT_EQ(tracks.frame_pairs, 0);
+  EXPECT_EQ(static_cast<int>(tracks.frames_dropped.size()), num_frames);
+  ASSERT_EQ(static_cast<int>(tracks.alignment_frames.size()), num_frames);
+
+  ASSERT_TRUE(AddPhotometricPairsAtPriors(CourseCamera(), priors, FramesNoPairJoins(tracks, {}),
+                                          options, &tracks, &error))
+      << error;
+  EXPECT_EQ(tracks.frame_pairs, 2 * num_frames - 3);
+  EXPECT_EQ(tracks.photometric_pairs, tracks.frame_pairs);
+  EXPECT_EQ(tracks.photometric_pairs_added, tracks.frame_pairs);
+  EXPECT_TRUE(tracks.frames_dropped.empty());
+  ExpectEveryPairAccurate(tracks, scene.truth);
+  ExpectConsistentTracks(tracks);
+  for (size_t p = 1; p < tracks.pairs.size(); ++p) {
+    const VerifiedPair& x = tracks.pairs[p - 1];
+    const VerifiedPair& y = tracks.pairs[p];
+    EXPECT_TRUE(x.frame_a < y.frame_a || (x.frame_a == y.frame_a && x.frame_b < y.frame_b));
+  }
+  // Nothing left to join: a second call adds nothing.
+  const int tried = tracks.photometric_tried;
+  ASSERT_TRUE(AddPhotometricPairsAtPriors(CourseCamera(), priors, FramesNoPairJoins(tracks, {}),
+                                          options, &tracks, &error))
+      << error;
+  EXPECT_EQ(tracks.frame_pairs, 2 * num_frames - 3);
+  EXPECT_EQ(tracks.photometric_tried, tried);
+
+  // Different segments are not aligned across.
+  std::vector<int> segments(num_frames, 0);
+  for (int k = num_frames / 2; k < num_frames; ++k) segments[k] = 1;
+  ASSERT_TRUE(
+      BuildFeatureTracks(scene.frames, CourseCamera(), drifting, segments, options, &tracks, &error))
+      << error;
+  ASSERT_TRUE(AddPhotometricPairsAtPriors(CourseCamera(), priors,
+                                          FramesNoPairJoins(tracks, segments), options, &tracks,
+                                          &error))
+      << error;
+  EXPECT_EQ(tracks.frame_pairs, 2 * num_frames - 3 - 3);
+  for (const VerifiedPair& pair : tracks.pairs) {
+    EXPECT_EQ(segments[pair.frame_a], segments[pair.frame_b]);
+  }
+
+  // Bad input: one line, false.
+  EXPECT_FALSE(AddPhotometricPairsAtPriors(CourseCamera(), QuaternionVector(3), {}, options,
+                                           &tracks, &error));
+  EXPECT_NE(error.find("orientation priors"), std::string::npos) << error;
+  QuaternionVector zero = priors;
+  zero[4] = Eigen::Quaterniond(0, 0, 0, 0);
+  EXPECT_FALSE(AddPhotometricPairsAtPriors(CourseCamera(), zero, {}, options, &tracks, &error));
+  EXPECT_NE(error.find("orientation prior 4"), std::string::npos) << error;
+  for (const std::pair<int, int>& bad : {std::pair<int, int>{3, 3}, {5, 2}, {-1, 2}, {0, num_frames}}) {
+    EXPECT_FALSE(
+        AddPhotometricPairsAtPriors(CourseCamera(), priors, {bad}, options, &tracks, &error));
+    EXPECT_NE(error.find("is not two frames in order"), std::string::npos) << error;
+  }
+  // A pair further apart, asked for by name (e.g. across frames the consistency check drops).
+  const int pairs_before = tracks.frame_pairs;
+  ASSERT_TRUE(
+      AddPhotometricPairsAtPriors(CourseCamera(), priors, {{3, 6}}, options, &tracks, &error))
+      << error;
+  EXPECT_EQ(tracks.frame_pairs, pairs_before + 1);
+  ExpectEveryPairAccurate(tracks, scene.truth);
+  FrontEndOptions off = options;
+  off.photometric_pairs = false;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, off, &tracks, &error))
+      << error;
+  EXPECT_FALSE(AddPhotometricPairsAtPriors(CourseCamera(), priors, {}, off, &tracks, &error));
+  EXPECT_NE(error.find("no grey copies"), std::string::npos) << error;
+  EXPECT_FALSE(AddPhotometricPairs(CourseCamera(), {{2, 4, Eigen::Matrix3d::Identity()}}, off,
+                                   &tracks, &error));
+  EXPECT_NE(error.find("no grey copies"), std::string::npos) << error;
 }
 
 TEST(BuildFeatureTracks, WrongPriorOnOneFrameGivesNoWrongPairs) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -182,43 +183,26 @@ std::vector<PhotometricBearing> PhotometricBearings(const Eigen::Matrix3d& R_a_b
 // The least bearings a photometric pair must keep in both frames.
 constexpr int kMinPhotometricBearings = 3;
 
-// Photometric pairs between frames one or two apart, of one prior segment, where a frame at or
-// between them has no verified pair: aligned in parallel, the verified ones appended to
-// tracks->pairs. False when cancelled.
-template <typename SameSegment>
-bool AddPhotometricPairs(const std::vector<cv::Mat>& reduced, int scale,
+// Aligns the candidate frame pairs in parallel from their grey copies at their priors; the verified
+// ones that keep enough bearings are appended to tracks->pairs (their bearings are not yet
+// tracks). False when cancelled.
+bool AlignCandidatePairs(const std::vector<cv::Mat>& reduced, int scale,
                          const camera::CameraModel& model,
-                         const std::vector<Eigen::Matrix3d>& R_world_camera,
-                         const SameSegment& same_segment, const FrontEndOptions& options,
-                         int num_threads, const CancelledCallback& cancelled,
+                         const std::vector<PairToAlign>& candidates,
+                         const FrontEndOptions& options, int num_threads,
+                         const CancelledCallback& cancelled,
                          std::vector<int>* verified_pairs_per_frame, FeatureTracks* tracks) {
   const auto start = std::chrono::steady_clock::now();
-  const int num_frames = static_cast<int>(reduced.size());
-  // (a, a + 1), and (a, a + 2) so that the consistency check sees pairs bridging a + 1; none
-  // where a feature pair joins the two already.
-  const std::vector<int> feature_pairs = *verified_pairs_per_frame;
-  auto unpaired = [&feature_pairs](int k) { return feature_pairs[k] == 0; };
-  std::set<std::pair<int, int>> verified;
-  for (const VerifiedPair& pair : tracks->pairs) verified.emplace(pair.frame_a, pair.frame_b);
-  std::vector<std::pair<int, int>> candidates;
-  for (int a = 0; a + 1 < num_frames; ++a) {
-    if (same_segment(a, a + 1) && (unpaired(a) || unpaired(a + 1))) {
-      candidates.emplace_back(a, a + 1);
-    }
-    if (a + 2 < num_frames && same_segment(a, a + 2) &&
-        (unpaired(a) || unpaired(a + 1) || unpaired(a + 2)) && verified.count({a, a + 2}) == 0) {
-      candidates.emplace_back(a, a + 2);
-    }
-  }
   std::vector<PhotometricPair> aligned(candidates.size());
   const bool done = ParallelFor(static_cast<int>(candidates.size()), num_threads, cancelled,
                                 [&](int c) {
-                                  const auto [a, b] = candidates[c];
+                                  const PairToAlign& pair = candidates[c];
                                   aligned[c] = AlignPhotometrically(
-                                      MakeAlignmentPyramid(reduced[a], scale, options.photometric),
-                                      MakeAlignmentPyramid(reduced[b], scale, options.photometric),
-                                      model, R_world_camera[a].transpose() * R_world_camera[b],
-                                      options.photometric);
+                                      MakeAlignmentPyramid(reduced[pair.frame_a], scale,
+                                                           options.photometric),
+                                      MakeAlignmentPyramid(reduced[pair.frame_b], scale,
+                                                           options.photometric),
+                                      model, pair.R_a_b_prior, options.photometric);
                                 });
   if (!done) return false;
   for (size_t c = 0; c < candidates.size(); ++c) {
@@ -226,8 +210,8 @@ bool AddPhotometricPairs(const std::vector<cv::Mat>& reduced, int scale,
     const int bearings = static_cast<int>(PhotometricBearings(aligned[c].R_a_b, model).size());
     if (bearings < kMinPhotometricBearings) continue;
     VerifiedPair pair;
-    pair.frame_a = candidates[c].first;
-    pair.frame_b = candidates[c].second;
+    pair.frame_a = candidates[c].frame_a;
+    pair.frame_b = candidates[c].frame_b;
     pair.R_a_b = aligned[c].R_a_b;
     pair.inliers = pair.candidates = bearings;
     pair.rms_error_rad = aligned[c].sigma_rad * std::sqrt(static_cast<double>(bearings));
@@ -238,9 +222,33 @@ bool AddPhotometricPairs(const std::vector<cv::Mat>& reduced, int scale,
     ++(*verified_pairs_per_frame)[pair.frame_b];
     ++tracks->photometric_pairs;
   }
-  tracks->photometric_tried = static_cast<int>(candidates.size());
-  tracks->photometric_time_s = SecondsSince(start);
+  tracks->photometric_tried += static_cast<int>(candidates.size());
+  tracks->photometric_time_s += SecondsSince(start);
   return true;
+}
+
+// A photometric pair's rotation as tracks: the rays on a grid of frame a and where the rotation
+// puts them in frame b, one track each.
+void AddPhotometricBearings(const VerifiedPair& pair, const camera::CameraModel& model,
+                            FeatureTracks* tracks, std::vector<int>* observations_per_frame) {
+  for (const auto& [ray_a, pixel_a, ray_b, pixel_b] : PhotometricBearings(pair.R_a_b, model)) {
+    const int track = tracks->num_tracks++;
+    tracks->observations.push_back({pair.frame_a, track, pixel_a.x(), pixel_a.y(), ray_a});
+    tracks->observations.push_back({pair.frame_b, track, pixel_b.x(), pixel_b.y(), ray_b});
+    ++(*observations_per_frame)[pair.frame_a];
+    ++(*observations_per_frame)[pair.frame_b];
+  }
+}
+
+void SortPairsAndObservations(FeatureTracks* tracks) {
+  std::sort(tracks->pairs.begin(), tracks->pairs.end(),
+            [](const VerifiedPair& x, const VerifiedPair& y) {
+              return x.frame_a != y.frame_a ? x.frame_a < y.frame_a : x.frame_b < y.frame_b;
+            });
+  std::stable_sort(tracks->observations.begin(), tracks->observations.end(),
+                   [](const BearingObservation& x, const BearingObservation& y) {
+                     return x.frame != y.frame ? x.frame < y.frame : x.track < y.track;
+                   });
 }
 
 int Find(std::vector<int>* parent, int x) {
@@ -453,10 +461,29 @@ bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
       if (root_i != root_j) parent[std::max(root_i, root_j)] = std::min(root_i, root_j);
     }
   }
-  if (options.photometric_pairs &&
-      !AddPhotometricPairs(reduced, reduced_scale, model, R_world_camera, same_segment, options,
-                           num_threads, cancelled, &verified_pairs_per_frame, tracks)) {
-    return Fail("interrupted", error);
+  if (options.photometric_pairs) {
+    // Frames one and two apart, of one prior segment, where a frame at or between them has no
+    // verified feature pair: (a, a + 2) so that the consistency check sees pairs bridging a + 1;
+    // none where a feature pair joins the two already.
+    const std::vector<int> feature_pairs = verified_pairs_per_frame;
+    auto unpaired = [&feature_pairs](int k) { return feature_pairs[k] == 0; };
+    std::set<std::pair<int, int>> joined;
+    for (const VerifiedPair& pair : tracks->pairs) joined.emplace(pair.frame_a, pair.frame_b);
+    std::vector<PairToAlign> candidates;
+    auto add = [&](int a, int b) {
+      candidates.push_back({a, b, R_world_camera[a].transpose() * R_world_camera[b]});
+    };
+    for (int a = 0; a + 1 < num_frames; ++a) {
+      if (same_segment(a, a + 1) && (unpaired(a) || unpaired(a + 1))) add(a, a + 1);
+      if (a + 2 < num_frames && same_segment(a, a + 2) &&
+          (unpaired(a) || unpaired(a + 1) || unpaired(a + 2)) && joined.count({a, a + 2}) == 0) {
+        add(a, a + 2);
+      }
+    }
+    if (!AlignCandidatePairs(reduced, reduced_scale, model, candidates, options, num_threads,
+                             cancelled, &verified_pairs_per_frame, tracks)) {
+      return Fail("interrupted", error);
+    }
   }
   tracks->frame_pairs = static_cast<int>(tracks->pairs.size());
   tracks->inlier_ratio =
@@ -495,28 +522,11 @@ bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
       ++observations_per_frame[k];
     }
   }
-  // A photometric pair's rotation enters as bearings: rays on a grid of frame a and where the
-  // rotation puts them in frame b, one track each.
+  // A photometric pair's rotation enters as bearings.
   for (const VerifiedPair& pair : tracks->pairs) {
-    if (!pair.photometric) continue;
-    for (const auto& [ray_a, pixel_a, ray_b, pixel_b] : PhotometricBearings(pair.R_a_b, model)) {
-      const int track = tracks->num_tracks++;
-      tracks->observations.push_back(
-          {pair.frame_a, track, pixel_a.x(), pixel_a.y(), ray_a});
-      tracks->observations.push_back(
-          {pair.frame_b, track, pixel_b.x(), pixel_b.y(), ray_b});
-      ++observations_per_frame[pair.frame_a];
-      ++observations_per_frame[pair.frame_b];
-    }
+    if (pair.photometric) AddPhotometricBearings(pair, model, tracks, &observations_per_frame);
   }
-  std::sort(tracks->pairs.begin(), tracks->pairs.end(),
-            [](const VerifiedPair& x, const VerifiedPair& y) {
-              return x.frame_a != y.frame_a ? x.frame_a < y.frame_a : x.frame_b < y.frame_b;
-            });
-  std::stable_sort(tracks->observations.begin(), tracks->observations.end(),
-                   [](const BearingObservation& x, const BearingObservation& y) {
-                     return x.frame != y.frame ? x.frame < y.frame : x.track < y.track;
-                   });
+  SortPairsAndObservations(tracks);
   for (int k = 0; k < num_frames; ++k) {
     if (verified_pairs_per_frame[k] == 0) {
       tracks->frames_dropped.emplace_back(
@@ -526,6 +536,141 @@ bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
     }
   }
   tracks->matching_time_s = SecondsSince(start);
+  tracks->alignment_frames = std::move(reduced);
+  tracks->alignment_scale = reduced_scale;
+  return true;
+}
+
+std::vector<std::pair<int, int>> FramesNoPairJoins(const FeatureTracks& tracks,
+                                                   const std::vector<int>& prior_segment) {
+  const int num_frames = static_cast<int>(tracks.features_per_frame.size());
+  std::set<std::pair<int, int>> joined;
+  for (const VerifiedPair& pair : tracks.pairs) joined.emplace(pair.frame_a, pair.frame_b);
+  auto same_segment = [&prior_segment](int i, int j) {
+    return prior_segment.size() <= static_cast<size_t>(std::max(i, j)) ||
+           prior_segment[i] == prior_segment[j];
+  };
+  auto missed = [&joined](int a) { return joined.count({a, a + 1}) == 0; };
+  std::vector<std::pair<int, int>> candidates;
+  for (int a = 0; a + 1 < num_frames; ++a) {
+    if (same_segment(a, a + 1) && missed(a)) candidates.emplace_back(a, a + 1);
+    if (a + 2 < num_frames && same_segment(a, a + 2) && (missed(a) || missed(a + 1)) &&
+        joined.count({a, a + 2}) == 0) {
+      candidates.emplace_back(a, a + 2);
+    }
+  }
+  return candidates;
+}
+
+bool AddPhotometricPairs(const camera::CameraModel& model,
+                         const std::vector<PairToAlign>& frame_pairs,
+                         const FrontEndOptions& options, FeatureTracks* tracks, std::string* error,
+                         const CancelledCallback& cancelled) {
+  if (!options.IsValid(error)) return false;
+  const int num_frames = static_cast<int>(tracks->features_per_frame.size());
+  if (static_cast<int>(tracks->alignment_frames.size()) != num_frames) {
+    return Fail("AddPhotometricPairs: the front end kept no grey copies of the frames "
+                "(FrontEndOptions::photometric_pairs off, or cleared)",
+                error);
+  }
+  std::set<std::pair<int, int>> joined;
+  std::vector<int> verified_pairs_per_frame(num_frames, 0);
+  for (const VerifiedPair& pair : tracks->pairs) {
+    joined.emplace(pair.frame_a, pair.frame_b);
+    ++verified_pairs_per_frame[pair.frame_a];
+    ++verified_pairs_per_frame[pair.frame_b];
+  }
+  std::vector<PairToAlign> candidates;
+  for (const PairToAlign& pair : frame_pairs) {
+    const int a = pair.frame_a, b = pair.frame_b;
+    if (a < 0 || b >= num_frames || a >= b) {
+      return Fail("AddPhotometricPairs: frame pair (" + std::to_string(a) + ", " +
+                      std::to_string(b) + ") is not two frames in order of " +
+                      std::to_string(num_frames),
+                  error);
+    }
+    if (!pair.R_a_b_prior.allFinite() ||
+        !(pair.R_a_b_prior * pair.R_a_b_prior.transpose()).isIdentity(1e-6)) {
+      return Fail("AddPhotometricPairs: the prior of frame pair (" + std::to_string(a) + ", " +
+                      std::to_string(b) + ") is not a rotation",
+                  error);
+    }
+    if (joined.insert({a, b}).second) candidates.push_back(pair);
+  }
+  int num_threads = options.num_threads;
+  if (num_threads <= 0) num_threads = static_cast<int>(std::thread::hardware_concurrency());
+  num_threads = std::clamp(num_threads, 1, 64);
+  const auto start = std::chrono::steady_clock::now();
+  const size_t before = tracks->pairs.size();
+  const int photometric_before = tracks->photometric_pairs;
+  if (!AlignCandidatePairs(tracks->alignment_frames, tracks->alignment_scale, model, candidates,
+                           options, num_threads, cancelled, &verified_pairs_per_frame, tracks)) {
+    return Fail("interrupted", error);
+  }
+  std::vector<int> observations_per_frame(num_frames, 0);
+  std::vector<bool> gained(num_frames, false);
+  for (size_t p = before; p < tracks->pairs.size(); ++p) {
+    AddPhotometricBearings(tracks->pairs[p], model, tracks, &observations_per_frame);
+    gained[tracks->pairs[p].frame_a] = gained[tracks->pairs[p].frame_b] = true;
+  }
+  tracks->photometric_pairs_added += tracks->photometric_pairs - photometric_before;
+  tracks->frame_pairs = static_cast<int>(tracks->pairs.size());
+  SortPairsAndObservations(tracks);
+  std::vector<std::pair<int, std::string>>& dropped = tracks->frames_dropped;
+  dropped.erase(std::remove_if(dropped.begin(), dropped.end(),
+                               [&gained](const std::pair<int, std::string>& d) {
+                                 return gained[d.first];
+                               }),
+                dropped.end());
+  tracks->matching_time_s += SecondsSince(start);
+  return true;
+}
+
+bool AddPhotometricPairsAtPriors(const camera::CameraModel& model,
+                                 const QuaternionVector& q_world_camera_prior,
+                                 const std::vector<std::pair<int, int>>& frame_pairs,
+                                 const FrontEndOptions& options, FeatureTracks* tracks,
+                                 std::string* error, const CancelledCallback& cancelled) {
+  const int num_frames = static_cast<int>(tracks->features_per_frame.size());
+  if (q_world_camera_prior.size() != static_cast<size_t>(num_frames)) {
+    return Fail("AddPhotometricPairsAtPriors: " + std::to_string(num_frames) + " frames but " +
+                    std::to_string(q_world_camera_prior.size()) + " orientation priors",
+                error);
+  }
+  std::vector<Eigen::Matrix3d> R_world_camera(num_frames);
+  for (int k = 0; k < num_frames; ++k) {
+    const double norm = q_world_camera_prior[k].norm();
+    if (!std::isfinite(norm) || norm < 1e-6) {
+      return Fail("AddPhotometricPairsAtPriors: orientation prior " + std::to_string(k) +
+                      " is zero or not finite",
+                  error);
+    }
+    R_world_camera[k] = q_world_camera_prior[k].normalized().toRotationMatrix();
+  }
+  std::vector<PairToAlign> pairs;
+  for (const auto& [a, b] : frame_pairs) {
+    const bool in_range = a >= 0 && b < num_frames && a < b;
+    pairs.push_back({a, b,
+                     in_range ? Eigen::Matrix3d(R_world_camera[a].transpose() * R_world_camera[b])
+                              : Eigen::Matrix3d::Identity()});
+  }
+  return AddPhotometricPairs(model, pairs, options, tracks, error, cancelled);
+}
+
+bool RotationAlongPairs(const FeatureTracks& tracks, int frame_a, int frame_b,
+                        Eigen::Matrix3d* R_a_b) {
+  if (frame_a < 0 || frame_b <= frame_a) return false;
+  // Frames in order: each reached from an earlier one by a pair within [frame_a, frame_b].
+  std::vector<std::optional<Eigen::Matrix3d>> reached(frame_b - frame_a + 1);
+  reached[0] = Eigen::Matrix3d::Identity();
+  for (const VerifiedPair& pair : tracks.pairs) {  // sorted by frame_a, then frame_b
+    if (pair.frame_a < frame_a || pair.frame_b > frame_b) continue;
+    const std::optional<Eigen::Matrix3d>& from = reached[pair.frame_a - frame_a];
+    std::optional<Eigen::Matrix3d>& to = reached[pair.frame_b - frame_a];
+    if (from && !to) to = Eigen::Matrix3d(*from * pair.R_a_b);
+  }
+  if (!reached.back()) return false;
+  *R_a_b = *reached.back();
   return true;
 }
 

@@ -10,6 +10,7 @@
 #define ORIENTRACK_VISION_FEATURE_TRACKS_H_
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <functional>
 #include <opencv2/core.hpp>
 #include <string>
@@ -60,6 +61,13 @@ struct FeatureTracks {
   int photometric_pairs = 0;   // verified pairs aligned from their pixels
   int photometric_tried = 0;   // frame pairs aligned
   double photometric_time_s = 0.0;  // included in matching_time_s [s]
+  // Of photometric_pairs, those AddPhotometricPairs (or ...AtPriors) added.
+  int photometric_pairs_added = 0;
+  // With FrontEndOptions::photometric_pairs: each frame grey and area-reduced for the alignment
+  // (a few tens of kB each; ReduceForAlignment, the factor alignment_scale), kept for
+  // AddPhotometricPairs. The caller may clear them.
+  std::vector<cv::Mat> alignment_frames;
+  int alignment_scale = 0;
   // RANSAC inliers / candidate matches over all tried pairs (0 when none had candidates).
   double inlier_ratio = 0.0;
   int conflicting_tracks = 0;  // tracks dropped for holding two features of one frame
@@ -111,6 +119,46 @@ using FrameBatchReader =
                                       const std::vector<int>& prior_segment,
                                       const FrontEndOptions& options, FeatureTracks* tracks,
                                       std::string* error, const CancelledCallback& cancelled = {});
+
+// Photometric pairs after the front end, from better priors: before the camera's time offset is
+// known a fast turn's relative prior is several degrees off (0.1 s of offset error at a 50 deg/s
+// change of rate is 5 deg), beyond what an alignment may move from it
+// (PhotometricOptions::max_correction_deg), so the front end's alignments fail exactly where the
+// features do (motion blur). Each pair (frame_a < frame_b; those a verified pair joins already
+// are skipped) is aligned from tracks->alignment_frames starting at its prior; the verified ones
+// join tracks->pairs and the tracks (bearings, as the front end's), and frames that gain a pair
+// leave tracks->frames_dropped. Errors (false, *error): no grey copies kept, a pair out of range
+// or order, a prior that is not a rotation, cancellation ("interrupted").
+struct PairToAlign {
+  int frame_a = 0;
+  int frame_b = 0;
+  Eigen::Matrix3d R_a_b_prior = Eigen::Matrix3d::Identity();  // bearing_a = R_a_b * bearing_b
+};
+[[nodiscard]] bool AddPhotometricPairs(const camera::CameraModel& model,
+                                       const std::vector<PairToAlign>& frame_pairs,
+                                       const FrontEndOptions& options, FeatureTracks* tracks,
+                                       std::string* error,
+                                       const CancelledCallback& cancelled = {});
+
+// The same with the priors' relative rotations from one orientation prior per frame (e.g. the
+// IMU-only trajectory at the time offset the verified pairs' turns give). Errors also: a prior
+// count other than the frames', a non-finite or zero prior.
+[[nodiscard]] bool AddPhotometricPairsAtPriors(
+    const camera::CameraModel& model, const QuaternionVector& q_world_camera_prior,
+    const std::vector<std::pair<int, int>>& frame_pairs, const FrontEndOptions& options,
+    FeatureTracks* tracks, std::string* error, const CancelledCallback& cancelled = {});
+
+// The rotation from frame_a to frame_b composed along verified pairs between frames in
+// [frame_a, frame_b] (tracks.pairs sorted, as the front end leaves them); false when no chain
+// of them joins the two.
+[[nodiscard]] bool RotationAlongPairs(const FeatureTracks& tracks, int frame_a, int frame_b,
+                                      Eigen::Matrix3d* R_a_b);
+
+// The pairs for AddPhotometricPairsAtPriors after the front end: every two consecutive frames of
+// one prior segment (prior_segment: one per frame, or empty) that no verified pair joins, and
+// (a, a + 2) across such a miss.
+std::vector<std::pair<int, int>> FramesNoPairJoins(const FeatureTracks& tracks,
+                                                   const std::vector<int>& prior_segment);
 
 // The frames of a camera recording as RGB cv::Mat (CV_8UC3, each its own buffer), checked against
 // the model (camera::ValidateCameraRecording).

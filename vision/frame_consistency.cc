@@ -67,6 +67,10 @@ bool FrameConsistencyOptions::IsValid(std::string* error) const {
   if (max_island_frames < 2) {
     return FailOption(kType, "max_island_frames", max_island_frames, "must be >= 2", error);
   }
+  if (max_bridged_run_frames < 0 || max_bridged_run_frames > 30) {
+    return FailOption(kType, "max_bridged_run_frames", max_bridged_run_frames,
+                      "must be in [0, 30]", error);
+  }
   if (max_bridging_fraction > 1.0) {
     return FailOption(kType, "max_bridging_fraction", max_bridging_fraction, "must be in [0, 1]",
                       error);

@@ -119,6 +119,10 @@ struct FrontEndOptions {
   // from their pixels (vision::AlignPhotometrically); a verified alignment joins the pairs
   // (VerifiedPair::photometric) with a few bearings of its rotation as tracks. Default true.
   bool photometric_pairs = true;
+  // With photometric_pairs, in the vision solve (vision::SolveVisualInertial): once the verified
+  // pairs' turns give the time offset, the consecutive frames no pair joins are aligned again
+  // from the priors at that offset (vision::AddPhotometricPairsAtPriors). Default true.
+  bool photometric_pairs_at_offset = true;
   PhotometricOptions photometric;
   // On failure sets *error, e.g. "FrontEndOptions::min_inliers = 1: must be >= 2".
   [[nodiscard]] bool IsValid(std::string* error) const;

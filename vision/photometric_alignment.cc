@@ -152,6 +152,10 @@ double Ncc(const std::vector<double>& x, const std::vector<double>& y) {
   return sxx > 0 && syy > 0 ? sxy / std::sqrt(sxx * syy) : 0.0;
 }
 
+// A level's Gauss-Newton steps stop below this rotation [rad]: the finest at about a thousandth
+// of a degree, the coarser ones once inside the finer level's basin.
+double ConvergedStepRad(int level) { return level == 0 ? 2e-5 : 1e-4; }
+
 }  // namespace
 
 bool PhotometricOptions::IsValid(std::string* error) const {
@@ -251,7 +255,7 @@ PhotometricPair AlignPhotometrically(const AlignmentPyramid& a, const AlignmentP
       gain += step[3];
       offset += step[4];
       huber_k = HuberScale(lin.residuals);
-      if (step.head<3>().norm() < 1e-6) break;
+      if (step.head<3>().norm() < ConvergedStepRad(level)) break;
     }
     if (level == 0) last = Linearise(pixels, b, level, factor, model, R, gain, offset, huber_k);
   }

@@ -194,6 +194,33 @@ double PairsTimeOffset(const Trajectory& imu_only, const FeatureTracks& tracks,
   return search_around(prior_s, max_abs_offset_s, &offset_s) ? offset_s : prior_s;
 }
 
+// The frame pairs just outside each run of at most max_run consecutive frames found
+// inconsistent with the gyro (repeats aside), of one prior segment.
+std::vector<std::pair<int, int>> PairsAcross(const std::vector<InconsistentFrame>& inconsistent,
+                                             const std::vector<int>& prior_segment,
+                                             int num_frames, int max_run) {
+  std::vector<bool> flagged(num_frames, false);
+  for (const InconsistentFrame& frame : inconsistent) {
+    if (frame.repeats < 0) flagged[frame.frame] = true;
+  }
+  std::vector<std::pair<int, int>> pairs;
+  for (int first = 0; first < num_frames;) {
+    if (!flagged[first]) {
+      ++first;
+      continue;
+    }
+    int last = first;
+    while (last + 1 < num_frames && flagged[last + 1]) ++last;
+    const int a = first - 1, b = last + 1;
+    if (a >= 0 && b < num_frames && last - first + 1 <= max_run &&
+        (prior_segment.empty() || prior_segment[a] == prior_segment[b])) {
+      pairs.emplace_back(a, b);
+    }
+    first = last + 1;
+  }
+  return pairs;
+}
+
 // An earlier offset search: on these very pairs (exact), or on more of them (near_s, where the
 // search on these starts).
 struct SearchedOffset {
@@ -301,6 +328,8 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
   json["frame_pairs"] = report.frame_pairs;
   json["loop_pairs"] = report.loop_pairs;
   json["photometric_pairs"] = report.photometric_pairs;
+  json["photometric_pairs_at_offset"] = report.photometric_pairs_at_offset;
+  json["bridging_pairs"] = report.bridging_pairs;
   json["inlier_ratio"] = report.inlier_ratio;
   json["tracks"] = report.tracks;
   json["observations_used"] = report.observations_used;
@@ -419,6 +448,35 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     if (IsCancelled(options.solver.cancelled)) *error = "interrupted";
     return false;
   }
+  // The front end's photometric alignments started from priors at the time offset's prior mean,
+  // where a fast turn's relative prior is degrees off; at the offset the verified pairs' turns
+  // give, the consecutive frames they left unjoined are aligned once more.
+  std::optional<double> pairs_offset_s;
+  double pairs_offset_search_s = 0.0;
+  QuaternionVector at_offset;  // the camera's priors there
+  if (vio.front_end.photometric_pairs && vio.front_end.photometric_pairs_at_offset &&
+      tracks.frame_pairs > 0) {
+    const auto search_start = Clock::now();
+    pairs_offset_s = PairsTimeOffset(imu_only.trajectory, tracks, predicted.timestamp_s,
+                                     prior_segment, vio.rig);
+    pairs_offset_search_s = SecondsSince(search_start);
+    const int before = tracks.frame_pairs;
+    at_offset.resize(num_inside);
+    for (int k = 0; k < num_inside; ++k) {
+      const double capture_s = std::clamp(predicted.timestamp_s[k] - *pairs_offset_s,
+                                          imu_only.trajectory.timestamp_s.front(),
+                                          imu_only.trajectory.timestamp_s.back());
+      Eigen::Quaterniond q_world_body;
+      (void)imu_only.trajectory.Interpolate(capture_s, &q_world_body);
+      at_offset[k] = (q_world_body * q_body_camera_prior).normalized();
+    }
+    if (!AddPhotometricPairsAtPriors(model, at_offset, FramesNoPairJoins(tracks, prior_segment),
+                                     vio.front_end, &tracks, error, options.solver.cancelled)) {
+      if (IsCancelled(options.solver.cancelled)) *error = "interrupted";
+      return false;
+    }
+    if (tracks.frame_pairs != before) pairs_offset_s.reset();  // more pairs: searched again
+  }
   report->vision_features_s = tracks.features_time_s;
   report->vision_matching_s = tracks.matching_time_s;
   double feature_sum = 0.0;
@@ -428,6 +486,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   report->frame_pairs = tracks.frame_pairs;
   report->loop_pairs = tracks.loop_pairs;
   report->photometric_pairs = tracks.photometric_pairs;
+  report->photometric_pairs_at_offset = tracks.photometric_pairs_added;
   report->inlier_ratio = tracks.inlier_ratio;
   report->tracks = tracks.num_tracks;
   for (const auto& [frame, reason] : tracks.frames_dropped) {
@@ -454,15 +513,49 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   std::vector<bool> inconsistent(num_inside, false);
   if (vio.check_consistency) {
     const auto check_start = Clock::now();
-    const double offset_s = PairsTimeOffset(imu_only.trajectory, tracks, predicted.timestamp_s,
-                                            prior_segment, vio.rig);
+    const double offset_s =
+        pairs_offset_s ? *pairs_offset_s
+                       : PairsTimeOffset(imu_only.trajectory, tracks, predicted.timestamp_s,
+                                         prior_segment, vio.rig);
     FrameConsistencyReport consistency;
     if (!CheckFrameConsistency(difference_to_previous, predicted.timestamp_s, prior_segment, tracks,
                                imu_only.trajectory, offset_s, model.PixelAngleRad(),
                                vio.consistency, &consistency, error)) {
       return false;
     }
-    report->consistency_check_s = SecondsSince(check_start);  // the offset search included
+    // Short runs of frames that contradict the gyro: the frames around each one aligned across
+    // it (FrameConsistencyOptions::max_bridged_run_frames), and the check again, while new runs
+    // get bridged (at most kBridgingRounds times).
+    constexpr int kBridgingRounds = 3;
+    for (int round = 0; round < kBridgingRounds && !at_offset.empty() &&
+                        vio.consistency.max_bridged_run_frames > 0;
+         ++round) {
+      // Each alignment starts from the verified pairs through the run where they chain (where
+      // the IMU is off, so is its prior), else from the IMU's.
+      std::vector<PairToAlign> bridges;
+      for (const auto& [a, b] : PairsAcross(consistency.inconsistent, prior_segment, num_inside,
+                                            vio.consistency.max_bridged_run_frames)) {
+        PairToAlign bridge{a, b, (at_offset[a].conjugate() * at_offset[b]).toRotationMatrix()};
+        (void)RotationAlongPairs(tracks, a, b, &bridge.R_a_b_prior);
+        bridges.push_back(bridge);
+      }
+      const int before = tracks.frame_pairs;
+      if (!AddPhotometricPairs(model, bridges, vio.front_end, &tracks, error,
+                               options.solver.cancelled)) {
+        if (IsCancelled(options.solver.cancelled)) *error = "interrupted";
+        return false;
+      }
+      if (tracks.frame_pairs == before) break;
+      report->bridging_pairs += tracks.frame_pairs - before;
+      if (!CheckFrameConsistency(difference_to_previous, predicted.timestamp_s, prior_segment,
+                                 tracks, imu_only.trajectory, offset_s, model.PixelAngleRad(),
+                                 vio.consistency, &consistency, error)) {
+        return false;
+      }
+    }
+    // The offset search included.
+    report->consistency_check_s =
+        SecondsSince(check_start) + (pairs_offset_s ? pairs_offset_search_s : 0.0);
     searched.exact = consistency.inconsistent.empty();
     searched.offset_s = offset_s;
     searched.near_s = offset_s;
@@ -493,6 +586,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     }
   }
 
+  tracks.alignment_frames = std::vector<cv::Mat>();
   const CameraTracks camera_tracks =
       SelectTracks(tracks, vio.observations_per_frame, predicted.timestamp_s,
                    vio.feature_sigma_px * model.PixelAngleRad());

@@ -70,6 +70,12 @@ struct VisualInertialReport {
   int frame_pairs = 0;
   int loop_pairs = 0;
   int photometric_pairs = 0;  // of frame_pairs: aligned from the frames' pixels
+  // Photometric pairs aligned again at the pairs' time offset, before the consistency check
+  // (FrontEndOptions::photometric_pairs_at_offset).
+  int photometric_pairs_at_offset = 0;
+  // Photometric pairs across short runs of frames the check found inconsistent with the gyro
+  // (FrameConsistencyOptions::max_bridged_run_frames), before its second run.
+  int bridging_pairs = 0;
   double inlier_ratio = 0.0;
   int tracks = 0;
   size_t observations_used = 0;
