@@ -8,9 +8,11 @@
 #include <opencv2/imgproc.hpp>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "camera/simulator.h"
+#include "core/quaternion.h"
 #include "core/units.h"
 #include "io/load.h"
 #include "tests/test_data.h"
@@ -338,6 +340,33 @@ TEST(BuildFeatureTracks, FramesWithoutCornersAreAlignedFromTheirPixels) {
   }
 }
 
+TEST(RotationAlongPairs, ComposesInFrameOrder) {
+  auto turn = [](double deg, const Eigen::Vector3d& axis) {
+    return Eigen::Matrix3d(Eigen::AngleAxisd(deg * kDegToRad, axis.normalized()));
+  };
+  const Eigen::Matrix3d R_0_1 = turn(20, {1, 0, 0});
+  const Eigen::Matrix3d R_1_3 = turn(30, {0, 1, 0});
+  const Eigen::Matrix3d R_3_4 = turn(15, {0, 0.3, 1});
+  FeatureTracks tracks;
+  tracks.features_per_frame.assign(6, 0);
+  for (const auto& [a, b, R] : {std::tuple<int, int, Eigen::Matrix3d>{0, 1, R_0_1},
+                                {1, 3, R_1_3}, {3, 4, R_3_4}}) {
+    VerifiedPair pair;
+    pair.frame_a = a;
+    pair.frame_b = b;
+    pair.R_a_b = R;
+    tracks.pairs.push_back(pair);
+  }
+  Eigen::Matrix3d R;
+  ASSERT_TRUE(RotationAlongPairs(tracks, 0, 4, &R));
+  EXPECT_TRUE(R.isApprox(R_0_1 * R_1_3 * R_3_4, 1e-12));
+  ASSERT_TRUE(RotationAlongPairs(tracks, 1, 4, &R));
+  EXPECT_TRUE(R.isApprox(R_1_3 * R_3_4, 1e-12));
+  EXPECT_FALSE(RotationAlongPairs(tracks, 0, 2, &R));  // 2 is reached by no pair
+  EXPECT_FALSE(RotationAlongPairs(tracks, 0, 5, &R));
+  EXPECT_FALSE(RotationAlongPairs(tracks, 2, 4, &R));  // the pair into 3 starts before 2
+}
+
 // The priors' relative rotations 3 deg off (a time offset not yet known, in a fast turn): the
 // front end's alignments move beyond their 2 deg and fail; at the right priors they succeed.
 TEST(AddPhotometricPairsAtPriors, AlignsAgainWhatWrongPriorsMissed) {
@@ -375,6 +404,13 @@ TEST(AddPhotometricPairsAtPriors, AlignsAgainWhatWrongPriorsMissed) {
     const VerifiedPair& y = tracks.pairs[p];
     EXPECT_TRUE(x.frame_a < y.frame_a || (x.frame_a == y.frame_a && x.frame_b < y.frame_b));
   }
+  // The pairs compose along the chain to the truth's relative rotation.
+  Eigen::Matrix3d R_2_9;
+  ASSERT_TRUE(RotationAlongPairs(tracks, 2, 9, &R_2_9));
+  const Eigen::Quaterniond truth_2_9 = scene.truth[2].conjugate() * scene.truth[9];
+  EXPECT_LT(AngleBetween(Eigen::Quaterniond(R_2_9), truth_2_9), 0.2 * kDegToRad);
+  EXPECT_FALSE(RotationAlongPairs(tracks, 5, 5, &R_2_9));
+  EXPECT_FALSE(RotationAlongPairs(tracks, 5, num_frames, &R_2_9));
   // Nothing left to join: a second call adds nothing.
   const int tried = tracks.photometric_tried;
   ASSERT_TRUE(AddPhotometricPairsAtPriors(CourseCamera(), priors, FramesNoPairJoins(tracks, {}),
@@ -397,6 +433,9 @@ TEST(AddPhotometricPairsAtPriors, AlignsAgainWhatWrongPriorsMissed) {
   for (const VerifiedPair& pair : tracks.pairs) {
     EXPECT_EQ(segments[pair.frame_a], segments[pair.frame_b]);
   }
+  // No chain joins the two segments.
+  EXPECT_FALSE(RotationAlongPairs(tracks, 2, num_frames - 2, &R_2_9));
+  EXPECT_TRUE(RotationAlongPairs(tracks, 2, num_frames / 2 - 1, &R_2_9));
 
   // Bad input: one line, false.
   EXPECT_FALSE(AddPhotometricPairsAtPriors(CourseCamera(), QuaternionVector(3), {}, options,

@@ -39,8 +39,9 @@ struct PhotometricOptions {
   // --photometric_max_correction_deg, 2 / 3 / 5 / 8 / 12) the camera error mean goes 0.097 /
   // 0.089 / 0.073 / 0.070 / 0.069 deg (12 in every fold), but at 12 the mis-stamped frames of
   // camera_fault_bench verify pairs with their neighbours and escape the consistency check
-  // (caught of 15 on recordings 2-7: 14, 11, 13, 15, 14, 13 -> 10, 7, 12, 14, 13, 12). Kept at 2
-  // until the bound follows the prior's own uncertainty. Default 2.
+  // (caught of 15 on recordings 2-7: 14, 11, 13, 15, 14, 13 -> 10, 7, 12, 14, 13, 12). Kept at 2:
+  // the fast turns' pairs are aligned again once the offset is known
+  // (photometric_pairs_at_offset). Default 2.
   double max_correction_deg = 2.0;
   // Largest sigma of the rotation about any axis [deg], > 0 (texture in one direction only, a
   // horizon, leaves the rotation along it free). Default 0.3.
