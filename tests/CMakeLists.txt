@@ -6,6 +6,11 @@ include(GoogleTest)
 function(orientrack_test name)
   add_executable(${name} ${name}.cc)
   target_compile_options(${name} PRIVATE ${ORIENTRACK_WARNINGS})
+  # Under the sanitizers the test executables compile unoptimised: a third less compile time
+  # (residuals_test 56 -> 36 s), while the libraries they test, where the run time goes, keep -O1.
+  if(ORIENTRACK_SANITIZE)
+    target_compile_options(${name} PRIVATE -O0)
+  endif()
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
       ORIENTRACK_SHARED_DATA_DIR="${ORIENTRACK_SHARED_DATA_DIR}"
