@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iomanip>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -556,7 +557,23 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     // The offset search included.
     report->consistency_check_s =
         SecondsSince(check_start) + (pairs_offset_s ? pairs_offset_search_s : 0.0);
-    searched.exact = consistency.inconsistent.empty();
+    if (report->bridging_pairs > 0) {
+      // A frame the front end left without a pair may have gained a bridge.
+      std::set<int> still_unpaired;
+      for (const auto& [frame, reason] : tracks.frames_dropped) {
+        still_unpaired.insert(inside[frame]);
+      }
+      auto& dropped = report->frames_dropped;
+      dropped.erase(std::remove_if(dropped.begin(), dropped.end(),
+                                   [&](const std::pair<int, std::string>& d) {
+                                     const bool front_end = d.second == "no features" ||
+                                                            d.second == "no verified pair" ||
+                                                            d.second == "no track";
+                                     return front_end && still_unpaired.count(d.first) == 0;
+                                   }),
+                    dropped.end());
+    }
+    searched.exact = consistency.inconsistent.empty() && report->bridging_pairs == 0;
     searched.offset_s = offset_s;
     searched.near_s = offset_s;
     for (const InconsistentFrame& frame : consistency.inconsistent) {
