@@ -422,8 +422,8 @@ TEST(AddPhotometricPairsAtPriors, AlignsAgainWhatWrongPriorsMissed) {
   // Different segments are not aligned across.
   std::vector<int> segments(num_frames, 0);
   for (int k = num_frames / 2; k < num_frames; ++k) segments[k] = 1;
-  ASSERT_TRUE(
-      BuildFeatureTracks(scene.frames, CourseCamera(), drifting, segments, options, &tracks, &error))
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), drifting, segments, options,
+                                 &tracks, &error))
       << error;
   ASSERT_TRUE(AddPhotometricPairsAtPriors(CourseCamera(), priors,
                                           FramesNoPairJoins(tracks, segments), options, &tracks,
@@ -445,7 +445,8 @@ TEST(AddPhotometricPairsAtPriors, AlignsAgainWhatWrongPriorsMissed) {
   zero[4] = Eigen::Quaterniond(0, 0, 0, 0);
   EXPECT_FALSE(AddPhotometricPairsAtPriors(CourseCamera(), zero, {}, options, &tracks, &error));
   EXPECT_NE(error.find("orientation prior 4"), std::string::npos) << error;
-  for (const std::pair<int, int>& bad : {std::pair<int, int>{3, 3}, {5, 2}, {-1, 2}, {0, num_frames}}) {
+  for (const std::pair<int, int>& bad :
+       {std::pair<int, int>{3, 3}, {5, 2}, {-1, 2}, {0, num_frames}}) {
     EXPECT_FALSE(
         AddPhotometricPairsAtPriors(CourseCamera(), priors, {bad}, options, &tracks, &error));
     EXPECT_NE(error.find("is not two frames in order"), std::string::npos) << error;
