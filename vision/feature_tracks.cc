@@ -251,6 +251,29 @@ void SortPairsAndObservations(FeatureTracks* tracks) {
                    });
 }
 
+// Worker threads for FrontEndOptions::num_threads (0: all hardware threads), in [1, 64].
+int ThreadCount(int requested) {
+  const int threads =
+      requested > 0 ? requested : static_cast<int>(std::thread::hardware_concurrency());
+  return std::clamp(threads, 1, 64);
+}
+
+// The orientation priors as rotation matrices; false with *error (prefixed by `caller`) on a
+// zero or non-finite one.
+bool PriorRotations(const QuaternionVector& q_world_camera_prior, const std::string& caller,
+                    std::vector<Eigen::Matrix3d>* R_world_camera, std::string* error) {
+  R_world_camera->resize(q_world_camera_prior.size());
+  for (size_t k = 0; k < q_world_camera_prior.size(); ++k) {
+    const double norm = q_world_camera_prior[k].norm();
+    if (!std::isfinite(norm) || norm < 1e-6) {
+      return Fail(caller + ": orientation prior " + std::to_string(k) + " is zero or not finite",
+                  error);
+    }
+    (*R_world_camera)[k] = q_world_camera_prior[k].normalized().toRotationMatrix();
+  }
+  return true;
+}
+
 int Find(std::vector<int>* parent, int x) {
   while ((*parent)[x] != x) {
     (*parent)[x] = (*parent)[(*parent)[x]];
@@ -322,19 +345,11 @@ bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
   auto same_segment = [&prior_segment](int i, int j) {
     return prior_segment.empty() || prior_segment[i] == prior_segment[j];
   };
-  std::vector<Eigen::Matrix3d> R_world_camera(num_frames);
-  for (int k = 0; k < num_frames; ++k) {
-    const double norm = q_world_camera_prior[k].norm();
-    if (!std::isfinite(norm) || norm < 1e-6) {
-      return Fail(
-          "BuildFeatureTracks: orientation prior " + std::to_string(k) + " is zero or not finite",
-          error);
-    }
-    R_world_camera[k] = q_world_camera_prior[k].normalized().toRotationMatrix();
+  std::vector<Eigen::Matrix3d> R_world_camera;
+  if (!PriorRotations(q_world_camera_prior, "BuildFeatureTracks", &R_world_camera, error)) {
+    return false;
   }
-  int num_threads = options.num_threads;
-  if (num_threads <= 0) num_threads = static_cast<int>(std::thread::hardware_concurrency());
-  num_threads = std::clamp(num_threads, 1, 64);
+  const int num_threads = ThreadCount(options.num_threads);
   *tracks = FeatureTracks();
 
   // Features, a batch of frames at a time: only the batch's images are held.
@@ -546,9 +561,9 @@ std::vector<std::pair<int, int>> FramesNoPairJoins(const FeatureTracks& tracks,
   const int num_frames = static_cast<int>(tracks.features_per_frame.size());
   std::set<std::pair<int, int>> joined;
   for (const VerifiedPair& pair : tracks.pairs) joined.emplace(pair.frame_a, pair.frame_b);
-  auto same_segment = [&prior_segment](int i, int j) {
-    return prior_segment.size() <= static_cast<size_t>(std::max(i, j)) ||
-           prior_segment[i] == prior_segment[j];
+  const bool one_segment = prior_segment.size() != static_cast<size_t>(num_frames);
+  auto same_segment = [&](int i, int j) {
+    return one_segment || prior_segment[i] == prior_segment[j];
   };
   auto missed = [&joined](int a) { return joined.count({a, a + 1}) == 0; };
   std::vector<std::pair<int, int>> candidates;
@@ -590,16 +605,15 @@ bool AddPhotometricPairs(const camera::CameraModel& model,
                   error);
     }
     if (!pair.R_a_b_prior.allFinite() ||
-        !(pair.R_a_b_prior * pair.R_a_b_prior.transpose()).isIdentity(1e-6)) {
+        !(pair.R_a_b_prior * pair.R_a_b_prior.transpose()).isIdentity(1e-6) ||
+        !(pair.R_a_b_prior.determinant() > 0.0)) {
       return Fail("AddPhotometricPairs: the prior of frame pair (" + std::to_string(a) + ", " +
                       std::to_string(b) + ") is not a rotation",
                   error);
     }
     if (joined.insert({a, b}).second) candidates.push_back(pair);
   }
-  int num_threads = options.num_threads;
-  if (num_threads <= 0) num_threads = static_cast<int>(std::thread::hardware_concurrency());
-  num_threads = std::clamp(num_threads, 1, 64);
+  const int num_threads = ThreadCount(options.num_threads);
   const auto start = std::chrono::steady_clock::now();
   const size_t before = tracks->pairs.size();
   const int photometric_before = tracks->photometric_pairs;
@@ -637,15 +651,10 @@ bool AddPhotometricPairsAtPriors(const camera::CameraModel& model,
                     std::to_string(q_world_camera_prior.size()) + " orientation priors",
                 error);
   }
-  std::vector<Eigen::Matrix3d> R_world_camera(num_frames);
-  for (int k = 0; k < num_frames; ++k) {
-    const double norm = q_world_camera_prior[k].norm();
-    if (!std::isfinite(norm) || norm < 1e-6) {
-      return Fail("AddPhotometricPairsAtPriors: orientation prior " + std::to_string(k) +
-                      " is zero or not finite",
-                  error);
-    }
-    R_world_camera[k] = q_world_camera_prior[k].normalized().toRotationMatrix();
+  std::vector<Eigen::Matrix3d> R_world_camera;
+  if (!PriorRotations(q_world_camera_prior, "AddPhotometricPairsAtPriors", &R_world_camera,
+                      error)) {
+    return false;
   }
   std::vector<PairToAlign> pairs;
   for (const auto& [a, b] : frame_pairs) {

@@ -10,7 +10,6 @@
 #define ORIENTRACK_VISION_FEATURE_TRACKS_H_
 
 #include <Eigen/Core>
-#include <Eigen/Geometry>
 #include <functional>
 #include <opencv2/core.hpp>
 #include <string>
@@ -128,7 +127,7 @@ using FrameBatchReader =
 // are skipped) is aligned from tracks->alignment_frames starting at its prior; the verified ones
 // join tracks->pairs and the tracks (bearings, as the front end's), and frames that gain a pair
 // leave tracks->frames_dropped. Errors (false, *error): no grey copies kept, a pair out of range
-// or order, a prior that is not a rotation, cancellation ("interrupted").
+// or order, a prior that is not a proper rotation, cancellation ("interrupted").
 struct PairToAlign {
   int frame_a = 0;
   int frame_b = 0;
@@ -155,8 +154,8 @@ struct PairToAlign {
                                       Eigen::Matrix3d* R_a_b);
 
 // The pairs for AddPhotometricPairsAtPriors after the front end: every two consecutive frames of
-// one prior segment (prior_segment: one per frame, or empty) that no verified pair joins, and
-// (a, a + 2) across such a miss.
+// one prior segment (prior_segment: one per frame; any other size, e.g. empty, is one segment)
+// that no verified pair joins, and (a, a + 2) across such a miss.
 std::vector<std::pair<int, int>> FramesNoPairJoins(const FeatureTracks& tracks,
                                                    const std::vector<int>& prior_segment);
 

@@ -81,9 +81,10 @@ struct FrameConsistencyOptions {
   // (at least 10 such pairs), in [0, 1]. Default 0.95 (fast motion, whose blurred frames often
   // miss their neighbours, verified 72-75 % on a recording where a cut-off run was clean).
   double cut_off_min_match_fraction = 0.95;
-  // In the vision solve (vision::SolveVisualInertial), with photometric pairs: around each run of
-  // at most this many consecutive frames found inconsistent with the gyro, the frames just
-  // outside it are aligned from their pixels and the check runs again (a view without corners
+  // In the vision solve (vision::SolveVisualInertial), with photometric pairs aligned at the
+  // offset (FrontEndOptions::photometric_pairs_at_offset): around each run of at most this many
+  // consecutive frames found inconsistent with the gyro, the frames just outside it are aligned
+  // from their pixels and the check runs again (a view without corners
   // chains its frames with pairs one and two apart only, so a run that leaves would cut the
   // chain, and without a pair bridging it the check cannot tell a faulty frame from the IMU
   // being off there). 0 = none, in [0, 30]. Default 3.

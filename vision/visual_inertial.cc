@@ -159,7 +159,7 @@ Trajectory TurnOntoFrames(const Trajectory& body, const std::vector<double>& fra
 // The camera's time offset from the turn angles of the verified pairs within one prior segment
 // (SearchTimeOffset, within 3 prior sigmas of the prior mean); the prior mean when no pair lies
 // best is the range's end. With `near_s`, first within kNearSearchS of it (an earlier search on
-// more pairs), the whole range only when the best is that window's end.
+// more or fewer pairs), the whole range only when the best is that window's end.
 constexpr double kNearSearchS = 0.01;
 double PairsTimeOffset(const Trajectory& imu_only, const FeatureTracks& tracks,
                        const std::vector<double>& frame_timestamp_s,
@@ -222,6 +222,21 @@ std::vector<std::pair<int, int>> PairsAcross(const std::vector<InconsistentFrame
   return pairs;
 }
 
+// The body's orientation at each frame's capture instant t - offset_s (and the instants); a
+// frame whose instant falls outside the recording keeps the nearest end's orientation.
+QuaternionVector BodyAtCaptures(const Trajectory& body,
+                                const std::vector<double>& frame_timestamp_s, double offset_s,
+                                std::vector<double>* capture_s) {
+  QuaternionVector q_world_body(frame_timestamp_s.size());
+  capture_s->resize(frame_timestamp_s.size());
+  for (size_t j = 0; j < frame_timestamp_s.size(); ++j) {
+    (*capture_s)[j] = std::clamp(frame_timestamp_s[j] - offset_s, body.timestamp_s.front(),
+                                 body.timestamp_s.back());
+    (void)body.Interpolate((*capture_s)[j], &q_world_body[j]);
+  }
+  return q_world_body;
+}
+
 // An earlier offset search: on these very pairs (exact), or on more of them (near_s, where the
 // search on these starts).
 struct SearchedOffset {
@@ -250,14 +265,10 @@ bool InitialiseFromPairs(const Trajectory& imu_only, const FeatureTracks& tracks
   rig->initial_time_offset_s = offset_s;
   rig->start_near_solution = true;
 
-  std::vector<double> capture_s(frame_timestamp_s.size());
-  QuaternionVector q_prior(frame_timestamp_s.size());  // world <- body at the capture instants
-  for (size_t j = 0; j < frame_timestamp_s.size(); ++j) {
-    // Frames whose shifted instant falls outside the recording keep the nearest end's orientation.
-    capture_s[j] = std::clamp(frame_timestamp_s[j] - offset_s, imu_only.timestamp_s.front(),
-                              imu_only.timestamp_s.back());
-    (void)imu_only.Interpolate(capture_s[j], &q_prior[j]);
-  }
+  std::vector<double> capture_s;
+  // World <- body at the capture instants.
+  const QuaternionVector q_prior =
+      BodyAtCaptures(imu_only, frame_timestamp_s, offset_s, &capture_s);
   RotationAveragingOptions averaging;
   averaging.num_threads = num_threads;
   averaging.rig_prior_sigma_rad = rig->camera_rotation_sigma_rad;
@@ -452,7 +463,8 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   // The front end's photometric alignments started from priors at the time offset's prior mean,
   // where a fast turn's relative prior is degrees off; at the offset the verified pairs' turns
   // give, the consecutive frames they left unjoined are aligned once more.
-  std::optional<double> pairs_offset_s;
+  std::optional<double> pairs_offset_s;  // searched on the pairs as they are
+  std::optional<double> near_offset_s;   // ... on fewer of them
   double pairs_offset_search_s = 0.0;
   QuaternionVector at_offset;  // the camera's priors there
   if (vio.front_end.photometric_pairs && vio.front_end.photometric_pairs_at_offset &&
@@ -462,21 +474,19 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
                                      prior_segment, vio.rig);
     pairs_offset_search_s = SecondsSince(search_start);
     const int before = tracks.frame_pairs;
-    at_offset.resize(num_inside);
-    for (int k = 0; k < num_inside; ++k) {
-      const double capture_s = std::clamp(predicted.timestamp_s[k] - *pairs_offset_s,
-                                          imu_only.trajectory.timestamp_s.front(),
-                                          imu_only.trajectory.timestamp_s.back());
-      Eigen::Quaterniond q_world_body;
-      (void)imu_only.trajectory.Interpolate(capture_s, &q_world_body);
-      at_offset[k] = (q_world_body * q_body_camera_prior).normalized();
-    }
+    std::vector<double> capture_s;
+    at_offset = BodyAtCaptures(imu_only.trajectory, predicted.timestamp_s, *pairs_offset_s,
+                               &capture_s);
+    for (Eigen::Quaterniond& q : at_offset) q = (q * q_body_camera_prior).normalized();
     if (!AddPhotometricPairsAtPriors(model, at_offset, FramesNoPairJoins(tracks, prior_segment),
                                      vio.front_end, &tracks, error, options.solver.cancelled)) {
       if (IsCancelled(options.solver.cancelled)) *error = "interrupted";
       return false;
     }
-    if (tracks.frame_pairs != before) pairs_offset_s.reset();  // more pairs: searched again
+    if (tracks.frame_pairs != before) {  // more pairs: searched again, near it
+      near_offset_s = pairs_offset_s;
+      pairs_offset_s.reset();
+    }
   }
   report->vision_features_s = tracks.features_time_s;
   report->vision_matching_s = tracks.matching_time_s;
@@ -517,7 +527,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     const double offset_s =
         pairs_offset_s ? *pairs_offset_s
                        : PairsTimeOffset(imu_only.trajectory, tracks, predicted.timestamp_s,
-                                         prior_segment, vio.rig);
+                                         prior_segment, vio.rig, near_offset_s);
     FrameConsistencyReport consistency;
     if (!CheckFrameConsistency(difference_to_previous, predicted.timestamp_s, prior_segment, tracks,
                                imu_only.trajectory, offset_s, model.PixelAngleRad(),
@@ -556,7 +566,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     }
     // The offset search included.
     report->consistency_check_s =
-        SecondsSince(check_start) + (pairs_offset_s ? pairs_offset_search_s : 0.0);
+        SecondsSince(check_start) + pairs_offset_search_s;
     if (report->bridging_pairs > 0) {
       // A frame the front end left without a pair may have gained a bridge.
       std::set<int> still_unpaired;
