@@ -53,6 +53,9 @@ DEFINE_bool(photometric_pairs, orientrack::vision::FrontEndOptions().photometric
 DEFINE_bool(photometric_pairs_at_offset,
             orientrack::vision::FrontEndOptions().photometric_pairs_at_offset,
             "align the consecutive frames no pair joins again at the pairs' time offset");
+DEFINE_int32(photometric_loop_pairs_per_frame,
+             orientrack::vision::FrontEndOptions().photometric_loop_pairs_per_frame,
+             "frames chained to their neighbours only: loop pairs aligned per frame (0 = none)");
 DEFINE_int32(max_bridged_run_frames,
              orientrack::vision::FrameConsistencyOptions().max_bridged_run_frames,
              "runs of at most this many frames the check drops get bridged (0 = none)");
@@ -252,6 +255,7 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
     vio.check_consistency = c.check;
     vio.front_end.photometric_pairs = FLAGS_photometric_pairs;
     vio.front_end.photometric_pairs_at_offset = FLAGS_photometric_pairs_at_offset;
+    vio.front_end.photometric_loop_pairs_per_frame = FLAGS_photometric_loop_pairs_per_frame;
     vio.consistency.max_bridged_run_frames = FLAGS_max_bridged_run_frames;
     vio.consistency.max_sigmas = FLAGS_max_sigmas;
     EstimatorResult joint;

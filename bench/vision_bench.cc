@@ -84,6 +84,9 @@ DEFINE_bool(photometric_pairs, orientrack::vision::FrontEndOptions().photometric
 DEFINE_bool(photometric_pairs_at_offset,
             orientrack::vision::FrontEndOptions().photometric_pairs_at_offset,
             "align the consecutive frames no pair joins again at the pairs' time offset");
+DEFINE_int32(photometric_loop_pairs_per_frame,
+             orientrack::vision::FrontEndOptions().photometric_loop_pairs_per_frame,
+             "frames chained to their neighbours only: loop pairs aligned per frame (0 = none)");
 DEFINE_int32(max_bridged_run_frames,
              orientrack::vision::FrameConsistencyOptions().max_bridged_run_frames,
              "runs of at most this many frames the check drops get bridged (0 = none)");
@@ -334,6 +337,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   vio.front_end.num_threads = FLAGS_num_threads;
   vio.front_end.photometric_pairs = FLAGS_photometric_pairs;
   vio.front_end.photometric_pairs_at_offset = FLAGS_photometric_pairs_at_offset;
+  vio.front_end.photometric_loop_pairs_per_frame = FLAGS_photometric_loop_pairs_per_frame;
   vio.consistency.max_bridged_run_frames = FLAGS_max_bridged_run_frames;
   vio.front_end.photometric.min_gradient = FLAGS_photometric_min_gradient;
   vio.front_end.photometric.max_correction_deg = FLAGS_photometric_max_correction_deg;
@@ -573,9 +577,10 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
     }
     if (r.report.photometric_pairs > 0) {
       std::printf("  recording %s: %d of %d verified pairs aligned from their pixels (%d of them "
-                  "at the pairs' time offset, %d across frames the check dropped)\n",
+                  "at the pairs' time offset, %d across frames the check dropped, %d loops)\n",
                   r.recording.c_str(), r.report.photometric_pairs, r.report.frame_pairs,
-                  r.report.photometric_pairs_at_offset, r.report.bridging_pairs);
+                  r.report.photometric_pairs_at_offset, r.report.bridging_pairs,
+                  r.report.photometric_loop_pairs);
     }
     if (r.frames_untrusted_truth > 0) {
       std::printf("  recording %s: %lld rendered frame(s) left out: VICON gap or flip\n",

@@ -367,6 +367,65 @@ TEST(RotationAlongPairs, ComposesInFrameOrder) {
   EXPECT_FALSE(RotationAlongPairs(tracks, 2, 4, &R));  // the pair into 3 starts before 2
 }
 
+// Without corners the front end chains frames one and two apart only; the loop pairs join frames
+// further apart, each from the chain's own rotation, and come out as accurate as the chain's.
+TEST(PhotometricLoopPairs, JoinFramesFurtherApartFromTheChain) {
+  const RenderedScene& scene = CornerlessScene();
+  std::string error;
+  const QuaternionVector priors = Priors(scene);
+  FrontEndOptions options;
+  options.min_corner_response = 1.0;  // no corners: every pair is photometric
+  const int num_frames = static_cast<int>(scene.frames.size());
+  FeatureTracks tracks;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, options, &tracks, &error))
+      << error;
+  for (const VerifiedPair& pair : tracks.pairs) {
+    ASSERT_LE(pair.frame_b - pair.frame_a, options.near_pairs);
+  }
+  const std::vector<PairToAlign> loops =
+      PhotometricLoopPairs(tracks, priors, CourseCamera(), options);
+  // 2 per frame while later frames more than two apart overlap (the camera turns 2.9 deg per
+  // frame; 0.3 of the view overlaps up to about 40 deg).
+  ASSERT_GE(static_cast<int>(loops.size()), num_frames);
+  std::vector<int> per_frame(num_frames, 0);
+  for (const PairToAlign& loop : loops) {
+    EXPECT_GT(loop.frame_b - loop.frame_a, options.near_pairs);
+    EXPECT_LE(++per_frame[loop.frame_a], options.photometric_loop_pairs_per_frame);
+    Eigen::Matrix3d chain;
+    ASSERT_TRUE(RotationAlongPairs(tracks, loop.frame_a, loop.frame_b, &chain));
+    EXPECT_TRUE(loop.R_a_b_prior.isApprox(chain, 1e-9));
+  }
+  const int before = tracks.frame_pairs;
+  ASSERT_TRUE(AddPhotometricPairs(CourseCamera(), loops, options, &tracks, &error)) << error;
+  EXPECT_GE(tracks.frame_pairs - before, static_cast<int>(loops.size()) * 3 / 4);
+  ExpectEveryPairAccurate(tracks, scene.truth);
+  ExpectConsistentTracks(tracks);
+  // Every frame has a long pair now (or none overlaps): nothing more to ask for.
+  for (const PairToAlign& loop : PhotometricLoopPairs(tracks, priors, CourseCamera(), options)) {
+    ADD_FAILURE() << "loop " << loop.frame_a << "-" << loop.frame_b << " asked for again";
+  }
+
+  // None across segments no chain joins, none when off, none for priors of another count.
+  std::vector<int> segments(num_frames, 0);
+  for (int k = num_frames / 2; k < num_frames; ++k) segments[k] = 1;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), priors, segments, options,
+                                 &tracks, &error))
+      << error;
+  const std::vector<PairToAlign> split =
+      PhotometricLoopPairs(tracks, priors, CourseCamera(), options);
+  EXPECT_FALSE(split.empty());
+  for (const PairToAlign& loop : split) {
+    EXPECT_EQ(segments[loop.frame_a], segments[loop.frame_b]);
+  }
+  FrontEndOptions off = options;
+  off.photometric_loop_pairs_per_frame = 0;
+  EXPECT_TRUE(PhotometricLoopPairs(tracks, priors, CourseCamera(), off).empty());
+  EXPECT_TRUE(PhotometricLoopPairs(tracks, QuaternionVector(3), CourseCamera(), options).empty());
+  off.photometric_loop_pairs_per_frame = 17;
+  EXPECT_FALSE(off.IsValid(&error));
+  EXPECT_NE(error.find("photometric_loop_pairs_per_frame = 17"), std::string::npos) << error;
+}
+
 // The priors' relative rotations 3 deg off (a time offset not yet known, in a fast turn): the
 // front end's alignments move beyond their 2 deg and fail; at the right priors they succeed.
 TEST(AddPhotometricPairsAtPriors, AlignsAgainWhatWrongPriorsMissed) {

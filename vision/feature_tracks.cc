@@ -1,5 +1,6 @@
 #include "vision/feature_tracks.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -575,6 +576,43 @@ std::vector<std::pair<int, int>> FramesNoPairJoins(const FeatureTracks& tracks,
     }
   }
   return candidates;
+}
+
+std::vector<PairToAlign> PhotometricLoopPairs(const FeatureTracks& tracks,
+                                              const QuaternionVector& q_world_camera_prior,
+                                              const camera::CameraModel& model,
+                                              const FrontEndOptions& options) {
+  const int num_frames = static_cast<int>(tracks.features_per_frame.size());
+  std::vector<PairToAlign> loops;
+  std::vector<Eigen::Matrix3d> R_world_camera;
+  std::string unused;
+  if (q_world_camera_prior.size() != static_cast<size_t>(num_frames) ||
+      options.photometric_loop_pairs_per_frame <= 0 ||
+      !PriorRotations(q_world_camera_prior, "PhotometricLoopPairs", &R_world_camera, &unused)) {
+    return loops;
+  }
+  std::set<std::pair<int, int>> joined;
+  std::vector<bool> has_long_pair(num_frames, false);
+  for (const VerifiedPair& pair : tracks.pairs) {
+    joined.emplace(pair.frame_a, pair.frame_b);
+    if (pair.frame_b - pair.frame_a > options.near_pairs) {
+      has_long_pair[pair.frame_a] = has_long_pair[pair.frame_b] = true;
+    }
+  }
+  for (int a = 0; a < num_frames; ++a) {
+    if (has_long_pair[a]) continue;
+    for (const int b : detail::BestPerGapClass(R_world_camera, model, options.min_overlap, a,
+                                               a + options.near_pairs + 1,
+                                               options.photometric_loop_pairs_per_frame)) {
+      PairToAlign loop{a, b, Eigen::Matrix3d::Identity()};
+      if (joined.count({a, b}) != 0 || !RotationAlongPairs(tracks, a, b, &loop.R_a_b_prior)) {
+        continue;
+      }
+      loop.R_a_b_prior = Eigen::Quaterniond(loop.R_a_b_prior).normalized().toRotationMatrix();
+      loops.push_back(loop);
+    }
+  }
+  return loops;
 }
 
 bool AddPhotometricPairs(const camera::CameraModel& model,

@@ -159,6 +159,19 @@ struct PairToAlign {
 std::vector<std::pair<int, int>> FramesNoPairJoins(const FeatureTracks& tracks,
                                                    const std::vector<int>& prior_segment);
 
+// Loop pairs for AddPhotometricPairs (FrontEndOptions::photometric_loop_pairs_per_frame): for
+// each frame that no verified pair joins to a frame more than options.near_pairs away, up to
+// that many later frames more than near_pairs away whose views overlap at the priors
+// (q_world_camera_prior, one per frame: PredictedOverlap >= options.min_overlap), the
+// best-overlapping one per time-gap class [2^k, 2^(k+1)) frames, the largest gaps first, each
+// with the rotation composed along the verified pairs between the two (RotationAlongPairs) as
+// its prior; none where no chain joins them (across a gyro dropout, or a run cut off from the
+// frames around it) or a verified pair joins them already. Empty for priors of another count.
+std::vector<PairToAlign> PhotometricLoopPairs(const FeatureTracks& tracks,
+                                              const QuaternionVector& q_world_camera_prior,
+                                              const camera::CameraModel& model,
+                                              const FrontEndOptions& options);
+
 // The frames of a camera recording as RGB cv::Mat (CV_8UC3, each its own buffer), checked against
 // the model (camera::ValidateCameraRecording).
 [[nodiscard]] bool FramesFromRecording(const CameraRecording& camera,

@@ -82,6 +82,10 @@ bool FrontEndOptions::IsValid(std::string* error) const {
   if (ransac_max_iterations < 1) {
     return Fail("ransac_max_iterations", ransac_max_iterations, "must be >= 1", error);
   }
+  if (photometric_loop_pairs_per_frame < 0 || photometric_loop_pairs_per_frame > 16) {
+    return Fail("photometric_loop_pairs_per_frame", photometric_loop_pairs_per_frame,
+                "must be in [0, 16] (0: none)", error);
+  }
   if (num_threads < 0 || num_threads > 64) {
     return Fail("num_threads", num_threads, "must be in [0, 64] (0: all cores)", error);
   }

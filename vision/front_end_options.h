@@ -124,6 +124,13 @@ struct FrontEndOptions {
   // pairs' turns give the time offset, the consecutive frames no pair joins are aligned again
   // from the priors at that offset (vision::AddPhotometricPairsAtPriors). Default true.
   bool photometric_pairs_at_offset = true;
+  // With photometric_pairs_at_offset, after the consistency check: each frame without a verified
+  // pair to a frame more than near_pairs later or earlier (a view without corners chains its
+  // frames one and two apart only, and the chain drifts) is aligned with up to this many later
+  // frames whose predicted views overlap (the best-overlapping per time-gap class, the largest
+  // gaps first), each from the rotation composed along the verified pairs between them
+  // (vision::PhotometricLoopPairs). 0 = none, in [0, 16]. Default 2.
+  int photometric_loop_pairs_per_frame = 2;
   PhotometricOptions photometric;
   // On failure sets *error, e.g. "FrontEndOptions::min_inliers = 1: must be >= 2".
   [[nodiscard]] bool IsValid(std::string* error) const;

@@ -57,18 +57,44 @@ double PredictedOverlap(const Eigen::Matrix3d& R_a_b, const camera::CameraModel&
   return Overlap(R_a_b, model, GridRays(model));
 }
 
-std::vector<std::pair<int, int>> SelectFramePairs(
-    const std::vector<Eigen::Matrix3d>& R_world_camera, const camera::CameraModel& model,
-    const FrontEndOptions& options) {
+std::vector<int> BestPerGapClass(const std::vector<Eigen::Matrix3d>& R_world_camera,
+                                const camera::CameraModel& model, double min_overlap, int i,
+                                int first, int max_count) {
   const int num_frames = static_cast<int>(R_world_camera.size());
   const std::vector<Eigen::Vector3d> rays = GridRays(model);
   // Optical axes further apart than the image diagonal's angle cannot overlap.
   const double max_axis_angle_rad = std::hypot(model.hfov_rad(), model.vfov_rad());
   const double min_axis_cos = std::cos(std::min(max_axis_angle_rad, 3.0));
+  const Eigen::Matrix3d R_ci_world = R_world_camera[i].transpose();
+  const Eigen::Vector3d axis_i = R_world_camera[i].col(0);
+  // Best overlap per gap class, floor(log2(j - i)).
+  std::vector<std::pair<double, int>> best_per_class;
+  for (int j = std::max(first, i + 1); j < num_frames; ++j) {
+    if (axis_i.dot(R_world_camera[j].col(0)) < min_axis_cos) continue;
+    const double overlap = Overlap(R_ci_world * R_world_camera[j], model, rays);
+    if (overlap < min_overlap) continue;
+    const int gap_class = static_cast<int>(std::floor(std::log2(static_cast<double>(j - i))));
+    if (gap_class >= static_cast<int>(best_per_class.size())) {
+      best_per_class.resize(gap_class + 1, {-1.0, -1});
+    }
+    if (overlap > best_per_class[gap_class].first) best_per_class[gap_class] = {overlap, j};
+  }
+  std::vector<int> later;
+  for (int c = static_cast<int>(best_per_class.size()) - 1;
+       c >= 0 && static_cast<int>(later.size()) < max_count; --c) {
+    if (best_per_class[c].second >= 0) later.push_back(best_per_class[c].second);
+  }
+  return later;
+}
+
+std::vector<std::pair<int, int>> SelectFramePairs(
+    const std::vector<Eigen::Matrix3d>& R_world_camera, const camera::CameraModel& model,
+    const FrontEndOptions& options) {
+  const int num_frames = static_cast<int>(R_world_camera.size());
+  const std::vector<Eigen::Vector3d> rays = GridRays(model);
   std::vector<std::pair<int, int>> pairs;
   for (int i = 0; i < num_frames; ++i) {
     const Eigen::Matrix3d R_ci_world = R_world_camera[i].transpose();
-    const Eigen::Vector3d axis_i = R_world_camera[i].col(0);
     int taken = 0;
     for (int j = i + 1; j < num_frames && j <= i + options.near_pairs; ++j) {
       if (Overlap(R_ci_world * R_world_camera[j], model, rays) >= options.min_overlap) {
@@ -76,23 +102,10 @@ std::vector<std::pair<int, int>> SelectFramePairs(
         ++taken;
       }
     }
-    // Best overlap per gap class, floor(log2(j - i)).
-    std::vector<std::pair<double, int>> best_per_class;
-    for (int j = i + options.near_pairs + 1; j < num_frames; ++j) {
-      if (axis_i.dot(R_world_camera[j].col(0)) < min_axis_cos) continue;
-      const double overlap = Overlap(R_ci_world * R_world_camera[j], model, rays);
-      if (overlap < options.min_overlap) continue;
-      const int gap_class = static_cast<int>(std::floor(std::log2(static_cast<double>(j - i))));
-      if (gap_class >= static_cast<int>(best_per_class.size())) {
-        best_per_class.resize(gap_class + 1, {-1.0, -1});
-      }
-      if (overlap > best_per_class[gap_class].first) best_per_class[gap_class] = {overlap, j};
-    }
-    for (int c = static_cast<int>(best_per_class.size()) - 1;
-         c >= 0 && taken < options.max_pairs_per_frame; --c) {
-      if (best_per_class[c].second < 0) continue;
-      pairs.emplace_back(i, best_per_class[c].second);
-      ++taken;
+    for (const int j : BestPerGapClass(R_world_camera, model, options.min_overlap, i,
+                                       i + options.near_pairs + 1,
+                                       options.max_pairs_per_frame - taken)) {
+      pairs.emplace_back(i, j);
     }
   }
   std::sort(pairs.begin(), pairs.end());

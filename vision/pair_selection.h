@@ -24,6 +24,13 @@ std::vector<std::pair<int, int>> SelectFramePairs(
     const std::vector<Eigen::Matrix3d>& R_world_camera, const camera::CameraModel& model,
     const FrontEndOptions& options);
 
+// For frame i, among the later frames j >= first with PredictedOverlap >= min_overlap, the
+// best-overlapping one per time-gap class floor(log2(j - i)), the largest gaps first, at most
+// max_count of them.
+std::vector<int> BestPerGapClass(const std::vector<Eigen::Matrix3d>& R_world_camera,
+                                const camera::CameraModel& model, double min_overlap, int i,
+                                int first, int max_count);
+
 // True when between frames i < j some frame's optical axis is more than away_angle_rad from
 // frame i's (the camera looked away and came back).
 bool IsLoopPair(const std::vector<Eigen::Matrix3d>& R_world_camera, int i, int j,

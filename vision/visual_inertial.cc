@@ -341,6 +341,7 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
   json["loop_pairs"] = report.loop_pairs;
   json["photometric_pairs"] = report.photometric_pairs;
   json["photometric_pairs_at_offset"] = report.photometric_pairs_at_offset;
+  json["photometric_loop_pairs"] = report.photometric_loop_pairs;
   json["bridging_pairs"] = report.bridging_pairs;
   json["inlier_ratio"] = report.inlier_ratio;
   json["tracks"] = report.tracks;
@@ -613,6 +614,21 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     }
   }
 
+  // Where the consistent pairs chain frames one and two apart only, they drift: loops closed
+  // from their pixels, each from the chain's own rotation between its frames.
+  if (!at_offset.empty() && vio.front_end.photometric_loop_pairs_per_frame > 0) {
+    const int before = tracks.frame_pairs;
+    if (!AddPhotometricPairs(model, PhotometricLoopPairs(tracks, at_offset, model, vio.front_end),
+                             vio.front_end, &tracks, error, options.solver.cancelled)) {
+      if (IsCancelled(options.solver.cancelled)) *error = "interrupted";
+      return false;
+    }
+    report->photometric_loop_pairs = tracks.frame_pairs - before;
+    if (report->photometric_loop_pairs > 0) searched.exact = false;
+    report->frame_pairs = tracks.frame_pairs;
+    report->photometric_pairs = tracks.photometric_pairs;
+    report->vision_matching_s = tracks.matching_time_s;
+  }
   tracks.alignment_frames = std::vector<cv::Mat>();
   const CameraTracks camera_tracks =
       SelectTracks(tracks, vio.observations_per_frame, predicted.timestamp_s,

@@ -73,6 +73,9 @@ struct VisualInertialReport {
   // Photometric pairs aligned again at the pairs' time offset, before the consistency check
   // (FrontEndOptions::photometric_pairs_at_offset).
   int photometric_pairs_at_offset = 0;
+  // Of photometric_pairs, the loop pairs aligned after the consistency check
+  // (FrontEndOptions::photometric_loop_pairs_per_frame).
+  int photometric_loop_pairs = 0;
   // Photometric pairs across short runs of frames the check found inconsistent with the gyro
   // (FrameConsistencyOptions::max_bridged_run_frames), before its second run.
   int bridging_pairs = 0;
