@@ -8,7 +8,7 @@
 //                [--camera_rotation_deg=2,-1.5,1] [--time_offset_s=0.035] [--exposure_s=0.008]
 //                [--noise_std=1.5] [--rate_hz=10] [--cache_dir=DIR] [--dump_dir=DIR]
 //                [--initialise_from_pairs=false] [--observations_per_frame=40,80,160]
-//                [--imu=course|simulated]
+//                [--imu=course|simulated] [--estimator_options=field=value,...]
 //
 // Per photo three tables, one row per recording plus the mean of the rows:
 //  A. accuracy [deg RMS]. Camera: each frame's estimated world <- camera against the truth
@@ -113,6 +113,9 @@ DEFINE_string(imu, "course",
               "the IMU: course (imuRawN.p, whose axes and clock differ from VICON's) or simulated "
               "(simulate_imu on the VICON trajectory: exact axes and clock, so the rig and time "
               "offset are measured against exact truth; noise from --sim_*)");
+DEFINE_string(estimator_options, "",
+              "estimator fields over the sensor preset's, field=value,... (numbers; e.g. "
+              "gyro_noise_rad_s_sqrt_hz=0.005)");
 DEFINE_double(sim_gyro_noise_rad_s_sqrt_hz, 0.002, "--imu=simulated: gyro white noise");
 DEFINE_double(sim_accel_noise_m_s2_sqrt_hz, 0.02, "--imu=simulated: accelerometer white noise");
 DEFINE_double(sim_gyro_bias_walk_rad_s2_sqrt_hz, 1e-4, "--imu=simulated: gyro bias walk");
@@ -329,8 +332,25 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
       Exp<double>(Eigen::Vector3d(kDegToRad * render.camera_rotation_deg));
   const Trajectory camera_truth = bench::CameraTruth(vicon, camera.timestamp_s, render);
 
-  const EstimatorOptions options =
-      EstimatorOptions::ForSensor(simulated ? "si" : "ece276a", calibration.static_period.found);
+  // The sensor's defaults, with --estimator_options' fields (numbers, by name) over them.
+  NamedOptionValues values;
+  for (size_t begin = 0; begin < FLAGS_estimator_options.size();) {
+    const size_t end = std::min(FLAGS_estimator_options.find(',', begin),
+                                FLAGS_estimator_options.size());
+    const std::string setting = FLAGS_estimator_options.substr(begin, end - begin);
+    const size_t equals = setting.find('=');
+    if (equals == std::string::npos) {
+      *error = "--estimator_options: '" + setting + "' is not field=value";
+      return false;
+    }
+    values.emplace_back(setting.substr(0, equals), std::stod(setting.substr(equals + 1)));
+    begin = end + 1;
+  }
+  EstimatorOptions options;
+  if (!MakeEstimatorOptions(simulated ? "si" : "ece276a", calibration.static_period.found, values,
+                            &options, error)) {
+    return false;
+  }
   EstimatorResult imu_only;
   if (!EstimateTrajectory(imu, options, &imu_only, error)) return false;
   vision::VisualInertialOptions vio;
