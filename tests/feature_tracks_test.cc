@@ -15,6 +15,8 @@
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "io/load.h"
+#include "vision/frame_consistency.h"
+#include "vision/photometric_alignment.h"
 #include "tests/test_data.h"
 
 namespace orientrack::vision {
@@ -424,6 +426,84 @@ TEST(PhotometricLoopPairs, JoinFramesFurtherApartFromTheChain) {
   off.photometric_loop_pairs_per_frame = 17;
   EXPECT_FALSE(off.IsValid(&error));
   EXPECT_NE(error.find("photometric_loop_pairs_per_frame = 17"), std::string::npos) << error;
+}
+
+// Frames 5-8 carry the images of frames 20-23 (a mis-stamped burst, 43 deg of turn away), and
+// the pairs chain them only to one another: their views are found elsewhere, they leave.
+TEST(FindBorrowedViews, AGroupShowingAnotherTimesViewsIsFound) {
+  const RenderedScene& scene = CornerlessScene();
+  const int num_frames = static_cast<int>(scene.frames.size());
+  ASSERT_GE(num_frames, 25);
+  Trajectory body;  // the camera is the body; its true orientation at every frame
+  body.timestamp_s = scene.timestamp_s;
+  body.q_world_body = scene.truth;
+  auto in_burst = [](int k) { return k >= 5 && k <= 8; };
+  auto make_tracks = [&](bool burst) {
+    FeatureTracks tracks;
+    tracks.features_per_frame.assign(num_frames, 0);
+    for (int k = 0; k < num_frames; ++k) {
+      const cv::Mat& frame = scene.frames[burst && in_burst(k) ? k + 15 : k];
+      tracks.alignment_frames.push_back(
+          ReduceForAlignment(frame, PhotometricOptions(), &tracks.alignment_scale));
+    }
+    for (int a = 0; a + 1 < num_frames; ++a) {
+      VerifiedPair pair;
+      pair.frame_a = a;
+      pair.frame_b = in_burst(a) != in_burst(a + 1) ? (a == 4 ? 9 : -1) : a + 1;
+      if (pair.frame_b > a) tracks.pairs.push_back(pair);
+    }
+    return tracks;
+  };
+  const FrameConsistencyOptions options;
+  std::vector<InconsistentFrame> found;
+  std::string error;
+  ASSERT_TRUE(FindBorrowedViews(make_tracks(true), CourseCamera(), PhotometricOptions(),
+                                scene.timestamp_s, {}, body, 0.0, options, {}, &found, &error))
+      << error;
+  ASSERT_EQ(found.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(found[i].frame, 5 + i);
+    EXPECT_EQ(found[i].reason, "inconsistent with the gyro");
+  }
+
+  // The same group showing its own views: nothing else looks like it where the gyro turned away.
+  ASSERT_TRUE(FindBorrowedViews(make_tracks(false), CourseCamera(), PhotometricOptions(),
+                                scene.timestamp_s, {}, body, 0.0, options, {}, &found, &error))
+      << error;
+  EXPECT_TRUE(found.empty());
+  // Its views' own time further away than the span looked at, or dropped already: kept.
+  FrameConsistencyOptions near = options;
+  near.borrowed_view_max_span_s = 1.0;
+  ASSERT_TRUE(FindBorrowedViews(make_tracks(true), CourseCamera(), PhotometricOptions(),
+                                scene.timestamp_s, {}, body, 0.0, near, {}, &found, &error));
+  EXPECT_TRUE(found.empty());
+  std::vector<InconsistentFrame> dropped;
+  for (int k = 5; k <= 8; ++k) dropped.push_back({k, "inconsistent with the gyro", -1});
+  ASSERT_TRUE(FindBorrowedViews(make_tracks(true), CourseCamera(), PhotometricOptions(),
+                                scene.timestamp_s, {}, body, 0.0, options, dropped, &found,
+                                &error));
+  EXPECT_TRUE(found.empty());
+  // Another prior segment for the frames after the burst: no view of theirs is looked at.
+  std::vector<int> segments(num_frames, 0);
+  for (int k = 9; k < num_frames; ++k) segments[k] = 1;
+  ASSERT_TRUE(FindBorrowedViews(make_tracks(true), CourseCamera(), PhotometricOptions(),
+                                scene.timestamp_s, segments, body, 0.0, options, {}, &found,
+                                &error));
+  EXPECT_TRUE(found.empty());
+  // No grey copies: nothing to look at. Mismatched sizes and bad options: false.
+  FeatureTracks plain = make_tracks(true);
+  plain.alignment_frames.clear();
+  ASSERT_TRUE(FindBorrowedViews(plain, CourseCamera(), PhotometricOptions(), scene.timestamp_s,
+                                {}, body, 0.0, options, {}, &found, &error));
+  EXPECT_TRUE(found.empty());
+  EXPECT_FALSE(FindBorrowedViews(plain, CourseCamera(), PhotometricOptions(), scene.timestamp_s,
+                                 {0, 1}, body, 0.0, options, {}, &found, &error));
+  EXPECT_NE(error.find("FindBorrowedViews"), std::string::npos) << error;
+  FrameConsistencyOptions bad = options;
+  bad.borrowed_view_min_turn_deg = 0.0;
+  EXPECT_FALSE(FindBorrowedViews(plain, CourseCamera(), PhotometricOptions(), scene.timestamp_s,
+                                 {}, body, 0.0, bad, {}, &found, &error));
+  EXPECT_NE(error.find("borrowed_view_min_turn_deg"), std::string::npos) << error;
 }
 
 // The priors' relative rotations 3 deg off (a time offset not yet known, in a fast turn): the

@@ -4,11 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <set>
 
 #include "core/nearest_rotation.h"
 #include "core/option_error.h"
 #include "core/quaternion.h"
+#include "core/units.h"
+#include "vision/photometric_alignment.h"
 
 namespace orientrack::vision {
 namespace {
@@ -60,7 +63,9 @@ bool FrameConsistencyOptions::IsValid(std::string* error) const {
                     {"max_span_s", max_span_s, true},
                     {"max_sigmas", max_sigmas, true},
                     {"max_bridging_fraction", max_bridging_fraction, false},
-                    {"cut_off_min_match_fraction", cut_off_min_match_fraction, false}},
+                    {"cut_off_min_match_fraction", cut_off_min_match_fraction, false},
+                    {"borrowed_view_max_span_s", borrowed_view_max_span_s, true},
+                    {"borrowed_view_min_turn_deg", borrowed_view_min_turn_deg, true}},
                    error)) {
     return false;
   }
@@ -378,6 +383,107 @@ bool CheckFrameConsistency(const std::vector<double>& difference_to_previous,
   }
   report->check_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return true;
+}
+
+bool FindBorrowedViews(const FeatureTracks& tracks, const camera::CameraModel& model,
+                       const PhotometricOptions& photometric,
+                       const std::vector<double>& frame_timestamp_s,
+                       const std::vector<int>& prior_segment, const Trajectory& body,
+                       double time_offset_s, const FrameConsistencyOptions& options,
+                       const std::vector<InconsistentFrame>& excluded,
+                       std::vector<InconsistentFrame>* found, std::string* error) {
+  found->clear();
+  if (!options.IsValid(error) || !photometric.IsValid(error)) return false;
+  const int n = static_cast<int>(frame_timestamp_s.size());
+  if ((!prior_segment.empty() && static_cast<int>(prior_segment.size()) != n) ||
+      body.size() < 2) {
+    *error = "FindBorrowedViews: " + std::to_string(n) + " timestamps, " +
+             std::to_string(prior_segment.size()) + " segments, " + std::to_string(body.size()) +
+             " body samples";
+    return false;
+  }
+  if (static_cast<int>(tracks.alignment_frames.size()) != n || n == 0) return true;
+  auto segment = [&prior_segment](int k) { return prior_segment.empty() ? 0 : prior_segment[k]; };
+  auto capture = [&](int k) { return BodyAt(body, frame_timestamp_s[k] - time_offset_s); };
+  std::vector<bool> out(n, false);
+  for (const InconsistentFrame& frame : excluded) {
+    if (frame.frame >= 0 && frame.frame < n) out[frame.frame] = true;
+  }
+  // The groups the pairs join (union-find over the frames left).
+  std::vector<int> parent(n);
+  for (int k = 0; k < n; ++k) parent[k] = k;
+  auto find = [&parent](int k) {
+    while (parent[k] != k) k = parent[k] = parent[parent[k]];
+    return k;
+  };
+  std::vector<bool> paired(n, false);
+  for (const VerifiedPair& pair : tracks.pairs) {
+    const int a = pair.frame_a, b = pair.frame_b;
+    if (a < 0 || b < 0 || a >= n || b >= n || out[a] || out[b]) continue;
+    paired[a] = paired[b] = true;
+    parent[find(a)] = find(b);
+  }
+  std::vector<std::vector<int>> groups(n);
+  for (int k = 0; k < n; ++k) {
+    if (paired[k]) groups[find(k)].push_back(k);
+  }
+  int largest = -1;
+  for (int k = 0; k < n; ++k) {
+    if (largest < 0 || groups[k].size() > groups[largest].size()) largest = k;
+  }
+  // Grey thumbnails, zero mean and unit norm, for the correlation that picks the candidates.
+  constexpr int kThumbCols = 32, kThumbRows = 24;
+  std::vector<cv::Mat> thumb(n);
+  auto thumbnail = [&](int k) -> const cv::Mat& {
+    if (thumb[k].empty()) {
+      cv::Mat small;
+      cv::resize(tracks.alignment_frames[k], small, cv::Size(kThumbCols, kThumbRows), 0, 0,
+                 cv::INTER_AREA);
+      small.convertTo(thumb[k], CV_64F);
+      thumb[k] -= cv::mean(thumb[k])[0];
+      const double norm = cv::norm(thumb[k]);
+      if (norm > 0) thumb[k] /= norm;
+    }
+    return thumb[k];
+  };
+  const double min_turn_rad = options.borrowed_view_min_turn_deg * kDegToRad;
+  constexpr int kCandidates = 2;
+  for (int root = 0; root < n; ++root) {
+    const std::vector<int>& group = groups[root];
+    if (root == largest || group.size() < 2 ||
+        static_cast<int>(group.size()) > options.max_island_frames) {
+      continue;
+    }
+    int borrowed = 0;
+    for (const int f : group) {
+      std::vector<std::pair<double, int>> candidates;  // (-correlation, frame)
+      for (int g = 0; g < n; ++g) {
+        if (!paired[g] || find(g) == root || segment(g) != segment(f) ||
+            std::abs(frame_timestamp_s[g] - frame_timestamp_s[f]) >
+                options.borrowed_view_max_span_s ||
+            AngleBetween(capture(f), capture(g)) < min_turn_rad) {
+          continue;
+        }
+        candidates.emplace_back(-thumbnail(f).dot(thumbnail(g)), g);
+      }
+      std::sort(candidates.begin(), candidates.end());
+      if (candidates.size() > kCandidates) candidates.resize(kCandidates);
+      for (const auto& [correlation, g] : candidates) {
+        const PhotometricPair aligned = AlignPhotometrically(
+            MakeAlignmentPyramid(tracks.alignment_frames[f], tracks.alignment_scale, photometric),
+            MakeAlignmentPyramid(tracks.alignment_frames[g], tracks.alignment_scale, photometric),
+            model, Eigen::Matrix3d::Identity(), photometric);
+        if (!aligned.verified) continue;
+        ++borrowed;
+        break;
+      }
+    }
+    if (borrowed < 2 || 2 * borrowed < static_cast<int>(group.size())) continue;
+    for (const int f : group) found->push_back({f, "inconsistent with the gyro", -1});
+  }
+  std::sort(found->begin(), found->end(),
+            [](const InconsistentFrame& x, const InconsistentFrame& y) { return x.frame < y.frame; });
   return true;
 }
 

@@ -30,7 +30,8 @@
 //    itself (no verified pair, at any span, to a frame outside it) while the frames on both
 //    sides have features and should have matched its ends: elsewhere in the recording
 //    consecutive frames turned by as much (within a factor of two) were verified nearly always.
-//    "inconsistent with the gyro".
+//    "inconsistent with the gyro". (Where the frames around such a run match nothing either,
+//    FindBorrowedViews finds the run by its views.)
 // Pairs between frames of different prior segments (the IMU was blind between them), and pairs
 // further apart than max_span_s, are not tested.
 #ifndef ORIENTRACK_VISION_FRAME_CONSISTENCY_H_
@@ -42,6 +43,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include "camera/camera_model.h"
 #include "core/recordings.h"
 #include "vision/feature_tracks.h"
 
@@ -89,6 +91,13 @@ struct FrameConsistencyOptions {
   // chain, and without a pair bridging it the check cannot tell a faulty frame from the IMU
   // being off there). 0 = none, in [0, 30]. Default 3.
   int max_bridged_run_frames = 3;
+  // Borrowed views (vision::FindBorrowedViews): a group of frames that the verified pairs chain to
+  // one another but to no other frame is dropped when most of them show the view of another frame
+  // at most this far away in time [s], > 0, while the gyro turned the camera by at least
+  // borrowed_view_min_turn_deg [deg], > 0, between the two. Defaults 5 s, 5 deg (an alignment
+  // from equal views moves at most PhotometricOptions::max_correction_deg, 2).
+  double borrowed_view_max_span_s = 5.0;
+  double borrowed_view_min_turn_deg = 5.0;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 
@@ -138,6 +147,27 @@ struct FrameConsistencyReport {
                                          double time_offset_s, double pixel_angle_rad,
                                          const FrameConsistencyOptions& options,
                                          FrameConsistencyReport* report, std::string* error);
+
+// Mis-stamped frames found by what they show: a burst of frames carrying the images of another
+// time matches itself, and its frames next to the frames around it often match nothing, so that
+// nothing says the burst should have matched them (CheckFrameConsistency's cut-off runs). But
+// its views are in the recording at their own time. Each group of at most max_island_frames
+// frames that the verified pairs join to one another and to no other frame (a connected
+// component of the pairs other than the largest) is tested: each of its frames against the two
+// frames outside it, of its prior segment and within borrowed_view_max_span_s, with pairs of
+// their own, whose grey thumbnails correlate best with it among those the gyro turned by at
+// least borrowed_view_min_turn_deg away from it, aligned photometrically from the identity
+// (tracks.alignment_frames). Where at least half of the group's frames (and two) align with such
+// a frame, the views are equal while the gyro says they differ: the group is returned, in frame
+// order, "inconsistent with the gyro". Frames in `excluded` (already dropped) are not used. No
+// grey copies kept: nothing found. False with *error for invalid options or mismatched sizes.
+[[nodiscard]] bool FindBorrowedViews(const FeatureTracks& tracks, const camera::CameraModel& model,
+                                     const PhotometricOptions& photometric,
+                                     const std::vector<double>& frame_timestamp_s,
+                                     const std::vector<int>& prior_segment, const Trajectory& body,
+                                     double time_offset_s, const FrameConsistencyOptions& options,
+                                     const std::vector<InconsistentFrame>& excluded,
+                                     std::vector<InconsistentFrame>* found, std::string* error);
 
 // The mean absolute difference of two frames over a grid of every 4th pixel of every 4th row,
 // all channels (grey levels); -1 for frames of different sizes or types.

@@ -565,6 +565,22 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
         return false;
       }
     }
+    // Groups of frames chained only to one another whose views are other frames' (a burst of
+    // mis-stamped frames whose ends match nothing around it).
+    std::vector<InconsistentFrame> borrowed;
+    if (!FindBorrowedViews(tracks, model, vio.front_end.photometric, predicted.timestamp_s,
+                           prior_segment, imu_only.trajectory, offset_s, vio.consistency,
+                           consistency.inconsistent, &borrowed, error)) {
+      return false;
+    }
+    if (!borrowed.empty()) {
+      consistency.inconsistent.insert(consistency.inconsistent.end(), borrowed.begin(),
+                                      borrowed.end());
+      std::sort(consistency.inconsistent.begin(), consistency.inconsistent.end(),
+                [](const InconsistentFrame& x, const InconsistentFrame& y) {
+                  return x.frame < y.frame;
+                });
+    }
     // The offset search included.
     report->consistency_check_s =
         SecondsSince(check_start) + pairs_offset_search_s;
