@@ -68,9 +68,12 @@ orientrack_test(interrupt_test orientrack_tools)
 orientrack_test(output_paths_test orientrack_tools)
 
 # Shell-level tests of the tools (exit codes, messages, no partial outputs).
-add_test(NAME tools_bad_input_test
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_bad_input_test.sh ${CMAKE_BINARY_DIR}/bin
-                 ${ORIENTRACK_SHARED_DATA_DIR})
+# In two parts that ctest runs side by side (the slowest test under the sanitizers).
+foreach(part 1 2)
+  add_test(NAME tools_bad_input_test_${part}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_bad_input_test.sh ${CMAKE_BINARY_DIR}/bin
+                   ${ORIENTRACK_SHARED_DATA_DIR} ${part}/2)
+endforeach()
 add_test(NAME tools_behaviour_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_behaviour_test.sh ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME vision_tools_test

@@ -7,16 +7,34 @@
 # Accepted oddities (duplicate timestamps, invalid VICON samples) must exit 0 and report them.
 # Ctrl-C (SIGINT) during a long run must exit non-zero and leave nothing behind.
 #
-#   bash tests/tools_bad_input_test.sh BIN_DIR SHARED_DATA_DIR
-# Prints one line per case; exits 1 if any case fails.
+#   bash tests/tools_bad_input_test.sh BIN_DIR SHARED_DATA_DIR [PART/PARTS]
+# Prints one line per case; exits 1 if any case fails. PART/PARTS (e.g. 1/2): only every PARTS-th
+# case from the PART-th on, so that ctest runs the parts side by side.
 set -uo pipefail
 
-if [[ $# -ne 2 ]]; then
-  echo "usage: $0 BIN_DIR SHARED_DATA_DIR" >&2
+if [[ $# -lt 2 || $# -gt 3 || ($# -eq 3 && ! $3 =~ ^[1-9][0-9]*/[1-9][0-9]*$) ]]; then
+  echo "usage: $0 BIN_DIR SHARED_DATA_DIR [PART/PARTS]" >&2
   exit 2
 fi
 bin=$1
 shared=$2
+part=1 parts=1
+if [[ $# -eq 3 ]]; then
+  part=${3%/*} parts=${3#*/}
+  if ((part > parts)); then
+    echo "$0: part $3: PART must be at most PARTS" >&2
+    exit 2
+  fi
+fi
+case_index=0
+# in_part: whether the next case is this part's. Cases are dealt two at a time: most bad inputs
+# go to a quick tool and then to solve_trajectory, and one at a time would give one part all the
+# solves.
+in_part() {
+  local index=$case_index
+  case_index=$((case_index + 1))
+  (((index / 2) % parts == part - 1))
+}
 tests_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 source_dir=$(dirname "$tests_dir")
 corpus=$tests_dir/bad_inputs
@@ -126,6 +144,7 @@ make_label() {
 # check_fails TOOL EXPECTED_EXIT FILE_HINT -- ARGS...
 # FILE_HINT: text the single stderr line must contain (the input's file name, or a flag's name).
 check_fails() {
+  in_part || return 0
   local tool=$1 expected=$2 hint=$3
   shift 4
   run_tool "$tool" "$@"
@@ -164,6 +183,7 @@ check_fails_after_run() {
 # check_accepts TOOL PATTERN FILE_HINT -- ARGS...: exit 0, and stdout or a file the tool wrote in
 # the output folder matches the extended regex PATTERN (bash =~).
 check_accepts() {
+  in_part || return 0
   local tool=$1 pattern=$2 hint=$3
   shift 4
   run_tool "$tool" "$@"
@@ -183,6 +203,7 @@ check_accepts() {
 # check_interrupted DELAY_S TOOL ARGS...: SIGINT after DELAY_S; must exit 130 within 10 s
 # of the signal and leave nothing behind.
 check_interrupted() {
+  in_part || return 0
   local delay=$1 tool=$2
   shift 2
   run_tool --interrupt="$delay" "$tool" "$@"
@@ -411,6 +432,7 @@ fi
 # has a line with WARNING (empty: no "warning" line at all) and its summary says "converged":
 # CONVERGED.
 check_solve_warning() {
+  in_part || return 0
   local label="solve_trajectory $1" warning=$2 converged=$3
   shift 4
   run_tool solve_trajectory "$@" --summary="$out/summary.json" --quiet
@@ -452,5 +474,5 @@ check_interrupted 0.2 stitch_panorama --cam="$gen/cam_valid_12_frames.p" --traje
 check_interrupted 0.5 render_camera_frames --world="$world_ok" --trajectory="$traj_ok" \
   --out="$out/cam.p"
 
-echo "tools_bad_input_test: $passed passed, $failed failed, $((SECONDS - started)) s"
+echo "tools_bad_input_test (part $part/$parts): $passed passed, $failed failed, $((SECONDS - started)) s"
 [[ $failed -eq 0 ]]
