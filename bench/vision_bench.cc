@@ -45,6 +45,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -61,6 +62,7 @@
 #include "eval/metrics.h"
 #include "io/camera_files.h"
 #include "io/load.h"
+#include "io/parse_number.h"
 #include "stitch/quality.h"
 #include "stitch/stitcher.h"
 #include "tools/cli.h"
@@ -339,11 +341,13 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
                                 FLAGS_estimator_options.size());
     const std::string setting = FLAGS_estimator_options.substr(begin, end - begin);
     const size_t equals = setting.find('=');
-    if (equals == std::string::npos) {
-      *error = "--estimator_options: '" + setting + "' is not field=value";
+    double value = 0.0;
+    if (equals == std::string::npos ||
+        ParseDouble(std::string_view(setting).substr(equals + 1), &value) != NumberParse::kOk) {
+      *error = "--estimator_options: '" + setting + "' is not field=number";
       return false;
     }
-    values.emplace_back(setting.substr(0, equals), std::stod(setting.substr(equals + 1)));
+    values.emplace_back(setting.substr(0, equals), value);
     begin = end + 1;
   }
   EstimatorOptions options;

@@ -447,6 +447,9 @@ bool FindBorrowedViews(const FeatureTracks& tracks, const camera::CameraModel& m
     }
     return thumb[k];
   };
+  // The body at each capture instant, once.
+  QuaternionVector at_capture(n);
+  for (int k = 0; k < n; ++k) at_capture[k] = capture(k);
   const double min_turn_rad = options.borrowed_view_min_turn_deg * kDegToRad;
   constexpr int kCandidates = 2;
   for (int root = 0; root < n; ++root) {
@@ -462,16 +465,19 @@ bool FindBorrowedViews(const FeatureTracks& tracks, const camera::CameraModel& m
         if (!paired[g] || find(g) == root || segment(g) != segment(f) ||
             std::abs(frame_timestamp_s[g] - frame_timestamp_s[f]) >
                 options.borrowed_view_max_span_s ||
-            AngleBetween(capture(f), capture(g)) < min_turn_rad) {
+            AngleBetween(at_capture[f], at_capture[g]) < min_turn_rad) {
           continue;
         }
         candidates.emplace_back(-thumbnail(f).dot(thumbnail(g)), g);
       }
       std::sort(candidates.begin(), candidates.end());
       if (candidates.size() > kCandidates) candidates.resize(kCandidates);
+      if (candidates.empty()) continue;
+      const AlignmentPyramid pyramid_f =
+          MakeAlignmentPyramid(tracks.alignment_frames[f], tracks.alignment_scale, photometric);
       for (const auto& [correlation, g] : candidates) {
         const PhotometricPair aligned = AlignPhotometrically(
-            MakeAlignmentPyramid(tracks.alignment_frames[f], tracks.alignment_scale, photometric),
+            pyramid_f,
             MakeAlignmentPyramid(tracks.alignment_frames[g], tracks.alignment_scale, photometric),
             model, Eigen::Matrix3d::Identity(), photometric);
         if (!aligned.verified) continue;
