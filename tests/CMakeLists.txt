@@ -9,7 +9,7 @@ function(orientrack_test name)
   # Under the sanitizers the test executables compile unoptimised: a third less compile time
   # (residuals_test 56 -> 36 s), while the libraries they test, where the run time goes, keep -O1.
   if(ORIENTRACK_SANITIZE)
-    target_compile_options(${name} PRIVATE -O0)
+    target_compile_options(${name} PRIVATE -O0 ${ORIENTRACK_SANITIZE_NUMERIC})
   endif()
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE

@@ -84,9 +84,17 @@ std::string ReadAll(const std::string& path) {
 class Corpus {
  public:
   static const Corpus& Get() {
-    static const Corpus* corpus = new Corpus();
-    return *corpus;
+    static const Corpus corpus;
+    return corpus;
   }
+  // The temporary folder goes with the process (every test runs in a process of its own).
+  ~Corpus() {
+    if (root_dir_.empty()) return;
+    std::error_code ignored;
+    std::filesystem::remove_all(root_dir_, ignored);
+  }
+  Corpus(const Corpus&) = delete;
+  Corpus& operator=(const Corpus&) = delete;
   // "bad_inputs/NAME" (committed) or "generated/NAME".
   std::string Path(const std::string& file) const {
     const std::string generated = "generated/";
@@ -118,6 +126,7 @@ class Corpus {
       error_ = "mkdtemp failed for " + pattern;
       return;
     }
+    root_dir_ = pattern;
     generated_dir_ = pattern + "/generated";
     const std::string log = pattern + "/make_bad_inputs.log";
     const std::string command = std::string("bash '") + ORIENTRACK_SOURCE_DIR +
@@ -127,6 +136,7 @@ class Corpus {
     ok_ = std::system(command.c_str()) == 0;
     if (!ok_) error_ = command + " failed: " + ReadAll(log);
   }
+  std::string root_dir_;
   std::string generated_dir_;
   bool ok_ = false;
   std::string error_;
