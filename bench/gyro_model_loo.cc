@@ -8,7 +8,9 @@
 //   hier      the hierarchical prior: mean the device's, sigma its between-recording spread;
 //   checked   per_log with the check (ModelOptions::gyro_error_check_mean = the device's):
 //             the fit is rejected, theta held at the device's, when its deviation chi2 exceeds
-//             the threshold. The threshold is chosen among --thresholds by leave-one-out (for
+//             the threshold; "tilt from fit": a rejected log's samples the device solve's
+//             heading on the fit's tilt (detail::CombineTiltAndHeading, the default), "all
+//             held": the device solve's samples, "entries held": only the deviating entries held. The threshold is chosen among --thresholds by leave-one-out (for
 //             each recording the best on the others; ties: the strictest, the check exists to
 //             guard against the failure), and printed in-sample, leave-one-out and the worst.
 // Every figure is total / inclination, degrees RMSE (eval/metrics).
@@ -24,6 +26,7 @@
 #include "bench/shared_data.h"
 #include "estimator/device_calibration.h"
 #include "estimator/estimator.h"
+#include "estimator/gyro_error_check.h"
 #include "eval/metrics.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
@@ -86,13 +89,13 @@ int Run() {
 
   for (const auto& [dataset, rows] : by_dataset) {
     const size_t n = rows.size();
-    std::vector<Score> per_log(n), off(n), device(n), hier(n);
+    std::vector<Score> per_log(n), off(n), device(n), hier(n), tilt_from_fit(n);
     std::vector<double> chi2(n);
     std::vector<std::vector<Score>> partial(n);  // [recording][threshold]
     std::printf("\n== %s: %zu recordings, device calibrated on the others ==\n", dataset.c_str(),
                 n);
-    std::printf("%-40s %12s %12s %12s %12s %9s\n", "recording", "per_log", "gyro_off", "device",
-                "hier", "chi2");
+    std::printf("%-40s %12s %12s %12s %12s %9s %12s\n", "recording", "per_log", "gyro_off",
+                "device", "hier", "chi2", "dev+fit_tilt");
     for (size_t i = 0; i < n; ++i) {
       const BenchRecording& r = recordings[rows[i]];
       std::vector<DeviceRecording> others;
@@ -118,9 +121,19 @@ int Run() {
       checked.model.gyro_error_check_chi2 = 1e300;  // computes the statistic, never rejects
       EstimatorResult result;
       Score ignored;
-      if (!Solve(r, checked, &per_log[i], &result, &error) ||
-          !Solve(r, none, &off[i], &result, &error) ||
-          !Solve(r, held, &device[i], &result, &error) || !Solve(r, h, &hier[i], &result, &error) ||
+      if (!Solve(r, checked, &per_log[i], &result, &error)) return Fail(kTool, error);
+      const Trajectory fitted = result.trajectory;
+      if (!Solve(r, held, &device[i], &result, &error)) return Fail(kTool, error);
+      // What the check gives a rejected log by default: the device solve's heading on the fit's
+      // tilt.
+      Trajectory combined;
+      ErrorFigures figures;
+      if (!detail::CombineTiltAndHeading(fitted, result.trajectory, &combined, &error) ||
+          !EvaluateTrajectory(combined, r.truth, &figures, &error)) {
+        return Fail(kTool, r.name + ": " + error);
+      }
+      tilt_from_fit[i] = {figures.total_deg, figures.inclination_deg};
+      if (!Solve(r, none, &off[i], &result, &error) || !Solve(r, h, &hier[i], &result, &error) ||
           !Solve(r, checked, &ignored, &result, &error)) {
         return Fail(kTool, error);
       }
@@ -137,32 +150,38 @@ int Run() {
         part.model.gyro_error_check_hold_all = false;
         if (!Solve(r, part, &partial[i][t], &result, &error)) return Fail(kTool, error);
       }
-      std::printf("%-40.40s %6.2f/%5.2f %6.2f/%5.2f %6.2f/%5.2f %6.2f/%5.2f %9.2f\n",
+      std::printf("%-40.40s %6.2f/%5.2f %6.2f/%5.2f %6.2f/%5.2f %6.2f/%5.2f %9.2f %6.2f/%5.2f\n",
                   r.name.c_str(), per_log[i].total, per_log[i].inclination, off[i].total,
                   off[i].inclination, device[i].total, device[i].inclination, hier[i].total,
-                  hier[i].inclination, chi2[i]);
+                  hier[i].inclination, chi2[i], tilt_from_fit[i].total,
+                  tilt_from_fit[i].inclination);
       std::fflush(stdout);
     }
     // The checked model at threshold index t: the log's fit unless its chi2 is above it, then
-    // every entry held at the device's (hold_all) or the entries the check picks.
-    auto checked_score = [&](bool hold_all, size_t i, size_t t) {
-      return hold_all ? (chi2[i] > thresholds[t] ? device[i] : per_log[i]) : partial[i][t];
+    // (mode) the entries the check picks held, every entry held at the device's, or that with the
+    // fit's tilt (the default).
+    enum Mode { kEntriesHeld = 0, kAllHeld = 1, kTiltFromFit = 2, kModes = 3 };
+    const char* const mode_names[kModes] = {"entries held", "all held", "tilt from fit"};
+    auto checked_score = [&](int mode, size_t i, size_t t) {
+      if (mode == kEntriesHeld) return partial[i][t];
+      if (!(chi2[i] > thresholds[t])) return per_log[i];
+      return mode == kAllHeld ? device[i] : tilt_from_fit[i];
     };
-    auto mean_over = [&](bool hold_all, size_t t, size_t left_out) {
+    auto mean_over = [&](int mode, size_t t, size_t left_out) {
       double sum = 0.0;
       size_t count = 0;
       for (size_t i = 0; i < n; ++i) {
         if (i == left_out) continue;
-        sum += checked_score(hold_all, i, t).total;
+        sum += checked_score(mode, i, t).total;
         ++count;
       }
       return sum / static_cast<double>(count);
     };
-    auto best_threshold = [&](bool hold_all, size_t left_out) {
+    auto best_threshold = [&](int mode, size_t left_out) {
       size_t best = 0;
-      double best_mean = mean_over(hold_all, 0, left_out);
+      double best_mean = mean_over(mode, 0, left_out);
       for (size_t t = 1; t < thresholds.size(); ++t) {  // ascending: a tie keeps the stricter
-        const double m = mean_over(hold_all, t, left_out);
+        const double m = mean_over(mode, t, left_out);
         if (m < best_mean - 1e-12) {
           best = t;
           best_mean = m;
@@ -172,27 +191,27 @@ int Run() {
     };
     std::printf("\n%-24s", "threshold");
     for (double t : thresholds) std::printf(" %9g", t);
-    std::printf("\n%-24s", "checked, all held");
-    for (size_t t = 0; t < thresholds.size(); ++t) std::printf(" %9.3f", mean_over(true, t, n));
-    std::printf("\n%-24s", "checked, entries held");
-    for (size_t t = 0; t < thresholds.size(); ++t) std::printf(" %9.3f", mean_over(false, t, n));
+    for (int mode = kModes - 1; mode >= 0; --mode) {
+      std::printf("\nchecked, %-15s", mode_names[mode]);
+      for (size_t t = 0; t < thresholds.size(); ++t) std::printf(" %9.3f", mean_over(mode, t, n));
+    }
     std::printf("\n");
     struct Checked {
       size_t in_sample_threshold = 0;
       std::vector<Score> loo, in_sample;
-    } checked_models[2];  // [0] entries held, [1] all held
-    for (int hold_all = 0; hold_all < 2; ++hold_all) {
-      Checked& c = checked_models[hold_all];
-      c.in_sample_threshold = best_threshold(hold_all, n);
+    } checked_models[kModes];
+    for (int mode = 0; mode < kModes; ++mode) {
+      Checked& c = checked_models[mode];
+      c.in_sample_threshold = best_threshold(mode, n);
       c.loo.resize(n);
       c.in_sample.resize(n);
       for (size_t i = 0; i < n; ++i) {
-        const size_t t = best_threshold(hold_all, i);
-        c.loo[i] = checked_score(hold_all, i, t);
-        c.in_sample[i] = checked_score(hold_all, i, c.in_sample_threshold);
-        std::printf("  %s left out %-40.40s threshold %g -> %s\n",
-                    hold_all ? "all held:    " : "entries held:", recordings[rows[i]].name.c_str(),
-                    thresholds[t], chi2[i] > thresholds[t] ? "held" : "own fit");
+        const size_t t = best_threshold(mode, i);
+        c.loo[i] = checked_score(mode, i, t);
+        c.in_sample[i] = checked_score(mode, i, c.in_sample_threshold);
+        std::printf("  %-13s left out %-40.40s threshold %g -> %s\n", mode_names[mode],
+                    recordings[rows[i]].name.c_str(), thresholds[t],
+                    chi2[i] > thresholds[t] ? "held" : "own fit");
       }
     }
     auto summary = [&](const char* name, const std::vector<Score>& s) {
@@ -215,14 +234,13 @@ int Run() {
     summary("gyro_off", off);
     summary("device (LOO)", device);
     summary("hier (LOO)", hier);
-    for (int hold_all = 1; hold_all >= 0; --hold_all) {
-      const Checked& c = checked_models[hold_all];
-      const char* what = hold_all ? "all held" : "entries held";
+    for (int mode = kModes - 1; mode >= 0; --mode) {
+      const Checked& c = checked_models[mode];
       char name[64];
-      std::snprintf(name, sizeof(name), "checked %s, in-sample (%g)", what,
+      std::snprintf(name, sizeof(name), "checked %s, in-sample (%g)", mode_names[mode],
                     thresholds[c.in_sample_threshold]);
       summary(name, c.in_sample);
-      std::snprintf(name, sizeof(name), "checked %s, LOO", what);
+      std::snprintf(name, sizeof(name), "checked %s, LOO", mode_names[mode]);
       summary(name, c.loo);
     }
     std::fflush(stdout);

@@ -212,7 +212,18 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
       report.held_entries = check.held;
       report.fitted_entries -= static_cast<int>(check.held.size());
       report.reason = reason.str();
+      if (options.model.gyro_error_check_tilt_from_fit) {
+        reason << "; the tilt is the fit's (the accelerometer measures it), the heading the "
+                  "re-solve's";
+        report.reason = reason.str();
+        report.tilt_from_fit = true;
+      }
+      const Trajectory fitted = std::move(result->trajectory);
       if (!EstimateTrajectory(imu, device, result, error, on_iteration)) return false;
+      if (report.tilt_from_fit &&
+          !detail::CombineTiltAndHeading(fitted, result->trajectory, &result->trajectory, error)) {
+        return false;
+      }
       result->gyro_error_model = report;
       result->solve_time_s += first_solve_s;
       return true;

@@ -39,6 +39,9 @@ struct GyroErrorModelReport {
   double threshold_chi2 = 0.0;
   int fitted_entries = 0;       // free entries of theta in the fit
   std::vector<int> held_entries;  // entries of theta (GyroErrorBasis order) the check held
+  // The check rejected the fit and the samples carry the fit's tilt with the re-solve's heading
+  // (ModelOptions::gyro_error_check_tilt_from_fit).
+  bool tilt_from_fit = false;
   std::string reason;           // in words
 };
 

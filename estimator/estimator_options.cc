@@ -106,10 +106,11 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
     // The log's own gyro error fit (the group priors above), checked against the BROAD IMU's
     // device calibration (calibrate_imu over the 17 shared trials:
     // data/broad_device_calibration.json):
-    // a fit more than chi2 4 from it is rejected and theta held at the device's. By
-    // leave-one-recording-out over the 17 trials (bench/gyro_model_loo; threshold among
-    // 2,4,8,16,32,never) total / inclination 0.970 / 0.268 deg (in-sample 0.910 / 0.267) against
-    // 1.147 / 0.257 for the unchecked fit (trial 15: 5.17 -> 1.14) and 1.354 / 0.263 for the
+    // a fit more than chi2 4 from it is rejected, theta held at the device's and the samples
+    // given that solve's heading on the fit's tilt. By leave-one-recording-out over the 17 trials
+    // (bench/gyro_model_loo; threshold among 2,4,8,16,32,never) total / inclination
+    // 0.966 / 0.257 deg (in-sample 0.906 / 0.257) against
+    // 1.147 / 0.257 for the unchecked fit (trial 15: 5.17 -> 1.07) and 1.354 / 0.263 for the
     // device calibration held fixed (the attached-magnet trials 33, 35: 4.74, 6.12).
     options.model.gyro_error_check_mean = {-0.0010861657798951318,
                                      -0.0008625509820366586,

@@ -149,6 +149,14 @@ struct ModelOptions {
   // leave-one-recording-out over BROAD 17 (bench/gyro_model_loo) holding every entry generalises
   // (total 0.970 against 1.127: the entries left free take up what the held one carried).
   bool gyro_error_check_hold_all = true;
+  // A rejected fit's tilt is kept: each sample's orientation is the re-solve's heading on the
+  // fit's tilt (detail::CombineTiltAndHeading). The check doubts the heading, which only the gyro
+  // measures; the tilt the accelerometer measures in both solves, and the fit's explains it
+  // better (BROAD trial 15: inclination 0.53 with theta held, 0.36 with the fit's tilt, heading
+  // unchanged). By leave-one-recording-out over BROAD 17 (bench/gyro_model_loo) total /
+  // inclination 0.970 / 0.268 -> 0.966 / 0.257 (in-sample 0.910 / 0.267 -> 0.906 / 0.257); no
+  // trial worse. The sigmas are the re-solve's.
+  bool gyro_error_check_tilt_from_fit = true;
 
   // Rests detected anywhere in the recording measure the bias directly (the gyro reads its bias
   // when the body does not turn), which makes the vertical bias observable.

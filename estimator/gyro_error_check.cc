@@ -1,6 +1,11 @@
 #include "estimator/gyro_error_check.h"
 
+#include <cmath>
+#include <string>
+#include <utility>
+
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 
 namespace orientrack {
 namespace detail {
@@ -63,6 +68,29 @@ GyroErrorCheck CheckGyroErrorFit(const Eigen::Matrix<double, 9, 1>& theta,
   check.chi2_rest = free.empty() ? 0.0 : check.chi2 - check.chi2_held;
   for (int a : held) check.held.push_back(check.entries[a]);
   return check;
+}
+
+bool CombineTiltAndHeading(const Trajectory& tilt, const Trajectory& heading,
+                           Trajectory* combined, std::string* error) {
+  if (tilt.timestamp_s != heading.timestamp_s || tilt.q_world_body.size() != tilt.size() ||
+      heading.q_world_body.size() != heading.size()) {
+    *error = "CombineTiltAndHeading: the two trajectories must have the same samples (" +
+             std::to_string(tilt.size()) + " and " + std::to_string(heading.size()) + ")";
+    return false;
+  }
+  Trajectory out = heading;
+  for (size_t i = 0; i < out.size(); ++i) {
+    const Eigen::Quaterniond& q_tilt = tilt.q_world_body[i];
+    const Eigen::Quaterniond delta = heading.q_world_body[i] * q_tilt.conjugate();
+    // The twist about world z: delta's (w, z) part. Zero only for a half turn about a horizontal
+    // axis, where the two disagree about the tilt itself: the sample keeps heading's orientation.
+    const double norm = std::hypot(delta.w(), delta.z());
+    if (!(norm > 1e-9)) continue;
+    const Eigen::Quaterniond twist(delta.w() / norm, 0.0, 0.0, delta.z() / norm);
+    out.q_world_body[i] = (twist * q_tilt).normalized();
+  }
+  *combined = std::move(out);
+  return true;
 }
 
 }  // namespace detail

@@ -5,9 +5,12 @@
 // gyro_error_check_mean): how far the log's own fit lies from the device in the fit's posterior
 // covariance, and which entries to hold at the device's when it lies too far.
 
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "core/recordings.h"
 
 namespace orientrack {
 namespace detail {
@@ -31,6 +34,15 @@ GyroErrorCheck CheckGyroErrorFit(const Eigen::Matrix<double, 9, 1>& theta,
                                  const Eigen::Matrix<double, 9, 1>& device,
                                  const Eigen::Matrix<double, 9, 9>& covariance, double threshold,
                                  bool hold_all);
+
+// Each sample's orientation with the tilt of `tilt` (its gravity direction in the body) and the
+// heading of `heading`: tilt's orientation turned about the world's z axis by the twist (about z)
+// of heading * tilt^-1. Where a check rejected a log's fit, the fit's tilt is kept (the
+// accelerometer measures the tilt whatever the gyro errors) and the heading, which nothing but the
+// gyro measures, is the re-solve's. The two must have the same timestamps (the same log); the
+// sigmas are heading's.
+[[nodiscard]] bool CombineTiltAndHeading(const Trajectory& tilt, const Trajectory& heading,
+                                         Trajectory* combined, std::string* error);
 
 }  // namespace detail
 }  // namespace orientrack

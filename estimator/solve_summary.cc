@@ -186,7 +186,10 @@ ordered_json ToJson(const SolveSummary& summary) {
     gyro_model["threshold_chi2"] = model.threshold_chi2;
   }
   gyro_model["fitted_entries"] = model.fitted_entries;
-  if (model.checked) gyro_model["held_entries"] = model.held_entries;
+  if (model.checked) {
+    gyro_model["held_entries"] = model.held_entries;
+    gyro_model["tilt_from_fit"] = model.tilt_from_fit;
+  }
   gyro_model["reason"] = model.reason;
   json["gyro_error_model"] = std::move(gyro_model);
   if (summary.has_uncertainty) {

@@ -405,6 +405,32 @@ TEST(GyroErrorCheck, RejectsAFitFarFromTheDeviceAndKeepsOneNearIt) {
   EXPECT_THAT(rejected.gyro_error_model.reason, HasSubstr("held at the device's"));
   EXPECT_TRUE(rejected.gyro_error_theta.isZero(0.0));
 
+  // The rejected log's samples: the fit's tilt (the fit is the same whatever the check's mean:
+  // `kept`), the heading of the solve with theta held (`held`): their difference has no twist
+  // about the world's z axis.
+  EXPECT_TRUE(rejected.gyro_error_model.tilt_from_fit);
+  EstimatorOptions plain = far;
+  plain.model.gyro_error_check_tilt_from_fit = false;
+  EstimatorResult held_solve;
+  ASSERT_TRUE(EstimateTrajectory(s.imu, plain, &held_solve, &error)) << error;
+  EXPECT_FALSE(held_solve.gyro_error_model.tilt_from_fit);
+  const Trajectory& held_trajectory = held_solve.trajectory;
+  ASSERT_EQ(rejected.trajectory.size(), kept.trajectory.size());
+  ASSERT_EQ(rejected.trajectory.size(), held_trajectory.size());
+  double tilt_moved = 0.0;
+  for (size_t i = 0; i < rejected.trajectory.size(); ++i) {
+    const Eigen::Quaterniond& q = rejected.trajectory.q_world_body[i];
+    const Eigen::Vector3d up = q.conjugate() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d up_fit =
+        kept.trajectory.q_world_body[i].conjugate() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d up_held =
+        held_trajectory.q_world_body[i].conjugate() * Eigen::Vector3d::UnitZ();
+    ASSERT_LT((up - up_fit).norm(), 1e-9) << i;
+    tilt_moved = std::max(tilt_moved, (up_fit - up_held).norm());
+    ASSERT_LT(std::abs((q * held_trajectory.q_world_body[i].conjugate()).z()), 1e-9) << i;
+  }
+  EXPECT_GT(tilt_moved, 1e-6);  // the two solves' tilts differ: the combination is not trivial
+
   // Held in part: only the entries the check picks stay at the device's (here zero), the
   // others are fitted.
   EstimatorOptions part = far;
@@ -430,6 +456,33 @@ TEST(GyroErrorCheck, RejectsAFitFarFromTheDeviceAndKeepsOneNearIt) {
   bad.model.gyro_error_check_mean.assign(3, 0.0);
   EXPECT_FALSE(EstimateTrajectory(s.imu, bad, &rejected, &error));
   EXPECT_THAT(error, HasSubstr("gyro_error_check_mean"));
+}
+
+// Orientations that differ by a turn about the world's z axis only: the combination is the
+// heading trajectory itself; of different lengths: an error naming both.
+TEST(CombineTiltAndHeading, KeepsTheTiltAndTakesTheHeading) {
+  Trajectory tilt, heading;
+  for (int i = 0; i < 50; ++i) {
+    const double t = 0.01 * i;
+    tilt.timestamp_s.push_back(t);
+    heading.timestamp_s.push_back(t);
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3 + t, Eigen::Vector3d(1, 2, 3).normalized()));
+    tilt.q_world_body.push_back(q);
+    heading.q_world_body.push_back(Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * t - 0.2,
+                                                                        Eigen::Vector3d::UnitZ())) *
+                                   q);
+  }
+  std::string error;
+  Trajectory combined;
+  ASSERT_TRUE(detail::CombineTiltAndHeading(tilt, heading, &combined, &error)) << error;
+  ASSERT_EQ(combined.size(), tilt.size());
+  for (size_t i = 0; i < combined.size(); ++i) {
+    EXPECT_LT(AngleBetween(combined.q_world_body[i], heading.q_world_body[i]), 1e-9) << i;
+  }
+  heading.timestamp_s.pop_back();
+  heading.q_world_body.pop_back();
+  EXPECT_FALSE(detail::CombineTiltAndHeading(tilt, heading, &combined, &error));
+  EXPECT_THAT(error, HasSubstr("(50 and 49)"));
 }
 
 // The chi2 splits into the held entries' part and the rest's part given them; entries are held
