@@ -123,13 +123,13 @@ EstimatorOptions EstimatorOptions::ForSensor(const std::string& sensor_name, boo
                                      0.0};
     options.model.gyro_error_check_chi2 = 4.0;
     // Uncertainty: by leave-one-recording-out over the 17 trials (bench/uncertainty_bench
-    // --datasets=broad) 94.7 % / 93.7 % of the tilt / heading errors within 2 sigma, worst trial
+    // --datasets=broad) 94.8 % / 93.7 % of the tilt / heading errors within 2 sigma, worst trial
     // 12 (heading 59.3 %).
     // The device calibration's sqrt(standard error^2 + spread^2) per entry: the uncertainty of
     // theta when the check holds it at the device's.
     options.model.gyro_error_held_sigma = {0.000882191, 0.00128792, 0.00103422, 0.00043952, 0.00116167,
                                      0.00111609,  0.0,        0.0,        0.0};
-    options.model.tilt_sigma_scale = 0.306;
+    options.model.tilt_sigma_scale = 0.292;
     options.model.heading_sigma_scale = 0.274;
   }
   if (!rest_found) options.model.bias_prior_sigma_rad_s = options.model.no_rest_bias_prior_sigma_rad_s;

@@ -186,7 +186,7 @@ struct ModelOptions {
   // accelerometer noise densities above are set for accuracy (they include what the model leaves
   // out), which makes the raw covariance conservative; the factors are fitted per sensor type
   // for 95 % 2-sigma coverage by leave-one-recording-out (bench/uncertainty_bench): ece276a
-  // 0.982 / 0.269, broad 0.306 / 0.274. Default 1 (a generic si sensor has no recordings to fit
+  // 0.982 / 0.269, broad 0.292 / 0.274. Default 1 (a generic si sensor has no recordings to fit
   // them on: the raw covariance, conservative).
   double tilt_sigma_scale = 1.0;
   double heading_sigma_scale = 1.0;
