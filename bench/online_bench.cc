@@ -40,7 +40,8 @@ DEFINE_string(lags, "0,0.2,1,5", "Lags to run [s].");
 DEFINE_string(window_s, "1,2,4", "Candidate window lengths [s] (chosen by leave-one-out).");
 DEFINE_string(mahony_kp, "0.05,0.1,0.3,1,3", "Candidate Mahony proportional gains [1/s].");
 DEFINE_int32(max_iterations, 1, "Levenberg-Marquardt iterations per window update.");
-DEFINE_int32(nodes_per_update, 1, "New nodes between window solves.");
+DEFINE_int32(nodes_per_update, 0,
+             "New nodes between window solves (0: OnlineOptions' automatic choice, by the lag).");
 DEFINE_bool(estimate_gyro_errors, false, "Estimate the gyro errors in the window.");
 DEFINE_double(max_us_per_sample, 1.5, "Speed budget: windows whose lag-0 or lag-1 s time on the "
               "longest recording exceeds it are left out of the budgeted choice [us/sample].");

@@ -219,8 +219,9 @@ bool OnlineOptions::IsValid(std::string* error) const {
     message << "OnlineOptions::lag_s = " << lag_s << ": must be >= 0";
   } else if (!(window_s > 0.0) || !std::isfinite(window_s)) {
     message << "OnlineOptions::window_s = " << window_s << ": must be > 0";
-  } else if (nodes_per_update < 1 || nodes_per_update > 100) {
-    message << "OnlineOptions::nodes_per_update = " << nodes_per_update << ": must be in [1, 100]";
+  } else if (nodes_per_update < 0 || nodes_per_update > 100) {
+    message << "OnlineOptions::nodes_per_update = " << nodes_per_update
+            << ": must be in [0, 100] (0: automatic)";
   } else if (max_iterations < 1 || max_iterations > 100) {
     message << "OnlineOptions::max_iterations = " << max_iterations << ": must be in [1, 100]";
   } else {
@@ -349,7 +350,7 @@ struct OnlineEstimator::Impl {
       if (gap || t_s - SampleAt(nodes.back().sample).t_s >=
                      options.model.node_spacing_s - 0.5 * dt_s) {
         AddNode(i);
-        solve = ++nodes_since_update >= online.nodes_per_update;
+        solve = ++nodes_since_update >= online.NodesPerUpdate();
       }
     }
     bool ok = true;

@@ -117,6 +117,26 @@ TEST(OnlineEstimator, SmoothedRowsComeLagLateAndMatchTheBatch) {
   EXPECT_LT(online_deg, batch_deg + 0.1) << "batch " << batch_deg;
   EXPECT_GT(estimator.UpdatePercentileMs(50), 0.0);
   EXPECT_GE(estimator.UpdatePercentileMs(99), estimator.UpdatePercentileMs(50));
+  // At a lag of 1 s the window is solved every second node (OnlineOptions::NodesPerUpdate).
+  const OnlineStats& stats = estimator.stats();
+  EXPECT_LE(stats.updates, stats.nodes / 2 + 2) << stats.nodes;
+  EXPECT_GE(stats.updates, stats.nodes / 2 - 2) << stats.nodes;
+}
+
+TEST(OnlineOptions, NodesPerUpdateIsChosenByTheLagUnlessGiven) {
+  OnlineOptions online;
+  EXPECT_EQ(online.NodesPerUpdate(), 1);
+  online.lag_s = 0.999;
+  EXPECT_EQ(online.NodesPerUpdate(), 1);
+  online.lag_s = 1.0;
+  EXPECT_EQ(online.NodesPerUpdate(), 2);
+  online.nodes_per_update = 3;
+  EXPECT_EQ(online.NodesPerUpdate(), 3);
+  std::string error;
+  EXPECT_TRUE(online.IsValid(&error)) << error;
+  online.nodes_per_update = -1;
+  EXPECT_FALSE(online.IsValid(&error));
+  EXPECT_NE(error.find("nodes_per_update"), std::string::npos) << error;
 }
 
 TEST(OnlineEstimator, MarginalisationKeepsWhatTheDroppedSamplesSaid) {
