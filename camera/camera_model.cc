@@ -420,4 +420,35 @@ bool CameraModel::ProjectRay(const Eigen::Vector3d& ray_camera, double* row, dou
   return true;
 }
 
+bool CameraModel::ProjectRayWithJacobian(const Eigen::Vector3d& ray_camera, double* row,
+                                         double* col,
+                                         Eigen::Matrix<double, 2, 3>* d_pixel_d_ray) const {
+  if (!ProjectRay(ray_camera, row, col)) return false;
+  if (options_.projection == CameraProjection::kPinhole) {
+    constexpr double kStep = 1e-6;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d moved = ray_camera;
+      moved[k] += kStep;
+      double moved_row = 0.0, moved_col = 0.0;
+      if (!ProjectRay(moved, &moved_row, &moved_col)) return false;
+      (*d_pixel_d_ray)(0, k) = (moved_row - *row) / kStep;
+      (*d_pixel_d_ray)(1, k) = (moved_col - *col) / kStep;
+    }
+    return true;
+  }
+  // col = cols / 2 - atan2(y, x) cols / hfov - 1/2, row = rows / 2 - asin(z / n) rows / vfov - 1/2:
+  // d atan2(y, x) = (-y, x, 0) / rho^2, d asin(z / n) = (-z x, -z y, rho^2) / (n^2 rho), with
+  // rho^2 = x^2 + y^2 and n^2 = rho^2 + z^2.
+  const double x = ray_camera.x(), y = ray_camera.y(), z = ray_camera.z();
+  const double rho_sq = x * x + y * y;
+  if (!(rho_sq > 0.0)) return false;
+  const double rho = std::sqrt(rho_sq);
+  const double n_sq = rho_sq + z * z;
+  const double col_scale = -options_.cols / hfov_rad_ / rho_sq;
+  const double row_scale = -options_.rows / vfov_rad_ / (n_sq * rho);
+  d_pixel_d_ray->row(0) << row_scale * -z * x, row_scale * -z * y, row_scale * rho_sq;
+  d_pixel_d_ray->row(1) << col_scale * -y, col_scale * x, 0.0;
+  return true;
+}
+
 }  // namespace orientrack::camera

@@ -130,6 +130,11 @@ class CameraModel {
   // The same coordinates, true wherever they are meaningful (the ray is not zero, and within
   // MaxRayAngleRad; pinhole without distortion: in front), also outside the image.
   bool ProjectRay(const Eigen::Vector3d& ray_camera, double* row, double* col) const;
+  // ProjectRay with the Jacobian of (row, col) with respect to the ray [px per unit of ray]:
+  // analytic for the equiangular model (false also on its poles, where the azimuth has none),
+  // forward differences (step 1e-6) for the pinhole models.
+  bool ProjectRayWithJacobian(const Eigen::Vector3d& ray_camera, double* row, double* col,
+                              Eigen::Matrix<double, 2, 3>* d_pixel_d_ray) const;
 
   // Pinhole: OpenCV's normalised coordinates (a, b) of a ray distorted, and undistorted again
   // (exact inverse within the valid field). Exposed for the tests against OpenCV.

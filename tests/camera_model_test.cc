@@ -75,6 +75,57 @@ TEST(CameraModel, PixelRayRoundTripBothModels) {
   }
 }
 
+// The projection's Jacobian against central differences of ProjectRay: analytic (equiangular)
+// to 1e-6 px per unit ray, forward differences (pinhole, distorted) to 1e-3; rays of any length.
+TEST(CameraModel, ProjectRayJacobianMatchesCentralDifferences) {
+  std::mt19937 rng(5);
+  for (const camera::CameraProjection projection :
+       {camera::CameraProjection::kEquiangular, camera::CameraProjection::kPinhole}) {
+    camera::CameraModelOptions options;
+    options.projection = projection;
+    options.rows = 120;
+    options.cols = 160;
+    options.hfov_deg = 70;
+    if (projection == camera::CameraProjection::kPinhole) {
+      options.distortion = camera::LensDistortion::kRadialTangential;
+      options.distortion_coefficients = {-0.2, 0.05, 0.0, 0.0, 0.0};
+    }
+    const camera::CameraModel camera(options);
+    const double tolerance = projection == camera::CameraProjection::kPinhole ? 1e-3 : 1e-6;
+    std::uniform_real_distribution<double> row_dist(0.0, 119.0), col_dist(0.0, 159.0);
+    for (int i = 0; i < 200; ++i) {
+      const Eigen::Vector3d ray =
+          (1.0 + 0.5 * i / 200.0) * camera.PixelToRay(row_dist(rng), col_dist(rng));
+      double row = 0, col = 0, row_only = 0, col_only = 0;
+      Eigen::Matrix<double, 2, 3> jacobian;
+      ASSERT_TRUE(camera.ProjectRayWithJacobian(ray, &row, &col, &jacobian));
+      ASSERT_TRUE(camera.ProjectRay(ray, &row_only, &col_only));
+      EXPECT_EQ(row, row_only);
+      EXPECT_EQ(col, col_only);
+      constexpr double kStep = 1e-5;
+      for (int k = 0; k < 3; ++k) {
+        Eigen::Vector3d plus = ray, minus = ray;
+        plus[k] += kStep;
+        minus[k] -= kStep;
+        double rp = 0, cp = 0, rm = 0, cm = 0;
+        ASSERT_TRUE(camera.ProjectRay(plus, &rp, &cp) && camera.ProjectRay(minus, &rm, &cm));
+        const double scale_row = tolerance * (1 + std::abs(jacobian(0, k)));
+        const double scale_col = tolerance * (1 + std::abs(jacobian(1, k)));
+        EXPECT_NEAR(jacobian(0, k), (rp - rm) / (2 * kStep), scale_row)
+            << camera::CameraProjectionName(projection) << " ray " << i << " axis " << k;
+        EXPECT_NEAR(jacobian(1, k), (cp - cm) / (2 * kStep), scale_col)
+            << camera::CameraProjectionName(projection) << " ray " << i << " axis " << k;
+      }
+    }
+  }
+  // The equiangular model's poles have no azimuth, so no Jacobian.
+  const camera::CameraModel equiangular{camera::CameraModelOptions()};
+  double row = 0, col = 0;
+  Eigen::Matrix<double, 2, 3> jacobian;
+  EXPECT_FALSE(
+      equiangular.ProjectRayWithJacobian(Eigen::Vector3d::UnitZ(), &row, &col, &jacobian));
+}
+
 TEST(CameraModel, RaysOutsideTheFieldOfViewMissTheImage) {
   const camera::CameraModel camera{camera::CameraModelOptions{}};
   double row = 0, col = 0;

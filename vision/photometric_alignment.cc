@@ -83,11 +83,13 @@ Linearised Linearise(const std::vector<UsedPixel>& pixels, const AlignmentPyrami
   Linearised out;
   out.residuals.reserve(pixels.size());
   const Eigen::Matrix3d Rt = R.transpose();
-  constexpr double kStep = 1e-6;
   for (const UsedPixel& pixel : pixels) {
     const Eigen::Vector3d ray_b = Rt * pixel.ray_a;
     double row = 0.0, col = 0.0;
-    if (!model.ProjectRay(ray_b, &row, &col)) continue;
+    // d(full-resolution row, col) / d ray_b; the level's are 1 / factor of it.
+    Eigen::Matrix<double, 2, 3> d_pixel;
+    if (!model.ProjectRayWithJacobian(ray_b, &row, &col, &d_pixel)) continue;
+    d_pixel /= factor;
     const double lr = ToLevel(row, factor), lc = ToLevel(col, factor);
     double value = 0.0, grad_r = 0.0, grad_c = 0.0;
     if (!Sample(b.image[level], lr, lc, &value) ||
@@ -95,18 +97,6 @@ Linearised Linearise(const std::vector<UsedPixel>& pixels, const AlignmentPyrami
         !Sample(b.gradient_col[level], lr, lc, &grad_c)) {
       continue;
     }
-    // d(level row, col) / d ray_b by forward differences of the projection.
-    Eigen::Matrix<double, 2, 3> d_pixel;
-    bool ok = true;
-    for (int k = 0; k < 3 && ok; ++k) {
-      Eigen::Vector3d moved = ray_b;
-      moved[k] += kStep;
-      double r2 = 0.0, c2 = 0.0;
-      ok = model.ProjectRay(moved, &r2, &c2);
-      d_pixel(0, k) = (r2 - row) / (kStep * factor);
-      d_pixel(1, k) = (c2 - col) / (kStep * factor);
-    }
-    if (!ok) continue;
     // ray_b(d) = Exp(-d) R^T ray_a ~ ray_b + ray_b x d.
     const Eigen::Matrix<double, 1, 3> d_rotation =
         gain * Eigen::RowVector2d(grad_r, grad_c) * d_pixel * Skew<double>(ray_b);
