@@ -49,11 +49,10 @@ struct OnlineOptions {
   // Default 1 (bench/online_bench: 2 or 3 change no figure).
   int max_iterations = 1;
   // The window is solved every this many new nodes (between solves the newest node is
-  // predicted with the gyro). Default 0: automatic, 1 at lags under 1 s, 2 from 1 s (a row final
-  // after a second or more has seen the window solved at least twice as often as it needs: on the
-  // shared BROAD trials lag 1 s 1.424 / 0.360 -> 1.424 / 0.362 deg, 1.51 -> 1.28 us per sample on
-  // the longest; ECE 1-9 2.712 -> 2.705 at 4.64 -> 3.47 us; bench/online_bench
-  // --nodes_per_update).
+  // predicted with the gyro). Default 0: automatic, 1 at lags under 1 s, 2 from 1 s (a row that
+  // becomes final a second later is still solved in several windows: on the shared BROAD trials
+  // lag 1 s 1.424 / 0.360 -> 1.424 / 0.362 deg, 1.51 -> 1.28 us per sample on the longest; ECE 1-9
+  // 2.712 -> 2.705 at 4.64 -> 3.47 us; bench/online_bench --nodes_per_update).
   int nodes_per_update = 0;
   // The value used: nodes_per_update, or the automatic one.
   int NodesPerUpdate() const {
