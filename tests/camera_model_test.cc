@@ -51,16 +51,21 @@ TEST(CameraModel, CourseCameraFormulaAtSpecificPixels) {
               kToleranceRad);
 }
 
+camera::CameraModelOptions SizedOptions(camera::CameraProjection projection, int rows, int cols,
+                                        double hfov_deg) {
+  camera::CameraModelOptions options;
+  options.projection = projection;
+  options.rows = rows;
+  options.cols = cols;
+  options.hfov_deg = hfov_deg;
+  return options;
+}
+
 TEST(CameraModel, PixelRayRoundTripBothModels) {
   std::mt19937 rng(3);
   for (const camera::CameraProjection projection :
        {camera::CameraProjection::kEquiangular, camera::CameraProjection::kPinhole}) {
-    camera::CameraModelOptions options;
-    options.projection = projection;
-    options.rows = 100;
-    options.cols = 150;
-    options.hfov_deg = 80;
-    const camera::CameraModel camera(options);
+    const camera::CameraModel camera(SizedOptions(projection, 100, 150, 80.0));
     std::uniform_real_distribution<double> row_dist(-0.5, 99.5), col_dist(-0.5, 149.5);
     for (int i = 0; i < 1000; ++i) {
       const double row = row_dist(rng), col = col_dist(rng);
@@ -81,11 +86,7 @@ TEST(CameraModel, ProjectRayJacobianMatchesCentralDifferences) {
   std::mt19937 rng(5);
   for (const camera::CameraProjection projection :
        {camera::CameraProjection::kEquiangular, camera::CameraProjection::kPinhole}) {
-    camera::CameraModelOptions options;
-    options.projection = projection;
-    options.rows = 120;
-    options.cols = 160;
-    options.hfov_deg = 70;
+    camera::CameraModelOptions options = SizedOptions(projection, 120, 160, 70.0);
     if (projection == camera::CameraProjection::kPinhole) {
       options.distortion = camera::LensDistortion::kRadialTangential;
       options.distortion_coefficients = {-0.2, 0.05, 0.0, 0.0, 0.0};
