@@ -45,7 +45,8 @@ if(ORIENTRACK_SANITIZE)
   # The numeric modules and the tests leave out UBSan's alignment and null checks: on Eigen's and
   # Ceres' template code they double the compile time (online_estimator.cc 63 -> 36 s), x86 has no
   # alignment faults in that code (Eigen aligns what it vectorises) and AddressSanitizer reports a
-  # null dereference by itself. The readers of untrusted bytes (core, io, camera) and the tools keep them.
+  # null dereference by itself. The readers of untrusted bytes (core, io, camera) and the tools
+  # keep them.
   set(ORIENTRACK_SANITIZE_NUMERIC -fno-sanitize=alignment,null)
 endif()
 

@@ -10,9 +10,10 @@
 //             the fit is rejected, theta held at the device's, when its deviation chi2 exceeds
 //             the threshold; "tilt from fit": a rejected log's samples the device solve's
 //             heading on the fit's tilt (detail::CombineTiltAndHeading, the default), "all
-//             held": the device solve's samples, "entries held": only the deviating entries held. The threshold is chosen among --thresholds by leave-one-out (for
-//             each recording the best on the others; ties: the strictest, the check exists to
-//             guard against the failure), and printed in-sample, leave-one-out and the worst.
+//             held": the device solve's samples, "entries held": only the deviating entries
+//             held. The threshold is chosen among --thresholds by leave-one-out (for each
+//             recording the best on the others; ties: the strictest, the check exists to guard
+//             against the failure), and printed in-sample, leave-one-out and the worst.
 // Every figure is total / inclination, degrees RMSE (eval/metrics).
 //
 //   build/bin/gyro_model_loo [--datasets=broad] [--thresholds=2,4,8,16,32,1e9]

@@ -211,13 +211,12 @@ bool EstimateTrajectory(const ImuRecording& imu, const EstimatorOptions& options
       report.model = all_held ? "device" : "partial";
       report.held_entries = check.held;
       report.fitted_entries -= static_cast<int>(check.held.size());
-      report.reason = reason.str();
-      if (options.model.gyro_error_check_tilt_from_fit) {
+      report.tilt_from_fit = options.model.gyro_error_check_tilt_from_fit;
+      if (report.tilt_from_fit) {
         reason << "; the tilt is the fit's (the accelerometer measures it), the heading the "
                   "re-solve's";
-        report.reason = reason.str();
-        report.tilt_from_fit = true;
       }
+      report.reason = reason.str();
       const Trajectory fitted = std::move(result->trajectory);
       if (!EstimateTrajectory(imu, device, result, error, on_iteration)) return false;
       if (report.tilt_from_fit &&

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <set>
 
 #include "core/nearest_rotation.h"
@@ -447,6 +448,15 @@ bool FindBorrowedViews(const FeatureTracks& tracks, const camera::CameraModel& m
     }
     return thumb[k];
   };
+  // Each frame's alignment pyramid, made once when first needed.
+  std::vector<std::optional<AlignmentPyramid>> pyramids(n);
+  auto pyramid = [&](int k) -> const AlignmentPyramid& {
+    if (!pyramids[k]) {
+      pyramids[k] =
+          MakeAlignmentPyramid(tracks.alignment_frames[k], tracks.alignment_scale, photometric);
+    }
+    return *pyramids[k];
+  };
   // The body at each capture instant, once.
   QuaternionVector at_capture(n);
   for (int k = 0; k < n; ++k) at_capture[k] = capture(k);
@@ -473,13 +483,9 @@ bool FindBorrowedViews(const FeatureTracks& tracks, const camera::CameraModel& m
       std::sort(candidates.begin(), candidates.end());
       if (candidates.size() > kCandidates) candidates.resize(kCandidates);
       if (candidates.empty()) continue;
-      const AlignmentPyramid pyramid_f =
-          MakeAlignmentPyramid(tracks.alignment_frames[f], tracks.alignment_scale, photometric);
       for (const auto& [correlation, g] : candidates) {
         const PhotometricPair aligned = AlignPhotometrically(
-            pyramid_f,
-            MakeAlignmentPyramid(tracks.alignment_frames[g], tracks.alignment_scale, photometric),
-            model, Eigen::Matrix3d::Identity(), photometric);
+            pyramid(f), pyramid(g), model, Eigen::Matrix3d::Identity(), photometric);
         if (!aligned.verified) continue;
         ++borrowed;
         break;
