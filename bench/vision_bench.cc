@@ -107,6 +107,10 @@ DEFINE_string(dump_dir, "",
               "optional folder: frames_<rec>.csv with each frame's camera error (IMU-only, "
               "vision, after each one's world alignment), the true angular rate and the true "
               "camera orientation");
+DEFINE_bool(model_exposure, false,
+            "VisualInertialOptions::exposure_s = --exposure_s (the motion blur modelled in the "
+            "photometric alignments, as solve_trajectory --cam_exposure_s); false: 0 (not "
+            "modelled, the tool's default)");
 DEFINE_string(observations_per_frame, "",
               "VisualInertialOptions::observations_per_frame (empty: its default); several, "
               "comma-separated: the tables for each, then the leave-one-recording-out choice "
@@ -367,6 +371,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   vio.front_end.photometric.max_correction_deg = FLAGS_photometric_max_correction_deg;
   vio.initialise_from_pairs = FLAGS_initialise_from_pairs;
   vio.observations_per_frame = observations_per_frame;
+  if (FLAGS_model_exposure) vio.exposure_s = FLAGS_exposure_s;
   EstimatorResult joint;
   CameraSolution solution;
   const auto wall_start = std::chrono::steady_clock::now();

@@ -26,12 +26,14 @@
 #include "bench/vision_cases.h"
 #include "camera/camera_calibration.h"
 #include "camera/simulator.h"
+#include "core/quaternion.h"
 #include "core/units.h"
 #include "io/camera_files.h"
 #include "io/load.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
 #include "vision/feature_tracks.h"
+#include "vision/photometric_alignment.h"
 
 DEFINE_string(data_dir, ORIENTRACK_SHARED_DATA_DIR, "shared data folder");
 DEFINE_string(photos, "indoor_kiara_2k.jpg,outdoor_germantown_4k.jpg,outdoor_spruit_4k.jpg",
@@ -62,6 +64,9 @@ DEFINE_double(verbose_above_deg, 0.3, "see --verbose [deg]");
 DEFINE_bool(verbose_tracks, false, "with --verbose: residuals of the shared tracks");
 DEFINE_string(cache_dir, "", "optional folder keeping the rendered frames between runs");
 DEFINE_double(exposure_s, 0.0, "rendered exposure (motion blur) [s]");
+DEFINE_bool(model_exposure, false,
+            "model the rendered frames' motion blur in the photometric alignments (the true "
+            "turn over each exposure); false: not modelled");
 DEFINE_double(world_blur_deg, 0.0,
               "Gaussian blur of the photograph (sigma, degrees of azimuth; 0 = none): a world "
               "without corners");
@@ -192,11 +197,25 @@ int Run() {
         truth.push_back(q);
       }
       const QuaternionVector priors = PerturbedPriors(truth, camera.timestamp_s);
+      // The motion blur the alignments model: the true camera's path over each exposure.
+      std::vector<QuaternionVector> exposure_path;
+      if (FLAGS_model_exposure && FLAGS_exposure_s > 0) {
+        for (const double t : camera.timestamp_s) {
+          exposure_path.push_back(
+              vision::ExposurePath(vicon, t, FLAGS_exposure_s, Eigen::Quaterniond::Identity()));
+        }
+      }
+      const vision::FrameBatchReader read = [&frames](int first, int count,
+                                                     std::vector<cv::Mat>* batch, std::string*) {
+        batch->assign(frames.begin() + first, frames.begin() + first + count);
+        return true;
+      };
       vision::FeatureTracks tracks;
       double best_features_s = 1e30, best_matching_s = 1e30, best_cpu_s = 1e30;
       for (int run = 0; run < std::max(1, FLAGS_repeats); ++run) {
         const std::clock_t cpu_start = std::clock();
-        if (!vision::BuildFeatureTracks(frames, model, priors, options, &tracks, &error)) {
+        if (!vision::BuildFeatureTracks(static_cast<int>(frames.size()), read, model, priors, {},
+                                        exposure_path, options, &tracks, &error)) {
           return Fail("vision_frontend_bench", error);
         }
         best_cpu_s =

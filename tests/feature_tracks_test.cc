@@ -759,6 +759,21 @@ TEST(BuildFeatureTracks, RejectsWrongFrameSizeAndCountNamingThem) {
   EXPECT_FALSE(
       BuildFeatureTracks(frames, CourseCamera(), priors, FrontEndOptions(), &tracks, &error));
   EXPECT_EQ(error, "BuildFeatureTracks: orientation prior 0 is zero or not finite");
+  // Exposure paths: one per frame, unit orientations.
+  priors.assign(2, Eigen::Quaterniond::Identity());
+  const FrameBatchReader read = [&frames](int first, int count, std::vector<cv::Mat>* batch,
+                                          std::string*) {
+    batch->assign(frames.begin() + first, frames.begin() + first + count);
+    return true;
+  };
+  std::vector<QuaternionVector> paths(1, QuaternionVector(8, Eigen::Quaterniond::Identity()));
+  EXPECT_FALSE(BuildFeatureTracks(2, read, CourseCamera(), priors, {}, paths, FrontEndOptions(),
+                                  &tracks, &error));
+  EXPECT_EQ(error, "BuildFeatureTracks: 2 frames but 1 exposure paths");
+  paths.assign(2, QuaternionVector(8, Eigen::Quaterniond(2, 0, 0, 0)));
+  EXPECT_FALSE(BuildFeatureTracks(2, read, CourseCamera(), priors, {}, paths, FrontEndOptions(),
+                                  &tracks, &error));
+  EXPECT_EQ(error, "BuildFeatureTracks: an exposure path holds a non-unit orientation");
 }
 
 TEST(BuildFeatureTracks, CancelledStopsWithAnError) {

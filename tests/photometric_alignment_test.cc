@@ -91,6 +91,93 @@ TEST(AlignPhotometrically, FindsTheRotationOfFramesWithoutCornersAcrossAnExposur
   EXPECT_NEAR(result.correction_rad * kRadToDeg, 1.0, 0.05);
 }
 
+// The frame exposed while the camera turns by `exposure_rotation` (camera frame) about
+// R_world_camera at mid-exposure: the mean of 32 views over the exposure.
+cv::Mat RenderBlurred(const cv::Mat& world, const camera::CameraModel& model,
+                      const Eigen::Matrix3d& R_world_camera,
+                      const Eigen::Vector3d& exposure_rotation) {
+  constexpr int kViews = 32;
+  cv::Mat sum = cv::Mat::zeros(model.rows(), model.cols(), CV_32F);
+  for (int i = 0; i < kViews; ++i) {
+    const double s = (i + 0.5) / kViews - 0.5;
+    const Eigen::Matrix3d R =
+        R_world_camera * Exp<double>(Eigen::Vector3d(s * exposure_rotation)).toRotationMatrix();
+    cv::Mat view;
+    Render(world, model, R).convertTo(view, CV_32F);
+    sum += view;
+  }
+  cv::Mat frame;
+  sum.convertTo(frame, CV_8U, 1.0 / kViews);
+  return frame;
+}
+
+// The exposure path of a camera turning at a constant rate: Exp(s * turn), s evenly spread.
+QuaternionVector ConstantRatePath(const Eigen::Vector3d& turn) {
+  QuaternionVector path;
+  for (int i = 0; i < kExposurePathInstants; ++i) {
+    const double s = (i + 0.5) / kExposurePathInstants - 0.5;
+    path.push_back(Exp<double>(Eigen::Vector3d(s * turn)));
+  }
+  return path;
+}
+
+TEST(AlignPhotometrically, ModelsTheMotionBlurOfBothFrames) {
+  const Pair pair = MakePair();
+  const cv::Mat world = SoftWorld(3.0);
+  const PhotometricOptions options;
+  struct Case {
+    double exposure_s, rate_deg_s, max_error_deg;
+  };
+  for (const Case& c : {Case{0.005, 100.0, 0.005}, Case{0.012, 300.0, 0.005},
+                        Case{0.02, 300.0, 0.015}}) {
+    SCOPED_TRACE(testing::Message() << c.exposure_s << " s at " << c.rate_deg_s << " deg/s");
+    // Frame a turning fast about one axis, frame b at half the rate about another.
+    const Eigen::Vector3d blur_a =
+        Eigen::Vector3d(0.2, 1.0, 0.1).normalized() * c.rate_deg_s * c.exposure_s * kDegToRad;
+    const Eigen::Vector3d blur_b = Eigen::Vector3d(1.0, -0.2, 0.6).normalized() * 0.5 *
+                                   c.rate_deg_s * c.exposure_s * kDegToRad;
+    AlignmentPyramid a =
+        MakeAlignmentPyramid(RenderBlurred(world, pair.model, pair.R_world_a, blur_a), options);
+    AlignmentPyramid b =
+        MakeAlignmentPyramid(RenderBlurred(world, pair.model, pair.R_world_b, blur_b), options);
+    const Eigen::Matrix3d prior = pair.R_a_b * Turn(Eigen::Vector3d(1.0, 0.5, -0.3), 0.5);
+    const PhotometricPair plain = AlignPhotometrically(a, b, pair.model, prior, options);
+    a.exposure_path = ConstantRatePath(blur_a);
+    b.exposure_path = ConstantRatePath(blur_b);
+    const PhotometricPair modelled = AlignPhotometrically(a, b, pair.model, prior, options);
+    ASSERT_TRUE(modelled.verified) << modelled.reason;
+    EXPECT_LT(ErrorDeg(modelled.R_a_b, pair.R_a_b), c.max_error_deg);
+    EXPECT_GT(modelled.ncc, 0.999);
+    EXPECT_LE(ErrorDeg(modelled.R_a_b, pair.R_a_b), ErrorDeg(plain.R_a_b, pair.R_a_b) + 1e-3);
+    if (c.exposure_s == 0.02) {
+      // 6 deg of blur against 3 about another axis: unmodelled, the frames no longer match
+      // (their correlation under 0.9) and the rotation is several times further off.
+      EXPECT_FALSE(plain.verified);
+      EXPECT_GT(ErrorDeg(plain.R_a_b, pair.R_a_b), 4.0 * ErrorDeg(modelled.R_a_b, pair.R_a_b));
+    }
+  }
+}
+
+TEST(ExposurePath, FollowsTheTrajectoryAroundTheCapture) {
+  // A body turning at 2 rad/s about z, the camera turned against it: the path is the camera's
+  // turn over the exposure, constant rate about the camera's image of the body's z axis.
+  Trajectory body;
+  const Eigen::Vector3d rate(0.0, 0.0, 2.0);
+  for (int i = 0; i <= 100; ++i) {
+    body.timestamp_s.push_back(0.01 * i);
+    body.q_world_body.push_back(Exp<double>(Eigen::Vector3d(0.01 * i * rate)));
+  }
+  const Eigen::Quaterniond q_body_camera = Exp<double>(Eigen::Vector3d(0.3, -0.2, 0.1));
+  const QuaternionVector path = ExposurePath(body, 0.5, 0.02, q_body_camera);
+  ASSERT_EQ(path.size(), static_cast<size_t>(kExposurePathInstants));
+  const QuaternionVector expected =
+      ConstantRatePath(q_body_camera.conjugate() * (0.02 * rate));
+  for (int i = 0; i < kExposurePathInstants; ++i) {
+    EXPECT_LT(AngleBetween(path[i], expected[i]), 1e-9) << i;
+  }
+  EXPECT_TRUE(ExposurePath(body, 0.5, 0.0, q_body_camera).empty());
+}
+
 TEST(AlignPhotometrically, RejectsFlatFramesAndFalseMinima) {
   const Pair pair = MakePair();
   const PhotometricOptions options;

@@ -290,6 +290,8 @@ check_fails "unknown distortion model" 1 "fov.yaml: key 'distortion_model': unkn
   --camera_calibration="$work/fov.yaml"
 check_fails "--camera_rotation_sigma_deg=0" 2 "--camera_rotation_sigma_deg" \
   --imu="$imu" --cam="$work/cam_good.p" --out="$out/traj.csv" --camera_rotation_sigma_deg=0
+check_fails "--cam_exposure_s=1.5" 2 "--cam_exposure_s=1.5: must be in [0, 1)" \
+  --imu="$imu" --cam="$work/cam_good.p" --out="$out/traj.csv" --cam_exposure_s=1.5
 check_fails "--camera_out without --cam" 2 "--camera_out" \
   --imu="$imu" --out="$out/traj.csv" --camera_out="$out/camera.csv"
 check_fails "--cam with --out_dir" 2 "--cam" \

@@ -112,6 +112,11 @@ DEFINE_bool(vision_check_consistency, true,
             "mis-stamped bursts, wrong views) before the joint solve, and leave them out of "
             "--camera_out; false: every frame that matches joins the solve.");
 
+DEFINE_double(cam_exposure_s, 0.0,
+              "With --cam: the frames' exposure time [s], in [0, 1): the frames aligned from "
+              "their pixels model each one's motion blur as the camera's turn over it (from the "
+              "gyro); 0: not modelled.");
+
 DEFINE_bool(vision_photometric_pairs, true,
             "With --cam: align frames without a verified feature pair (plain walls, sky, "
             "blur) to their neighbours from their pixels, starting from the IMU's rotation; "
@@ -351,12 +356,18 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
   vio->initialise_from_pairs = FLAGS_vision_start_from_pairs;
   vio->check_consistency = FLAGS_vision_check_consistency;
   vio->front_end.photometric_pairs = FLAGS_vision_photometric_pairs;
+  vio->exposure_s = FLAGS_cam_exposure_s;
   if (!vio->IsValid(&error)) {
     // CameraRigOptions / VisualInertialOptions fields in the flags' words and units.
     if (error.find("camera_rotation_sigma_rad") != std::string::npos) {
       std::string value;  // as gflags prints it ("0", not "0.000000")
       gflags::GetCommandLineOption("camera_rotation_sigma_deg", &value);
       return FailFlag(kTool, "camera_rotation_sigma_deg", value, "must be > 0");
+    }
+    if (error.find("exposure_s") != std::string::npos) {
+      std::string value;
+      gflags::GetCommandLineOption("cam_exposure_s", &value);
+      return FailFlag(kTool, "cam_exposure_s", value, "must be in [0, 1) [s]");
     }
     if (error.find("camera_rotation_prior_rad") != std::string::npos) {
       return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,

@@ -194,16 +194,21 @@ bool AlignCandidatePairs(const std::vector<cv::Mat>& reduced, int scale,
                          const CancelledCallback& cancelled,
                          std::vector<int>* verified_pairs_per_frame, FeatureTracks* tracks) {
   const auto start = std::chrono::steady_clock::now();
+  const std::vector<QuaternionVector>& blur = tracks->exposure_path;
   std::vector<PhotometricPair> aligned(candidates.size());
   const bool done = ParallelFor(static_cast<int>(candidates.size()), num_threads, cancelled,
                                 [&](int c) {
                                   const PairToAlign& pair = candidates[c];
-                                  aligned[c] = AlignPhotometrically(
-                                      MakeAlignmentPyramid(reduced[pair.frame_a], scale,
-                                                           options.photometric),
-                                      MakeAlignmentPyramid(reduced[pair.frame_b], scale,
-                                                           options.photometric),
-                                      model, pair.R_a_b_prior, options.photometric);
+                                  AlignmentPyramid a = MakeAlignmentPyramid(
+                                      reduced[pair.frame_a], scale, options.photometric);
+                                  AlignmentPyramid b = MakeAlignmentPyramid(
+                                      reduced[pair.frame_b], scale, options.photometric);
+                                  if (!blur.empty()) {
+                                    a.exposure_path = blur[pair.frame_a];
+                                    b.exposure_path = blur[pair.frame_b];
+                                  }
+                                  aligned[c] = AlignPhotometrically(a, b, model, pair.R_a_b_prior,
+                                                                    options.photometric);
                                 });
   if (!done) return false;
   for (size_t c = 0; c < candidates.size(); ++c) {
@@ -323,14 +328,15 @@ bool BuildFeatureTracks(const std::vector<cv::Mat>& frames, const camera::Camera
     return true;
   };
   return BuildFeatureTracks(static_cast<int>(frames.size()), read, model, q_world_camera_prior,
-                            prior_segment, options, tracks, error, cancelled);
+                            prior_segment, {}, options, tracks, error, cancelled);
 }
 
 bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
                         const camera::CameraModel& model,
                         const QuaternionVector& q_world_camera_prior,
-                        const std::vector<int>& prior_segment, const FrontEndOptions& options,
-                        FeatureTracks* tracks, std::string* error,
+                        const std::vector<int>& prior_segment,
+                        const std::vector<QuaternionVector>& exposure_path,
+                        const FrontEndOptions& options, FeatureTracks* tracks, std::string* error,
                         const CancelledCallback& cancelled) {
   if (!options.IsValid(error)) return false;
   if (num_frames < 0 || static_cast<size_t>(num_frames) != q_world_camera_prior.size()) {
@@ -346,12 +352,25 @@ bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
   auto same_segment = [&prior_segment](int i, int j) {
     return prior_segment.empty() || prior_segment[i] == prior_segment[j];
   };
+  if (!exposure_path.empty() && exposure_path.size() != static_cast<size_t>(num_frames)) {
+    return Fail("BuildFeatureTracks: " + std::to_string(num_frames) + " frames but " +
+                    std::to_string(exposure_path.size()) + " exposure paths",
+                error);
+  }
+  for (const QuaternionVector& path : exposure_path) {
+    for (const Eigen::Quaterniond& q : path) {
+      if (!q.coeffs().allFinite() || std::abs(q.norm() - 1.0) > 1e-6) {
+        return Fail("BuildFeatureTracks: an exposure path holds a non-unit orientation", error);
+      }
+    }
+  }
   std::vector<Eigen::Matrix3d> R_world_camera;
   if (!PriorRotations(q_world_camera_prior, "BuildFeatureTracks", &R_world_camera, error)) {
     return false;
   }
   const int num_threads = ThreadCount(options.num_threads);
   *tracks = FeatureTracks();
+  tracks->exposure_path = exposure_path;
 
   // Features, a batch of frames at a time: only the batch's images are held.
   constexpr int kFramesPerBatch = 32;

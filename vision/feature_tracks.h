@@ -67,6 +67,9 @@ struct FeatureTracks {
   // AddPhotometricPairs. The caller may clear them.
   std::vector<cv::Mat> alignment_frames;
   int alignment_scale = 0;
+  // Per frame, the camera's path over its exposure (AlignmentPyramid::exposure_path: the
+  // motion blur the alignments model), as given to BuildFeatureTracks; empty: none modelled.
+  std::vector<QuaternionVector> exposure_path;
   // RANSAC inliers / candidate matches over all tried pairs (0 when none had candidates).
   double inlier_ratio = 0.0;
   int conflicting_tracks = 0;  // tracks dropped for holding two features of one frame
@@ -111,11 +114,14 @@ using FrameBatchReader =
     std::function<bool(int first, int count, std::vector<cv::Mat>* frames, std::string* error)>;
 
 // The same with the frames read a batch at a time (and let go once their features are found):
-// num_frames frames, one prior (and segment) per frame.
+// num_frames frames, one prior (and segment) per frame; exposure_path: one per frame (the
+// camera's path over the frame's exposure, AlignmentPyramid::exposure_path, e.g. from the gyro:
+// the motion blur the photometric alignments model) or empty (none).
 [[nodiscard]] bool BuildFeatureTracks(int num_frames, const FrameBatchReader& read_frames,
                                       const camera::CameraModel& model,
                                       const QuaternionVector& q_world_camera_prior,
                                       const std::vector<int>& prior_segment,
+                                      const std::vector<QuaternionVector>& exposure_path,
                                       const FrontEndOptions& options, FeatureTracks* tracks,
                                       std::string* error, const CancelledCallback& cancelled = {});
 

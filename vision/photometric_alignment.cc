@@ -40,9 +40,46 @@ struct UsedPixel {
   double value_a;
 };
 
-// Frame a's textured pixels of one level, a regular subsample of at most max_pixels.
+// A motion blur as the turns of the rays it averages over: n instants of the exposure path,
+// evenly spread in time (interpolated between the path's), at most about a pixel of the level
+// apart (the path's length measured
+// at the image centre), each carried into another camera frame by `into` (turn -> into * turn *
+// into^T); one identity turn for a blur under half a pixel or none.
+std::vector<Eigen::Matrix3d> BlurTurns(const QuaternionVector& path, const Eigen::Matrix3d& into,
+                                       int factor, const camera::CameraModel& model) {
+  const std::vector<Eigen::Matrix3d> none = {Eigen::Matrix3d::Identity()};
+  if (path.size() < 2) return none;
+  const Eigen::Vector3d centre =
+      into.transpose() *
+      model.PixelToRay(0.5 * (model.rows() - 1), 0.5 * (model.cols() - 1));
+  double r0 = 0.0, c0 = 0.0, r1 = 0.0, c1 = 0.0;
+  if (!model.RayToPixel(into * (path.front() * centre), &r0, &c0) ||
+      !model.RayToPixel(into * (path.back() * centre), &r1, &c1)) {
+    return none;
+  }
+  const int k = static_cast<int>(path.size());
+  // The first and last instants lie half a spacing inside the exposure.
+  const double length_px = std::hypot(r1 - r0, c1 - c0) * k / (k - 1) / factor;
+  if (!(length_px >= 0.5)) return none;
+  const int n = std::min(k, static_cast<int>(std::ceil(length_px)) + 1);
+  std::vector<Eigen::Matrix3d> turns;
+  turns.reserve(n);
+  for (int j = 0; j < n; ++j) {
+    // The path at time (j + 0.5) / n of the exposure, between its instants (index u).
+    const double u = std::clamp((j + 0.5) * k / n - 0.5, 0.0, k - 1.0);
+    const int i = std::min(static_cast<int>(u), k - 2);
+    const Eigen::Quaterniond turn = path[i].slerp(u - i, path[i + 1]);
+    turns.push_back(into * turn.toRotationMatrix() * into.transpose());
+  }
+  return turns;
+}
+
+// Frame a's textured pixels of one level, a regular subsample of at most max_pixels, each with
+// its grey level blurred again by `blur` (frame b's motion blur in frame a: both frames then
+// carry both blurs).
 std::vector<UsedPixel> TexturedPixels(const AlignmentPyramid& a, int level, int factor,
                                       const camera::CameraModel& model,
+                                      const std::vector<Eigen::Matrix3d>& blur,
                                       const PhotometricOptions& options) {
   const cv::Mat& image = a.image[level];
   std::vector<cv::Point> textured;
@@ -60,8 +97,21 @@ std::vector<UsedPixel> TexturedPixels(const AlignmentPyramid& a, int level, int 
   pixels.reserve(textured.size() / stride + 1);
   for (size_t i = 0; i < textured.size(); i += stride) {
     const cv::Point& p = textured[i];
-    pixels.push_back({model.PixelToRay(ToFull(p.y, factor), ToFull(p.x, factor)),
-                      static_cast<double>(image.at<float>(p.y, p.x))});
+    const Eigen::Vector3d ray = model.PixelToRay(ToFull(p.y, factor), ToFull(p.x, factor));
+    if (blur.size() == 1) {
+      pixels.push_back({ray, static_cast<double>(image.at<float>(p.y, p.x))});
+      continue;
+    }
+    double sum = 0.0;
+    bool inside = true;
+    for (const Eigen::Matrix3d& turn : blur) {
+      double row = 0.0, col = 0.0, value = 0.0;
+      inside = model.RayToPixel(turn * ray, &row, &col) &&
+               Sample(image, ToLevel(row, factor), ToLevel(col, factor), &value);
+      if (!inside) break;
+      sum += value;
+    }
+    if (inside) pixels.push_back({ray, sum / static_cast<double>(blur.size())});
   }
   return pixels;
 }
@@ -75,41 +125,67 @@ struct Linearised {
   std::vector<double> a_values, b_values;  // the used pixels' grey levels
 };
 
-// Residuals g * I_b + o - I_a of the pixels landing in frame b at rotation R, with their
-// Jacobian in [rotation increment (R <- R Exp(d)), gain, offset], Huber-weighted at scale k.
-Linearised Linearise(const std::vector<UsedPixel>& pixels, const AlignmentPyramid& b, int level,
-                     int factor, const camera::CameraModel& model, const Eigen::Matrix3d& R,
-                     double gain, double offset, double huber_k) {
-  Linearised out;
-  out.residuals.reserve(pixels.size());
-  const Eigen::Matrix3d Rt = R.transpose();
-  for (const UsedPixel& pixel : pixels) {
-    const Eigen::Vector3d ray_b = Rt * pixel.ray_a;
+// Frame b's grey level and its gradient (row, col) at a ray, averaged over the turns of frame
+// a's motion blur in frame b (one identity turn: no blur), with d(full-resolution pixel) / d ray
+// for each turn; false where a turned ray leaves the image.
+struct BlurredSample {
+  double value = 0.0;
+  Eigen::Matrix<double, 1, 3> d_ray = Eigen::Matrix<double, 1, 3>::Zero();  // d value / d ray_b
+};
+bool SampleBlurred(const AlignmentPyramid& b, int level, int factor,
+                   const camera::CameraModel& model, const Eigen::Vector3d& ray_b,
+                   const std::vector<Eigen::Matrix3d>& blur, BlurredSample* out) {
+  *out = BlurredSample();
+  for (const Eigen::Matrix3d& turn : blur) {
+    const Eigen::Vector3d ray = blur.size() == 1 ? ray_b : Eigen::Vector3d(turn * ray_b);
     double row = 0.0, col = 0.0;
-    // d(full-resolution row, col) / d ray_b; the level's are 1 / factor of it.
+    // d(full-resolution row, col) / d ray; the level's are 1 / factor of it.
     Eigen::Matrix<double, 2, 3> d_pixel;
-    if (!model.ProjectRayWithJacobian(ray_b, &row, &col, &d_pixel)) continue;
-    d_pixel /= factor;
+    if (!model.ProjectRayWithJacobian(ray, &row, &col, &d_pixel)) return false;
     const double lr = ToLevel(row, factor), lc = ToLevel(col, factor);
     double value = 0.0, grad_r = 0.0, grad_c = 0.0;
     if (!Sample(b.image[level], lr, lc, &value) ||
         !Sample(b.gradient_row[level], lr, lc, &grad_r) ||
         !Sample(b.gradient_col[level], lr, lc, &grad_c)) {
-      continue;
+      return false;
     }
+    out->value += value;
+    const Eigen::Matrix<double, 1, 3> d_ray =
+        Eigen::RowVector2d(grad_r, grad_c) * d_pixel / static_cast<double>(factor);
+    out->d_ray += blur.size() == 1 ? d_ray : Eigen::Matrix<double, 1, 3>(d_ray * turn);
+  }
+  const double n = static_cast<double>(blur.size());
+  out->value /= n;
+  out->d_ray /= n;
+  return true;
+}
+
+// Residuals g * I_b + o - I_a of the pixels landing in frame b at rotation R, with their
+// Jacobian in [rotation increment (R <- R Exp(d)), gain, offset], Huber-weighted at scale k.
+// blur_b: frame a's motion blur as turns in frame b (BlurTurns), applied to frame b's samples.
+Linearised Linearise(const std::vector<UsedPixel>& pixels, const AlignmentPyramid& b, int level,
+                     int factor, const camera::CameraModel& model, const Eigen::Matrix3d& R,
+                     double gain, double offset, double huber_k,
+                     const std::vector<Eigen::Matrix3d>& blur_b) {
+  Linearised out;
+  out.residuals.reserve(pixels.size());
+  const Eigen::Matrix3d Rt = R.transpose();
+  BlurredSample sample;
+  for (const UsedPixel& pixel : pixels) {
+    const Eigen::Vector3d ray_b = Rt * pixel.ray_a;
+    if (!SampleBlurred(b, level, factor, model, ray_b, blur_b, &sample)) continue;
     // ray_b(d) = Exp(-d) R^T ray_a ~ ray_b + ray_b x d.
-    const Eigen::Matrix<double, 1, 3> d_rotation =
-        gain * Eigen::RowVector2d(grad_r, grad_c) * d_pixel * Skew<double>(ray_b);
+    const Eigen::Matrix<double, 1, 3> d_rotation = gain * sample.d_ray * Skew<double>(ray_b);
     Eigen::Matrix<double, 5, 1> j;
-    j << d_rotation.transpose(), value, 1.0;
-    const double e = gain * value + offset - pixel.value_a;
+    j << d_rotation.transpose(), sample.value, 1.0;
+    const double e = gain * sample.value + offset - pixel.value_a;
     const double w = std::abs(e) <= huber_k ? 1.0 : huber_k / std::abs(e);
     out.H += w * j * j.transpose();
     out.g += w * j * e;
     out.weighted_sq += w * e * e;
     out.residuals.push_back(e);
     out.a_values.push_back(pixel.value_a);
-    out.b_values.push_back(value);
+    out.b_values.push_back(sample.value);
     ++out.used;
   }
   return out;
@@ -216,6 +292,23 @@ AlignmentPyramid MakeAlignmentPyramid(const cv::Mat& frame, const PhotometricOpt
   return MakeAlignmentPyramid(reduced, scale, options);
 }
 
+QuaternionVector ExposurePath(const Trajectory& body, double capture_s, double exposure_s,
+                              const Eigen::Quaterniond& q_body_camera) {
+  if (!(exposure_s > 0) || body.timestamp_s.empty()) return {};
+  auto at = [&body](double t_s) {
+    Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+    (void)body.Interpolate(std::clamp(t_s, body.timestamp_s.front(), body.timestamp_s.back()), &q);
+    return q;
+  };
+  const Eigen::Quaterniond middle_inverse = (at(capture_s) * q_body_camera).conjugate();
+  QuaternionVector path(kExposurePathInstants);
+  for (int i = 0; i < kExposurePathInstants; ++i) {
+    const double t_s = capture_s + exposure_s * ((i + 0.5) / kExposurePathInstants - 0.5);
+    path[i] = (middle_inverse * at(t_s) * q_body_camera).normalized();
+  }
+  return path;
+}
+
 PhotometricPair AlignPhotometrically(const AlignmentPyramid& a, const AlignmentPyramid& b,
                                      const camera::CameraModel& model,
                                      const Eigen::Matrix3d& R_a_b_prior,
@@ -231,11 +324,17 @@ PhotometricPair AlignPhotometrically(const AlignmentPyramid& a, const AlignmentP
   Linearised last;
   for (int level = levels - 1; level >= 0; --level) {
     const int factor = a.scale << level;
-    const std::vector<UsedPixel> pixels = TexturedPixels(a, level, factor, model, options);
+    // Each frame blurred again by the other's blur (carried into it at this level's start):
+    // then both hold the same two blurs, whichever way the camera turned during each exposure.
+    const std::vector<Eigen::Matrix3d> blur_a = BlurTurns(b.exposure_path, R, factor, model);
+    const std::vector<Eigen::Matrix3d> blur_b =
+        BlurTurns(a.exposure_path, R.transpose(), factor, model);
+    const std::vector<UsedPixel> pixels = TexturedPixels(a, level, factor, model, blur_a, options);
     double huber_k = HuberScale(
-        Linearise(pixels, b, level, factor, model, R, gain, offset, 1e9).residuals);
+        Linearise(pixels, b, level, factor, model, R, gain, offset, 1e9, blur_b).residuals);
     for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
-      const Linearised lin = Linearise(pixels, b, level, factor, model, R, gain, offset, huber_k);
+      const Linearised lin =
+          Linearise(pixels, b, level, factor, model, R, gain, offset, huber_k, blur_b);
       if (lin.used < 6) break;
       Eigen::Matrix<double, 5, 5> H = lin.H;
       H.diagonal() *= 1.0 + 1e-6;
@@ -247,7 +346,9 @@ PhotometricPair AlignPhotometrically(const AlignmentPyramid& a, const AlignmentP
       huber_k = HuberScale(lin.residuals);
       if (step.head<3>().norm() < ConvergedStepRad(level)) break;
     }
-    if (level == 0) last = Linearise(pixels, b, level, factor, model, R, gain, offset, huber_k);
+    if (level == 0) {
+      last = Linearise(pixels, b, level, factor, model, R, gain, offset, huber_k, blur_b);
+    }
   }
   out.R_a_b = R;
   out.pixels = last.used;

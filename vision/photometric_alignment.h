@@ -21,6 +21,7 @@
 #include <opencv2/core.hpp>
 
 #include "camera/camera_model.h"
+#include "core/recordings.h"
 #include "vision/front_end_options.h"
 
 namespace orientrack::vision {
@@ -31,6 +32,11 @@ namespace orientrack::vision {
 struct AlignmentPyramid {
   int scale = 1;
   std::vector<cv::Mat> image, gradient_row, gradient_col;  // CV_32F, one per level
+  // The motion blur: the camera's orientation at instants evenly spread over the frame's
+  // exposure (the i-th of K at (i + 0.5) / K - 0.5 of it from its middle), each relative to the
+  // orientation at the middle (R_world_camera(t_i) = R_world_camera(t_mid) * path[i]); empty:
+  // no blur, or unknown. Set by the caller (from the gyro: ExposurePath).
+  QuaternionVector exposure_path;
   bool empty() const { return image.empty(); }
 };
 
@@ -42,6 +48,15 @@ cv::Mat ReduceForAlignment(const cv::Mat& frame, const PhotometricOptions& optio
 AlignmentPyramid MakeAlignmentPyramid(const cv::Mat& reduced, int scale,
                                       const PhotometricOptions& options);
 AlignmentPyramid MakeAlignmentPyramid(const cv::Mat& frame, const PhotometricOptions& options);
+
+// Instants per exposure in an exposure path.
+inline constexpr int kExposurePathInstants = 8;
+
+// The exposure path (AlignmentPyramid::exposure_path) of a frame captured at capture_s with the
+// camera at R_world_body(t) * q_body_camera, from the body trajectory `body` (interpolated,
+// clamped to its span); empty for exposure_s = 0.
+QuaternionVector ExposurePath(const Trajectory& body, double capture_s, double exposure_s,
+                              const Eigen::Quaterniond& q_body_camera);
 
 struct PhotometricPair {
   bool verified = false;

@@ -17,6 +17,7 @@
 #include "estimator/time_offset_search.h"
 #include "vision/feature_tracks.h"
 #include "vision/frame_consistency.h"
+#include "vision/photometric_alignment.h"
 
 namespace orientrack::vision {
 namespace {
@@ -237,6 +238,22 @@ QuaternionVector BodyAtCaptures(const Trajectory& body,
   return q_world_body;
 }
 
+// Each frame's exposure path (AlignmentPyramid::exposure_path) around its capture (frame
+// timestamp - offset_s), from the body trajectory through the rig; empty for no exposure.
+std::vector<QuaternionVector> ExposurePaths(const Trajectory& body,
+                                            const std::vector<double>& frame_timestamp_s,
+                                            double offset_s,
+                                            const Eigen::Quaterniond& q_body_camera,
+                                            double exposure_s) {
+  if (!(exposure_s > 0)) return {};
+  std::vector<QuaternionVector> paths;
+  paths.reserve(frame_timestamp_s.size());
+  for (const double t_s : frame_timestamp_s) {
+    paths.push_back(ExposurePath(body, t_s - offset_s, exposure_s, q_body_camera));
+  }
+  return paths;
+}
+
 // An earlier offset search: on these very pairs (exact), or on more of them (near_s, where the
 // search on these starts).
 struct SearchedOffset {
@@ -306,6 +323,7 @@ bool VisualInertialOptions::IsValid(std::string* error) const {
   if (!(max_prior_sigmas > 0) || !std::isfinite(max_prior_sigmas)) {
     return fail("max_prior_sigmas", max_prior_sigmas, "must be > 0");
   }
+  if (!(exposure_s >= 0 && exposure_s < 1)) return fail("exposure_s", exposure_s, "must be in [0, 1)");
   return true;
 }
 
@@ -453,8 +471,10 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   FeatureTracks tracks;
   const std::vector<int> prior_segment = PriorSegments(
       predicted.timestamp_s, imu_only.blind_intervals_s, vio.rig.time_offset_sigma_s);
+  // The front end's alignments model no motion blur: until the time offset is known the gyro's
+  // path over an exposure is the path of another instant (the prior is 0.1 s wide).
   const bool built = BuildFeatureTracks(num_inside, read_inside, model, predicted.q_world_body,
-                                        prior_segment, vio.front_end, &tracks, error,
+                                        prior_segment, {}, vio.front_end, &tracks, error,
                                         options.solver.cancelled);
   previous.release();
   if (!built) {
@@ -479,6 +499,9 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     at_offset = BodyAtCaptures(imu_only.trajectory, predicted.timestamp_s, *pairs_offset_s,
                                &capture_s);
     for (Eigen::Quaterniond& q : at_offset) q = (q * q_body_camera_prior).normalized();
+    // From here on the alignments model each frame's blur: the gyro's path at the offset.
+    tracks.exposure_path = ExposurePaths(imu_only.trajectory, predicted.timestamp_s,
+                                         *pairs_offset_s, q_body_camera_prior, vio.exposure_s);
     if (!AddPhotometricPairsAtPriors(model, at_offset, FramesNoPairJoins(tracks, prior_segment),
                                      vio.front_end, &tracks, error, options.solver.cancelled)) {
       if (IsCancelled(options.solver.cancelled)) *error = "interrupted";

@@ -57,6 +57,10 @@ struct VisualInertialOptions {
   // trajectory (vision/frame_consistency.h). Default true.
   bool check_consistency = true;
   FrameConsistencyOptions consistency;
+  // The frames' exposure time [s], in [0, 1): the photometric alignments model each frame's
+  // motion blur as the camera's turn over it (the IMU-only trajectory at the capture, through
+  // the rig's prior; AlignmentPyramid::exposure_rotation). 0: not modelled. Default 0.
+  double exposure_s = 0.0;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };
 

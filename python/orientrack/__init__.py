@@ -383,6 +383,7 @@ _CAMERA_KEYWORDS = {
     "vision_start_from_pairs": True,
     "vision_check_consistency": True,
     "vision_photometric_pairs": True,
+    "cam_exposure_s": 0.0,
 }
 
 
@@ -429,7 +430,8 @@ def solve(recording, backend="ceres_lm", camera=None, uncertainty=False, **optio
         (True: frames whose content contradicts the gyro are dropped, with the reason in the
         summary's frames_dropped, and left out of camera_trajectory), vision_photometric_pairs
         (True: frames without a verified feature pair are aligned to their neighbours from their
-        pixels), camera_calibration (an
+        pixels), cam_exposure_s (the frames' exposure time [s]: their motion blur modelled in
+        those alignments from the gyro; 0: not modelled), camera_calibration (an
         ASL sensor.yaml or Kalibr camchain.yaml; "" (default): the one in the camera's folder,
         if any; "none": no file; its intrinsics define the camera unless a camera model keyword
         is given, its extrinsic and time shift are the priors unless camera_rotation_deg /
@@ -480,6 +482,7 @@ def solve(recording, backend="ceres_lm", camera=None, uncertainty=False, **optio
         _bool("vision_start_from_pairs", cam["vision_start_from_pairs"]),
         _bool("vision_check_consistency", cam["vision_check_consistency"]),
         _bool("vision_photometric_pairs", cam["vision_photometric_pairs"]),
+        _float("cam_exposure_s", cam["cam_exposure_s"]),
         _bool("uncertainty", uncertainty),
         _str("camera_calibration", os.fspath(cam["camera_calibration"])),
         any(k in camera_keywords for k in ("camera_model", "hfov_deg", "vfov_deg", "focal_length_px")),

@@ -98,13 +98,15 @@ camera::CameraModelOptions CameraForFrames(const PyCamera& camera, const std::st
 
 // The rig keywords in solve_trajectory's units (its --camera_rotation_deg,
 // --camera_rotation_sigma_deg, --time_offset_sigma_s, --feature_sigma_px,
-// --vision_start_from_pairs, --vision_check_consistency, --vision_photometric_pairs).
+// --vision_start_from_pairs, --vision_check_consistency, --vision_photometric_pairs,
+// --cam_exposure_s).
 vision::VisualInertialOptions RigFromKeywords(const std::array<double, 3>& camera_rotation_deg,
                                               double camera_rotation_sigma_deg,
                                               double time_offset_sigma_s, double feature_sigma_px,
                                               bool vision_start_from_pairs,
                                               bool vision_check_consistency,
-                                              bool vision_photometric_pairs) {
+                                              bool vision_photometric_pairs,
+                                              double cam_exposure_s) {
   vision::VisualInertialOptions vio;
   const Eigen::Vector3d rotation_deg(camera_rotation_deg[0], camera_rotation_deg[1],
                                      camera_rotation_deg[2]);
@@ -119,8 +121,12 @@ vision::VisualInertialOptions RigFromKeywords(const std::array<double, 3>& camer
   vio.initialise_from_pairs = vision_start_from_pairs;
   vio.check_consistency = vision_check_consistency;
   vio.front_end.photometric_pairs = vision_photometric_pairs;
+  vio.exposure_s = cam_exposure_s;
   std::string error;
   if (!vio.IsValid(&error)) {
+    if (error.find("exposure_s") != std::string::npos) {
+      ThrowValueError("cam_exposure_s=" + Number(cam_exposure_s) + ": must be in [0, 1) [s]");
+    }
     // The fields given in degrees, in the keywords' words and units.
     if (error.find("camera_rotation_sigma_rad") != std::string::npos) {
       ThrowValueError("camera_rotation_sigma_deg=" + Number(camera_rotation_sigma_deg) +
@@ -296,7 +302,8 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
                double vfov_deg, double focal_length_px,
                const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
                double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs,
-               bool vision_check_consistency, bool vision_photometric_pairs, bool uncertainty,
+               bool vision_check_consistency, bool vision_photometric_pairs,
+               double cam_exposure_s, bool uncertainty,
                const std::string& camera_calibration, bool camera_model_given,
                bool camera_rotation_given, double time_offset_s, bool time_offset_given) {
   std::string error;
@@ -316,7 +323,7 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
     if (!camera::ValidateCameraRecording(camera->camera, *model, &error)) ThrowValueError(error);
     vio = RigFromKeywords(camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
                           feature_sigma_px, vision_start_from_pairs, vision_check_consistency,
-                          vision_photometric_pairs);
+                          vision_photometric_pairs, cam_exposure_s);
     vio.rig.time_offset_prior_s = time_offset_s;
     if (calibration) {
       vision::ApplyCalibrationPriors(*calibration, camera_rotation_given, time_offset_given,
@@ -640,22 +647,22 @@ void RegisterComputations(py::module_& m) {
          const std::string& camera_model, double hfov_deg, double vfov_deg, double focal_length_px,
          const std::array<double, 3>& camera_rotation_deg, double camera_rotation_sigma_deg,
          double time_offset_sigma_s, double feature_sigma_px, bool vision_start_from_pairs,
-         bool vision_check_consistency, bool vision_photometric_pairs, bool uncertainty,
-         const std::string& camera_calibration,
-         bool camera_model_given, bool camera_rotation_given, double time_offset_s,
-         bool time_offset_given) {
+         bool vision_check_consistency, bool vision_photometric_pairs, double cam_exposure_s,
+         bool uncertainty, const std::string& camera_calibration, bool camera_model_given,
+         bool camera_rotation_given, double time_offset_s, bool time_offset_given) {
         return Solve(recording, values, camera, camera_model, hfov_deg, vfov_deg, focal_length_px,
                      camera_rotation_deg, camera_rotation_sigma_deg, time_offset_sigma_s,
                      feature_sigma_px, vision_start_from_pairs, vision_check_consistency,
-                     vision_photometric_pairs, uncertainty, camera_calibration, camera_model_given, camera_rotation_given,
-                     time_offset_s, time_offset_given);
+                     vision_photometric_pairs, cam_exposure_s, uncertainty, camera_calibration,
+                     camera_model_given, camera_rotation_given, time_offset_s, time_offset_given);
       },
       py::arg("recording"), py::arg("options"), py::arg("camera").none(true),
       py::arg("camera_model"), py::arg("hfov_deg"), py::arg("vfov_deg"), py::arg("focal_length_px"),
       py::arg("camera_rotation_deg"), py::arg("camera_rotation_sigma_deg"),
       py::arg("time_offset_sigma_s"), py::arg("feature_sigma_px"),
       py::arg("vision_start_from_pairs"), py::arg("vision_check_consistency"),
-      py::arg("vision_photometric_pairs"), py::arg("uncertainty"), py::arg("camera_calibration"), py::arg("camera_model_given"),
+      py::arg("vision_photometric_pairs"), py::arg("cam_exposure_s"), py::arg("uncertainty"),
+      py::arg("camera_calibration"), py::arg("camera_model_given"),
       py::arg("camera_rotation_given"), py::arg("time_offset_s"), py::arg("time_offset_given"));
   py::class_<PyOnlineEstimator>(m, "OnlineEstimator")
       .def(py::init<const std::string&, bool, const NamedOptionValues&, double, double>(),

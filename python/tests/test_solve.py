@@ -238,6 +238,12 @@ def test_frames_without_corners_are_aligned_from_their_pixels(recording1, vicon1
     assert np.any(np.isclose(aligned.camera_trajectory.t, rendered.t[40]))
     with pytest.raises(ValueError, match="vision_photometric_pairs"):
         orientrack.solve(imu, camera=camera, vision_photometric_pairs="yes")
+    # The exposure's motion blur modelled (the frames are sharp: a 1 ms exposure changes nothing
+    # a pair needs); an exposure of a second or more is refused, naming the keyword.
+    blurred = orientrack.solve(imu, camera=camera, cam_exposure_s=0.001)
+    assert 40 not in {d["frame"] for d in blurred.summary["frames_dropped"]}
+    with pytest.raises(ValueError, match=r"cam_exposure_s=1\.5: must be in \[0, 1\)"):
+        orientrack.solve(imu, camera=camera, cam_exposure_s=1.5)
 
 
 def test_vision_aided_solve_on_rendered_frames(recording1, vicon1_path, world_path):
