@@ -5,6 +5,8 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <system_error>
 
 namespace orientrack {
 
@@ -24,6 +26,29 @@ bool AtomicFileWriter::Open(std::string* error) {
   if (stream_.is_open() || committed_) {
     *error = path_ + ": AtomicFileWriter::Open called twice";
     return false;
+  }
+  std::error_code ec;
+  if (std::filesystem::is_symlink(std::filesystem::symlink_status(path_, ec))) {
+    const std::filesystem::path target = std::filesystem::weakly_canonical(path_, ec);
+    if (!ec) path_ = target.string();  // the link's target is replaced, the link stays
+  }
+  const std::filesystem::file_status status = std::filesystem::status(path_, ec);
+  if (std::filesystem::is_directory(status)) {
+    *error = path_ + ": is a folder, not a file";
+    return false;
+  }
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    // A device or a FIFO: written in place (renaming a file onto it would replace it).
+    direct_ = true;
+    errno = 0;
+    stream_.open(path_, std::ios::out | std::ios::binary);
+    if (!stream_.is_open()) {
+      const int saved = errno;
+      *error = path_ + ": cannot open for writing: " +
+               (saved != 0 ? std::strerror(saved) : "open failed");
+      return false;
+    }
+    return true;
   }
   // Same folder as the target, so that rename() stays on one file system and is atomic.
   temp_path_ = path_ + ".tmp." + std::to_string(static_cast<long>(getpid()));
@@ -50,6 +75,15 @@ bool AtomicFileWriter::Commit(std::string* error) {
   const bool write_ok = static_cast<bool>(stream_);
   int saved = errno;
   stream_.close();
+  if (direct_) {
+    if (!write_ok || stream_.fail()) {
+      if (saved == 0) saved = errno;
+      *error = path_ + ": write failed: " + (saved != 0 ? std::strerror(saved) : "stream error");
+      return false;
+    }
+    committed_ = true;
+    return true;
+  }
   if (!write_ok || stream_.fail()) {
     if (saved == 0) saved = errno;
     *error = path_ + ": write to " + temp_path_ +

@@ -1,4 +1,7 @@
 // Never leave a half-written output: write to a temporary file in the same folder, then rename.
+// A symbolic link is followed (its target replaced, the link kept); a path that is not a regular
+// file (a device such as /dev/null, a FIFO) is written directly, never replaced by a file; a
+// folder is refused.
 #ifndef ORIENTRACK_CORE_ATOMIC_FILE_H_
 #define ORIENTRACK_CORE_ATOMIC_FILE_H_
 
@@ -24,6 +27,7 @@ class AtomicFileWriter {
   std::string temp_path_;
   std::ofstream stream_;
   bool committed_ = false;
+  bool direct_ = false;  // path_ is not a regular file: written in place, no rename
 };
 
 [[nodiscard]] bool WriteFileAtomically(const std::string& path, const std::string& contents,

@@ -367,6 +367,14 @@ bool CheckSiUnits(const ImuRecording& imu, std::string* error) {
   for (size_t k = 0; k < n; ++k) {
     accel_norm_g[k] = imu.accel_g[k].norm();
     peak_gyro_rad_s = std::max(peak_gyro_rad_s, imu.gyro_rad_s[k].cwiseAbs().maxCoeff());
+    const double peak_accel_g = imu.accel_g[k].cwiseAbs().maxCoeff();
+    if (!(peak_accel_g <= kMaxPlausibleAccelG)) {
+      *error = name + ": accelerometer: sample " + std::to_string(k) + " (t = " +
+               Number(imu.timestamp_s[k]) + " s): " + Number(peak_accel_g * kStandardGravityMS2) +
+               " m/s^2 is beyond any accelerometer's range (" +
+               Number(kMaxPlausibleAccelG * kStandardGravityMS2) + " m/s^2): a corrupt sample?";
+      return false;
+    }
   }
   std::vector<double> sorted = accel_norm_g;
   std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
@@ -380,7 +388,6 @@ bool CheckSiUnits(const ImuRecording& imu, std::string* error) {
              " m/s^2 is far from gravity (9.81 m/s^2); expected m/s^2" + guess;
     return false;
   }
-  constexpr double kMaxPlausibleGyroRadS = 50.0;
   if (peak_gyro_rad_s > kMaxPlausibleGyroRadS) {
     *error = name + ": gyro: peak |rate| " + Number(peak_gyro_rad_s) +
              " rad/s is beyond any gyro's range (" + Number(kMaxPlausibleGyroRadS) +
@@ -531,6 +538,19 @@ bool CalibrateRawImu(const RawImuRecording& raw, const SensorDescription& sensor
 
   TimestampCheck check;
   if (!CheckTimestamps(raw.timestamp_s, raw.source + ": key 'ts'", &check, error)) return false;
+  const double max_count = std::ldexp(1.0, sensor.adc_bits) - 1.0;
+  for (size_t k = 0; k < n; ++k) {
+    for (int row = 0; row < 6; ++row) {
+      if (!(raw.counts[k][row] >= 0.0 && raw.counts[k][row] <= max_count)) {
+        *error = raw.source + ": key 'vals': sample " + std::to_string(k) + ", row " +
+                 std::to_string(row) + ": " + Number(raw.counts[k][row]) +
+                 " counts is outside the " + std::to_string(sensor.adc_bits) +
+                 "-bit ADC's range 0-" + Number(max_count) +
+                 " (counts negated in uint16 wrap to 65536 - x)";
+        return false;
+      }
+    }
+  }
   const double accel_scale = sensor.AccelScaleGPerCount();
   const double gyro_scale = sensor.GyroScaleRadSPerCount();
   // Body-frame values for given biases (in counts, file row order).

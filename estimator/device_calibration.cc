@@ -712,6 +712,28 @@ bool FromJson(const nlohmann::ordered_json& json, DeviceCalibration* calibration
           error)) {
     return false;
   }
+  // A gyro or accelerometer error of half the reading or more is no calibration (the gyro model
+  // I + M turns singular at -1): the limit simulate_imu applies too.
+  constexpr double kMaxError = 0.5;
+  auto Number = [](double value) {
+    std::ostringstream text;
+    text << value;
+    return text.str();
+  };
+  for (int k = 0; k < 9; ++k) {
+    if (!(std::abs(c.gyro_error_theta[k]) < kMaxError)) {
+      *error = element("gyro_error_theta", k) + ": " + Number(c.gyro_error_theta[k]) +
+               " is beyond a sensor error (|entry| < 0.5)";
+      return false;
+    }
+  }
+  for (int k = 3; k < 6; ++k) {
+    if (!(std::abs(c.accel_error[k]) < kMaxError)) {
+      *error = element("accel_scale_error", k - 3) + ": " + Number(c.accel_error[k]) +
+               " is beyond a sensor error (|entry| < 0.5)";
+      return false;
+    }
+  }
   *calibration = std::move(c);
   return true;
 }

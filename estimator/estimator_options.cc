@@ -177,6 +177,11 @@ bool ModelOptions::IsValid(std::string* error) const {
   }
   if (node_spacing_s > 10.0)
     return FailModel("node_spacing_s", node_spacing_s, "must be <= 10", error);
+  // A knot per tenth of a second at most: a bias follows the temperature, over minutes.
+  if (bias_knot_spacing_s > 0.0 && bias_knot_spacing_s < 0.1) {
+    return FailModel("bias_knot_spacing_s", bias_knot_spacing_s, "must be 0 (constant) or >= 0.1",
+                     error);
+  }
   // The per-entry sensor error priors: empty or the block's size, finite, sigmas >= 0.
   const struct {
     const char* field;

@@ -82,7 +82,8 @@ struct ModelOptions {
 
   // Residual gyro bias (after the static-period mean is removed) estimated as a random walk.
   bool estimate_gyro_bias = true;
-  // Time between bias knots; 0 = one constant bias for the whole recording. Default 10 s.
+  // Time between bias knots [s]: 0 = one constant bias for the whole recording, else >= 0.1.
+  // Default 10 s.
   double bias_knot_spacing_s = 10.0;
   // Prior standard deviation of the residual bias at the start. Default 0.002 rad/s; when the
   // log has no rest to measure the zero-rate level, ForSensor(name, false) sets

@@ -13,6 +13,7 @@
 
 #include <ceres/ceres.h>
 
+#include "core/calibration.h"
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "estimator/preintegration.h"
@@ -305,6 +306,19 @@ struct OnlineEstimator::Impl {
     if (!std::isfinite(t_s) || !gyro.allFinite() || !accel.allFinite()) {
       std::ostringstream message;
       message << name << ": sample " << input_index << " is not finite";
+      *error = message.str();
+      failed = true;
+      return false;
+    }
+    // Beyond any sensor's range (core/calibration.h): a corrupt sample, or other units; the
+    // solver cannot take it.
+    if (gyro.cwiseAbs().maxCoeff() > kMaxPlausibleGyroRadS ||
+        accel.cwiseAbs().maxCoeff() > kMaxPlausibleAccelG) {
+      std::ostringstream message;
+      message << name << ": sample " << input_index << ": gyro " << gyro.cwiseAbs().maxCoeff()
+              << " rad/s or accelerometer " << accel.cwiseAbs().maxCoeff()
+              << " g is beyond any sensor's range (" << kMaxPlausibleGyroRadS << " rad/s, "
+              << kMaxPlausibleAccelG << " g)";
       *error = message.str();
       failed = true;
       return false;

@@ -99,6 +99,14 @@ bool ReadFrameList(const std::string& path, bool asl, std::vector<std::string>* 
                (asl ? "not a file name inside data/" : "empty");
       return false;
     }
+    if (!timestamps_s->empty() && !(t_s > timestamps_s->back())) {
+      char text[96];
+      std::snprintf(text, sizeof(text), "%.9g s is not after the previous frame's %.9g s", t_s,
+                    timestamps_s->back());
+      *error = where + ": field '" + t_field + "': " + text +
+               " (frames in time order, each once)";
+      return false;
+    }
     names->push_back(asl ? "data/" + name : name);
     timestamps_s->push_back(t_s);
   }

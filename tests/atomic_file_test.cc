@@ -81,14 +81,39 @@ TEST(AtomicFileWriter, OpenInMissingFolderNamesPathAndReason) {
   EXPECT_FALSE(Exists(path));
 }
 
-TEST(AtomicFileWriter, RenameOntoAFolderFailsAndRemovesTheTemporaryFile) {
+TEST(AtomicFileWriter, AFolderIsRefusedAndNoTemporaryFileMade) {
   const std::string path = ::testing::TempDir() + "/atomic_target_is_a_folder";
   mkdir(path.c_str(), 0755);
   std::string error;
   EXPECT_FALSE(WriteFileAtomically(path, "data", &error));
-  EXPECT_THAT(error, HasSubstr(path + ": cannot rename"));
-  EXPECT_THAT(error, HasSubstr("Is a directory"));
+  EXPECT_EQ(error, path + ": is a folder, not a file");
   EXPECT_FALSE(Exists(TempOf(path)));
+}
+
+TEST(AtomicFileWriter, ALinkKeepsPointingAtTheReplacedTarget) {
+  const std::string target = ::testing::TempDir() + "/atomic_link_target";
+  const std::string link = ::testing::TempDir() + "/atomic_link";
+  std::string error;
+  ASSERT_TRUE(WriteFileAtomically(target, "old", &error)) << error;
+  std::remove(link.c_str());
+  ASSERT_EQ(symlink(target.c_str(), link.c_str()), 0);
+  ASSERT_TRUE(WriteFileAtomically(link, "new", &error)) << error;
+  struct stat info;
+  ASSERT_EQ(lstat(link.c_str(), &info), 0);
+  EXPECT_TRUE(S_ISLNK(info.st_mode));
+  EXPECT_EQ(Contents(target), "new");
+  EXPECT_FALSE(Exists(TempOf(target)));
+  std::remove(link.c_str());
+  std::remove(target.c_str());
+}
+
+TEST(AtomicFileWriter, ADeviceIsWrittenInPlaceNotReplaced) {
+  std::string error;
+  ASSERT_TRUE(WriteFileAtomically("/dev/null", "discarded", &error)) << error;
+  struct stat info;
+  ASSERT_EQ(stat("/dev/null", &info), 0);
+  EXPECT_TRUE(S_ISCHR(info.st_mode));
+  EXPECT_FALSE(Exists(TempOf("/dev/null")));
 }
 
 }  // namespace

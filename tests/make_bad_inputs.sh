@@ -248,6 +248,11 @@ printf 'frame,t\nframe_000000.png,1.0\n' >"$out/camdir_missing_frame/timestamps.
 printf 'frame,t\n99999999999999999999999,1.0\n' >"$out/camdir_huge_frame_number/timestamps.csv"
 printf 'frame,t\nframe_000000.png,1.0\n' >"$out/camdir_corrupt_frame/timestamps.csv"
 printf 'not a PNG\n' >"$out/camdir_corrupt_frame/frame_000000.png"
+mkdir -p "$out/camdir_time_backwards" "$out/camdir_time_repeated"
+printf 'frame,t\nframe_000000.png,2.0\nframe_000001.png,1.0\n' \
+  >"$out/camdir_time_backwards/timestamps.csv"
+printf 'frame,t\nframe_000000.png,1.0\nframe_000000.png,1.0\n' \
+  >"$out/camdir_time_repeated/timestamps.csv"
 
 # ---------------------------------------------------------------------------------------------
 # MATLAB v5 files by hand: a 128-byte header, then uncompressed miMATRIX elements.

@@ -314,7 +314,8 @@ done
 camera_cases=(
   "$gen/cam_ts_count_mismatch.p" "$gen/cam_small_frames.p" "$gen/cam_float_frames.p"
   "$gen/cam_ts_nan.p" "$gen/camdir_no_csv" "$gen/camdir_missing_frame"
-  "$gen/camdir_huge_frame_number" "$gen/camdir_corrupt_frame" "$corpus/empty.p"
+  "$gen/camdir_huge_frame_number" "$gen/camdir_corrupt_frame" "$gen/camdir_time_backwards"
+  "$gen/camdir_time_repeated" "$corpus/empty.p"
   "$corpus/global_os_system.p" "$gen/p4_subprocess_popen.p" "$gen/imu_huge_shape.p"
   "$gen/trunc_data.p" "$gen/deep_tuples.p" "$gen/vicon_invalid_samples.p"
   "$work/no_such_camera.p"
@@ -387,6 +388,42 @@ check_fails stitch_panorama 2 multiband_num_bands -- --cam="$cam_ok" --trajector
 check_fails stitch_panorama 2 no_such_flag -- --cam="$cam_ok" --trajectory="$traj_ok" --out="$out/p.png" --no_such_flag
 check_fails stitch_panorama 2 cam -- --trajectory="$traj_ok" --out="$out/p.png"
 
+# Flagfiles: read by the tools themselves (gflags recursed without end on a file that names
+# itself and skipped a flagfile's mistakes), so a bad one is exit 2 naming the file or the flag.
+printf -- '--flagfile=%s\n' "$work/self.flags" >"$work/self.flags"
+printf -- '--flagfile=%s\n' "$work/loop_b.flags" >"$work/loop_a.flags"
+printf -- '--flagfile=%s\n' "$work/loop_a.flags" >"$work/loop_b.flags"
+printf -- '# comment\n--node_spacing=0.1\n' >"$work/typo.flags"
+printf -- '--imu=%s\nnot a flag\n' "$imu_ok" >"$work/nonflag.flags"
+check_fails solve_trajectory 2 "self.flags: includes itself" -- --flagfile="$work/self.flags"
+check_fails solve_trajectory 2 "loop_a.flags: includes itself" -- --flagfile="$work/loop_a.flags"
+check_fails solve_trajectory 2 "node_spacing" -- --imu="$imu_ok" --out="$out/t.csv" \
+  --flagfile="$work/typo.flags"
+check_fails solve_trajectory 2 "nonflag.flags:2" -- --flagfile="$work/nonflag.flags"
+check_fails stitch_panorama 2 "is a folder" -- --flagfile="$work"
+check_fails solve_trajectory 2 bias_knot_spacing_s -- --imu="$imu_ok" --out="$out/t.csv" \
+  --bias_knot_spacing_s=1e-9
+
+# An output that is an input: refused before anything is read (exit 2), the input intact.
+cp "$gen/imu_valid.csv" "$work/same.csv"
+check_fails solve_trajectory 2 "is the input --imu" -- --imu="$work/same.csv" --out="$work/same.csv"
+check_fails solve_trajectory 2 "is the input --imu" -- --imu="$work/same.csv" --out="$out/t.csv" \
+  --summary="$work/same.csv"
+check_fails solve_trajectory 2 "is also --out" -- --imu="$imu_ok" --out="$out/t.csv" \
+  --summary="$out/t.csv"
+check_fails evaluate_trajectory 2 "is the input --trajectory" -- --trajectory="$work/same.csv" \
+  --truth="$truth_ok" --json_out="$work/same.csv"
+check_fails simulate_imu 2 "is the input --trajectory" -- --trajectory="$work/same.csv" \
+  --out="$work/same.csv"
+check_fails calibrate_imu 2 "is the input --imu" -- --imu="$work/same.csv" --out="$work/same.csv"
+if in_part; then
+  if cmp -s "$gen/imu_valid.csv" "$work/same.csv"; then
+    report OK "outputs naming an input leave it intact" "same.csv unchanged"
+  else
+    report FAIL "outputs naming an input leave it intact" "same.csv was overwritten"
+  fi
+fi
+
 # Bad device calibration files (solve_trajectory --calibration): exit 1, one line naming the
 # file and the key, nothing written.
 calibration_ok=$source_dir/data/ece276a_device_calibration.json
@@ -395,8 +432,9 @@ sed 's/"sensor": "ece276a"/"sensor": 5/' "$calibration_ok" >"$work/cal_wrong_typ
 sed 's/"gyro_error_theta": \[[^,]*,/"gyro_error_theta": [null,/' "$calibration_ok" >"$work/cal_nan.json"
 sed 's/"sensor": "ece276a"/"sensor": "broad"/' "$calibration_ok" >"$work/cal_wrong_sensor.json"
 printf '{"format": "orientrack device calibration", "format_version": 1,' >"$work/cal_truncated.json"
+sed 's/"gyro_error_theta": \[[^,]*,/"gyro_error_theta": [-1,/' "$calibration_ok" >"$work/cal_singular.json"
 for f in cal_missing_field.json cal_wrong_type.json cal_nan.json cal_wrong_sensor.json \
-  cal_truncated.json no_such_calibration.json; do
+  cal_truncated.json no_such_calibration.json cal_singular.json; do
   check_fails solve_trajectory 1 "$f" -- --imu="$imu_ok" --out="$out/t.csv" \
     --calibration="$work/$f" --quiet
 done

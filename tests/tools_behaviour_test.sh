@@ -251,6 +251,29 @@ run solve_trajectory --online --imu="$work/backwards.csv" --out="$work/backwards
 [[ $status == 1 && $err == *"backwards.csv"* && $err == *"backwards"* && ! -e $work/backwards_out.csv ]]
 check "solve_trajectory --online --imu=FILE with time going backwards: exit 1, nothing written" $? \
   "exit $status: $err"
+# Standard input gets the unit checks a file gets, sample by sample: a rate beyond any gyro's
+# range (a huge value aborted the solver), timestamps in ms, accel in g, a single sample.
+{ head -1001 "$work/stream.csv"; echo "2.6,1e300,0,0,0,0,9.8"; } |
+  timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out="$work/huge_out.csv" --quiet \
+  2>"$work/huge.err"
+stream_status=$?
+[[ $stream_status == 1 && $(<"$work/huge.err") == *"standard input:1002: gx: 1e+300 rad/s is beyond"* ]]
+check "solve_trajectory --online --imu=-: a rate beyond any gyro's is one error naming line and column" \
+  $? "exit $stream_status: $(<"$work/huge.err")"
+awk -F, 'NR == 1 { print; next } { $1 = $1 * 1000; print }' OFS=, "$work/stream_head.csv" |
+  timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out="$work/ms_out.csv" --quiet \
+  2>"$work/ms.err"
+stream_status=$?
+[[ $stream_status == 1 && $(<"$work/ms.err") == *"median interval"*"timestamps in ms"* ]]
+check "solve_trajectory --online --imu=-: timestamps in ms are refused" $? \
+  "exit $stream_status: $(<"$work/ms.err")"
+head -2 "$work/stream.csv" |
+  timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out="$work/one_out.csv" --quiet \
+  2>"$work/one.err"
+stream_status=$?
+[[ $stream_status == 1 && $(<"$work/one.err") == *"1 sample(s)"* ]]
+check "solve_trajectory --online --imu=-: one sample is refused" $? \
+  "exit $stream_status: $(<"$work/one.err")"
 run solve_trajectory --lag_s=1 --imu="$missing_input" --out="$work/x.csv"
 [[ $status == 2 && $err == *"--lag_s=1: needs --online"* ]]
 check "solve_trajectory --lag_s without --online is a bad flag" $? "exit $status: $err"

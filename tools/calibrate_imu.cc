@@ -234,6 +234,26 @@ int Run() {
     return FailFlag(kTool, "sensor", FLAGS_sensor, std::string("must be ") + kSensorChoices);
   }
   if (const int status = CheckOutputFileFlag(kTool, "out", FLAGS_out); status != 0) return status;
+  {
+    // Checked before any recording is read, in the flags' words.
+    DeviceCalibrationOptions options;
+    options.observed_sigma_ratio = FLAGS_observed_sigma_ratio;
+    options.max_num_iterations = FLAGS_calibration_iterations;
+    std::string error;
+    if (!options.IsValid(&error)) {
+      if (error.find("max_num_iterations") != std::string::npos) {
+        return FailFlag(kTool, "calibration_iterations",
+                        std::to_string(FLAGS_calibration_iterations), "must be in [1, 100000]");
+      }
+      return FailOptions(kTool, error);
+    }
+  }
+  std::vector<FileFlag> inputs;
+  for (const std::string& path : paths) inputs.push_back({"imu", path});
+  if (const int status = CheckOutputsAreNotInputs(kTool, inputs, {{"out", FLAGS_out}});
+      status != 0) {
+    return status;
+  }
   StaticDetectorOptions options;
   options.window_s = FLAGS_window_s;
   options.max_gyro_std_rad_s = FLAGS_max_gyro_std_rad_s;

@@ -93,6 +93,13 @@ bool ReadFlags(Flags* flags, int* exit_status) {
     *exit_status = status;
     return false;
   }
+  if (const int status = CheckOutputsAreNotInputs(
+          kToolName, {{"trajectory", FLAGS_trajectory}, {"truth", FLAGS_truth}},
+          {{"json_out", FLAGS_json_out}, {"aligned_out", FLAGS_aligned_out}});
+      status != 0) {
+    *exit_status = status;
+    return false;
+  }
   flags->aligned_out = FLAGS_aligned_out;
   flags->trajectory = FLAGS_trajectory;
   flags->truth = FLAGS_truth;

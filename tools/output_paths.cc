@@ -6,6 +6,8 @@
 #include <cctype>
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
+#include <system_error>
 
 #include "tools/cli.h"
 
@@ -88,6 +90,37 @@ bool HasExtension(const std::string& path, const std::string& extension) {
     }
   }
   return true;
+}
+
+int CheckOutputsAreNotInputs(const char* tool, const std::vector<FileFlag>& inputs,
+                             const std::vector<FileFlag>& outputs) {
+  auto given = [](const std::string& path) { return !path.empty() && path != "-"; };
+  auto same_file = [](const std::string& a, const std::string& b) {
+    std::error_code ec;
+    if (std::filesystem::equivalent(a, b, ec) && !ec) return true;
+    const std::filesystem::path ca = std::filesystem::weakly_canonical(a, ec);
+    if (ec) return false;
+    const std::filesystem::path cb = std::filesystem::weakly_canonical(b, ec);
+    return !ec && ca == cb;
+  };
+  for (size_t o = 0; o < outputs.size(); ++o) {
+    const FileFlag& out = outputs[o];
+    if (!given(out.path)) continue;
+    for (const FileFlag& in : inputs) {
+      if (given(in.path) && same_file(out.path, in.path)) {
+        return FailFlag(tool, out.flag, out.path,
+                        std::string("is the input --") + in.flag +
+                            ": it would be overwritten (write the result elsewhere)");
+      }
+    }
+    for (size_t p = 0; p < o; ++p) {
+      if (given(outputs[p].path) && same_file(out.path, outputs[p].path)) {
+        return FailFlag(tool, out.flag, out.path,
+                        std::string("is also --") + outputs[p].flag + " (two outputs, one file)");
+      }
+    }
+  }
+  return 0;
 }
 
 }  // namespace orientrack

@@ -4,6 +4,7 @@
 #define ORIENTRACK_TOOLS_OUTPUT_PATHS_H_
 
 #include <string>
+#include <vector>
 
 namespace orientrack {
 
@@ -24,6 +25,18 @@ std::string OutputFolderProblem(const std::string& path, bool create_parents);
 // The same for a folder (OutputFolderProblem).
 [[nodiscard]] int CheckOutputFolderFlag(const char* tool, const char* flag, const std::string& path,
                                         bool create_parents);
+
+// A flag naming a file (without the dashes) and its value.
+struct FileFlag {
+  const char* flag;
+  std::string path;
+};
+
+// Refuses (FailFlag, kExitBadFlags) an output that is the same file as an input (it would be
+// overwritten with the result: compared as files, through links) or as another output (the same
+// path). Empty and "-" (standard input or output) paths pass. 0 when all are distinct.
+[[nodiscard]] int CheckOutputsAreNotInputs(const char* tool, const std::vector<FileFlag>& inputs,
+                                           const std::vector<FileFlag>& outputs);
 
 // True when `path` ends in `extension` (".png"), ignoring case.
 bool HasExtension(const std::string& path, const std::string& extension);

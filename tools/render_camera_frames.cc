@@ -77,6 +77,11 @@ int Run() {
       status != 0) {
     return status;
   }
+  if (const int status = CheckOutputsAreNotInputs(
+          kTool, {{"world", FLAGS_world}, {"trajectory", FLAGS_trajectory}}, {{"out", FLAGS_out}});
+      status != 0) {
+    return status;
+  }
   camera::RenderOptions options;
   if (const int status = CameraModelOptionsFromFlags(kTool, &options.camera); status != 0) {
     return status;

@@ -50,6 +50,11 @@ int Run() {
   if (FLAGS_trajectory.empty()) return FailFlag(kTool, "trajectory", "", "is required");
   if (FLAGS_out.empty()) return FailFlag(kTool, "out", "", "is required");
   if (const int status = CheckOutputFileFlag(kTool, "out", FLAGS_out); status != 0) return status;
+  if (const int status =
+          CheckOutputsAreNotInputs(kTool, {{"trajectory", FLAGS_trajectory}}, {{"out", FLAGS_out}});
+      status != 0) {
+    return status;
+  }
   ImuSimulationOptions options;
   options.rate_hz = FLAGS_rate_hz;
   options.latency_s = FLAGS_latency_s;
@@ -70,6 +75,12 @@ int Run() {
   for (const auto& v : vectors) {
     if (!ParseVector3(v.text, v.value)) {
       return FailFlag(kTool, v.flag, v.text, "must be three finite numbers x,y,z");
+    }
+  }
+  // The scale flags in their own words (the options hold a gyro error matrix).
+  for (const auto* v : {&vectors[2], &vectors[3]}) {
+    if (!(v->value->array().abs() < 0.5).all()) {
+      return FailFlag(kTool, v->flag, v->text, "entries must be below 0.5 in magnitude");
     }
   }
   options.gyro_error_matrix = gyro_scale.asDiagonal();

@@ -378,11 +378,27 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
   return 0;
 }
 
+// The files the tool reads, which no output may overwrite.
+std::vector<FileFlag> SolveInputs() {
+  return {{"imu", FLAGS_imu},
+          {"calibration", FLAGS_calibration},
+          {"cam", FLAGS_cam},
+          {"cam_timestamps", FLAGS_cam_timestamps},
+          {"camera_calibration", FLAGS_camera_calibration}};
+}
+
 int RunOne(TrajectoryCsvFormat format, const OptionsBySensor& options_by_sensor) {
   if (FLAGS_out.empty())
     return FailFlag(kTool, "out", "", "is required (or --out_dir for a batch)");
   if (const int status = CheckOutputFileFlag(kTool, "out", FLAGS_out); status != 0) return status;
   if (const int status = CheckOutputFileFlag(kTool, "summary", FLAGS_summary); status != 0) {
+    return status;
+  }
+  if (const int status = CheckOutputsAreNotInputs(kTool, SolveInputs(),
+                                                  {{"out", FLAGS_out},
+                                                   {"summary", FLAGS_summary},
+                                                   {"camera_out", FLAGS_camera_out}});
+      status != 0) {
     return status;
   }
   const RecordingOutputs outputs{FLAGS_out, FLAGS_summary, format};
@@ -659,7 +675,8 @@ int CheckOnlineFlags() {
   if (FLAGS_imu.find(',') != std::string::npos || (FLAGS_imu != "-" && IsFolder(FLAGS_imu))) {
     return FailFlag(kTool, "imu", FLAGS_imu, "--online takes one recording");
   }
-  return 0;
+  return CheckOutputsAreNotInputs(kTool, SolveInputs(),
+                                  {{"out", FLAGS_out}, {"summary", FLAGS_summary}});
 }
 
 int Run() {

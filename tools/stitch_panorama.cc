@@ -62,6 +62,15 @@ int Run() {
   if (const int status = CheckOutputFileFlag(kTool, "summary", FLAGS_summary); status != 0) {
     return status;
   }
+  if (const int status = CheckOutputsAreNotInputs(kTool,
+                                                  {{"cam", FLAGS_cam},
+                                                   {"cam_timestamps", FLAGS_cam_timestamps},
+                                                   {"trajectory", FLAGS_trajectory},
+                                                   {"reference", FLAGS_reference}},
+                                                  {{"out", FLAGS_out}, {"summary", FLAGS_summary}});
+      status != 0) {
+    return status;
+  }
   stitch::StitchOptions options;
   if (!stitch::ParsePanoramaProjection(FLAGS_projection, &options.projection)) {
     return FailFlag(kTool, "projection", FLAGS_projection, "must be equirectangular or cylindrical");

@@ -6,11 +6,17 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <filesystem>
+#include <fstream>
 #include <string>
+#include <system_error>
+#include <vector>
 
 #include <gflags/gflags.h>
 
@@ -36,6 +42,98 @@ inline bool IsFlag(const char* arg, const char* name) {
   const char* rest = arg[1] == '-' ? arg + 2 : arg + 1;
   return std::strcmp(rest, name) == 0;
 }
+
+// A --flagfile argument's path ("--flagfile=PATH", "-flagfile=PATH"), else nullptr.
+inline const char* FlagfilePath(const std::string& arg) {
+  for (const char* prefix : {"--flagfile=", "-flagfile="}) {
+    if (arg.rfind(prefix, 0) == 0) return arg.c_str() + std::strlen(prefix);
+  }
+  return nullptr;
+}
+
+// Appends the flags of flagfile `path` to *out, the flagfiles it names expanded in place. One
+// flag per line ("--name=value"; blank lines and lines starting with '#' skipped, surrounding
+// spaces ignored); anything else, an unreadable file, a flagfile that names itself through
+// others, or nesting deeper than 16: false with *error naming the file (and the line).
+inline bool ExpandFlagfile(const std::string& path, std::vector<std::string>* stack,
+                           std::vector<std::string>* out, std::string* error) {
+  constexpr size_t kMaxDepth = 16;
+  std::error_code ec;
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(path, ec);
+  const std::string key = ec ? path : canonical.string();
+  if (std::find(stack->begin(), stack->end(), key) != stack->end()) {
+    *error = "--flagfile=" + path + ": includes itself (through --flagfile lines)";
+    return false;
+  }
+  if (stack->size() >= kMaxDepth) {
+    *error = "--flagfile=" + path + ": flagfiles nested deeper than " + std::to_string(kMaxDepth);
+    return false;
+  }
+  if (std::filesystem::is_directory(path, ec)) {
+    *error = "--flagfile=" + path + ": is a folder, not a file of flags";
+    return false;
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    *error = "--flagfile=" + path + ": cannot read (" + std::strerror(errno) + ")";
+    return false;
+  }
+  stack->push_back(key);
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const size_t last = line.find_last_not_of(" \t\r");
+    const std::string flag = line.substr(first, last - first + 1);
+    if (flag.size() < 2 || flag[0] != '-' || flag.find('\0') != std::string::npos) {
+      *error = path + ":" + std::to_string(number) + ": expected one flag per line (--name=value)";
+      return false;
+    }
+    if (const char* nested = FlagfilePath(flag)) {
+      if (!ExpandFlagfile(nested, stack, out, error)) return false;
+      continue;
+    }
+    out->push_back(flag);
+  }
+  if (in.bad()) {
+    *error = "--flagfile=" + path + ": read error";
+    return false;
+  }
+  stack->pop_back();
+  return true;
+}
+
+// The arguments with every --flagfile expanded (gflags would recurse without end on a file
+// that includes itself, and skips a flagfile's mistakes: on the command line they are caught).
+// Exits 2 naming the file on a bad flagfile.
+inline void ExpandFlagfiles(const char* tool, int* argc, char*** argv) {
+  static std::vector<std::string> expanded;
+  static std::vector<char*> pointers;
+  expanded.assign(1, (*argv)[0]);
+  bool any = false;
+  for (int i = 1; i < *argc; ++i) {
+    std::string arg = (*argv)[i];
+    if ((arg == "--flagfile" || arg == "-flagfile") && i + 1 < *argc) arg += std::string("=") + (*argv)[++i];
+    const char* path = FlagfilePath(arg);
+    if (path == nullptr) {
+      expanded.push_back(arg);
+      continue;
+    }
+    any = true;
+    std::vector<std::string> stack;
+    std::string error;
+    if (!ExpandFlagfile(path, &stack, &expanded, &error)) {
+      std::fprintf(stderr, "%s: error: %s\n", tool, error.c_str());
+      std::exit(kExitBadFlags);
+    }
+  }
+  if (!any) return;
+  pointers.clear();
+  for (std::string& arg : expanded) pointers.push_back(arg.data());
+  pointers.push_back(nullptr);
+  *argc = static_cast<int>(expanded.size());
+  *argv = pointers.data();
+}
 }  // namespace detail
 
 // The version every tool reports with --version.
@@ -49,6 +147,7 @@ inline void ParseToolFlags(const char* tool, const char* usage, const char* sour
                            char*** argv) {
   gflags::SetUsageMessage(usage);
   gflags::SetVersionString(kToolVersion);
+  detail::ExpandFlagfiles(tool, argc, argv);
   for (int i = 1; i < *argc; ++i) {
     const char* arg = (*argv)[i];
     if (detail::IsFlag(arg, "help") || std::strcmp(arg, "-h") == 0 ||
