@@ -98,6 +98,10 @@ class Reader {
     if ((m.transpose() * m - Eigen::Matrix3d::Identity()).norm() > 1e-3 || m.determinant() < 0) {
       return Fail(key, "its upper-left 3 x 3 is not a rotation");
     }
+    if (std::abs(t[12]) > 1e-9 || std::abs(t[13]) > 1e-9 || std::abs(t[14]) > 1e-9 ||
+        std::abs(t[15] - 1.0) > 1e-9) {
+      return Fail(key, "its bottom row is not 0, 0, 0, 1 (not a rigid transform)");
+    }
     *R = NearestRotation(m);
     return true;
   }
@@ -219,6 +223,12 @@ bool AslTransform(const Reader& reader, const YAML::Node& root, Eigen::Matrix3d*
   if (!reader.Required(root, "T_BS", &transform)) return false;
   std::vector<double> data;
   if (!transform.IsMap()) return reader.Fail("T_BS", "expected {rows: 4, cols: 4, data: [...]}");
+  for (const char* size : {"rows", "cols"}) {
+    if (!transform[size].IsDefined()) continue;  // optional; when given, 4
+    double value = 0.0;
+    if (!reader.Number(transform[size], std::string("T_BS.") + size, &value)) return false;
+    if (value != 4.0) return reader.Fail(std::string("T_BS.") + size, "must be 4 (a 4 x 4 transform)");
+  }
   if (!reader.Numbers(transform, "data", 16, &data)) return false;
   return reader.Rotation(data, "T_BS", R);
 }

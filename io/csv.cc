@@ -520,8 +520,11 @@ bool ParseTrajectoryCsv(const std::string& text, const std::string& name, Trajec
     const Eigen::Quaterniond q(v[1], v[2], v[3], v[4]);  // w first in files
     const double norm = q.norm();
     if (!(norm > 1e-9) || !std::isfinite(norm)) {
-      *err = where + ": quaternion (" + std::to_string(v[1]) + ", " + std::to_string(v[2]) + ", " +
-             std::to_string(v[3]) + ", " + std::to_string(v[4]) + ") has zero norm";
+      char quaternion[160];
+      std::snprintf(quaternion, sizeof(quaternion), ": quaternion (%.6g, %.6g, %.6g, %.6g) %s",
+                    v[1], v[2], v[3], v[4],
+                    std::isfinite(norm) ? "has zero norm" : "has no finite norm");
+      *err = where + quaternion;
       return false;
     }
     if (with_sigmas) {

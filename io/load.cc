@@ -254,6 +254,13 @@ bool BroadTruthFromArrays(const std::string& path, const ArrayDict& arrays, Grou
                                   " (one per row of 'opt_quat')", &movement, error)) {
     return false;
   }
+  for (size_t k = 0; k < movement.size(); ++k) {
+    if (!std::isfinite(movement[k])) {
+      *error = path + ": key 'movement': element " + std::to_string(k) +
+               " is not finite (the mask is 0 or 1 per sample)";
+      return false;
+    }
+  }
   GroundTruth result;
   result.source = path;
   for (int64_t k = 0; k < n; ++k) {
@@ -333,7 +340,10 @@ FileFormat DetectFileFormat(const std::string& path, std::string* error) {
   auto starts_with = [&](const char* prefix) {
     return head.compare(0, std::strlen(prefix), prefix) == 0;
   };
-  if (static_cast<unsigned char>(head[0]) == 0x80 || starts_with("(dp") || starts_with("(c") ||
+  // Protocol 0 and 1 openings: a dict (MARK DICT, with or without its memo PUT), EMPTY_DICT, a
+  // global.
+  if (static_cast<unsigned char>(head[0]) == 0x80 || starts_with("(d") || starts_with("}") ||
+      starts_with("(c") ||
       starts_with("cnumpy") || StartsWithProtocol0Global(head)) {
     return FileFormat::kPickle;
   }

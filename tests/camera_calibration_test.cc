@@ -133,6 +133,14 @@ TEST(CameraCalibration, BadFilesGetOneLineNamingTheKey) {
                 "resolution: [64, 48]\nT_BS:\n  rows: 4\n  cols: 4\n"
                 "  data: [2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n",
                 "key 'T_BS': its upper-left 3 x 3 is not a rotation");
+  ExpectRefused("sensor_type: camera\ncamera_model: pinhole\nintrinsics: [1, 1, 1, 1]\n"
+                "resolution: [64, 48]\nT_BS:\n  rows: 4\n  cols: 4\n"
+                "  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 5, 1]\n",
+                "key 'T_BS': its bottom row is not 0, 0, 0, 1");
+  ExpectRefused("sensor_type: camera\ncamera_model: pinhole\nintrinsics: [1, 1, 1, 1]\n"
+                "resolution: [64, 48]\nT_BS:\n  rows: 3\n  cols: 4\n"
+                "  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n",
+                "key 'T_BS.rows': must be 4");
   // Malicious nesting is refused before the (recursive) parser sees it.
   ExpectRefused("cam0: " + std::string(100000, '[') + "\n", "nested too deeply");
   ExpectRefused("cam0:\n" + std::string(5000, ' ') + "camera_model: pinhole\n", "nested too deeply");

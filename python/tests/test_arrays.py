@@ -172,6 +172,19 @@ def test_pickle_reader_matches_the_layouts():
     assert list(orientrack.loads_pickle(b"(dp0\nS'\xff\xfe'\np1\nI1\ns.")) == ["\u00ff\u00fe"]
 
 
+def test_a_pickle_without_memo_is_a_pickle(tmp_path):
+    # pickletools.optimize drops the memo puts nothing reads: the file opens "(dV" (MARK DICT).
+    import pickletools
+    arrays = {"vals": np.arange(12, dtype=np.uint16).reshape(6, 2), "ts": np.array([[0.0, 0.01]])}
+    data = pickletools.optimize(pickle.dumps(arrays, protocol=0))
+    assert data.startswith(b"(dV")
+    path = tmp_path / "optimized.p"
+    path.write_bytes(data)
+    loaded = orientrack.load_pickle(path)
+    for key, value in arrays.items():
+        np.testing.assert_array_equal(loaded[key], value)
+
+
 def test_camera_arrays_and_files_round_trip(tmp_path):
     rng = np.random.default_rng(1)
     frames = rng.integers(0, 256, size=(5, 24, 32, 3), dtype=np.uint8)
