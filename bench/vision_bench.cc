@@ -338,20 +338,24 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
       Exp<double>(Eigen::Vector3d(kDegToRad * render.camera_rotation_deg));
   const Trajectory camera_truth = bench::CameraTruth(vicon, camera.timestamp_s, render);
 
-  // The sensor's defaults, with --estimator_options' fields (numbers, by name) over them.
+  // The sensor's defaults, with --estimator_options' fields (numbers or names) over them.
   NamedOptionValues values;
   for (size_t begin = 0; begin < FLAGS_estimator_options.size();) {
     const size_t end = std::min(FLAGS_estimator_options.find(',', begin),
                                 FLAGS_estimator_options.size());
     const std::string setting = FLAGS_estimator_options.substr(begin, end - begin);
     const size_t equals = setting.find('=');
-    double value = 0.0;
-    if (equals == std::string::npos ||
-        ParseDouble(std::string_view(setting).substr(equals + 1), &value) != NumberParse::kOk) {
-      *error = "--estimator_options: '" + setting + "' is not field=number";
+    if (equals == std::string::npos) {
+      *error = "--estimator_options: '" + setting + "' is not field=value";
       return false;
     }
-    values.emplace_back(setting.substr(0, equals), value);
+    double value = 0.0;
+    const std::string text = setting.substr(equals + 1);
+    if (ParseDouble(text, &value) == NumberParse::kOk) {
+      values.emplace_back(setting.substr(0, equals), value);
+    } else {
+      values.emplace_back(setting.substr(0, equals), text);  // a name (accel_model=direction)
+    }
     begin = end + 1;
   }
   EstimatorOptions options;
