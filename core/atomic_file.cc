@@ -28,10 +28,7 @@ bool AtomicFileWriter::Open(std::string* error) {
     return false;
   }
   std::error_code ec;
-  if (std::filesystem::is_symlink(std::filesystem::symlink_status(path_, ec))) {
-    const std::filesystem::path target = std::filesystem::weakly_canonical(path_, ec);
-    if (!ec) path_ = target.string();  // the link's target is replaced, the link stays
-  }
+  path_ = ResolveOutputPath(path_);  // a link's target is replaced, the link stays
   const std::filesystem::file_status status = std::filesystem::status(path_, ec);
   if (std::filesystem::is_directory(status)) {
     *error = path_ + ": is a folder, not a file";
@@ -101,6 +98,25 @@ bool AtomicFileWriter::Commit(std::string* error) {
   }
   committed_ = true;
   return true;
+}
+
+std::string ResolveOutputPath(const std::string& path) {
+  std::filesystem::path resolved = path;
+  std::error_code ec;
+  for (int links = 0; links < 40; ++links) {
+    if (!std::filesystem::is_symlink(std::filesystem::symlink_status(resolved, ec))) break;
+    const std::filesystem::path target = std::filesystem::read_symlink(resolved, ec);
+    if (ec) break;
+    resolved = target.is_absolute() ? target : resolved.parent_path() / target;
+  }
+  return resolved.string();
+}
+
+bool IsSpecialFile(const std::string& path) {
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  return !ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status) &&
+         !std::filesystem::is_directory(status);
 }
 
 bool WriteFileAtomically(const std::string& path, const std::string& contents, std::string* error) {

@@ -33,6 +33,15 @@ class AtomicFileWriter {
 [[nodiscard]] bool WriteFileAtomically(const std::string& path, const std::string& contents,
                                        std::string* error);
 
+// Where an output written to `path` lands: `path` with its symbolic links followed (a link's
+// target relative to the link's folder, a chain of at most 40), the last one's target even when
+// it does not exist yet. `path` itself when it is no link.
+std::string ResolveOutputPath(const std::string& path);
+
+// Whether `path` exists and is neither a regular file nor a folder (a device such as /dev/null,
+// a FIFO): an output there is written in place.
+bool IsSpecialFile(const std::string& path);
+
 }  // namespace orientrack
 
 #endif  // ORIENTRACK_CORE_ATOMIC_FILE_H_

@@ -367,14 +367,6 @@ bool CheckSiUnits(const ImuRecording& imu, std::string* error) {
   for (size_t k = 0; k < n; ++k) {
     accel_norm_g[k] = imu.accel_g[k].norm();
     peak_gyro_rad_s = std::max(peak_gyro_rad_s, imu.gyro_rad_s[k].cwiseAbs().maxCoeff());
-    const double peak_accel_g = imu.accel_g[k].cwiseAbs().maxCoeff();
-    if (!(peak_accel_g <= kMaxPlausibleAccelG)) {
-      *error = name + ": accelerometer: sample " + std::to_string(k) + " (t = " +
-               Number(imu.timestamp_s[k]) + " s): " + Number(peak_accel_g * kStandardGravityMS2) +
-               " m/s^2 is beyond any accelerometer's range (" +
-               Number(kMaxPlausibleAccelG * kStandardGravityMS2) + " m/s^2): a corrupt sample?";
-      return false;
-    }
   }
   std::vector<double> sorted = accel_norm_g;
   std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
@@ -387,6 +379,16 @@ bool CheckSiUnits(const ImuRecording& imu, std::string* error) {
     *error = name + ": accelerometer: median |accel| " + Number(median_accel_m_s2) +
              " m/s^2 is far from gravity (9.81 m/s^2); expected m/s^2" + guess;
     return false;
+  }
+  for (size_t k = 0; k < n; ++k) {
+    const double peak_accel_g = imu.accel_g[k].cwiseAbs().maxCoeff();
+    if (!(peak_accel_g <= kMaxPlausibleAccelG)) {
+      *error = name + ": accelerometer: sample " + std::to_string(k) + " (t = " +
+               Number(imu.timestamp_s[k]) + " s): " + Number(peak_accel_g * kStandardGravityMS2) +
+               " m/s^2 is beyond any accelerometer's range (" +
+               Number(kMaxPlausibleAccelG * kStandardGravityMS2) + " m/s^2): a corrupt sample?";
+      return false;
+    }
   }
   if (peak_gyro_rad_s > kMaxPlausibleGyroRadS) {
     *error = name + ": gyro: peak |rate| " + Number(peak_gyro_rad_s) +

@@ -148,7 +148,8 @@ struct CalibrationReport {
 
 // Refuses SI data whose units look wrong, with one line naming the file and what looks wrong:
 // - raw counts, or accel in g, read as m/s^2: the median |accel| is not within 0.3-3 g;
-// - a specific force above kMaxPlausibleAccelG (200 g) on any axis;
+// - a specific force above kMaxPlausibleAccelG (1000 g, beyond high-g parts' 400 g) on any
+//   axis, once the median has passed;
 // - gyro in deg/s: a peak |gyro| above 50 rad/s (2900 deg/s, beyond the range of common MEMS
 //   gyros), or the gyro integrated over 0.5 s windows predicts the accelerometer's change of
 //   direction far better when scaled by pi/180 than as given (checked on windows where the
@@ -159,7 +160,7 @@ struct CalibrationReport {
 // Beyond any common MEMS sensor's range: a gyro rate above this [rad/s] (2900 deg/s) is taken
 // to be in deg/s, a specific force above this [g] to be in other units or corrupt.
 constexpr double kMaxPlausibleGyroRadS = 50.0;
-constexpr double kMaxPlausibleAccelG = 200.0;
+constexpr double kMaxPlausibleAccelG = 1000.0;
 
 // The plausible median interval of an IMU's timestamps [s]: 1e-4 (10 kHz) to 1 (1 Hz). Outside
 // that, the timestamps are taken to be in other units (ms, us) and refused.

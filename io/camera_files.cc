@@ -101,7 +101,7 @@ bool ReadFrameList(const std::string& path, bool asl, std::vector<std::string>* 
     }
     if (!timestamps_s->empty() && !(t_s > timestamps_s->back())) {
       char text[96];
-      std::snprintf(text, sizeof(text), "%.9g s is not after the previous frame's %.9g s", t_s,
+      std::snprintf(text, sizeof(text), "%.9f s is not after the previous frame's %.9f s", t_s,
                     timestamps_s->back());
       *error = where + ": field '" + t_field + "': " + text +
                " (frames in time order, each once)";

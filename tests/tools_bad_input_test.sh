@@ -394,15 +394,26 @@ printf -- '--flagfile=%s\n' "$work/self.flags" >"$work/self.flags"
 printf -- '--flagfile=%s\n' "$work/loop_b.flags" >"$work/loop_a.flags"
 printf -- '--flagfile=%s\n' "$work/loop_a.flags" >"$work/loop_b.flags"
 printf -- '# comment\n--node_spacing=0.1\n' >"$work/typo.flags"
-printf -- '--imu=%s\nnot a flag\n' "$imu_ok" >"$work/nonflag.flags"
+printf -- '--imu=%s\nnot = a flag\n' "$imu_ok" >"$work/nonflag.flags"
+printf -- '--out=%s\n--imu\n--quiet\n' "$out/t.csv" >"$work/novalue.flags"
 check_fails solve_trajectory 2 "self.flags: includes itself" -- --flagfile="$work/self.flags"
 check_fails solve_trajectory 2 "loop_a.flags: includes itself" -- --flagfile="$work/loop_a.flags"
 check_fails solve_trajectory 2 "node_spacing" -- --imu="$imu_ok" --out="$out/t.csv" \
   --flagfile="$work/typo.flags"
 check_fails solve_trajectory 2 "nonflag.flags:2" -- --flagfile="$work/nonflag.flags"
+check_fails solve_trajectory 2 "novalue.flags:2: --imu needs a value" -- \
+  --flagfile="$work/novalue.flags"
 check_fails stitch_panorama 2 "is a folder" -- --flagfile="$work"
 check_fails solve_trajectory 2 bias_knot_spacing_s -- --imu="$imu_ok" --out="$out/t.csv" \
   --bias_knot_spacing_s=1e-9
+
+# gflags' own flagfile forms: a comma list of files, sections of flags for named programs (the
+# other program's unknown flag is not this one's).
+printf -- '--imu=%s\n' "$imu_ok" >"$work/imu.flags"
+printf -- '--out=%s\n--summary=%s\nstitch_* render_camera_frames\n--width_px=64\n' \
+  "$out/traj.csv" "$out/summary.json" >"$work/outputs.flags"
+check_accepts solve_trajectory '"samples": ' "imu.flags,outputs.flags" -- \
+  --flagfile="$work/imu.flags,$work/outputs.flags" --quiet
 
 # An output that is an input: refused before anything is read (exit 2), the input intact.
 cp "$gen/imu_valid.csv" "$work/same.csv"

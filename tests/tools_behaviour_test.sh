@@ -260,7 +260,8 @@ stream_status=$?
 [[ $stream_status == 1 && $(<"$work/huge.err") == *"standard input:1002: gx: 1e+300 rad/s is beyond"* ]]
 check "solve_trajectory --online --imu=-: a rate beyond any gyro's is one error naming line and column" \
   $? "exit $stream_status: $(<"$work/huge.err")"
-awk -F, 'NR == 1 { print; next } { $1 = $1 * 1000; print }' OFS=, "$work/stream_head.csv" |
+awk -F, 'NR == 1 { print; next } { $1 = sprintf("%.6f", $1 * 1000); print }' OFS=, \
+  "$work/stream_head.csv" |
   timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out="$work/ms_out.csv" --quiet \
   2>"$work/ms.err"
 stream_status=$?

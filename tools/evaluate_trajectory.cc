@@ -93,9 +93,12 @@ bool ReadFlags(Flags* flags, int* exit_status) {
     *exit_status = status;
     return false;
   }
+  std::vector<FileFlag> inputs = {{"trajectory", FLAGS_trajectory}, {"truth", FLAGS_truth}};
+  for (const std::string& summary : SplitCommaList(FLAGS_summary)) {
+    inputs.push_back({"summary", summary});
+  }
   if (const int status = CheckOutputsAreNotInputs(
-          kToolName, {{"trajectory", FLAGS_trajectory}, {"truth", FLAGS_truth}},
-          {{"json_out", FLAGS_json_out}, {"aligned_out", FLAGS_aligned_out}});
+          kToolName, inputs, {{"json_out", FLAGS_json_out}, {"aligned_out", FLAGS_aligned_out}});
       status != 0) {
     *exit_status = status;
     return false;

@@ -52,7 +52,8 @@ class StreamUnitCheck {
                Number(kMaxPlausibleAccelG * kStandardGravityMS2) + " m/s^2)";
       return false;
     }
-    if (times_.size() < kSamples) {
+    // A repeated timestamp is dropped (the estimator counts it), not a zero interval.
+    if (times_.size() < kSamples && (times_.empty() || t_s != times_.back())) {
       times_.push_back(t_s);
       accel_norm_g_.push_back(accel_g.norm());
       if (times_.size() == kSamples) return CheckFirst(error);

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <system_error>
 
+#include "core/atomic_file.h"
 #include "tools/cli.h"
 
 namespace orientrack {
@@ -48,7 +49,13 @@ std::string FolderWritableProblem(const std::string& folder) {
 std::string OutputFileProblem(const std::string& path) {
   if (path.empty()) return "is empty (expected a file path)";
   if (path.back() == '/' || IsFolder(path)) return "is a folder (expected a file path)";
-  return FolderWritableProblem(Parent(path));
+  if (IsSpecialFile(path)) {  // a device or FIFO, written in place
+    return access(path.c_str(), W_OK) == 0
+               ? ""
+               : std::string("is not writable (") + std::strerror(errno) + ")";
+  }
+  // The temporary file goes beside where the output lands: a link's target.
+  return FolderWritableProblem(Parent(ResolveOutputPath(path)));
 }
 
 std::string OutputFolderProblem(const std::string& path, bool create_parents) {
@@ -94,7 +101,11 @@ bool HasExtension(const std::string& path, const std::string& extension) {
 
 int CheckOutputsAreNotInputs(const char* tool, const std::vector<FileFlag>& inputs,
                              const std::vector<FileFlag>& outputs) {
-  auto given = [](const std::string& path) { return !path.empty() && path != "-"; };
+  // Standard input or output, and devices such as /dev/null, written in place, are never
+  // overwritten files.
+  auto given = [](const std::string& path) {
+    return !path.empty() && path != "-" && !IsSpecialFile(path);
+  };
   auto same_file = [](const std::string& a, const std::string& b) {
     std::error_code ec;
     if (std::filesystem::equivalent(a, b, ec) && !ec) return true;

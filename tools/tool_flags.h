@@ -4,6 +4,7 @@
 #ifndef ORIENTRACK_TOOLS_TOOL_FLAGS_H_
 #define ORIENTRACK_TOOLS_TOOL_FLAGS_H_
 
+#include <fnmatch.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -51,12 +52,31 @@ inline const char* FlagfilePath(const std::string& arg) {
   return nullptr;
 }
 
-// Appends the flags of flagfile `path` to *out, the flagfiles it names expanded in place. One
-// flag per line ("--name=value"; blank lines and lines starting with '#' skipped, surrounding
-// spaces ignored); anything else, an unreadable file, a flagfile that names itself through
-// others, or nesting deeper than 16: false with *error naming the file (and the line).
-inline bool ExpandFlagfile(const std::string& path, std::vector<std::string>* stack,
-                           std::vector<std::string>* out, std::string* error) {
+// Whether `name` (a program's base name) matches a gflags flagfile section line: program-name
+// patterns (shell globs) separated by spaces.
+inline bool SectionMatches(const std::string& line, const std::string& name) {
+  size_t begin = 0;
+  while (begin < line.size()) {
+    const size_t end = std::min(line.find_first_of(" \t", begin), line.size());
+    if (end > begin && fnmatch(line.substr(begin, end - begin).c_str(), name.c_str(), 0) == 0) {
+      return true;
+    }
+    begin = end + 1;
+  }
+  return false;
+}
+
+// Appends the flags of flagfile `path` to *out, the flagfiles it names expanded in place, as
+// gflags reads them: one flag per line (`--name=value`; a bool as `--name` or `--noname`; blank
+// lines and lines starting with '#' skipped, surrounding spaces ignored); a line of program-name
+// patterns (gflags' sections: `solve_trajectory stitch_*`) makes the flags after it, up to the
+// next such line, apply only to the programs it names. Refused, false with *error naming the
+// file and line: a line that is neither, a flag without its value (which would take the next
+// line's flag as its value), an unreadable file, one that includes itself, nesting deeper than
+// 16.
+inline bool ExpandFlagfile(const std::string& path, const std::string& program,
+                           std::vector<std::string>* stack, std::vector<std::string>* out,
+                           std::string* error) {
   constexpr size_t kMaxDepth = 16;
   std::error_code ec;
   const std::filesystem::path canonical = std::filesystem::weakly_canonical(path, ec);
@@ -79,21 +99,48 @@ inline bool ExpandFlagfile(const std::string& path, std::vector<std::string>* st
     return false;
   }
   stack->push_back(key);
+  bool applies = true;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
     const size_t first = line.find_first_not_of(" \t\r");
     if (first == std::string::npos || line[first] == '#') continue;
     const size_t last = line.find_last_not_of(" \t\r");
-    const std::string flag = line.substr(first, last - first + 1);
-    if (flag.size() < 2 || flag[0] != '-' || flag.find('\0') != std::string::npos) {
-      *error = path + ":" + std::to_string(number) + ": expected one flag per line (--name=value)";
-      return false;
-    }
-    if (const char* nested = FlagfilePath(flag)) {
-      if (!ExpandFlagfile(nested, stack, out, error)) return false;
+    const std::string text = line.substr(first, last - first + 1);
+    const std::string where = path + ":" + std::to_string(number) + ": ";
+    if (text[0] != '-') {
+      const bool names = text.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                                "0123456789_.*?[]- \t") == std::string::npos;
+      if (!names) {
+        *error = where + "expected one flag per line (--name=value) or program names";
+        return false;
+      }
+      applies = SectionMatches(text, program);
       continue;
     }
-    out->push_back(flag);
+    if (!applies) continue;
+    if (text.size() < 2 || text.find('\0') != std::string::npos) {
+      *error = where + "expected one flag per line (--name=value)";
+      return false;
+    }
+    if (text.find('=') == std::string::npos) {
+      // Without a value: a bool (--name, --noname), else gflags would take the next argument.
+      const std::string name = text.substr(text[1] == '-' ? 2 : 1);
+      gflags::CommandLineFlagInfo info;
+      const bool known = gflags::GetCommandLineFlagInfo(name.c_str(), &info);
+      const bool negated = !known && name.rfind("no", 0) == 0 &&
+                           gflags::GetCommandLineFlagInfo(name.substr(2).c_str(), &info);
+      if ((known || negated) && info.type != "bool") {
+        *error = where + text + " needs a value (" + text + "=VALUE)";
+        return false;
+      }
+    }
+    if (const char* nested = FlagfilePath(text)) {
+      for (const std::string& file : SplitCommaList(nested)) {
+        if (!ExpandFlagfile(file, program, stack, out, error)) return false;
+      }
+      continue;
+    }
+    out->push_back(text);
   }
   if (in.bad()) {
     *error = "--flagfile=" + path + ": read error";
@@ -113,18 +160,23 @@ inline void ExpandFlagfiles(const char* tool, int* argc, char*** argv) {
   bool any = false;
   for (int i = 1; i < *argc; ++i) {
     std::string arg = (*argv)[i];
-    if ((arg == "--flagfile" || arg == "-flagfile") && i + 1 < *argc) arg += std::string("=") + (*argv)[++i];
+    if ((arg == "--flagfile" || arg == "-flagfile") && i + 1 < *argc) {
+      arg += std::string("=") + (*argv)[++i];
+    }
     const char* path = FlagfilePath(arg);
     if (path == nullptr) {
       expanded.push_back(arg);
       continue;
     }
     any = true;
-    std::vector<std::string> stack;
-    std::string error;
-    if (!ExpandFlagfile(path, &stack, &expanded, &error)) {
-      std::fprintf(stderr, "%s: error: %s\n", tool, error.c_str());
-      std::exit(kExitBadFlags);
+    // gflags takes a comma-separated list of flagfiles.
+    for (const std::string& file : SplitCommaList(path)) {
+      std::vector<std::string> stack;
+      std::string error;
+      if (!ExpandFlagfile(file, tool, &stack, &expanded, &error)) {
+        std::fprintf(stderr, "%s: error: %s\n", tool, error.c_str());
+        std::exit(kExitBadFlags);
+      }
     }
   }
   if (!any) return;

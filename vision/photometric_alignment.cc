@@ -1,6 +1,7 @@
 #include "vision/photometric_alignment.h"
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 
 #include <Eigen/Cholesky>
@@ -40,36 +41,45 @@ struct UsedPixel {
   double value_a;
 };
 
+// Most samples along a blur per pixel and side (a blur of more pixels of the level gets its
+// samples further apart).
+constexpr int kMaxBlurSamples = 24;
+
 // A motion blur as the turns of the rays it averages over: n instants of the exposure path,
-// evenly spread in time (interpolated between the path's), at most about a pixel of the level
-// apart (the path's length measured
-// at the image centre), each carried into another camera frame by `into` (turn -> into * turn *
-// into^T); one identity turn for a blur under half a pixel or none.
+// evenly spread in time (interpolated between the path's), about a pixel of the level apart (at
+// most kMaxBlurSamples), each carried into another camera frame by `into` (turn -> into * turn *
+// into^T); one identity turn for a blur under half a pixel, or none.
 std::vector<Eigen::Matrix3d> BlurTurns(const QuaternionVector& path, const Eigen::Matrix3d& into,
                                        int factor, const camera::CameraModel& model) {
   const std::vector<Eigen::Matrix3d> none = {Eigen::Matrix3d::Identity()};
   if (path.size() < 2) return none;
-  const Eigen::Vector3d centre =
-      into.transpose() *
-      model.PixelToRay(0.5 * (model.rows() - 1), 0.5 * (model.cols() - 1));
-  double r0 = 0.0, c0 = 0.0, r1 = 0.0, c1 = 0.0;
-  if (!model.RayToPixel(into * (path.front() * centre), &r0, &c0) ||
-      !model.RayToPixel(into * (path.back() * centre), &r1, &c1)) {
-    return none;
-  }
+  // The blur's length: the longest path of the image's centre and corners (a roll hardly moves
+  // the centre).
   const int k = static_cast<int>(path.size());
-  // The first and last instants lie half a spacing inside the exposure.
-  const double length_px = std::hypot(r1 - r0, c1 - c0) * k / (k - 1) / factor;
+  double length_px = 0.0;
+  const double last_row = model.rows() - 1.0, last_col = model.cols() - 1.0;
+  for (const auto& [row, col] : {std::pair{0.5 * last_row, 0.5 * last_col}, std::pair{0.0, 0.0},
+                                 std::pair{0.0, last_col}, std::pair{last_row, 0.0},
+                                 std::pair{last_row, last_col}}) {
+    const Eigen::Vector3d ray = into.transpose() * model.PixelToRay(row, col);
+    double r0 = 0.0, c0 = 0.0, r1 = 0.0, c1 = 0.0;
+    if (model.RayToPixel(into * (path.front() * ray), &r0, &c0) &&
+        model.RayToPixel(into * (path.back() * ray), &r1, &c1)) {
+      // The first and last instants lie half a spacing inside the exposure.
+      length_px = std::max(length_px, std::hypot(r1 - r0, c1 - c0) * k / (k - 1) / factor);
+    }
+  }
   if (!(length_px >= 0.5)) return none;
-  const int n = std::min(k, static_cast<int>(std::ceil(length_px)) + 1);
+  const int n = std::min(kMaxBlurSamples, static_cast<int>(std::ceil(length_px)) + 1);
   std::vector<Eigen::Matrix3d> turns;
   turns.reserve(n);
   for (int j = 0; j < n; ++j) {
-    // The path at time (j + 0.5) / n of the exposure, between its instants (index u).
-    const double u = std::clamp((j + 0.5) * k / n - 0.5, 0.0, k - 1.0);
-    const int i = std::min(static_cast<int>(u), k - 2);
+    // The path at time (j + 0.5) / n of the exposure, between its instants (index u; beyond the
+    // first and last, extrapolated from the nearest two).
+    const double u = std::clamp((j + 0.5) * k / n - 0.5, -0.5, k - 0.5);
+    const int i = std::clamp(static_cast<int>(std::floor(u)), 0, k - 2);
     const Eigen::Quaterniond turn = path[i].slerp(u - i, path[i + 1]);
-    turns.push_back(into * turn.toRotationMatrix() * into.transpose());
+    turns.push_back(into * turn.normalized().toRotationMatrix() * into.transpose());
   }
   return turns;
 }
