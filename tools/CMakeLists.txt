@@ -1,6 +1,6 @@
 # Command-line tools: they parse flags and call the libraries. orientrack_tools holds what only
 # tools share: exit statuses and failure messages (cli.h), flag parsing, the Ctrl-C handler.
-orientrack_library(orientrack_tools SOURCES camera_flags.cc interrupt.cc output_paths.cc
+orientrack_library(orientrack_tools SOURCES camera_flags.cc flagfiles.cc interrupt.cc output_paths.cc
                    DEPS orientrack_core gflags glog::glog Eigen3::Eigen)
 
 function(orientrack_cli name)
