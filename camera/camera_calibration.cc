@@ -227,7 +227,9 @@ bool AslTransform(const Reader& reader, const YAML::Node& root, Eigen::Matrix3d*
     if (!transform[size].IsDefined()) continue;  // optional; when given, 4
     double value = 0.0;
     if (!reader.Number(transform[size], std::string("T_BS.") + size, &value)) return false;
-    if (value != 4.0) return reader.Fail(std::string("T_BS.") + size, "must be 4 (a 4 x 4 transform)");
+    if (value != 4.0) {
+      return reader.Fail(std::string("T_BS.") + size, "must be 4 (a 4 x 4 transform)");
+    }
   }
   if (!reader.Numbers(transform, "data", 16, &data)) return false;
   return reader.Rotation(data, "T_BS", R);

@@ -444,10 +444,11 @@ bool CheckSiUnits(const ImuRecording& imu, std::string* error) {
   return true;
 }
 
-bool CalibrateSiImu(const ImuRecording& input, const StaticDetectorOptions& options,
-                    const std::string& timestamp_field, ImuRecording* imu,
-                    CalibrationReport* report, std::string* error) {
-  if (!options.IsValid(error)) return false;
+namespace {
+
+// CheckSiSamples' checks, keeping what the timestamp policy keeps (duplicates dropped).
+bool CheckSiSamplesKept(const ImuRecording& input, const std::string& timestamp_field,
+                        TimestampCheck* check, ImuRecording* kept, std::string* error) {
   const size_t n = input.size();
   if (input.gyro_rad_s.size() != n || input.accel_g.size() != n) {
     *error = input.source + ": IMU recording has inconsistent sizes";
@@ -461,18 +462,35 @@ bool CalibrateSiImu(const ImuRecording& input, const StaticDetectorOptions& opti
       return false;
     }
   }
-  TimestampCheck check;
-  if (!CheckTimestamps(input.timestamp_s, input.source + ": " + timestamp_field, &check, error)) {
+  if (!CheckTimestamps(input.timestamp_s, input.source + ": " + timestamp_field, check, error)) {
     return false;
   }
-  ImuRecording kept;
-  kept.source = input.source;
-  for (size_t k : check.kept) {
-    kept.timestamp_s.push_back(input.timestamp_s[k]);
-    kept.gyro_rad_s.push_back(input.gyro_rad_s[k]);
-    kept.accel_g.push_back(input.accel_g[k]);
+  kept->source = input.source;
+  for (size_t k : check->kept) {
+    kept->timestamp_s.push_back(input.timestamp_s[k]);
+    kept->gyro_rad_s.push_back(input.gyro_rad_s[k]);
+    kept->accel_g.push_back(input.accel_g[k]);
   }
-  if (!CheckSiUnits(kept, error)) return false;
+  return CheckSiUnits(*kept, error);
+}
+
+}  // namespace
+
+bool CheckSiSamples(const ImuRecording& input, const std::string& timestamp_field,
+                    std::string* error) {
+  TimestampCheck check;
+  ImuRecording kept;
+  return CheckSiSamplesKept(input, timestamp_field, &check, &kept, error);
+}
+
+bool CalibrateSiImu(const ImuRecording& input, const StaticDetectorOptions& options,
+                    const std::string& timestamp_field, ImuRecording* imu,
+                    CalibrationReport* report, std::string* error) {
+  if (!options.IsValid(error)) return false;
+  const size_t n = input.size();
+  TimestampCheck check;
+  ImuRecording kept;
+  if (!CheckSiSamplesKept(input, timestamp_field, &check, &kept, error)) return false;
   CalibrationReport result;
   result.sensor = "si";
   FillTimestampReport(check, n, &result);

@@ -161,6 +161,9 @@ struct CalibrationReport {
 // to be in deg/s, a specific force above this [g] to be in other units or corrupt.
 constexpr double kMaxPlausibleGyroRadS = 50.0;
 constexpr double kMaxPlausibleAccelG = 1000.0;
+// A scale-factor or cross-axis error of this fraction of the reading or more is no sensor's
+// (I + M turns singular at -1): device calibrations and simulated IMUs stay below it.
+constexpr double kMaxSensorError = 0.5;
 
 // The plausible median interval of an IMU's timestamps [s]: 1e-4 (10 kHz) to 1 (1 Hz). Outside
 // that, the timestamps are taken to be in other units (ms, us) and refused.
@@ -177,6 +180,11 @@ constexpr double kMaxMedianIntervalS = 1.0;
 [[nodiscard]] bool CalibrateRawImu(const RawImuRecording& raw, const SensorDescription& sensor,
                                    const StaticDetectorOptions& options, ImuRecording* imu,
                                    CalibrationReport* report, std::string* error);
+
+// CalibrateSiImu's checks alone (the timestamp policy, finite samples, CheckSiUnits), e.g. on the
+// first samples of a stream.
+[[nodiscard]] bool CheckSiSamples(const ImuRecording& input, const std::string& timestamp_field,
+                                  std::string* error);
 
 // The same for an IMU already in SI units (BROAD, CSV; accel in g): timestamp policy, static
 // period, static-mean gyro removed. `timestamp_field` names the timestamps in messages

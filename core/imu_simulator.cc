@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "core/calibration.h"
 #include "core/option_error.h"
 #include "core/quaternion.h"
 #include "core/units.h"
@@ -43,11 +44,11 @@ bool ImuSimulationOptions::IsValid(std::string* error) const {
   if (!accel_bias_m_s2.allFinite()) {
     return FailOption(kType, "accel_bias_m_s2", accel_bias_m_s2.norm(), "must be finite", error);
   }
-  if (!(gyro_error_matrix.array().abs() < 0.5).all()) {
+  if (!(gyro_error_matrix.array().abs() < kMaxSensorError).all()) {
     return FailOption(kType, "gyro_error_matrix", gyro_error_matrix.cwiseAbs().maxCoeff(),
                       "entries must be finite and below 0.5 in magnitude", error);
   }
-  if (!(accel_scale_error.array().abs() < 0.5).all()) {
+  if (!(accel_scale_error.array().abs() < kMaxSensorError).all()) {
     return FailOption(kType, "accel_scale_error", accel_scale_error.cwiseAbs().maxCoeff(),
                       "must be finite and below 0.5 in magnitude", error);
   }

@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 #include <ceres/ceres.h>
 
+#include "core/calibration.h"
 #include "core/json_fields.h"
 #include "estimator/preintegration.h"
 #include "estimator/trajectory_problem.h"
@@ -712,23 +713,21 @@ bool FromJson(const nlohmann::ordered_json& json, DeviceCalibration* calibration
           error)) {
     return false;
   }
-  // A gyro or accelerometer error of half the reading or more is no calibration (the gyro model
-  // I + M turns singular at -1): the limit simulate_imu applies too.
-  constexpr double kMaxError = 0.5;
+  // A gyro or accelerometer error of kMaxSensorError or more is no calibration.
   auto Number = [](double value) {
     std::ostringstream text;
     text << value;
     return text.str();
   };
   for (int k = 0; k < 9; ++k) {
-    if (!(std::abs(c.gyro_error_theta[k]) < kMaxError)) {
+    if (!(std::abs(c.gyro_error_theta[k]) < kMaxSensorError)) {
       *error = element("gyro_error_theta", k) + ": " + Number(c.gyro_error_theta[k]) +
                " is beyond a sensor error (|entry| < 0.5)";
       return false;
     }
   }
   for (int k = 3; k < 6; ++k) {
-    if (!(std::abs(c.accel_error[k]) < kMaxError)) {
+    if (!(std::abs(c.accel_error[k]) < kMaxSensorError)) {
       *error = element("accel_scale_error", k - 3) + ": " + Number(c.accel_error[k]) +
                " is beyond a sensor error (|entry| < 0.5)";
       return false;

@@ -312,13 +312,21 @@ struct OnlineEstimator::Impl {
     }
     // Beyond any sensor's range (core/calibration.h): a corrupt sample, or other units; the
     // solver cannot take it.
-    if (gyro.cwiseAbs().maxCoeff() > kMaxPlausibleGyroRadS ||
-        accel.cwiseAbs().maxCoeff() > kMaxPlausibleAccelG) {
+    Eigen::Index gyro_axis = 0, accel_axis = 0;
+    const double rate = gyro.cwiseAbs().maxCoeff(&gyro_axis);
+    const double force = accel.cwiseAbs().maxCoeff(&accel_axis);
+    if (rate > kMaxPlausibleGyroRadS || force > kMaxPlausibleAccelG) {
       std::ostringstream message;
-      message << name << ": sample " << input_index << ": gyro " << gyro.cwiseAbs().maxCoeff()
-              << " rad/s or accelerometer " << accel.cwiseAbs().maxCoeff()
-              << " g is beyond any sensor's range (" << kMaxPlausibleGyroRadS << " rad/s, "
-              << kMaxPlausibleAccelG << " g)";
+      message << name << ": sample " << input_index << ": ";
+      if (rate > kMaxPlausibleGyroRadS) {
+        message << 'g' << "xyz"[gyro_axis] << " " << gyro[gyro_axis]
+                << " rad/s is beyond any gyro's range (" << kMaxPlausibleGyroRadS
+                << " rad/s; gyro in deg/s?)";
+      } else {
+        message << 'a' << "xyz"[accel_axis] << " " << accel[accel_axis] * kStandardGravityMS2
+                << " m/s^2 is beyond any accelerometer's range ("
+                << kMaxPlausibleAccelG * kStandardGravityMS2 << " m/s^2)";
+      }
       *error = message.str();
       failed = true;
       return false;

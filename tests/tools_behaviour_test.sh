@@ -257,7 +257,8 @@ check "solve_trajectory --online --imu=FILE with time going backwards: exit 1, n
   timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out="$work/huge_out.csv" --quiet \
   2>"$work/huge.err"
 stream_status=$?
-[[ $stream_status == 1 && $(<"$work/huge.err") == *"standard input:1002: gx: 1e+300 rad/s is beyond"* ]]
+[[ $stream_status == 1 &&
+  $(<"$work/huge.err") == *"standard input:1002:"*"gx 1e+300 rad/s is beyond any gyro's range"* ]]
 check "solve_trajectory --online --imu=-: a rate beyond any gyro's is one error naming line and column" \
   $? "exit $stream_status: $(<"$work/huge.err")"
 awk -F, 'NR == 1 { print; next } { $1 = sprintf("%.6f", $1 * 1000); print }' OFS=, \
@@ -265,14 +266,14 @@ awk -F, 'NR == 1 { print; next } { $1 = sprintf("%.6f", $1 * 1000); print }' OFS
   timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out="$work/ms_out.csv" --quiet \
   2>"$work/ms.err"
 stream_status=$?
-[[ $stream_status == 1 && $(<"$work/ms.err") == *"median interval"*"timestamps in ms"* ]]
+[[ $stream_status == 1 && $(<"$work/ms.err") == *"first 64 samples"*"median interval"*"milliseconds?"* ]]
 check "solve_trajectory --online --imu=-: timestamps in ms are refused" $? \
   "exit $stream_status: $(<"$work/ms.err")"
 head -2 "$work/stream.csv" |
   timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out="$work/one_out.csv" --quiet \
   2>"$work/one.err"
 stream_status=$?
-[[ $stream_status == 1 && $(<"$work/one.err") == *"1 sample(s)"* ]]
+[[ $stream_status == 1 && $(<"$work/one.err") == *"only one distinct timestamp"* ]]
 check "solve_trajectory --online --imu=-: one sample is refused" $? \
   "exit $stream_status: $(<"$work/one.err")"
 run solve_trajectory --lag_s=1 --imu="$missing_input" --out="$work/x.csv"

@@ -53,8 +53,8 @@ bool SectionMatches(const std::string& line, const std::string& name) {
 // line's flag as its value), an unreadable file, one that includes itself, nesting deeper than
 // 16.
 bool ExpandFlagfile(const std::string& path, const std::string& program,
-                           std::vector<std::string>* stack, std::vector<std::string>* out,
-                           std::string* error) {
+                    std::vector<std::string>* stack, std::vector<std::string>* out,
+                    std::string* error) {
   constexpr size_t kMaxDepth = 16;
   std::error_code ec;
   const std::filesystem::path canonical = std::filesystem::weakly_canonical(path, ec);
@@ -86,9 +86,9 @@ bool ExpandFlagfile(const std::string& path, const std::string& program,
     const std::string text = line.substr(first, last - first + 1);
     const std::string where = path + ":" + std::to_string(number) + ": ";
     if (text[0] != '-') {
-      const bool names = text.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
-                                                "0123456789_.*?[]- \t") == std::string::npos;
-      if (!names) {
+      constexpr char kNameCharacters[] =
+          "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.*?[]- \t";
+      if (text.find_first_not_of(kNameCharacters) != std::string::npos) {
         *error = where + "expected one flag per line (--name=value) or program names";
         return false;
       }
@@ -130,9 +130,6 @@ bool ExpandFlagfile(const std::string& path, const std::string& program,
 
 }  // namespace
 
-// The arguments with every --flagfile expanded (gflags would recurse without end on a file
-// that includes itself, and skips a flagfile's mistakes: on the command line they are caught).
-// Exits 2 naming the file on a bad flagfile.
 void ExpandFlagfiles(const char* tool, int* argc, char*** argv) {
   static std::vector<std::string> expanded;
   static std::vector<char*> pointers;
@@ -166,5 +163,6 @@ void ExpandFlagfiles(const char* tool, int* argc, char*** argv) {
   *argc = static_cast<int>(expanded.size());
   *argv = pointers.data();
 }
+
 }  // namespace detail
 }  // namespace orientrack

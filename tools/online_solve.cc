@@ -1,14 +1,11 @@
 #include "tools/online_solve.h"
 
-#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <string>
-#include <vector>
 
 #include "core/atomic_file.h"
 #include "core/calibration.h"
-#include "core/units.h"
 #include "estimator/solve_summary.h"
 #include "io/json.h"
 #include "io/load.h"
@@ -18,83 +15,33 @@
 namespace orientrack {
 namespace {
 
-std::string Number(double value) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%g", value);
-  return buffer;
-}
-
 // Rows leave standard output at least this often, in data time [s].
 constexpr double kFlushIntervalS = 0.1;
 
-// The unit checks of a file's SI data (core/calibration.h's CheckSiUnits) that a stream allows:
-// each sample's rates and specific force within any sensor's range, and over the first
-// kSamples the median interval and the median |accel| (ms timestamps, accel in g or counts).
+// A file's checks of its SI data (core/calibration.h's CheckSiSamples: the median interval,
+// the median |accel|, the sensors' ranges) on a stream's first kSamples samples: timestamps in
+// ms, accel in g or counts. Each later sample's ranges the estimator checks (OnlineEstimator::Add).
 class StreamUnitCheck {
  public:
   static constexpr size_t kSamples = 64;
 
-  // False with *error (without the line's name) on an implausible sample.
   bool Add(double t_s, const Eigen::Vector3d& gyro_rad_s, const Eigen::Vector3d& accel_g,
            std::string* error) {
-    Eigen::Index axis = 0;
-    const double rate = gyro_rad_s.cwiseAbs().maxCoeff(&axis);
-    if (rate > kMaxPlausibleGyroRadS) {
-      *error = std::string("g") + "xyz"[axis] + ": " + Number(gyro_rad_s[axis]) +
-               " rad/s is beyond any gyro's range (" + Number(kMaxPlausibleGyroRadS) +
-               " rad/s); expected rad/s (gyro in deg/s?)";
-      return false;
-    }
-    const double force = accel_g.cwiseAbs().maxCoeff(&axis);
-    if (force > kMaxPlausibleAccelG) {
-      *error = std::string("a") + "xyz"[axis] + ": " + Number(accel_g[axis] * kStandardGravityMS2) +
-               " m/s^2 is beyond any accelerometer's range (" +
-               Number(kMaxPlausibleAccelG * kStandardGravityMS2) + " m/s^2)";
-      return false;
-    }
-    // A repeated timestamp is dropped (the estimator counts it), not a zero interval.
-    if (times_.size() < kSamples && (times_.empty() || t_s != times_.back())) {
-      times_.push_back(t_s);
-      accel_norm_g_.push_back(accel_g.norm());
-      if (times_.size() == kSamples) return CheckFirst(error);
-    }
-    return true;
+    if (first_.size() >= kSamples) return true;
+    first_.timestamp_s.push_back(t_s);
+    first_.gyro_rad_s.push_back(gyro_rad_s);
+    first_.accel_g.push_back(accel_g);
+    return first_.size() < kSamples || Check(error);
   }
-  // End of the stream: at least two samples, and the first ones' medians if not yet checked.
-  bool Finish(std::string* error) {
-    if (times_.size() < 2) {
-      *error = std::to_string(times_.size()) + " sample(s): a recording needs at least 2";
-      return false;
-    }
-    return times_.size() == kSamples || CheckFirst(error);
-  }
+  // End of the stream: the first samples' checks if not yet run (at least two samples).
+  bool Finish(std::string* error) { return first_.size() == kSamples || Check(error); }
 
  private:
-  static double Median(std::vector<double> values) {
-    std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-    return values[values.size() / 2];
+  bool Check(std::string* error) {
+    first_.source = "standard input (its first " + std::to_string(first_.size()) + " samples)";
+    return CheckSiSamples(first_, "column 't'", error);
   }
-  bool CheckFirst(std::string* error) const {
-    std::vector<double> intervals;
-    for (size_t k = 1; k < times_.size(); ++k) intervals.push_back(times_[k] - times_[k - 1]);
-    const double dt_s = Median(intervals);
-    if (!(dt_s >= kMinMedianIntervalS && dt_s <= kMaxMedianIntervalS)) {
-      *error = "t: median interval " + Number(dt_s) + " s over the first " +
-               std::to_string(times_.size()) + " samples is outside " +
-               Number(kMinMedianIntervalS) + " to " + Number(kMaxMedianIntervalS) +
-               " s; expected seconds (timestamps in ms or us?)";
-      return false;
-    }
-    const double accel_m_s2 = Median(accel_norm_g_) * kStandardGravityMS2;
-    if (!(accel_m_s2 >= 0.3 * kStandardGravityMS2 && accel_m_s2 <= 3.0 * kStandardGravityMS2)) {
-      *error = "accelerometer: median |accel| " + Number(accel_m_s2) + " m/s^2 over the first " +
-               std::to_string(times_.size()) +
-               " samples is far from gravity (9.81 m/s^2); expected m/s^2";
-      return false;
-    }
-    return true;
-  }
-  std::vector<double> times_, accel_norm_g_;
+  ImuRecording first_;
 };
 
 // Where the rows go: standard output as they come (header first, flushed every
@@ -211,14 +158,14 @@ int RunOnlineSolve(const char* tool, const OnlineSolveInputs& inputs,
       Eigen::Vector3d gyro, accel;
       if (!reader.Read(line, &sample, &t_s, &gyro, &accel, &error)) return fail(error);
       if (!sample) continue;
-      if (!units.Add(t_s, gyro, accel, &error) ||
-          !estimator.Add(t_s - latency_s, gyro, accel, &rows, &error)) {
+      if (!units.Add(t_s, gyro, accel, &error)) return fail(error);
+      if (!estimator.Add(t_s - latency_s, gyro, accel, &rows, &error)) {
         return fail("standard input:" + std::to_string(reader.line_number()) + ": " + error);
       }
       if (!sink.Write(&rows, &error)) return Fail(tool, error);
     }
     if (!reader.Finish(&error)) return fail(error);
-    if (!units.Finish(&error)) return fail("standard input: " + error);
+    if (!units.Finish(&error)) return fail(error);
   } else {
     for (size_t i = 0; i < imu.size(); ++i) {
       if (!estimator.Add(imu.timestamp_s[i], imu.gyro_rad_s[i], imu.accel_g[i], &rows, &error)) {

@@ -10,6 +10,7 @@
 
 #include <gflags/gflags.h>
 
+#include "core/calibration.h"
 #include "core/imu_simulator.h"
 #include "io/csv.h"
 #include "io/load.h"
@@ -79,7 +80,7 @@ int Run() {
   }
   // The scale flags in their own words (the options hold a gyro error matrix).
   for (const auto* v : {&vectors[2], &vectors[3]}) {
-    if (!(v->value->array().abs() < 0.5).all()) {
+    if (!(v->value->array().abs() < kMaxSensorError).all()) {
       return FailFlag(kTool, v->flag, v->text, "entries must be below 0.5 in magnitude");
     }
   }

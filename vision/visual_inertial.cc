@@ -323,7 +323,9 @@ bool VisualInertialOptions::IsValid(std::string* error) const {
   if (!(max_prior_sigmas > 0) || !std::isfinite(max_prior_sigmas)) {
     return fail("max_prior_sigmas", max_prior_sigmas, "must be > 0");
   }
-  if (!(exposure_s >= 0 && exposure_s < 1)) return fail("exposure_s", exposure_s, "must be in [0, 1)");
+  if (!(exposure_s >= 0 && exposure_s < 1)) {
+    return fail("exposure_s", exposure_s, "must be in [0, 1)");
+  }
   return true;
 }
 

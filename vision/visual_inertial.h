@@ -59,7 +59,7 @@ struct VisualInertialOptions {
   FrameConsistencyOptions consistency;
   // The frames' exposure time [s], in [0, 1): the photometric alignments model each frame's
   // motion blur as the camera's turn over it (the IMU-only trajectory at the capture, through
-  // the rig's prior; AlignmentPyramid::exposure_rotation). 0: not modelled. Default 0.
+  // the rig's prior; AlignmentPyramid::exposure_path). 0: not modelled. Default 0.
   double exposure_s = 0.0;
   [[nodiscard]] bool IsValid(std::string* error) const;
 };

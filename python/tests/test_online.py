@@ -52,7 +52,7 @@ def test_online_errors_name_the_sample_and_keyword():
     with pytest.raises(ValueError, match="gyro_rad_s"):
         orientrack.OnlineEstimator().add([0.0, 0.01], [[0, 0, 0]], [[0, 0, 9.8], [0, 0, 9.8]])
     # A rate beyond any gyro's range is refused naming the sample (the solver cannot take it).
-    with pytest.raises(ValueError, match=r"sample 1: gyro 1e\+300 rad/s .* beyond any sensor's range"):
+    with pytest.raises(ValueError, match=r"sample 1: gx 1e\+300 rad/s is beyond any gyro's range"):
         est = orientrack.OnlineEstimator()
         est.add(0.0, [0, 0, 0], [0, 0, 9.8])
         est.add(0.01, [1e300, 0, 0], [0, 0, 9.8])
