@@ -147,15 +147,17 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
   Trajectory vicon;
   ImuRecording imu;
   CalibrationReport calibration;
-  if (!LoadTrajectory(ece + "viconRot" + recording + ".p", &vicon, error) ||
+  size_t late_stamps = 0;
+  if (!bench::LoadViconMotion(ece + "viconRot" + recording + ".p", true, &vicon, &late_stamps,
+                              error) ||
       !LoadImu(ece + "imuRaw" + recording + ".p", "ece276a", StaticDetectorOptions(), &imu,
                &calibration, error)) {
     return false;
   }
   CameraRecording rendered;
   double render_s = 0.0;
-  if (!bench::RenderOrLoad(world, photo, recording, vicon, render, FLAGS_cache_dir, &rendered,
-                           &render_s, error)) {
+  if (!bench::RenderOrLoad(world, photo, recording, true, vicon, render, FLAGS_cache_dir,
+                           &rendered, &render_s, error)) {
     return false;
   }
   const CameraRecording clean =

@@ -43,6 +43,9 @@ DEFINE_int32(max_iterations, 1, "Levenberg-Marquardt iterations per window updat
 DEFINE_int32(nodes_per_update, 0,
              "New nodes between window solves (0: OnlineOptions' automatic choice, by the lag).");
 DEFINE_bool(estimate_gyro_errors, false, "Estimate the gyro errors in the window.");
+DEFINE_string(estimator_options, "",
+              "Estimator fields over each sensor preset's, field=value,... (numbers or names), "
+              "for the batch and the online estimator alike.");
 DEFINE_double(max_us_per_sample, 1.5, "Speed budget: windows whose lag-0 or lag-1 s time on the "
               "longest recording exceeds it are left out of the budgeted choice [us/sample].");
 DEFINE_double(memory_hours, 1.0, "Hours of simulated data fed to measure resident memory (0: "
@@ -72,13 +75,19 @@ bool Evaluate(const BenchRecording& r, const Trajectory& trajectory, Score* scor
   return true;
 }
 
-EstimatorOptions Defaults(const BenchRecording& r) {
-  return EstimatorOptions::ForSensor(r.calibration.sensor, r.calibration.static_period.found);
+// The sensor preset's options with --estimator_options over them.
+bool Defaults(const BenchRecording& r, EstimatorOptions* options, std::string* error) {
+  NamedOptionValues values;
+  return ParseEstimatorOptionsFlag(FLAGS_estimator_options, &values, error) &&
+         MakeEstimatorOptions(r.calibration.sensor, r.calibration.static_period.found, values,
+                              options, error);
 }
 
 bool RunOnline(const BenchRecording& r, const OnlineOptions& online, Score* score,
                std::string* error) {
-  OnlineEstimator estimator(Defaults(r), online);
+  EstimatorOptions options;
+  if (!Defaults(r, &options, error)) return false;
+  OnlineEstimator estimator(options, online);
   Trajectory rows;
   rows.timestamp_s.reserve(r.imu.size());
   rows.q_world_body.reserve(r.imu.size());
@@ -271,7 +280,10 @@ int Run() {
       const BenchRecording& r = recordings[members[i]];
       EstimatorResult result;
       const auto start = Clock::now();
-      if (!EstimateTrajectory(r.imu, Defaults(r), &result, &error)) return Fail(kTool, error);
+      EstimatorOptions options;
+      if (!Defaults(r, &options, &error) || !EstimateTrajectory(r.imu, options, &result, &error)) {
+        return Fail(kTool, error);
+      }
       batch[i].us_per_sample = 1e6 * std::chrono::duration<double>(Clock::now() - start).count() /
                                static_cast<double>(r.imu.size());
       if (!Evaluate(r, result.trajectory, &batch[i], &error)) return Fail(kTool, error);

@@ -12,6 +12,7 @@
 
 #include "core/calibration.h"
 #include "core/recordings.h"
+#include "estimator/estimator_options.h"
 #include "io/load.h"
 #include "tools/cli.h"
 
@@ -105,6 +106,30 @@ size_t PairedOneSeChoice(size_t candidates, const std::vector<size_t>& rows, con
     if (mean <= std::sqrt(variance / n)) return c;
   }
   return best;
+}
+
+// A bench's --estimator_options: "field=value,..." with numbers or names (accel_model=direction),
+// laid over the sensor preset's by MakeEstimatorOptions.
+inline bool ParseEstimatorOptionsFlag(const std::string& text, NamedOptionValues* values,
+                                      std::string* error) {
+  for (size_t begin = 0; begin < text.size();) {
+    const size_t end = std::min(text.find(',', begin), text.size());
+    const std::string setting = text.substr(begin, end - begin);
+    const size_t equals = setting.find('=');
+    if (equals == std::string::npos) {
+      *error = "--estimator_options: '" + setting + "' is not field=value";
+      return false;
+    }
+    double value = 0.0;
+    const std::string name = setting.substr(0, equals), value_text = setting.substr(equals + 1);
+    if (ParseDouble(value_text, &value) == NumberParse::kOk) {
+      values->emplace_back(name, value);
+    } else {
+      values->emplace_back(name, value_text);
+    }
+    begin = end + 1;
+  }
+  return true;
 }
 
 }  // namespace orientrack

@@ -49,6 +49,7 @@
 #include <utility>
 #include <vector>
 
+#include "bench/shared_data.h"
 #include "bench/vision_cases.h"
 #include "camera/recording_checks.h"
 #include "camera/simulator.h"
@@ -119,6 +120,9 @@ DEFINE_string(imu, "course",
               "the IMU: course (imuRawN.p, whose axes and clock differ from VICON's) or simulated "
               "(simulate_imu on the VICON trajectory: exact axes and clock, so the rig and time "
               "offset are measured against exact truth; noise from --sim_*)");
+DEFINE_bool(repair_late_stamps, true,
+            "the VICON stamps that came late put back on the period (RepairLateTimestamps) before "
+            "the camera and a simulated IMU are given the motion (recordings 1-6 have them)");
 DEFINE_string(estimator_options, "",
               "estimator fields over the sensor preset's, field=value,... (numbers; e.g. "
               "gyro_noise_rad_s_sqrt_hz=0.005)");
@@ -274,6 +278,7 @@ struct Row {
   vision::VisualInertialReport report;
   double frames_dropped = 0.0;  // report.frames_dropped.size(); a mean in the mean row
   int64_t frames_untrusted_truth = 0;  // rendered, but not used: VICON gap or flip (see above)
+  size_t late_stamps = 0;               // VICON stamps repaired (--repair_late_stamps)
   double end_to_end_s = NAN, end_to_end_cpu_s = NAN, render_s = NAN;
 };
 
@@ -300,7 +305,8 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   const std::string ece = FLAGS_data_dir + "/ece276a/";
   Trajectory vicon;  // valid samples only
   GroundTruth truth;
-  if (!LoadTrajectory(ece + "viconRot" + recording + ".p", &vicon, error) ||
+  if (!bench::LoadViconMotion(ece + "viconRot" + recording + ".p", FLAGS_repair_late_stamps,
+                              &vicon, &row->late_stamps, error) ||
       !LoadGroundTruth(ece + "viconRot" + recording + ".p", &truth, error)) {
     return false;
   }
@@ -324,7 +330,8 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
     return false;
   }
   CameraRecording rendered;
-  if (!RenderOrLoad(world, photo, recording, vicon, render, FLAGS_cache_dir, &rendered,
+  if (!RenderOrLoad(world, photo, recording, FLAGS_repair_late_stamps, vicon, render,
+                    FLAGS_cache_dir, &rendered,
                     &row->render_s, error)) {
     return false;
   }
@@ -340,24 +347,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
 
   // The sensor's defaults, with --estimator_options' fields (numbers or names) over them.
   NamedOptionValues values;
-  for (size_t begin = 0; begin < FLAGS_estimator_options.size();) {
-    const size_t end = std::min(FLAGS_estimator_options.find(',', begin),
-                                FLAGS_estimator_options.size());
-    const std::string setting = FLAGS_estimator_options.substr(begin, end - begin);
-    const size_t equals = setting.find('=');
-    if (equals == std::string::npos) {
-      *error = "--estimator_options: '" + setting + "' is not field=value";
-      return false;
-    }
-    double value = 0.0;
-    const std::string text = setting.substr(equals + 1);
-    if (ParseDouble(text, &value) == NumberParse::kOk) {
-      values.emplace_back(setting.substr(0, equals), value);
-    } else {
-      values.emplace_back(setting.substr(0, equals), text);  // a name (accel_model=direction)
-    }
-    begin = end + 1;
-  }
+  if (!ParseEstimatorOptionsFlag(FLAGS_estimator_options, &values, error)) return false;
   EstimatorOptions options;
   if (!MakeEstimatorOptions(simulated ? "si" : "ece276a", calibration.static_period.found, values,
                             &options, error)) {
@@ -614,6 +604,10 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
                   r.recording.c_str(), r.report.photometric_pairs, r.report.frame_pairs,
                   r.report.photometric_pairs_at_offset, r.report.bridging_pairs,
                   r.report.photometric_loop_pairs);
+    }
+    if (r.late_stamps > 0) {
+      std::printf("  recording %s: %zu late VICON stamp(s) repaired\n", r.recording.c_str(),
+                  r.late_stamps);
     }
     if (r.frames_untrusted_truth > 0) {
       std::printf("  recording %s: %lld rendered frame(s) left out: VICON gap or flip\n",

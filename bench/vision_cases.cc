@@ -12,6 +12,7 @@
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "io/camera_files.h"
+#include "io/load.h"
 
 namespace orientrack::bench {
 
@@ -52,13 +53,21 @@ AlignedError ScoreTrajectory(const Trajectory& estimate, const Trajectory& truth
   return ScoreAligned(est, tru);
 }
 
+bool LoadViconMotion(const std::string& path, bool repair_late_stamps, Trajectory* vicon,
+                     size_t* late_stamps, std::string* error) {
+  if (!LoadTrajectory(path, vicon, error)) return false;
+  *late_stamps = repair_late_stamps ? RepairLateTimestamps(vicon) : 0;
+  return true;
+}
+
 bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::string& recording,
-                  const Trajectory& vicon, const camera::RenderOptions& render,
-                  const std::string& cache_dir, CameraRecording* camera, double* render_s,
-                  std::string* error) {
+                  bool late_stamps_repaired, const Trajectory& vicon,
+                  const camera::RenderOptions& render, const std::string& cache_dir,
+                  CameraRecording* camera, double* render_s, std::string* error) {
   char key[256];
-  std::snprintf(key, sizeof(key), "/%s_%s_r%.3f,%.3f,%.3f_o%.4f_e%.4f_n%.2f_%.1fHz.p",
-                photo.c_str(), recording.c_str(), render.camera_rotation_deg.x(),
+  std::snprintf(key, sizeof(key), "/%s_%s%s_r%.3f,%.3f,%.3f_o%.4f_e%.4f_n%.2f_%.1fHz.p",
+                photo.c_str(), recording.c_str(), late_stamps_repaired ? "_repaired" : "",
+                render.camera_rotation_deg.x(),
                 render.camera_rotation_deg.y(), render.camera_rotation_deg.z(),
                 render.time_offset_s, render.exposure_s, render.noise_std, render.rate_hz);
   const std::string cached = cache_dir.empty() ? std::string() : cache_dir + key;

@@ -31,13 +31,19 @@ AlignedError ScoreAligned(const QuaternionVector& estimate, const QuaternionVect
 // Estimate slerped at each truth sample inside its span.
 AlignedError ScoreTrajectory(const Trajectory& estimate, const Trajectory& truth);
 
+// The motion the simulated camera and IMU are given: the VICON file's valid samples
+// (LoadTrajectory), its late stamps repaired when asked (RepairLateTimestamps): the course's VICON logs 1-6 stamp up to a tenth of their samples late by up to 22 ms,
+// which, rendered as they are, puts a frame up to 2.8 deg from the motion the IMU measured.
+// *late_stamps: how many stamps moved.
+bool LoadViconMotion(const std::string& path, bool repair_late_stamps, Trajectory* vicon,
+                     size_t* late_stamps, std::string* error);
 // Frames rendered from `world` along `vicon`, or read from cache_dir (when not empty) where an
-// earlier run with the same photo, recording and render options left them. *render_s: the
-// render's time (0 when read).
+// earlier run with the same photo, recording, stamps and render options left them. *render_s:
+// the render's time (0 when read).
 bool RenderOrLoad(const cv::Mat& world, const std::string& photo, const std::string& recording,
-                  const Trajectory& vicon, const camera::RenderOptions& render,
-                  const std::string& cache_dir, CameraRecording* camera, double* render_s,
-                  std::string* error);
+                  bool late_stamps_repaired, const Trajectory& vicon,
+                  const camera::RenderOptions& render, const std::string& cache_dir,
+                  CameraRecording* camera, double* render_s, std::string* error);
 
 // A world without corners made from a photograph: blurred (Gaussian, sigma blur_deg of azimuth;
 // 0 = none) and its grey levels scaled about their mean by contrast (1 = unchanged). *name: what

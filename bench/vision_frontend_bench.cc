@@ -160,8 +160,9 @@ int Run() {
       }
       const camera::CameraModel model(camera_options);
       Trajectory vicon;
-      if (!LoadTrajectory(FLAGS_data_dir + "/ece276a/viconRot" + recording + ".p", &vicon,
-                          &error)) {
+      size_t late_stamps = 0;
+      if (!bench::LoadViconMotion(FLAGS_data_dir + "/ece276a/viconRot" + recording + ".p", true,
+                                  &vicon, &late_stamps, &error)) {
         return Fail("vision_frontend_bench", error);
       }
       camera::RenderOptions render;

@@ -51,6 +51,51 @@ bool TrajectoryFromGroundTruth(const GroundTruth& truth, Trajectory* trajectory,
   return true;
 }
 
+size_t RepairLateTimestamps(Trajectory* trajectory) {
+  constexpr size_t kSpanSamples = 20;  // the period from 20 intervals at a time
+  constexpr size_t kWindow = 8;        // a stamp is bounded by the next 8 stamps
+  const std::vector<double>& t = trajectory->timestamp_s;
+  const size_t n = t.size();
+  if (n <= kSpanSamples) return 0;
+  // A gap: over 3 median intervals.
+  std::vector<double> intervals(n - 1);
+  for (size_t k = 0; k + 1 < n; ++k) intervals[k] = t[k + 1] - t[k];
+  std::vector<double> sorted = intervals;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double max_interval_s = 3.0 * sorted[sorted.size() / 2];
+  // The period: the median of kSpanSamples-interval spans without a gap, divided by their
+  // count (a late stamp moves a span's end, not the median of many; a dropped sample is rare).
+  std::vector<double> periods;
+  size_t run_start = 0;  // first sample after the last gap
+  for (size_t k = 0; k + 1 < n; ++k) {
+    if (intervals[k] > max_interval_s) run_start = k + 1;
+    if (k + 1 >= run_start + kSpanSamples) {
+      periods.push_back((t[k + 1] - t[k + 1 - kSpanSamples]) / kSpanSamples);
+    }
+  }
+  if (periods.empty()) return 0;
+  std::nth_element(periods.begin(), periods.begin() + periods.size() / 2, periods.end());
+  const double period_s = periods[periods.size() / 2];
+  // Each stamp at most each of the next stamps (within its run) minus their distance in periods;
+  // moved when that is more than a hundredth of a period earlier (rounding is not lateness).
+  std::vector<double> repaired = t;
+  size_t moved = 0;
+  for (size_t k = 0; k + 1 < n; ++k) {
+    double bound_s = t[k];
+    for (size_t j = k + 1; j < n && j <= k + kWindow && intervals[j - 1] <= max_interval_s; ++j) {
+      bound_s = std::min(bound_s, t[j] - static_cast<double>(j - k) * period_s);
+    }
+    if (bound_s < t[k] - 1e-2 * period_s) repaired[k] = bound_s;
+  }
+  // Strictly increasing, as before (within a run the bound keeps a period between neighbours).
+  for (size_t k = n - 1; k-- > 0;) {
+    if (repaired[k] >= repaired[k + 1]) repaired[k] = repaired[k + 1] - 0.5 * period_s;
+  }
+  for (size_t k = 0; k < n; ++k) moved += repaired[k] < t[k];
+  trajectory->timestamp_s = std::move(repaired);
+  return moved;
+}
+
 GroundTruth GroundTruthFromTrajectory(const Trajectory& trajectory, const std::string& source) {
   GroundTruth truth;
   truth.source = source;

@@ -73,6 +73,19 @@ struct Trajectory {
 // trajectory CSV). `source` names it in messages.
 GroundTruth GroundTruthFromTrajectory(const Trajectory& trajectory, const std::string& source);
 
+// Undoes late timestamps: a logger that stamps each sample when it receives it stamps late (by
+// up to 27 ms on the course's VICON logs 1-6, a tenth of their samples by more than 2 ms), never
+// early. With the period T (the median over spans of 20 intervals without a gap, a gap being
+// over 3 median intervals), each stamp is moved to at most each of the next 8 stamps (of its
+// run) minus their distance in periods: the lower envelope of the stamps, which a dropped sample
+// does not move; a stamp less than a hundredth of a period late stays. The motion a simulated
+// camera or IMU is given (render_camera_frames, simulate_imu, stitch_panorama:
+// --repair_late_stamps) is then the one the orientations describe: on viconRot5 a stamp 17 ms
+// late puts a rendered frame 2.8 deg from the motion the IMU measured, and the rate from one
+// interval to the next changes by up to 3,300 rad/s (p99 1,330; repaired 12 and 3.1). Returns
+// how many stamps moved; 20 samples or fewer: none.
+size_t RepairLateTimestamps(Trajectory* trajectory);
+
 // Camera frames as the course stores them: uint8 (rows, cols, 3, K), RGB.
 class FrameDecoder;  // core/camera_frames.h
 

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -280,6 +281,70 @@ TEST(LoadGroundTruth, ViconRotationsBecomeUnitQuaternions) {
   for (size_t k = 0; k < truth.size(); k += 97) {
     EXPECT_LT(AngleBetween(from_mat.q_world_body[k], truth.q_world_body[k]), 1e-12);
   }
+}
+
+TEST(RepairLateTimestamps, LateStampsReturnToThePeriodAndGapsDropsAndRegularStampsStay) {
+  // 100 Hz: samples 0-59, a gap of 0.3 s, samples 90-149; sample 120 dropped.
+  Trajectory trajectory;
+  for (int k = 0; k < 150; ++k) {
+    if ((k >= 60 && k < 90) || k == 120) continue;
+    trajectory.timestamp_s.push_back(100.0 + 0.01 * k);
+    trajectory.q_world_body.push_back(Eigen::Quaterniond::Identity());
+  }
+  const std::vector<double> truth_s = trajectory.timestamp_s;
+  Trajectory regular = trajectory;
+  EXPECT_EQ(RepairLateTimestamps(&regular), 0u);
+  EXPECT_EQ(regular.timestamp_s, truth_s);
+  // Late stamps: a burst of three (one after its successor's true time), one before the gap, one
+  // just before the dropped sample and the last sample before the gap, which nothing bounds.
+  const std::vector<std::pair<size_t, double>> late = {
+      {20, 0.0135}, {21, 0.0045}, {22, 0.009}, {45, 0.022}, {59, 0.007}, {88, 0.006}};
+  for (const auto& [index, delay_s] : late) trajectory.timestamp_s[index] += delay_s;
+  EXPECT_EQ(RepairLateTimestamps(&trajectory), 5u);
+  for (size_t k = 0; k < truth_s.size(); ++k) {
+    const double expected_s = k == 59 ? truth_s[k] + 0.007 : truth_s[k];
+    EXPECT_NEAR(trajectory.timestamp_s[k], expected_s, 1e-9) << k;
+  }
+}
+
+TEST(RepairLateTimestamps, CourseViconRatesBecomeSmooth) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  Trajectory vicon;
+  std::string error;
+  ASSERT_TRUE(LoadTrajectory(SharedDataPath("ece276a/viconRot5.p"), &vicon, &error)) << error;
+  // The largest change of the angular rate from one interval to the next, over the intervals
+  // within a run (under 30 ms).
+  const auto largest_rate_change = [](const Trajectory& t) {
+    double largest = 0.0;
+    Eigen::Vector3d previous = Eigen::Vector3d::Zero();
+    bool have_previous = false;
+    for (size_t k = 0; k + 1 < t.size(); ++k) {
+      const double dt_s = t.timestamp_s[k + 1] - t.timestamp_s[k];
+      if (dt_s > 0.03) {
+        have_previous = false;
+        continue;
+      }
+      const Eigen::Quaterniond step = t.q_world_body[k].conjugate() * t.q_world_body[k + 1];
+      const Eigen::Vector3d rate = Log<double>(step) / dt_s;
+      if (have_previous) largest = std::max(largest, (rate - previous).norm());
+      previous = rate;
+      have_previous = true;
+    }
+    return largest;
+  };
+  const double before = largest_rate_change(vicon);
+  const std::vector<double> stamps_s = vicon.timestamp_s;
+  const size_t moved = RepairLateTimestamps(&vicon);
+  EXPECT_GT(moved, 100u);
+  for (size_t k = 0; k < stamps_s.size(); ++k) {
+    ASSERT_LE(vicon.timestamp_s[k], stamps_s[k]) << k;          // only ever earlier
+    ASSERT_GT(vicon.timestamp_s[k], stamps_s[k] - 0.03) << k;   // by at most 3 periods
+    if (k > 0) {
+      ASSERT_GT(vicon.timestamp_s[k], vicon.timestamp_s[k - 1]) << k;
+    }
+  }
+  EXPECT_GT(before, 100.0);                    // rad/s: stamps 0.1 ms apart
+  EXPECT_LT(largest_rate_change(vicon), 20.0);  // a hand's motion
 }
 
 TEST(LoadGroundTruth, Recordings6And7LoadWithInvalidSamplesCounted) {

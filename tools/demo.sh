@@ -40,25 +40,29 @@ for lag in 0 1; do
     --truth="$data/viconRot1.p" --json_out="$out/errors_online_lag$lag.json"
 done
 
+# The frames are rendered along the motion VICON's orientations describe: viconRot1's logger
+# stamped many samples late (by up to 13 ms), --repair_late_stamps puts them back on its period.
 step "render camera frames from the world photograph along the VICON motion (10 Hz)"
 "$bin/render_camera_frames" --world="$world" --trajectory="$data/viconRot1.p" \
-  --out="$out/cam1.p" --rate_hz=10 --noise_std=1.5
+  --repair_late_stamps --out="$out/cam1.p" --rate_hz=10 --noise_std=1.5
 
 step "stitch: solved trajectory, VICON, gyro integration"
 for which in solved vicon gyro; do
+  repair=--norepair_late_stamps
   case $which in
     solved) trajectory=$out/trajectory.csv ;;
-    vicon) trajectory=$data/viconRot1.p ;;
+    vicon) trajectory=$data/viconRot1.p repair=--repair_late_stamps ;;
     gyro) trajectory=$out/trajectory_gyro.csv ;;
   esac
-  "$bin/stitch_panorama" --cam="$out/cam1.p" --trajectory="$trajectory" \
+  "$bin/stitch_panorama" --cam="$out/cam1.p" --trajectory="$trajectory" "$repair" \
     --out="$out/panorama_$which.png" --summary="$out/stitch_$which.json" --reference="$world"
 done
 rm -f "$out/cam1.p"  # 320 MB of frames; re-render with the command above to keep them
 
 step "render frames with a rig: camera turned (2, -1.5, 1) deg, clock +35 ms, 8 ms exposure (5 Hz)"
 "$bin/render_camera_frames" --world="$world" --trajectory="$data/viconRot1.p" \
-  --out="$out/cam1_rig.p" --rate_hz=5 --noise_std=1.5 --camera_rotation_deg=2,-1.5,1 \
+  --repair_late_stamps --out="$out/cam1_rig.p" --rate_hz=5 --noise_std=1.5 \
+  --camera_rotation_deg=2,-1.5,1 \
   --time_offset_s=0.035 --exposure_s=0.008
 
 step "vision-aided solve: the frames join the IMU problem; the rig is estimated with it"

@@ -31,6 +31,9 @@
 
 DEFINE_string(world, "", "equirectangular world photograph (2:1)");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
+DEFINE_bool(repair_late_stamps, false,
+            "put the trajectory's late stamps back on its period before rendering "
+            "(a logger stamps late, never early: the course's viconRot1-6 have them)");
 DEFINE_string(out, "",
               "output camN.p (a protocol 4 pickle, loaded by Python 3's pickle.load), a folder "
               "(ending in / or existing) for PNGs and timestamps.csv, or a video (.avi: Motion "
@@ -134,6 +137,10 @@ int Run() {
   if (!camera::LoadWorldImage(FLAGS_world, &world, &error)) return Fail(kTool, error);
   Trajectory trajectory;
   if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
+  if (FLAGS_repair_late_stamps) {
+    std::fprintf(stderr, "%s: %zu late stamp(s) of %s repaired\n", kTool,
+                 RepairLateTimestamps(&trajectory), FLAGS_trajectory.c_str());
+  }
   if (trajectory.size() < 2) {
     return Fail(kTool, FLAGS_trajectory + ": needs at least two valid samples, got " +
                            std::to_string(trajectory.size()));

@@ -23,6 +23,9 @@ const orientrack::ImuSimulationOptions kDefaults;
 }  // namespace
 
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or any ground-truth file");
+DEFINE_bool(repair_late_stamps, false,
+            "put the trajectory's late stamps back on its period before simulating "
+            "(a logger stamps late, never early: the course's viconRot1-6 have them)");
 DEFINE_string(out, "", "output IMU CSV (t,gx,gy,gz,ax,ay,az), written atomically");
 DEFINE_double(rate_hz, kDefaults.rate_hz, "sample rate [Hz], in (0, 100000]");
 DEFINE_double(latency_s, kDefaults.latency_s,
@@ -90,6 +93,10 @@ int Run() {
   if (!options.IsValid(&error)) return FailOptions(kTool, error);
   Trajectory trajectory;
   if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
+  if (FLAGS_repair_late_stamps) {
+    std::fprintf(stderr, "%s: %zu late stamp(s) of %s repaired\n", kTool,
+                 RepairLateTimestamps(&trajectory), FLAGS_trajectory.c_str());
+  }
   ImuRecording imu;
   if (!SimulateImu(trajectory, options, &imu, &error)) {
     return Fail(kTool, FLAGS_trajectory + ": " + error);

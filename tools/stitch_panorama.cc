@@ -32,6 +32,9 @@ DEFINE_string(cam_timestamps, "", "the frames' timestamps, CSV with header frame
                                   "seconds): needed for a video (frame 0, 1, ... in order, every "
                                   "frame once); for a folder it replaces timestamps.csv");
 DEFINE_string(trajectory, "", "orientation trajectory: CSV t,qw,qx,qy,qz or a VICON file");
+DEFINE_bool(repair_late_stamps, false,
+            "put the trajectory's late stamps back on its period (as render_camera_frames "
+            "--repair_late_stamps rendered the frames)");
 DEFINE_string(out, "", "output panorama PNG (RGBA, written atomically); must end in .png");
 DEFINE_int32(width_px, 1920, "panorama width [px], even, in [8, 65536]");
 DEFINE_string(projection, "equirectangular", "equirectangular or cylindrical");
@@ -109,6 +112,10 @@ int Run() {
   if (camera.source.empty()) camera.source = FLAGS_cam;
   Trajectory trajectory;
   if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
+  if (FLAGS_repair_late_stamps) {
+    std::fprintf(stderr, "%s: %zu late stamp(s) of %s repaired\n", kTool,
+                 RepairLateTimestamps(&trajectory), FLAGS_trajectory.c_str());
+  }
   const double read_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - read_start).count();
   // The camera: the calibration file's (--camera_calibration, or the one beside the frames)

@@ -474,6 +474,15 @@ void RegisterTypesAndIo(py::module_& m) {
           "q_wxyz",
           [](const PyTrajectory& t) { return QuaternionsToNumpy(t.trajectory.q_world_body); },
           "Orientations (N, 4), world <- body, Hamilton, w first, unit norm.")
+      .def(
+          "repair_late_stamps",
+          [](const PyTrajectory& t) {
+            PyTrajectory repaired = t;
+            const size_t moved = RepairLateTimestamps(&repaired.trajectory);
+            return py::make_tuple(repaired, moved);
+          },
+          "(trajectory, moved): a copy with its late stamps put back on its period (a logger "
+          "stamps late, never early; the tools' --repair_late_stamps), and how many moved.")
       .def_property_readonly("source", [](const PyTrajectory& t) { return t.source; });
 
   // ----------------------------------------------------------------------------------------------

@@ -227,3 +227,19 @@ def test_camera_arrays_and_files_round_trip(tmp_path):
         orientrack.Camera.from_arrays(frames, t[:4])
     with pytest.raises(ValueError, match="timestamp of frame 2 is not finite"):
         orientrack.Camera.from_arrays(frames, np.where(np.arange(5) == 2, np.nan, t))
+
+
+def test_repair_late_stamps_puts_late_stamps_back_and_leaves_the_rest():
+    t = 50.0 + 0.01 * np.arange(100)
+    q = np.tile([1.0, 0.0, 0.0, 0.0], (100, 1))
+    late = t.copy()
+    late[[30, 31, 70]] += [0.012, 0.004, 0.009]  # a logger that stamped them when they arrived
+    trajectory = orientrack.Trajectory.from_arrays(late, q, source="late")
+    repaired, moved = trajectory.repair_late_stamps()
+    assert moved == 3
+    np.testing.assert_allclose(repaired.t, t, atol=1e-9)
+    np.testing.assert_array_equal(trajectory.t, late)  # the original is left as it was
+    np.testing.assert_array_equal(repaired.q_wxyz, q)
+    regular, moved = orientrack.Trajectory.from_arrays(t, q, source="regular").repair_late_stamps()
+    assert moved == 0
+    np.testing.assert_array_equal(regular.t, t)
