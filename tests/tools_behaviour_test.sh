@@ -221,6 +221,24 @@ run solve_trajectory --online --lag_s=1 --imu="$imu_ok" --out="$work/online.csv"
   $(grep -c '"online_update_p99_ms"' "$work/online.json") == 1 ]]
 check "solve_trajectory --online --lag_s=1 writes every sample and the online summary keys" $? \
   "exit $status: $err"
+# --repair_late_stamps: viconRot1's logger stamped thousands of samples late; a regular
+# trajectory has none, and its simulated IMU is the same file either way.
+run simulate_imu --trajectory="$truth_ok" --out="$work/repaired.csv" --repair_late_stamps
+repaired_line=$err
+[[ $status == 0 && $err =~ ([0-9]+)\ late\ stamp && ${BASH_REMATCH[1]} -gt 1000 ]]
+check "simulate_imu --repair_late_stamps on viconRot1 repairs its late stamps" $? \
+  "exit $status: $repaired_line"
+{
+  echo "t,qw,qx,qy,qz"
+  for ((k = 0; k < 500; ++k)); do printf '%d.%02d,1,0,0,0\n' $((k / 100)) $((k % 100)); done
+} >"$work/regular_traj.csv"
+run simulate_imu --trajectory="$work/regular_traj.csv" --out="$work/regular_repaired.csv" \
+  --repair_late_stamps
+[[ $status == 0 && $err == *": 0 late stamp(s) of"* ]]
+check "simulate_imu --repair_late_stamps leaves a regular trajectory's stamps" $? "exit $status: $err"
+run simulate_imu --trajectory="$work/regular_traj.csv" --out="$work/regular.csv"
+cmp -s "$work/regular.csv" "$work/regular_repaired.csv"
+check "simulate_imu --repair_late_stamps: the same IMU from a regular trajectory" $? "files differ"
 run simulate_imu --trajectory="$truth_ok" --out="$work/stream.csv" --rate_hz=400 \
   --gyro_noise_rad_s_sqrt_hz=0.001
 # 20,000 samples, then the writer pauses: the rows of most of them must be out already.
