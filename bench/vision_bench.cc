@@ -120,6 +120,9 @@ DEFINE_string(imu, "course",
               "the IMU: course (imuRawN.p, whose axes and clock differ from VICON's) or simulated "
               "(simulate_imu on the VICON trajectory: exact axes and clock, so the rig and time "
               "offset are measured against exact truth; noise from --sim_*)");
+DEFINE_double(max_e2e_s, 2.0,
+              "--observations_per_frame with several values: the speed target a value must keep "
+              "on the training recordings, end to end at 313 frames [s] (issue 19: 2.0)");
 DEFINE_bool(repair_late_stamps, true,
             "the VICON stamps that came late put back on the period (RepairLateTimestamps) before "
             "the camera and a simulated IMU are given the motion (recordings 1-6 have them)");
@@ -623,45 +626,49 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
 
 // The leave-one-recording-out choice of observations_per_frame: for each recording, the value
 // with the lowest mean camera error (after one world rotation) on the others among those that
-// keep every other recording within the issue's speed target, 300 frames in 5 s end to end
-// (scaled to each recording's frame count; the smallest value if none does), scored on the one
+// keep every other recording within the speed target, 313 frames in --max_e2e_s end to end
+// (scaled to each recording's frame count; the fastest value if none does), scored on the one
 // left out. Printed with the in-sample choice and the worst recording.
 void PrintLeaveOneOut(const std::string& photo, const std::vector<int>& values,
                       const std::vector<std::string>& recordings,
                       const std::vector<std::vector<Row>>& rows_by_value) {
-  constexpr double kMaxEndToEndS = 5.0, kTargetFrames = 300.0;
+  constexpr double kTargetFrames = 313.0;
   const size_t n = recordings.size();
-  // End to end at 300 frames.
-  auto per_300_frames_s = [&](const Row& row) {
+  // End to end at 313 frames.
+  auto per_target_frames_s = [&](const Row& row) {
     return row.end_to_end_s * kTargetFrames / std::max(1, row.report.frames);
   };
   auto choose = [&](long left_out) {
-    size_t best = 0;
-    double best_error = INFINITY;
+    size_t best = 0, fastest = 0;
+    double best_error = INFINITY, fastest_s = INFINITY;
     for (size_t v = 0; v < values.size(); ++v) {
       double sum = 0.0, slowest = 0.0;
       int count = 0;
       for (size_t r = 0; r < n; ++r) {
         if (static_cast<long>(r) == left_out) continue;
         sum += rows_by_value[v][r].camera_vision.aligned_rms_deg;
-        slowest = std::max(slowest, per_300_frames_s(rows_by_value[v][r]));
+        slowest = std::max(slowest, per_target_frames_s(rows_by_value[v][r]));
         ++count;
       }
       const double mean = count > 0 ? sum / count : INFINITY;
-      if (slowest <= kMaxEndToEndS && mean < best_error) {
+      if (slowest <= FLAGS_max_e2e_s && mean < best_error) {
         best_error = mean;
         best = v;
       }
+      if (slowest < fastest_s) {
+        fastest_s = slowest;
+        fastest = v;
+      }
     }
-    return best;
+    return std::isfinite(best_error) ? best : fastest;
   };
   std::printf("\n== %s: observations_per_frame by leave-one-recording-out (camera error after one "
               "world rotation [deg]; a value qualifies when the training recordings stay within "
-              "%.0f s end to end at 300 frames; max_e2e300: the slowest, so scaled)\n",
-              photo.c_str(), kMaxEndToEndS);
+              "%.2f s end to end at 313 frames; max_e2e313: the slowest, so scaled)\n",
+              photo.c_str(), FLAGS_max_e2e_s);
   std::printf("%-6s |", "value");
   for (const std::string& r : recordings) std::printf(" %7s", ("rec" + r).c_str());
-  std::printf(" | %7s %10s %8s\n", "mean", "max_e2e300", "psnr_w");
+  std::printf(" | %7s %10s %8s\n", "mean", "max_e2e313", "psnr_w");
   for (size_t v = 0; v < values.size(); ++v) {
     double sum = 0.0, slowest = 0.0, psnr = 0.0;
     std::printf("%-6d |", values[v]);
@@ -669,7 +676,7 @@ void PrintLeaveOneOut(const std::string& photo, const std::vector<int>& values,
       const Row& row = rows_by_value[v][r];
       std::printf(" %7.3f", row.camera_vision.aligned_rms_deg);
       sum += row.camera_vision.aligned_rms_deg;
-      slowest = std::max(slowest, per_300_frames_s(row));
+      slowest = std::max(slowest, per_target_frames_s(row));
       psnr += row.psnr_vision_aligned_db;
     }
     std::printf(" | %7.3f %10.2f %8.2f\n", sum / n, slowest, psnr / n);
