@@ -32,8 +32,9 @@ AlignedError ScoreAligned(const QuaternionVector& estimate, const QuaternionVect
 AlignedError ScoreTrajectory(const Trajectory& estimate, const Trajectory& truth);
 
 // The motion the simulated camera and IMU are given: the VICON file's valid samples
-// (LoadTrajectory), its late stamps repaired when asked (RepairLateTimestamps): the course's VICON logs 1-6 stamp up to a tenth of their samples late by up to 22 ms,
-// which, rendered as they are, puts a frame up to 2.8 deg from the motion the IMU measured.
+// (LoadTrajectory), its late stamps repaired when asked (RepairLateTimestamps): the course's
+// VICON logs 1-6 stamp a tenth of their samples more than 2 ms late (up to 27 ms), which,
+// rendered as they are, puts a frame up to 2.8 deg from the motion the IMU measured.
 // *late_stamps: how many stamps moved.
 bool LoadViconMotion(const std::string& path, bool repair_late_stamps, Trajectory* vicon,
                      size_t* late_stamps, std::string* error);

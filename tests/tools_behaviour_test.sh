@@ -235,7 +235,8 @@ check "simulate_imu --repair_late_stamps on viconRot1 repairs its late stamps" $
 run simulate_imu --trajectory="$work/regular_traj.csv" --out="$work/regular_repaired.csv" \
   --repair_late_stamps
 [[ $status == 0 && $err == *": 0 late stamp(s) of"* ]]
-check "simulate_imu --repair_late_stamps leaves a regular trajectory's stamps" $? "exit $status: $err"
+check "simulate_imu --repair_late_stamps leaves a regular trajectory's stamps" $? \
+  "exit $status: $err"
 run simulate_imu --trajectory="$work/regular_traj.csv" --out="$work/regular.csv"
 cmp -s "$work/regular.csv" "$work/regular_repaired.csv"
 check "simulate_imu --repair_late_stamps: the same IMU from a regular trajectory" $? "files differ"
