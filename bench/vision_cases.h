@@ -33,7 +33,7 @@ AlignedError ScoreTrajectory(const Trajectory& estimate, const Trajectory& truth
 
 // The motion the simulated camera and IMU are given: the VICON file's valid samples
 // (LoadTrajectory), its late stamps repaired when asked (RepairLateTimestamps): the course's
-// VICON logs 1-6 stamp a tenth of their samples more than 2 ms late (up to 27 ms), which,
+// VICON logs 1-6 stamp 5-42 % of their samples more than 2 ms late (up to 27 ms), which,
 // rendered as they are, puts a frame up to 2.8 deg from the motion the IMU measured.
 // *late_stamps: how many stamps moved.
 bool LoadViconMotion(const std::string& path, bool repair_late_stamps, Trajectory* vicon,

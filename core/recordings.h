@@ -74,7 +74,7 @@ struct Trajectory {
 GroundTruth GroundTruthFromTrajectory(const Trajectory& trajectory, const std::string& source);
 
 // Undoes late timestamps: a logger that stamps each sample when it receives it stamps late (by
-// up to 27 ms on the course's VICON logs 1-6, a tenth of their samples by more than 2 ms), never
+// up to 27 ms on the course's VICON logs 1-6, 5-42 % of their samples by more than 2 ms), never
 // early. With the period T (the median over spans of 20 intervals without a gap, a gap being
 // over 3 median intervals), each stamp is moved to at most each of the next 8 stamps (of its
 // run) minus their distance in periods: the lower envelope of the stamps, which a dropped sample
