@@ -127,8 +127,8 @@ DEFINE_bool(repair_late_stamps, true,
             "the VICON stamps that came late put back on the period (RepairLateTimestamps) before "
             "the camera and a simulated IMU are given the motion (recordings 1-6 have them)");
 DEFINE_string(estimator_options, "",
-              "estimator fields over the sensor preset's, field=value,... (numbers; e.g. "
-              "gyro_noise_rad_s_sqrt_hz=0.005)");
+              "estimator fields over the sensor preset's, field=value,... (numbers or names; "
+              "e.g. gyro_noise_rad_s_sqrt_hz=0.005, accel_model=direction)");
 DEFINE_double(sim_gyro_noise_rad_s_sqrt_hz, 0.002, "--imu=simulated: gyro white noise");
 DEFINE_double(sim_accel_noise_m_s2_sqrt_hz, 0.02, "--imu=simulated: accelerometer white noise");
 DEFINE_double(sim_gyro_bias_walk_rad_s2_sqrt_hz, 1e-4, "--imu=simulated: gyro bias walk");
@@ -334,8 +334,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   }
   CameraRecording rendered;
   if (!RenderOrLoad(world, photo, recording, FLAGS_repair_late_stamps, vicon, render,
-                    FLAGS_cache_dir, &rendered,
-                    &row->render_s, error)) {
+                    FLAGS_cache_dir, &rendered, &row->render_s, error)) {
     return false;
   }
   const CameraRecording camera = TrustedFrames(rendered, TrustedTruthSpans(vicon), render);
