@@ -14,7 +14,9 @@
 // front end already finds no verified pair for most mis-stamped frames); the camera error of the other frames (RMS after one constant world rotation, against
 // the rendered truth) and the clean run's on the same frames; the time offset against the clean
 // run's; the vision solve time (features, matching, check, joint solve) and the check's (with
-// the offset search it starts from, which the joint solve's start reuses).
+// the offset search it starts from, which the joint solve's start reuses); the aligned PSNR of
+// the panorama along the camera trajectory with every frame (psnr_w: a dropped frame without a
+// row slerped from its neighbours) and without the dropped ones (psnrx_w, as make demo stitches).
 //
 //   camera_fault_bench [--recordings=1,2,3] [--photos=indoor_kiara_2k.jpg] [--cache_dir=DIR]
 #include <algorithm>
@@ -35,6 +37,9 @@
 #include "core/units.h"
 #include "estimator/estimator.h"
 #include "io/load.h"
+#include "stitch/panorama_geometry.h"
+#include "stitch/quality.h"
+#include "stitch/stitcher.h"
 #include "tools/cli.h"
 #include "tools/tool_flags.h"
 #include "vision/visual_inertial.h"
@@ -114,8 +119,31 @@ struct Outcome {
   double other_error_deg = NAN, clean_other_error_deg = NAN;
   double time_offset_ms = NAN, offset_vs_clean_ms = NAN;
   double vision_s = NAN, check_ms = NAN;
+  // Aligned PSNR [dB] of the panorama along the camera trajectory: every frame stitched (a
+  // dropped frame without a row is slerped from its neighbours), and the dropped ones excluded.
+  double psnr_all_db = NAN, psnr_excluded_db = NAN;
   bool vision_used = false;
 };
+
+// stitch::StitchPanorama along `camera_trajectory` without `excluded`, then its PSNR against the
+// photograph after the best constant rotation (stitch::AlignedCoveredPsnr).
+bool AlignedPsnr(const CameraRecording& camera, const Trajectory& camera_trajectory,
+                 const cv::Mat& world, const std::vector<int64_t>& excluded, double* psnr_db,
+                 std::string* error) {
+  stitch::StitchOptions options;
+  options.num_threads = FLAGS_num_threads;
+  options.excluded_frames = excluded;
+  cv::Mat panorama;
+  stitch::StitchReport report;
+  stitch::AlignedPsnrResult aligned;
+  const stitch::PanoramaGeometry geometry(options.projection, options.width_px, 0.0);
+  if (!stitch::StitchPanorama(camera, camera_trajectory, options, &panorama, &report, error) ||
+      !stitch::AlignedCoveredPsnr(panorama, world, geometry, &aligned, error)) {
+    return false;
+  }
+  *psnr_db = aligned.psnr.psnr_db;
+  return true;
+}
 
 bool IsFaultReason(const std::string& reason) {
   return reason == "inconsistent with the gyro" || reason.rfind("repeats frame ", 0) == 0;
@@ -312,6 +340,13 @@ bool RunRecording(const cv::Mat& world, const std::string& photo, const std::str
     out.vision_s = report.vision_features_s + report.vision_matching_s +
                    report.consistency_check_s + report.solve_time_s;
     out.check_ms = 1e3 * report.consistency_check_s;
+    std::vector<int64_t> excluded;
+    for (const auto& [frame, reason] : report.frames_dropped) excluded.push_back(frame);
+    if (!AlignedPsnr(c.camera, solution.camera_trajectory, world, {}, &out.psnr_all_db, error) ||
+        !AlignedPsnr(c.camera, solution.camera_trajectory, world, excluded,
+                     &out.psnr_excluded_db, error)) {
+      return false;
+    }
     std::fprintf(stderr, "%s: %s recording %s %s: flagged %d (%d of %d faulty), others %.3f deg\n",
                  kTool, photo.c_str(), recording.c_str(), c.name.c_str(), out.flagged,
                  out.true_positives, out.faulty, out.other_error_deg);
@@ -351,10 +386,11 @@ int Run() {
     if (!camera::LoadWorldImage(FLAGS_data_dir + "/panorama/" + photo, &world, &error)) {
       return Fail(kTool, error);
     }
-    std::printf("\n## %s\n%-4s %-16s %6s %6s %7s %4s %6s %6s %6s %9s %9s %9s %9s %8s %8s %4s\n",
+    std::printf("\n## %s\n%-4s %-16s %6s %6s %7s %4s %6s %6s %6s %9s %9s %9s %9s %8s %8s %4s "
+                "%7s %7s\n",
                 photo.c_str(), "rec", "case", "frames", "faulty", "flagged", "tp", "prec",
                 "recall", "caught", "others_deg", "clean_deg", "offset_ms", "d_off_ms", "vision_s",
-                "check_ms", "vis");
+                "check_ms", "vis", "psnr_w", "psnrx_w");
     for (const std::string& recording : SplitCommaList(FLAGS_recordings)) {
       std::vector<Outcome> outcomes;
       if (!RunRecording(world, photo, recording, render, &outcomes, &error)) {
@@ -364,11 +400,11 @@ int Run() {
         const double precision = o.flagged > 0 ? double(o.true_positives) / o.flagged : NAN;
         const double recall = o.faulty > 0 ? double(o.true_positives) / o.faulty : NAN;
         std::printf("%-4s %-16s %6d %6d %7d %4d %6.2f %6.2f %6d %9.3f %9.3f %9.2f %9.2f %8.2f "
-                    "%8.2f %4s\n",
+                    "%8.2f %4s %7.2f %7.2f\n",
                     recording.c_str(), o.name.c_str(), o.frames, o.faulty, o.flagged,
                     o.true_positives, precision, recall, o.caught, o.other_error_deg,
                     o.clean_other_error_deg, o.time_offset_ms, o.offset_vs_clean_ms, o.vision_s,
-                    o.check_ms, o.vision_used ? "yes" : "no");
+                    o.check_ms, o.vision_used ? "yes" : "no", o.psnr_all_db, o.psnr_excluded_db);
       }
       std::fflush(stdout);
     }

@@ -10,7 +10,7 @@
 //                [--initialise_from_pairs=false] [--observations_per_frame=40,80,160]
 //                [--imu=course|simulated] [--estimator_options=field=value,...]
 //
-// Per photo three tables, one row per recording plus the mean of the rows:
+// Per photo four tables, one row per recording plus the mean of the rows:
 //  A. accuracy [deg RMS]. Camera: each frame's estimated world <- camera against the truth
 //     R_world_body(t_file - offset) * R_body_camera (VICON, true rig), raw and after the best
 //     constant world rotation (the chordal mean of the world-frame errors R_est R_true^T). For
@@ -31,7 +31,11 @@
 //  C. front end and time: frames, used, dropped, verified pairs, loop pairs, tracks, whether
 //     vision was used, stage times [s] (features, matching, joint solve, IMU-only solve) and the
 //     end-to-end SolveVisualInertial wall and CPU time (reading and rendering excluded).
-// With several --observations_per_frame values: the three tables for each, then the
+//  D. the frames without a verified pair left out (their camera trajectory rows are the gyro's
+//     bridge): how many, the camera error over all frames (A's camV_w) and over the verified ones,
+//     and the aligned PSNR (B's psnrV_w) against the panorama stitched without every dropped frame
+//     (StitchOptions::excluded_frames = the report's frames_dropped, as make demo does).
+// With several --observations_per_frame values: the tables for each, then the
 // leave-one-recording-out choice among them (camera error, within the speed target).
 #include <gflags/gflags.h>
 #include <sys/stat.h>
@@ -278,6 +282,11 @@ struct Row {
   double psnr_imu_db = NAN, psnr_imu_aligned_db = NAN;
   double psnr_vision_db = NAN, psnr_vision_aligned_db = NAN;
   double psnr_truth_db = NAN;
+  // D: the frames the front end left without a verified pair (gyro-bridged in the camera
+  // trajectory) left out: the camera error over the verified frames, and the panorama without them.
+  AlignedError camera_vision_verified;
+  double psnr_vision_verified_aligned_db = NAN;
+  double frames_unverified = 0.0;
   // C
   vision::VisualInertialReport report;
   double frames_dropped = 0.0;  // report.frames_dropped.size(); a mean in the mean row
@@ -287,8 +296,10 @@ struct Row {
 };
 
 bool Psnr(const CameraRecording& camera, const Trajectory& camera_trajectory,
-          const cv::Mat& reference, double* psnr_db, std::string* error) {
+          const cv::Mat& reference, double* psnr_db, std::string* error,
+          const std::vector<int64_t>& excluded_frames = {}) {
   stitch::StitchOptions options;
+  options.excluded_frames = excluded_frames;
   options.width_px = FLAGS_width_px;
   options.num_threads = FLAGS_num_threads;
   cv::Mat panorama;
@@ -460,6 +471,30 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
       !Psnr(camera, camera_truth, reference, &row->psnr_truth_db, error)) {
     return false;
   }
+
+  // (e) the dropped frames left out: of the camera trajectory's rows those without a verified
+  // pair (the others have none), of the panorama every one.
+  std::vector<int64_t> unverified, dropped;
+  for (const auto& [frame, reason] : row->report.frames_dropped) {
+    dropped.push_back(frame);
+    if (reason == "no features" || reason == "no verified pair" || reason == "no track") {
+      unverified.push_back(frame);
+    }
+  }
+  row->frames_unverified = static_cast<double>(unverified.size());
+  std::set<double> unverified_s;
+  for (const int64_t k : unverified) unverified_s.insert(camera.timestamp_s[k]);
+  Trajectory verified;
+  for (size_t k = 0; k < solution.camera_trajectory.size(); ++k) {
+    if (unverified_s.count(solution.camera_trajectory.timestamp_s[k]) > 0) continue;
+    verified.timestamp_s.push_back(solution.camera_trajectory.timestamp_s[k]);
+    verified.q_world_body.push_back(solution.camera_trajectory.q_world_body[k]);
+  }
+  row->camera_vision_verified = ScoreTrajectory(verified, AtFrames(camera_truth, verified));
+  if (!Psnr(camera, Unaligned(solution.camera_trajectory, row->camera_vision_verified.q_alignment),
+            reference, &row->psnr_vision_verified_aligned_db, error, dropped)) {
+    return false;
+  }
   return true;
 }
 
@@ -505,6 +540,11 @@ Row MeanRow(const std::vector<Row>& rows) {
   mean.psnr_vision_db = avg([](const Row& r) { return r.psnr_vision_db; });
   mean.psnr_vision_aligned_db = avg([](const Row& r) { return r.psnr_vision_aligned_db; });
   mean.psnr_truth_db = avg([](const Row& r) { return r.psnr_truth_db; });
+  mean.camera_vision_verified.aligned_rms_deg =
+      avg([](const Row& r) { return r.camera_vision_verified.aligned_rms_deg; });
+  mean.psnr_vision_verified_aligned_db =
+      avg([](const Row& r) { return r.psnr_vision_verified_aligned_db; });
+  mean.frames_unverified = avg([](const Row& r) { return r.frames_unverified; });
   vision::VisualInertialReport& m = mean.report;
   m.frames = static_cast<int>(std::lround(avg([](const Row& r) { return r.report.frames; })));
   m.frames_used =
@@ -575,6 +615,19 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
         r.time_offset_ms, r.imu_lag_ms, r.time_offset_error_ms, r.time_offset_error_imu_clock_ms,
         r.psnr_imu_db, r.psnr_imu_aligned_db, r.psnr_vision_db, r.psnr_vision_aligned_db,
         r.psnr_truth_db);
+  }
+  std::printf(
+      "\n== %s: D. the frames without a verified pair (bridged by the gyro in the camera "
+      "trajectory) left out: camera error over the verified frames [deg]; PSNR after its best "
+      "constant world rotation [dB], stitched without every dropped frame (psnrVv_w)\n",
+      photo.c_str());
+  std::printf("%-5s | %10s %9s %9s | %8s %9s\n", "rec", "unverified", "camV_all", "camV_ver",
+              "psnrV_w", "psnrVv_w");
+  for (const Row& r : all) {
+    std::printf("%-5s | %10.1f %9.3f %9.3f | %8.2f %9.2f\n", r.recording.c_str(),
+                r.frames_unverified, r.camera_vision.aligned_rms_deg,
+                r.camera_vision_verified.aligned_rms_deg, r.psnr_vision_aligned_db,
+                r.psnr_vision_verified_aligned_db);
   }
   std::printf(
       "\n== %s: C. front end and time [s] (e2e: SolveVisualInertial wall / CPU of all "

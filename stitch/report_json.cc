@@ -14,6 +14,7 @@ nlohmann::ordered_json ToJson(const StitchReport& report, const StitchOptions& o
   json["frames_used"] = report.frames_used;
   json["frames_skipped"] = report.frames_skipped;
   json["skipped_frames"] = report.skipped_frames;
+  json["frames_excluded"] = report.frames_excluded;
   json["megapixels"] = report.megapixels;
   json["covered_fraction"] = report.covered_fraction;
   json["stitch_time_s"] = report.stitch_time_s;

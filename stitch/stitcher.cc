@@ -194,8 +194,20 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
   std::vector<Eigen::Quaterniond, Eigen::aligned_allocator<Eigen::Quaterniond>> q_world_body(
       num_frames);
   std::vector<uint8_t> usable(num_frames, 0);
+  std::vector<uint8_t> excluded(num_frames, 0);
+  for (const int64_t k : options.excluded_frames) {
+    if (k < 0 || k >= num_frames) {
+      *error = camera_recording.source + ": StitchOptions::excluded_frames names frame " +
+               std::to_string(k) + ", but the recording has " + std::to_string(num_frames) +
+               " frames";
+      return false;
+    }
+    excluded[k] = 1;
+  }
   for (int64_t k = 0; k < num_frames; ++k) {
-    if (trajectory.Interpolate(camera_recording.timestamp_s[k], &q_world_body[k])) {
+    if (excluded[k]) {
+      ++report->frames_excluded;
+    } else if (trajectory.Interpolate(camera_recording.timestamp_s[k], &q_world_body[k])) {
       usable[k] = 1;
       ++report->frames_used;
     } else {
@@ -203,10 +215,16 @@ bool StitchImpl(const CameraRecording& camera_recording, const Trajectory& traje
       if (report->skipped_frames.size() < kMaxSkippedListed) report->skipped_frames.push_back(k);
     }
   }
+  if (report->frames_excluded == num_frames) {
+    *error = camera_recording.source + ": all " + std::to_string(num_frames) +
+             " frames are excluded (StitchOptions::excluded_frames)";
+    return false;
+  }
   if (report->frames_used == 0) {
     std::ostringstream message;
-    message << camera_recording.source << ": none of the " << num_frames
-            << " frames lies within the trajectory";
+    message << camera_recording.source << ": none of the " << num_frames - report->frames_excluded
+            << " frames " << (report->frames_excluded > 0 ? "not excluded " : "")
+            << "lies within the trajectory";
     if (trajectory.size() > 0) {
       message.precision(15);
       message << " (" << trajectory.timestamp_s.front() << " s to "

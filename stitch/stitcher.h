@@ -45,6 +45,9 @@ struct StitchOptions {
   int multiband_num_bands = 5;
   int num_threads = 0;          // worker threads, 0 = all hardware threads. Default 0.
   int frames_per_batch = 16;    // frames unpacked at a time, in [1, 256]. Default 16.
+  // Frames not to stitch (indices into the recording, each in [0, frames)), e.g. those a vision
+  // solve could not verify (its summary's frames_dropped). Default none.
+  std::vector<int64_t> excluded_frames;
   // Called after each batch with (frames done, total frames); may be empty.
   std::function<void(int64_t, int64_t)> progress;
   // Polled between batches of frames; when it returns true the stitch stops with "interrupted".
@@ -59,6 +62,7 @@ struct StitchReport {
   int64_t frames_used = 0;     // frames stitched
   int64_t frames_skipped = 0;  // frames whose timestamp is outside the trajectory
   std::vector<int64_t> skipped_frames;  // their indices (the first 1000)
+  int64_t frames_excluded = 0;  // frames left out by StitchOptions::excluded_frames
   double megapixels = 0.0;     // camera pixels stitched [Mpx]
   double stitch_time_s = 0.0;  // wall time of the stitching itself
   double covered_fraction = 0.0;  // panorama pixels with alpha 255

@@ -273,6 +273,69 @@ TEST(StitchPanorama, FramesOutsideTheTrajectoryAreSkippedAndCounted) {
   EXPECT_NE(error.find("cam.p: none of the 6 frames"), std::string::npos) << error;
 }
 
+// Frames whose orientation the caller does not trust (a vision solve's frames_dropped: their
+// camera trajectory rows are the gyro's bridge) are left out, so they cannot ghost the panorama.
+TEST(StitchPanorama, ExcludedFramesAreLeftOutAndCounted) {
+  const cv::Mat world = CheckerboardWorld(1024);
+  const Trajectory truth = SweepTrajectory();
+  camera::RenderOptions render;
+  render.camera = SmallCamera();
+  render.rate_hz = 10;
+  CameraRecording camera;
+  camera::RenderReport render_report;
+  std::string error;
+  ASSERT_TRUE(camera::RenderCameraFrames(world, truth, render, &camera, &render_report, &error))
+      << error;
+  camera.source = "cam.p";
+  // One row per frame, ten of them 4 deg off in yaw.
+  Trajectory per_frame;
+  std::vector<int64_t> wrong;
+  for (int64_t k = 0; k < camera.NumFrames(); ++k) {
+    Eigen::Quaterniond q;
+    ASSERT_TRUE(truth.Interpolate(camera.timestamp_s[k], &q));
+    if (k >= 40 && k < 50) {
+      q = Eigen::Quaterniond(Eigen::AngleAxisd(4 * kDeg, Eigen::Vector3d::UnitZ())) * q;
+      wrong.push_back(k);
+    }
+    per_frame.timestamp_s.push_back(camera.timestamp_s[k]);
+    per_frame.q_world_body.push_back(q);
+  }
+  StitchOptions options;
+  options.camera = SmallCamera();
+  options.width_px = 960;
+  const PanoramaGeometry geometry(PanoramaProjection::kEquirectangular, 960, 0);
+  cv::Mat reference;
+  ASSERT_TRUE(MakeReferencePanorama(world, geometry, &reference, &error)) << error;
+  cv::Mat with_all, without_wrong;
+  StitchReport report;
+  ASSERT_TRUE(StitchPanorama(camera, per_frame, options, &with_all, &report, &error)) << error;
+  EXPECT_EQ(report.frames_used, 101);
+  EXPECT_EQ(report.frames_excluded, 0);
+  options.excluded_frames = wrong;
+  ASSERT_TRUE(StitchPanorama(camera, per_frame, options, &without_wrong, &report, &error)) << error;
+  EXPECT_EQ(report.frames_used, 91);
+  EXPECT_EQ(report.frames_excluded, 10);
+  EXPECT_EQ(report.frames_skipped, 0);
+  PsnrResult psnr_all, psnr_without;
+  ASSERT_TRUE(CoveredPsnr(with_all, reference, &psnr_all, &error)) << error;
+  ASSERT_TRUE(CoveredPsnr(without_wrong, reference, &psnr_without, &error)) << error;
+  std::printf("ten frames 4 deg off: %.2f dB stitched, %.2f dB excluded\n", psnr_all.psnr_db,
+              psnr_without.psnr_db);
+  EXPECT_GT(psnr_without.psnr_db, psnr_all.psnr_db + 3.0);
+  EXPECT_GT(psnr_without.psnr_db, 40.0);
+
+  // An index outside the recording is refused, naming it; every frame excluded says so.
+  options.excluded_frames = {3, 101};
+  EXPECT_FALSE(StitchPanorama(camera, per_frame, options, &without_wrong, &report, &error));
+  EXPECT_EQ(error,
+            "cam.p: StitchOptions::excluded_frames names frame 101, but the recording has 101 "
+            "frames");
+  options.excluded_frames.clear();
+  for (int64_t k = 0; k < 101; ++k) options.excluded_frames.push_back(k);
+  EXPECT_FALSE(StitchPanorama(camera, per_frame, options, &without_wrong, &report, &error));
+  EXPECT_EQ(error, "cam.p: all 101 frames are excluded (StitchOptions::excluded_frames)");
+}
+
 TEST(StitchPanorama, RejectsWrongFrameSizeTimestampCountAndEmptyRecording) {
   const Trajectory trajectory = FixedTrajectory(YawPitch(0, 0), 0.0, 1.0);
   StitchOptions options;  // the course's 240 x 320 camera

@@ -230,6 +230,37 @@ if "$bin/stitch_panorama" --cam="$work/clip.avi" --cam_timestamps="$work/clip.cs
 else
   report FAIL "stitch_panorama from a video" "$(head -c 300 "$work/stderr")"
 fi
+# --exclude_frames_from: the frames a solve summary lists in frames_dropped are left out; a
+# summary without the key, or with a bad frame, is one line naming the file and key, exit 1.
+printf '{"frames_dropped": [{"frame": 3, "reason": "no verified pair"}, {"frame": 7, "reason": "repeats frame 6"}]}\n' \
+  >"$work/dropped.json"
+if "$bin/stitch_panorama" --cam="$work/clip.avi" --cam_timestamps="$work/clip.csv" \
+    --trajectory="$out/camera.csv" --out="$work/clip_excluded.png" \
+    --exclude_frames_from="$work/dropped.json" >"$work/stitch_excluded.json" 2>"$work/stderr" &&
+  grep -q '"frames_excluded":2' "$work/stitch_excluded.json" &&
+  grep -q '"frames_used":'"$((frames - 2))"',' "$work/stitch_excluded.json" &&
+  grep -q "2 of $frames frames excluded" "$work/stderr"; then
+  report OK "stitch_panorama --exclude_frames_from" "$(grep -o '"frames_\(used\|excluded\)":[0-9]*' "$work/stitch_excluded.json" | tr '\n' ' ')"
+else
+  report FAIL "stitch_panorama --exclude_frames_from" "$(head -c 300 "$work/stderr") $(head -c 300 "$work/stitch_excluded.json")"
+fi
+printf '{"frames_used": 3}\n' >"$work/no_dropped.json"
+printf '{"frames_dropped": [{"frame": -1}]}\n' >"$work/bad_dropped.json"
+for case in "no_dropped.json:key 'frames_dropped': missing" \
+  "bad_dropped.json:key 'frames_dropped' element 0"; do
+  file=${case%%:*} expected=${case#*:}
+  rm -f "$work/clip_bad.png"
+  "$bin/stitch_panorama" --cam="$work/clip.avi" --cam_timestamps="$work/clip.csv" \
+    --trajectory="$out/camera.csv" --out="$work/clip_bad.png" \
+    --exclude_frames_from="$work/$file" >/dev/null 2>"$work/stderr"
+  status=$?
+  if ((status == 1)) && [[ ! -e $work/clip_bad.png && $(wc -l <"$work/stderr") -eq 1 ]] &&
+    grep -qF "$work/$file: $expected" "$work/stderr"; then
+    report OK "--exclude_frames_from=$file" "$(head -c 120 "$work/stderr")"
+  else
+    report FAIL "--exclude_frames_from=$file" "exit $status: $(head -c 300 "$work/stderr")"
+  fi
+done
 check_fails "a video without --cam_timestamps" 1 "clip.avi: a video needs its frames' timestamps" \
   --imu="$imu" --cam="$work/clip.avi" --out="$out/traj.csv"
 head -n 20 "$work/clip.csv" >"$work/clip_short.csv"

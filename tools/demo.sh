@@ -72,8 +72,9 @@ step "vision-aided solve: the frames join the IMU problem; the rig is estimated 
 "$bin/evaluate_trajectory" --trajectory="$out/trajectory_vision.csv" --truth="$data/viconRot1.p" \
   --json_out="$out/errors_vision.json"
 
-step "stitch the rig's frames: vision-aided camera trajectory, and the IMU-only body trajectory"
+step "stitch the rig's frames: vision-aided camera trajectory (less the frames it dropped), and the IMU-only body trajectory"
 "$bin/stitch_panorama" --cam="$out/cam1_rig.p" --trajectory="$out/camera_vision.csv" \
+  --exclude_frames_from="$out/summary_vision.json" \
   --out="$out/panorama_vision.png" --summary="$out/stitch_vision.json" --reference="$world"
 "$bin/stitch_panorama" --cam="$out/cam1_rig.p" --trajectory="$out/trajectory.csv" \
   --out="$out/panorama_solved_rig.png" --summary="$out/stitch_solved_rig.json" --reference="$world"

@@ -1,12 +1,14 @@
 // stitch_panorama --cam=camN.p --trajectory=PATH --out=pano.png [--width_px=1920]
 //   [--projection=equirectangular|cylindrical] [--blend=average|feather|multiband]
-//   [--summary=stitch.json] [--reference=PHOTO]
+//   [--summary=stitch.json] [--reference=PHOTO] [--exclude_frames_from=summary.json]
 // Camera frames + an orientation trajectory (solved CSV or VICON file) -> RGBA panorama PNG.
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <gflags/gflags.h>
 
@@ -43,6 +45,11 @@ DEFINE_string(blend, "feather", "average, feather or multiband");
 DEFINE_int32(multiband_num_bands, 5, "pyramid levels for --blend=multiband, in [1, 10]");
 DEFINE_int32(num_threads, 0, "worker threads, 0 = all cores");
 DEFINE_string(summary, "", "optional JSON summary file");
+DEFINE_string(exclude_frames_from, "",
+              "optional summary JSON of the vision-aided solve (solve_trajectory --cam "
+              "--summary): the frames it lists in frames_dropped are not stitched. Their camera "
+              "trajectory rows are the gyro's bridge (no verified pair) or absent, when they would "
+              "be slerped from their neighbours (frames that contradict the gyro)");
 DEFINE_string(reference, "",
               "optional equirectangular world photograph the frames were rendered from: the "
               "summary gets psnr_db, the PSNR of the covered pixels against it (no alignment), and "
@@ -53,6 +60,34 @@ namespace orientrack {
 namespace {
 
 constexpr char kTool[] = "stitch_panorama";
+
+// The frame indices of a solve summary's frames_dropped ([{frame, reason}], vision's ToJson).
+bool ReadFramesDropped(const std::string& path, std::vector<int64_t>* frames, std::string* error) {
+  nlohmann::ordered_json summary;
+  if (!ReadJsonObjectFile(path, &summary, error)) return false;
+  const auto dropped = summary.find("frames_dropped");
+  if (dropped == summary.end()) {
+    *error = path + ": key 'frames_dropped': missing (not the summary of a solve with --cam?)";
+    return false;
+  }
+  if (!dropped->is_array()) {
+    *error = path + ": key 'frames_dropped': expected an array of {frame, reason}";
+    return false;
+  }
+  for (size_t i = 0; i < dropped->size(); ++i) {
+    const nlohmann::ordered_json& entry = (*dropped)[i];
+    int frame = -1;
+    std::string field_error;
+    if (!entry.is_object() || !ReadJsonField(entry, "frame", &frame, &field_error) || frame < 0) {
+      *error = path + ": key 'frames_dropped' element " + std::to_string(i) + ": " +
+               (field_error.empty() ? "expected {frame, reason} with a frame index >= 0"
+                                    : field_error);
+      return false;
+    }
+    frames->push_back(frame);
+  }
+  return true;
+}
 
 int Run() {
   if (FLAGS_cam.empty()) return FailFlag(kTool, "cam", "", "is required");
@@ -69,7 +104,9 @@ int Run() {
                                                   {{"cam", FLAGS_cam},
                                                    {"cam_timestamps", FLAGS_cam_timestamps},
                                                    {"trajectory", FLAGS_trajectory},
-                                                   {"reference", FLAGS_reference}},
+                                                   {"reference", FLAGS_reference},
+                                                   {"exclude_frames_from",
+                                                    FLAGS_exclude_frames_from}},
                                                   {{"out", FLAGS_out}, {"summary", FLAGS_summary}});
       status != 0) {
     return status;
@@ -112,6 +149,10 @@ int Run() {
   if (camera.source.empty()) camera.source = FLAGS_cam;
   Trajectory trajectory;
   if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
+  if (!FLAGS_exclude_frames_from.empty() &&
+      !ReadFramesDropped(FLAGS_exclude_frames_from, &options.excluded_frames, &error)) {
+    return Fail(kTool, error);
+  }
   if (FLAGS_repair_late_stamps) {
     std::fprintf(stderr, "%s: %zu late stamp(s) of %s repaired\n", kTool,
                  RepairLateTimestamps(&trajectory), FLAGS_trajectory.c_str());
@@ -148,6 +189,11 @@ int Run() {
     // Errors about the recording already name it; the others get the file prepended.
     return Fail(kTool, error.rfind(camera.source, 0) == 0 ? error : camera.source + ": " + error);
   }
+  if (report.frames_excluded > 0) {
+    std::fprintf(stderr, "%s: %lld of %lld frames excluded (frames_dropped of %s)\n", kTool,
+                 static_cast<long long>(report.frames_excluded),
+                 static_cast<long long>(report.frames), FLAGS_exclude_frames_from.c_str());
+  }
   if (report.frames_skipped > 0) {
     std::fprintf(stderr, "%s: %lld of %lld frames lie outside the trajectory and were skipped\n",
                  kTool, static_cast<long long>(report.frames_skipped),
@@ -170,6 +216,7 @@ int Run() {
   summary["cam"] = FLAGS_cam;
   summary["trajectory"] = FLAGS_trajectory;
   summary["out"] = FLAGS_out;
+  summary["exclude_frames_from"] = FLAGS_exclude_frames_from;
   summary.update(stitch::ToJson(report, options));
   summary["read_time_s"] = read_time_s;
   if (!reference.empty()) {
@@ -200,7 +247,7 @@ int main(int argc, char** argv) {
       "stitch_panorama",
       "stitch_panorama --cam=camN.p --trajectory=PATH --out=pano.png [--width_px=1920] "
       "[--projection=equirectangular|cylindrical] [--blend=average|feather|multiband] "
-      "[--summary=stitch.json] [--reference=PHOTO]",
+      "[--summary=stitch.json] [--reference=PHOTO] [--exclude_frames_from=summary.json]",
       "/tools/", &argc, &argv);
   return orientrack::RunTool("stitch_panorama", [] { return orientrack::Run(); });
 }

@@ -105,6 +105,14 @@ def _str(name, value):
     return value
 
 
+def _frame_indices(name, value):
+    try:
+        indices = list(value)
+    except TypeError:
+        raise ValueError(f"{name}={value!r}: must be a sequence of frame indices") from None
+    return [_int(f"{name}[{i}]", v, 0, 2**62) for i, v in enumerate(indices)]
+
+
 def _vector3(name, value):
     try:
         values = [float(v) for v in value]
@@ -248,6 +256,13 @@ class Solution:
     def q_wxyz(self):
         """Orientations (N, 4), world <- body, w first."""
         return self.trajectory.q_wxyz
+
+    @property
+    def frames_dropped(self):
+        """Indices of the frames the vision solve dropped (summary["frames_dropped"]'s frames:
+        no verified pair, contradicting the gyro, outside the IMU recording), sorted; [] without a
+        camera. stitch(..., exclude_frames=solution.frames_dropped) leaves them out."""
+        return sorted(d["frame"] for d in self.summary.get("frames_dropped", []))
 
     def __len__(self):
         return len(self.trajectory)
@@ -645,6 +660,7 @@ def stitch(
     vfov_deg=None,
     focal_length_px=None,
     camera_calibration="",
+    exclude_frames=(),
     return_report=False,
 ):
     """Stitches camera frames along an orientation trajectory into a panorama: stitch_panorama.
@@ -661,10 +677,13 @@ def stitch(
         "equiangular", hfov_deg 60, vfov_deg 45, focal_length_px 0), and camera_calibration
         as solve()'s: a calibration YAML's camera (or the one beside the frames) unless a camera
         model keyword is given.
+    exclude_frames: frame indices not to stitch, each in [0, frames); e.g. a vision Solution's
+        frames_dropped, whose camera_trajectory rows are the gyro's bridge or absent (stitch_panorama
+        --exclude_frames_from). Default none.
     Returns the panorama (H, W, 4) uint8 RGBA (alpha 255 where a frame contributed), or with
     return_report=True (panorama, report dict: stitch_panorama's report without its file keys,
     from the same writer: projection, blend, width_px, height_px, frames (given), frames_used,
-    frames_skipped, skipped_frames, megapixels, covered_fraction, stitch_time_s,
+    frames_skipped, skipped_frames, frames_excluded, megapixels, covered_fraction, stitch_time_s,
     megapixels_per_s). The GIL is released; Ctrl-C raises KeyboardInterrupt.
     """
     if not isinstance(camera, Camera):
@@ -686,6 +705,7 @@ def stitch(
         ),
         _str("camera_calibration", os.fspath(camera_calibration)),
         any(v is not None for v in (camera_model, hfov_deg, vfov_deg, focal_length_px)),
+        _frame_indices("exclude_frames", exclude_frames),
     )
     if report["frames_skipped"] > 0:
         warnings.warn(

@@ -441,8 +441,9 @@ py::tuple Stitch(const PyCamera& camera, const PyTrajectory& trajectory, int wid
                  double cylindrical_max_elevation_deg, int multiband_num_bands, int num_threads,
                  const std::string& camera_model, double hfov_deg, double vfov_deg,
                  double focal_length_px, const std::string& camera_calibration,
-                 bool camera_model_given) {
+                 bool camera_model_given, const std::vector<int64_t>& excluded_frames) {
   stitch::StitchOptions options;
+  options.excluded_frames = excluded_frames;
   options.projection = ParseProjection(projection);
   if (!stitch::ParseBlendMode(blend, &options.blend)) {
     ThrowValueError("blend=" + blend + ": must be average, feather or multiband");
@@ -684,7 +685,7 @@ void RegisterComputations(py::module_& m) {
         py::arg("projection"), py::arg("blend"), py::arg("cylindrical_max_elevation_deg"),
         py::arg("multiband_num_bands"), py::arg("num_threads"), py::arg("camera_model"),
         py::arg("hfov_deg"), py::arg("vfov_deg"), py::arg("focal_length_px"),
-        py::arg("camera_calibration"), py::arg("camera_model_given"));
+        py::arg("camera_calibration"), py::arg("camera_model_given"), py::arg("excluded_frames"));
   m.def("covered_psnr", &CoveredPsnr, py::arg("panorama_rgba"), py::arg("world_rgb"),
         py::arg("projection"), py::arg("cylindrical_max_elevation_deg"), py::arg("world_name"));
   m.def("render_camera_frames", &Render, py::arg("world_rgb"), py::arg("trajectory"),

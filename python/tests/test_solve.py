@@ -215,6 +215,18 @@ def test_repeated_frames_are_named_unless_the_check_is_off(recording1, vicon1_pa
     assert faults == {36: "repeats frame 35", 37: "repeats frame 35"}
     assert checked.summary["frames_dropped_by_reason"]["repeats frame"] == 2
     assert not np.any(np.isin(rendered.t[[36, 37]], checked.camera_trajectory.t))
+    # Stitched along the camera trajectory, the repeats would be slerped from their neighbours
+    # and show frame 35's view there; exclude_frames leaves every dropped frame out.
+    assert checked.frames_dropped == sorted(d["frame"] for d in checked.summary["frames_dropped"])
+    assert {36, 37} <= set(checked.frames_dropped)
+    psnr = {}
+    for exclude in ([], checked.frames_dropped):
+        panorama, report = orientrack.stitch(camera, checked.camera_trajectory, width_px=1024,
+                                             exclude_frames=exclude, return_report=True)
+        assert report["frames_excluded"] == len(exclude)
+        psnr[len(exclude) > 0] = orientrack.covered_psnr(panorama, world_path)["psnr_aligned_db"]
+    print(f"repeats stitched: {psnr[False]:.2f} dB, excluded: {psnr[True]:.2f} dB")
+    assert psnr[True] > psnr[False]
     unchecked = orientrack.solve(imu, camera=camera, vision_check_consistency=False)
     assert not any(d["reason"].startswith("repeats") for d in unchecked.summary["frames_dropped"])
     assert unchecked.summary["consistency_check_s"] == 0

@@ -10,7 +10,7 @@ import orientrack
 from conftest import run_tool
 
 # Keys only the tools write: their files (and stitch_panorama's PSNR against --reference).
-STITCH_CLI_FILE_KEYS = {"cam", "trajectory", "out", "read_time_s", "reference", "psnr_db",
+STITCH_CLI_FILE_KEYS = {"cam", "trajectory", "out", "exclude_frames_from", "read_time_s", "reference", "psnr_db",
                         "psnr_aligned_db", "alignment_rotation_deg", "psnr_covered_pixels",
                         "alignment_evaluations", "alignment_time_s"}
 RENDER_CLI_FILE_KEYS = {"world", "trajectory", "out", "format"}
@@ -117,6 +117,22 @@ def test_cylindrical_and_skipped_frames(rendered, yaw_sweep):
         _, report = orientrack.stitch(camera, (t[:200], q[:200]), width_px=512, return_report=True)
     assert 0 < report["frames_skipped"] < len(camera)
     assert report["skipped_frames"] == list(range(len(camera) - report["frames_skipped"], len(camera)))
+
+
+def test_excluded_frames(rendered, yaw_sweep):
+    camera, _ = rendered
+    _, report = orientrack.stitch(camera, yaw_sweep, width_px=512, exclude_frames=[0, 5, 5],
+                                  return_report=True)
+    assert report["frames_excluded"] == 2 and report["frames_used"] == len(camera) - 2
+    assert report["frames_skipped"] == 0
+    with pytest.raises(ValueError, match="excluded_frames names frame 21, but the recording has 21"):
+        orientrack.stitch(camera, yaw_sweep, width_px=512, exclude_frames=[21])
+    with pytest.raises(ValueError, match=r"exclude_frames\[1\]=-1: must be in \[0"):
+        orientrack.stitch(camera, yaw_sweep, width_px=512, exclude_frames=[2, -1])
+    with pytest.raises(ValueError, match="exclude_frames=3: must be a sequence of frame indices"):
+        orientrack.stitch(camera, yaw_sweep, width_px=512, exclude_frames=3)
+    with pytest.raises(ValueError, match="all 21 frames are excluded"):
+        orientrack.stitch(camera, yaw_sweep, width_px=512, exclude_frames=range(21))
 
 
 @pytest.mark.parametrize(
