@@ -75,17 +75,23 @@ struct RoundTrip {
   StitchReport report;
 };
 
-void StitchRoundTrip(BlendMode blend, RoundTrip* result) {
-  result->world = CheckerboardWorld(1024);
-  const Trajectory trajectory = SweepTrajectory();
+// SmallCamera's frames of `world` at 10 Hz along `trajectory`.
+void RenderAt10Hz(const cv::Mat& world, const Trajectory& trajectory, CameraRecording* camera) {
   camera::RenderOptions render;
   render.camera = SmallCamera();
   render.rate_hz = 10;
-  CameraRecording camera;
   camera::RenderReport render_report;
   std::string error;
-  ASSERT_TRUE(camera::RenderCameraFrames(result->world, trajectory, render, &camera, &render_report, &error))
+  ASSERT_TRUE(camera::RenderCameraFrames(world, trajectory, render, camera, &render_report, &error))
       << error;
+}
+
+void StitchRoundTrip(BlendMode blend, RoundTrip* result) {
+  result->world = CheckerboardWorld(1024);
+  const Trajectory trajectory = SweepTrajectory();
+  CameraRecording camera;
+  ASSERT_NO_FATAL_FAILURE(RenderAt10Hz(result->world, trajectory, &camera));
+  std::string error;
   StitchOptions options;
   options.camera = SmallCamera();
   options.width_px = 960;  // the camera's pixel size (0.375 deg)
@@ -278,15 +284,10 @@ TEST(StitchPanorama, FramesOutsideTheTrajectoryAreSkippedAndCounted) {
 TEST(StitchPanorama, ExcludedFramesAreLeftOutAndCounted) {
   const cv::Mat world = CheckerboardWorld(1024);
   const Trajectory truth = SweepTrajectory();
-  camera::RenderOptions render;
-  render.camera = SmallCamera();
-  render.rate_hz = 10;
   CameraRecording camera;
-  camera::RenderReport render_report;
-  std::string error;
-  ASSERT_TRUE(camera::RenderCameraFrames(world, truth, render, &camera, &render_report, &error))
-      << error;
+  ASSERT_NO_FATAL_FAILURE(RenderAt10Hz(world, truth, &camera));
   camera.source = "cam.p";
+  std::string error;
   // One row per frame, ten of them 4 deg off in yaw.
   Trajectory per_frame;
   std::vector<int64_t> wrong;
