@@ -94,6 +94,10 @@ DEFINE_bool(photometric_pairs_at_offset,
 DEFINE_int32(photometric_loop_pairs_per_frame,
              orientrack::vision::FrontEndOptions().photometric_loop_pairs_per_frame,
              "frames chained to their neighbours only: loop pairs aligned per frame (0 = none)");
+DEFINE_double(segment_bridge_start_step_deg,
+              orientrack::vision::FrontEndOptions().segment_bridge_start_step_deg,
+              "gyro dropouts bridged from the camera's turn continued, and from starts turned "
+              "by this angle [deg] (0 = not bridged)");
 DEFINE_int32(max_bridged_run_frames,
              orientrack::vision::FrameConsistencyOptions().max_bridged_run_frames,
              "runs of at most this many frames the check drops get bridged (0 = none)");
@@ -374,6 +378,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   vio.front_end.photometric_pairs = FLAGS_photometric_pairs;
   vio.front_end.photometric_pairs_at_offset = FLAGS_photometric_pairs_at_offset;
   vio.front_end.photometric_loop_pairs_per_frame = FLAGS_photometric_loop_pairs_per_frame;
+  vio.front_end.segment_bridge_start_step_deg = FLAGS_segment_bridge_start_step_deg;
   vio.consistency.max_bridged_run_frames = FLAGS_max_bridged_run_frames;
   vio.front_end.photometric.min_gradient = FLAGS_photometric_min_gradient;
   vio.front_end.photometric.max_correction_deg = FLAGS_photometric_max_correction_deg;

@@ -686,6 +686,74 @@ TEST(BuildFeatureTracks, FramesWherePriorsBreakAreMatchedWithoutThem) {
   EXPECT_GT(told.frame_pairs, guided.frame_pairs);
 }
 
+// A gyro dropout in frames without corners: the priors there are wrong and say so (each frame its
+// own segment), so neither features nor the front end's alignments join the stretch; the
+// camera's turn before it, continued, bridges it frame by frame from both ends.
+TEST(BridgeSegmentBreaks, AlignsAcrossADropoutFromTheTurnBeforeIt) {
+  ORIENTRACK_REQUIRE_SHARED_DATA();
+  const RenderedScene& scene = ViconScene();
+  ASSERT_GE(scene.frames.size(), 40u);
+  QuaternionVector priors = Priors(scene);
+  std::vector<int> segment(priors.size(), 0);
+  constexpr int kFirst = 15, kLast = 25;
+  for (int k = kFirst; k <= kLast; ++k) {
+    priors[k] = Eigen::Quaterniond(Eigen::AngleAxisd(20.0 * kDegToRad, Eigen::Vector3d::UnitZ())) *
+                priors[kFirst - 1];  // a frozen gyro: the prior stops turning, 20 deg off
+    segment[k] = k - kFirst + 1;
+  }
+  for (size_t k = kLast + 1; k < segment.size(); ++k) segment[k] = kLast - kFirst + 2;
+  FrontEndOptions plain;
+  plain.min_corner_response = 1.0;  // no corners: only alignments from the pixels
+  std::string error;
+  FeatureTracks tracks;
+  ASSERT_TRUE(
+      BuildFeatureTracks(scene.frames, CourseCamera(), priors, segment, plain, &tracks, &error))
+      << error;
+  auto dropped_in_stretch = [&tracks]() {
+    int dropped = 0;
+    for (const auto& [frame, reason] : tracks.frames_dropped) {
+      dropped += frame >= kFirst && frame <= kLast ? 1 : 0;
+    }
+    return dropped;
+  };
+  EXPECT_EQ(dropped_in_stretch(), kLast - kFirst + 1);
+  FeatureTracks unbridged = tracks;
+  FrontEndOptions off = plain;
+  off.segment_bridge_start_step_deg = 0.0;
+  int bridged = -1;
+  ASSERT_TRUE(BridgeSegmentBreaks(CourseCamera(), priors, segment, scene.timestamp_s, {}, off,
+                                  &unbridged, &bridged, &error))
+      << error;
+  EXPECT_EQ(bridged, 0);
+  EXPECT_EQ(unbridged.frame_pairs, tracks.frame_pairs);
+
+  ASSERT_TRUE(BridgeSegmentBreaks(CourseCamera(), priors, segment, scene.timestamp_s, {}, plain,
+                                  &tracks, &bridged, &error))
+      << error;
+  // The 12 consecutive pairs from frame 14 to 26.
+  EXPECT_EQ(bridged, kLast - kFirst + 2);
+  EXPECT_EQ(dropped_in_stretch(), 0);
+  ExpectEveryPairAccurate(tracks, scene.truth);
+  ExpectConsistentTracks(tracks);
+
+  // Frames excluded (e.g. by the consistency check) are not aligned: the chain stops there and
+  // is taken up from the other end.
+  FeatureTracks with_excluded = unbridged;
+  std::vector<bool> excluded(priors.size(), false);
+  excluded[20] = true;
+  ASSERT_TRUE(BridgeSegmentBreaks(CourseCamera(), priors, segment, scene.timestamp_s, excluded,
+                                  plain, &with_excluded, &bridged, &error))
+      << error;
+  EXPECT_EQ(bridged, kLast - kFirst);
+  for (const VerifiedPair& pair : with_excluded.pairs) {
+    EXPECT_NE(pair.frame_a, 20);
+    EXPECT_NE(pair.frame_b, 20);
+  }
+  EXPECT_FALSE(BridgeSegmentBreaks(CourseCamera(), priors, {0, 1}, scene.timestamp_s, {}, plain,
+                                   &with_excluded, &bridged, &error));
+  EXPECT_NE(error.find("2 segment ids"), std::string::npos) << error;
+}
+
 TEST(BuildFeatureTracks, RepetitiveTextureGivesNoWrongPairs) {
   // A checkerboard of 3 deg squares (16 px of the course camera; the same corner repeats every
   // 4.2 deg, 23 px, inside the 24 px search window), priors off by +-0.5 deg alternately: every

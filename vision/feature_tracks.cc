@@ -723,6 +723,135 @@ bool AddPhotometricPairsAtPriors(const camera::CameraModel& model,
   return AddPhotometricPairs(model, pairs, options, tracks, error, cancelled);
 }
 
+bool BridgeSegmentBreaks(const camera::CameraModel& model,
+                         const QuaternionVector& q_world_camera_prior,
+                         const std::vector<int>& prior_segment,
+                         const std::vector<double>& frame_timestamp_s,
+                         const std::vector<bool>& frame_excluded, const FrontEndOptions& options,
+                         FeatureTracks* tracks, int* bridged,
+                         std::string* error, const CancelledCallback& cancelled) {
+  *bridged = 0;
+  const int num_frames = static_cast<int>(tracks->features_per_frame.size());
+  if (q_world_camera_prior.size() != static_cast<size_t>(num_frames) ||
+      prior_segment.size() != static_cast<size_t>(num_frames) ||
+      frame_timestamp_s.size() != static_cast<size_t>(num_frames)) {
+    return Fail("BridgeSegmentBreaks: " + std::to_string(num_frames) + " frames but " +
+                    std::to_string(q_world_camera_prior.size()) + " orientation priors, " +
+                    std::to_string(prior_segment.size()) + " segment ids, " +
+                    std::to_string(frame_timestamp_s.size()) + " timestamps",
+                error);
+  }
+  if (options.segment_bridge_start_step_deg <= 0.0) return true;
+  std::vector<Eigen::Matrix3d> R_world_camera;
+  if (!PriorRotations(q_world_camera_prior, "BridgeSegmentBreaks", &R_world_camera, error)) {
+    return false;
+  }
+  // The rotation between frames a < b known without the pixels of the pair being bridged.
+  auto known = [&](int a, int b, Eigen::Matrix3d* R_a_b) {
+    if (RotationAlongPairs(*tracks, a, b, R_a_b)) return true;
+    if (prior_segment[a] != prior_segment[b]) return false;
+    *R_a_b = R_world_camera[a].transpose() * R_world_camera[b];
+    return true;
+  };
+  auto joined = [&](int a, int b) {
+    return std::any_of(tracks->pairs.begin(), tracks->pairs.end(), [&](const VerifiedPair& p) {
+      return p.frame_a == a && p.frame_b == b;
+    });
+  };
+  // A turn continued at its rate: the angle-axis of `turn` over `from_s`, over `to_s`.
+  auto continued = [](const Eigen::Matrix3d& turn, double from_s, double to_s) {
+    const Eigen::AngleAxisd angle_axis(turn);
+    const double scale = from_s > 0.0 ? to_s / from_s : 1.0;
+    return Eigen::Matrix3d(Eigen::AngleAxisd(angle_axis.angle() * scale, angle_axis.axis()));
+  };
+  const double step_rad = options.segment_bridge_start_step_deg * kDegToRad;
+  // The starts around the prediction: a cube of 3 x 3 x 3 rotation vectors step_rad apart.
+  std::vector<Eigen::Matrix3d> start_turns;
+  for (int x = -1; x <= 1; ++x) {
+    for (int y = -1; y <= 1; ++y) {
+      for (int z = -1; z <= 1; ++z) {
+        if (x == 0 && y == 0 && z == 0) continue;
+        const Eigen::Vector3d turn = step_rad * Eigen::Vector3d(x, y, z);
+        start_turns.emplace_back(Eigen::AngleAxisd(turn.norm(), turn.normalized()));
+      }
+    }
+  }
+  const int num_threads = ThreadCount(options.num_threads);
+  const std::vector<QuaternionVector>& blur = tracks->exposure_path;
+  // Aligns (a, a + 1) from `prior`, or else from every start around it; the verified alignment
+  // of the highest correlation joins the pairs (a false minimum that passes the tests
+  // correlates less).
+  auto bridge = [&](int a, const Eigen::Matrix3d& prior, bool* verified) {
+    if (static_cast<int>(tracks->alignment_frames.size()) != num_frames) {
+      return Fail("BridgeSegmentBreaks: the front end kept no grey copies of the frames", error);
+    }
+    AlignmentPyramid pyramid_a = MakeAlignmentPyramid(
+        tracks->alignment_frames[a], tracks->alignment_scale, options.photometric);
+    AlignmentPyramid pyramid_b = MakeAlignmentPyramid(
+        tracks->alignment_frames[a + 1], tracks->alignment_scale, options.photometric);
+    if (!blur.empty()) {
+      pyramid_a.exposure_path = blur[a];
+      pyramid_b.exposure_path = blur[a + 1];
+    }
+    const Eigen::Matrix3d prior_rotation = Eigen::Quaterniond(prior).normalized().toRotationMatrix();
+    std::vector<PhotometricPair> aligned = {
+        AlignPhotometrically(pyramid_a, pyramid_b, model, prior_rotation, options.photometric)};
+    if (!aligned[0].verified) {
+      aligned.resize(1 + start_turns.size());
+      if (!ParallelFor(static_cast<int>(start_turns.size()), num_threads, cancelled, [&](int s) {
+            const Eigen::Matrix3d start =
+                Eigen::Quaterniond(prior * start_turns[s]).normalized().toRotationMatrix();
+            aligned[1 + s] = AlignPhotometrically(pyramid_a, pyramid_b, model, start,
+                                                  options.photometric);
+          })) {
+        return Fail("interrupted", error);
+      }
+    }
+    const PhotometricPair* best = nullptr;
+    for (const PhotometricPair& candidate : aligned) {
+      if (candidate.verified && (best == nullptr || candidate.ncc > best->ncc)) best = &candidate;
+    }
+    *verified = false;
+    if (best == nullptr) return true;
+    const size_t before = tracks->pairs.size();
+    if (!AddPhotometricPairs(model, {{a, a + 1, best->R_a_b}}, options, tracks, error,
+                             cancelled)) {
+      return false;
+    }
+    *verified = tracks->pairs.size() > before;
+    *bridged += *verified ? 1 : 0;
+    return true;
+  };
+  const std::vector<double>& t = frame_timestamp_s;
+  auto excluded = [&frame_excluded](int k) {
+    return k < static_cast<int>(frame_excluded.size()) && frame_excluded[k];
+  };
+  // Whether (a, a + 1) is to be bridged from the turn (c, c + 1).
+  auto wanted = [&](int a, int c) {
+    return prior_segment[a] != prior_segment[a + 1] && !excluded(a) && !excluded(a + 1) &&
+           !excluded(c) && !excluded(c + 1) && !joined(a, a + 1);
+  };
+  // Forward: (a, a + 1) from the turn (a - 1, a).
+  for (int a = 1; a + 1 < num_frames; ++a) {
+    if (!wanted(a, a - 1)) continue;
+    Eigen::Matrix3d before;
+    if (!known(a - 1, a, &before)) continue;
+    bool verified = false;
+    if (!bridge(a, continued(before, t[a] - t[a - 1], t[a + 1] - t[a]), &verified)) return false;
+  }
+  // Backward: (a, a + 1) from the turn (a + 1, a + 2).
+  for (int a = num_frames - 3; a >= 0; --a) {
+    if (!wanted(a, a + 1)) continue;
+    Eigen::Matrix3d after;
+    if (!known(a + 1, a + 2, &after)) continue;
+    bool verified = false;
+    if (!bridge(a, continued(after, t[a + 2] - t[a + 1], t[a + 1] - t[a]), &verified)) {
+      return false;
+    }
+  }
+  return true;
+}
+
 bool RotationAlongPairs(const FeatureTracks& tracks, int frame_a, int frame_b,
                         Eigen::Matrix3d* R_a_b) {
   if (frame_a < 0 || frame_b <= frame_a) return false;

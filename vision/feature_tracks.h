@@ -178,6 +178,27 @@ std::vector<PairToAlign> PhotometricLoopPairs(const FeatureTracks& tracks,
                                               const camera::CameraModel& model,
                                               const FrontEndOptions& options);
 
+// Across prior-segment breaks (prior_segment, one per frame: frames on either side of a gyro
+// dropout, where the IMU did not see the motion): each two consecutive frames of different
+// segments that no verified pair joins are aligned from their pixels (AddPhotometricPairs) from
+// the camera's turn over the interval before continued at its rate (the rotation between the
+// two frames before, along verified pairs or, within one segment, from q_world_camera_prior,
+// scaled to this interval's length), first from that start, then from starts turned by
+// options.segment_bridge_start_step_deg about each camera axis, until one is verified. Forward
+// from the last frame joined before each run of breaks, then backward from the first frame
+// joined after it, so a run is bridged from both ends. frame_excluded (one per frame, or empty):
+// frames not to align (e.g. those the consistency check dropped). *bridged: the pairs added.
+// Errors as
+// AddPhotometricPairs's, and a prior or timestamp count other than the frames'.
+[[nodiscard]] bool BridgeSegmentBreaks(const camera::CameraModel& model,
+                                       const QuaternionVector& q_world_camera_prior,
+                                       const std::vector<int>& prior_segment,
+                                       const std::vector<double>& frame_timestamp_s,
+                                       const std::vector<bool>& frame_excluded,
+                                       const FrontEndOptions& options, FeatureTracks* tracks,
+                                       int* bridged, std::string* error,
+                                       const CancelledCallback& cancelled = {});
+
 // The frames of a camera recording as RGB cv::Mat (CV_8UC3, each its own buffer), checked against
 // the model (camera::ValidateCameraRecording).
 [[nodiscard]] bool FramesFromRecording(const CameraRecording& camera,

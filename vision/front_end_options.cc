@@ -86,6 +86,10 @@ bool FrontEndOptions::IsValid(std::string* error) const {
     return Fail("photometric_loop_pairs_per_frame", photometric_loop_pairs_per_frame,
                 "must be in [0, 16] (0: none)", error);
   }
+  if (!(segment_bridge_start_step_deg >= 0.0 && segment_bridge_start_step_deg <= 45.0)) {
+    return Fail("segment_bridge_start_step_deg", segment_bridge_start_step_deg,
+                "must be in [0, 45] (0: not bridged)", error);
+  }
   if (num_threads < 0 || num_threads > 64) {
     return Fail("num_threads", num_threads, "must be in [0, 64] (0: all cores)", error);
   }

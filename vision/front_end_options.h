@@ -131,6 +131,12 @@ struct FrontEndOptions {
   // gaps first), each from the rotation composed along the verified pairs between them
   // (vision::PhotometricLoopPairs). 0 = none, in [0, 16]. Default 2.
   int photometric_loop_pairs_per_frame = 2;
+  // With photometric_pairs_at_offset, after the consistency check: consecutive frames of
+  // different prior segments (a gyro dropout: the IMU gives no relative rotation) that no
+  // verified pair joins are aligned from the camera's turn continued at its rate
+  // (vision::BridgeSegmentBreaks), from that start and from starts turned by this angle [deg]
+  // about each camera axis. 0 = not bridged, in [0, 45]. Default 3.
+  double segment_bridge_start_step_deg = 3.0;
   PhotometricOptions photometric;
   // On failure sets *error, e.g. "FrontEndOptions::min_inliers = 1: must be >= 2".
   [[nodiscard]] bool IsValid(std::string* error) const;

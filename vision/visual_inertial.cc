@@ -78,6 +78,23 @@ CameraTracks SelectTracks(const FeatureTracks& tracks, int min_per_frame,
 // Frames on the same side of every interval where the IMU was blind share a segment id: a frame
 // starts a new segment when a blind interval meets [t_previous - margin, t + margin] (margin: the
 // camera clock's uncertainty against the IMU's).
+// The report's front-end drops ("no features", "no verified pair", "no track") of the frames
+// that have gained a pair since (no longer in tracks.frames_dropped) leave it.
+void ForgetGainedFrames(const FeatureTracks& tracks, const std::vector<int>& inside,
+                        VisualInertialReport* report) {
+  std::set<int> still_unpaired;
+  for (const auto& [frame, reason] : tracks.frames_dropped) still_unpaired.insert(inside[frame]);
+  auto& dropped = report->frames_dropped;
+  dropped.erase(std::remove_if(dropped.begin(), dropped.end(),
+                               [&](const std::pair<int, std::string>& d) {
+                                 const bool front_end = d.second == "no features" ||
+                                                        d.second == "no verified pair" ||
+                                                        d.second == "no track";
+                                 return front_end && still_unpaired.count(d.first) == 0;
+                               }),
+                dropped.end());
+}
+
 std::vector<int> PriorSegments(const std::vector<double>& frame_timestamp_s,
                                const std::vector<std::pair<double, double>>& blind_intervals_s,
                                double margin_s) {
@@ -363,6 +380,7 @@ nlohmann::ordered_json ToJson(const VisualInertialReport& report) {
   json["photometric_pairs_at_offset"] = report.photometric_pairs_at_offset;
   json["photometric_loop_pairs"] = report.photometric_loop_pairs;
   json["bridging_pairs"] = report.bridging_pairs;
+  json["dropout_pairs"] = report.dropout_pairs;
   json["inlier_ratio"] = report.inlier_ratio;
   json["tracks"] = report.tracks;
   json["observations_used"] = report.observations_used;
@@ -609,22 +627,7 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
     // The offset search included.
     report->consistency_check_s =
         SecondsSince(check_start) + pairs_offset_search_s;
-    if (report->bridging_pairs > 0) {
-      // A frame the front end left without a pair may have gained a bridge.
-      std::set<int> still_unpaired;
-      for (const auto& [frame, reason] : tracks.frames_dropped) {
-        still_unpaired.insert(inside[frame]);
-      }
-      auto& dropped = report->frames_dropped;
-      dropped.erase(std::remove_if(dropped.begin(), dropped.end(),
-                                   [&](const std::pair<int, std::string>& d) {
-                                     const bool front_end = d.second == "no features" ||
-                                                            d.second == "no verified pair" ||
-                                                            d.second == "no track";
-                                     return front_end && still_unpaired.count(d.first) == 0;
-                                   }),
-                    dropped.end());
-    }
+    if (report->bridging_pairs > 0) ForgetGainedFrames(tracks, inside, report);
     searched.exact = consistency.inconsistent.empty() && report->bridging_pairs == 0;
     searched.offset_s = offset_s;
     searched.near_s = offset_s;
@@ -652,6 +655,24 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
       reason << tracks.frame_pairs << " verified frame pairs between frames consistent with the "
              << "gyro (at least " << vio.min_frame_pairs << " needed)";
       return skip(reason.str());
+    }
+  }
+
+  // Across gyro dropouts the IMU says nothing of the turn between frames: each pair there
+  // aligned from the camera's turn before it, continued.
+  if (!at_offset.empty() && vio.front_end.segment_bridge_start_step_deg > 0.0) {
+    if (!BridgeSegmentBreaks(model, at_offset, prior_segment, predicted.timestamp_s,
+                             inconsistent, vio.front_end, &tracks, &report->dropout_pairs, error,
+                             options.solver.cancelled)) {
+      if (IsCancelled(options.solver.cancelled)) *error = "interrupted";
+      return false;
+    }
+    if (report->dropout_pairs > 0) {
+      searched.exact = false;
+      ForgetGainedFrames(tracks, inside, report);
+      report->frame_pairs = tracks.frame_pairs;
+      report->photometric_pairs = tracks.photometric_pairs;
+      report->vision_matching_s = tracks.matching_time_s;
     }
   }
 

@@ -83,6 +83,9 @@ struct VisualInertialReport {
   // Photometric pairs across short runs of frames the check found inconsistent with the gyro
   // (FrameConsistencyOptions::max_bridged_run_frames), before its second run.
   int bridging_pairs = 0;
+  // Photometric pairs across gyro dropouts (FrontEndOptions::segment_bridge_start_step_deg),
+  // after the consistency check.
+  int dropout_pairs = 0;
   double inlier_ratio = 0.0;
   int tracks = 0;
   size_t observations_used = 0;
