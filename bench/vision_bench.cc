@@ -661,10 +661,11 @@ void PrintTables(const std::string& photo, const std::vector<Row>& rows) {
     }
     if (r.report.photometric_pairs > 0) {
       std::printf("  recording %s: %d of %d verified pairs aligned from their pixels (%d of them "
-                  "at the pairs' time offset, %d across frames the check dropped, %d loops)\n",
+                  "at the pairs' time offset, %d across frames the check dropped, %d across gyro "
+                  "dropouts, %d loops)\n",
                   r.recording.c_str(), r.report.photometric_pairs, r.report.frame_pairs,
                   r.report.photometric_pairs_at_offset, r.report.bridging_pairs,
-                  r.report.photometric_loop_pairs);
+                  r.report.dropout_pairs, r.report.photometric_loop_pairs);
     }
     if (r.late_stamps > 0) {
       std::printf("  recording %s: %zu late VICON stamp(s) repaired\n", r.recording.c_str(),
