@@ -46,12 +46,13 @@ bench: deps $(BUILD_DIR)/CMakeCache.txt
 # AddressSanitizer + UndefinedBehaviorSanitizer build and test run (CI runs it too). The
 # whole-recording vision solves (SolveVisualInertial.*, EstimateTrajectoryWithCamera.*: Ceres
 # numerics on rendered scenes, 2 minutes under the sanitizers) and the motion-blur alignment test
-# (192 rendered views, 25 s) run in the release tests only; the vision front end, the
+# (192 rendered views, 25 s) and the dropout bridge's (up to 27 alignments per pair, 10 s) run in
+# the release tests only; the vision front end, the
 # consistency check and the vision CLI run under both. UBSan's alignment and
 # null checks are on in the readers (core, io, camera) and the tools only (CMakeLists.txt's
 # ORIENTRACK_SANITIZE_NUMERIC: they double the compile time of the template-heavy modules).
 SANITIZE_EXCLUDE_SOLVES := SolveVisualInertial\.|EstimateTrajectoryWithCamera\.
-SANITIZE_EXCLUDE := ^($(SANITIZE_EXCLUDE_SOLVES)|AlignPhotometrically\.ModelsTheMotionBlur)
+SANITIZE_EXCLUDE := ^($(SANITIZE_EXCLUDE_SOLVES)|AlignPhotometrically\.ModelsTheMotionBlur|BridgeSegmentBreaks\.)
 sanitize: deps
 	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -DNDEBUG" -DORIENTRACK_SANITIZE=ON -DORIENTRACK_BUILD_BENCH=OFF \
 	  -DORIENTRACK_BUILD_PYTHON=OFF

@@ -749,6 +749,37 @@ TEST(BridgeSegmentBreaks, AlignsAcrossADropoutFromTheTurnBeforeIt) {
     EXPECT_NE(pair.frame_a, 20);
     EXPECT_NE(pair.frame_b, 20);
   }
+  ExpectEveryPairAccurate(with_excluded, scene.truth);
+
+  // The turns before and after the dropout 5 deg off (the priors of frames 14 and 26 turned, so
+  // that their pairs with 13 and 27 are not verified and the continued turns come from the
+  // priors): the continued start misses by more than an alignment may move (2 deg), one of the
+  // cube's starts around it does not.
+  QuaternionVector off_priors = priors;
+  const Eigen::Vector3d off_rad = 5.0 * kDegToRad * Eigen::Vector3d(1.0, 1.0, 0.0).normalized();
+  for (const int k : {kFirst - 1, kLast + 1}) {
+    off_priors[k] =
+        off_priors[k] * Eigen::Quaterniond(Eigen::AngleAxisd(off_rad.norm(), off_rad.normalized()));
+  }
+  FeatureTracks off_tracks;
+  ASSERT_TRUE(BuildFeatureTracks(scene.frames, CourseCamera(), off_priors, segment, plain,
+                                 &off_tracks, &error))
+      << error;
+  Eigen::Matrix3d joined_before;
+  ASSERT_FALSE(RotationAlongPairs(off_tracks, kFirst - 2, kFirst - 1, &joined_before));
+  FeatureTracks continued_only = off_tracks;
+  FrontEndOptions one_start = plain;
+  one_start.segment_bridge_start_step_deg = 1e-9;  // the 26 starts on the continued one
+  ASSERT_TRUE(BridgeSegmentBreaks(CourseCamera(), off_priors, segment, scene.timestamp_s, {},
+                                  one_start, &continued_only, &bridged, &error))
+      << error;
+  const int bridged_from_one_start = bridged;
+  ASSERT_TRUE(BridgeSegmentBreaks(CourseCamera(), off_priors, segment, scene.timestamp_s, {},
+                                  plain, &off_tracks, &bridged, &error))
+      << error;
+  EXPECT_GT(bridged, bridged_from_one_start);
+  EXPECT_EQ(bridged, kLast - kFirst + 2);
+  ExpectEveryPairAccurate(off_tracks, scene.truth);
   EXPECT_FALSE(BridgeSegmentBreaks(CourseCamera(), priors, {0, 1}, scene.timestamp_s, {}, plain,
                                    &with_excluded, &bridged, &error));
   EXPECT_NE(error.find("2 segment ids"), std::string::npos) << error;
@@ -869,6 +900,13 @@ TEST(FrontEndOptions, InvalidFieldsAreNamedWithValueAndRule) {
   options.near_pairs = 20;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "FrontEndOptions::near_pairs = 20: must be in [1, max_pairs_per_frame]");
+  for (const double step_deg : {-1.0, 46.0, std::nan("")}) {
+    FrontEndOptions bridge;
+    bridge.segment_bridge_start_step_deg = step_deg;
+    EXPECT_FALSE(bridge.IsValid(&error)) << step_deg;
+    EXPECT_NE(error.find("FrontEndOptions::segment_bridge_start_step_deg = "), std::string::npos);
+    EXPECT_NE(error.find("must be in [0, 45] (0: not bridged)"), std::string::npos) << error;
+  }
   FeatureTracks tracks;
   EXPECT_FALSE(BuildFeatureTracks({}, CourseCamera(), {}, options, &tracks, &error));
   EXPECT_NE(error.find("near_pairs"), std::string::npos);

@@ -232,8 +232,8 @@ else
 fi
 # --exclude_frames_from: the frames a solve summary lists in frames_dropped are left out; a
 # summary without the key, or with a bad frame, is one line naming the file and key, exit 1.
-printf '{"frames_dropped": [{"frame": 3, "reason": "no verified pair"}, {"frame": 7, "reason": "repeats frame 6"}]}\n' \
-  >"$work/dropped.json"
+printf '{"frames": %d, "frames_dropped": [{"frame": 3, "reason": "no verified pair"}, {"frame": 7, "reason": "repeats frame 6"}]}\n' \
+  "$frames" >"$work/dropped.json"
 if "$bin/stitch_panorama" --cam="$work/clip.avi" --cam_timestamps="$work/clip.csv" \
     --trajectory="$out/camera.csv" --out="$work/clip_excluded.png" \
     --exclude_frames_from="$work/dropped.json" >"$work/stitch_excluded.json" 2>"$work/stderr" &&
@@ -244,10 +244,12 @@ if "$bin/stitch_panorama" --cam="$work/clip.avi" --cam_timestamps="$work/clip.cs
 else
   report FAIL "stitch_panorama --exclude_frames_from" "$(head -c 300 "$work/stderr") $(head -c 300 "$work/stitch_excluded.json")"
 fi
-printf '{"frames_used": 3}\n' >"$work/no_dropped.json"
-printf '{"frames_dropped": [{"frame": -1}]}\n' >"$work/bad_dropped.json"
+printf '{"frames": %d, "frames_used": 3}\n' "$frames" >"$work/no_dropped.json"
+printf '{"frames": %d, "frames_dropped": [{"frame": -1}]}\n' "$frames" >"$work/bad_dropped.json"
+printf '{"frames": 1000, "frames_dropped": []}\n' >"$work/other_dropped.json"
 for case in "no_dropped.json:key 'frames_dropped': missing" \
-  "bad_dropped.json:key 'frames_dropped' element 0"; do
+  "bad_dropped.json:key 'frames_dropped' element 0: key 'frame' = -1: must be in [0, $frames)" \
+  "other_dropped.json:key 'frames' = 1000: the summary is of a camera recording of another length"; do
   file=${case%%:*} expected=${case#*:}
   rm -f "$work/clip_bad.png"
   "$bin/stitch_panorama" --cam="$work/clip.avi" --cam_timestamps="$work/clip.csv" \

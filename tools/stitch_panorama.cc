@@ -61,10 +61,25 @@ namespace {
 
 constexpr char kTool[] = "stitch_panorama";
 
-// The frame indices of a solve summary's frames_dropped ([{frame, reason}], vision's ToJson).
-bool ReadFramesDropped(const std::string& path, std::vector<int64_t>* frames, std::string* error) {
+// The frame indices of a solve summary's frames_dropped ([{frame, reason}], vision's ToJson), of
+// a camera recording of num_frames frames (the summary's `frames` must say as many: else it is
+// another recording's).
+[[nodiscard]] bool ReadFramesDropped(const std::string& path, int64_t num_frames,
+                                     std::vector<int64_t>* frames, std::string* error) {
   nlohmann::ordered_json summary;
   if (!ReadJsonObjectFile(path, &summary, error)) return false;
+  int summary_frames = 0;
+  std::string field_error;
+  if (!ReadJsonField(summary, "frames", &summary_frames, &field_error)) {
+    *error = path + ": " + field_error + " (not the summary of a solve with --cam?)";
+    return false;
+  }
+  if (summary_frames != num_frames) {
+    *error = path + ": key 'frames' = " + std::to_string(summary_frames) +
+             ": the summary is of a camera recording of another length (--cam has " +
+             std::to_string(num_frames) + " frames)";
+    return false;
+  }
   const auto dropped = summary.find("frames_dropped");
   if (dropped == summary.end()) {
     *error = path + ": key 'frames_dropped': missing (not the summary of a solve with --cam?)";
@@ -76,12 +91,19 @@ bool ReadFramesDropped(const std::string& path, std::vector<int64_t>* frames, st
   }
   for (size_t i = 0; i < dropped->size(); ++i) {
     const nlohmann::ordered_json& entry = (*dropped)[i];
+    const std::string element = path + ": key 'frames_dropped' element " + std::to_string(i);
     int frame = -1;
-    std::string field_error;
-    if (!entry.is_object() || !ReadJsonField(entry, "frame", &frame, &field_error) || frame < 0) {
-      *error = path + ": key 'frames_dropped' element " + std::to_string(i) + ": " +
-               (field_error.empty() ? "expected {frame, reason} with a frame index >= 0"
-                                    : field_error);
+    if (!entry.is_object()) {
+      *error = element + ": expected an object {frame, reason}";
+      return false;
+    }
+    if (!ReadJsonField(entry, "frame", &frame, &field_error)) {
+      *error = element + ": " + field_error;
+      return false;
+    }
+    if (frame < 0 || frame >= num_frames) {
+      *error = element + ": key 'frame' = " + std::to_string(frame) + ": must be in [0, " +
+               std::to_string(num_frames) + ") (--cam's frames)";
       return false;
     }
     frames->push_back(frame);
@@ -150,7 +172,8 @@ int Run() {
   Trajectory trajectory;
   if (!LoadTrajectory(FLAGS_trajectory, &trajectory, &error)) return Fail(kTool, error);
   if (!FLAGS_exclude_frames_from.empty() &&
-      !ReadFramesDropped(FLAGS_exclude_frames_from, &options.excluded_frames, &error)) {
+      !ReadFramesDropped(FLAGS_exclude_frames_from, camera.NumFrames(), &options.excluded_frames,
+                         &error)) {
     return Fail(kTool, error);
   }
   if (FLAGS_repair_late_stamps) {

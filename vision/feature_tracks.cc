@@ -731,6 +731,9 @@ bool BridgeSegmentBreaks(const camera::CameraModel& model,
                          FeatureTracks* tracks, int* bridged,
                          std::string* error, const CancelledCallback& cancelled) {
   *bridged = 0;
+  if (!options.IsValid(error)) return false;
+  const auto start_time = std::chrono::steady_clock::now();
+  const double matching_before = tracks->matching_time_s;
   const int num_frames = static_cast<int>(tracks->features_per_frame.size());
   if (q_world_camera_prior.size() != static_cast<size_t>(num_frames) ||
       prior_segment.size() != static_cast<size_t>(num_frames) ||
@@ -761,7 +764,7 @@ bool BridgeSegmentBreaks(const camera::CameraModel& model,
   // A turn continued at its rate: the angle-axis of `turn` over `from_s`, over `to_s`.
   auto continued = [](const Eigen::Matrix3d& turn, double from_s, double to_s) {
     const Eigen::AngleAxisd angle_axis(turn);
-    const double scale = from_s > 0.0 ? to_s / from_s : 1.0;
+    const double scale = from_s > 0.0 ? std::clamp(to_s / from_s, 0.25, 4.0) : 1.0;
     return Eigen::Matrix3d(Eigen::AngleAxisd(angle_axis.angle() * scale, angle_axis.axis()));
   };
   const double step_rad = options.segment_bridge_start_step_deg * kDegToRad;
@@ -849,6 +852,8 @@ bool BridgeSegmentBreaks(const camera::CameraModel& model,
       return false;
     }
   }
+  // All of it matching (AddPhotometricPairs timed only its own share).
+  tracks->matching_time_s = matching_before + SecondsSince(start_time);
   return true;
 }
 

@@ -180,16 +180,18 @@ std::vector<PairToAlign> PhotometricLoopPairs(const FeatureTracks& tracks,
 
 // Across prior-segment breaks (prior_segment, one per frame: frames on either side of a gyro
 // dropout, where the IMU did not see the motion): each two consecutive frames of different
-// segments that no verified pair joins are aligned from their pixels (AddPhotometricPairs) from
-// the camera's turn over the interval before continued at its rate (the rotation between the
-// two frames before, along verified pairs or, within one segment, from q_world_camera_prior,
-// scaled to this interval's length), first from that start, then from starts turned by
-// options.segment_bridge_start_step_deg about each camera axis, until one is verified. Forward
-// from the last frame joined before each run of breaks, then backward from the first frame
-// joined after it, so a run is bridged from both ends. frame_excluded (one per frame, or empty):
-// frames not to align (e.g. those the consistency check dropped). *bridged: the pairs added.
-// Errors as
-// AddPhotometricPairs's, and a prior or timestamp count other than the frames'.
+// segments that no verified pair joins are aligned from their pixels from the camera's turn over
+// the interval before continued at its rate (the rotation between the two frames before, along
+// verified pairs or, within one segment, from q_world_camera_prior, scaled to this interval's
+// length, the ratio clamped to [1/4, 4]). Where that start is not verified, from each of the 26
+// starts around it on a cube of rotation vectors options.segment_bridge_start_step_deg apart (its
+// diagonals sqrt(3) times that), the verified alignment of the highest correlation joining the
+// pairs (AddPhotometricPairs, which aligns it once more from its own rotation). Forward from the
+// last frame joined before each run of breaks, then backward from the first frame joined after
+// it, so a run is bridged from both ends. frame_excluded (one per frame, or empty): frames not to
+// align (e.g. those the consistency check dropped). *bridged: the pairs added. Errors as
+// AddPhotometricPairs's (invalid options included), and a prior, segment or timestamp count other
+// than the frames'.
 [[nodiscard]] bool BridgeSegmentBreaks(const camera::CameraModel& model,
                                        const QuaternionVector& q_world_camera_prior,
                                        const std::vector<int>& prior_segment,

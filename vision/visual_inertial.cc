@@ -75,9 +75,6 @@ CameraTracks SelectTracks(const FeatureTracks& tracks, int min_per_frame,
   return out;
 }
 
-// Frames on the same side of every interval where the IMU was blind share a segment id: a frame
-// starts a new segment when a blind interval meets [t_previous - margin, t + margin] (margin: the
-// camera clock's uncertainty against the IMU's).
 // The report's front-end drops ("no features", "no verified pair", "no track") of the frames
 // that have gained a pair since (no longer in tracks.frames_dropped) leave it.
 void ForgetGainedFrames(const FeatureTracks& tracks, const std::vector<int>& inside,
@@ -95,6 +92,9 @@ void ForgetGainedFrames(const FeatureTracks& tracks, const std::vector<int>& ins
                 dropped.end());
 }
 
+// Frames on the same side of every interval where the IMU was blind share a segment id: a frame
+// starts a new segment when a blind interval meets [t_previous - margin, t + margin] (margin: the
+// camera clock's uncertainty against the IMU's).
 std::vector<int> PriorSegments(const std::vector<double>& frame_timestamp_s,
                                const std::vector<std::pair<double, double>>& blind_intervals_s,
                                double margin_s) {
@@ -755,7 +755,15 @@ bool SolveVisualInertial(const ImuRecording& imu, const CameraRecording& camera,
   for (int& j : solution.frames_used) j = inside[j];
   for (int& j : solution.frames_outside_imu) {
     j = inside[j];
-    report->frames_dropped.push_back({j, "capture instant outside the IMU recording"});
+    // A frame listed already (no verified pair, say) is listed once, for this reason.
+    const std::string reason = "capture instant outside the IMU recording";
+    auto listed = std::find_if(report->frames_dropped.begin(), report->frames_dropped.end(),
+                               [j](const std::pair<int, std::string>& d) { return d.first == j; });
+    if (listed != report->frames_dropped.end()) {
+      listed->second = reason;
+    } else {
+      report->frames_dropped.push_back({j, reason});
+    }
   }
   *result = joint;
   *camera_solution = solution;

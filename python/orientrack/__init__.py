@@ -262,7 +262,7 @@ class Solution:
         """Indices of the frames the vision solve dropped (summary["frames_dropped"]'s frames:
         no verified pair, contradicting the gyro, outside the IMU recording), sorted; [] without a
         camera. stitch(..., exclude_frames=solution.frames_dropped) leaves them out."""
-        return sorted(d["frame"] for d in self.summary.get("frames_dropped", []))
+        return sorted({d["frame"] for d in self.summary.get("frames_dropped", [])})
 
     def __len__(self):
         return len(self.trajectory)
