@@ -634,6 +634,16 @@ TEST(BuildFeatureTracks, WrongPriorOnOneFrameGivesNoWrongPairs) {
   EXPECT_GE(tracks.frame_pairs, 50);  // the others still match
 }
 
+// Prior segments of `n` frames whose IMU was blind over frames first..last: each frame of the
+// stretch its own segment, the frames after it one more.
+std::vector<int> BlindStretchSegments(size_t n, int first, int last) {
+  std::vector<int> segment(n, 0);
+  for (size_t k = first; k < n; ++k) {
+    segment[k] = static_cast<int>(k) <= last ? static_cast<int>(k) - first + 1 : last - first + 2;
+  }
+  return segment;
+}
+
 // Where the IMU was blind (a gyro dropout), its priors are a smooth guess: here frames 15-25
 // carry a 25 deg swing the priors do not have. Told where the priors break, the front end
 // matches those frames without the window and still finds only right pairs.
@@ -642,16 +652,14 @@ TEST(BuildFeatureTracks, FramesWherePriorsBreakAreMatchedWithoutThem) {
   const RenderedScene& scene = ViconScene();
   ASSERT_GE(scene.frames.size(), 40u);
   QuaternionVector priors = Priors(scene);
-  std::vector<int> segment(priors.size(), 0);
   constexpr int kFirst = 15, kLast = 25;
+  const std::vector<int> segment = BlindStretchSegments(priors.size(), kFirst, kLast);
   for (int k = kFirst; k <= kLast; ++k) {
     const double swing_deg = 25.0 * std::sin(kPi * (k - kFirst + 1) / (kLast - kFirst + 2));
     priors[k] = Eigen::Quaterniond(Eigen::AngleAxisd(swing_deg * kDegToRad,
                                                      Eigen::Vector3d::UnitZ())) *
                 priors[k];
-    segment[k] = k - kFirst + 1;  // each frame in the blind stretch its own segment
   }
-  for (size_t k = kLast + 1; k < segment.size(); ++k) segment[k] = kLast - kFirst + 2;
   std::string error;
   FeatureTracks guided, told;
   ASSERT_TRUE(
@@ -694,14 +702,12 @@ TEST(BridgeSegmentBreaks, AlignsAcrossADropoutFromTheTurnBeforeIt) {
   const RenderedScene& scene = ViconScene();
   ASSERT_GE(scene.frames.size(), 40u);
   QuaternionVector priors = Priors(scene);
-  std::vector<int> segment(priors.size(), 0);
   constexpr int kFirst = 15, kLast = 25;
+  const std::vector<int> segment = BlindStretchSegments(priors.size(), kFirst, kLast);
   for (int k = kFirst; k <= kLast; ++k) {
     priors[k] = Eigen::Quaterniond(Eigen::AngleAxisd(20.0 * kDegToRad, Eigen::Vector3d::UnitZ())) *
                 priors[kFirst - 1];  // a frozen gyro: the prior stops turning, 20 deg off
-    segment[k] = k - kFirst + 1;
   }
-  for (size_t k = kLast + 1; k < segment.size(); ++k) segment[k] = kLast - kFirst + 2;
   FrontEndOptions plain;
   plain.min_corner_response = 1.0;  // no corners: only alignments from the pixels
   std::string error;
