@@ -94,10 +94,11 @@ DEFINE_bool(photometric_pairs_at_offset,
 DEFINE_int32(photometric_loop_pairs_per_frame,
              orientrack::vision::FrontEndOptions().photometric_loop_pairs_per_frame,
              "frames chained to their neighbours only: loop pairs aligned per frame (0 = none)");
-DEFINE_double(segment_bridge_start_step_deg,
-              orientrack::vision::FrontEndOptions().segment_bridge_start_step_deg,
-              "gyro dropouts bridged from the camera's turn continued, and from starts turned "
-              "by this angle [deg] (0 = not bridged)");
+DEFINE_string(segment_bridge_start_step_deg, "",
+              "FrontEndOptions::segment_bridge_start_step_deg: gyro dropouts bridged from the "
+              "camera's turn continued, and from starts this far apart [deg] (0 = not bridged; "
+              "empty: its default); several, comma-separated: the tables for each, then the "
+              "leave-one-recording-out choice among them by camera error");
 DEFINE_int32(max_bridged_run_frames,
              orientrack::vision::FrameConsistencyOptions().max_bridged_run_frames,
              "runs of at most this many frames the check drops get bridged (0 = none)");
@@ -319,7 +320,8 @@ bool Psnr(const CameraRecording& camera, const Trajectory& camera_trajectory,
 
 bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::string& photo,
                   const std::string& recording, const camera::RenderOptions& render,
-                  int observations_per_frame, Row* row, std::string* error) {
+                  int observations_per_frame, double segment_bridge_start_step_deg, Row* row,
+                  std::string* error) {
   row->recording = recording;
   const std::string ece = FLAGS_data_dir + "/ece276a/";
   Trajectory vicon;  // valid samples only
@@ -378,7 +380,7 @@ bool RunRecording(const cv::Mat& world, const cv::Mat& reference, const std::str
   vio.front_end.photometric_pairs = FLAGS_photometric_pairs;
   vio.front_end.photometric_pairs_at_offset = FLAGS_photometric_pairs_at_offset;
   vio.front_end.photometric_loop_pairs_per_frame = FLAGS_photometric_loop_pairs_per_frame;
-  vio.front_end.segment_bridge_start_step_deg = FLAGS_segment_bridge_start_step_deg;
+  vio.front_end.segment_bridge_start_step_deg = segment_bridge_start_step_deg;
   vio.consistency.max_bridged_run_frames = FLAGS_max_bridged_run_frames;
   vio.front_end.photometric.min_gradient = FLAGS_photometric_min_gradient;
   vio.front_end.photometric.max_correction_deg = FLAGS_photometric_max_correction_deg;
@@ -761,6 +763,47 @@ void PrintLeaveOneOut(const std::string& photo, const std::vector<int>& values,
               values[in_sample], in_sample_sum / n, loo_sum / n, worst, worst_recording.c_str());
 }
 
+// The leave-one-recording-out choice of segment_bridge_start_step_deg: for each recording, the
+// value with the lowest mean camera error (after one world rotation) on the others (ties: the
+// one listed first), scored on the one left out; printed with the in-sample choice and the
+// worst recording.
+void PrintStepLeaveOneOut(const std::string& photo, const std::vector<double>& values,
+                          const std::vector<std::string>& recordings,
+                          const std::vector<std::vector<Row>>& rows_by_value) {
+  const size_t n = recordings.size();
+  auto error_of = [&](size_t v, size_t r) {
+    return rows_by_value[v][r].camera_vision.aligned_rms_deg;
+  };
+  auto best_without = [&](size_t left_out) {
+    size_t best = 0;
+    double best_mean = INFINITY;
+    for (size_t v = 0; v < values.size(); ++v) {
+      double sum = 0.0;
+      for (size_t r = 0; r < n; ++r) sum += r == left_out ? 0.0 : error_of(v, r);
+      if (sum < best_mean) best_mean = sum, best = v;
+    }
+    return best;
+  };
+  std::printf("\n== %s: segment_bridge_start_step_deg by leave-one-recording-out (camera deg)\n",
+              photo.c_str());
+  std::printf("%-5s | %8s %9s\n", "rec", "choice", "camV_w");
+  double loo_sum = 0.0, worst = -1.0;
+  std::string worst_recording;
+  for (size_t r = 0; r < n; ++r) {
+    const size_t v = best_without(r);
+    loo_sum += error_of(v, r);
+    if (error_of(v, r) > worst) worst = error_of(v, r), worst_recording = recordings[r];
+    std::printf("%-5s | %8g %9.3f\n", recordings[r].c_str(), values[v], error_of(v, r));
+  }
+  const size_t in_sample = best_without(n);  // no recording left out
+  double in_sample_sum = 0.0;
+  for (size_t r = 0; r < n; ++r) in_sample_sum += error_of(in_sample, r);
+  std::printf("in-sample choice %g: %.3f deg mean; leave-one-out %.3f deg mean, worst recording "
+              "%s (%.3f)\n",
+              values[in_sample], in_sample_sum / n, loo_sum / n, worst_recording.c_str(), worst);
+  std::fflush(stdout);
+}
+
 int Run() {
   if (FLAGS_imu != "course" && FLAGS_imu != "simulated") {
     return FailFlag(kTool, "imu", FLAGS_imu, "must be course or simulated");
@@ -802,6 +845,33 @@ int Run() {
       observation_values.push_back(static_cast<int>(value));
     }
   }
+  std::vector<double> step_values;
+  if (FLAGS_segment_bridge_start_step_deg.empty()) {
+    step_values.push_back(vision::FrontEndOptions().segment_bridge_start_step_deg);
+  } else {
+    for (const std::string& text : SplitCommaList(FLAGS_segment_bridge_start_step_deg)) {
+      double value = NAN;
+      if (ParseDouble(text, &value) != NumberParse::kOk || !(value >= 0.0 && value <= 45.0)) {
+        return FailFlag(kTool, "segment_bridge_start_step_deg",
+                        FLAGS_segment_bridge_start_step_deg,
+                        "must be comma-separated numbers in [0, 45]");
+      }
+      step_values.push_back(value);
+    }
+  }
+  if (observation_values.size() > 1 && step_values.size() > 1) {
+    return FailFlag(kTool, "segment_bridge_start_step_deg", FLAGS_segment_bridge_start_step_deg,
+                    "sweeps one value at a time: not with several --observations_per_frame");
+  }
+  // The runs: one per value of whichever option is swept.
+  struct Setting {
+    int observations_per_frame;
+    double step_deg;
+  };
+  std::vector<Setting> settings;
+  for (const int observations : observation_values) {
+    for (const double step_deg : step_values) settings.push_back({observations, step_deg});
+  }
   const stitch::PanoramaGeometry geometry(stitch::PanoramaProjection::kEquirectangular,
                                           FLAGS_width_px, 0);
   for (const std::string& photo : SplitCommaList(FLAGS_photos)) {
@@ -819,30 +889,38 @@ int Run() {
       return Fail(kTool, error);
     }
     std::vector<std::vector<Row>> rows_by_value;
-    for (const int value : observation_values) {
+    for (const Setting& setting : settings) {
       std::vector<Row> rows;
       for (const std::string& recording : recordings) {
         Row row;
-        if (!RunRecording(world, reference, world_name, recording, render, value, &row, &error)) {
+        if (!RunRecording(world, reference, world_name, recording, render,
+                          setting.observations_per_frame, setting.step_deg, &row, &error)) {
           return Fail(kTool, photo + ", recording " + recording + ": " + error);
         }
         std::fprintf(stderr,
-                     "%s: %s recording %s (observations_per_frame %d): camera %.3f -> %.3f deg "
-                     "(world-aligned, %d frames used), PSNR %.2f -> %.2f dB, e2e %.2f s\n",
-                     kTool, photo.c_str(), recording.c_str(), value,
-                     row.camera_imu.aligned_rms_deg, row.camera_vision.aligned_rms_deg,
-                     row.frames_scored,
+                     "%s: %s recording %s (observations_per_frame %d, bridge step %g deg): "
+                     "camera %.3f -> %.3f deg (world-aligned, %d frames used), PSNR %.2f -> "
+                     "%.2f dB, e2e %.2f s\n",
+                     kTool, photo.c_str(), recording.c_str(), setting.observations_per_frame,
+                     setting.step_deg, row.camera_imu.aligned_rms_deg,
+                     row.camera_vision.aligned_rms_deg, row.frames_scored,
                      row.psnr_imu_aligned_db, row.psnr_vision_aligned_db, row.end_to_end_s);
         rows.push_back(std::move(row));
       }
       if (observation_values.size() > 1) {
-        std::printf("\n#### %s, observations_per_frame = %d\n", photo.c_str(), value);
+        std::printf("\n#### %s, observations_per_frame = %d\n", photo.c_str(),
+                    setting.observations_per_frame);
+      } else if (step_values.size() > 1) {
+        std::printf("\n#### %s, segment_bridge_start_step_deg = %g\n", photo.c_str(),
+                    setting.step_deg);
       }
       PrintTables(photo, rows);
       rows_by_value.push_back(std::move(rows));
     }
     if (observation_values.size() > 1) {
       PrintLeaveOneOut(photo, observation_values, recordings, rows_by_value);
+    } else if (step_values.size() > 1) {
+      PrintStepLeaveOneOut(photo, step_values, recordings, rows_by_value);
     }
   }
   return 0;

@@ -14,6 +14,7 @@
 
 #include "camera/recording_checks.h"
 #include "core/camera_frames.h"
+#include "core/quaternion.h"
 #include "core/units.h"
 #include "vision/frame_features.h"
 #include "vision/guided_matching.h"
@@ -761,11 +762,11 @@ bool BridgeSegmentBreaks(const camera::CameraModel& model,
       return p.frame_a == a && p.frame_b == b;
     });
   };
-  // A turn continued at its rate: the angle-axis of `turn` over `from_s`, over `to_s`.
+  // A turn continued at its rate: the rotation vector of `turn` over `from_s`, over `to_s`.
   auto continued = [](const Eigen::Matrix3d& turn, double from_s, double to_s) {
-    const Eigen::AngleAxisd angle_axis(turn);
     const double scale = from_s > 0.0 ? std::clamp(to_s / from_s, 0.25, 4.0) : 1.0;
-    return Eigen::Matrix3d(Eigen::AngleAxisd(angle_axis.angle() * scale, angle_axis.axis()));
+    return Eigen::Matrix3d(
+        Exp<double>(scale * Log<double>(Eigen::Quaterniond(turn).normalized())).toRotationMatrix());
   };
   const double step_rad = options.segment_bridge_start_step_deg * kDegToRad;
   // The starts around the prediction: a cube of 3 x 3 x 3 rotation vectors step_rad apart.
@@ -774,8 +775,7 @@ bool BridgeSegmentBreaks(const camera::CameraModel& model,
     for (int y = -1; y <= 1; ++y) {
       for (int z = -1; z <= 1; ++z) {
         if (x == 0 && y == 0 && z == 0) continue;
-        const Eigen::Vector3d turn = step_rad * Eigen::Vector3d(x, y, z);
-        start_turns.emplace_back(Eigen::AngleAxisd(turn.norm(), turn.normalized()));
+        start_turns.push_back(Exp<double>(step_rad * Eigen::Vector3d(x, y, z)).toRotationMatrix());
       }
     }
   }

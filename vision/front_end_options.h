@@ -134,8 +134,11 @@ struct FrontEndOptions {
   // With photometric_pairs_at_offset, after the consistency check: consecutive frames of
   // different prior segments (a gyro dropout: the IMU gives no relative rotation) that no
   // verified pair joins are aligned from the camera's turn continued at its rate
-  // (vision::BridgeSegmentBreaks), from that start and from starts turned by this angle [deg]
-  // about each camera axis. 0 = not bridged, in [0, 45]. Default 3.
+  // (vision::BridgeSegmentBreaks), from that start and, where it is not verified, from the 26
+  // starts around it on a cube of rotation vectors this far apart [deg]. 0 = not bridged, in
+  // [0, 45]. Default 3: by leave-one-recording-out over the nine course recordings in a world
+  // without corners (vision_bench --segment_bridge_start_step_deg=0,2,3,4: camera error 1.551 /
+  // 1.264 / 1.261 / 1.455 deg in-sample), 3 in eight folds, 2 in recording 9's (1.324 LOO).
   double segment_bridge_start_step_deg = 3.0;
   PhotometricOptions photometric;
   // On failure sets *error, e.g. "FrontEndOptions::min_inliers = 1: must be >= 2".

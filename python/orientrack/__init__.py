@@ -105,12 +105,12 @@ def _str(name, value):
     return value
 
 
-def _frame_indices(name, value):
+def _frame_indices(name, value, num_frames):
     try:
         indices = list(value)
     except TypeError:
         raise ValueError(f"{name}={value!r}: must be a sequence of frame indices") from None
-    return [_int(f"{name}[{i}]", v, 0, 2**62) for i, v in enumerate(indices)]
+    return [_int(f"{name}[{i}]", v, 0, num_frames - 1) for i, v in enumerate(indices)]
 
 
 def _vector3(name, value):
@@ -705,7 +705,7 @@ def stitch(
         ),
         _str("camera_calibration", os.fspath(camera_calibration)),
         any(v is not None for v in (camera_model, hfov_deg, vfov_deg, focal_length_px)),
-        _frame_indices("exclude_frames", exclude_frames),
+        _frame_indices("exclude_frames", exclude_frames, len(camera)),
     )
     if report["frames_skipped"] > 0:
         warnings.warn(

@@ -10,8 +10,8 @@ import orientrack
 from conftest import run_tool
 
 # Keys only the tools write: their files (and stitch_panorama's PSNR against --reference).
-STITCH_CLI_FILE_KEYS = {"cam", "trajectory", "out", "exclude_frames_from", "read_time_s", "reference", "psnr_db",
-                        "psnr_aligned_db", "alignment_rotation_deg", "psnr_covered_pixels",
+STITCH_CLI_FILE_KEYS = {"cam", "trajectory", "out", "exclude_frames_from", "read_time_s",
+                        "reference", "psnr_db", "psnr_aligned_db", "alignment_rotation_deg", "psnr_covered_pixels",
                         "alignment_evaluations", "alignment_time_s"}
 RENDER_CLI_FILE_KEYS = {"world", "trajectory", "out", "format"}
 TIMING_KEYS = {"stitch_time_s", "megapixels_per_s", "render_time_s"}
@@ -125,9 +125,9 @@ def test_excluded_frames(rendered, yaw_sweep):
                                   return_report=True)
     assert report["frames_excluded"] == 2 and report["frames_used"] == len(camera) - 2
     assert report["frames_skipped"] == 0
-    with pytest.raises(ValueError, match="excluded_frames names frame 21, but the recording has 21"):
+    with pytest.raises(ValueError, match=r"exclude_frames\[0\]=21: must be in \[0, 20\]"):
         orientrack.stitch(camera, yaw_sweep, width_px=512, exclude_frames=[21])
-    with pytest.raises(ValueError, match=r"exclude_frames\[1\]=-1: must be in \[0"):
+    with pytest.raises(ValueError, match=r"exclude_frames\[1\]=-1: must be in \[0, 20\]"):
         orientrack.stitch(camera, yaw_sweep, width_px=512, exclude_frames=[2, -1])
     with pytest.raises(ValueError, match="exclude_frames=3: must be a sequence of frame indices"):
         orientrack.stitch(camera, yaw_sweep, width_px=512, exclude_frames=3)
