@@ -43,6 +43,10 @@ DEFINE_int32(max_iterations, 1, "Levenberg-Marquardt iterations per window updat
 DEFINE_int32(nodes_per_update, 0,
              "New nodes between window solves (0: OnlineOptions' automatic choice, by the lag).");
 DEFINE_bool(estimate_gyro_errors, false, "Estimate the gyro errors in the window.");
+DEFINE_bool(hold_batch_gyro_errors, false,
+            "Hold the gyro errors at the batch solve's own (the per-log fit the check kept, "
+            "else the device's): what no causal estimate can know before the log ends, the "
+            "bound on learning them online.");
 DEFINE_string(estimator_options, "",
               "Estimator fields over each sensor preset's, field=value,... (numbers or names), "
               "for the batch and the online estimator alike.");
@@ -83,10 +87,13 @@ bool Defaults(const BenchRecording& r, EstimatorOptions* options, std::string* e
                               options, error);
 }
 
-bool RunOnline(const BenchRecording& r, const OnlineOptions& online, Score* score,
-               std::string* error) {
+bool RunOnline(const BenchRecording& r, const OnlineOptions& online,
+               const Eigen::Matrix<double, 9, 1>* held_theta, Score* score, std::string* error) {
   EstimatorOptions options;
   if (!Defaults(r, &options, error)) return false;
+  if (held_theta != nullptr) {
+    options.model.gyro_error_check_mean.assign(held_theta->data(), held_theta->data() + 9);
+  }
   OnlineEstimator estimator(options, online);
   Trajectory rows;
   rows.timestamp_s.reserve(r.imu.size());
@@ -276,6 +283,7 @@ int Run() {
     std::fprintf(stderr, "%s: %zu recordings\n", dataset.c_str(), n);
     // Batch.
     std::vector<Score> batch(n);
+    std::vector<Eigen::Matrix<double, 9, 1>> batch_theta(n);
     for (size_t i = 0; i < n; ++i) {
       const BenchRecording& r = recordings[members[i]];
       EstimatorResult result;
@@ -284,6 +292,7 @@ int Run() {
       if (!Defaults(r, &options, &error) || !EstimateTrajectory(r.imu, options, &result, &error)) {
         return Fail(kTool, error);
       }
+      batch_theta[i] = result.gyro_error_theta;
       batch[i].us_per_sample = 1e6 * std::chrono::duration<double>(Clock::now() - start).count() /
                                static_cast<double>(r.imu.size());
       if (!Evaluate(r, result.trajectory, &batch[i], &error)) return Fail(kTool, error);
@@ -316,7 +325,9 @@ int Run() {
           options.max_iterations = FLAGS_max_iterations;
           options.nodes_per_update = FLAGS_nodes_per_update;
           options.estimate_gyro_errors = FLAGS_estimate_gyro_errors;
-          if (!RunOnline(recordings[members[i]], options, &scores[i], &error)) {
+          if (!RunOnline(recordings[members[i]], options,
+                         FLAGS_hold_batch_gyro_errors ? &batch_theta[i] : nullptr, &scores[i],
+                         &error)) {
             return Fail(kTool, recordings[members[i]].name + ": " + error);
           }
         }
