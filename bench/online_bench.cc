@@ -37,7 +37,7 @@ DEFINE_string(datasets, "ece,broad", "Comma-separated: ece (ece276a recordings 1
 DEFINE_string(ece_recordings, "1,2,3,4,5,6,7,8,9", "ECE recordings with VICON.");
 DEFINE_string(data_dir, ORIENTRACK_SHARED_DATA_DIR, "Shared data folder.");
 DEFINE_string(lags, "0,0.2,1,5", "Lags to run [s].");
-DEFINE_string(window_s, "1,2,4", "Candidate window lengths [s] (chosen by leave-one-out).");
+DEFINE_string(window_s, "0.6,1,2,4", "Candidate window lengths [s] (chosen by leave-one-out).");
 DEFINE_string(mahony_kp, "0.05,0.1,0.3,1,3", "Candidate Mahony proportional gains [1/s].");
 DEFINE_int32(max_iterations, 1, "Levenberg-Marquardt iterations per window update.");
 DEFINE_int32(nodes_per_update, 0,

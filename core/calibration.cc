@@ -211,7 +211,7 @@ bool SensorPreset(const std::string& name, SensorDescription* sensor) {
     // counts, accelerometer mid-supply = 511.5) are up to 11 counts (0.19 rad/s) off here.
     const double nominal_zero_counts[6] = {510.9, 501.0, 503.5, 369.6, 373.6, 375.4};
     std::copy(nominal_zero_counts, nominal_zero_counts + 6, preset.nominal_zero_counts);
-    // Leave-one-recording-out over the 9 VICON recordings, 0 to -60 ms in 2.5 ms steps (total /
+    // Leave-one-recording-out over the 9 VICON recordings, 0 to -60 ms in 2.5-10 ms steps (total /
     // inclination, deg): 0 ms 3.814 / 1.451; -10 ms 3.704 / 1.302 in sample, 3.714 / 1.313
     // leave-one-out (-10 ms in 7 folds, -12.5 ms in 2), and better than 0 ms on all 9
     // recordings. The per-recording optimum ranges from -10 ms (4-8) to -27 ms (1, 2).

@@ -148,7 +148,7 @@ struct ModelOptions {
   // entries that deviate, one at a time the one that carries the most chi2, until the rest's chi2
   // given them is within the threshold (CheckGyroErrorFit, estimator/gyro_error_check.h). By
   // leave-one-recording-out over BROAD 17 (bench/gyro_model_loo) holding every entry generalises
-  // (total 0.970 against 1.127: the entries left free take up what the held one carried).
+  // (total 0.966 against 1.124: the entries left free take up what the held one carried).
   bool gyro_error_check_hold_all = true;
   // A rejected fit's tilt is kept: each sample's orientation is the re-solve's heading on the
   // fit's tilt (detail::CombineTiltAndHeading). The check doubts the heading, which only the gyro
@@ -267,8 +267,8 @@ struct EstimatorOptions {
   // drops the preset's calibration; chosen on recordings 1-3): gyro_scale_prior_sigma and
   // gyro_misalignment_prior_sigma_rad 0.05 (the course board's gyro is far from its datasheet),
   // gyro rotation not estimated: by leave-one-recording-out on ECE recordings 1-9 the best
-  // candidate in all 9 folds, 3.814 / 1.451 deg (scale 0.01 alone 4.661 / 1.687, nothing 5.763 /
-  // 2.564; bench/loo_defaults). Any other name: the defaults above (BROAD, by leave-one-out).
+  // candidate in all 9 folds, 3.704 / 1.302 deg with the -10 ms latency (scale 0.01 alone 4.586 /
+  // 1.565, nothing 5.724 / 2.480; bench/loo_defaults). Any other name: the defaults above (BROAD, by leave-one-out).
   // rest_found = false (CalibrationReport::static_period.found): the log has no rest, so
   // bias_prior_sigma_rad_s = no_rest_bias_prior_sigma_rad_s.
   static EstimatorOptions ForSensor(const std::string& sensor_name, bool rest_found = true);
