@@ -62,6 +62,11 @@ bool CheckTimestamps(const std::vector<double>& t, const std::string& where, Tim
                  Seconds(t[k] - t[0]) + " after " + Seconds(previous - t[0]) + ")";
         return false;
       }
+      if (t[k] - previous > kMaxSampleIntervalS) {
+        *error = where + ": sample " + std::to_string(k) + " is " + Seconds(t[k] - previous) +
+                 " after the one before it (more than a day: a clock jump, or two recordings)";
+        return false;
+      }
     }
     check->kept.push_back(k);
   }

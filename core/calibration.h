@@ -161,6 +161,9 @@ struct CalibrationReport {
 // to be in deg/s, a specific force above this [g] to be in other units or corrupt.
 constexpr double kMaxPlausibleGyroRadS = 50.0;
 constexpr double kMaxPlausibleAccelG = 1000.0;
+// Two samples more than this apart [s] (a day) are not one recording: a clock jump, a corrupt
+// stamp or two logs joined. Refused by every reader and by the estimators.
+constexpr double kMaxSampleIntervalS = 86400.0;
 // A scale-factor or cross-axis error of this fraction of the reading or more is no sensor's
 // (I + M turns singular at -1): device calibrations and simulated IMUs stay below it.
 constexpr double kMaxSensorError = 0.5;

@@ -42,6 +42,9 @@ using detail::VelocityPriorSqrtInfo;
 constexpr int kBinsPerDecade = 100;
 constexpr int kNumBins = 7 * kBinsPerDecade;
 constexpr double kFirstBinMs = 1e-3;
+// After a gap the new node's tilt is turned towards the accelerometer's by duration / this [s] (at
+// most fully): the batch's start rule (estimator/trajectory_problem.cc, InitialNodes).
+constexpr double kGapTiltTimeConstantS = 10.0;
 
 struct Sample {
   double t_s = 0.0;
@@ -345,6 +348,15 @@ struct OnlineEstimator::Impl {
         failed = true;
         return false;
       }
+      if (t_s - last_t_s > kMaxSampleIntervalS) {
+        std::ostringstream message;
+        message << name << ": sample " << input_index << " is " << t_s - last_t_s
+                << " s after the one before it (more than a day: a clock jump, or two "
+                   "recordings)";
+        *error = message.str();
+        failed = true;
+        return false;
+      }
     }
     const auto start = Clock::now();
     const double previous_t_s = last_t_s;
@@ -363,6 +375,7 @@ struct OnlineEstimator::Impl {
       nodes.push_back(node);
       ++stats.nodes;
       knots.push_back(Knot());
+      ++stats.knots;
       gauge_reference = TiltFromAccelerometer(accel);
       ResetPropagation();
     } else {
@@ -371,7 +384,7 @@ struct OnlineEstimator::Impl {
       const bool gap = dt_s > options.model.max_gap_s;
       if (gap || t_s - SampleAt(nodes.back().sample).t_s >=
                      options.model.node_spacing_s - 0.5 * dt_s) {
-        AddNode(i);
+        AddNode(i, gap);
         solve = ++nodes_since_update >= online.NodesPerUpdate();
       }
     }
@@ -491,7 +504,8 @@ struct OnlineEstimator::Impl {
 
   int KnotOfTime(double t_s) const {
     const double knot_s = options.model.bias_knot_spacing_s;
-    return knot_s > 0 ? static_cast<int>((t_s - t0_s) / knot_s) : 0;
+    // Clamped where an int ends (Add refuses jumps of over kMaxIntervalS, not a long log).
+    return knot_s > 0 ? static_cast<int>(std::min((t_s - t0_s) / knot_s, 1e9)) : 0;
   }
 
   // Global samples [begin, last] as a recording, for the batch's functions.
@@ -528,35 +542,63 @@ struct OnlineEstimator::Impl {
 
   // Closes the newest node's segment at global sample j and starts a node there, predicted
   // from the previous one with the gyro.
-  void AddNode(size_t j) {
+  // The node at sample j, predicted from the last with the gyro; after a gap (`after_gap`) its
+  // tilt is turned towards the accelerometer's as the batch's start does (InitialNodes: gain
+  // duration / 10 s, at most 1), for the gyro says nothing of the turn across the gap.
+  void AddNode(size_t j, bool after_gap = false) {
     Node& previous = nodes.back();
     PreintegrateSegment(&previous, j);
     Node next;
     next.sample = j;
     next.segment.in_gyro_dropout = frozen && frozen->declared && j >= frozen->begin;
     next.knot = std::max(nodes.back().knot, KnotOfTime(SampleAt(j).t_s));
-    while (knots.back().index < next.knot) {
+    // One knot per node's interval: the knots a gap spans without a node are left out (the walk
+    // term across them is one, over their intervals), so a long gap costs one knot.
+    if (knots.back().index < next.knot) {
       Knot knot;
-      knot.index = knots.back().index + 1;
+      knot.index = next.knot;
       knot.bias = knots.back().bias;
       knots.push_back(knot);
+      ++stats.knots;
     }
     const Eigen::Vector3d& bias = KnotBias(previous.knot);
     const NodeSegment& seg = previous.segment;
     const Eigen::Quaterniond q_previous = QuaternionOfBlock(previous.q);
-    const Eigen::Quaterniond q_next =
+    Eigen::Quaterniond q_next =
         (q_previous * seg.delta_q * Exp<double>(Eigen::Vector3d(seg.j_bias * bias))).normalized();
+    const Eigen::Vector3d& accel = SampleAt(j).accel_g;
+    if (after_gap && accel.norm() > 1e-6) {
+      const double gain = std::min(1.0, seg.duration_s / kGapTiltTimeConstantS);
+      const Eigen::Vector3d up_predicted = q_next.conjugate() * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d axis = accel.normalized().cross(up_predicted);
+      const double angle = std::atan2(axis.norm(), accel.normalized().dot(up_predicted));
+      if (axis.norm() > 1e-12) {
+        q_next = (q_next * Exp<double>(Eigen::Vector3d(gain * angle * axis.normalized())))
+                     .normalized();
+      }
+      // The motion term across the gap (relaxed: GyroBlindIntervalS) predicts that turn, not
+      // the gyro's: until the accelerometer has spoken in the new segments it is the only term
+      // on the new node, and the gyro's prediction across an hour's gap is the tilt before it.
+      previous.segment.delta_q =
+          (q_previous.conjugate() * q_next * Exp<double>(Eigen::Vector3d(-seg.j_bias * bias)))
+              .normalized();
+    }
     Eigen::Map<Eigen::Quaterniond>(next.q.data()) = q_next;
     const Eigen::Vector3d v_world =
         q_previous * (previous.v + seg.delta_v_imu_m_s) -
         Eigen::Vector3d(0.0, 0.0, kStandardGravityMS2 * seg.duration_s);
-    next.v = q_next.conjugate() * v_world;
+    // Across a gap the accelerometer was not summed (its one sample stands for a median
+    // interval): the velocity is not predicted through it.
+    next.v = after_gap ? Eigen::Vector3d::Zero() : Eigen::Vector3d(q_next.conjugate() * v_world);
     nodes.push_back(next);
     ++stats.nodes;
   }
 
+  // The knot in effect at `index`: the last one at or before it (knots are in index order).
   Eigen::Vector3d& KnotBias(int index) {
-    return knots[static_cast<size_t>(std::max(0, index - knots.front().index))].bias;
+    auto after = std::upper_bound(knots.begin(), knots.end(), index,
+                                  [](int i, const Knot& knot) { return i < knot.index; });
+    return (after == knots.begin() ? *after : *std::prev(after)).bias;
   }
 
   // The node's bias knot's block.
@@ -625,7 +667,8 @@ struct OnlineEstimator::Impl {
                   knots.front().bias.data());
       }
       for (size_t j = 0; j + 1 < knots.size(); ++j) {
-        AddBiasRandomWalk(problem, model, knots[j].bias.data(), knots[j + 1].bias.data());
+        AddBiasRandomWalk(problem, model, knots[j].bias.data(), knots[j + 1].bias.data(),
+                          knots[j + 1].index - knots[j].index);
       }
       auto add_rest = [&](const Rest& rest) {
         const int knot = std::clamp(KnotOfTime(MiddleS(rest)), knots.front().index,

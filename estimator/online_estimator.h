@@ -78,6 +78,7 @@ struct OnlineStats {
   size_t samples = 0;             // accepted
   size_t duplicates_dropped = 0;  // repeated timestamps
   size_t nodes = 0;               // nodes made
+  size_t knots = 0;               // bias knots made: one per knot interval a node falls in
   size_t updates = 0;             // window solves
   size_t marginalised_nodes = 0;
   size_t rests = 0;               // rests seen

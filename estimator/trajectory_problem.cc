@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/calibration.h"
 #include "core/quaternion.h"
 #include "core/units.h"
 #include "residuals/bias_random_walk_residual.h"
@@ -124,6 +125,11 @@ double MotionSqrtInfo(const ModelOptions& options, const NodeSegment& node) {
 }
 
 double VelocityChangeSqrtInfo(const ModelOptions& options, const NodeSegment& node) {
+  // Across a gap in the samples the accelerometer was not summed (the sample after it stands
+  // for one median interval) while gravity acted all along: the velocity change says nothing,
+  // and weighted it would turn the next node to explain g times the gap (an hour's gap: 37 deg
+  // of tilt on the online estimator's first rows after it). The velocity priors hold the nodes.
+  if (node.longest_interval_s > options.max_gap_s) return 0.0;
   const double noise = options.accel_noise_m_s2_sqrt_hz;
   double variance = noise * noise * std::max(node.duration_s, 1e-6);
   const double blind_s = GyroBlindIntervalS(node);
@@ -178,9 +184,10 @@ void AddPrior3(ceres::Problem* problem, const Eigen::Vector3d& mean, double sqrt
 }
 
 void AddBiasRandomWalk(ceres::Problem* problem, const ModelOptions& options, double* bias,
-                       double* bias_next) {
+                       double* bias_next, int intervals) {
   const double sqrt_info =
-      1.0 / (options.bias_random_walk_rad_s_sqrt_s * std::sqrt(options.bias_knot_spacing_s));
+      1.0 / (options.bias_random_walk_rad_s_sqrt_s *
+             std::sqrt(options.bias_knot_spacing_s * std::max(intervals, 1)));
   problem->AddResidualBlock(BiasRandomWalkResidual::Create(sqrt_info), nullptr, bias, bias_next);
 }
 
@@ -207,6 +214,12 @@ bool CheckImu(const ImuRecording& imu, std::string* error) {
     }
     if (i > 0 && !(imu.timestamp_s[i] > imu.timestamp_s[i - 1])) {
       *error = name + ": timestamps not strictly increasing at sample " + std::to_string(i);
+      return false;
+    }
+    if (i > 0 && imu.timestamp_s[i] - imu.timestamp_s[i - 1] > kMaxSampleIntervalS) {
+      *error = name + ": sample " + std::to_string(i) + " is " +
+               std::to_string(imu.timestamp_s[i] - imu.timestamp_s[i - 1]) +
+               " s after the one before it (more than a day: a clock jump, or two recordings)";
       return false;
     }
   }

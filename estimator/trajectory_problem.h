@@ -78,9 +78,10 @@ void AddDirectionTerm(ceres::Problem* problem, const NodeSegment& segment, doubl
 void AddPrior3(ceres::Problem* problem, const Eigen::Vector3d& mean, double sqrt_info,
                double* block);
 // The bias random walk from one knot to the next (bias_random_walk_rad_s_sqrt_s over
-// bias_knot_spacing_s).
+// `intervals` times bias_knot_spacing_s: knots between them that no term touches left out, as
+// across a long gap).
 void AddBiasRandomWalk(ceres::Problem* problem, const ModelOptions& options, double* bias,
-                       double* bias_next);
+                       double* bias_next, int intervals = 1);
 void AddHeadingGauge(ceres::Problem* problem, const Eigen::Quaterniond& q_world_ref, double* q);
 
 // Ceres problem options for the estimator's problems: manifolds owned by their holders, no

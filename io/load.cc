@@ -392,11 +392,25 @@ bool LoadImu(const std::string& path, const std::string& sensor_name,
              " in SI units; use --sensor=si or auto";
     return false;
   };
+  // An SI recording read as the preset asked for (`automatic` for "auto"): its name in the
+  // report and its latency (SensorDescription::latency_s) taken off the timestamps.
+  auto apply_si_preset = [&](const char* automatic) {
+    SensorDescription sensor;
+    const std::string preset = sensor_name == "auto" ? automatic : sensor_name;
+    if (!SensorPreset(preset, &sensor)) {
+      *error = "unknown sensor '" + preset + "'";
+      return false;
+    }
+    report->sensor = sensor.name;
+    for (double& t : imu->timestamp_s) t -= sensor.latency_s;
+    return true;
+  };
   if (format == FileFormat::kCsv) {
     if (!require_si("a CSV IMU recording")) return false;
     ImuRecording si;
     return ReadImuCsv(path, &si, error) &&
-           CalibrateSiImu(si, static_options, "column 't'", imu, report, error);
+           CalibrateSiImu(si, static_options, "column 't'", imu, report, error) &&
+           apply_si_preset("si");
   }
   ArrayDict arrays;
   if (!ReadArrays(path, &arrays, error)) return false;
@@ -423,11 +437,7 @@ bool LoadImu(const std::string& path, const std::string& sensor_name,
       return false;
     }
     // A BROAD trial's IMU: "auto" takes its latency (see SensorDescription::latency_s).
-    SensorDescription sensor;
-    if (!SensorPreset(sensor_name == "auto" ? "broad" : sensor_name, &sensor)) return false;
-    report->sensor = sensor.name;
-    for (double& t : imu->timestamp_s) t -= sensor.latency_s;
-    return true;
+    return apply_si_preset("broad");
   }
   *error = path +
            ": no IMU data: expected key 'vals' (raw counts) or keys 'imu_gyr' and "

@@ -313,6 +313,18 @@ TEST(EstimateTrajectory, NonIncreasingTimeAndTinyRecordingsAreErrors) {
   EXPECT_FALSE(EstimateTrajectory(one, EstimatorOptions(), &result, &error));
 }
 
+TEST(EstimateTrajectory, AClockJumpOfOverADayIsAnErrorNamingTheSample) {
+  // Two samples more than a day apart (kMaxSampleIntervalS) are not one recording: the batch
+  // would make a bias knot every 10 s of the jump (a year's: millions).
+  Synthetic s = MakeSynthetic(5.0, Eigen::Vector3d::Zero(), 0.0, 0.0, 7);
+  for (size_t i = 300; i < s.imu.size(); ++i) s.imu.timestamp_s[i] += 2.0 * 86400.0;
+  EstimatorResult result;
+  std::string error;
+  EXPECT_FALSE(EstimateTrajectory(s.imu, EstimatorOptions(), &result, &error));
+  EXPECT_NE(error.find("sample 300"), std::string::npos) << error;
+  EXPECT_NE(error.find("more than a day"), std::string::npos) << error;
+}
+
 TEST(EstimatorOptions, IsValidNamesFieldValueAndRule) {
   EstimatorOptions options;
   std::string error;

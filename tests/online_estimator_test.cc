@@ -123,6 +123,46 @@ TEST(OnlineEstimator, SmoothedRowsComeLagLateAndMatchTheBatch) {
   EXPECT_GE(stats.updates, stats.nodes / 2 - 2) << stats.nodes;
 }
 
+TEST(OnlineEstimator, AnHourLongGapIsOneKnotAndTheRowsGoOn) {
+  // 20 s of motion, then the same motion again an hour later: the knots the gap spans hold no
+  // node and are left out (one bias walk term across them), so the window stays small.
+  const Trajectory first = Motion(20.0);
+  ImuRecording imu = Simulate(first);
+  const size_t before_gap = imu.size();
+  const ImuRecording again = Simulate(first);
+  const double shift_s = 3600.0 + imu.timestamp_s.back() - again.timestamp_s.front() + 0.01;
+  for (size_t i = 0; i < again.size(); ++i) {
+    imu.timestamp_s.push_back(again.timestamp_s[i] + shift_s);
+    imu.gyro_rad_s.push_back(again.gyro_rad_s[i]);
+    imu.accel_g.push_back(again.accel_g[i]);
+  }
+  Trajectory shifted;
+  for (size_t i = 0; i < first.size(); ++i) {
+    shifted.timestamp_s.push_back(first.timestamp_s[i] + shift_s);
+    shifted.q_world_body.push_back(first.q_world_body[i]);
+  }
+  OnlineOptions online;
+  Trajectory rows;
+  OnlineStats stats;
+  std::string error;
+  ASSERT_TRUE(RunOnline(imu, imu.size(), online, &rows, &stats, &error)) << error;
+  ASSERT_EQ(rows.size(), imu.size());
+  // Bias knots every 10 s (the si preset): two or three per 20 s stretch, not the gap's 360.
+  EXPECT_LE(stats.knots, 8u);
+  Trajectory after;
+  for (size_t r = before_gap; r < rows.size(); ++r) {
+    after.timestamp_s.push_back(rows.timestamp_s[r]);
+    after.q_world_body.push_back(rows.q_world_body[r]);
+  }
+  // The first rows after the gap too: its motion term predicts the accelerometer's tilt (the
+  // gyro's prediction across the gap had them 37 deg off).
+  EXPECT_LT(TiltRmsDeg(after, shifted), 0.2);
+  Trajectory first_row;
+  first_row.timestamp_s = {after.timestamp_s.front()};
+  first_row.q_world_body = {after.q_world_body.front()};
+  EXPECT_LT(TiltRmsDeg(first_row, shifted), 1.0);
+}
+
 TEST(OnlineOptions, NodesPerUpdateIsChosenByTheLagUnlessGiven) {
   OnlineOptions online;
   EXPECT_EQ(online.NodesPerUpdate(), 1);

@@ -380,6 +380,11 @@ check_fails render_camera_frames 2 exposure_s -- --world="$world_ok" --trajector
 printf 't,qw,qx,qy,qz\n0,1,0,0,0\n0.1,1,0,0,0\n' >"$work/traj_0.1_s.csv"
 check_fails render_camera_frames 1 traj_0.1_s.csv -- --world="$world_ok" --trajectory="$work/traj_0.1_s.csv" --out="$out/cam.p" --rate_hz=5 --exposure_s=0.15
 check_fails render_camera_frames 2 exposure_subviews -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --exposure_s=0.01 --exposure_subviews=-1
+# The camera model's flags and the rig's priors with --cam: bad flags (exit 2) before any file
+# is read, named as the flags they are.
+check_fails solve_trajectory 2 hfov_deg -- --imu="$imu_ok" --cam="$cam_ok" --out="$out/t.csv" --hfov_deg=0
+check_fails solve_trajectory 2 focal_length_px -- --imu="$imu_ok" --cam="$cam_ok" --out="$out/t.csv" --focal_length_px=-5
+check_fails solve_trajectory 2 "--time_offset_s=nan" -- --imu="$imu_ok" --cam="$cam_ok" --out="$out/t.csv" --time_offset_s=nan
 check_fails stitch_panorama 2 width_px -- --cam="$cam_ok" --trajectory="$traj_ok" --out="$out/p.png" --width_px=0
 check_fails stitch_panorama 2 width_px -- --cam="$cam_ok" --trajectory="$traj_ok" --out="$out/p.png" --width_px=7
 check_fails stitch_panorama 2 blend -- --cam="$cam_ok" --trajectory="$traj_ok" --out="$out/p.png" --blend=nope

@@ -295,6 +295,50 @@ stream_status=$?
 [[ $stream_status == 1 && $(<"$work/one.err") == *"only one distinct timestamp"* ]]
 check "solve_trajectory --online --imu=-: one sample is refused" $? \
   "exit $stream_status: $(<"$work/one.err")"
+# Timestamps in microseconds: every sample a gap; refused at the 64-sample check at once (the
+# estimator once made a bias knot per 10 s of the gaps and hung before it).
+awk -F, 'NR == 1 { print; next } { $1 = sprintf("%.3f", $1 * 1e6); print }' OFS=, \
+  "$work/stream_head.csv" | head -80 |
+  timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out="$work/us_out.csv" --quiet \
+  2>"$work/us.err"
+stream_status=$?
+[[ $stream_status == 1 && $(<"$work/us.err") == *"median interval"*"microseconds?"* ]]
+check "solve_trajectory --online --imu=-: timestamps in us are refused" $? \
+  "exit $stream_status: $(<"$work/us.err")"
+# A clock jump of over a day is refused, by file and by stream, naming the sample; a jump of
+# 10^4 s is a gap (one bias knot across it, not a thousand).
+awk -F, -v jump=1e5 'NR == 1 { print; next } NR > 1001 { $1 = sprintf("%.6f", $1 + jump) } { print }' \
+  OFS=, "$work/stream_head.csv" >"$work/jump_day.csv"
+awk -F, -v jump=1e4 'NR == 1 { print; next } NR > 1001 { $1 = sprintf("%.6f", $1 + jump) } { print }' \
+  OFS=, "$work/stream_head.csv" >"$work/jump_gap.csv"
+run solve_trajectory --imu="$work/jump_day.csv" --out="$work/jump_day_out.csv"
+[[ $status == 1 && $err == *"jump_day.csv"*"sample 1000 is 100000"*"more than a day"* &&
+  ! -e $work/jump_day_out.csv ]]
+check "solve_trajectory: a clock jump of over a day is refused, naming the sample" $? \
+  "exit $status: $err"
+timeout -k 2 60 "$bin/solve_trajectory" --online --imu=- --out="$work/jump_day_out.csv" --quiet \
+  <"$work/jump_day.csv" 2>"$work/jump_day.err"
+stream_status=$?
+[[ $stream_status == 1 && $(<"$work/jump_day.err") == *"standard input:1002:"*"more than a day"* ]]
+check "solve_trajectory --online --imu=-: a clock jump of over a day is refused at its line" $? \
+  "exit $stream_status: $(<"$work/jump_day.err")"
+timeout -k 2 60 "$bin/solve_trajectory" --online --imu="$work/jump_gap.csv" \
+  --out="$work/jump_gap_out.csv" --quiet 2>"$work/jump_gap.err"
+stream_status=$?
+[[ $stream_status == 0 && $(wc -l <"$work/jump_gap_out.csv") == 20001 ]]
+check "solve_trajectory --online: a 10^4 s gap is solved across (every row out)" $? \
+  "exit $stream_status: $(<"$work/jump_gap.err")"
+# A CSV read as the broad preset is the broad sensor (its latency, its calibration file).
+run solve_trajectory --imu="$work/stream_head.csv" --sensor=broad --out="$work/broad_csv.csv" \
+  --summary="$work/broad_csv.json" --calibration="$source_dir/data/broad_device_calibration.json"
+[[ $status == 0 && $(<"$work/broad_csv.json") == *'"sensor": "broad"'* ]]
+check "solve_trajectory --sensor=broad on a CSV: read as broad, its calibration accepted" $? \
+  "exit $status: $err"
+# A summary that cannot be written takes the trajectory written before it away.
+run solve_trajectory --imu="$work/stream_head.csv" --out="$work/full_out.csv" --summary=/dev/full
+[[ $status == 1 && $err == *"/dev/full"* && ! -e $work/full_out.csv ]]
+check "solve_trajectory: a summary that cannot be written leaves no trajectory behind" $? \
+  "exit $status: $err"
 run solve_trajectory --lag_s=1 --imu="$missing_input" --out="$work/x.csv"
 [[ $status == 2 && $err == *"--lag_s=1: needs --online"* ]]
 check "solve_trajectory --lag_s without --online is a bad flag" $? "exit $status: $err"

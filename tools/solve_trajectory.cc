@@ -313,14 +313,7 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
       return kExitBadInput;
     }
   }
-  if (!WriteTrajectoryCsv(outputs.trajectory_csv, result.trajectory, outputs.format, error)) {
-    return kExitBadInput;
-  }
-  if (camera != nullptr && !camera->camera_out.empty() &&
-      !WriteTrajectoryCsv(camera->camera_out, solved->camera.camera_trajectory,
-                          TrajectoryCsvFormat::kQuaternion, error)) {
-    return kExitBadInput;
-  }
+  std::string summary_text;
   if (!outputs.summary_json.empty()) {
     const SolveSummary summary = MakeSolveSummary(imu, calibration, result);
     nlohmann::ordered_json json = ToJson(summary);
@@ -330,10 +323,31 @@ int SolveRecording(const std::string& imu_path, const OptionsBySensor& options_b
     }
     const nlohmann::ordered_json device = options_by_sensor.CalibrationJson();
     if (!device.is_null()) json["device_calibration"] = device;
-    if (!WriteFileAtomically(outputs.summary_json, JsonToText(json, /*one_line=*/false) + "\n",
-                             error)) {
-      return kExitBadInput;
+    summary_text = JsonToText(json, /*one_line=*/false) + "\n";
+  }
+  // Each output atomically; one that cannot be written takes those written before it away, so
+  // a failed run leaves none of its outputs.
+  std::vector<std::string> written;
+  auto failed = [&written]() {
+    for (const std::string& path : written) {
+      if (path != "-") std::remove(path.c_str());
     }
+    return kExitBadInput;
+  };
+  if (!WriteTrajectoryCsv(outputs.trajectory_csv, result.trajectory, outputs.format, error)) {
+    return failed();
+  }
+  written.push_back(outputs.trajectory_csv);
+  if (camera != nullptr && !camera->camera_out.empty()) {
+    if (!WriteTrajectoryCsv(camera->camera_out, solved->camera.camera_trajectory,
+                            TrajectoryCsvFormat::kQuaternion, error)) {
+      return failed();
+    }
+    written.push_back(camera->camera_out);
+  }
+  if (!outputs.summary_json.empty() &&
+      !WriteFileAtomically(outputs.summary_json, summary_text, error)) {
+    return failed();
   }
   return 0;
 }
@@ -343,6 +357,8 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
                            camera::CameraModelOptions* camera) {
   if (const int status = CameraModelOptionsFromFlags(kTool, camera); status != 0) return status;
   std::string error;
+  // The image size is the frames'; the flags' ranges are checked here, before any file is read.
+  if (!camera->IsValid(&error)) return FailOptions(kTool, error);
   Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
   if (!ParseVector3(FLAGS_camera_rotation_deg, &rotation_deg)) {
     return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
@@ -368,6 +384,11 @@ int CameraOptionsFromFlags(vision::VisualInertialOptions* vio,
       std::string value;
       gflags::GetCommandLineOption("cam_exposure_s", &value);
       return FailFlag(kTool, "cam_exposure_s", value, "must be in [0, 1) [s]");
+    }
+    if (error.find("time_offset_prior_s") != std::string::npos) {
+      std::string value;
+      gflags::GetCommandLineOption("time_offset_s", &value);
+      return FailFlag(kTool, "time_offset_s", value, "must be finite, within 10 s");
     }
     if (error.find("camera_rotation_prior_rad") != std::string::npos) {
       return FailFlag(kTool, "camera_rotation_deg", FLAGS_camera_rotation_deg,
