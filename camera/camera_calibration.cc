@@ -172,7 +172,11 @@ class Reader {
       for (size_t i = 0; i < values.size(); ++i) model->distortion_coefficients[i] = values[i];
     }
     std::string invalid;
-    if (!model->IsValid(&invalid)) return Fail("intrinsics", invalid);
+    if (!model->IsValid(&invalid)) {
+      // The key whose values the rule is about: the lens's coefficients, or the intrinsics.
+      const bool lens = invalid.find("distortion") != std::string::npos;
+      return Fail(lens ? coefficients_key : "intrinsics", invalid);
+    }
     return true;
   }
 

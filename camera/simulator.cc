@@ -16,6 +16,7 @@
 
 #include "camera/fast_math.h"
 #include "core/camera_frames.h"
+#include "core/image_file.h"
 #include "core/option_error.h"
 #include "core/units.h"
 
@@ -433,7 +434,8 @@ bool CheckWorldImage(const cv::Mat& world_rgb, const std::string& name, std::str
   if (aspect < 1.9 || aspect > 2.1 || world_rgb.rows < 2) {
     std::ostringstream message;
     message << name << ": " << world_rgb.cols << " x " << world_rgb.rows
-            << " is not an equirectangular (2:1) world image";
+            << (aspect >= 1.9 && aspect <= 2.1 ? " px is too small for a world image (at least 4 x 2)"
+                                               : " is not an equirectangular (2:1) world image");
     *error = message.str();
     return false;
   }
@@ -447,6 +449,7 @@ bool LoadWorldImage(const std::string& path, cv::Mat* world_rgb, std::string* er
     *error = path + ": cannot read image (missing or not a regular file)";
     return false;
   }
+  if (!CheckImageFileIsWhole(path, error)) return false;
   try {
     const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
     if (bgr.empty()) {

@@ -35,14 +35,32 @@ bool ImuSimulationOptions::IsValid(std::string* error) const {
     return false;
   }
   if (rate_hz > 100000.0) return FailOption(kType, "rate_hz", rate_hz, "must be <= 100000", error);
+  // Far beyond any sensor's, so that a sample stays a number: white noise and bias walk
+  // densities, then the constant biases.
+  struct Most {
+    const char* field;
+    double value;
+    double most;
+    const char* rule;
+  };
+  for (const Most& m : {Most{"gyro_noise_rad_s_sqrt_hz", gyro_noise_rad_s_sqrt_hz, 1.0, "must be <= 1"},
+                        Most{"accel_noise_m_s2_sqrt_hz", accel_noise_m_s2_sqrt_hz, 10.0, "must be <= 10"},
+                        Most{"gyro_bias_walk_rad_s2_sqrt_hz", gyro_bias_walk_rad_s2_sqrt_hz, 1.0,
+                             "must be <= 1"},
+                        Most{"accel_bias_walk_m_s3_sqrt_hz", accel_bias_walk_m_s3_sqrt_hz, 10.0,
+                             "must be <= 10"}}) {
+    if (m.value > m.most) return FailOption(kType, m.field, m.value, m.rule, error);
+  }
   if (!(std::abs(latency_s) <= 10.0)) {
     return FailOption(kType, "latency_s", latency_s, "must be finite, within 10 s", error);
   }
-  if (!gyro_bias_rad_s.allFinite()) {
-    return FailOption(kType, "gyro_bias_rad_s", gyro_bias_rad_s.norm(), "must be finite", error);
+  if (!(gyro_bias_rad_s.cwiseAbs().maxCoeff() <= 10.0)) {
+    return FailOption(kType, "gyro_bias_rad_s", gyro_bias_rad_s.cwiseAbs().maxCoeff(),
+                      "must be finite, at most 10 rad/s per axis", error);
   }
-  if (!accel_bias_m_s2.allFinite()) {
-    return FailOption(kType, "accel_bias_m_s2", accel_bias_m_s2.norm(), "must be finite", error);
+  if (!(accel_bias_m_s2.cwiseAbs().maxCoeff() <= 100.0)) {
+    return FailOption(kType, "accel_bias_m_s2", accel_bias_m_s2.cwiseAbs().maxCoeff(),
+                      "must be finite, at most 100 m/s^2 per axis", error);
   }
   if (!(gyro_error_matrix.array().abs() < kMaxSensorError).all()) {
     return FailOption(kType, "gyro_error_matrix", gyro_error_matrix.cwiseAbs().maxCoeff(),

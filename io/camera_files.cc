@@ -17,6 +17,7 @@
 
 #include "core/atomic_file.h"
 #include "core/camera_frames.h"
+#include "core/image_file.h"
 #include "io/camera_video.h"
 #include "io/load.h"
 #include "io/parse_number.h"
@@ -186,6 +187,10 @@ bool ReadCameraFolder(const std::string& folder, const std::string& timestamps_p
       // Checked here: cv::imread would also print a warning of its own on stderr.
       *error = image_path + ": cannot read image (missing or not a regular file; listed in " +
                csv_path + ")";
+      return false;
+    }
+    if (!CheckImageFileIsWhole(image_path, error)) {
+      *error += " (listed in " + csv_path + ")";
       return false;
     }
     cv::Mat bgr;

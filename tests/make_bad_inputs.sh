@@ -248,6 +248,12 @@ printf 'frame,t\nframe_000000.png,1.0\n' >"$out/camdir_missing_frame/timestamps.
 printf 'frame,t\n99999999999999999999999,1.0\n' >"$out/camdir_huge_frame_number/timestamps.csv"
 printf 'frame,t\nframe_000000.png,1.0\n' >"$out/camdir_corrupt_frame/timestamps.csv"
 printf 'not a PNG\n' >"$out/camdir_corrupt_frame/frame_000000.png"
+# A photograph cut in half: OpenCV decodes it without an error (the rest grey); refused.
+photo="$src/data/indoor_kiara_2k.jpg"
+head -c $(($(wc -c <"$photo") / 2)) "$photo" >"$out/world_truncated.jpg"
+mkdir -p "$out/camdir_truncated_jpeg"
+printf 'frame,t\nhalf.jpg,1.0\n' >"$out/camdir_truncated_jpeg/timestamps.csv"
+cp "$out/world_truncated.jpg" "$out/camdir_truncated_jpeg/half.jpg"
 mkdir -p "$out/camdir_time_backwards" "$out/camdir_time_repeated"
 printf 'frame,t\nframe_000000.png,2.0\nframe_000001.png,1.0\n' \
   >"$out/camdir_time_backwards/timestamps.csv"

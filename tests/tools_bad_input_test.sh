@@ -314,7 +314,8 @@ done
 camera_cases=(
   "$gen/cam_ts_count_mismatch.p" "$gen/cam_small_frames.p" "$gen/cam_float_frames.p"
   "$gen/cam_ts_nan.p" "$gen/camdir_no_csv" "$gen/camdir_missing_frame"
-  "$gen/camdir_huge_frame_number" "$gen/camdir_corrupt_frame" "$gen/camdir_time_backwards"
+  "$gen/camdir_huge_frame_number" "$gen/camdir_corrupt_frame" "$gen/camdir_truncated_jpeg"
+  "$gen/camdir_time_backwards"
   "$gen/camdir_time_repeated" "$corpus/empty.p"
   "$corpus/global_os_system.p" "$gen/p4_subprocess_popen.p" "$gen/imu_huge_shape.p"
   "$gen/trunc_data.p" "$gen/deep_tuples.p" "$gen/vicon_invalid_samples.p"
@@ -327,7 +328,7 @@ done
 
 # Bad world photographs: render_camera_frames --world.
 for f in "$corpus/world_empty.jpg" "$corpus/world_text.jpg" "$corpus/world_square.ppm" \
-  "$work/no_such_world.jpg"; do
+  "$gen/world_truncated.jpg" "$work/no_such_world.jpg"; do
   check_fails render_camera_frames 1 "$(basename "$f")" -- --world="$f" --trajectory="$traj_ok" \
     --out="$out/cam.p"
 done
@@ -362,6 +363,9 @@ check_fails evaluate_trajectory 2 no_such_flag -- --trajectory="$truth_ok" --tru
 check_fails evaluate_trajectory 2 summary -- --trajectory="$truth_ok" --truth="$truth_ok" --summary=a.json
 check_fails evaluate_trajectory 2 truth -- --trajectory="$truth_ok"
 check_fails evaluate_trajectory 2 stray -- --trajectory="$truth_ok" --truth="$truth_ok" stray
+# Noise or biases beyond any sensor's (1e308 wrote inf samples): bad flags.
+check_fails simulate_imu 2 gyro_noise_rad_s_sqrt_hz -- --trajectory="$traj_ok" --out="$out/imu.csv" --gyro_noise_rad_s_sqrt_hz=1e308
+check_fails simulate_imu 2 gyro_bias_rad_s -- --trajectory="$traj_ok" --out="$out/imu.csv" --gyro_bias_rad_s=1e308,0,0
 check_fails render_camera_frames 2 rows -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --rows=0
 check_fails render_camera_frames 2 rate_hz -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --rate_hz=-1
 check_fails render_camera_frames 2 hfov_deg -- --world="$world_ok" --trajectory="$traj_ok" --out="$out/cam.p" --hfov_deg=0
