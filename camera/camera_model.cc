@@ -161,11 +161,14 @@ bool CameraModelOptions::IsValid(std::string* error) const {
   if (!(vfov_deg > 0.0 && vfov_deg < 180.0)) {
     return Fail("vfov_deg", vfov_deg, "must be in (0, 180)", error);
   }
-  if (!(focal_length_px >= 0.0) || !std::isfinite(focal_length_px)) {
-    return Fail("focal_length_px", focal_length_px, "must be >= 0 (0: from hfov_deg)", error);
+  // Focal lengths: at most kMaxFocalLengthPx (a field of view of under 0.01 deg across the
+  // widest image is no camera's).
+  if (!(focal_length_px >= 0.0 && focal_length_px <= kMaxFocalLengthPx)) {
+    return Fail("focal_length_px", focal_length_px, "must be in [0, 1e9] (0: from hfov_deg)",
+                error);
   }
-  if (!(fx_px >= 0.0) || !std::isfinite(fx_px)) {
-    return Fail("fx_px", fx_px, "must be >= 0 (0: no calibrated intrinsics)", error);
+  if (!(fx_px >= 0.0 && fx_px <= kMaxFocalLengthPx)) {
+    return Fail("fx_px", fx_px, "must be in [0, 1e9] (0: no calibrated intrinsics)", error);
   }
   const bool calibrated = fx_px > 0.0;
   if (calibrated || fy_px != 0.0 || cx_px != 0.0 || cy_px != 0.0) {
@@ -173,7 +176,9 @@ bool CameraModelOptions::IsValid(std::string* error) const {
       return Fail("fx_px", fx_px, "calibrated intrinsics need the pinhole projection", error);
     }
     if (!calibrated) return Fail("fx_px", fx_px, "must be > 0 when fy, cx or cy is given", error);
-    if (!(fy_px > 0.0) || !std::isfinite(fy_px)) return Fail("fy_px", fy_px, "must be > 0", error);
+    if (!(fy_px > 0.0 && fy_px <= kMaxFocalLengthPx)) {
+      return Fail("fy_px", fy_px, "must be in (0, 1e9]", error);
+    }
     if (!(cx_px >= -0.5 && cx_px <= cols - 0.5)) {
       return Fail("cx_px", cx_px, "must lie inside the image, [-0.5, cols - 0.5]", error);
     }

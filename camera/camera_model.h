@@ -38,6 +38,8 @@ namespace orientrack::camera {
 // Image sizes a camera may have, rows and cols each [px].
 inline constexpr int kMinImageSize = 16;
 inline constexpr int kMaxImageSize = 100000;
+// The longest focal length taken [px]: across the widest image a field of view under 0.01 deg.
+inline constexpr double kMaxFocalLengthPx = 1e9;
 
 // A vector in our camera axes (x forward, y left, z up) in OpenCV's (x right, y down, z
 // forward), and back; as a rotation, R_opencv_ours (v_opencv = R * v_ours).
