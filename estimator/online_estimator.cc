@@ -504,7 +504,7 @@ struct OnlineEstimator::Impl {
 
   int KnotOfTime(double t_s) const {
     const double knot_s = options.model.bias_knot_spacing_s;
-    // Clamped where an int ends (Add refuses jumps of over kMaxIntervalS, not a long log).
+    // Clamped where an int ends (Add refuses jumps of over kMaxSampleIntervalS, not a long log).
     return knot_s > 0 ? static_cast<int>(std::min((t_s - t0_s) / knot_s, 1e9)) : 0;
   }
 
@@ -541,10 +541,9 @@ struct OnlineEstimator::Impl {
   }
 
   // Closes the newest node's segment at global sample j and starts a node there, predicted
-  // from the previous one with the gyro.
-  // The node at sample j, predicted from the last with the gyro; after a gap (`after_gap`) its
-  // tilt is turned towards the accelerometer's as the batch's start does (InitialNodes: gain
-  // duration / 10 s, at most 1), for the gyro says nothing of the turn across the gap.
+  // from the previous one with the gyro; after a gap (`after_gap`) its tilt is turned towards
+  // the accelerometer's as the batch's start does (InitialNodes: gain duration / 10 s, at most
+  // 1), for the gyro says nothing of the turn across the gap.
   void AddNode(size_t j, bool after_gap = false) {
     Node& previous = nodes.back();
     PreintegrateSegment(&previous, j);
