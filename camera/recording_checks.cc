@@ -43,6 +43,15 @@ bool ValidateCameraRecording(const CameraRecording& camera, const CameraModel& m
       *error = name + ": key 'ts': timestamp " + std::to_string(k) + " is not finite";
       return false;
     }
+    // As a frame list's (io/camera_files.h): in order, each frame once.
+    if (k > 0 && !(camera.timestamp_s[k] > camera.timestamp_s[k - 1])) {
+      std::ostringstream message;
+      message.precision(9);
+      message << name << ": key 'ts': timestamp " << k << " (" << camera.timestamp_s[k]
+              << " s) is not after the previous frame's (" << camera.timestamp_s[k - 1] << " s)";
+      *error = message.str();
+      return false;
+    }
   }
   return true;
 }

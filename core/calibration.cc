@@ -645,6 +645,19 @@ bool CalibrateRawImu(const RawImuRecording& raw, const SensorDescription& sensor
     calibrated.accel_g.push_back(accel);
     if (!rest.found || (i >= rest.begin && i < rest.end)) accel_sum += accel;
   }
+  // Counts that are not this sensor's (all zero, another board's): gravity far from 1 g.
+  std::vector<double> accel_norm_g;
+  accel_norm_g.reserve(calibrated.accel_g.size());
+  for (const Eigen::Vector3d& accel : calibrated.accel_g) accel_norm_g.push_back(accel.norm());
+  std::nth_element(accel_norm_g.begin(), accel_norm_g.begin() + accel_norm_g.size() / 2,
+                   accel_norm_g.end());
+  const double median_accel_g = accel_norm_g[accel_norm_g.size() / 2];
+  if (!(median_accel_g >= 0.3 && median_accel_g <= 3.0)) {
+    *error = raw.source + ": key 'vals': median |accel| " + Number(median_accel_g) +
+             " g with the " + sensor.name +
+             " preset's conversion is far from 1 g: not that sensor's counts";
+    return false;
+  }
   // Mean over the rest; without one, over the log.
   result.gravity_imu_g =
       accel_sum / static_cast<double>(rest.found ? rest.end - rest.begin : check.kept.size());

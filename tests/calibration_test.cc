@@ -177,6 +177,19 @@ TEST(CalibrateRawImu, NonFiniteSampleIsAnErrorNamingTheSample) {
   EXPECT_THAT(error, HasSubstr("raw.p: key 'vals': sample 250, row 3 is not finite"));
 }
 
+TEST(CalibrateRawImu, CountsThatAreNotTheSensorsAreAnError) {
+  // All-zero counts (a board switched off, a zero-filled file): converted with the course
+  // preset's levels the accelerometer reads about 8.5 g; the solve would "converge" anyway.
+  RawImuRecording raw = SyntheticRaw(400);
+  for (auto& counts : raw.counts) counts.setZero();
+  ImuRecording imu;
+  CalibrationReport report;
+  std::string error;
+  EXPECT_FALSE(CalibrateRawImu(raw, Ece276a(), StaticDetectorOptions(), &imu, &report, &error));
+  EXPECT_THAT(error, HasSubstr("raw.p: key 'vals': median |accel|"));
+  EXPECT_THAT(error, HasSubstr("far from 1 g"));
+}
+
 TEST(CalibrateRawImu, TooFewSamplesForTheWindowIsAnError) {
   const RawImuRecording raw = SyntheticRaw(10);
   ImuRecording imu;

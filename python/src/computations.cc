@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <utility>
@@ -245,6 +247,7 @@ class PyOnlineEstimator {
     bool ok;
     {
       py::gil_scoped_release release;
+      const std::lock_guard<std::mutex> lock(mutex_);
       ok = estimator_->Add(chunk, &rows.trajectory, &error);
     }
     if (!ok) ThrowValueError(error);
@@ -258,6 +261,7 @@ class PyOnlineEstimator {
     bool ok;
     {
       py::gil_scoped_release release;
+      const std::lock_guard<std::mutex> lock(mutex_);
       ok = estimator_->Finish(&rows.trajectory, &error);
     }
     if (!ok) ThrowValueError(error);
@@ -267,7 +271,14 @@ class PyOnlineEstimator {
   py::object Current() const {
     double t_s = 0.0;
     Eigen::Quaterniond q;
-    if (!estimator_->Current(&t_s, &q)) return py::none();
+    bool known;
+    {
+      // An add() on another thread runs without the GIL: wait for it, without the GIL too.
+      py::gil_scoped_release release;
+      const std::lock_guard<std::mutex> lock(mutex_);
+      known = estimator_->Current(&t_s, &q);
+    }
+    if (!known) return py::none();
     Trajectory one;
     one.timestamp_s = {t_s};
     one.q_world_body = {q};
@@ -275,7 +286,15 @@ class PyOnlineEstimator {
   }
 
   py::dict Stats() const {
-    const OnlineStats& stats = estimator_->stats();
+    OnlineStats stats;
+    double p50_ms = 0.0, p99_ms = 0.0;
+    {
+      py::gil_scoped_release release;
+      const std::lock_guard<std::mutex> lock(mutex_);
+      stats = estimator_->stats();
+      p50_ms = estimator_->UpdatePercentileMs(50);
+      p99_ms = estimator_->UpdatePercentileMs(99);
+    }
     py::dict out;
     out["samples"] = stats.samples;
     out["duplicates_dropped"] = stats.duplicates_dropped;
@@ -285,13 +304,16 @@ class PyOnlineEstimator {
     out["gyro_dropouts"] = stats.gyro_dropouts;
     out["rows"] = stats.rows;
     out["solve_time_s"] = stats.solve_time_s;
-    out["update_p50_ms"] = estimator_->UpdatePercentileMs(50);
-    out["update_p99_ms"] = estimator_->UpdatePercentileMs(99);
+    out["update_p50_ms"] = p50_ms;
+    out["update_p99_ms"] = p99_ms;
     return out;
   }
 
  private:
   std::unique_ptr<OnlineEstimator> estimator_;
+  // add() and finish() release the GIL: calls from several threads take turns here, each
+  // chunk whole (samples of two chunks never interleave).
+  mutable std::mutex mutex_;
 };
 
 // ------------------------------------------------------------------------------------------------

@@ -301,6 +301,10 @@ PyCamera CameraFromHwck(const py::array_t<uint8_t, py::array::c_style>& frames_h
     if (!std::isfinite(timestamps[j])) {
       ThrowValueError(source + ": t: timestamp of frame " + std::to_string(j) + " is not finite");
     }
+    if (j > 0 && !(timestamps[j] > timestamps[j - 1])) {
+      ThrowValueError(source + ": t: timestamp of frame " + std::to_string(j) +
+                      " is not after the previous frame's (frames in order, each once)");
+    }
   }
   PyCamera holder;
   holder.camera = MakeCameraRecording(static_cast<int>(frames_hwck.shape(0)),

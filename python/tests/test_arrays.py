@@ -227,6 +227,12 @@ def test_camera_arrays_and_files_round_trip(tmp_path):
         orientrack.Camera.from_arrays(frames, t[:4])
     with pytest.raises(ValueError, match="timestamp of frame 2 is not finite"):
         orientrack.Camera.from_arrays(frames, np.where(np.arange(5) == 2, np.nan, t))
+    # Frames in order, each once, as in a frame list (reversed, the vision solve's camera
+    # trajectory went backwards in time).
+    with pytest.raises(ValueError, match="timestamp of frame 1 is not after the previous"):
+        orientrack.Camera.from_arrays(frames[::-1], t[::-1])
+    with pytest.raises(ValueError, match="timestamp of frame 3 is not after the previous"):
+        orientrack.Camera.from_arrays(frames, np.where(np.arange(5) == 3, t[2], t))
 
 
 def test_repair_late_stamps_puts_late_stamps_back_and_leaves_the_rest():

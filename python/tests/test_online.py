@@ -56,3 +56,32 @@ def test_online_errors_name_the_sample_and_keyword():
         est = orientrack.OnlineEstimator()
         est.add(0.0, [0, 0, 0], [0, 0, 9.8])
         est.add(0.01, [1e300, 0, 0], [0, 0, 9.8])
+
+
+def test_add_from_two_threads_takes_turns_chunk_by_chunk():
+    # add() releases the GIL: two threads adding a chunk each to one estimator take turns, whole
+    # chunks (unlocked, a sample of the later chunk got between two of the earlier one's). The
+    # chunk added first wins; the other, if it is the earlier half, goes back in time at its
+    # first sample, never in the middle.
+    import threading
+
+    recording = orientrack.load_imu(course_file("imuRaw1.p"))
+    t, gyro, accel = recording.t, recording.gyro_rad_s, recording.accel_m_s2
+    for _ in range(5):
+        estimator = orientrack.OnlineEstimator(sensor="ece276a")
+        errors = []
+
+        def feed(begin, end):
+            try:
+                estimator.add(t[begin:end], gyro[begin:end], accel[begin:end])
+            except ValueError as error:
+                errors.append(str(error))
+
+        threads = [threading.Thread(target=feed, args=(0, 2500)),
+                   threading.Thread(target=feed, args=(2500, 5000)),
+                   threading.Thread(target=lambda: [estimator.stats for _ in range(500)])]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        assert errors == [] or (len(errors) == 1 and "backwards at sample 2500 " in errors[0]), errors

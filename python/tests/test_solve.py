@@ -171,7 +171,10 @@ def test_vision_summary_equals_the_cli(tmp_path, recording1, vicon1_path, world_
             size = (lambda v: v if isinstance(v, int) else len(v))
             assert abs(size(solution.summary[key]) - size(value)) <= 1, key
         else:
-            assert_same_json(solution.summary[key], value, key, 0.05 if key.endswith("_deg") else 1e-4)
+            # The si preset fits the gyro errors in the joint solve: between the two end points
+            # its entries move by up to 1.2e-4 (2 of 13 runs here, under a loaded machine).
+            atol = 0.05 if key.endswith("_deg") else 5e-4 if key.startswith("gyro_error") else 1e-4
+            assert_same_json(solution.summary[key], value, key, atol)
 
 
 def assert_same_json(mine, theirs, what, atol):
