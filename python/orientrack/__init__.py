@@ -375,9 +375,10 @@ def save_camera(path, camera, folder=None):
     path = _path(path)
     if folder is None:
         folder = path.endswith("/") or os.path.isdir(path)
+    folder = _bool("folder", folder)
     if not isinstance(camera, Camera):
         raise TypeError(f"camera: expected a Camera, got {type(camera).__name__}")
-    _ext.save_camera(path, camera, bool(folder))
+    _ext.save_camera(path, camera, folder)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -405,7 +406,7 @@ _CAMERA_KEYWORDS = {
 def estimator_options(sensor="", rest_found=True):
     """Every EstimatorOptions field solve() takes as a keyword, with its default for `sensor`
     ("" = generic; "ece276a" has its own gyro priors) and a log with or without a rest."""
-    return dict(_ext.estimator_option_defaults(_str("sensor", sensor), bool(rest_found)))
+    return dict(_ext.estimator_option_defaults(_str("sensor", sensor), _bool("rest_found", rest_found)))
 
 
 _OPTION_TYPES = dict(_ext.estimator_option_fields())
@@ -592,7 +593,8 @@ def evaluate(estimate, truth, series=False):
         truth = load_truth(truth)
     elif not isinstance(truth, Truth):
         truth = Truth._from_trajectory(_as_trajectory(truth, "truth"))
-    scores, arrays = _ext.evaluate(estimate, truth, bool(series))
+    series = _bool("series", series)
+    scores, arrays = _ext.evaluate(estimate, truth, series)
     return (scores, arrays) if series else scores
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import orientrack
-from conftest import SOURCE_DIR, run_tool
+from conftest import SOURCE_DIR, course_file, run_tool
 
 LOADERS = {
     "kImu": orientrack.load_imu,
@@ -171,3 +171,16 @@ def test_the_interpreter_survives_a_failed_call():
     rec = orientrack.Recording.from_arrays(np.arange(300) * 0.01, np.zeros((300, 3)), np.tile([0, 0, 9.80665], (300, 1)))
     assert orientrack.solve(rec).summary["samples"] == 300
     assert os.getpid() > 0
+
+
+def test_flags_of_the_helpers_are_booleans_not_truthy(tmp_path, recording1):
+    # A string is no flag: "no" used to read as True (and save_camera wrote a folder).
+    with pytest.raises(ValueError, match="rest_found='no': must be True or False"):
+        orientrack.estimator_options(rest_found="no")
+    solution = orientrack.solve(recording1)
+    with pytest.raises(ValueError, match="series='no': must be True or False"):
+        orientrack.evaluate(solution, course_file("viconRot1.p"), series="no")
+    camera = orientrack.Camera.from_arrays(np.zeros((2, 240, 320, 3), np.uint8), [1.0, 2.0])
+    with pytest.raises(ValueError, match="folder='no': must be True or False"):
+        orientrack.save_camera(tmp_path / "c.p", camera, folder="no")
+    assert not (tmp_path / "c.p").exists()
