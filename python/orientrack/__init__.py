@@ -105,6 +105,19 @@ def _str(name, value):
     return value
 
 
+# The sensor presets (estimator/estimator_options.h, EstimatorOptions::ForSensor).
+_SENSORS = ("ece276a", "si", "broad")
+
+
+def _sensor(value, generic=False):
+    """A sensor preset's name ("" too where the generic defaults are meant)."""
+    _str("sensor", value)
+    if value not in _SENSORS and not (generic and value == ""):
+        names = ", ".join(("''",) * generic + _SENSORS)
+        raise ValueError(f"sensor={value!r}: unknown sensor (expected {names})")
+    return value
+
+
 def _frame_indices(name, value, num_frames):
     try:
         indices = list(value)
@@ -406,7 +419,8 @@ _CAMERA_KEYWORDS = {
 def estimator_options(sensor="", rest_found=True):
     """Every EstimatorOptions field solve() takes as a keyword, with its default for `sensor`
     ("" = generic; "ece276a" has its own gyro priors) and a log with or without a rest."""
-    return dict(_ext.estimator_option_defaults(_str("sensor", sensor), _bool("rest_found", rest_found)))
+    return dict(_ext.estimator_option_defaults(_sensor(sensor, generic=True),
+                                               _bool("rest_found", rest_found)))
 
 
 _OPTION_TYPES = dict(_ext.estimator_option_fields())
@@ -550,7 +564,7 @@ class OnlineEstimator:
                 raise ValueError(f"{name}: unknown keyword (not an EstimatorOptions field{hint})")
             values.append((name, _option_value(name, value)))
         self._impl = _ext.OnlineEstimator(
-            _str("sensor", sensor), _bool("rest_found", rest_found), values,
+            _sensor(sensor), _bool("rest_found", rest_found), values,
             _float("lag_s", lag_s), _float("window_s", window_s))
 
     def add(self, t, gyro_rad_s, accel_m_s2):

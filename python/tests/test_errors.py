@@ -184,3 +184,12 @@ def test_flags_of_the_helpers_are_booleans_not_truthy(tmp_path, recording1):
     with pytest.raises(ValueError, match="folder='no': must be True or False"):
         orientrack.save_camera(tmp_path / "c.p", camera, folder="no")
     assert not (tmp_path / "c.p").exists()
+
+
+def test_an_unknown_sensor_is_named():
+    # load_imu refused it, the option helpers took the generic defaults.
+    with pytest.raises(ValueError, match="sensor='foo': unknown sensor"):
+        orientrack.OnlineEstimator(sensor="foo")
+    with pytest.raises(ValueError, match="sensor='foo': unknown sensor"):
+        orientrack.estimator_options(sensor="foo")
+    assert orientrack.estimator_options(sensor="") == orientrack.estimator_options()
