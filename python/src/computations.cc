@@ -351,7 +351,14 @@ py::dict Solve(const PyRecording& recording, const NamedOptionValues& values,
       vision::ApplyCalibrationPriors(*calibration, camera_rotation_given, time_offset_given,
                                      &vio.rig);
     }
-    if (!vio.IsValid(&error)) ThrowValueError(OptionErrorAsKeyword(error));
+    if (!vio.IsValid(&error)) {
+      // The prior's mean is the keyword time_offset_s.
+      if (error.find("time_offset_prior_s") != std::string::npos) {
+        ThrowValueError("time_offset_s=" + Number(vio.rig.time_offset_prior_s) +
+                        ": must be finite, within 10 s");
+      }
+      ThrowValueError(OptionErrorAsKeyword(error));
+    }
   }
   Interruptible interrupt;
   options.solver.cancelled = interrupt.Callback();

@@ -161,6 +161,7 @@ def test_camera_keyword_errors(recording1):
         ({"hfov_deg": 200}, r"hfov_deg=200: must be in \(0, 180\)"),
         ({"feature_sigma_px": -1}, "feature_sigma_px=-1: must be > 0"),
         ({"vision_start_from_pairs": "yes"}, "vision_start_from_pairs='yes': must be True or False"),
+        ({"time_offset_s": float("nan")}, "time_offset_s=nan: must be finite, within 10 s"),
     ]:
         with pytest.raises(ValueError, match=message):
             orientrack.solve(recording1, camera=camera, **keywords)
