@@ -11,8 +11,8 @@
 namespace orientrack::camera {
 
 // Frames must be uint8 (rows, cols, 3, K) with the model's rows and cols, K >= 1, and exactly K
-// finite, strictly increasing timestamps. E.g. "cam3.p: key 'cam': expected frames of 240 x 320 x 3, got shape
-// (120, 160, 3, 10)".
+// finite, strictly increasing timestamps. E.g. "cam3.p: key 'cam': expected frames of 240 x 320
+// x 3, got shape (120, 160, 3, 10)".
 [[nodiscard]] bool ValidateCameraRecording(const CameraRecording& camera, const CameraModel& model,
                                            std::string* error);
 

@@ -433,9 +433,10 @@ bool CheckWorldImage(const cv::Mat& world_rgb, const std::string& name, std::str
       world_rgb.rows > 0 ? static_cast<double>(world_rgb.cols) / world_rgb.rows : 0;
   if (aspect < 1.9 || aspect > 2.1 || world_rgb.rows < 2) {
     std::ostringstream message;
+    const bool two_to_one = aspect >= 1.9 && aspect <= 2.1;
     message << name << ": " << world_rgb.cols << " x " << world_rgb.rows
-            << (aspect >= 1.9 && aspect <= 2.1 ? " px is too small for a world image (at least 4 x 2)"
-                                               : " is not an equirectangular (2:1) world image");
+            << (two_to_one ? " px is too small for a world image (at least 4 x 2)"
+                           : " is not an equirectangular (2:1) world image");
     *error = message.str();
     return false;
   }

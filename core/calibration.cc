@@ -37,6 +37,15 @@ struct TimestampCheck {
   double median_dt_s = 0.0;
 };
 
+}  // namespace
+
+std::string SampleIntervalTooLong(size_t sample, double interval_s) {
+  return "sample " + std::to_string(sample) + " is " + Seconds(interval_s) +
+         " after the one before it (more than a day: a clock jump, or two recordings)";
+}
+
+namespace {
+
 bool CheckTimestamps(const std::vector<double>& t, const std::string& where, TimestampCheck* check,
                      std::string* error) {
   check->kept.clear();
@@ -63,8 +72,7 @@ bool CheckTimestamps(const std::vector<double>& t, const std::string& where, Tim
         return false;
       }
       if (t[k] - previous > kMaxSampleIntervalS) {
-        *error = where + ": sample " + std::to_string(k) + " is " + Seconds(t[k] - previous) +
-                 " after the one before it (more than a day: a clock jump, or two recordings)";
+        *error = where + ": " + SampleIntervalTooLong(k, t[k] - previous);
         return false;
       }
     }

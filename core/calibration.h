@@ -164,6 +164,9 @@ constexpr double kMaxPlausibleAccelG = 1000.0;
 // Two samples more than this apart [s] (a day) are not one recording: a clock jump, a corrupt
 // stamp or two logs joined. Refused by every reader and by the estimators.
 constexpr double kMaxSampleIntervalS = 86400.0;
+// "sample N is X s after the one before it (more than a day: ...)": the one wording of that
+// refusal (readers, EstimateTrajectory, the online estimator each prefix their source).
+std::string SampleIntervalTooLong(size_t sample, double interval_s);
 // A scale-factor or cross-axis error of this fraction of the reading or more is no sensor's
 // (I + M turns singular at -1): device calibrations and simulated IMUs stay below it.
 constexpr double kMaxSensorError = 0.5;

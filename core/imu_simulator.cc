@@ -43,12 +43,12 @@ bool ImuSimulationOptions::IsValid(std::string* error) const {
     double most;
     const char* rule;
   };
-  for (const Most& m : {Most{"gyro_noise_rad_s_sqrt_hz", gyro_noise_rad_s_sqrt_hz, 1.0, "must be <= 1"},
-                        Most{"accel_noise_m_s2_sqrt_hz", accel_noise_m_s2_sqrt_hz, 10.0, "must be <= 10"},
-                        Most{"gyro_bias_walk_rad_s2_sqrt_hz", gyro_bias_walk_rad_s2_sqrt_hz, 1.0,
-                             "must be <= 1"},
-                        Most{"accel_bias_walk_m_s3_sqrt_hz", accel_bias_walk_m_s3_sqrt_hz, 10.0,
-                             "must be <= 10"}}) {
+  for (const Most& m :
+       {Most{"gyro_noise_rad_s_sqrt_hz", gyro_noise_rad_s_sqrt_hz, 1.0, "must be <= 1"},
+        Most{"accel_noise_m_s2_sqrt_hz", accel_noise_m_s2_sqrt_hz, 10.0, "must be <= 10"},
+        Most{"gyro_bias_walk_rad_s2_sqrt_hz", gyro_bias_walk_rad_s2_sqrt_hz, 1.0, "must be <= 1"},
+        Most{"accel_bias_walk_m_s3_sqrt_hz", accel_bias_walk_m_s3_sqrt_hz, 10.0,
+             "must be <= 10"}}) {
     if (m.value > m.most) return FailOption(kType, m.field, m.value, m.rule, error);
   }
   if (!(std::abs(latency_s) <= 10.0)) {

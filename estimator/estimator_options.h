@@ -268,7 +268,8 @@ struct EstimatorOptions {
   // gyro_misalignment_prior_sigma_rad 0.05 (the course board's gyro is far from its datasheet),
   // gyro rotation not estimated: by leave-one-recording-out on ECE recordings 1-9 the best
   // candidate in all 9 folds, 3.704 / 1.302 deg with the -10 ms latency (scale 0.01 alone 4.586 /
-  // 1.565, nothing 5.724 / 2.480; bench/loo_defaults). Any other name: the defaults above (BROAD, by leave-one-out).
+  // 1.565, nothing 5.724 / 2.480; bench/loo_defaults). Any other name: the defaults above
+  // (BROAD, by leave-one-out).
   // rest_found = false (CalibrationReport::static_period.found): the log has no rest, so
   // bias_prior_sigma_rad_s = no_rest_bias_prior_sigma_rad_s.
   static EstimatorOptions ForSensor(const std::string& sensor_name, bool rest_found = true);

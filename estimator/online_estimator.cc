@@ -349,11 +349,7 @@ struct OnlineEstimator::Impl {
         return false;
       }
       if (t_s - last_t_s > kMaxSampleIntervalS) {
-        std::ostringstream message;
-        message << name << ": sample " << input_index << " is " << t_s - last_t_s
-                << " s after the one before it (more than a day: a clock jump, or two "
-                   "recordings)";
-        *error = message.str();
+        *error = name + ": " + SampleIntervalTooLong(input_index, t_s - last_t_s);
         failed = true;
         return false;
       }
@@ -567,14 +563,12 @@ struct OnlineEstimator::Impl {
         (q_previous * seg.delta_q * Exp<double>(Eigen::Vector3d(seg.j_bias * bias))).normalized();
     const Eigen::Vector3d& accel = SampleAt(j).accel_g;
     if (after_gap && accel.norm() > 1e-6) {
+      // Turned in the body frame so that the predicted up (q_next^-1 z) moves onto the
+      // accelerometer's, by `gain` of the way.
       const double gain = std::min(1.0, seg.duration_s / kGapTiltTimeConstantS);
       const Eigen::Vector3d up_predicted = q_next.conjugate() * Eigen::Vector3d::UnitZ();
-      const Eigen::Vector3d axis = accel.normalized().cross(up_predicted);
-      const double angle = std::atan2(axis.norm(), accel.normalized().dot(up_predicted));
-      if (axis.norm() > 1e-12) {
-        q_next = (q_next * Exp<double>(Eigen::Vector3d(gain * angle * axis.normalized())))
-                     .normalized();
-      }
+      const Eigen::Quaterniond turn = Eigen::Quaterniond::FromTwoVectors(accel, up_predicted);
+      q_next = (q_next * Eigen::Quaterniond::Identity().slerp(gain, turn)).normalized();
       // The motion term across the gap (relaxed: GyroBlindIntervalS) predicts that turn, not
       // the gyro's: until the accelerometer has spoken in the new segments it is the only term
       // on the new node, and the gyro's prediction across an hour's gap is the tilt before it.

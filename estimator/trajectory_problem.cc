@@ -217,9 +217,7 @@ bool CheckImu(const ImuRecording& imu, std::string* error) {
       return false;
     }
     if (i > 0 && imu.timestamp_s[i] - imu.timestamp_s[i - 1] > kMaxSampleIntervalS) {
-      *error = name + ": sample " + std::to_string(i) + " is " +
-               std::to_string(imu.timestamp_s[i] - imu.timestamp_s[i - 1]) +
-               " s after the one before it (more than a day: a clock jump, or two recordings)";
+      *error = name + ": " + SampleIntervalTooLong(i, imu.timestamp_s[i] - imu.timestamp_s[i - 1]);
       return false;
     }
   }
